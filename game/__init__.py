@@ -1,0 +1,1 @@
+"""The terra demo: scene setup, world config and the `terra` command line."""

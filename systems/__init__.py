@@ -1,0 +1,1 @@
+"""Engine systems, one module each (streaming, clipmap, scatter, sph, shadow, ...)."""
