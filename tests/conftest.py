@@ -11,3 +11,12 @@ def cl_device():
     from engine.gpu.cl import create_cl_context
 
     return create_cl_context()
+
+
+@pytest.fixture(scope="session")
+def gl_ctx():
+    """One headless OpenGL 3.3+ core context (EGL) shared by the whole test session."""
+    from engine.gpu.context import create_headless_context
+
+    ctx = create_headless_context()
+    yield ctx
