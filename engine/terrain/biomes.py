@@ -1,0 +1,245 @@
+"""Biome stamps (report 1.1.6): mountains, diamond-square mountains, deserts, lakes, rivers.
+
+A stamp changes heights (and marks biome materials) inside its bounding box as a function
+of world coordinates and the height already there, so a stamp gives the same values in any
+tile that contains a vertex. Stamps are built once per recipe by the plan (`plan.py`),
+which also draws their random parts (diamond-square maps, river midpoints).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .interp import bilinear_grid, bilinear_points
+from .maps import MAP_SIZE
+from .materials import Material
+
+__all__ = [
+    "NO_BIOME",
+    "Band",
+    "Stamp",
+    "MapMountain",
+    "DSMountain",
+    "Desert",
+    "Lake",
+    "bezier",
+    "bezier_chain",
+    "river_controls",
+    "LAKE_BED_W",
+    "SHORE_W",
+    "BANK_W",
+]
+
+NO_BIOME = 255
+LAKE_BED_W = 0.3  # weight from which a lake (or river lake) is bed
+SHORE_W = 0.06  # weight from which a lake's rim is shore
+BANK_W = 0.02  # weight from which a river's rim is bank
+
+
+@dataclass(slots=True)
+class Band:
+    """A grid of vertices being generated: heights, biome material marks and world indices."""
+
+    h: np.ndarray  # float32 [rows, cols], metres
+    bio: np.ndarray  # uint8, NO_BIOME or the material a biome asks for
+    bank: np.ndarray  # bool, river bank (earth unless bed or sea)
+    zs: np.ndarray  # int64 world row of each band row (non-decreasing)
+    xs: np.ndarray  # int64 world column of each band column (non-decreasing)
+
+    @classmethod
+    def empty(cls, zs: np.ndarray, xs: np.ndarray) -> Band:
+        """A band of zero heights over rows zs x columns xs."""
+        shape = (len(zs), len(xs))
+        return cls(np.zeros(shape, np.float32), np.full(shape, NO_BIOME, np.uint8),
+                   np.zeros(shape, bool), np.asarray(zs, np.int64), np.asarray(xs, np.int64))
+
+    def window(self, z0: float, z1: float, x0: float, x1: float) -> tuple[slice, slice] | None:
+        """Band index slices of the world box [z0, z1] x [x0, x1], or None if they miss."""
+        ra, rb = np.searchsorted(self.zs, z0, "left"), np.searchsorted(self.zs, z1, "right")
+        ca, cb = np.searchsorted(self.xs, x0, "left"), np.searchsorted(self.xs, x1, "right")
+        if ra >= rb or ca >= cb:
+            return None
+        return slice(int(ra), int(rb)), slice(int(ca), int(cb))
+
+
+class Stamp:
+    """Base of a biome stamp: a centre, a half-size and `apply(band)`."""
+
+    __slots__ = ("cx", "cz", "rx", "rz")
+
+    def __init__(self, cx: float, cz: float, rx: float, rz: float) -> None:
+        self.cx, self.cz, self.rx, self.rz = float(cx), float(cz), float(rx), float(rz)
+
+    def bbox(self) -> tuple[float, float, float, float]:
+        """World box (z0, z1, x0, x1) outside which the stamp changes nothing."""
+        return self.cz - self.rz, self.cz + self.rz, self.cx - self.rx, self.cx + self.rx
+
+    def apply(self, band: Band) -> None:
+        """Change the band where the stamp reaches."""
+        win = band.window(*self.bbox())
+        if win is not None:
+            self._apply(band, *win)
+
+    def _apply(self, band: Band, rows: slice, cols: slice) -> None:
+        raise NotImplementedError
+
+    def _local(self, band: Band, rows: slice, cols: slice, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """Map coordinates (0..n) of the window's rows and columns across the stamp."""
+        u = (band.zs[rows] - (self.cz - self.rz)) * (n / (2 * self.rz))
+        v = (band.xs[cols] - (self.cx - self.rx)) * (n / (2 * self.rx))
+        return u, v
+
+
+class MapMountain(Stamp):
+    """`height` times mountain map 1, 2 or 3 spread over [x - range, x + range]."""
+
+    __slots__ = ("height", "model")
+
+    def __init__(self, cx: float, cz: float, r: float, height: float, model: np.ndarray) -> None:
+        super().__init__(cx, cz, r, r)
+        self.height, self.model = height, model
+
+    def _apply(self, band: Band, rows: slice, cols: slice) -> None:
+        u, v = self._local(band, rows, cols, MAP_SIZE)
+        band.h[rows, cols] += bilinear_grid(self.model, u, v, "clamp", self.height)
+
+
+class DSMountain(Stamp):
+    """`putDSMountain`: a diamond-square map weighted by mountain map 3 (0 at the rim)."""
+
+    __slots__ = ("height", "roughness", "ds", "weight")
+
+    def __init__(self, cx: float, cz: float, r: float, height: float, roughness: float,
+                 ds: np.ndarray, weight: np.ndarray) -> None:
+        super().__init__(cx, cz, r, r)
+        self.height, self.roughness, self.ds, self.weight = height, roughness, ds, weight
+
+    def _apply(self, band: Band, rows: slice, cols: slice) -> None:
+        u, v = self._local(band, rows, cols, MAP_SIZE)
+        w = bilinear_grid(self.weight, u, v, "clamp")
+        n = self.ds.shape[0] - 1
+        d = bilinear_grid(self.ds, u * (n / MAP_SIZE), v * (n / MAP_SIZE), "clamp", self.roughness)
+        d += np.float32(1)
+        np.maximum(d, np.float32(0), out=d)
+        d *= w
+        d *= np.float32(self.height)
+        band.h[rows, cols] += d
+
+
+class Desert(Stamp):
+    """Flatten towards `level` with mountain map 3 as weight, add dunes, mark sand."""
+
+    __slots__ = ("level", "dune_height", "dunes", "weight", "dune_map")
+
+    def __init__(self, cx: float, cz: float, r: float, level: float, dune_height: float,
+                 dunes: float, weight: np.ndarray, dune_map: np.ndarray) -> None:
+        super().__init__(cx, cz, r, r)
+        self.level, self.dune_height, self.dunes = level, dune_height, dunes
+        self.weight, self.dune_map = weight, dune_map
+
+    def _apply(self, band: Band, rows: slice, cols: slice) -> None:
+        u, v = self._local(band, rows, cols, MAP_SIZE)
+        w = bilinear_grid(self.weight, u, v, "clamp", 2.5)
+        np.minimum(w, np.float32(1), out=w)
+        h = band.h[rows, cols]
+        h *= np.float32(1) - w
+        h += w * np.float32(self.level)
+        k = self.dunes  # dune periods across the desert; the dune map wraps
+        dune = bilinear_grid(self.dune_map, u * k, v * k, "wrap", self.dune_height)
+        dune *= w
+        h += dune
+        band.bio[rows, cols][w > 0.15] = Material.SAND
+
+
+class Lake(Stamp):
+    """`putLake`: the negative 17x17 Gaussian, rotated and scaled, lerped towards `bottom`.
+
+    In river mode (`carve`), the lake only ever lowers the ground and marks river bed and
+    banks instead of lake bed and shore.
+    """
+
+    __slots__ = ("bottom", "cos", "sin", "ax", "az", "gauss", "shore", "carve")
+
+    def __init__(self, cx: float, cz: float, radius: float, stretch: float, rotation_deg: float,
+                 bottom: float, gauss: np.ndarray, shore: bool = True, carve: bool = False) -> None:
+        ax, az = float(radius), float(radius) * float(stretch)
+        ext = float(np.hypot(ax, az))
+        super().__init__(cx, cz, ext, ext)
+        t = np.deg2rad(rotation_deg)
+        self.cos, self.sin, self.ax, self.az = float(np.cos(t)), float(np.sin(t)), ax, az
+        self.bottom, self.gauss, self.shore, self.carve = float(bottom), gauss, shore, carve
+
+    def weights(self, zs: np.ndarray, xs: np.ndarray) -> np.ndarray:
+        """Lake weight (1 in the centre, 0 at and beyond the rim) on the grid zs x xs, float32."""
+        dx = (np.asarray(xs, np.float64) - self.cx)[None, :]
+        dz = (np.asarray(zs, np.float64) - self.cz)[:, None]
+        lu = (self.cos * dx + self.sin * dz) / self.ax
+        lv = (-self.sin * dx + self.cos * dz) / self.az
+        inside = (np.abs(lu) < 1) & (np.abs(lv) < 1)
+        n = self.gauss.shape[0] - 1
+        w = bilinear_points(self.gauss, (lv + 1) * (n / 2), (lu + 1) * (n / 2), "clamp")
+        return np.where(inside, w, 0.0).astype(np.float32)
+
+    def _apply(self, band: Band, rows: slice, cols: slice) -> None:
+        w = self.weights(band.zs[rows], band.xs[cols])
+        h = band.h[rows, cols]
+        new = h * (np.float32(1) - w)
+        new += w * np.float32(self.bottom)
+        bio = band.bio[rows, cols]
+        if self.carve:
+            np.minimum(h, new, out=h)
+            bed = (w >= LAKE_BED_W) & (bio != Material.LAKE_BED)
+            bio[bed] = Material.RIVER_BED
+            band.bank[rows, cols] |= w > BANK_W
+        else:
+            h[...] = new
+            if self.shore:
+                bio[(w >= SHORE_W) & (w < LAKE_BED_W) & (bio != Material.LAKE_BED)] = Material.SAND
+            bio[w >= LAKE_BED_W] = Material.LAKE_BED
+
+
+def bezier(controls: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Points of the Bezier curve of `controls` (k x 2) at parameters t, by de Casteljau."""
+    pts = np.broadcast_to(np.asarray(controls, np.float64), (len(t),) + np.shape(controls)).copy()
+    tt = np.asarray(t, np.float64)[:, None, None]
+    while pts.shape[1] > 1:
+        pts = pts[:, :-1] * (1 - tt) + pts[:, 1:] * tt
+    return pts[:, 0]
+
+
+def river_controls(start: tuple[float, float], end: tuple[float, float], wiggle: float,
+                   rng: np.random.Generator, segment: float = 48.0) -> np.ndarray:
+    """Start, random midpoints along the straight line (displaced sideways by up to
+    `wiggle` times the length), end; as a k x 2 array of (x, z)."""
+    a, b = np.asarray(start, np.float64), np.asarray(end, np.float64)
+    length = float(np.hypot(*(b - a)))
+    k = max(1, int(length // segment))
+    t = (np.arange(1, k + 1) - 0.5 + rng.random(k) * 0.5) / (k + 0.5)
+    t = np.sort(np.clip(t, 0.02, 0.98))
+    normal = np.array([-(b - a)[1], (b - a)[0]]) / max(length, 1e-9)
+    off = (rng.random(k) * 2 - 1) * wiggle * length
+    mids = a[None, :] + t[:, None] * (b - a)[None, :] + off[:, None] * normal[None, :]
+    return np.vstack([a, mids, b])
+
+
+def bezier_chain(controls: np.ndarray, step: float) -> np.ndarray:
+    """Dense points (about `step` apart) of a smooth curve through the river's control points.
+
+    Consecutive quadratic Bezier pieces join at the midpoints between control points, with
+    the control points as their middle handles; the chain starts at the first control point
+    and ends at the last one.
+    """
+    p = np.asarray(controls, np.float64)
+    if len(p) < 3:
+        p = np.vstack([p[0], (p[0] + p[-1]) / 2, p[-1]])
+    joins = np.vstack([p[0], (p[1:-2] + p[2:-1]) / 2, p[-1]])
+    pieces = []
+    for i in range(len(joins) - 1):
+        ctrl = np.vstack([joins[i], p[i + 1], joins[i + 1]])
+        length = float(np.hypot(*(ctrl[1] - ctrl[0])) + np.hypot(*(ctrl[2] - ctrl[1])))
+        n = max(2, int(np.ceil(length / step)) + 1)
+        t = np.linspace(0.0, 1.0, n)
+        pieces.append(bezier(ctrl, t if i == 0 else t[1:]))
+    return np.vstack(pieces)

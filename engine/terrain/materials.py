@@ -1,0 +1,98 @@
+"""The material table and the height/slope rule that assigns materials to vertices."""
+
+from __future__ import annotations
+
+from enum import IntEnum
+
+import numpy as np
+
+__all__ = [
+    "Material",
+    "MATERIAL_NAMES",
+    "MATERIAL_COLORS",
+    "MaterialRule",
+    "material_by_name",
+    "classify",
+]
+
+
+class Material(IntEnum):
+    """Material id of a vertex (stored as uint8)."""
+
+    SEA_BED = 0
+    SAND = 1
+    GRASS = 2
+    EARTH = 3
+    LIGHT_ROCK = 4
+    DARK_ROCK = 5
+    SNOW = 6
+    RIVER_BED = 7
+    LAKE_BED = 8
+
+
+MATERIAL_NAMES: dict[int, str] = {int(m): m.name.lower() for m in Material}
+
+MATERIAL_COLORS: dict[int, tuple[int, int, int]] = {
+    Material.SEA_BED: (38, 78, 140),
+    Material.SAND: (222, 204, 140),
+    Material.GRASS: (88, 140, 58),
+    Material.EARTH: (120, 92, 60),
+    Material.LIGHT_ROCK: (150, 146, 138),
+    Material.DARK_ROCK: (84, 80, 78),
+    Material.SNOW: (240, 244, 250),
+    Material.RIVER_BED: (58, 120, 190),
+    Material.LAKE_BED: (48, 100, 170),
+}
+
+
+def material_by_name(name: str) -> Material:
+    """Return the material called `name` (case-insensitive); raise KeyError with the known names."""
+    try:
+        return Material[name.upper()]
+    except KeyError:
+        known = ", ".join(MATERIAL_NAMES.values())
+        raise KeyError(f"unknown material {name!r} (known: {known})") from None
+
+
+class MaterialRule:
+    """Height bands (relative to sea level, in units of the height scale) and slope limits."""
+
+    __slots__ = ("beach", "earth", "rock", "snow", "slope_earth", "slope_light", "slope_dark")
+
+    def __init__(
+        self,
+        beach: float = 0.012,
+        earth: float = 0.32,
+        rock: float = 0.42,
+        snow: float = 0.58,
+        slope_earth: float = 0.6,
+        slope_light: float = 0.9,
+        slope_dark: float = 1.3,
+    ) -> None:
+        self.beach, self.earth, self.rock, self.snow = beach, earth, rock, snow
+        self.slope_earth, self.slope_light, self.slope_dark = slope_earth, slope_light, slope_dark
+
+
+def classify(
+    height: np.ndarray,
+    slope: np.ndarray,
+    sea_level: float,
+    height_scale: float,
+    rule: MaterialRule | None = None,
+    out: np.ndarray | None = None,
+) -> np.ndarray:
+    """Material from height (metres) and slope (rise over run); elementwise, uint8."""
+    r = rule or MaterialRule()
+    t = (height - np.float32(sea_level)) * np.float32(1.0 / height_scale)
+    m = np.full(height.shape, Material.GRASS, np.uint8) if out is None else out
+    if out is not None:
+        m.fill(Material.GRASS)
+    m[t >= r.earth] = Material.EARTH
+    m[t >= r.rock] = Material.LIGHT_ROCK
+    m[slope >= r.slope_earth] = Material.EARTH
+    m[slope >= r.slope_light] = Material.LIGHT_ROCK
+    m[(t >= r.snow) & (slope < r.slope_dark)] = Material.SNOW
+    m[slope >= r.slope_dark] = Material.DARK_ROCK
+    m[t < r.beach] = Material.SAND
+    m[t < 0] = Material.SEA_BED
+    return m

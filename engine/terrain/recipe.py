@@ -1,0 +1,360 @@
+"""World recipe: one config (TOML) that names seed, size, method and biome placements.
+
+The same recipe always gives the same world, bit for bit. Positions are in grid cells
+(x = column, z = row), heights and depths in metres.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import MISSING, dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+from engine.errors import TerraError
+
+from .materials import MATERIAL_NAMES
+
+__all__ = [
+    "METHODS",
+    "MACROS",
+    "MOUNTAIN_KINDS",
+    "MountainSpec",
+    "DesertSpec",
+    "LakeSpec",
+    "RiverSpec",
+    "WorldRecipe",
+]
+
+METHODS = ("gradient", "noisemap", "diamond-square")
+MACROS = ("noise", "desert", "mountain1", "mountain2", "mountain3")
+MOUNTAIN_KINDS = ("ds", "map1", "map2", "map3")
+
+# Field kinds for validation: f=float, i=int, b=bool, s=str, p=point (x, z), P=list of points,
+# F=float or absent.
+_KINDS: dict[str, str] = {
+    "x": "f", "z": "f", "range": "f", "height": "f", "kind": "s", "roughness": "f",
+    "dune_height": "f", "dunes": "f", "level": "F", "radius": "f", "depth": "f",
+    "rotation": "f", "stretch": "f", "shore": "b", "start": "p", "end": "p", "width": "f",
+    "midpoints": "P", "wiggle": "f", "seed": "i", "size": "i", "method": "s", "spacing": "f",
+    "height_scale": "f", "sea_level": "f", "wavelength": "f", "octaves": "i", "jitter": "b",
+    "base": "f", "macro": "s", "ds_roughness": "f",
+}
+
+
+@dataclass(slots=True)
+class MountainSpec:
+    """A mountain at (x, z) of half-width `range` cells: diamond-square ("ds") or map 1-3."""
+
+    x: float
+    z: float
+    range: float
+    height: float
+    kind: str = "ds"
+    roughness: float = 0.35
+
+
+@dataclass(slots=True)
+class DesertSpec:
+    """A desert: flattened to `level` (default: the terrain at its centre), dunes, sand."""
+
+    x: float
+    z: float
+    range: float
+    dune_height: float = 6.0
+    dunes: float = 3.0
+    level: float | None = None
+
+
+@dataclass(slots=True)
+class LakeSpec:
+    """A lake: a negative Gaussian `depth` metres below the terrain at its centre."""
+
+    x: float
+    z: float
+    radius: float
+    depth: float
+    rotation: float = 0.0
+    stretch: float = 1.0
+    shore: bool = True
+
+
+@dataclass(slots=True)
+class RiverSpec:
+    """A river from `start` to `end` (x, z): a chain of small lakes along a Bezier curve."""
+
+    start: tuple[float, float]
+    end: tuple[float, float]
+    width: float = 4.0
+    depth: float = 2.0
+    wiggle: float = 0.12
+    midpoints: list[tuple[float, float]] | None = None
+
+
+_SPECS: dict[str, type] = {
+    "mountains": MountainSpec, "deserts": DesertSpec, "lakes": LakeSpec, "rivers": RiverSpec,
+}
+
+
+def _default_smoothing() -> dict[str, int]:
+    return {"sand": 7, "snow": 7, "grass": 3, "earth": 3, "light_rock": 3, "dark_rock": 0,
+            "sea_bed": 3, "lake_bed": 3, "river_bed": 3}
+
+
+@dataclass(slots=True)
+class WorldRecipe:
+    """Everything that defines a world; `generate_world(recipe)` is a pure function of it."""
+
+    seed: int
+    size: int
+    method: str = "gradient"
+    spacing: float = 1.0
+    height_scale: float = 120.0
+    sea_level: float = 0.0
+    wavelength: float = 400.0
+    octaves: int = 8
+    jitter: bool = True
+    base: float = 0.12
+    macro: str = "noise"
+    ds_roughness: float = 1.0
+    smoothing: dict[str, int] = field(default_factory=_default_smoothing)
+    mountains: list[MountainSpec] = field(default_factory=list)
+    deserts: list[DesertSpec] = field(default_factory=list)
+    lakes: list[LakeSpec] = field(default_factory=list)
+    rivers: list[RiverSpec] = field(default_factory=list)
+
+    @classmethod
+    def default(cls, size: int, seed: int) -> WorldRecipe:
+        """The demo world: tile-exact gradient noise with mountains, a desert, lakes and a river.
+
+        Biomes are placed on land of the seed's base terrain (looked at on a coarse grid), and
+        written into the recipe, so the recipe alone defines the world.
+        """
+        s = float(size)
+        lam = s / 2.5
+        hs = round(lam * 0.3, 3)
+        r = cls(seed=seed, size=size, wavelength=round(lam, 3), height_scale=hs, base=0.2)
+        site = _Sites(r)
+        mx, mz = site.pick(0.11, high=True)
+        m2x, m2z = site.pick(0.09, high=True)
+        lx, lz = site.pick(0.07, high=False, near=(mx, mz))
+        dx, dz = site.pick(0.12, high=False)
+        l2x, l2z = site.pick(0.05, high=False)
+        r.mountains = [MountainSpec(mx, mz, round(0.13 * s, 3), round(0.55 * hs, 3), "ds"),
+                       MountainSpec(m2x, m2z, round(0.09 * s, 3), round(0.40 * hs, 3), "map3")]
+        r.deserts = [DesertSpec(dx, dz, round(0.13 * s, 3), dune_height=round(0.08 * hs, 3))]
+        r.lakes = [LakeSpec(lx, lz, round(0.045 * s, 3), round(0.12 * hs, 3), rotation=20.0, stretch=0.7),
+                   LakeSpec(l2x, l2z, round(0.03 * s, 3), round(0.10 * hs, 3))]
+        sx = round(mx + (lx - mx) * 0.25, 3)
+        sz = round(mz + (lz - mz) * 0.25, 3)
+        r.rivers = [RiverSpec((sx, sz), (lx, lz), width=round(max(3.0, s / 300.0), 3),
+                              depth=round(0.02 * hs, 3))]
+        return r
+
+    def validate(self, where: str = "recipe") -> None:
+        """Raise TerraError naming `where` and the key for any value out of range."""
+        def bad(key: str, msg: str) -> TerraError:
+            return TerraError(f"{where}: key '{key}': {msg}")
+        if self.size < 3:
+            raise bad("size", f"must be >= 3, got {self.size}")
+        if self.method not in METHODS:
+            raise bad("method", f"unknown method {self.method!r} (known: {', '.join(METHODS)})")
+        if self.macro not in MACROS:
+            raise bad("macro", f"unknown macro {self.macro!r} (known: {', '.join(MACROS)})")
+        for key in ("spacing", "height_scale", "wavelength"):
+            v = getattr(self, key)
+            if not (v > 0 and math.isfinite(v)):
+                raise bad(key, f"must be a positive number, got {v}")
+        if not 1 <= self.octaves <= 32:
+            raise bad("octaves", f"must be 1..32, got {self.octaves}")
+        for name, size in self.smoothing.items():
+            if name not in MATERIAL_NAMES.values():
+                raise bad(f"smoothing.{name}", f"unknown material (known: {', '.join(MATERIAL_NAMES.values())})")
+            if size not in (0, 3, 7):
+                raise bad(f"smoothing.{name}", f"filter size must be 0, 3 or 7, got {size}")
+        for i, m in enumerate(self.mountains):
+            if m.kind not in MOUNTAIN_KINDS:
+                raise bad(f"mountains[{i}].kind", f"unknown kind {m.kind!r} (known: {', '.join(MOUNTAIN_KINDS)})")
+        for group in ("mountains", "deserts", "lakes"):
+            for i, spec in enumerate(getattr(self, group)):
+                key = "radius" if group == "lakes" else "range"
+                if not getattr(spec, key) > 0:
+                    raise bad(f"{group}[{i}].{key}", "must be > 0")
+        for i, rv in enumerate(self.rivers):
+            if not rv.width > 0:
+                raise bad(f"rivers[{i}].width", "must be > 0")
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dict (lists and tuples as lists, unset optionals left out)."""
+        out: dict[str, Any] = {}
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.name in _SPECS:
+                out[f.name] = [_spec_dict(s) for s in v]
+            elif f.name == "smoothing":
+                out[f.name] = dict(v)
+            else:
+                out[f.name] = v
+        return out
+
+    def to_toml(self) -> str:
+        """TOML text that `from_toml` reads back to an equal recipe."""
+        d = self.to_dict()
+        lines = [f"{k} = {_toml_value(v)}" for k, v in d.items()
+                 if k not in _SPECS and k != "smoothing"]
+        lines += ["", "[smoothing]"] + [f"{k} = {v}" for k, v in d["smoothing"].items()]
+        for group in _SPECS:
+            for spec in d[group]:
+                lines += ["", f"[[{group}]]"] + [f"{k} = {_toml_value(v)}" for k, v in spec.items()]
+        return "\n".join(lines) + "\n"
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> WorldRecipe:
+        """Read a recipe file; errors name the file and the key (or line) at fault."""
+        p = Path(path)
+        try:
+            data = tomllib.loads(p.read_text(encoding="utf-8"))
+        except OSError as exc:
+            raise TerraError(f"{p}: cannot read world config: {exc.strerror}") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise TerraError(f"{p}: invalid TOML: {exc}") from None
+        return cls.from_dict(data, where=str(p))
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], where: str = "recipe") -> WorldRecipe:
+        """Build and validate a recipe from a plain dict (as from TOML)."""
+        known = {f.name for f in fields(cls)}
+        for key in data:
+            if key not in known:
+                raise TerraError(f"{where}: unknown key '{key}' (known: {', '.join(sorted(known))})")
+        for key in ("seed", "size"):
+            if key not in data:
+                raise TerraError(f"{where}: missing key '{key}'")
+        kw: dict[str, Any] = {}
+        for key, value in data.items():
+            if key in _SPECS:
+                if not isinstance(value, list):
+                    raise TerraError(f"{where}: key '{key}': expected an array of tables ([[{key}]])")
+                kw[key] = [_spec_from(_SPECS[key], v, f"{key}[{i}]", where) for i, v in enumerate(value)]
+            elif key == "smoothing":
+                if not isinstance(value, dict):
+                    raise TerraError(f"{where}: key 'smoothing': expected a table")
+                sm = _default_smoothing()
+                for k, v in value.items():
+                    sm[k] = _convert("i", v, f"smoothing.{k}", where)
+                kw[key] = sm
+            else:
+                kw[key] = _convert(_KINDS[key], value, key, where)
+        recipe = cls(**kw)
+        recipe.validate(where)
+        return recipe
+
+
+def _spec_dict(spec: Any) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for f in fields(spec):
+        v = getattr(spec, f.name)
+        if v is None:
+            continue
+        if isinstance(v, tuple):
+            v = list(v)
+        elif isinstance(v, list):
+            v = [list(p) for p in v]
+        out[f.name] = v
+    return out
+
+
+def _spec_from(cls: type, data: Any, key: str, where: str) -> Any:
+    if not isinstance(data, dict):
+        raise TerraError(f"{where}: key '{key}': expected a table")
+    names = {f.name for f in fields(cls)}
+    required = [f.name for f in fields(cls) if f.default is MISSING and f.default_factory is MISSING]
+    kw: dict[str, Any] = {}
+    for k, v in data.items():
+        if k not in names:
+            raise TerraError(f"{where}: unknown key '{key}.{k}' (known: {', '.join(sorted(names))})")
+        kw[k] = _convert(_KINDS[k], v, f"{key}.{k}", where)
+    for r in required:
+        if r not in kw:
+            raise TerraError(f"{where}: missing key '{key}.{r}'")
+    return cls(**kw)
+
+
+def _convert(kind: str, v: Any, key: str, where: str) -> Any:
+    def bad(expected: str) -> TerraError:
+        return TerraError(f"{where}: key '{key}': expected {expected}, got {v!r}")
+    if kind in ("f", "F"):
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise bad("a number")
+        return float(v)
+    if kind == "i":
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise bad("an integer")
+        return v
+    if kind == "b":
+        if not isinstance(v, bool):
+            raise bad("true or false")
+        return v
+    if kind == "s":
+        if not isinstance(v, str):
+            raise bad("a string")
+        return v
+    if kind == "p":
+        if (not isinstance(v, list) or len(v) != 2
+                or not all(isinstance(c, int | float) and not isinstance(c, bool) for c in v)):
+            raise bad("a point [x, z]")
+        return (float(v[0]), float(v[1]))
+    if kind == "P":
+        if not isinstance(v, list):
+            raise bad("a list of points [[x, z], ...]")
+        return [_convert("p", p, f"{key}[{i}]", where) for i, p in enumerate(v)]
+    raise AssertionError(kind)
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return repr(v) if math.isfinite(v) else ("inf" if v > 0 else "-inf") if v == v else "nan"
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, list | tuple):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {type(v).__name__} to TOML")
+
+
+class _Sites:
+    """Greedy biome placement on land of a recipe's base terrain (coarse look-up)."""
+
+    def __init__(self, r: WorldRecipe, grid: int = 40) -> None:
+        import numpy as np
+
+        from .plan import base_heights, make_plan
+
+        self.size = r.size
+        lo, hi = 0.14 * (r.size - 1), 0.86 * (r.size - 1)
+        self.coords = np.linspace(lo, hi, grid)
+        idx = np.rint(self.coords).astype(np.int64)
+        self.h = base_heights(make_plan(r), idx, idx).astype(np.float64) / r.height_scale
+        self.land = self.h > 0.12
+        self.taken: list[tuple[float, float, float]] = []
+
+    def pick(self, radius: float, high: bool, near: tuple[float, float] | None = None) -> tuple[float, float]:
+        """A land site (x, z) at least clear of the sites taken so far."""
+        import numpy as np
+
+        zz, xx = np.meshgrid(self.coords, self.coords, indexing="ij")
+        score = np.where(self.land, self.h if high else -np.abs(self.h - 0.25), -1e9)
+        for tx, tz, tr in self.taken:
+            d = np.hypot(xx - tx, zz - tz)
+            score = np.where(d < (tr + radius) * self.size * 1.3, -1e9, score)
+        if near is not None:
+            d = np.hypot(xx - near[0], zz - near[1]) / self.size
+            score = np.where(score > -1e8, score - 2.0 * np.abs(d - 0.3), score)
+        k = int(np.argmax(score))
+        x, z = float(xx.flat[k]), float(zz.flat[k])
+        self.taken.append((x, z, radius))
+        return round(x, 3), round(z, 3)
