@@ -1,0 +1,135 @@
+"""`terra worldgen`: generate a world from a recipe, write a relief preview, print figures.
+
+The handler is split so that other options (writing into a world store, a scheduler) can
+reuse its parts: `build_recipe(args)` makes the recipe, `generate(recipe, args)` makes the
+world and its timings, `report(...)` prints or writes the results.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from typing import Any
+
+__all__ = ["register", "build_recipe", "generate", "report", "ProgressBar"]
+
+
+def register(sub: Any) -> None:
+    """Add the `worldgen` subcommand."""
+    p = sub.add_parser("worldgen", help="generate a terrain world (report chapter 1.1)")
+    p.add_argument("--size", type=int, default=None, help="vertices per side (default 1025, "
+                   "or the config's size); 2**n+1 suits diamond-square")
+    p.add_argument("--seed", type=int, default=None, help="world seed (default 1, or the config's)")
+    p.add_argument("--config", metavar="world.toml", default=None,
+                   help="world recipe (TOML); --size/--seed/--method override it")
+    p.add_argument("--method", choices=("gradient", "noisemap", "diamond-square"), default=None,
+                   help="base terrain method (default: gradient)")
+    p.add_argument("--preview", metavar="relief.png", default=None,
+                   help="write a shaded relief picture coloured by material")
+    p.add_argument("--json", action="store_true", help="print one JSON object with timings and stats")
+    p.add_argument("--dump-recipe", metavar="world.toml", default=None,
+                   help="write the recipe used (TOML) to this file")
+    p.add_argument("--workers", type=int, default=None, help="threads (default: up to 2)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.set_defaults(func=handler)
+
+
+def build_recipe(args: argparse.Namespace) -> Any:
+    """The recipe from --config (if any) with --size/--seed/--method applied."""
+    from engine.errors import TerraError
+    from engine.terrain.recipe import WorldRecipe
+
+    if args.config:
+        recipe = WorldRecipe.from_toml(args.config)
+        if args.size is not None and args.size != recipe.size:
+            raise TerraError(f"{args.config}: --size {args.size} differs from the config's size "
+                             f"{recipe.size} (biome positions are in cells; edit the config)")
+        if args.seed is not None:
+            recipe.seed = args.seed
+    else:
+        size = 1025 if args.size is None else args.size
+        if size < 3:
+            raise TerraError(f"--size must be >= 3, got {size}")
+        recipe = WorldRecipe.default(size, 1 if args.seed is None else args.seed)
+    if args.method:
+        recipe.method = args.method
+    recipe.validate(args.config or "command line")
+    return recipe
+
+
+class ProgressBar:
+    """A one-line progress bar on stderr: `progress(stage, fraction)`."""
+
+    def __init__(self, enabled: bool) -> None:
+        self.enabled = enabled
+        self.start = time.perf_counter()
+        self.last = -1
+
+    def __call__(self, stage: str, fraction: float) -> None:
+        """Redraw the bar when the percentage changes."""
+        if not self.enabled:
+            return
+        pct = int(fraction * 100)
+        if pct == self.last:
+            return
+        self.last = pct
+        filled = pct * 30 // 100
+        bar = "#" * filled + "-" * (30 - filled)
+        dt = time.perf_counter() - self.start
+        sys.stderr.write(f"\rworldgen {stage:<9} [{bar}] {pct:3d}% {dt:6.1f}s")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        """End the bar's line."""
+        if self.enabled and self.last >= 0:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+
+
+def generate(recipe: Any, args: argparse.Namespace) -> tuple[Any, dict[str, float], float]:
+    """Generate the whole world: (TerrainArrays, timings per stage, total seconds)."""
+    from engine.terrain.pipeline import generate_world
+
+    bar = ProgressBar(not args.no_progress)
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+    try:
+        world = generate_world(recipe, bar, workers=args.workers, timings=timings)
+    finally:
+        bar.close()
+    return world, timings, time.perf_counter() - t0
+
+
+def report(recipe: Any, world: Any, timings: dict[str, float], total: float,
+           args: argparse.Namespace) -> None:
+    """Write the preview and recipe (if asked) and print JSON or a short summary."""
+    from engine.terrain.preview import save_relief, terrain_stats
+
+    if args.preview:
+        t = time.perf_counter()
+        save_relief(world, args.preview)
+        timings["preview"] = time.perf_counter() - t
+    if args.dump_recipe:
+        with open(args.dump_recipe, "w", encoding="utf-8") as f:
+            f.write(recipe.to_toml())
+    t = time.perf_counter()
+    stats = terrain_stats(world)
+    timings["stats"] = time.perf_counter() - t
+    if args.json:
+        out = {"size": recipe.size, "seed": recipe.seed, "method": recipe.method,
+               "total_s": round(total, 4), "timings": {k: round(v, 4) for k, v in timings.items()},
+               "stats": stats}
+        print(json.dumps(out))
+    else:
+        print(f"world {recipe.size}x{recipe.size} seed {recipe.seed} ({recipe.method}): "
+              f"{total:.2f} s, height {stats['min']:.1f}..{stats['max']:.1f} m")
+
+
+def handler(args: argparse.Namespace) -> int:
+    """Run `terra worldgen`."""
+    recipe = build_recipe(args)
+    world, timings, total = generate(recipe, args)
+    report(recipe, world, timings, total, args)
+    return 0
