@@ -24,6 +24,7 @@ __all__ = [
     "DSMountain",
     "Desert",
     "Lake",
+    "apply_stamps",
     "bezier",
     "bezier_chain",
     "river_controls",
@@ -77,7 +78,7 @@ class Stamp:
         return self.cz - self.rz, self.cz + self.rz, self.cx - self.rx, self.cx + self.rx
 
     def apply(self, band: Band) -> None:
-        """Change the band where the stamp reaches."""
+        """Change the band where the stamp reaches (see also `apply_stamps`)."""
         win = band.window(*self.bbox())
         if win is not None:
             self._apply(band, *win)
@@ -243,3 +244,17 @@ def bezier_chain(controls: np.ndarray, step: float) -> np.ndarray:
         t = np.linspace(0.0, 1.0, n)
         pieces.append(bezier(ctrl, t if i == 0 else t[1:]))
     return np.vstack(pieces)
+
+
+def apply_stamps(stamps: list[Stamp], band: Band, boxes: np.ndarray | None = None) -> None:
+    """Apply stamps in order, skipping at once those whose box misses the band.
+
+    `boxes` (stamps x 4: z0, z1, x0, x1) may be passed in to avoid rebuilding it per band.
+    """
+    if not stamps:
+        return
+    b = np.array([s.bbox() for s in stamps]) if boxes is None else boxes
+    hit = ((b[:, 1] >= band.zs[0]) & (b[:, 0] <= band.zs[-1])
+           & (b[:, 3] >= band.xs[0]) & (b[:, 2] <= band.xs[-1]))
+    for i in np.flatnonzero(hit):
+        stamps[i].apply(band)

@@ -56,9 +56,18 @@ def bilinear_grid(
     model: np.ndarray, u: np.ndarray, v: np.ndarray, mode: Mode = "wrap", amp: float = 1.0
 ) -> np.ndarray:
     """Sample `model` on the grid u (rows, 1-D) x v (columns, 1-D); float32, times `amp`."""
-    m = np.asarray(model, dtype=np.float64)
+    m = np.asarray(model)
     r0, r1, fu = axis_weights(u, m.shape[0], mode)
     c0, c1, fv = axis_weights(v, m.shape[1], mode)
+    lo, hi = int(min(r0.min(), r1.min())), int(max(r0.max(), r1.max()))
+    if hi - lo + 1 <= 2 * (len(r0) + 1):  # only the map rows in use (maps may be large)
+        m = m[lo : hi + 1]
+        r0, r1 = r0 - lo, r1 - lo
+    else:
+        used, inv = np.unique(np.concatenate([r0, r1]), return_inverse=True)
+        m = m[used]
+        r0, r1 = inv[: len(r0)], inv[len(r0) :]
+    m = m.astype(np.float64, copy=False)
     cols = (m[:, c0] * (1 - fv) + m[:, c1] * fv) * amp  # map rows x output columns
     table = cols.astype(np.float32)
     out = table[r0]

@@ -14,7 +14,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .biomes import Band, Desert, DSMountain, Lake, MapMountain, Stamp, bezier_chain, river_controls
+from .biomes import (
+    Band,
+    Desert,
+    DSMountain,
+    Lake,
+    MapMountain,
+    Stamp,
+    apply_stamps,
+    bezier_chain,
+    river_controls,
+)
 from .diamond_square import diamond_square
 from .maps import desert_maps, gauss17, mountain_maps, noise_map
 from .noise import (
@@ -52,6 +62,13 @@ class Plan:
     passes: list[tuple[str, list[tuple[float, float]]]] = field(default_factory=list)
     ds_map: np.ndarray | None = None
     stamps: list[Stamp] = field(default_factory=list)
+    _boxes: np.ndarray | None = None
+
+    def boxes(self) -> np.ndarray:
+        """Bounding boxes of all stamps (stamps x 4: z0, z1, x0, x1), built once."""
+        if self._boxes is None or len(self._boxes) != len(self.stamps):
+            self._boxes = np.array([s.bbox() for s in self.stamps]).reshape(-1, 4)
+        return self._boxes
 
 
 def _rng(seed: int, purpose: int, index: int = 0) -> np.random.Generator:
@@ -161,8 +178,10 @@ def raw_band(plan: Plan, zs: np.ndarray, xs: np.ndarray,
     """Heights with biomes applied (and biome material marks) on the grid zs x xs."""
     band = Band.empty(zs, xs)
     band.h[...] = base_heights(plan, band.zs, band.xs, columns)
-    for s in plan.stamps if stamps is None else stamps:
-        s.apply(band)
+    if stamps is None:
+        apply_stamps(plan.stamps, band, plan.boxes())
+    else:
+        apply_stamps(stamps, band)
     return band
 
 

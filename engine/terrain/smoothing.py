@@ -37,11 +37,14 @@ def smooth_core(h_pad: np.ndarray, material: np.ndarray, sizes: Mapping[int, int
     rows, cols = material.shape
     centre = h_pad[pad : pad + rows, pad : pad + cols]
     out = centre.copy()
+    lut = np.zeros(256, np.uint8)
+    for m, s in sizes.items():
+        lut[m] = s
+    per_vertex = lut[material]
     for size in (3, 7):
-        mats = [m for m, s in sizes.items() if s == size]
-        if not mats:
+        if size not in sizes.values():
             continue
-        mask = np.isin(material, mats)
+        mask = per_vertex == size
         if not mask.any():
             continue
         o = pad - size // 2
