@@ -35,16 +35,22 @@ print(json.dumps({"times": times, "stages": stages, "out_bytes": out_bytes,
 
 def run(size: int, repeats: int) -> dict:
     """Run one size in a subprocess and return its figures."""
-    res = subprocess.run([sys.executable, "-c", CHILD, str(size), "1", str(repeats)],
-                         capture_output=True, text=True, check=True)
+    res = subprocess.run(
+        [sys.executable, "-c", CHILD, str(size), "1", str(repeats)],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
 def main() -> None:
     """Print one line per size: median seconds, ns per vertex, peak memory / output arrays."""
     sizes = [int(a) for a in sys.argv[1:]] or [1025, 4097, 8193]
-    print(f"{'size':>6} {'median s':>9} {'min s':>7} {'ns/vertex':>9} {'out MB':>8} "
-          f"{'peak MB':>8} {'peak/out':>8}  stages (median, summed over 2 threads)")
+    print(
+        f"{'size':>6} {'median s':>9} {'min s':>7} {'ns/vertex':>9} {'out MB':>8} "
+        f"{'peak MB':>8} {'peak/out':>8}  stages (median, summed over 2 threads)"
+    )
     for size in sizes:
         repeats = 5 if size <= 2049 else 3
         r = run(size, repeats)
@@ -53,8 +59,11 @@ def main() -> None:
         peak_mb = (r["peak_kib"] - r["base_kib"]) / 1024
         keys = r["stages"][0].keys()
         st = {k: round(statistics.median(s[k] for s in r["stages"]), 2) for k in keys}
-        print(f"{size:>6} {med:>9.2f} {min(r['times']):>7.2f} {med / size**2 * 1e9:>9.1f} "
-              f"{out_mb:>8.0f} {peak_mb:>8.0f} {peak_mb / out_mb:>8.2f}  {st}", flush=True)
+        print(
+            f"{size:>6} {med:>9.2f} {min(r['times']):>7.2f} {med / size**2 * 1e9:>9.1f} "
+            f"{out_mb:>8.0f} {peak_mb:>8.0f} {peak_mb / out_mb:>8.2f}  {st}",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

@@ -28,7 +28,9 @@ def test_bilinear_linear_between_grid_points():
     m = np.random.default_rng(1).random((32, 32))
     # The report's example: [17.4][9.9] = 60/40 of rows 17/18 of 10/90 of columns 9/10.
     want = 0.6 * (0.1 * m[17, 9] + 0.9 * m[17, 10]) + 0.4 * (0.1 * m[18, 9] + 0.9 * m[18, 10])
-    assert bilinear_points(m, np.array([17.4]), np.array([9.9]))[0] == pytest.approx(want, abs=1e-12)
+    assert bilinear_points(m, np.array([17.4]), np.array([9.9]))[0] == pytest.approx(
+        want, abs=1e-12
+    )
     t = np.linspace(0, 1, 11)
     line = bilinear_grid(m, np.array([4.0]), 7 + t, "clamp")[0]
     np.testing.assert_allclose(line, m[4, 7] + t * (m[4, 8] - m[4, 7]), atol=1e-6)
@@ -77,16 +79,28 @@ def _ds_levels(m: np.ndarray):
     while step > 1:
         h = step // 2
         c = m[h::step, h::step]
-        mean_c = (m[:-1:step, :-1:step] + m[:-1:step, step::step] + m[step::step, :-1:step]
-                  + m[step::step, step::step]) / 4
+        mean_c = (
+            m[:-1:step, :-1:step]
+            + m[:-1:step, step::step]
+            + m[step::step, :-1:step]
+            + m[step::step, step::step]
+        ) / 4
         res = [(c - mean_c).ravel()]
         pad = np.full((size + 2 * h, size + 2 * h), np.nan)
         pad[h:-h, h:-h] = m
         for r0, c0 in ((0, h), (h, 0)):
             pts = m[r0::step, c0::step]
-            rr, cc = np.meshgrid(np.arange(r0, size, step), np.arange(c0, size, step), indexing="ij")
-            nb = np.stack([pad[rr + h - h, cc + h], pad[rr + h + h, cc + h],
-                           pad[rr + h, cc + h - h], pad[rr + h, cc + h + h]])
+            rr, cc = np.meshgrid(
+                np.arange(r0, size, step), np.arange(c0, size, step), indexing="ij"
+            )
+            nb = np.stack(
+                [
+                    pad[rr + h - h, cc + h],
+                    pad[rr + h + h, cc + h],
+                    pad[rr + h, cc + h - h],
+                    pad[rr + h, cc + h + h],
+                ]
+            )
             res.append((pts - np.nanmean(nb, axis=0)).ravel())
         yield step, np.concatenate(res)
         step = h
@@ -163,5 +177,11 @@ def test_materials_from_height_and_slope():
     h = np.array([-5.0, 0.5, 10.0, 45.0, 90.0, 90.0], np.float32)
     s = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 5.0], np.float32)
     m = classify(h, s, sea_level=0.0, height_scale=100.0)
-    assert list(m) == [Material.SEA_BED, Material.SAND, Material.GRASS, Material.LIGHT_ROCK,
-                       Material.SNOW, Material.DARK_ROCK]
+    assert list(m) == [
+        Material.SEA_BED,
+        Material.SAND,
+        Material.GRASS,
+        Material.LIGHT_ROCK,
+        Material.SNOW,
+        Material.DARK_ROCK,
+    ]

@@ -58,7 +58,12 @@ def _connected(mask: np.ndarray, a: tuple[int, int], b: tuple[int, int]) -> bool
             return True
         for dz, dx in ((1, 0), (-1, 0), (0, 1), (0, -1)):
             nz, nx = z + dz, x + dx
-            if 0 <= nz < mask.shape[0] and 0 <= nx < mask.shape[1] and mask[nz, nx] and not seen[nz, nx]:
+            if (
+                0 <= nz < mask.shape[0]
+                and 0 <= nx < mask.shape[1]
+                and mask[nz, nx]
+                and not seen[nz, nx]
+            ):
                 seen[nz, nx] = True
                 q.append((nz, nx))
     return False
@@ -67,7 +72,9 @@ def _connected(mask: np.ndarray, a: tuple[int, int], b: tuple[int, int]) -> bool
 def test_river_connects_start_and_end_with_earth_banks_but_not_over_a_lake():
     lake = LakeSpec(150, 140, radius=18, depth=6.0)
     base = _land_recipe(lakes=[lake])
-    river = _land_recipe(lakes=[lake], rivers=[RiverSpec((30, 40), (150, 140), width=4.0, depth=3.0)])
+    river = _land_recipe(
+        lakes=[lake], rivers=[RiverSpec((30, 40), (150, 140), width=4.0, depth=3.0)]
+    )
     w0, w1 = generate_world(base), generate_world(river)
     bed = w1.material == Material.RIVER_BED
     lakebed = w1.material == Material.LAKE_BED
@@ -151,7 +158,10 @@ def test_recipe_round_trips_through_toml(tmp_path):
     "text, key",
     [
         ('seed = 1\nsize = 65\nmethod = "fractal"\n', "method"),
-        ("seed = 1\nsize = 65\n[[lakes]]\nx = 1\nz = 2\nradius = 'big'\ndepth = 3\n", "lakes[0].radius"),
+        (
+            "seed = 1\nsize = 65\n[[lakes]]\nx = 1\nz = 2\nradius = 'big'\ndepth = 3\n",
+            "lakes[0].radius",
+        ),
         ("seed = 1\nsize = 65\ncolour = 3\n", "colour"),
         ("size = 65\n", "seed"),
         ("seed = 1\nsize = 65\n[smoothing]\nsand = 5\n", "smoothing.sand"),
@@ -174,8 +184,19 @@ def test_worldgen_cli_json_and_preview(tmp_path, capsys):
     from game.cli import main
 
     png = tmp_path / "relief.png"
-    rc = main(["worldgen", "--size", "129", "--seed", "3", "--preview", str(png), "--json",
-               "--no-progress"])
+    rc = main(
+        [
+            "worldgen",
+            "--size",
+            "129",
+            "--seed",
+            "3",
+            "--preview",
+            str(png),
+            "--json",
+            "--no-progress",
+        ]
+    )
     assert rc == 0
     out = json.loads(capsys.readouterr().out)
     assert out["size"] == 129 and out["seed"] == 3 and out["total_s"] > 0

@@ -53,8 +53,13 @@ class Band:
     def empty(cls, zs: np.ndarray, xs: np.ndarray) -> Band:
         """A band of zero heights over rows zs x columns xs."""
         shape = (len(zs), len(xs))
-        return cls(np.zeros(shape, np.float32), np.full(shape, NO_BIOME, np.uint8),
-                   np.zeros(shape, bool), np.asarray(zs, np.int64), np.asarray(xs, np.int64))
+        return cls(
+            np.zeros(shape, np.float32),
+            np.full(shape, NO_BIOME, np.uint8),
+            np.zeros(shape, bool),
+            np.asarray(zs, np.int64),
+            np.asarray(xs, np.int64),
+        )
 
     def window(self, z0: float, z1: float, x0: float, x1: float) -> tuple[slice, slice] | None:
         """Band index slices of the world box [z0, z1] x [x0, x1], or None if they miss."""
@@ -112,8 +117,16 @@ class DSMountain(Stamp):
 
     __slots__ = ("height", "roughness", "ds", "weight")
 
-    def __init__(self, cx: float, cz: float, r: float, height: float, roughness: float,
-                 ds: np.ndarray, weight: np.ndarray) -> None:
+    def __init__(
+        self,
+        cx: float,
+        cz: float,
+        r: float,
+        height: float,
+        roughness: float,
+        ds: np.ndarray,
+        weight: np.ndarray,
+    ) -> None:
         super().__init__(cx, cz, r, r)
         self.height, self.roughness, self.ds, self.weight = height, roughness, ds, weight
 
@@ -134,8 +147,17 @@ class Desert(Stamp):
 
     __slots__ = ("level", "dune_height", "dunes", "weight", "dune_map")
 
-    def __init__(self, cx: float, cz: float, r: float, level: float, dune_height: float,
-                 dunes: float, weight: np.ndarray, dune_map: np.ndarray) -> None:
+    def __init__(
+        self,
+        cx: float,
+        cz: float,
+        r: float,
+        level: float,
+        dune_height: float,
+        dunes: float,
+        weight: np.ndarray,
+        dune_map: np.ndarray,
+    ) -> None:
         super().__init__(cx, cz, r, r)
         self.level, self.dune_height, self.dunes = level, dune_height, dunes
         self.weight, self.dune_map = weight, dune_map
@@ -163,8 +185,18 @@ class Lake(Stamp):
 
     __slots__ = ("bottom", "cos", "sin", "ax", "az", "gauss", "shore", "carve")
 
-    def __init__(self, cx: float, cz: float, radius: float, stretch: float, rotation_deg: float,
-                 bottom: float, gauss: np.ndarray, shore: bool = True, carve: bool = False) -> None:
+    def __init__(
+        self,
+        cx: float,
+        cz: float,
+        radius: float,
+        stretch: float,
+        rotation_deg: float,
+        bottom: float,
+        gauss: np.ndarray,
+        shore: bool = True,
+        carve: bool = False,
+    ) -> None:
         ax, az = float(radius), float(radius) * float(stretch)
         ext = float(np.hypot(ax, az))
         super().__init__(cx, cz, ext, ext)
@@ -210,8 +242,13 @@ def bezier(controls: np.ndarray, t: np.ndarray) -> np.ndarray:
     return pts[:, 0]
 
 
-def river_controls(start: tuple[float, float], end: tuple[float, float], wiggle: float,
-                   rng: np.random.Generator, segment: float = 48.0) -> np.ndarray:
+def river_controls(
+    start: tuple[float, float],
+    end: tuple[float, float],
+    wiggle: float,
+    rng: np.random.Generator,
+    segment: float = 48.0,
+) -> np.ndarray:
     """Start, random midpoints along the straight line (displaced sideways by up to
     `wiggle` times the length), end; as a k x 2 array of (x, z)."""
     a, b = np.asarray(start, np.float64), np.asarray(end, np.float64)
@@ -254,7 +291,11 @@ def apply_stamps(stamps: list[Stamp], band: Band, boxes: np.ndarray | None = Non
     if not stamps:
         return
     b = np.array([s.bbox() for s in stamps]) if boxes is None else boxes
-    hit = ((b[:, 1] >= band.zs[0]) & (b[:, 0] <= band.zs[-1])
-           & (b[:, 3] >= band.xs[0]) & (b[:, 2] <= band.xs[-1]))
+    hit = (
+        (b[:, 1] >= band.zs[0])
+        & (b[:, 0] <= band.zs[-1])
+        & (b[:, 3] >= band.xs[0])
+        & (b[:, 2] <= band.xs[-1])
+    )
     for i in np.flatnonzero(hit):
         stamps[i].apply(band)

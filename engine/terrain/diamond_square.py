@@ -32,7 +32,7 @@ def diamond_square(
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     size = 2**n + 1
     m = np.zeros((size, size), np.float32)
-    m[::size - 1, ::size - 1] = _disp(rng, (2, 2), rough)
+    m[:: size - 1, :: size - 1] = _disp(rng, (2, 2), rough)
     step = size - 1
     while step > 1:
         half = step // 2

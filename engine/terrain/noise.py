@@ -48,7 +48,7 @@ class Octave:
 def fbm_octaves(
     rng: np.random.Generator, wavelength: float, amplitude: float, octaves: int, jitter: bool = True
 ) -> list[Octave]:
-    """Octaves with frequency x~2 and amplitude /~2; `jitter` adds the report's small random factor."""
+    """Octaves: frequency x~2, amplitude /~2; `jitter` adds the report's small random factor."""
     out: list[Octave] = []
     freq, amp = 1.0 / wavelength, amplitude
     for _ in range(octaves):
@@ -63,7 +63,9 @@ def fbm_octaves(
 
 def _hash(i: np.ndarray, j: np.ndarray, salt: int) -> np.ndarray:
     """A 32-bit integer hash of lattice points (i, j), broadcast."""
-    h = (i.astype(np.uint64) * np.uint64(0x8DA6B343)) ^ (j.astype(np.uint64) * np.uint64(0xD8163841))
+    h = (i.astype(np.uint64) * np.uint64(0x8DA6B343)) ^ (
+        j.astype(np.uint64) * np.uint64(0xD8163841)
+    )
     h = (h ^ np.uint64(salt)) & _M32
     h ^= h >> np.uint64(16)
     h = (h * np.uint64(0x7FEB352D)) & _M32
@@ -95,7 +97,9 @@ class OctaveColumns:
     q: np.ndarray
 
 
-def prepare_columns(octave: Octave, xs_m: np.ndarray, z_lo_m: float, z_hi_m: float) -> OctaveColumns:
+def prepare_columns(
+    octave: Octave, xs_m: np.ndarray, z_lo_m: float, z_hi_m: float
+) -> OctaveColumns:
     """Column tables of `octave` for columns xs (metres) and rows between z_lo and z_hi (metres)."""
     ix, fx = _axis(xs_m, octave.freq, octave.off_x)
     jz, _ = _axis(np.array([z_lo_m, z_hi_m]), octave.freq, octave.off_z)
@@ -138,7 +142,7 @@ def add_rows(cols: OctaveColumns, zs_m: np.ndarray, out: np.ndarray) -> np.ndarr
 
 
 def gradient_grid(octave: Octave, zs_m: np.ndarray, xs_m: np.ndarray) -> np.ndarray:
-    """One octave of 2-D gradient (Perlin) noise on the grid zs x xs (metres), float32, times amp."""
+    """One octave of 2-D gradient (Perlin) noise on the grid zs x xs (metres), float32."""
     zs = np.asarray(zs_m, dtype=np.float64)
     cols = prepare_columns(octave, xs_m, float(zs.min()), float(zs.max()))
     return add_rows(cols, zs, np.zeros((len(zs), len(xs_m)), np.float32))
@@ -180,7 +184,7 @@ def noisemap_grid(
     out: np.ndarray | None = None,
     mode: str = "wrap",
 ) -> np.ndarray:
-    """Sum `amp * model` stretched `freq` times over the world for each pass (report `bilinIpol`)."""
+    """Sum `amp * model` stretched `freq` times over the world per pass (report `bilinIpol`)."""
     if out is None:
         out = np.zeros((len(zs), len(xs)), np.float32)
     z = np.asarray(zs, dtype=np.float64)

@@ -44,8 +44,11 @@ class TerrainArrays:
     @classmethod
     def empty(cls, rows: int, cols: int) -> TerrainArrays:
         """Uninitialised arrays of the given size."""
-        return cls(np.empty((rows, cols), np.float32), np.empty((rows, cols, 3), np.float32),
-                   np.empty((rows, cols), np.uint8))
+        return cls(
+            np.empty((rows, cols), np.float32),
+            np.empty((rows, cols, 3), np.float32),
+            np.empty((rows, cols), np.uint8),
+        )
 
     @property
     def nbytes(self) -> int:
@@ -63,13 +66,25 @@ def _combine(derived: np.ndarray, bio: np.ndarray, bank: np.ndarray) -> np.ndarr
     sea = derived == Material.SEA_BED
     mark = (bio != NO_BIOME) & (~sea | (bio == Material.LAKE_BED))
     np.copyto(out, bio, where=mark)
-    bank_here = bank & (out != Material.SEA_BED) & (out != Material.LAKE_BED) & (out != Material.RIVER_BED)
+    bank_here = (
+        bank & (out != Material.SEA_BED) & (out != Material.LAKE_BED) & (out != Material.RIVER_BED)
+    )
     out[bank_here] = Material.EARTH
     return out
 
 
-def _region(plan: Plan, z0: int, z1: int, x0: int, x1: int, out: TerrainArrays,
-            oz: int, ox: int, columns: list[OctaveColumns] | None, times: dict[str, float]) -> None:
+def _region(
+    plan: Plan,
+    z0: int,
+    z1: int,
+    x0: int,
+    x1: int,
+    out: TerrainArrays,
+    oz: int,
+    ox: int,
+    columns: list[OctaveColumns] | None,
+    times: dict[str, float],
+) -> None:
     """Generate world rows z0:z1, columns x0:x1 into `out` at offset (oz, ox)."""
     r = plan.recipe
     n = r.size
@@ -79,7 +94,9 @@ def _region(plan: Plan, z0: int, z1: int, x0: int, x1: int, out: TerrainArrays,
     band = raw_band(plan, zs, xs, columns)
     t1 = time.perf_counter()
     h = band.h
-    slope = slope_from_heights(h, edge_inv_dist(zs[1:-1], n, r.spacing), edge_inv_dist(xs[1:-1], n, r.spacing))
+    slope = slope_from_heights(
+        h, edge_inv_dist(zs[1:-1], n, r.spacing), edge_inv_dist(xs[1:-1], n, r.spacing)
+    )
     derived = classify(h[1:-1, 1:-1], slope, r.sea_level, r.height_scale)
     mat = _combine(derived, band.bio[1:-1, 1:-1], band.bank[1:-1, 1:-1])
     t2 = time.perf_counter()
@@ -94,12 +111,21 @@ def _region(plan: Plan, z0: int, z1: int, x0: int, x1: int, out: TerrainArrays,
         sh[:, -1] = sh[:, -2]
     t3 = time.perf_counter()
     rows, cols = z1 - z0, x1 - x0
-    normals_core(sh, edge_inv_dist(zs[HALO:-HALO], n, r.spacing), edge_inv_dist(xs[HALO:-HALO], n, r.spacing),
-                 out=out.normal[oz : oz + rows, ox : ox + cols])
+    normals_core(
+        sh,
+        edge_inv_dist(zs[HALO:-HALO], n, r.spacing),
+        edge_inv_dist(xs[HALO:-HALO], n, r.spacing),
+        out=out.normal[oz : oz + rows, ox : ox + cols],
+    )
     out.height[oz : oz + rows, ox : ox + cols] = sh[1:-1, 1:-1]
     out.material[oz : oz + rows, ox : ox + cols] = mat[3:-3, 3:-3]
     t4 = time.perf_counter()
-    for k, dt in (("height", t1 - t0), ("materials", t2 - t1), ("smooth", t3 - t2), ("normals", t4 - t3)):
+    for k, dt in (
+        ("height", t1 - t0),
+        ("materials", t2 - t1),
+        ("smooth", t3 - t2),
+        ("normals", t4 - t3),
+    ):
         times[k] = times.get(k, 0.0) + dt
 
 
@@ -114,8 +140,9 @@ def _columns(plan: Plan, x0: int, x1: int, z0: int, z1: int) -> list[OctaveColum
     return [prepare_columns(o, xs.astype(np.float64), zlo, zhi) for o in plan.octaves]
 
 
-def generate_tile(recipe: WorldRecipe, x0: int, z0: int, w: int, h: int,
-                  timings: dict[str, float] | None = None) -> TerrainArrays:
+def generate_tile(
+    recipe: WorldRecipe, x0: int, z0: int, w: int, h: int, timings: dict[str, float] | None = None
+) -> TerrainArrays:
     """Exactly the region [z0:z0+h, x0:x0+w] of the world, bit-identical to generate_world's.
 
     Gradient and noise-map recipes are computed locally (plus a small halo); the
@@ -134,8 +161,14 @@ def generate_tile(recipe: WorldRecipe, x0: int, z0: int, w: int, h: int,
     return out
 
 
-def generate_world(recipe: WorldRecipe, progress: Progress | None = None, *, band_rows: int = 64,
-                   workers: int | None = None, timings: dict[str, float] | None = None) -> TerrainArrays:
+def generate_world(
+    recipe: WorldRecipe,
+    progress: Progress | None = None,
+    *,
+    band_rows: int = 64,
+    workers: int | None = None,
+    timings: dict[str, float] | None = None,
+) -> TerrainArrays:
     """The whole world, generated in row bands; `progress(stage, fraction)` after each band.
 
     `timings` (if given) receives seconds per stage; band stages are summed over workers.

@@ -92,11 +92,19 @@ def _build(r: WorldRecipe) -> Plan:
     plan = Plan(r)
     m1, m2, m3 = mountain_maps()
     d1, d2 = desert_maps(_rng(r.seed, 2))
-    plan.maps = {"noise": noise_map(_rng(r.seed, 1)), "mountain1": m1, "mountain2": m2,
-                 "mountain3": m3, "desert1": d1, "desert2": d2, "gauss17": gauss17()}
+    plan.maps = {
+        "noise": noise_map(_rng(r.seed, 1)),
+        "mountain1": m1,
+        "mountain2": m2,
+        "mountain3": m3,
+        "desert1": d1,
+        "desert2": d2,
+        "gauss17": gauss17(),
+    }
     if r.method == "gradient":
-        plan.octaves = fbm_octaves(_rng(r.seed, 3), r.wavelength, 0.55 * r.height_scale,
-                                   r.octaves, r.jitter)
+        plan.octaves = fbm_octaves(
+            _rng(r.seed, 3), r.wavelength, 0.55 * r.height_scale, r.octaves, r.jitter
+        )
     elif r.method == "noisemap":
         unit = r.height_scale / _REPORT_UNITS
         name, macro = _MACRO[r.macro]
@@ -122,7 +130,9 @@ def _add_stamps(plan: Plan) -> None:
             n = max(2, math.ceil(math.log2(max(2.0, 2 * m.range))))
             ds = diamond_square(min(n, 12), 1.0, _rng(r.seed, 10, i), apply_flatland=False)
             ds /= max(float(np.abs(ds).max()), 1e-6)
-            plan.stamps.append(DSMountain(m.x, m.z, m.range, m.height, m.roughness, ds, maps["mountain3"]))
+            plan.stamps.append(
+                DSMountain(m.x, m.z, m.range, m.height, m.roughness, ds, maps["mountain3"])
+            )
         else:
             model = maps["mountain" + m.kind[-1]]
             plan.stamps.append(MapMountain(m.x, m.z, m.range, m.height, model))
@@ -131,12 +141,32 @@ def _add_stamps(plan: Plan) -> None:
         if level is None:
             here = float(heights_at(plan, np.array([d.z]), np.array([d.x]))[0])
             level = max(here, r.sea_level + 0.03 * r.height_scale)
-        plan.stamps.append(Desert(d.x, d.z, d.range, level, d.dune_height, d.dunes,
-                                  maps["mountain3"], maps["desert2"]))
+        plan.stamps.append(
+            Desert(
+                d.x,
+                d.z,
+                d.range,
+                level,
+                d.dune_height,
+                d.dunes,
+                maps["mountain3"],
+                maps[f"desert{d.dune_map}"],
+            )
+        )
     for lk in r.lakes:
         here = float(heights_at(plan, np.array([lk.z]), np.array([lk.x]))[0])
-        plan.stamps.append(Lake(lk.x, lk.z, lk.radius, lk.stretch, lk.rotation, here - lk.depth,
-                                maps["gauss17"], shore=lk.shore))
+        plan.stamps.append(
+            Lake(
+                lk.x,
+                lk.z,
+                lk.radius,
+                lk.stretch,
+                lk.rotation,
+                here - lk.depth,
+                maps["gauss17"],
+                shore=lk.shore,
+            )
+        )
     river_lakes: list[Stamp] = []
     for i, rv in enumerate(r.rivers):
         if rv.midpoints is not None:
@@ -147,19 +177,24 @@ def _add_stamps(plan: Plan) -> None:
         ground = heights_at(plan, pts[:, 1], pts[:, 0])
         bottom = np.minimum.accumulate(ground - rv.depth)  # water only runs downhill
         for (px, pz), b in zip(pts, bottom, strict=True):
-            river_lakes.append(Lake(px, pz, rv.width, 1.0, 0.0, float(b), maps["gauss17"], carve=True))
+            river_lakes.append(
+                Lake(px, pz, rv.width, 1.0, 0.0, float(b), maps["gauss17"], carve=True)
+            )
     plan.stamps.extend(river_lakes)
 
 
-def base_heights(plan: Plan, zs: np.ndarray, xs: np.ndarray,
-                 columns: list[OctaveColumns] | None = None) -> np.ndarray:
+def base_heights(
+    plan: Plan, zs: np.ndarray, xs: np.ndarray, columns: list[OctaveColumns] | None = None
+) -> np.ndarray:
     """Heights before biomes on the grid of world rows zs x columns xs (float32, metres)."""
     r = plan.recipe
     if r.method == "gradient":
         zs_m = np.asarray(zs, np.float64) * r.spacing
         xs_m = np.asarray(xs, np.float64) * r.spacing
         if columns is None:
-            columns = [prepare_columns(o, xs_m, float(zs_m.min()), float(zs_m.max())) for o in plan.octaves]
+            columns = [
+                prepare_columns(o, xs_m, float(zs_m.min()), float(zs_m.max())) for o in plan.octaves
+            ]
         h = np.full((len(zs), len(xs)), np.float32(r.base * r.height_scale), np.float32)
         for c in columns:
             add_rows(c, zs_m, h)
@@ -173,8 +208,13 @@ def base_heights(plan: Plan, zs: np.ndarray, xs: np.ndarray,
     return plan.ds_map[np.asarray(zs)][:, np.asarray(xs)]
 
 
-def raw_band(plan: Plan, zs: np.ndarray, xs: np.ndarray,
-             columns: list[OctaveColumns] | None = None, stamps: list[Stamp] | None = None) -> Band:
+def raw_band(
+    plan: Plan,
+    zs: np.ndarray,
+    xs: np.ndarray,
+    columns: list[OctaveColumns] | None = None,
+    stamps: list[Stamp] | None = None,
+) -> Band:
     """Heights with biomes applied (and biome material marks) on the grid zs x xs."""
     band = Band.empty(zs, xs)
     band.h[...] = base_heights(plan, band.zs, band.xs, columns)

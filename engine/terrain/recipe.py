@@ -34,12 +34,38 @@ MOUNTAIN_KINDS = ("ds", "map1", "map2", "map3")
 # Field kinds for validation: f=float, i=int, b=bool, s=str, p=point (x, z), P=list of points,
 # F=float or absent.
 _KINDS: dict[str, str] = {
-    "x": "f", "z": "f", "range": "f", "height": "f", "kind": "s", "roughness": "f",
-    "dune_height": "f", "dunes": "f", "level": "F", "radius": "f", "depth": "f",
-    "rotation": "f", "stretch": "f", "shore": "b", "start": "p", "end": "p", "width": "f",
-    "midpoints": "P", "wiggle": "f", "seed": "i", "size": "i", "method": "s", "spacing": "f",
-    "height_scale": "f", "sea_level": "f", "wavelength": "f", "octaves": "i", "jitter": "b",
-    "base": "f", "macro": "s", "ds_roughness": "f",
+    "x": "f",
+    "z": "f",
+    "range": "f",
+    "height": "f",
+    "kind": "s",
+    "roughness": "f",
+    "dune_height": "f",
+    "dunes": "f",
+    "dune_map": "i",
+    "level": "F",
+    "radius": "f",
+    "depth": "f",
+    "rotation": "f",
+    "stretch": "f",
+    "shore": "b",
+    "start": "p",
+    "end": "p",
+    "width": "f",
+    "midpoints": "P",
+    "wiggle": "f",
+    "seed": "i",
+    "size": "i",
+    "method": "s",
+    "spacing": "f",
+    "height_scale": "f",
+    "sea_level": "f",
+    "wavelength": "f",
+    "octaves": "i",
+    "jitter": "b",
+    "base": "f",
+    "macro": "s",
+    "ds_roughness": "f",
 }
 
 
@@ -64,6 +90,7 @@ class DesertSpec:
     range: float
     dune_height: float = 6.0
     dunes: float = 3.0
+    dune_map: int = 2
     level: float | None = None
 
 
@@ -93,13 +120,25 @@ class RiverSpec:
 
 
 _SPECS: dict[str, type] = {
-    "mountains": MountainSpec, "deserts": DesertSpec, "lakes": LakeSpec, "rivers": RiverSpec,
+    "mountains": MountainSpec,
+    "deserts": DesertSpec,
+    "lakes": LakeSpec,
+    "rivers": RiverSpec,
 }
 
 
 def _default_smoothing() -> dict[str, int]:
-    return {"sand": 7, "snow": 7, "grass": 3, "earth": 3, "light_rock": 3, "dark_rock": 0,
-            "sea_bed": 3, "lake_bed": 3, "river_bed": 3}
+    return {
+        "sand": 7,
+        "snow": 7,
+        "grass": 3,
+        "earth": 3,
+        "light_rock": 3,
+        "dark_rock": 0,
+        "sea_bed": 3,
+        "lake_bed": 3,
+        "river_bed": 3,
+    }
 
 
 @dataclass(slots=True)
@@ -141,21 +180,30 @@ class WorldRecipe:
         lx, lz = site.pick(0.07, high=False, near=(mx, mz))
         dx, dz = site.pick(0.12, high=False)
         l2x, l2z = site.pick(0.05, high=False)
-        r.mountains = [MountainSpec(mx, mz, round(0.13 * s, 3), round(0.55 * hs, 3), "ds"),
-                       MountainSpec(m2x, m2z, round(0.09 * s, 3), round(0.40 * hs, 3), "map3")]
+        r.mountains = [
+            MountainSpec(mx, mz, round(0.13 * s, 3), round(0.55 * hs, 3), "ds"),
+            MountainSpec(m2x, m2z, round(0.09 * s, 3), round(0.40 * hs, 3), "map3"),
+        ]
         r.deserts = [DesertSpec(dx, dz, round(0.13 * s, 3), dune_height=round(0.08 * hs, 3))]
-        r.lakes = [LakeSpec(lx, lz, round(0.045 * s, 3), round(0.12 * hs, 3), rotation=20.0, stretch=0.7),
-                   LakeSpec(l2x, l2z, round(0.03 * s, 3), round(0.10 * hs, 3))]
+        r.lakes = [
+            LakeSpec(lx, lz, round(0.045 * s, 3), round(0.12 * hs, 3), rotation=20.0, stretch=0.7),
+            LakeSpec(l2x, l2z, round(0.03 * s, 3), round(0.10 * hs, 3)),
+        ]
         sx = round(mx + (lx - mx) * 0.25, 3)
         sz = round(mz + (lz - mz) * 0.25, 3)
-        r.rivers = [RiverSpec((sx, sz), (lx, lz), width=round(max(3.0, s / 300.0), 3),
-                              depth=round(0.02 * hs, 3))]
+        r.rivers = [
+            RiverSpec(
+                (sx, sz), (lx, lz), width=round(max(3.0, s / 300.0), 3), depth=round(0.02 * hs, 3)
+            )
+        ]
         return r
 
     def validate(self, where: str = "recipe") -> None:
         """Raise TerraError naming `where` and the key for any value out of range."""
+
         def bad(key: str, msg: str) -> TerraError:
             return TerraError(f"{where}: key '{key}': {msg}")
+
         if self.size < 3:
             raise bad("size", f"must be >= 3, got {self.size}")
         if self.method not in METHODS:
@@ -170,17 +218,26 @@ class WorldRecipe:
             raise bad("octaves", f"must be 1..32, got {self.octaves}")
         for name, size in self.smoothing.items():
             if name not in MATERIAL_NAMES.values():
-                raise bad(f"smoothing.{name}", f"unknown material (known: {', '.join(MATERIAL_NAMES.values())})")
+                raise bad(
+                    f"smoothing.{name}",
+                    f"unknown material (known: {', '.join(MATERIAL_NAMES.values())})",
+                )
             if size not in (0, 3, 7):
                 raise bad(f"smoothing.{name}", f"filter size must be 0, 3 or 7, got {size}")
         for i, m in enumerate(self.mountains):
             if m.kind not in MOUNTAIN_KINDS:
-                raise bad(f"mountains[{i}].kind", f"unknown kind {m.kind!r} (known: {', '.join(MOUNTAIN_KINDS)})")
+                raise bad(
+                    f"mountains[{i}].kind",
+                    f"unknown kind {m.kind!r} (known: {', '.join(MOUNTAIN_KINDS)})",
+                )
         for group in ("mountains", "deserts", "lakes"):
             for i, spec in enumerate(getattr(self, group)):
                 key = "radius" if group == "lakes" else "range"
                 if not getattr(spec, key) > 0:
                     raise bad(f"{group}[{i}].{key}", "must be > 0")
+        for i, d in enumerate(self.deserts):
+            if d.dune_map not in (1, 2):
+                raise bad(f"deserts[{i}].dune_map", f"must be 1 or 2, got {d.dune_map}")
         for i, rv in enumerate(self.rivers):
             if not rv.width > 0:
                 raise bad(f"rivers[{i}].width", "must be > 0")
@@ -201,8 +258,9 @@ class WorldRecipe:
     def to_toml(self) -> str:
         """TOML text that `from_toml` reads back to an equal recipe."""
         d = self.to_dict()
-        lines = [f"{k} = {_toml_value(v)}" for k, v in d.items()
-                 if k not in _SPECS and k != "smoothing"]
+        lines = [
+            f"{k} = {_toml_value(v)}" for k, v in d.items() if k not in _SPECS and k != "smoothing"
+        ]
         lines += ["", "[smoothing]"] + [f"{k} = {v}" for k, v in d["smoothing"].items()]
         for group in _SPECS:
             for spec in d[group]:
@@ -227,7 +285,9 @@ class WorldRecipe:
         known = {f.name for f in fields(cls)}
         for key in data:
             if key not in known:
-                raise TerraError(f"{where}: unknown key '{key}' (known: {', '.join(sorted(known))})")
+                raise TerraError(
+                    f"{where}: unknown key '{key}' (known: {', '.join(sorted(known))})"
+                )
         for key in ("seed", "size"):
             if key not in data:
                 raise TerraError(f"{where}: missing key '{key}'")
@@ -235,8 +295,12 @@ class WorldRecipe:
         for key, value in data.items():
             if key in _SPECS:
                 if not isinstance(value, list):
-                    raise TerraError(f"{where}: key '{key}': expected an array of tables ([[{key}]])")
-                kw[key] = [_spec_from(_SPECS[key], v, f"{key}[{i}]", where) for i, v in enumerate(value)]
+                    raise TerraError(
+                        f"{where}: key '{key}': expected an array of tables ([[{key}]])"
+                    )
+                kw[key] = [
+                    _spec_from(_SPECS[key], v, f"{key}[{i}]", where) for i, v in enumerate(value)
+                ]
             elif key == "smoothing":
                 if not isinstance(value, dict):
                     raise TerraError(f"{where}: key 'smoothing': expected a table")
@@ -269,11 +333,15 @@ def _spec_from(cls: type, data: Any, key: str, where: str) -> Any:
     if not isinstance(data, dict):
         raise TerraError(f"{where}: key '{key}': expected a table")
     names = {f.name for f in fields(cls)}
-    required = [f.name for f in fields(cls) if f.default is MISSING and f.default_factory is MISSING]
+    required = [
+        f.name for f in fields(cls) if f.default is MISSING and f.default_factory is MISSING
+    ]
     kw: dict[str, Any] = {}
     for k, v in data.items():
         if k not in names:
-            raise TerraError(f"{where}: unknown key '{key}.{k}' (known: {', '.join(sorted(names))})")
+            raise TerraError(
+                f"{where}: unknown key '{key}.{k}' (known: {', '.join(sorted(names))})"
+            )
         kw[k] = _convert(_KINDS[k], v, f"{key}.{k}", where)
     for r in required:
         if r not in kw:
@@ -284,6 +352,7 @@ def _spec_from(cls: type, data: Any, key: str, where: str) -> Any:
 def _convert(kind: str, v: Any, key: str, where: str) -> Any:
     def bad(expected: str) -> TerraError:
         return TerraError(f"{where}: key '{key}': expected {expected}, got {v!r}")
+
     if kind in ("f", "F"):
         if isinstance(v, bool) or not isinstance(v, int | float):
             raise bad("a number")
@@ -301,8 +370,11 @@ def _convert(kind: str, v: Any, key: str, where: str) -> Any:
             raise bad("a string")
         return v
     if kind == "p":
-        if (not isinstance(v, list) or len(v) != 2
-                or not all(isinstance(c, int | float) and not isinstance(c, bool) for c in v)):
+        if (
+            not isinstance(v, list)
+            or len(v) != 2
+            or not all(isinstance(c, int | float) and not isinstance(c, bool) for c in v)
+        ):
             raise bad("a point [x, z]")
         return (float(v[0]), float(v[1]))
     if kind == "P":
@@ -342,7 +414,9 @@ class _Sites:
         self.land = self.h > 0.12
         self.taken: list[tuple[float, float, float]] = []
 
-    def pick(self, radius: float, high: bool, near: tuple[float, float] | None = None) -> tuple[float, float]:
+    def pick(
+        self, radius: float, high: bool, near: tuple[float, float] | None = None
+    ) -> tuple[float, float]:
         """A land site (x, z) at least clear of the sites taken so far."""
         import numpy as np
 

@@ -19,18 +19,40 @@ __all__ = ["register", "build_recipe", "generate", "report", "ProgressBar"]
 def register(sub: Any) -> None:
     """Add the `worldgen` subcommand."""
     p = sub.add_parser("worldgen", help="generate a terrain world (report chapter 1.1)")
-    p.add_argument("--size", type=int, default=None, help="vertices per side (default 1025, "
-                   "or the config's size); 2**n+1 suits diamond-square")
+    p.add_argument(
+        "--size",
+        type=int,
+        default=None,
+        help="vertices per side (default 1025, or the config's size); 2**n+1 suits diamond-square",
+    )
     p.add_argument("--seed", type=int, default=None, help="world seed (default 1, or the config's)")
-    p.add_argument("--config", metavar="world.toml", default=None,
-                   help="world recipe (TOML); --size/--seed/--method override it")
-    p.add_argument("--method", choices=("gradient", "noisemap", "diamond-square"), default=None,
-                   help="base terrain method (default: gradient)")
-    p.add_argument("--preview", metavar="relief.png", default=None,
-                   help="write a shaded relief picture coloured by material")
-    p.add_argument("--json", action="store_true", help="print one JSON object with timings and stats")
-    p.add_argument("--dump-recipe", metavar="world.toml", default=None,
-                   help="write the recipe used (TOML) to this file")
+    p.add_argument(
+        "--config",
+        metavar="world.toml",
+        default=None,
+        help="world recipe (TOML); --size/--seed/--method override it",
+    )
+    p.add_argument(
+        "--method",
+        choices=("gradient", "noisemap", "diamond-square"),
+        default=None,
+        help="base terrain method (default: gradient)",
+    )
+    p.add_argument(
+        "--preview",
+        metavar="relief.png",
+        default=None,
+        help="write a shaded relief picture coloured by material",
+    )
+    p.add_argument(
+        "--json", action="store_true", help="print one JSON object with timings and stats"
+    )
+    p.add_argument(
+        "--dump-recipe",
+        metavar="world.toml",
+        default=None,
+        help="write the recipe used (TOML) to this file",
+    )
     p.add_argument("--workers", type=int, default=None, help="threads (default: up to 2)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=handler)
@@ -44,8 +66,10 @@ def build_recipe(args: argparse.Namespace) -> Any:
     if args.config:
         recipe = WorldRecipe.from_toml(args.config)
         if args.size is not None and args.size != recipe.size:
-            raise TerraError(f"{args.config}: --size {args.size} differs from the config's size "
-                             f"{recipe.size} (biome positions are in cells; edit the config)")
+            raise TerraError(
+                f"{args.config}: --size {args.size} differs from the config's size "
+                f"{recipe.size} (biome positions are in cells; edit the config)"
+            )
         if args.seed is not None:
             recipe.seed = args.seed
     else:
@@ -64,6 +88,7 @@ class ProgressBar:
 
     def __init__(self, enabled: bool) -> None:
         self.enabled = enabled
+        self.tty = sys.stderr.isatty()
         self.start = time.perf_counter()
         self.last = -1
 
@@ -72,18 +97,19 @@ class ProgressBar:
         if not self.enabled:
             return
         pct = int(fraction * 100)
-        if pct == self.last:
-            return
+        if pct == self.last or (not self.tty and pct < 100 and pct - self.last < 25):
+            return  # in a log file: a line every quarter, not a hundred redraws
         self.last = pct
         filled = pct * 30 // 100
         bar = "#" * filled + "-" * (30 - filled)
         dt = time.perf_counter() - self.start
-        sys.stderr.write(f"\rworldgen {stage:<9} [{bar}] {pct:3d}% {dt:6.1f}s")
+        end = "" if self.tty else "\n"
+        sys.stderr.write(f"\rworldgen {stage:<9} [{bar}] {pct:3d}% {dt:6.1f}s{end}")
         sys.stderr.flush()
 
     def close(self) -> None:
         """End the bar's line."""
-        if self.enabled and self.last >= 0:
+        if self.enabled and self.tty and self.last >= 0:
             sys.stderr.write("\n")
             sys.stderr.flush()
 
@@ -102,8 +128,9 @@ def generate(recipe: Any, args: argparse.Namespace) -> tuple[Any, dict[str, floa
     return world, timings, time.perf_counter() - t0
 
 
-def report(recipe: Any, world: Any, timings: dict[str, float], total: float,
-           args: argparse.Namespace) -> None:
+def report(
+    recipe: Any, world: Any, timings: dict[str, float], total: float, args: argparse.Namespace
+) -> None:
     """Write the preview and recipe (if asked) and print JSON or a short summary."""
     from engine.terrain.preview import save_relief, terrain_stats
 
@@ -118,13 +145,20 @@ def report(recipe: Any, world: Any, timings: dict[str, float], total: float,
     stats = terrain_stats(world)
     timings["stats"] = time.perf_counter() - t
     if args.json:
-        out = {"size": recipe.size, "seed": recipe.seed, "method": recipe.method,
-               "total_s": round(total, 4), "timings": {k: round(v, 4) for k, v in timings.items()},
-               "stats": stats}
+        out = {
+            "size": recipe.size,
+            "seed": recipe.seed,
+            "method": recipe.method,
+            "total_s": round(total, 4),
+            "timings": {k: round(v, 4) for k, v in timings.items()},
+            "stats": stats,
+        }
         print(json.dumps(out))
     else:
-        print(f"world {recipe.size}x{recipe.size} seed {recipe.seed} ({recipe.method}): "
-              f"{total:.2f} s, height {stats['min']:.1f}..{stats['max']:.1f} m")
+        print(
+            f"world {recipe.size}x{recipe.size} seed {recipe.seed} ({recipe.method}): "
+            f"{total:.2f} s, height {stats['min']:.1f}..{stats['max']:.1f} m"
+        )
 
 
 def handler(args: argparse.Namespace) -> int:
