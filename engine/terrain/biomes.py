@@ -250,10 +250,13 @@ def river_controls(
     segment: float = 48.0,
 ) -> np.ndarray:
     """Start, random midpoints along the straight line (displaced sideways by up to
-    `wiggle` times the length), end; as a k x 2 array of (x, z)."""
+    `wiggle` times the length), end; as a k x 2 array of (x, z).
+
+    The number of midpoints grows with the length (one per `segment` cells, at most 6).
+    """
     a, b = np.asarray(start, np.float64), np.asarray(end, np.float64)
     length = float(np.hypot(*(b - a)))
-    k = max(1, int(length // segment))
+    k = int(np.clip(length // segment, 1, 6))  # a few bends; more would zigzag
     t = (np.arange(1, k + 1) - 0.5 + rng.random(k) * 0.5) / (k + 0.5)
     t = np.sort(np.clip(t, 0.02, 0.98))
     normal = np.array([-(b - a)[1], (b - a)[0]]) / max(length, 1e-9)
