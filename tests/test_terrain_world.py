@@ -207,3 +207,29 @@ def test_worldgen_cli_json_and_preview(tmp_path, capsys):
 
     assert Image.open(png).size == (129, 129)
     assert main(["worldgen", "--config", str(tmp_path / "missing.toml")]) == 2
+
+
+def test_progress_reports_rising_fractions_up_to_one():
+    calls = []
+    generate_world(WorldRecipe.default(129, 1), lambda s, f: calls.append((s, f)), band_rows=16)
+    fr = [f for s, f in calls if s == "terrain"]
+    assert fr == sorted(fr) and fr[-1] == 1.0 and len(fr) == 9
+
+
+@pytest.mark.parametrize("macro", ["noise", "desert", "mountain1", "mountain2", "mountain3"])
+def test_noisemap_macro_structures_differ(macro):
+    r = WorldRecipe(seed=2, size=129, method="noisemap", macro=macro, height_scale=50.0)
+    w = generate_world(r)
+    assert np.all(np.isfinite(w.height)) and float(w.height.std()) > 0.5
+    other = WorldRecipe(seed=2, size=129, method="noisemap", macro="noise", height_scale=50.0)
+    if macro != "noise":
+        assert not np.array_equal(w.height, generate_world(other).height)
+
+
+def test_diamond_square_world_uses_the_flatland_map():
+    r = WorldRecipe(seed=4, size=129, method="diamond-square", height_scale=40.0)
+    r.smoothing = {k: 0 for k in r.smoothing}
+    w = generate_world(r)
+    ds = make_plan(r).ds_map
+    np.testing.assert_array_equal(w.height, ds)  # no stamps, no smoothing: the map itself
+    assert float(w.height.min()) < 0 < float(w.height.max())
