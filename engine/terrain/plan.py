@@ -49,7 +49,7 @@ _MACRO = {
     "mountain3": ("mountain3", [(10.0, 10.0)]),
 }
 # Report units per height-scale metre for the noise-map method (its amplitudes reach ~15).
-_REPORT_UNITS = 25.0
+_REPORT_UNITS = 50.0
 
 
 @dataclass(slots=True)
