@@ -30,7 +30,7 @@ def register(sub: Any) -> None:
         "--config",
         metavar="world.toml",
         default=None,
-        help="world recipe (TOML); --size/--seed/--method override it",
+        help="world recipe (TOML); --seed/--method override it, --size must match",
     )
     p.add_argument(
         "--method",
