@@ -1,0 +1,223 @@
+"""The App: one esper world, its systems in schedule order, the clock and the frame graph.
+
+A frame advances the fixed-step clock, runs the SIM systems once per due
+tick, then (when there is a GL context) the RENDER systems once. The
+"present" system executes the compiled frame graph. Plugins and mods are
+functions `plugin(app)` that add systems, passes and entities.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import zlib
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import esper
+import numpy as np
+
+from engine.clock import FixedClock
+from engine.gpu.framegraph import CompiledGraph, FrameGraph
+from engine.profiler import Profiler
+from engine.schedule import Phase, ScheduleError, System, resolve
+
+__all__ = ["App", "ModReport", "Plugin"]
+
+Plugin = Callable[["App"], None]
+_ids = itertools.count()
+
+
+@dataclass(slots=True)
+class ModReport:
+    """A mod that failed: its name, what went wrong and when (load, schedule, run)."""
+
+    name: str
+    stage: str
+    message: str
+
+    def __str__(self) -> str:
+        return f"mod {self.name!r} failed at {self.stage}: {self.message}; running without it"
+
+
+class App:
+    """An engine instance: world, resources, systems, clock, frame graph, profiler."""
+
+    def __init__(self, seed: int = 0, config: dict[str, Any] | None = None, gl: Any = None,
+                 tick_rate: float = 60.0, output_size: tuple[int, int] = (640, 360),
+                 profile: bool = False) -> None:
+        self.seed = int(seed)
+        self.config: dict[str, Any] = dict(config or {})
+        self.gl = gl
+        self.world = f"terra-{next(_ids)}"
+        self.resources: dict[Any, Any] = {}
+        self.systems: list[System] = []
+        self.order: list[System] = []
+        self.owner: dict[str, str] = {}  # system or pass name -> mod name
+        self.mod_reports: list[ModReport] = []
+        self.clock = FixedClock(tick_rate)
+        self.graph = FrameGraph()
+        self.compiled: CompiledGraph | None = None
+        self.runtime: Any = None
+        self.output_size = output_size
+        self.profiler = Profiler(profile)
+        self.pass_timer: Any = None
+        self.frame_index = 0
+        self.started = False
+        self.activate()
+
+    # --- building ---------------------------------------------------------
+
+    def activate(self) -> None:
+        """Make this app's esper world the current one."""
+        esper.switch_world(self.world)
+
+    def use(self, *plugins: Plugin) -> App:
+        """Apply plugins (functions that add systems, passes and entities)."""
+        for plugin in plugins:
+            plugin(self)
+        return self
+
+    def add_system(self, system: System, owner: str | None = None) -> System:
+        """Register a system; `owner` names the mod that added it."""
+        if self.started:
+            raise ScheduleError(f"cannot add system {system.name!r} after the app started")
+        self.systems.append(system)
+        if owner:
+            self.owner[system.name] = owner
+        return system
+
+    def system(self, name: str) -> System:
+        """The registered system called `name`."""
+        for s in self.systems:
+            if s.name == name:
+                return s
+        raise ScheduleError(f"no system named {name!r}")
+
+    def rng(self, name: str) -> np.random.Generator:
+        """A random generator seeded from the world seed and `name` (a system's name)."""
+        return np.random.default_rng([self.seed, zlib.crc32(name.encode())])
+
+    def drop_mod(self, mod: str, stage: str, message: str) -> None:
+        """Remove every system and pass a mod added and record why."""
+        self.systems = [s for s in self.systems if self.owner.get(s.name) != mod]
+        self.order = [s for s in self.order if self.owner.get(s.name) != mod]
+        for p in [p.name for p in self.graph.passes if self.owner.get(p.name) == mod]:
+            self.graph.remove_pass(p)
+        self.mod_reports.append(ModReport(mod, stage, message))
+
+    # --- running ----------------------------------------------------------
+
+    def start(self) -> None:
+        """Resolve the schedule (dropping mods that break it), set systems up, compile the graph."""
+        self.activate()
+        while True:
+            try:
+                self.order = resolve(self.systems)
+                break
+            except ScheduleError as exc:
+                culprit = next((m for n, m in self.owner.items() if repr(n) in str(exc)), None)
+                if culprit is None:
+                    raise
+                self.drop_mod(culprit, "schedule", str(exc))
+        for system in list(self.order):
+            self._guarded(system, system.setup, self)
+        self.started = True
+        if self.gl is not None:
+            self.compile_graph()
+
+    def compile_graph(self, output_size: tuple[int, int] | None = None) -> CompiledGraph:
+        """Compile the frame graph (again) and allocate its GPU resources."""
+        from engine.gpu.graph_runtime import GraphRuntime
+
+        if output_size:
+            self.output_size = output_size
+        max_units = 16
+        if self.gl is not None:
+            max_units = int(self.gl.info["GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS"])
+        self.compiled = self.graph.compile(self.output_size, max_units)
+        if self.gl is not None:
+            if self.runtime is not None:
+                self.runtime.release()
+            self.runtime = GraphRuntime(self.gl, self.graph, self.compiled)
+        return self.compiled
+
+    def resize(self, size: tuple[int, int]) -> None:
+        """Reallocate the graph's targets for a new output size."""
+        if size != self.output_size:
+            self.compile_graph(size)
+
+    def tick(self) -> None:
+        """Run one fixed simulation tick: every SIM system in order."""
+        self.activate()
+        dt = self.clock.dt
+        for system in self.order:
+            if system.phase == Phase.SIM:
+                with self.profiler.span("system", system.name):
+                    self._guarded(system, system.run, self, dt)
+        esper.clear_dead_entities()
+        self.clock.tick += 1
+
+    def frame(self, frame_dt: float) -> int:
+        """Advance by `frame_dt` seconds: due ticks, then the RENDER systems; return ticks run."""
+        if not self.started:
+            self.start()
+        ticks = self.clock.advance(frame_dt)
+        with self.profiler.span("frame", "frame"):
+            for _ in range(ticks):
+                self.tick()
+            if self.gl is not None:
+                for system in self.order:
+                    if system.phase == Phase.RENDER:
+                        with self.profiler.span("system", system.name):
+                            self._guarded(system, system.run, self, frame_dt)
+        self.profiler.next_frame()
+        self.frame_index += 1
+        return ticks
+
+    def run_ticks(self, n: int) -> None:
+        """Run `n` simulation ticks without rendering."""
+        if not self.started:
+            self.start()
+        for _ in range(n):
+            self.tick()
+
+    def _guarded(self, system: System, fn: Callable[..., None], *args: Any) -> None:
+        """Call a system method; a mod's system that raises is dropped with a report."""
+        mod = self.owner.get(system.name)
+        if mod is None:
+            fn(*args)
+            return
+        try:
+            fn(*args)
+        except Exception as exc:  # a broken mod must not take the engine down
+            self.drop_mod(mod, f"system {system.name!r}", f"{type(exc).__name__}: {exc}")
+
+    def state_hashes(self) -> dict[str, str]:
+        """Hash of each system's simulation state (systems that provide one), by name."""
+        self.activate()
+        out = {}
+        for system in self.order:
+            data = system.state_hash(self)
+            if data is not None:
+                out[system.name] = hashlib.blake2b(data, digest_size=8).hexdigest()
+        return out
+
+    def close(self) -> None:
+        """Tear systems down, free GPU resources and delete the world."""
+        for system in reversed(self.order):
+            system.teardown(self)
+        if self.runtime is not None:
+            self.runtime.release()
+            self.runtime = None
+        if esper.current_world == self.world:
+            esper.switch_world("default")
+        if self.world in esper.list_worlds():
+            esper.delete_world(self.world)
+
+    def __enter__(self) -> App:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -1,0 +1,34 @@
+"""A full-screen triangle program: the building block of lighting and post passes."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from engine.gpu.shaders import load_program
+
+__all__ = ["FullscreenProgram"]
+
+
+class FullscreenProgram:
+    """A fragment shader drawn over the whole target with `common/fullscreen.vert`."""
+
+    def __init__(self, gl: Any, fragment: str, defines: dict[str, object] | None = None) -> None:
+        self.gl = gl
+        self.program = load_program(gl, "common/fullscreen.vert", fragment, defines)
+        self.vao = gl.vertex_array(self.program, [])
+
+    def draw(self, ctx: Any, aliases: dict[str, str] | None = None, **uniforms: Any) -> None:
+        """Bind the pass's inputs, set frame and extra uniforms, and draw."""
+        ctx.bind(self.program, aliases)
+        if ctx.frame is not None:
+            ctx.frame.apply(self.program)
+        for name, value in uniforms.items():
+            if self.program.get(name, None) is not None:
+                self.program[name].value = value
+        self.gl.disable(self.gl.DEPTH_TEST | self.gl.CULL_FACE)
+        self.vao.render(vertices=3)
+
+    def release(self) -> None:
+        """Free the program and its vertex array."""
+        self.vao.release()
+        self.program.release()

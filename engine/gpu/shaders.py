@@ -1,0 +1,111 @@
+"""GLSL loading from shaders/ with #include, injected #defines and error locations.
+
+Files hold no `#version` line; the loader adds `#version 330 core`, the
+defines, and `#line` markers around every included file. Each file gets a
+source-string number, so a compile error `0:12(3): ...` is reported as
+`shaders/terrain/basic.frag:12: ...` with the original file and line.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from engine.errors import TerraError
+from engine.paths import SHADERS
+
+__all__ = ["ShaderError", "ShaderSource", "preprocess", "load_program"]
+
+_INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$')
+# Mesa: "0:12(3): error: ..."; NVIDIA: "0(12) : error C0000: ..."
+_LOCATIONS = (re.compile(r"^(\d+):(\d+)\(\d+\):\s*(.*)$"), re.compile(r"^(\d+)\((\d+)\)\s*:\s*(.*)$"))
+
+
+class ShaderError(TerraError):
+    """A shader failed to preprocess, compile or link; the message names file and line."""
+
+
+@dataclass
+class ShaderSource:
+    """Preprocessed GLSL plus the table from source-string numbers back to files."""
+
+    text: str
+    files: list[str] = field(default_factory=list)
+
+    def locate(self, log: str) -> str:
+        """Rewrite driver log lines `N:LINE(...)` as `file:LINE:` using the file table."""
+        out = []
+        for line in log.splitlines():
+            for pattern in _LOCATIONS:
+                m = pattern.match(line.strip())
+                if m and int(m.group(1)) < len(self.files):
+                    line = f"{self.files[int(m.group(1))]}:{m.group(2)}: {m.group(3)}"
+                    break
+            out.append(line)
+        return "\n".join(out)
+
+
+def preprocess(path: str | Path, defines: dict[str, object] | None = None,
+               root: Path = SHADERS, version: str = "330 core") -> ShaderSource:
+    """Expand #include directives of `path` (relative to `root`) and inject `defines`."""
+    src = ShaderSource("")
+    header = [f"#version {version}"]
+    header += [f"#define {k} {_glsl_value(v)}" for k, v in (defines or {}).items()]
+    body = _expand(root, Path(path), src, stack=())
+    src.text = "\n".join(header) + "\n" + body
+    return src
+
+
+def _glsl_value(v: object) -> str:
+    """GLSL literal for a Python value (floats always get a decimal point)."""
+    if isinstance(v, bool):
+        return "1" if v else "0"
+    if isinstance(v, float):
+        return repr(v) if ("." in repr(v) or "e" in repr(v)) else f"{v}.0"
+    return str(v)
+
+
+def _expand(root: Path, rel: Path, src: ShaderSource, stack: tuple[str, ...]) -> str:
+    """Return `rel` with includes expanded; each file gets its own source-string number."""
+    name = rel.as_posix()
+    if name in stack:
+        raise ShaderError(f"shaders/{name}: #include cycle: {' -> '.join((*stack, name))}")
+    file = root / rel
+    if not file.is_file():
+        where = f"shaders/{stack[-1]}" if stack else "shader loader"
+        raise ShaderError(f"{where}: cannot find shaders/{name}")
+    index = len(src.files)
+    src.files.append(f"shaders/{name}")
+    lines = [f"#line 1 {index}"]
+    for number, line in enumerate(file.read_text().splitlines(), start=1):
+        m = _INCLUDE.match(line)
+        if m:
+            lines.append(_expand(root, Path(m.group(1)), src, (*stack, name)))
+            lines.append(f"#line {number + 1} {index}")
+        elif line.lstrip().startswith("#version"):
+            raise ShaderError(f"shaders/{name}:{number}: remove #version; the loader adds it")
+        else:
+            lines.append(line)
+    return "\n".join(lines)
+
+
+def load_program(gl: Any, vertex: str, fragment: str, defines: dict[str, object] | None = None,
+                 geometry: str | None = None, root: Path = SHADERS) -> Any:
+    """Compile and link a program from shader files; errors name the original file and line."""
+    stages = {"vertex_shader": vertex, "fragment_shader": fragment}
+    if geometry:
+        stages["geometry_shader"] = geometry
+    sources = {k: preprocess(v, defines, root) for k, v in stages.items()}
+    try:
+        return gl.program(**{k: s.text for k, s in sources.items()})
+    except Exception as exc:  # moderngl.Error carries the driver log
+        log = str(exc)
+        stage = next((k for k in stages if k.split("_")[0] in log.lower()), None)
+        located = sources[stage].locate(log) if stage else log
+        if stage is None:
+            for s in sources.values():
+                located = s.locate(located)
+        lines = [ln for ln in located.splitlines() if ln.startswith("shaders/")] or [located]
+        raise ShaderError(f"{' + '.join(stages.values())}: " + "\n".join(lines[:8])) from exc

@@ -1,0 +1,72 @@
+"""GPU time per pass: timer queries where the driver answers, fenced CPU time otherwise.
+
+Mesa llvmpipe answers GL_TIME_ELAPSED queries with garbage (0 or 0xFFFFFFFF),
+so `detect_timer_mode` runs one probe query around real work and checks the
+answer is plausible; if not, profiling falls back to `ctx.finish()` fences
+around each pass and measures CPU wall time between them.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from engine.profiler import Profiler
+
+__all__ = ["detect_timer_mode", "PassTimer"]
+
+_GARBAGE = {0, 0xFFFFFFFF, 0xFFFFFFFFFFFFFFFF}
+
+
+def detect_timer_mode(gl: Any) -> str:
+    """Return 'timer-query' when GL time queries give plausible numbers, else 'fenced-cpu'."""
+    try:
+        query = gl.query(time=True)
+        tex = gl.texture((256, 256), 4)
+        fbo = gl.framebuffer(color_attachments=[tex])
+        with query:
+            for _ in range(4):
+                fbo.clear(0.5, 0.5, 0.5, 1.0)
+        gl.finish()
+        elapsed = query.elapsed
+        fbo.release()
+        tex.release()
+    except Exception:
+        return "fenced-cpu"
+    plausible = elapsed not in _GARBAGE and 0 < elapsed < 1_000_000_000
+    return "timer-query" if plausible else "fenced-cpu"
+
+
+class PassTimer:
+    """Measures each pass's GPU time in the mode chosen at start and reports to a Profiler."""
+
+    def __init__(self, gl: Any, profiler: Profiler, mode: str | None = None) -> None:
+        self.gl = gl
+        self.profiler = profiler
+        self.mode = mode or detect_timer_mode(gl)
+        profiler.gpu_mode = self.mode
+        self._queries: dict[str, Any] = {}
+        self._pending: list[tuple[str, Any, int]] = []
+        self._start: dict[str, int] = {}
+
+    def begin(self, name: str) -> None:
+        """Start timing pass `name`."""
+        if self.mode == "timer-query":
+            q = self._queries.get(name) or self.gl.query(time=True)
+            self._queries[name] = q
+            q.__enter__()
+            self._start[name] = time.perf_counter_ns()
+        else:
+            self.gl.finish()
+            self._start[name] = time.perf_counter_ns()
+
+    def end(self, name: str) -> None:
+        """Stop timing pass `name` and record the span."""
+        if self.mode == "timer-query":
+            q = self._queries[name]
+            q.__exit__(None, None, None)
+            self.profiler.add("gpu", name, self._start[name], int(q.elapsed))
+        else:
+            self.gl.finish()
+            end = time.perf_counter_ns()
+            self.profiler.add("gpu", name, self._start[name], end - self._start[name])

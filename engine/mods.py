@@ -1,0 +1,84 @@
+"""Mods: functions `mod(app)` that add systems and frame-graph passes.
+
+Mods are found through the entry-point group `terra.mods` and through files
+given on the command line (`--mod path/to/file.py`, which must define
+`mod(app)`). A mod that fails to import, raises while registering, breaks the
+schedule, or raises in one of its systems is dropped with a report naming it;
+the engine keeps running without it.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from collections.abc import Callable, Iterable
+from importlib.metadata import entry_points
+from pathlib import Path
+from typing import Any
+
+__all__ = ["ENTRY_POINT_GROUP", "load_mods", "apply_mod"]
+
+ENTRY_POINT_GROUP = "terra.mods"
+
+
+def apply_mod(app: Any, name: str, fn: Callable[[Any], None]) -> bool:
+    """Run one mod's registration, tagging what it adds with its name; False if it failed."""
+    before_systems = {s.name for s in app.systems}
+    before_passes = {p.name for p in app.graph.passes}
+    try:
+        fn(app)
+    except Exception as exc:
+        _tag(app, name, before_systems, before_passes)
+        app.drop_mod(name, "registration", f"{type(exc).__name__}: {exc}")
+        return False
+    _tag(app, name, before_systems, before_passes)
+    return True
+
+
+def _tag(app: Any, name: str, systems: set[str], passes: set[str]) -> None:
+    """Mark systems and passes added since the snapshot as owned by mod `name`."""
+    for s in app.systems:
+        if s.name not in systems:
+            app.owner[s.name] = name
+    for p in app.graph.passes:
+        if p.name not in passes:
+            app.owner[p.name] = name
+
+
+def load_mods(app: Any, paths: Iterable[str | Path] = (), use_entry_points: bool = True) -> list[str]:
+    """Load and apply mods from entry points and files; return the names that loaded."""
+    loaded = []
+    candidates: list[tuple[str, Callable[[], Callable[[Any], None]]]] = []
+    if use_entry_points:
+        for ep in entry_points(group=ENTRY_POINT_GROUP):
+            candidates.append((ep.name, ep.load))
+    for path in paths:
+        p = Path(path)
+        candidates.append((p.stem, lambda p=p: _load_file(p)))
+    for name, load in candidates:
+        try:
+            fn = load()
+        except Exception as exc:
+            from engine.app import ModReport
+
+            app.mod_reports.append(ModReport(name, "import", f"{type(exc).__name__}: {exc}"))
+            continue
+        if apply_mod(app, name, fn):
+            loaded.append(name)
+    return loaded
+
+
+def _load_file(path: Path) -> Callable[[Any], None]:
+    """Import a mod file and return its `mod` function."""
+    if not path.is_file():
+        raise FileNotFoundError(f"no mod file {path}")
+    spec = importlib.util.spec_from_file_location(f"terra_mod_{path.stem}", path)
+    if spec is None or spec.loader is None:
+        raise ImportError(f"cannot import {path}")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    fn = getattr(module, "mod", None)
+    if not callable(fn):
+        raise AttributeError(f"{path} defines no function mod(app)")
+    return fn

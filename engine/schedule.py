@@ -1,0 +1,122 @@
+"""Systems and the schedule that orders them by name.
+
+A system declares its phase, the component types it reads and writes, and
+`after=` / `before=` constraints against other systems by name. `resolve()`
+turns a set of systems into one deterministic order: phases in enum order, and
+inside a phase a topological sort whose ties are broken by registration order.
+Unknown names and cycles are errors that name the systems involved.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Iterable, Sequence
+from typing import TYPE_CHECKING, ClassVar
+
+from engine.errors import TerraError
+from engine.toposort import CycleError, toposort
+
+if TYPE_CHECKING:
+    from engine.app import App
+
+__all__ = ["Phase", "System", "ScheduleError", "resolve", "DEFAULT_ORDER"]
+
+DEFAULT_ORDER = (
+    "input", "camera", "streaming", "clipmap", "scatter", "sph",
+    "shadow", "gbuffer", "lighting", "post", "ui", "present",
+)
+
+
+class Phase(enum.IntEnum):
+    """When a system runs: SIM systems every fixed tick, RENDER systems every frame."""
+
+    SIM = 0
+    RENDER = 1
+
+
+class ScheduleError(TerraError):
+    """A schedule cannot be resolved: unknown system name, duplicate, or a cycle."""
+
+
+class System:
+    """Base class of every engine system.
+
+    Subclasses set `name` (unique), `phase`, `reads`/`writes` (component
+    types), and `after`/`before` (system names). `run` is called once per
+    fixed tick (SIM, `dt` is the tick length) or once per frame (RENDER, `dt`
+    is the frame time).
+    """
+
+    name: ClassVar[str] = ""
+    phase: ClassVar[Phase] = Phase.SIM
+    reads: ClassVar[tuple[type, ...]] = ()
+    writes: ClassVar[tuple[type, ...]] = ()
+    after: ClassVar[tuple[str, ...]] = ()
+    before: ClassVar[tuple[str, ...]] = ()
+
+    def setup(self, app: App) -> None:
+        """Prepare resources once before the first tick (default: nothing)."""
+
+    def run(self, app: App, dt: float) -> None:
+        """Do this system's work for one tick or frame."""
+
+    def state_hash(self, app: App) -> bytes | None:
+        """Bytes describing this system's simulation state for replay checks, or None."""
+        return None
+
+    def teardown(self, app: App) -> None:
+        """Release resources when the app closes (default: nothing)."""
+
+    def __repr__(self) -> str:
+        return f"<system {self.name!r} {self.phase.name}>"
+
+
+def resolve(systems: Sequence[System]) -> list[System]:
+    """Return `systems` in one deterministic run order honouring phases and constraints.
+
+    Raises ScheduleError naming the systems for duplicate names, unknown names
+    in `after`/`before`, constraints that contradict the phase order, and cycles.
+    """
+    by_name: dict[str, System] = {}
+    for system in systems:
+        if not system.name:
+            raise ScheduleError(f"system {type(system).__name__} has no name")
+        if system.name in by_name:
+            raise ScheduleError(f"two systems are named {system.name!r}")
+        by_name[system.name] = system
+
+    edges: dict[str, set[str]] = {name: set() for name in by_name}  # a -> b: a runs before b
+    for system in systems:
+        for other, first, second in _constraints(system):
+            if other not in by_name:
+                raise ScheduleError(
+                    f"system {system.name!r} wants to run "
+                    f"{'after' if second == system.name else 'before'} {other!r}, "
+                    "which is not a registered system"
+                )
+            a, b = by_name[first], by_name[second]
+            if a.phase > b.phase:
+                raise ScheduleError(
+                    f"system {first!r} ({a.phase.name}) cannot run before "
+                    f"{second!r} ({b.phase.name}): phases run in the order "
+                    + ", ".join(p.name for p in Phase)
+                )
+            if a.phase == b.phase:
+                edges[first].add(second)
+
+    order: list[System] = []
+    for phase in Phase:
+        names = [s.name for s in systems if s.phase == phase]
+        try:
+            order.extend(by_name[n] for n in toposort(names, edges))
+        except CycleError as exc:
+            raise ScheduleError("systems form a cycle: " + " -> ".join(exc.cycle)) from None
+    return order
+
+
+def _constraints(system: System) -> Iterable[tuple[str, str, str]]:
+    """Yield (other, first, second) for each constraint of `system`."""
+    for other in system.after:
+        yield other, other, system.name
+    for other in system.before:
+        yield other, system.name, other

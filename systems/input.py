@@ -1,0 +1,42 @@
+"""The input system: this tick's events from the app's input source into `InputState`."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import esper
+
+from engine.components import InputState
+from engine.input import InputSource
+from engine.schedule import Phase, System
+
+__all__ = ["InputSystem"]
+
+
+class InputSystem(System):
+    """Applies the tick's key and mouse events to every `InputState`."""
+
+    name = "input"
+    phase = Phase.SIM
+    writes = (InputState,)
+
+    def run(self, app: Any, dt: float) -> None:
+        """Take the events of the current tick and update held keys and mouse motion."""
+        source = app.resources.get(InputSource)
+        events = source.events(app.clock.tick) if source is not None else []
+        for _, state in esper.get_component(InputState):
+            state.events = list(events)
+            state.mouse_dx = state.mouse_dy = 0.0
+            for ev in events:
+                if ev[0] == "key" and ev[2] == "press":
+                    state.held.add(ev[1])
+                elif ev[0] == "key" and ev[2] == "release":
+                    state.held.discard(ev[1])
+                elif ev[0] == "move":
+                    state.mouse_dx += float(ev[1])
+                    state.mouse_dy += float(ev[2])
+
+    def state_hash(self, app: Any) -> bytes | None:
+        """Held keys, so a replay that loses a release is caught at once."""
+        parts = [",".join(sorted(s.held)) for _, s in esper.get_component(InputState)]
+        return "|".join(parts).encode()

@@ -1,0 +1,35 @@
+"""The lighting system: deferred Blinn-Phong from the sun, sky and fog, into `hdr`."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from engine.gpu.fullscreen import FullscreenProgram
+from engine.gpu.resources import Target
+from engine.schedule import Phase, System
+from engine.view import FrameData
+
+__all__ = ["LightingSystem"]
+
+
+class LightingSystem(System):
+    """Declares the `lighting` pass: G-buffer in, HDR colour out."""
+
+    name = "lighting"
+    phase = Phase.RENDER
+    after = ("gbuffer",)
+
+    def setup(self, app: Any) -> None:
+        """Declare the pass and build its program."""
+        self.shader = FullscreenProgram(app.gl, "lighting/deferred.frag") if app.gl else None
+        app.graph.add_pass(
+            "lighting", lambda ctx: self.draw(app, ctx),
+            reads=("albedo", "normal", "material", "depth"),
+            writes=(Target("hdr", "rgba16f", clear=None),),
+        )
+
+    def draw(self, app: Any, ctx: Any) -> None:
+        """Shade every pixel."""
+        if self.shader is not None:
+            ctx.frame = app.resources.get(FrameData)
+            self.shader.draw(ctx)

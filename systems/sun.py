@@ -1,0 +1,32 @@
+"""The sun system: advance the day cycle by fixed ticks."""
+
+from __future__ import annotations
+
+import struct
+from typing import Any
+
+import esper
+
+from engine.components import Sun
+from engine.schedule import Phase, System
+
+__all__ = ["SunSystem"]
+
+
+class SunSystem(System):
+    """Moves every sun along its day; `time_of_day` wraps at 1."""
+
+    name = "sun"
+    phase = Phase.SIM
+    writes = (Sun,)
+    after = ("camera",)
+
+    def run(self, app: Any, dt: float) -> None:
+        """Advance the time of day by one tick."""
+        for _, sun in esper.get_component(Sun):
+            if sun.day_length_s > 0:
+                sun.time_of_day = (sun.time_of_day + dt / sun.day_length_s) % 1.0
+
+    def state_hash(self, app: Any) -> bytes | None:
+        """Every sun's time of day, as exact doubles."""
+        return b"".join(struct.pack("<d", s.time_of_day) for _, s in esper.get_component(Sun))

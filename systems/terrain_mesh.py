@@ -1,0 +1,147 @@
+"""A static terrain mesh from a height function, drawn into the G-buffer.
+
+This is the engine's simplest terrain: one grid mesh with per-vertex normals
+and material colours, good for small scenes and tests. Large worlds use the
+clipmap instead.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import esper
+import numpy as np
+
+from engine.gpu.shaders import load_program
+from engine.schedule import Phase, System
+from engine.view import FrameData
+from systems.gbuffer import GBUFFER_TARGETS
+
+__all__ = ["TerrainMesh", "TerrainMeshSystem", "grid_mesh", "rolling_hills", "material_colours"]
+
+HeightFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+# id: (name, albedo) — the colours of the basic material palette
+_PALETTE = {
+    0: ("sea bed", (0.35, 0.33, 0.25)), 1: ("sand", (0.76, 0.70, 0.50)),
+    2: ("grass", (0.30, 0.45, 0.16)), 3: ("earth", (0.40, 0.30, 0.20)),
+    4: ("light rock", (0.55, 0.53, 0.50)), 5: ("dark rock", (0.33, 0.31, 0.30)),
+    6: ("snow", (0.92, 0.93, 0.96)),
+}
+
+
+@dataclass(slots=True)
+class TerrainMesh:
+    """A height field drawn as one mesh: heights (rows = z), spacing, origin, colours."""
+
+    heights: np.ndarray
+    spacing: float = 2.0
+    origin: tuple[float, float] = (0.0, 0.0)
+    uniform_albedo: tuple[float, float, float] | None = None  # tests: one colour everywhere
+    gpu: dict[str, Any] = field(default_factory=dict)
+
+    def height_at(self, x: float, z: float) -> float:
+        """Bilinearly interpolated height at world (x, z), clamped to the mesh."""
+        h = self.heights
+        fx = np.clip((x - self.origin[0]) / self.spacing, 0, h.shape[1] - 1.001)
+        fz = np.clip((z - self.origin[1]) / self.spacing, 0, h.shape[0] - 1.001)
+        i, j = int(fz), int(fx)
+        tz, tx = fz - i, fx - j
+        top = h[i, j] * (1 - tx) + h[i, j + 1] * tx
+        bottom = h[i + 1, j] * (1 - tx) + h[i + 1, j + 1] * tx
+        return float(top * (1 - tz) + bottom * tz)
+
+
+def rolling_hills(x: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """A smooth test landscape: long ridges, a few hills and a valley, in metres."""
+    h = 28.0 * np.sin(x / 67.0) * np.cos(z / 53.0)
+    h += 14.0 * np.sin((x + z) / 31.0) + 6.0 * np.cos(x / 13.0 - z / 17.0)
+    for cx, cz, r, a in ((120, -80, 70, 60), (-150, -200, 90, 80), (60, -260, 50, -25)):
+        h += a * np.exp(-((x - cx) ** 2 + (z - cz) ** 2) / (2 * r * r))
+    return h.astype(np.float32)
+
+
+def material_colours(heights: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Material ids and albedo per vertex from height and slope (sand, grass, rock, snow)."""
+    slope = 1.0 - normals[..., 1]
+    mat = np.full(heights.shape, 2, np.uint8)
+    mat[heights < 2.0] = 1
+    mat[heights < -12.0] = 0
+    mat[(slope > 0.12) & (heights >= 2.0)] = 3
+    mat[slope > 0.25] = 4
+    mat[slope > 0.45] = 5
+    mat[(heights > 70.0) & (slope < 0.35)] = 6
+    lut = np.array([_PALETTE[i][1] for i in range(len(_PALETTE))], np.float32)
+    return mat, lut[mat]
+
+
+def grid_mesh(heights: np.ndarray, spacing: float, origin: tuple[float, float]) -> dict[str, np.ndarray]:
+    """Vertices (position, normal, albedo, material) and triangle indices of a height grid."""
+    rows, cols = heights.shape
+    z, x = np.mgrid[0:rows, 0:cols].astype(np.float32)
+    x = origin[0] + x * spacing
+    z = origin[1] + z * spacing
+    dz, dx = np.gradient(heights.astype(np.float32), spacing)
+    n = np.stack([-dx, np.ones_like(dx), -dz], axis=-1)
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    mat, albedo = material_colours(heights, n)
+    pos = np.stack([x, heights, z], axis=-1)
+    verts = np.concatenate([pos, n, albedo, mat[..., None].astype(np.float32)], axis=-1)
+    i = np.arange(rows * cols, dtype=np.uint32).reshape(rows, cols)
+    a, b, c, d = i[:-1, :-1], i[:-1, 1:], i[1:, :-1], i[1:, 1:]
+    tris = np.stack([a, c, b, b, c, d], axis=-1).reshape(-1)
+    return {"vertices": verts.reshape(-1, 10).astype(np.float32), "indices": tris}
+
+
+class TerrainMeshSystem(System):
+    """Declares the `gbuffer.terrain` pass and draws every `TerrainMesh` into the G-buffer."""
+
+    name = "terrain_mesh"
+    phase = Phase.RENDER
+    reads = (TerrainMesh,)
+    after = ("gbuffer",)
+
+    def setup(self, app: Any) -> None:
+        """Declare the pass; build the program when there is a GL context."""
+        self.program = None
+        if app.gl is not None:
+            self.program = load_program(app.gl, "terrain/mesh.vert", "terrain/mesh.frag")
+        app.graph.add_pass("gbuffer.terrain", lambda ctx: self.draw(app, ctx),
+                           writes=GBUFFER_TARGETS)
+
+    def draw(self, app: Any, ctx: Any) -> None:
+        """Draw the meshes with depth testing into the G-buffer."""
+        frame = app.resources.get(FrameData)
+        if frame is None or self.program is None:
+            return
+        gl = ctx.gl
+        gl.enable(gl.DEPTH_TEST)
+        gl.disable(gl.CULL_FACE)
+        frame.apply(self.program)
+        for _, mesh in esper.get_component(TerrainMesh):
+            vao = mesh.gpu.get("vao")
+            if vao is None:
+                vao = self._upload(gl, mesh)
+            vao.render()
+
+    def _upload(self, gl: Any, mesh: TerrainMesh) -> Any:
+        """Create the mesh's vertex and index buffers once."""
+        data = grid_mesh(mesh.heights, mesh.spacing, mesh.origin)
+        if mesh.uniform_albedo is not None:
+            data["vertices"][:, 6:9] = mesh.uniform_albedo
+        vbo = gl.buffer(data["vertices"].tobytes())
+        ibo = gl.buffer(data["indices"].tobytes())
+        vao = gl.vertex_array(self.program, [(vbo, "3f 3f 3f 1f", "in_position", "in_normal",
+                                              "in_albedo", "in_material")], index_buffer=ibo,
+                              index_element_size=4)
+        mesh.gpu.update(vbo=vbo, ibo=ibo, vao=vao)
+        return vao
+
+    def teardown(self, app: Any) -> None:
+        """Free GPU buffers."""
+        for _, mesh in esper.get_component(TerrainMesh):
+            for obj in mesh.gpu.values():
+                obj.release()
+            mesh.gpu.clear()

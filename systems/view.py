@@ -1,0 +1,31 @@
+"""The view system: the frame's matrices and sun from the camera, for every pass."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import esper
+
+from engine.components import Camera, Sun
+from engine.schedule import Phase, System
+from engine.view import FrameData, frame_data
+
+__all__ = ["ViewSystem"]
+
+
+class ViewSystem(System):
+    """Computes `FrameData` from the first camera and sun once per frame."""
+
+    name = "view"
+    phase = Phase.RENDER
+    reads = (Camera, Sun)
+    before = ("gbuffer",)
+
+    def run(self, app: Any, dt: float) -> None:
+        """Store this frame's FrameData in app.resources."""
+        cams = esper.get_component(Camera)
+        if not cams:
+            return
+        suns = esper.get_component(Sun)
+        app.resources[FrameData] = frame_data(cams[0][1], suns[0][1] if suns else None,
+                                              app.output_size, app.clock.time)
