@@ -1,0 +1,88 @@
+"""A GLFW window with a GL 3.3 core context; keyboard and mouse become input events."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from engine.errors import DeviceUnavailable
+from engine.gpu.context import GL_REQUIRE, has_display
+from engine.input import QueuedInput, key, move
+
+__all__ = ["GlfwWindow"]
+
+_KEYS = {"W", "A", "S", "D", "Q", "E"}
+
+
+class GlfwWindow:
+    """A window whose key and mouse callbacks push events into a QueuedInput."""
+
+    def __init__(self, size: tuple[int, int], title: str, events: QueuedInput) -> None:
+        if not has_display():
+            raise DeviceUnavailable("no display to open a window on: set DISPLAY, run under "
+                                    "xvfb-run, or render headless with `terra render`")
+        try:
+            import glfw
+        except ImportError:  # pragma: no cover - depends on the install
+            raise DeviceUnavailable("GLFW is missing: pip install glfw") from None
+        if not glfw.init():
+            raise DeviceUnavailable("GLFW could not start (no usable display); check DISPLAY "
+                                    "or render headless with `terra render`")
+        glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, GL_REQUIRE // 100)
+        glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, GL_REQUIRE // 10 % 10)
+        glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
+        glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
+        self.handle = glfw.create_window(size[0], size[1], title, None, None)
+        if not self.handle:
+            glfw.terminate()
+            raise DeviceUnavailable("the display refused a GL 3.3 core window; install Mesa "
+                                    "(apt-get install libgl1-mesa-dri) or update the GPU driver")
+        glfw.make_context_current(self.handle)
+        glfw.swap_interval(1)
+        import moderngl
+
+        self.glfw = glfw
+        self.gl: Any = moderngl.create_context(require=GL_REQUIRE)
+        self.screen = self.gl.detect_framebuffer()
+        self.size = glfw.get_framebuffer_size(self.handle)
+        self.events = events
+        self._cursor: tuple[float, float] | None = None
+        glfw.set_key_callback(self.handle, self._on_key)
+        glfw.set_cursor_pos_callback(self.handle, self._on_cursor)
+        glfw.set_input_mode(self.handle, glfw.CURSOR, glfw.CURSOR_DISABLED)
+
+    def _on_key(self, win: Any, code: int, scancode: int, action: int, mods: int) -> None:
+        """Turn a GLFW key callback into a key event."""
+        glfw = self.glfw
+        if code == glfw.KEY_ESCAPE and action == glfw.PRESS:
+            glfw.set_window_should_close(win, True)
+            return
+        name = "SHIFT" if code in (glfw.KEY_LEFT_SHIFT, glfw.KEY_RIGHT_SHIFT) else \
+            (chr(code) if 32 < code < 127 else None)
+        if name is None or (name not in _KEYS and name != "SHIFT") or action == glfw.REPEAT:
+            return
+        self.events.push(key(name, "press" if action == glfw.PRESS else "release"))
+
+    def _on_cursor(self, win: Any, x: float, y: float) -> None:
+        """Turn cursor motion into a move event."""
+        if self._cursor is not None:
+            self.events.push(move(x - self._cursor[0], y - self._cursor[1]))
+        self._cursor = (x, y)
+
+    def should_close(self) -> bool:
+        """True once the user closed the window (or pressed Escape)."""
+        return bool(self.glfw.window_should_close(self.handle))
+
+    def poll(self) -> tuple[int, int]:
+        """Process window events; return the current framebuffer size."""
+        self.glfw.poll_events()
+        self.size = self.glfw.get_framebuffer_size(self.handle)
+        return self.size
+
+    def swap(self) -> None:
+        """Show the frame just drawn."""
+        self.glfw.swap_buffers(self.handle)
+
+    def close(self) -> None:
+        """Destroy the window and stop GLFW."""
+        self.glfw.destroy_window(self.handle)
+        self.glfw.terminate()

@@ -1,0 +1,46 @@
+"""Argument helpers shared by the subcommands."""
+
+from __future__ import annotations
+
+import argparse
+
+from engine.errors import TerraError
+
+__all__ = ["parse_size", "add_app_arguments"]
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """Parse 'WxH' into (w, h); a clear error otherwise."""
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"size must look like 640x360, got {text!r}") from None
+    if not (8 <= w <= 8192 and 8 <= h <= 8192):
+        raise argparse.ArgumentTypeError(f"size {text} out of range (8..8192 per side)")
+    return w, h
+
+
+def add_app_arguments(p: argparse.ArgumentParser, size: str = "640x360") -> None:
+    """Options every engine-running command takes: seed, size, mods."""
+    p.add_argument("--seed", type=int, default=0, help="world seed (default 0)")
+    p.add_argument("--size", type=parse_size, default=parse_size(size),
+                   help=f"output size WxH (default {size})")
+    p.add_argument("--mod", action="append", default=[], metavar="FILE",
+                   help="load a mod from a Python file defining mod(app); repeatable")
+    p.add_argument("--no-entry-point-mods", action="store_true",
+                   help="ignore mods installed through the terra.mods entry point")
+
+
+def report_mods(app: object) -> None:
+    """Print one line per failed mod on stderr."""
+    import sys
+
+    for r in getattr(app, "mod_reports", []):
+        print(f"terra: {r}", file=sys.stderr)
+
+
+def require_positive(value: int, what: str) -> int:
+    """Raise a TerraError unless `value` > 0."""
+    if value <= 0:
+        raise TerraError(f"{what} must be positive, got {value}")
+    return value

@@ -1,0 +1,37 @@
+"""`terra graph`: print the demo's compiled frame graph (or its DOT)."""
+
+from __future__ import annotations
+
+import argparse
+
+from game.commands._common import add_app_arguments
+
+__all__ = ["register"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the `graph` subcommand."""
+    p = sub.add_parser("graph", help="print the compiled frame graph",
+                       description="Compile the demo's frame graph without a GPU and print "
+                                   "passes in order, resources with formats and lifetimes, "
+                                   "aliasing and texture units.")
+    add_app_arguments(p, size="1280x720")
+    p.add_argument("--dot", action="store_true", help="print Graphviz DOT instead")
+    p.add_argument("--max-units", type=int, default=16,
+                   help="texture units to plan for (default 16, GL 3.3's minimum)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Compile and print."""
+    from game.scene import build_app
+
+    app = build_app(args.seed, {}, gl=None, size=args.size, mods=args.mod, script=None,
+                    use_entry_points=not args.no_entry_point_mods)
+    try:
+        app.start()
+        compiled = app.graph.compile(args.size, args.max_units)
+        print(compiled.to_dot() if args.dot else compiled.describe())
+    finally:
+        app.close()
+    return 0

@@ -1,0 +1,89 @@
+"""`terra play` (a window) and `terra demo` (a window, or headless frames without a display)."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from game.commands._common import add_app_arguments, report_mods
+
+__all__ = ["register"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the `play` and `demo` subcommands."""
+    p = sub.add_parser("play", help="play the demo in a window (WASD, Q/E, mouse, Esc)",
+                       description="Open a window and fly over the terrain: W/S forward/back, "
+                                   "A/D strafe, Q/E down/up, Shift faster, mouse to look, Esc "
+                                   "to quit.")
+    add_app_arguments(p, size="1280x720")
+    p.add_argument("--frames", type=int, default=0, help="quit after N frames (0: run until "
+                                                         "closed)")
+    p.set_defaults(func=run_play)
+
+    p = sub.add_parser("demo", help="the demo: a window with a display, else headless frames",
+                       description="With a display, same as `terra play`; without one, render "
+                                   "frames headless and print their paths.")
+    add_app_arguments(p, size="960x540")
+    p.add_argument("--frames", type=int, default=4, help="headless frames (default 4)")
+    p.add_argument("--out", type=Path, default=Path("out/demo"), help="headless output dir")
+    p.set_defaults(func=run_demo)
+
+
+def run_play(args: argparse.Namespace) -> int:
+    """Open the window and run the frame loop."""
+    from engine.gpu.window import GlfwWindow
+    from engine.input import InputSource, QueuedInput
+    from game.scene import build_app
+    from systems.present import Window
+
+    events = QueuedInput()
+    window = GlfwWindow(args.size, "terra", events)
+    app = build_app(args.seed, {}, window.gl, tuple(window.size), mods=args.mod, script=None,
+                    use_entry_points=not args.no_entry_point_mods)
+    app.resources[InputSource] = events
+    app.resources[Window] = window
+    try:
+        app.start()
+        report_mods(app)
+        last = time.perf_counter()
+        frames = 0
+        while not window.should_close():
+            size = window.poll()
+            if size[0] > 0 and size[1] > 0:
+                app.resize(tuple(size))
+            now = time.perf_counter()
+            app.frame(now - last)
+            last = now
+            frames += 1
+            if args.frames and frames >= args.frames:
+                break
+    finally:
+        app.close()
+        window.close()
+    return 0
+
+
+def run_demo(args: argparse.Namespace) -> int:
+    """Play with a display, else render headless frames and print their paths."""
+    from engine.gpu.context import has_display
+
+    if has_display():
+        args.frames = 0
+        return run_play(args)
+    from engine.gpu.context import create_headless_context
+    from game.headless import render_frames, write_outputs
+    from game.scene import build_app
+
+    print("no display found: rendering the demo headless")
+    app = build_app(args.seed, {}, create_headless_context(), args.size, mods=args.mod,
+                    use_entry_points=not args.no_entry_point_mods)
+    try:
+        images = render_frames(app, args.frames, ticks_per_frame=60)
+        report_mods(app)
+        for path in write_outputs(images, args.out):
+            print(path)
+    finally:
+        app.close()
+    return 0

@@ -1,0 +1,54 @@
+"""`terra profile`: per-system and per-pass frame timings to trace.json, summary.txt, frames.png."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from game.commands._common import add_app_arguments, report_mods, require_positive
+
+__all__ = ["register", "profile_app"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the `profile` subcommand."""
+    p = sub.add_parser("profile", help="profile frames headless (Chrome trace, summary, chart)",
+                       description="Render frames headless with one tick per frame, timing "
+                                   "every system (CPU) and every pass (CPU and GPU).")
+    add_app_arguments(p, size="640x360")
+    p.add_argument("--frames", type=int, default=60, help="frames to profile (default 60)")
+    p.add_argument("--out", type=Path, default=Path("out/profile"), help="output directory")
+    p.set_defaults(func=run)
+
+
+def profile_app(app, frames: int, out: Path) -> dict[str, Path]:  # type: ignore[no-untyped-def]
+    """Run `frames` frames of one tick each with the profiler on; write the reports."""
+    from engine.gpu.timers import PassTimer
+
+    app.profiler.enabled = True
+    app.start()
+    if app.gl is not None:
+        app.pass_timer = PassTimer(app.gl, app.profiler)
+    for _ in range(frames):
+        app.frame(app.clock.dt)
+    return app.profiler.write(out)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Profile and print the written paths."""
+    from engine.gpu.context import create_headless_context
+    from game.scene import build_app
+
+    require_positive(args.frames, "--frames")
+    gl = create_headless_context()
+    app = build_app(args.seed, {}, gl, args.size, profile=True, mods=args.mod,
+                    use_entry_points=not args.no_entry_point_mods)
+    try:
+        paths = profile_app(app, args.frames, args.out)
+        report_mods(app)
+    finally:
+        app.close()
+    print(f"gpu timing: {app.profiler.gpu_mode}")
+    for path in paths.values():
+        print(path)
+    return 0

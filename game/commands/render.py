@@ -1,0 +1,47 @@
+"""`terra render`: headless frames of the demo along the default camera path."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from game.commands._common import add_app_arguments, report_mods, require_positive
+
+__all__ = ["register"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the `render` subcommand."""
+    p = sub.add_parser("render", help="render frames headless to PNG files or an MP4 video",
+                       description="Render the demo headless (EGL) along the default camera "
+                                   "path (the 'flyover' input script).")
+    add_app_arguments(p)
+    p.add_argument("--frames", type=int, default=1, help="number of frames (default 1)")
+    p.add_argument("--ticks-per-frame", type=int, default=10,
+                   help="simulation ticks between frames (default 10 = 1/6 s)")
+    p.add_argument("--out", type=Path, default=Path("out/render"),
+                   help="a directory (PNG per frame), a .png file or an .mp4 file")
+    p.add_argument("--script", default="flyover", help="input script for the camera path")
+    p.add_argument("--time-of-day", type=float, default=None, help="sun time 0..1 (0.5 noon)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Render and print the written paths."""
+    from engine.gpu.context import create_headless_context
+    from game.headless import render_frames, write_outputs
+    from game.scene import build_app
+
+    require_positive(args.frames, "--frames")
+    config = {} if args.time_of_day is None else {"time_of_day": args.time_of_day}
+    gl = create_headless_context()
+    app = build_app(args.seed, config, gl, args.size, mods=args.mod, script=args.script,
+                    use_entry_points=not args.no_entry_point_mods)
+    try:
+        images = render_frames(app, args.frames, args.ticks_per_frame)
+        report_mods(app)
+        for path in write_outputs(images, args.out):
+            print(path)
+    finally:
+        app.close()
+    return 0
