@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-import glm
+from pyglm import glm
 
 from engine.components import Camera, Sun
 

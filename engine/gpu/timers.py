@@ -18,23 +18,40 @@ __all__ = ["detect_timer_mode", "PassTimer"]
 _GARBAGE = {0, 0xFFFFFFFF, 0xFFFFFFFFFFFFFFFF}
 
 
-def detect_timer_mode(gl: Any) -> str:
-    """Return 'timer-query' when GL time queries give plausible numbers, else 'fenced-cpu'."""
+def detect_timer_mode(gl: Any, repeats: int = 3) -> str:
+    """Return 'timer-query' when GL time queries give plausible numbers, else 'fenced-cpu'.
+
+    Plausible means: never a sentinel value, never longer than the fenced wall
+    time around the same work, and growing with the work (8x the clears must
+    read at least 3x longer) in every repetition.
+    """
     try:
-        query = gl.query(time=True)
-        tex = gl.texture((256, 256), 4)
+        tex = gl.texture((512, 512), 4)
         fbo = gl.framebuffer(color_attachments=[tex])
-        with query:
-            for _ in range(4):
-                fbo.clear(0.5, 0.5, 0.5, 1.0)
-        gl.finish()
-        elapsed = query.elapsed
+        ok = True
+        for _ in range(repeats):
+            small, small_wall = _probe(gl, fbo, 4)
+            large, large_wall = _probe(gl, fbo, 32)
+            ok &= small not in _GARBAGE and large not in _GARBAGE
+            ok &= 0 < small <= small_wall * 1.5 and 0 < large <= large_wall * 1.5
+            ok &= large >= 3 * small
         fbo.release()
         tex.release()
     except Exception:
         return "fenced-cpu"
-    plausible = elapsed not in _GARBAGE and 0 < elapsed < 1_000_000_000
-    return "timer-query" if plausible else "fenced-cpu"
+    return "timer-query" if ok else "fenced-cpu"
+
+
+def _probe(gl: Any, fbo: Any, clears: int) -> tuple[int, int]:
+    """Time `clears` full clears with a query and with fences; return (query ns, wall ns)."""
+    query = gl.query(time=True)
+    gl.finish()
+    start = time.perf_counter_ns()
+    with query:
+        for i in range(clears):
+            fbo.clear(0.1 * (i % 10), 0.5, 0.5, 1.0)
+    gl.finish()
+    return int(query.elapsed), time.perf_counter_ns() - start
 
 
 class PassTimer:

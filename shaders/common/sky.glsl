@@ -3,8 +3,8 @@
 vec3 sky_colour(vec3 dir, vec3 sun_dir) {
     float up = clamp(dir.y, -0.2, 1.0);
     float day = smoothstep(-0.15, 0.25, sun_dir.y);
-    vec3 zenith = mix(vec3(0.02, 0.03, 0.08), vec3(0.18, 0.38, 0.85), day);
-    vec3 horizon = mix(vec3(0.06, 0.06, 0.12), vec3(0.70, 0.80, 0.95), day);
+    vec3 zenith = mix(vec3(0.005, 0.008, 0.02), vec3(0.06, 0.16, 0.55), day);
+    vec3 horizon = mix(vec3(0.02, 0.02, 0.04), vec3(0.45, 0.55, 0.72), day);
     vec3 sky = mix(horizon, zenith, pow(max(up, 0.0), 0.6));
     float toward = max(dot(dir, sun_dir), 0.0);
     float sunset = (1.0 - abs(sun_dir.y)) * (1.0 - abs(sun_dir.y));

@@ -31,7 +31,7 @@ void main() {
     }
     vec3 p = world_position(v_uv, depth);
     vec3 n = normalize(n4.xyz);
-    vec3 albedo = texture(t_albedo, v_uv).rgb;
+    vec3 albedo = pow(texture(t_albedo, v_uv).rgb, vec3(2.2));  // stored as sRGB
     vec4 mat = texture(t_material, v_uv);
     vec3 l = normalize(u_sun_dir);
     vec3 v = normalize(u_camera_pos - p);

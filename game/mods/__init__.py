@@ -1,0 +1,1 @@
+"""Example mods shipped with terra (see README: writing a mod)."""

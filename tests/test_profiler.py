@@ -1,0 +1,43 @@
+"""Profiler: valid Chrome trace with one event per system per frame, summary, chart."""
+
+import json
+
+import pytest
+from PIL import Image
+
+from game.commands.profile import profile_app
+from game.scene import build_app
+
+pytestmark = pytest.mark.gl
+
+
+def test_trace_has_one_event_per_system_and_pass_per_frame(gl_ctx, tmp_path):
+    frames = 6
+    app = build_app(gl=gl_ctx, size=(64, 40), profile=True, use_entry_points=False)
+    try:
+        paths = profile_app(app, frames, tmp_path)
+        systems = [s.name for s in app.order]
+        passes = [p.name for p in app.compiled.passes]
+    finally:
+        app.close()
+    trace = json.loads(paths["trace"].read_text())
+    events = [e for e in trace["traceEvents"] if e["ph"] == "X"]
+    for cat, names in (("system", systems), ("pass", passes), ("gpu", passes)):
+        for name in names:
+            per = [e for e in events if e["cat"] == cat and e["name"] == name]
+            assert sorted(e["args"]["frame"] for e in per) == list(range(frames)), (cat, name)
+            assert all(e["dur"] >= 0 for e in per)
+    assert trace["otherData"]["gpu_timing"] in ("timer-query", "fenced-cpu")
+    summary = paths["summary"].read_text()
+    assert "median ms" in summary and "p95 ms" in summary and "lighting" in summary
+    assert Image.open(paths["chart"]).size[0] > 100
+
+
+def test_llvmpipe_timer_queries_are_detected(gl_ctx):
+    from engine.gpu.timers import detect_timer_mode
+
+    mode = detect_timer_mode(gl_ctx)
+    if "llvmpipe" in gl_ctx.info["GL_RENDERER"]:
+        assert mode == "fenced-cpu"
+    else:
+        assert mode in ("timer-query", "fenced-cpu")

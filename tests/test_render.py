@@ -1,0 +1,89 @@
+"""Headless renders of the first scene: sky above terrain, sun-facing slopes brighter."""
+
+import math
+
+import esper
+import numpy as np
+import pytest
+
+from engine.app import App
+from engine.components import Camera, Sun
+from game.scene import build_app, core
+from systems.terrain_mesh import TerrainMesh
+
+pytestmark = pytest.mark.gl
+
+
+def read_texture(tex):
+    dtype = {"f1": np.uint8, "f2": np.float16, "f4": np.float32}[tex.dtype]
+    data = np.frombuffer(tex.read(), dtype=dtype)
+    return data.reshape(tex.height, tex.width, -1)[::-1].astype(np.float32)
+
+
+def ridge_scene(app):
+    """East-west ridges: slopes face +x and -x alternately; the sun is low in the east (+x)."""
+    z, x = np.mgrid[0:129, 0:129].astype(np.float32) * 2.0 - 128.0
+    heights = 25.0 * np.sin(x / 20.0)
+    esper.create_entity(TerrainMesh(heights, 2.0, (-128.0, -128.0), uniform_albedo=(0.5, 0.5, 0.5)))
+    esper.create_entity(Camera(position=(0.0, 60.0, 150.0), yaw=0.0, pitch=-0.25))
+    esper.create_entity(Sun(time_of_day=0.30, azimuth=0.0, day_length_s=0.0))
+
+
+def test_sky_above_terrain_and_sun_facing_slopes_brighter(gl_ctx):
+    app = App(gl=gl_ctx, output_size=(160, 96))
+    app.use(core, ridge_scene)
+    try:
+        app.start()
+        app.frame(1 / 60)
+        ldr = app.runtime.read_output()[..., :3].astype(np.float32)
+        normal = read_texture(app.runtime.texture("normal"))
+        sun = np.array(esper.get_component(Sun)[0][1].direction())
+    finally:
+        app.close()
+    geometry = normal[..., 3] > 0.5
+    rows_with_terrain = geometry.mean(axis=1)
+    assert rows_with_terrain[:10].max() == 0.0, "top rows must be sky"
+    assert rows_with_terrain[-10:].min() == 1.0, "bottom rows must be terrain"
+    first_terrain_row = int(np.argmax(rows_with_terrain > 0))
+    sky = ldr[:first_terrain_row]
+    assert (sky[..., 2] > sky[..., 0]).mean() > 0.95, "sky is bluish"
+    ndl = (normal[..., :3] * sun).sum(axis=-1)
+    lum = ldr.mean(axis=-1)
+    lit = lum[geometry & (ndl > 0.6)]
+    away = lum[geometry & (ndl < 0.1)]
+    assert lit.size > 100 and away.size > 100
+    assert lit.mean() > away.mean() + 40, (lit.mean(), away.mean())
+
+
+def test_demo_renders_and_sun_moves(gl_ctx):
+    app = build_app(gl=gl_ctx, size=(96, 64), use_entry_points=False)
+    try:
+        app.start()
+        app.frame(1 / 60)
+        first = app.runtime.read_output().copy()
+        sun = esper.get_component(Sun)[0][1]
+        t0 = sun.time_of_day
+        app.frame(0.5)
+        assert sun.time_of_day > t0
+        assert not np.array_equal(first, app.runtime.read_output())
+    finally:
+        app.close()
+
+
+def test_resize_reallocates_targets(gl_ctx):
+    app = build_app(gl=gl_ctx, size=(64, 32), use_entry_points=False)
+    try:
+        app.start()
+        app.resize((80, 48))
+        app.frame(1 / 60)
+        assert app.runtime.read_output().shape[:2] == (48, 80)
+        assert app.runtime.texture("albedo").size == (80, 48)
+    finally:
+        app.close()
+
+
+def test_sun_direction_follows_the_day():
+    noon = Sun(time_of_day=0.5).direction()
+    midnight = Sun(time_of_day=0.0).direction()
+    assert noon[1] == pytest.approx(1.0) and midnight[1] == pytest.approx(-1.0)
+    assert math.isclose(sum(c * c for c in Sun(time_of_day=0.3).direction()), 1.0)

@@ -1,0 +1,62 @@
+"""Shader loading: #include, defines, errors with the original file and line, no fixed units."""
+
+import re
+
+import pytest
+
+from engine.gpu.shaders import ShaderError, load_program, preprocess
+from engine.paths import SHADERS
+
+
+def write(tmp_path, name, text):
+    path = tmp_path / name
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+
+
+def test_include_and_defines(tmp_path):
+    write(tmp_path, "lib/a.glsl", "float a() { return A_VALUE; }\n")
+    write(tmp_path, "main.frag", '#include "lib/a.glsl"\nout vec4 c;\nvoid main() { c = vec4(a()); }\n')
+    src = preprocess("main.frag", {"A_VALUE": 2.0}, root=tmp_path)
+    assert src.text.startswith("#version 330 core\n#define A_VALUE 2.0")
+    assert "float a()" in src.text and src.files == ["shaders/main.frag", "shaders/lib/a.glsl"]
+
+
+def test_include_cycle_and_missing(tmp_path):
+    write(tmp_path, "a.glsl", '#include "b.glsl"\n')
+    write(tmp_path, "b.glsl", '#include "a.glsl"\n')
+    with pytest.raises(ShaderError, match="cycle"):
+        preprocess("a.glsl", root=tmp_path)
+    write(tmp_path, "c.glsl", '\n#include "nope.glsl"\n')
+    with pytest.raises(ShaderError, match=r"shaders/c.glsl: cannot find shaders/nope.glsl"):
+        preprocess("c.glsl", root=tmp_path)
+
+
+@pytest.mark.gl
+def test_compile_error_names_included_file_and_line(gl_ctx, tmp_path):
+    write(tmp_path, "lib/broken.glsl",
+          "float ok() { return 1.0; }\nfloat bad() { return undefined_thing; }\n")
+    write(tmp_path, "x.frag", 'out vec4 c;\n#include "lib/broken.glsl"\nvoid main() { c = vec4(ok()); }\n')
+    write(tmp_path, "x.vert", "void main() { gl_Position = vec4(0.0); }\n")
+    with pytest.raises(ShaderError) as err:
+        load_program(gl_ctx, "x.vert", "x.frag", root=tmp_path)
+    assert "shaders/lib/broken.glsl:2:" in str(err.value)
+
+
+@pytest.mark.gl
+def test_every_shipped_shader_compiles(gl_ctx):
+    from engine.gpu.fullscreen import FullscreenProgram
+
+    for frag in sorted(SHADERS.rglob("*.frag")):
+        rel = frag.relative_to(SHADERS).as_posix()
+        vert = frag.with_suffix(".vert")
+        if vert.exists():
+            load_program(gl_ctx, vert.relative_to(SHADERS).as_posix(), rel).release()
+        else:
+            FullscreenProgram(gl_ctx, rel).release()
+
+
+def test_no_shader_hard_codes_a_texture_unit():
+    pattern = re.compile(r"layout\s*\([^)]*binding\s*=")
+    offenders = [p for p in SHADERS.rglob("*") if p.is_file() and pattern.search(p.read_text())]
+    assert offenders == []
