@@ -20,6 +20,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_app_arguments(p, size="1280x720")
     p.add_argument("--frames", type=int, default=0, help="quit after N frames (0: run until "
                                                          "closed)")
+    p.add_argument("--screenshot", type=Path, default=None,
+                   help="save the window's last frame to this PNG when quitting")
     p.set_defaults(func=run_play)
 
     p = sub.add_parser("demo", help="the demo: a window with a display, else headless frames",
@@ -59,10 +61,24 @@ def run_play(args: argparse.Namespace) -> int:
             frames += 1
             if args.frames and frames >= args.frames:
                 break
+        if getattr(args, "screenshot", None):
+            _screenshot(window, args.screenshot)
     finally:
         app.close()
         window.close()
     return 0
+
+
+def _screenshot(window, path: Path) -> None:  # type: ignore[no-untyped-def]
+    """Save what the window's framebuffer shows."""
+    import numpy as np
+    from PIL import Image
+
+    w, h = window.size
+    data = np.frombuffer(window.screen.read(viewport=(0, 0, w, h), components=3), np.uint8)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    Image.fromarray(data.reshape(h, w, 3)[::-1]).save(path)
+    print(path)
 
 
 def run_demo(args: argparse.Namespace) -> int:

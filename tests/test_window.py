@@ -1,0 +1,34 @@
+"""The GLFW window path (same render code as headless), under a virtual X display."""
+
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+pytestmark = [pytest.mark.gl, pytest.mark.slow]
+
+
+@pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="needs xvfb-run (apt-get install xvfb)")
+def test_play_in_a_window_shows_sky_and_terrain(tmp_path):
+    shot = tmp_path / "play.png"
+    res = subprocess.run(
+        ["xvfb-run", "-a", "-s", "-screen 0 640x480x24", sys.executable, "-m", "game.cli", "play",
+         "--frames", "10", "--size", "160x100", "--screenshot", str(shot), "--no-entry-point-mods"],
+        capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    img = np.asarray(Image.open(shot)).astype(float)
+    top, bottom = img[:10].mean(axis=(0, 1)), img[-10:].mean(axis=(0, 1))
+    assert top[2] > top[0] + 10, "sky (bluish) at the top"
+    assert abs(bottom - top).sum() > 30, "terrain differs from sky at the bottom"
+
+
+def test_play_without_display_is_one_clear_line():
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    res = subprocess.run([sys.executable, "-m", "game.cli", "play"], capture_output=True,
+                         text=True, env=env)
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert "no display" in res.stderr and "terra render" in res.stderr
