@@ -22,6 +22,7 @@ from systems.input import InputSystem
 from systems.lighting import LightingSystem
 from systems.post import PostSystem
 from systems.present import PresentSystem
+from systems.shadow import ShadowSystem
 from systems.sun import SunSystem
 from systems.terrain_mesh import TerrainMesh, TerrainMeshSystem, rolling_hills
 from systems.view import ViewSystem
@@ -33,7 +34,8 @@ DEFAULT_CONFIG: dict[str, Any] = {"scene": "demo", "terrain_cells": 256, "spacin
 
 def core(app: App) -> None:
     """The engine's core systems in the product's order, and the input state entity."""
-    for system in (InputSystem(), CameraSystem(), SunSystem(), ViewSystem(), GBufferSystem(),
+    for system in (InputSystem(), CameraSystem(), SunSystem(), ViewSystem(), ShadowSystem(),
+                   GBufferSystem(),
                    TerrainMeshSystem(), LightingSystem(), PostSystem(), PresentSystem()):
         app.add_system(system)
     esper.create_entity(InputState())

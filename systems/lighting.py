@@ -8,6 +8,7 @@ from engine.gpu.fullscreen import FullscreenProgram
 from engine.gpu.resources import Target
 from engine.schedule import Phase, System
 from engine.view import FrameData
+from systems.shadow import ShadowSettings
 
 __all__ = ["LightingSystem"]
 
@@ -20,13 +21,15 @@ class LightingSystem(System):
     after = ("gbuffer",)
 
     def setup(self, app: Any) -> None:
-        """Declare the pass and build its program."""
-        self.shader = FullscreenProgram(app.gl, "lighting/deferred.frag") if app.gl else None
-        app.graph.add_pass(
-            "lighting", lambda ctx: self.draw(app, ctx),
-            reads=("albedo", "normal", "material", "depth"),
-            writes=(Target("hdr", "rgba16f", clear=None),),
-        )
+        """Declare the pass (sampling the shadow map when a shadow system runs) and its program."""
+        shadows = app.resources.get(ShadowSettings)
+        reads = ["albedo", "normal", "material", "depth"] + (["shadow_map"] if shadows else [])
+        defines = {"SHADOWS": int(shadows is not None),
+                   "SHADOW_TEXEL": 1.0 / shadows.resolution if shadows else 0.0}
+        self.shader = FullscreenProgram(app.gl, "lighting/deferred.frag", defines) \
+            if app.gl else None
+        app.graph.add_pass("lighting", lambda ctx: self.draw(app, ctx), reads=reads,
+                           writes=(Target("hdr", "rgba16f", clear=None),))
 
     def draw(self, app: Any, ctx: Any) -> None:
         """Shade every pixel."""

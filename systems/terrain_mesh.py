@@ -18,6 +18,7 @@ from engine.gpu.shaders import load_program
 from engine.schedule import Phase, System
 from engine.view import FrameData
 from systems.gbuffer import GBUFFER_TARGETS
+from systems.shadow import ShadowCasters
 
 __all__ = ["TerrainMesh", "TerrainMeshSystem", "grid_mesh", "rolling_hills", "material_colours"]
 
@@ -105,9 +106,14 @@ class TerrainMeshSystem(System):
 
     def setup(self, app: Any) -> None:
         """Declare the pass; build the program when there is a GL context."""
-        self.program = None
+        self.program = self.depth_program = None
         if app.gl is not None:
             self.program = load_program(app.gl, "terrain/mesh.vert", "terrain/mesh.frag")
+            self.depth_program = load_program(app.gl, "terrain/mesh_depth.vert",
+                                              "common/depth_only.frag")
+        casters = app.resources.get(ShadowCasters)
+        if casters is not None:
+            casters.add(self.draw_depth)
         app.graph.add_pass("gbuffer.terrain", lambda ctx: self.draw(app, ctx),
                            writes=GBUFFER_TARGETS)
 
@@ -126,6 +132,16 @@ class TerrainMeshSystem(System):
                 vao = self._upload(gl, mesh)
             vao.render()
 
+    def draw_depth(self, ctx: Any, frame: FrameData) -> None:
+        """Draw the meshes' depth from the sun (shadow caster)."""
+        if self.depth_program is None:
+            return
+        frame.apply(self.depth_program)
+        for _, mesh in esper.get_component(TerrainMesh):
+            if "vao" not in mesh.gpu:
+                self._upload(ctx.gl, mesh)
+            mesh.gpu["depth_vao"].render()
+
     def _upload(self, gl: Any, mesh: TerrainMesh) -> Any:
         """Create the mesh's vertex and index buffers once."""
         data = grid_mesh(mesh.heights, mesh.spacing, mesh.origin)
@@ -136,7 +152,9 @@ class TerrainMeshSystem(System):
         vao = gl.vertex_array(self.program, [(vbo, "3f 3f 3f 1f", "in_position", "in_normal",
                                               "in_albedo", "in_material")], index_buffer=ibo,
                               index_element_size=4)
-        mesh.gpu.update(vbo=vbo, ibo=ibo, vao=vao)
+        depth_vao = gl.vertex_array(self.depth_program, [(vbo, "3f 28x", "in_position")],
+                                    index_buffer=ibo, index_element_size=4)
+        mesh.gpu.update(vbo=vbo, ibo=ibo, vao=vao, depth_vao=depth_vao)
         return vao
 
     def teardown(self, app: Any) -> None:

@@ -9,6 +9,7 @@ import esper
 from engine.components import Camera, Sun
 from engine.schedule import Phase, System
 from engine.view import FrameData, frame_data
+from systems.shadow import ShadowSettings
 
 __all__ = ["ViewSystem"]
 
@@ -27,5 +28,7 @@ class ViewSystem(System):
         if not cams:
             return
         suns = esper.get_component(Sun)
+        shadow = app.resources.get(ShadowSettings)
         app.resources[FrameData] = frame_data(cams[0][1], suns[0][1] if suns else None,
-                                              app.output_size, app.clock.time)
+                                              app.output_size, app.clock.time,
+                                              shadow.radius if shadow else 0.0)

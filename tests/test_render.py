@@ -87,3 +87,42 @@ def test_sun_direction_follows_the_day():
     midnight = Sun(time_of_day=0.0).direction()
     assert noon[1] == pytest.approx(1.0) and midnight[1] == pytest.approx(-1.0)
     assert math.isclose(sum(c * c for c in Sun(time_of_day=0.3).direction()), 1.0)
+
+
+def wall_scene(app):
+    """Flat ground with a 40 m wall along z; the sun is 30 degrees up in the +x direction."""
+    z, x = np.mgrid[0:161, 0:161].astype(np.float32) * 2.0 - 160.0
+    heights = np.where((x > -10) & (x < 0), 40.0, 0.0).astype(np.float32)
+    esper.create_entity(TerrainMesh(heights, 2.0, (-160.0, -160.0), uniform_albedo=(0.5, 0.5, 0.5)))
+    esper.create_entity(Camera(position=(0.0, 120.0, 120.0), yaw=0.0, pitch=-0.75))
+    esper.create_entity(Sun(time_of_day=0.25 + 30 / 360, azimuth=0.0, day_length_s=0.0))
+
+
+def flat_ground_luminance(gl_ctx, with_shadows):
+    from systems.shadow import ShadowSystem
+
+    def plugin(app):
+        core(app)
+        if not with_shadows:
+            app.systems = [s for s in app.systems if not isinstance(s, ShadowSystem)]
+
+    app = App(gl=gl_ctx, output_size=(160, 120))
+    app.use(plugin, wall_scene)
+    try:
+        app.start()
+        app.frame(1 / 60)
+        ldr = app.runtime.read_output()[..., :3].astype(np.float32)
+        normal = read_texture(app.runtime.texture("normal"))
+    finally:
+        app.close()
+    flat = (normal[..., 3] > 0.5) & (normal[..., 1] > 0.999)
+    return ldr.mean(axis=-1)[flat]
+
+
+def test_wall_casts_a_shadow_on_flat_ground(gl_ctx):
+    lum = flat_ground_luminance(gl_ctx, with_shadows=True)
+    assert lum.size > 2000
+    dark, bright = np.percentile(lum, 10), np.percentile(lum, 90)
+    assert dark < 0.6 * bright, (dark, bright)
+    control = flat_ground_luminance(gl_ctx, with_shadows=False)
+    assert np.percentile(control, 10) > 0.8 * np.percentile(control, 90)

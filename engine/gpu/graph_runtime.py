@@ -84,6 +84,7 @@ class GraphRuntime:
             fmt = FORMATS[phys.format]
             if fmt.depth:
                 tex = self.gl.depth_texture(phys.size)
+                tex.compare_func = ""  # sampled as plain depth values, not shadow compares
             else:
                 tex = self.gl.texture(phys.size, fmt.components, dtype=fmt.dtype)
             nearest = phys.filter == "nearest" or fmt.depth
