@@ -25,6 +25,7 @@ from systems.present import PresentSystem
 from systems.shadow import ShadowSystem
 from systems.sun import SunSystem
 from systems.terrain_mesh import TerrainMesh, TerrainMeshSystem, rolling_hills
+from systems.ui import BufferView, UISystem
 from systems.view import ViewSystem
 
 __all__ = ["core", "demo_scene", "build_app", "DEFAULT_CONFIG"]
@@ -36,7 +37,8 @@ def core(app: App) -> None:
     """The engine's core systems in the product's order, and the input state entity."""
     for system in (InputSystem(), CameraSystem(), SunSystem(), ViewSystem(), ShadowSystem(),
                    GBufferSystem(),
-                   TerrainMeshSystem(), LightingSystem(), PostSystem(), PresentSystem()):
+                   TerrainMeshSystem(), LightingSystem(), PostSystem(), UISystem(),
+                   PresentSystem()):
         app.add_system(system)
     esper.create_entity(InputState())
 
@@ -64,6 +66,8 @@ def build_app(seed: int = 0, config: dict[str, Any] | None = None, gl: Any = Non
     cfg = dict(DEFAULT_CONFIG)
     cfg.update(config or {})
     app = App(seed=seed, config=cfg, gl=gl, output_size=size, profile=profile)
+    if cfg.get("buffer_view"):
+        app.resources[BufferView] = BufferView(list(cfg["buffer_view"]))
     app.use(core, demo_scene)
     load_mods(app, mods, use_entry_points=use_entry_points)
     if script is not None:

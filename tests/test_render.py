@@ -126,3 +126,19 @@ def test_wall_casts_a_shadow_on_flat_ground(gl_ctx):
     assert dark < 0.6 * bright, (dark, bright)
     control = flat_ground_luminance(gl_ctx, with_shadows=False)
     assert np.percentile(control, 10) > 0.8 * np.percentile(control, 90)
+
+
+def test_split_screen_buffer_view(gl_ctx):
+    app = build_app(gl=gl_ctx, size=(128, 48), use_entry_points=False,
+                    config={"buffer_view": ["ldr", "albedo", "depth", "shadow_map"]})
+    try:
+        app.start()
+        assert app.compiled.output == "buffer_view"
+        app.frame(1 / 60)
+        img = app.runtime.read_output()[..., :3].astype(float)
+    finally:
+        app.close()
+    ldr_sky, albedo_sky = img[:3, :64].mean(axis=(0, 1)), img[:3, 64:].mean(axis=(0, 1))
+    assert ldr_sky[2] > 100 and albedo_sky.max() < 5  # the G-buffer holds no sky
+    depth_tile = img[24:, :64].mean(axis=-1)
+    assert np.ptp(depth_tile) > 20  # near ground and far hills differ

@@ -23,6 +23,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="a directory (PNG per frame), a .png file or an .mp4 file")
     p.add_argument("--script", default="flyover", help="input script for the camera path")
     p.add_argument("--time-of-day", type=float, default=None, help="sun time 0..1 (0.5 noon)")
+    p.add_argument("--view", default=None, metavar="NAMES",
+                   help="split-screen buffer view of comma-separated graph resources, "
+                        "e.g. ldr,albedo,normal,depth,shadow_map")
     p.set_defaults(func=run)
 
 
@@ -33,7 +36,9 @@ def run(args: argparse.Namespace) -> int:
     from game.scene import build_app
 
     require_positive(args.frames, "--frames")
-    config = {} if args.time_of_day is None else {"time_of_day": args.time_of_day}
+    config: dict[str, object] = {} if args.time_of_day is None else {"time_of_day": args.time_of_day}
+    if args.view:
+        config["buffer_view"] = [n.strip() for n in args.view.split(",") if n.strip()]
     gl = create_headless_context()
     app = build_app(args.seed, config, gl, args.size, mods=args.mod, script=args.script,
                     use_entry_points=not args.no_entry_point_mods)
