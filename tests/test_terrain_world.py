@@ -233,3 +233,18 @@ def test_diamond_square_world_uses_the_flatland_map():
     ds = make_plan(r).ds_map
     np.testing.assert_array_equal(w.height, ds)  # no stamps, no smoothing: the map itself
     assert float(w.height.min()) < 0 < float(w.height.max())
+
+
+def test_lake_in_a_world_reaches_its_depth_and_leaves_the_rest_alone():
+    lake = LakeSpec(96, 90, radius=20, depth=5.0, rotation=35.0, stretch=0.6)
+    dry = _land_recipe()
+    wet = _land_recipe(lakes=[lake])
+    for r in (dry, wet):
+        r.smoothing = {k: 0 for k in r.smoothing}
+    w0, w1 = generate_world(dry), generate_world(wet)
+    assert w1.height[90, 96] == pytest.approx(w0.height[90, 96] - 5.0, abs=1e-3)
+    ext = float(np.hypot(20, 12))
+    z, x = np.mgrid[0:193, 0:193]
+    far = (np.abs(z - 90) > ext + 1) | (np.abs(x - 96) > ext + 1)
+    assert np.array_equal(w1.height[far], w0.height[far])
+    assert w1.material[90, 96] == Material.LAKE_BED
