@@ -37,7 +37,7 @@ def save_relief(t: TerrainArrays, path: str | Path, max_px: int = 2048) -> Path:
 
     p = Path(path)
     try:
-        Image.fromarray(relief_image(t, max_px), "RGB").save(p)
+        Image.fromarray(relief_image(t, max_px), "RGB").save(p, compress_level=2)
     except OSError as exc:
         raise TerraError(f"{p}: cannot write preview: {exc}") from None
     return p
