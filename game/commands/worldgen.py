@@ -139,8 +139,13 @@ def report(
         save_relief(world, args.preview)
         timings["preview"] = time.perf_counter() - t
     if args.dump_recipe:
-        with open(args.dump_recipe, "w", encoding="utf-8") as f:
-            f.write(recipe.to_toml())
+        from engine.errors import TerraError
+
+        try:
+            with open(args.dump_recipe, "w", encoding="utf-8") as f:
+                f.write(recipe.to_toml())
+        except OSError as exc:
+            raise TerraError(f"{args.dump_recipe}: cannot write recipe: {exc.strerror}") from None
     t = time.perf_counter()
     stats = terrain_stats(world)
     timings["stats"] = time.perf_counter() - t
