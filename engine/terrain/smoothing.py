@@ -18,18 +18,27 @@ KERNELS: dict[int, tuple[float, ...]] = {
 }
 
 
-def gauss_valid(h: np.ndarray, size: int) -> np.ndarray:
-    """Gaussian of `h` over its valid part (shape shrinks by size-1 per axis), float32."""
+def _taps(h: np.ndarray, size: int, n: int, axis: int) -> np.ndarray:
+    """Symmetric binomial filter along `axis` over its valid part (n outputs)."""
     k = [np.float32(w) for w in KERNELS[size]]
     r = size - 1
-    rows, cols = h.shape[0] - r, h.shape[1] - r
-    tmp = h[:, 0:cols] * k[0]
-    for i in range(1, size):
-        tmp += h[:, i : i + cols] * k[i]
-    out = tmp[0:rows] * k[0]
-    for i in range(1, size):
-        out += tmp[i : i + rows] * k[i]
+
+    def sl(i: int) -> np.ndarray:
+        return h[i : i + n] if axis == 0 else h[:, i : i + n]
+
+    out = sl(r // 2) * k[r // 2]
+    for i in range(r // 2):  # pair the equal weights: k_i * (h_i + h_{r-i})
+        pair = sl(i) + sl(r - i)
+        pair *= k[i]
+        out += pair
     return out
+
+
+def gauss_valid(h: np.ndarray, size: int) -> np.ndarray:
+    """Gaussian of `h` over its valid part (shape shrinks by size-1 per axis), float32."""
+    r = size - 1
+    tmp = _taps(h, size, h.shape[1] - r, axis=1)
+    return _taps(tmp, size, h.shape[0] - r, axis=0)
 
 
 def smooth_core(
