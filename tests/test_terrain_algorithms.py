@@ -28,9 +28,7 @@ def test_bilinear_linear_between_grid_points():
     m = np.random.default_rng(1).random((32, 32))
     # The report's example: [17.4][9.9] = 60/40 of rows 17/18 of 10/90 of columns 9/10.
     want = 0.6 * (0.1 * m[17, 9] + 0.9 * m[17, 10]) + 0.4 * (0.1 * m[18, 9] + 0.9 * m[18, 10])
-    assert bilinear_points(m, np.array([17.4]), np.array([9.9]))[0] == pytest.approx(
-        want, abs=1e-12
-    )
+    assert bilinear_points(m, np.array([17.4]), np.array([9.9]))[0] == pytest.approx(want, abs=1e-12)
     t = np.linspace(0, 1, 11)
     line = bilinear_grid(m, np.array([4.0]), 7 + t, "clamp")[0]
     np.testing.assert_allclose(line, m[4, 7] + t * (m[4, 8] - m[4, 7]), atol=1e-6)
@@ -90,9 +88,7 @@ def _ds_levels(m: np.ndarray):
         pad[h:-h, h:-h] = m
         for r0, c0 in ((0, h), (h, 0)):
             pts = m[r0::step, c0::step]
-            rr, cc = np.meshgrid(
-                np.arange(r0, size, step), np.arange(c0, size, step), indexing="ij"
-            )
+            rr, cc = np.meshgrid(np.arange(r0, size, step), np.arange(c0, size, step), indexing="ij")
             nb = np.stack(
                 [
                     pad[rr + h - h, cc + h],

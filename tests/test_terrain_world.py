@@ -58,12 +58,7 @@ def _connected(mask: np.ndarray, a: tuple[int, int], b: tuple[int, int]) -> bool
             return True
         for dz, dx in ((1, 0), (-1, 0), (0, 1), (0, -1)):
             nz, nx = z + dz, x + dx
-            if (
-                0 <= nz < mask.shape[0]
-                and 0 <= nx < mask.shape[1]
-                and mask[nz, nx]
-                and not seen[nz, nx]
-            ):
+            if 0 <= nz < mask.shape[0] and 0 <= nx < mask.shape[1] and mask[nz, nx] and not seen[nz, nx]:
                 seen[nz, nx] = True
                 q.append((nz, nx))
     return False
@@ -72,9 +67,7 @@ def _connected(mask: np.ndarray, a: tuple[int, int], b: tuple[int, int]) -> bool
 def test_river_connects_start_and_end_with_earth_banks_but_not_over_a_lake():
     lake = LakeSpec(150, 140, radius=18, depth=6.0)
     base = _land_recipe(lakes=[lake])
-    river = _land_recipe(
-        lakes=[lake], rivers=[RiverSpec((30, 40), (150, 140), width=4.0, depth=3.0)]
-    )
+    river = _land_recipe(lakes=[lake], rivers=[RiverSpec((30, 40), (150, 140), width=4.0, depth=3.0)])
     w0, w1 = generate_world(base), generate_world(river)
     bed = w1.material == Material.RIVER_BED
     lakebed = w1.material == Material.LAKE_BED

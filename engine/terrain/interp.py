@@ -23,9 +23,7 @@ def lerp(a: np.ndarray | float, b: np.ndarray | float, t: np.ndarray | float) ->
     return np.asarray(a) * (1 - np.asarray(t)) + np.asarray(b) * np.asarray(t)
 
 
-def axis_weights(
-    coord: np.ndarray, n: int, mode: Mode
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def axis_weights(coord: np.ndarray, n: int, mode: Mode) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Indices `i0`, `i1` and fraction `f` (float64) for 1-D map coordinates along an axis of n."""
     c = np.asarray(coord, dtype=np.float64)
     if mode == "clamp":
@@ -44,9 +42,7 @@ def axis_weights(
     return i0, i1, f
 
 
-def bilinear_points(
-    model: np.ndarray, u: np.ndarray, v: np.ndarray, mode: Mode = "wrap"
-) -> np.ndarray:
+def bilinear_points(model: np.ndarray, u: np.ndarray, v: np.ndarray, mode: Mode = "wrap") -> np.ndarray:
     """Sample `model` at arbitrary points (u = row coordinate, v = column coordinate)."""
     m = np.asarray(model, dtype=np.float64)
     r0, r1, fu = axis_weights(u, m.shape[0], mode)

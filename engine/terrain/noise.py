@@ -63,9 +63,7 @@ def fbm_octaves(
 
 def _hash(i: np.ndarray, j: np.ndarray, salt: int) -> np.ndarray:
     """A 32-bit integer hash of lattice points (i, j), broadcast."""
-    h = (i.astype(np.uint64) * np.uint64(0x8DA6B343)) ^ (
-        j.astype(np.uint64) * np.uint64(0xD8163841)
-    )
+    h = (i.astype(np.uint64) * np.uint64(0x8DA6B343)) ^ (j.astype(np.uint64) * np.uint64(0xD8163841))
     h = (h ^ np.uint64(salt)) & _M32
     h ^= h >> np.uint64(16)
     h = (h * np.uint64(0x7FEB352D)) & _M32
@@ -97,9 +95,7 @@ class OctaveColumns:
     q: np.ndarray
 
 
-def prepare_columns(
-    octave: Octave, xs_m: np.ndarray, z_lo_m: float, z_hi_m: float
-) -> OctaveColumns:
+def prepare_columns(octave: Octave, xs_m: np.ndarray, z_lo_m: float, z_hi_m: float) -> OctaveColumns:
     """Column tables of `octave` for columns xs (metres) and rows between z_lo and z_hi (metres)."""
     ix, fx = _axis(xs_m, octave.freq, octave.off_x)
     jz, _ = _axis(np.array([z_lo_m, z_hi_m]), octave.freq, octave.off_z)

@@ -25,9 +25,7 @@ def edge_inv_dist(idx: np.ndarray, n: int, spacing: float) -> np.ndarray:
     return (1.0 / (d * spacing)).astype(np.float32)
 
 
-def gradients(
-    h_pad: np.ndarray, inv_dz: np.ndarray, inv_dx: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+def gradients(h_pad: np.ndarray, inv_dz: np.ndarray, inv_dx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """dh/dx and dh/dz of the centre of `h_pad` (halo 1, edge-replicated beyond the world)."""
     dhdx = h_pad[1:-1, 2:] - h_pad[1:-1, :-2]
     dhdx *= inv_dx[None, :]

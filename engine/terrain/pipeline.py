@@ -66,9 +66,7 @@ def _combine(derived: np.ndarray, bio: np.ndarray, bank: np.ndarray) -> np.ndarr
     sea = derived == Material.SEA_BED
     mark = (bio != NO_BIOME) & (~sea | (bio == Material.LAKE_BED))
     np.copyto(out, bio, where=mark)
-    bank_here = (
-        bank & (out != Material.SEA_BED) & (out != Material.LAKE_BED) & (out != Material.RIVER_BED)
-    )
+    bank_here = bank & (out != Material.SEA_BED) & (out != Material.LAKE_BED) & (out != Material.RIVER_BED)
     out[bank_here] = Material.EARTH
     return out
 

@@ -37,11 +37,7 @@ def default_recipe(size: int, seed: int) -> WorldRecipe:
     ]
     sx = round(mx + (lx - mx) * 0.25, 3)
     sz = round(mz + (lz - mz) * 0.25, 3)
-    r.rivers = [
-        RiverSpec(
-            (sx, sz), (lx, lz), width=round(max(3.0, s / 300.0), 3), depth=round(0.02 * hs, 3)
-        )
-    ]
+    r.rivers = [RiverSpec((sx, sz), (lx, lz), width=round(max(3.0, s / 300.0), 3), depth=round(0.02 * hs, 3))]
     return r
 
 
@@ -57,9 +53,7 @@ class _Sites:
         self.land = self.h > 0.12
         self.taken: list[tuple[float, float, float]] = []
 
-    def pick(
-        self, radius: float, high: bool, near: tuple[float, float] | None = None
-    ) -> tuple[float, float]:
+    def pick(self, radius: float, high: bool, near: tuple[float, float] | None = None) -> tuple[float, float]:
         """A land site (x, z) at least clear of the sites taken so far."""
         zz, xx = np.meshgrid(self.coords, self.coords, indexing="ij")
         score = np.where(self.land, self.h if high else -np.abs(self.h - 0.25), -1e9)

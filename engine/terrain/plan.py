@@ -102,9 +102,7 @@ def _build(r: WorldRecipe) -> Plan:
         "gauss17": gauss17(),
     }
     if r.method == "gradient":
-        plan.octaves = fbm_octaves(
-            _rng(r.seed, 3), r.wavelength, 0.55 * r.height_scale, r.octaves, r.jitter
-        )
+        plan.octaves = fbm_octaves(_rng(r.seed, 3), r.wavelength, 0.55 * r.height_scale, r.octaves, r.jitter)
     elif r.method == "noisemap":
         unit = r.height_scale / _REPORT_UNITS
         name, macro = _MACRO[r.macro]
@@ -130,9 +128,7 @@ def _add_stamps(plan: Plan) -> None:
             n = max(2, math.ceil(math.log2(max(2.0, 2 * m.range))))
             ds = diamond_square(min(n, 12), 1.0, _rng(r.seed, 10, i), apply_flatland=False)
             ds /= max(float(np.abs(ds).max()), 1e-6)
-            plan.stamps.append(
-                DSMountain(m.x, m.z, m.range, m.height, m.roughness, ds, maps["mountain3"])
-            )
+            plan.stamps.append(DSMountain(m.x, m.z, m.range, m.height, m.roughness, ds, maps["mountain3"]))
         else:
             model = maps["mountain" + m.kind[-1]]
             plan.stamps.append(MapMountain(m.x, m.z, m.range, m.height, model))
@@ -177,9 +173,7 @@ def _add_stamps(plan: Plan) -> None:
         ground = heights_at(plan, pts[:, 1], pts[:, 0])
         bottom = np.minimum.accumulate(ground - rv.depth)  # water only runs downhill
         for (px, pz), b in zip(pts, bottom, strict=True):
-            river_lakes.append(
-                Lake(px, pz, rv.width, 1.0, 0.0, float(b), maps["gauss17"], carve=True)
-            )
+            river_lakes.append(Lake(px, pz, rv.width, 1.0, 0.0, float(b), maps["gauss17"], carve=True))
     plan.stamps.extend(river_lakes)
 
 
@@ -192,9 +186,7 @@ def base_heights(
         zs_m = np.asarray(zs, np.float64) * r.spacing
         xs_m = np.asarray(xs, np.float64) * r.spacing
         if columns is None:
-            columns = [
-                prepare_columns(o, xs_m, float(zs_m.min()), float(zs_m.max())) for o in plan.octaves
-            ]
+            columns = [prepare_columns(o, xs_m, float(zs_m.min()), float(zs_m.max())) for o in plan.octaves]
         h = np.full((len(zs), len(xs)), np.float32(r.base * r.height_scale), np.float32)
         for c in columns:
             add_rows(c, zs_m, h)

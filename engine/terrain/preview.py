@@ -52,7 +52,5 @@ def terrain_stats(t: TerrainArrays) -> dict[str, object]:
         "min": float(t.height.min()),
         "max": float(t.height.max()),
         "mean": mean,
-        "materials": {
-            MATERIAL_NAMES[i]: round(float(counts[i]) / total, 6) for i in MATERIAL_NAMES
-        },
+        "materials": {MATERIAL_NAMES[i]: round(float(counts[i]) / total, 6) for i in MATERIAL_NAMES},
     }

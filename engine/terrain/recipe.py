@@ -234,9 +234,7 @@ class WorldRecipe:
     def to_toml(self) -> str:
         """TOML text that `from_toml` reads back to an equal recipe."""
         d = self.to_dict()
-        lines = [
-            f"{k} = {_toml_value(v)}" for k, v in d.items() if k not in _SPECS and k != "smoothing"
-        ]
+        lines = [f"{k} = {_toml_value(v)}" for k, v in d.items() if k not in _SPECS and k != "smoothing"]
         lines += ["", "[smoothing]"] + [f"{k} = {v}" for k, v in d["smoothing"].items()]
         for group in _SPECS:
             for spec in d[group]:
@@ -261,9 +259,7 @@ class WorldRecipe:
         known = {f.name for f in fields(cls)}
         for key in data:
             if key not in known:
-                raise TerraError(
-                    f"{where}: unknown key '{key}' (known: {', '.join(sorted(known))})"
-                )
+                raise TerraError(f"{where}: unknown key '{key}' (known: {', '.join(sorted(known))})")
         for key in ("seed", "size"):
             if key not in data:
                 raise TerraError(f"{where}: missing key '{key}'")
@@ -271,12 +267,8 @@ class WorldRecipe:
         for key, value in data.items():
             if key in _SPECS:
                 if not isinstance(value, list):
-                    raise TerraError(
-                        f"{where}: key '{key}': expected an array of tables ([[{key}]])"
-                    )
-                kw[key] = [
-                    _spec_from(_SPECS[key], v, f"{key}[{i}]", where) for i, v in enumerate(value)
-                ]
+                    raise TerraError(f"{where}: key '{key}': expected an array of tables ([[{key}]])")
+                kw[key] = [_spec_from(_SPECS[key], v, f"{key}[{i}]", where) for i, v in enumerate(value)]
             elif key == "smoothing":
                 if not isinstance(value, dict):
                     raise TerraError(f"{where}: key 'smoothing': expected a table")
@@ -309,15 +301,11 @@ def _spec_from(cls: type, data: Any, key: str, where: str) -> Any:
     if not isinstance(data, dict):
         raise TerraError(f"{where}: key '{key}': expected a table")
     names = {f.name for f in fields(cls)}
-    required = [
-        f.name for f in fields(cls) if f.default is MISSING and f.default_factory is MISSING
-    ]
+    required = [f.name for f in fields(cls) if f.default is MISSING and f.default_factory is MISSING]
     kw: dict[str, Any] = {}
     for k, v in data.items():
         if k not in names:
-            raise TerraError(
-                f"{where}: unknown key '{key}.{k}' (known: {', '.join(sorted(names))})"
-            )
+            raise TerraError(f"{where}: unknown key '{key}.{k}' (known: {', '.join(sorted(names))})")
         kw[k] = _convert(_KINDS[k], v, f"{key}.{k}", where)
     for r in required:
         if r not in kw:

@@ -41,9 +41,7 @@ def gauss_valid(h: np.ndarray, size: int) -> np.ndarray:
     return _taps(tmp, size, h.shape[0] - r, axis=0)
 
 
-def smooth_core(
-    h_pad: np.ndarray, material: np.ndarray, sizes: Mapping[int, int], pad: int
-) -> np.ndarray:
+def smooth_core(h_pad: np.ndarray, material: np.ndarray, sizes: Mapping[int, int], pad: int) -> np.ndarray:
     """Smooth the centre of `h_pad` (halo `pad` >= 3) where `material` asks for a filter size."""
     rows, cols = material.shape
     centre = h_pad[pad : pad + rows, pad : pad + cols]
@@ -64,9 +62,7 @@ def smooth_core(
     return out
 
 
-def smooth_by_material(
-    height: np.ndarray, material: np.ndarray, sizes: Mapping[int, int]
-) -> np.ndarray:
+def smooth_by_material(height: np.ndarray, material: np.ndarray, sizes: Mapping[int, int]) -> np.ndarray:
     """Smoothed copy of a whole height field: `sizes` maps material id -> 3, 7 (or 0: keep)."""
     h_pad = np.pad(np.asarray(height, np.float32), 3, mode="edge")
     return smooth_core(h_pad, np.asarray(material), sizes, 3)

@@ -44,9 +44,7 @@ def register(sub: Any) -> None:
         default=None,
         help="write a shaded relief picture coloured by material",
     )
-    p.add_argument(
-        "--json", action="store_true", help="print one JSON object with timings and stats"
-    )
+    p.add_argument("--json", action="store_true", help="print one JSON object with timings and stats")
     p.add_argument(
         "--dump-recipe",
         metavar="world.toml",
