@@ -125,12 +125,18 @@ def add_rows(cols: OctaveColumns, zs_m: np.ndarray, out: np.ndarray) -> np.ndarr
         ((1 - s) * fz).astype(np.float32)[:, None],
         (s * (fz - 1)).astype(np.float32)[:, None],
     )
-    if b0[0] == b0[-1]:  # one lattice row pair: broadcast rows instead of gathering them
-        b = int(b0[0])
-        terms = (cols.p[b], cols.p[b + 1], cols.q[b], cols.q[b + 1])
-    else:
-        terms = (cols.p[b0], cols.p[b0 + 1], cols.q[b0], cols.q[b0 + 1])
     tmp = np.empty(out.shape, np.float32)
+    cuts = np.flatnonzero(np.diff(b0)) + 1
+    if len(cuts) <= 16:  # few lattice rows: broadcast each one over its run of output rows
+        for ra, rb in zip(np.r_[0, cuts], np.r_[cuts, len(b0)], strict=True):
+            b = int(b0[ra])
+            terms = (cols.p[b], cols.p[b + 1], cols.q[b], cols.q[b + 1])
+            t, o_ = tmp[ra:rb], out[ra:rb]
+            for wk, tk in zip(w, terms, strict=True):
+                np.multiply(wk[ra:rb], tk, out=t)
+                o_ += t
+        return out
+    terms = (cols.p[b0], cols.p[b0 + 1], cols.q[b0], cols.q[b0 + 1])
     for wk, tk in zip(w, terms, strict=True):
         np.multiply(wk, tk, out=tmp)
         out += tmp
