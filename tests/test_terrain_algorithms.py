@@ -181,3 +181,16 @@ def test_materials_from_height_and_slope():
         Material.SNOW,
         Material.DARK_ROCK,
     ]
+
+
+def test_material_table_matches_the_mask_rule():
+    from engine.terrain.materials import MaterialRule, _classify_masks
+
+    rng = np.random.default_rng(8)
+    h = (rng.random(200_000) * 1.4 - 0.3).astype(np.float32) * 100
+    s = (rng.random(200_000) * 2).astype(np.float32)
+    r = MaterialRule()
+    for i, th in enumerate((r.beach, r.earth, r.rock, r.snow, 0.0)):  # on the thresholds too
+        h[i * 50 : (i + 1) * 50] = np.float32(th) * np.float32(100)
+    want = _classify_masks((h - np.float32(0)) * np.float32(1 / 100), s, r)
+    np.testing.assert_array_equal(classify(h, s, 0.0, 100.0), want)

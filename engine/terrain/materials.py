@@ -71,22 +71,13 @@ class MaterialRule:
     ) -> None:
         self.beach, self.earth, self.rock, self.snow = beach, earth, rock, snow
         self.slope_earth, self.slope_light, self.slope_dark = slope_earth, slope_light, slope_dark
+        if not (0 < beach < earth < rock < snow and 0 < slope_earth < slope_light < slope_dark):
+            raise ValueError("material thresholds must increase: beach < earth < rock < snow, slopes too")
 
 
-def classify(
-    height: np.ndarray,
-    slope: np.ndarray,
-    sea_level: float,
-    height_scale: float,
-    rule: MaterialRule | None = None,
-    out: np.ndarray | None = None,
-) -> np.ndarray:
-    """Material from height (metres) and slope (rise over run); elementwise, uint8."""
-    r = rule or MaterialRule()
-    t = (height - np.float32(sea_level)) * np.float32(1.0 / height_scale)
-    m = np.full(height.shape, Material.GRASS, np.uint8) if out is None else out
-    if out is not None:
-        m.fill(Material.GRASS)
+def _classify_masks(t: np.ndarray, slope: np.ndarray, r: MaterialRule) -> np.ndarray:
+    """The rule written out with masks (t = height above sea in units of the height scale)."""
+    m = np.full(t.shape, Material.GRASS, np.uint8)
     m[t >= r.earth] = Material.EARTH
     m[t >= r.rock] = Material.LIGHT_ROCK
     m[slope >= r.slope_earth] = Material.EARTH
@@ -96,3 +87,36 @@ def classify(
     m[t < r.beach] = Material.SAND
     m[t < 0] = Material.SEA_BED
     return m
+
+
+def _table(r: MaterialRule) -> np.ndarray:
+    """Material per (height band, slope band): the mask rule evaluated once per band pair."""
+    hs = [-1.0, 0.0, r.beach, r.earth, r.rock, r.snow, r.snow + 1.0]
+    ss = [0.0, r.slope_earth, r.slope_light, r.slope_dark, r.slope_dark + 1.0]
+    t = np.array([(a + b) / 2 for a, b in zip(hs[:-2], hs[1:-1], strict=True)] + [hs[-1]])
+    sl = np.array([(a + b) / 2 for a, b in zip(ss[:-2], ss[1:-1], strict=True)] + [ss[-1]])
+    tt, ss_ = np.meshgrid(t, sl, indexing="ij")
+    return _classify_masks(tt, ss_, r).ravel()
+
+
+def classify(
+    height: np.ndarray,
+    slope: np.ndarray,
+    sea_level: float,
+    height_scale: float,
+    rule: MaterialRule | None = None,
+) -> np.ndarray:
+    """Material from height (metres) and slope (rise over run); elementwise, uint8.
+
+    Counts how many height and slope thresholds each vertex passes and looks the pair up in
+    a 6 x 4 table (the same result as the mask rule, several times faster).
+    """
+    r = rule or MaterialRule()
+    t = (height - np.float32(sea_level)) * np.float32(1.0 / height_scale)
+    band = (t >= 0).view(np.uint8).copy()
+    for th in (r.beach, r.earth, r.rock, r.snow):
+        band += t >= np.float32(th)
+    band *= 4
+    for th in (r.slope_earth, r.slope_light, r.slope_dark):
+        band += slope >= np.float32(th)
+    return _table(r)[band]
