@@ -102,7 +102,7 @@ def test_river_with_given_midpoints_follows_them():
 
 def test_same_seed_same_bits_other_seed_different():
     a = generate_world(WorldRecipe.default(129, 1))
-    b = generate_world(WorldRecipe.default(129, 1), workers=1, band_rows=17)
+    b = generate_world(WorldRecipe.default(129, 1), workers=1, band_rows=17, chunk_cols=50)
     c = generate_world(WorldRecipe.default(129, 2))
     for f in ("height", "normal", "material"):
         assert np.array_equal(getattr(a, f), getattr(b, f))
@@ -206,7 +206,7 @@ def test_progress_reports_rising_fractions_up_to_one():
     calls = []
     generate_world(WorldRecipe.default(129, 1), lambda s, f: calls.append((s, f)), band_rows=16)
     fr = [f for s, f in calls if s == "terrain"]
-    assert fr == sorted(fr) and fr[-1] == 1.0 and len(fr) == 9
+    assert fr == sorted(fr) and fr[-1] == 1.0 and len(fr) == 9  # 9 bands of one block each
 
 
 @pytest.mark.parametrize("macro", ["noise", "desert", "mountain1", "mountain2", "mountain3"])

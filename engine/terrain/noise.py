@@ -94,6 +94,10 @@ class OctaveColumns:
     p: np.ndarray
     q: np.ndarray
 
+    def columns(self, a: int, b: int) -> OctaveColumns:
+        """The tables of prepared columns a:b only (views)."""
+        return OctaveColumns(self.octave, self.jmin, self.p[:, a:b], self.q[:, a:b])
+
 
 def prepare_columns(octave: Octave, xs_m: np.ndarray, z_lo_m: float, z_hi_m: float) -> OctaveColumns:
     """Column tables of `octave` for columns xs (metres) and rows between z_lo and z_hi (metres)."""

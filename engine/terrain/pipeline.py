@@ -164,12 +164,15 @@ def generate_world(
     progress: Progress | None = None,
     *,
     band_rows: int = 64,
+    chunk_cols: int = 4608,
     workers: int | None = None,
     timings: dict[str, float] | None = None,
 ) -> TerrainArrays:
-    """The whole world, generated in row bands; `progress(stage, fraction)` after each band.
+    """The whole world, generated in blocks of `band_rows` rows by at most `chunk_cols`
+    columns (wide worlds are split into equal chunks to stay in cache); `progress(stage,
+    fraction)` after each block.
 
-    `timings` (if given) receives seconds per stage; band stages are summed over workers.
+    `timings` (if given) receives seconds per stage; block stages are summed over workers.
     """
     recipe.validate()
     n = recipe.size
@@ -181,14 +184,17 @@ def generate_world(
     cols = _columns(plan, 0, n, 0, n)
     times["plan"] = times.get("plan", 0.0) + time.perf_counter() - t
     out = TerrainArrays.empty(n, n)
-    starts = list(range(0, n, band_rows))
+    nchunks = -(-n // chunk_cols)
+    width = -(-n // nchunks)  # equal chunks: 8193 -> 2 x 4097, never a sliver
+    starts = [(z0, x0) for z0 in range(0, n, band_rows) for x0 in range(0, n, width)]
     nworkers = workers or min(2, os.cpu_count() or 1)
     band_times: list[dict[str, float]] = [{} for _ in starts]
 
     def job(i: int) -> None:
-        z0 = starts[i]
-        z1 = min(n, z0 + band_rows)
-        _region(plan, z0, z1, 0, n, out, z0, 0, cols, band_times[i])
+        z0, x0 = starts[i]
+        z1, x1 = min(n, z0 + band_rows), min(n, x0 + width)
+        sub = None if cols is None else [c.columns(x0, x1 + 2 * HALO) for c in cols]
+        _region(plan, z0, z1, x0, x1, out, z0, x0, sub, band_times[i])
 
     done = 0
     if nworkers <= 1:
