@@ -74,7 +74,7 @@ def test_river_connects_start_and_end_with_earth_banks_but_not_over_a_lake():
     assert bed[40, 30]
     assert _connected(bed | lakebed, (40, 30), (140, 150))
     assert float(w1.height[bed].mean()) < float(w0.height[bed].mean()) - 1.0  # carved
-    assert np.all(w1.height <= w0.height + 1e-4) or np.all(w1.height[bed] < w0.height[bed])
+    assert np.all(w1.height[bed] < w0.height[bed])  # every river-bed vertex was lowered
     was_wet = np.isin(w0.material, [Material.LAKE_BED, Material.SEA_BED])
     assert np.all(np.isin(w1.material[was_wet], [Material.LAKE_BED, Material.SEA_BED]))
     nb = np.zeros_like(bed)

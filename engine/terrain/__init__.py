@@ -1,9 +1,13 @@
 """Terrain generation (report chapter 1.1): noise octaves, diamond-square, smoothing, biomes,
 rivers, materials and normals, as vectorised NumPy over structure-of-arrays vertex data."""
 
+from .diamond_square import diamond_square, flatland
+from .interp import bilin_ipol, bilinear_grid, bilinear_points
 from .materials import MATERIAL_COLORS, MATERIAL_NAMES, Material
+from .normals import normals_from_heights
 from .pipeline import TILE_EXACT, TerrainArrays, generate_tile, generate_world
 from .recipe import DesertSpec, LakeSpec, MountainSpec, RiverSpec, WorldRecipe
+from .smoothing import smooth_by_material
 
 __all__ = [
     "Material",
@@ -18,4 +22,11 @@ __all__ = [
     "generate_world",
     "generate_tile",
     "TILE_EXACT",
+    "bilin_ipol",
+    "bilinear_grid",
+    "bilinear_points",
+    "diamond_square",
+    "flatland",
+    "normals_from_heights",
+    "smooth_by_material",
 ]
