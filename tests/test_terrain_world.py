@@ -241,3 +241,39 @@ def test_lake_in_a_world_reaches_its_depth_and_leaves_the_rest_alone():
     far = (np.abs(z - 90) > ext + 1) | (np.abs(x - 96) > ext + 1)
     assert np.array_equal(w1.height[far], w0.height[far])
     assert w1.material[90, 96] == Material.LAKE_BED
+
+
+def test_desert_flattens_adds_dunes_and_marks_sand_inside_its_radius():
+    from engine.terrain.biomes import Desert
+    from engine.terrain.maps import desert_maps, mountain_maps
+
+    rng = np.random.default_rng(1)
+    zs = np.arange(120)
+    band = Band.empty(zs, zs)
+    rough = (rng.random((120, 120)) * 20).astype(np.float32)
+    band.h[...] = rough
+    _, d2 = desert_maps(rng)
+    Desert(60, 60, 40, level=5.0, dune_height=2.0, dunes=3.0, weight=mountain_maps()[2], dune_map=d2).apply(
+        band
+    )
+    inner = band.h[45:75, 45:75]
+    assert float(inner.std()) < 0.2 * float(rough[45:75, 45:75].std())
+    assert 5.0 <= float(inner.mean()) <= 7.0  # the level plus dunes of up to 2 m
+    assert np.all(band.bio[50:70, 50:70] == Material.SAND)
+    assert np.array_equal(band.h[:19], rough[:19]) and np.all(band.bio[:19] != Material.SAND)
+
+
+def test_ds_mountain_rises_in_its_centre_and_stays_in_its_range():
+    from engine.terrain.biomes import DSMountain
+    from engine.terrain.diamond_square import diamond_square
+    from engine.terrain.maps import mountain_maps
+
+    zs = np.arange(100)
+    band = Band.empty(zs, zs)
+    ds = diamond_square(6, 1.0, 2, apply_flatland=False)
+    ds /= np.abs(ds).max()
+    DSMountain(50, 40, 30, height=80.0, roughness=0.35, ds=ds, weight=mountain_maps()[2]).apply(band)
+    assert band.h[40, 50] > 40.0 and np.all(band.h >= 0)
+    z, x = np.mgrid[0:100, 0:100]
+    outside = (np.abs(z - 40) > 30) | (np.abs(x - 50) > 30)
+    assert np.all(band.h[outside] == 0)
