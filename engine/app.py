@@ -54,8 +54,10 @@ class App:
         self.resources: dict[Any, Any] = {}
         self.systems: list[System] = []
         self.order: list[System] = []
-        self.owner: dict[str, str] = {}  # system or pass name -> mod name
+        self.registering: str | None = None  # the mod whose mod(app) is running
+        self.dropped: set[str] = set()  # mods dropped after a failure
         self.mod_reports: list[ModReport] = []
+        self.tick_hooks: list[Callable[[App], None]] = []  # called after every tick
         self.clock = FixedClock(tick_rate)
         self.graph = FrameGraph()
         self.compiled: CompiledGraph | None = None
@@ -65,6 +67,7 @@ class App:
         self.pass_timer: Any = None
         self.frame_index = 0
         self.started = False
+        self._graph_dirty = False
         self.activate()
 
     # --- building ---------------------------------------------------------
@@ -79,13 +82,15 @@ class App:
             plugin(self)
         return self
 
-    def add_system(self, system: System, owner: str | None = None) -> System:
-        """Register a system; `owner` names the mod that added it."""
+    def add_system(self, system: System) -> System:
+        """Register a system; while a mod registers, the system belongs to that mod."""
         if self.started:
-            raise ScheduleError(f"cannot add system {system.name!r} after the app started")
+            raise ScheduleError(f"cannot add system {system.name!r} after the app started",
+                                (system.name,))
+        if any(s.name == system.name for s in self.systems):
+            raise ScheduleError(f"two systems are named {system.name!r}", (system.name,))
+        system.owner = self.registering
         self.systems.append(system)
-        if owner:
-            self.owner[system.name] = owner
         return system
 
     def system(self, name: str) -> System:
@@ -100,12 +105,24 @@ class App:
         return np.random.default_rng([self.seed, zlib.crc32(name.encode())])
 
     def drop_mod(self, mod: str, stage: str, message: str) -> None:
-        """Remove every system and pass a mod added and record why."""
-        self.systems = [s for s in self.systems if self.owner.get(s.name) != mod]
-        self.order = [s for s in self.order if self.owner.get(s.name) != mod]
-        for p in [p.name for p in self.graph.passes if self.owner.get(p.name) == mod]:
-            self.graph.remove_pass(p)
+        """Remove every system and pass a mod added, record why, and rebuild the graph."""
+        if mod in self.dropped:
+            return
+        self.dropped.add(mod)
         self.mod_reports.append(ModReport(mod, stage, message))
+        for s in self.systems:
+            if s.owner == mod and self.started:
+                try:
+                    s.teardown(self)
+                except Exception:  # already failing; nothing more to report
+                    pass
+        self.systems = [s for s in self.systems if s.owner != mod]
+        self.order = [s for s in self.order if s.owner != mod]
+        for p in [p.name for p in self.graph.passes if p.owner == mod]:
+            self.graph.remove_pass(p)
+        for s in self.order:
+            s.mod_dropped(self, mod)
+        self._graph_dirty = True
 
     # --- running ----------------------------------------------------------
 
@@ -117,12 +134,14 @@ class App:
                 self.order = resolve(self.systems)
                 break
             except ScheduleError as exc:
-                culprit = next((m for n, m in self.owner.items() if repr(n) in str(exc)), None)
+                owners = {s.name: s.owner for s in self.systems}
+                culprit = next((owners[n] for n in exc.systems if owners.get(n)), None)
                 if culprit is None:
                     raise
                 self.drop_mod(culprit, "schedule", str(exc))
         for system in list(self.order):
-            self._guarded(system, system.setup, self)
+            if system.owner not in self.dropped:
+                self._guarded(system, system.setup, self)
         self.started = True
         if self.gl is not None:
             self.compile_graph()
@@ -137,6 +156,7 @@ class App:
         if self.gl is not None:
             max_units = int(self.gl.info["GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS"])
         self.compiled = self.graph.compile(self.output_size, max_units)
+        self._graph_dirty = False
         if self.gl is not None:
             if self.runtime is not None:
                 self.runtime.release()
@@ -152,12 +172,14 @@ class App:
         """Run one fixed simulation tick: every SIM system in order."""
         self.activate()
         dt = self.clock.dt
-        for system in self.order:
-            if system.phase == Phase.SIM:
+        for system in list(self.order):
+            if system.phase == Phase.SIM and system.owner not in self.dropped:
                 with self.profiler.span("system", system.name):
                     self._guarded(system, system.run, self, dt)
         esper.clear_dead_entities()
         self.clock.tick += 1
+        for hook in self.tick_hooks:
+            hook(self)
 
     def frame(self, frame_dt: float) -> int:
         """Advance by `frame_dt` seconds: due ticks, then the RENDER systems; return ticks run."""
@@ -168,8 +190,10 @@ class App:
             for _ in range(ticks):
                 self.tick()
             if self.gl is not None:
-                for system in self.order:
-                    if system.phase == Phase.RENDER:
+                if self._graph_dirty:
+                    self.compile_graph()
+                for system in list(self.order):
+                    if system.phase == Phase.RENDER and system.owner not in self.dropped:
                         with self.profiler.span("system", system.name):
                             self._guarded(system, system.run, self, frame_dt)
         self.profiler.next_frame()
@@ -185,14 +209,23 @@ class App:
 
     def _guarded(self, system: System, fn: Callable[..., None], *args: Any) -> None:
         """Call a system method; a mod's system that raises is dropped with a report."""
-        mod = self.owner.get(system.name)
-        if mod is None:
+        if system.owner is None:
             fn(*args)
             return
         try:
             fn(*args)
         except Exception as exc:  # a broken mod must not take the engine down
-            self.drop_mod(mod, f"system {system.name!r}", f"{type(exc).__name__}: {exc}")
+            self.drop_mod(system.owner, f"system {system.name!r}", f"{type(exc).__name__}: {exc}")
+
+    def execute_graph(self, frame: Any = None) -> None:
+        """Run the compiled graph's passes; a mod's pass that raises drops its mod."""
+        if self.runtime is None:
+            return
+
+        def failed(decl: Any, exc: Exception) -> None:
+            self.drop_mod(decl.owner, f"pass {decl.name!r}", f"{type(exc).__name__}: {exc}")
+
+        self.runtime.execute(frame, self.profiler, self.pass_timer, on_error=failed)
 
     def state_hashes(self) -> dict[str, str]:
         """Hash of each system's simulation state (systems that provide one), by name."""

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 __all__ = ["FixedClock"]
 
 
@@ -26,13 +28,15 @@ class FixedClock:
 
     def advance(self, frame_dt: float) -> int:
         """Add `frame_dt` seconds and return the number of ticks now due."""
-        self.accumulator += max(0.0, frame_dt)
+        if not math.isfinite(frame_dt) or frame_dt < 0:
+            frame_dt = 0.0 if frame_dt != math.inf else (self.max_ticks + 1) * self.dt
+        self.accumulator += frame_dt
         due = int(self.accumulator / self.dt + 1e-9)
         if due > self.max_ticks:
-            self.dropped_s += (due - self.max_ticks) * self.dt
-            self.accumulator -= (due - self.max_ticks) * self.dt
+            self.dropped_s += self.accumulator - self.max_ticks * self.dt
+            self.accumulator = self.max_ticks * self.dt
             due = self.max_ticks
-        self.accumulator -= due * self.dt
+        self.accumulator = max(0.0, self.accumulator - due * self.dt)
         return due
 
     @property

@@ -22,27 +22,16 @@ ENTRY_POINT_GROUP = "terra.mods"
 
 
 def apply_mod(app: Any, name: str, fn: Callable[[Any], None]) -> bool:
-    """Run one mod's registration, tagging what it adds with its name; False if it failed."""
-    before_systems = {s.name for s in app.systems}
-    before_passes = {p.name for p in app.graph.passes}
+    """Run one mod's registration; what it adds belongs to it. False if it failed."""
+    app.registering = app.graph.registering = name
     try:
         fn(app)
     except Exception as exc:
-        _tag(app, name, before_systems, before_passes)
         app.drop_mod(name, "registration", f"{type(exc).__name__}: {exc}")
         return False
-    _tag(app, name, before_systems, before_passes)
+    finally:
+        app.registering = app.graph.registering = None
     return True
-
-
-def _tag(app: Any, name: str, systems: set[str], passes: set[str]) -> None:
-    """Mark systems and passes added since the snapshot as owned by mod `name`."""
-    for s in app.systems:
-        if s.name not in systems:
-            app.owner[s.name] = name
-    for p in app.graph.passes:
-        if p.name not in passes:
-            app.owner[p.name] = name
 
 
 def load_mods(app: Any, paths: Iterable[str | Path] = (), use_entry_points: bool = True) -> list[str]:

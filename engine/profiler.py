@@ -110,18 +110,34 @@ class Profiler:
         self.frame_chart(paths["chart"])
         return paths
 
+    def frame_breakdown(self) -> dict[int, dict[tuple[str, str], float]]:
+        """Milliseconds per frame and (category, name), without double counting.
+
+        Pass spans run inside the system that executes the graph; that
+        system keeps only its own time outside the passes.
+        """
+        out: dict[int, dict[tuple[str, str], float]] = defaultdict(dict)
+        passes = [s for s in self.spans if s.category == "pass"]
+        for s in self.spans:
+            if s.category not in ("system", "pass"):
+                continue
+            ms = s.duration_ns / 1e6
+            if s.category == "system":
+                end = s.start_ns + s.duration_ns
+                inner = sum(p.duration_ns for p in passes if p.frame == s.frame
+                            and p.start_ns >= s.start_ns and p.start_ns + p.duration_ns <= end)
+                ms = max(0.0, (s.duration_ns - inner) / 1e6)
+            key = (s.category, s.name)
+            out[s.frame][key] = out[s.frame].get(key, 0.0) + ms
+        return dict(out)
+
     def frame_chart(self, path: Path, width: int = 900, height: int = 420) -> None:
-        """Draw a stacked bar per frame: one colour per system/pass, CPU spans only."""
+        """Draw a stacked bar per frame: one colour per system/pass (CPU time)."""
         from PIL import Image, ImageDraw
 
-        names = sorted({(s.category, s.name) for s in self.spans
-                        if s.category in ("system", "pass")})
-        frames = sorted({s.frame for s in self.spans})
-        per_frame: dict[int, dict[tuple[str, str], float]] = defaultdict(dict)
-        for s in self.spans:
-            if s.category in ("system", "pass"):
-                key = (s.category, s.name)
-                per_frame[s.frame][key] = per_frame[s.frame].get(key, 0.0) + s.duration_ns / 1e6
+        per_frame = self.frame_breakdown()
+        names = sorted({k for parts in per_frame.values() for k in parts})
+        frames = sorted(per_frame)
         legend_w = 240
         img = Image.new("RGB", (width + legend_w, height), (255, 255, 255))
         draw = ImageDraw.Draw(img)
@@ -134,10 +150,9 @@ class Profiler:
         plot_h, margin = height - 40, 30
         bar_w = max(1, (width - margin) // len(frames))
         for i, f in enumerate(frames):
-            y = plot_h
+            y = float(plot_h)
             for key in names:
-                ms = per_frame[f].get(key, 0.0)
-                h = ms / top * (plot_h - 10)
+                h = per_frame[f].get(key, 0.0) / top * (plot_h - 10)
                 x0 = margin + i * bar_w
                 draw.rectangle([x0, y - h, x0 + bar_w - 1, y], fill=colours[key])
                 y -= h
@@ -145,7 +160,7 @@ class Profiler:
         draw.text((2, 2), f"{top:.1f} ms", fill=(0, 0, 0))
         draw.text((margin, plot_h + 8), f"frames 0..{len(frames) - 1}", fill=(0, 0, 0))
         for j, key in enumerate(names[: (height - 10) // 14]):
-            y = 6 + j * 14
-            draw.rectangle([width + 8, y, width + 18, y + 10], fill=colours[key])
-            draw.text((width + 24, y - 1), f"{key[0]}:{key[1]}", fill=(0, 0, 0))
+            y0 = 6 + j * 14
+            draw.rectangle([width + 8, y0, width + 18, y0 + 10], fill=colours[key])
+            draw.text((width + 24, y0 - 1), f"{key[0]}:{key[1]}", fill=(0, 0, 0))
         img.save(path)

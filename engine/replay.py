@@ -9,14 +9,20 @@ A replay file is versioned text (never pickle):
     ticks 600
     e 12 key W press
     h 12 camera=5f1c... sun=0a9b...
+    end 600 3b0c...
 
 `e` lines are the input events of a tick, `h` lines the state hashes after
-that tick. Replaying feeds the events back in and compares every hash; the
-first mismatch names the tick and the component.
+that tick, and `end` closes the file with the number of hash lines and a
+checksum of everything above it. Replaying feeds the events back in and
+compares every hash; the first mismatch names the tick and the component. A
+file edited after recording fails its checksum: replaying still locates the
+first tick where the run differs, and a file whose remaining hashes all match
+is still reported as modified.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -26,7 +32,8 @@ from typing import Any
 from engine.errors import TerraError
 from engine.input import InputEvent, InputSource, RecordedInput
 
-__all__ = ["FORMAT_VERSION", "Recording", "Divergence", "ReplayError", "record", "verify"]
+__all__ = ["FORMAT_VERSION", "Recording", "Divergence", "ReplayError", "Recorder", "record",
+           "verify"]
 
 FORMAT_VERSION = 1
 MAGIC = "terra-replay"
@@ -34,6 +41,10 @@ MAGIC = "terra-replay"
 
 class ReplayError(TerraError):
     """A replay file is malformed, of another version, or does not match the run."""
+
+
+def _checksum(body: str) -> str:
+    return hashlib.blake2b(body.encode(), digest_size=16).hexdigest()
 
 
 @dataclass
@@ -46,6 +57,12 @@ class Recording:
     hash_every: int = 1
     events: dict[int, list[InputEvent]] = field(default_factory=dict)
     hashes: dict[int, dict[str, str]] = field(default_factory=dict)
+    modified: bool = False  # the file's checksum did not match its content
+
+    def expected_hash_ticks(self) -> list[int]:
+        """The ticks after which a hash line must exist."""
+        return [t for t in range(self.ticks)
+                if (t + 1) % self.hash_every == 0 or t == self.ticks - 1]
 
     def dumps(self) -> str:
         """The recording as replay-file text."""
@@ -56,7 +73,8 @@ class Recording:
             lines += [f"e {t} " + " ".join(ev) for ev in self.events.get(t, ())]
             if t in self.hashes:
                 lines.append(f"h {t} " + " ".join(f"{k}={v}" for k, v in self.hashes[t].items()))
-        return "\n".join(lines) + "\n"
+        body = "\n".join(lines) + "\n"
+        return body + f"end {len(self.hashes)} {_checksum(body)}\n"
 
     def save(self, path: Path) -> None:
         """Write the recording to `path`."""
@@ -68,22 +86,33 @@ class Recording:
         path = Path(path)
         try:
             text = path.read_text()
-        except OSError as exc:
-            raise ReplayError(f"{path}: cannot read replay: {exc.strerror}") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ReplayError(f"{path}: cannot read replay: {exc}") from None
         lines = text.splitlines()
-        if not lines or not lines[0].startswith(MAGIC + " "):
+        head = lines[0].split() if lines else []
+        if len(head) != 2 or head[0] != MAGIC:
             raise ReplayError(f"{path}:1: not a terra replay file (expected '{MAGIC} "
                               f"{FORMAT_VERSION}')")
-        version = lines[0].split()[1]
-        if version != str(FORMAT_VERSION):
-            raise ReplayError(f"{path}:1: replay format version {version} is not supported "
+        if head[1] != str(FORMAT_VERSION):
+            raise ReplayError(f"{path}:1: replay format version {head[1]} is not supported "
                               f"(this terra reads version {FORMAT_VERSION}); record it again")
         rec = cls(seed=0, config={})
+        end = None
         for number, line in enumerate(lines[1:], start=2):
+            if line.startswith("end "):
+                end = (number, line)
+                break
             try:
                 rec._parse_line(line)
-            except (ValueError, IndexError, json.JSONDecodeError) as exc:
+            except (ValueError, IndexError) as exc:
                 raise ReplayError(f"{path}:{number}: malformed line {line[:60]!r} ({exc})") from None
+        if end is None:
+            raise ReplayError(f"{path}: truncated: no 'end' line (the recording did not finish)")
+        number, line = end
+        parts = line.split()
+        body = "\n".join(lines[: number - 1]) + "\n"
+        rec.modified = len(parts) != 3 or parts[1] != str(len(rec.hashes)) \
+            or parts[2] != _checksum(body)
         return rec
 
     def _parse_line(self, line: str) -> None:
@@ -92,19 +121,30 @@ class Recording:
         if word == "seed":
             self.seed = int(rest)
         elif word == "config":
-            self.config = json.loads(rest)
+            config = json.loads(rest)
+            if not isinstance(config, dict):
+                raise ValueError("config must be a JSON object")
+            self.config = config
         elif word == "hash-every":
             self.hash_every = int(rest)
+            if self.hash_every < 1:
+                raise ValueError("hash-every must be at least 1")
         elif word == "ticks":
             self.ticks = int(rest)
-        elif word == "e":
-            tick, *event = rest.split(" ")
-            if not event:
-                raise ValueError("event line without an event")
-            self.events.setdefault(int(tick), []).append(tuple(event))
-        elif word == "h":
-            tick, *pairs = rest.split(" ")
-            self.hashes[int(tick)] = dict(p.split("=", 1) for p in pairs)
+        elif word in ("e", "h"):
+            tick_text, *items = rest.split(" ")
+            tick = int(tick_text)
+            if not 0 <= tick < self.ticks:
+                raise ValueError(f"tick {tick} outside 0..{self.ticks - 1}")
+            if not items or any(not i for i in items):
+                raise ValueError("empty field")
+            if word == "e":
+                self.events.setdefault(tick, []).append(tuple(items))
+            else:
+                pairs = [i.split("=", 1) for i in items]
+                if any(len(p) != 2 for p in pairs):
+                    raise ValueError("hash entries look like name=hex")
+                self.hashes[tick] = dict(pairs)  # type: ignore[arg-type]
         elif line.strip():
             raise ValueError(f"unknown statement {word!r}")
 
@@ -119,50 +159,83 @@ class Divergence:
     got: str
 
     def __str__(self) -> str:
+        if self.component == "hash line":
+            return f"replay file lacks the hash line of tick {self.tick} (edited or truncated)"
+        if self.component == "checksum":
+            return ("replay file was modified after recording (checksum mismatch); "
+                    "every hash that remains matches")
         return (f"replay diverges at tick {self.tick}: {self.component} "
                 f"(recorded {self.expected}, replayed {self.got})")
 
 
-def record(app: Any, source: InputSource, ticks: int, hash_every: int = 1) -> Recording:
-    """Run `ticks` ticks of `app` on `source`, recording events and state hashes."""
-    rec = Recording(seed=app.seed, config=app.config, ticks=ticks, hash_every=hash_every)
-    app.resources[InputSource] = _Tap(source, rec)
-    app.run_ticks(0)
-    for t in range(ticks):
-        app.tick()
-        if (t + 1) % hash_every == 0 or t == ticks - 1:
-            rec.hashes[t] = app.state_hashes()
-    return rec
+class Recorder:
+    """Records the input an app consumes and its state hashes, tick by tick.
 
+    Installs itself between the app and `source`; works for scripted input
+    (`terra record`) and for live window input (`terra play --record`).
+    """
 
-def verify(rec: Recording, make_app: Callable[[Recording], Any]) -> Divergence | None:
-    """Replay `rec` in a fresh app from `make_app(rec)`; return the first divergence or None."""
-    app = make_app(rec)
-    try:
-        app.resources[InputSource] = RecordedInput(rec.events)
-        app.run_ticks(0)
-        for t in range(rec.ticks):
-            app.tick()
-            if t in rec.hashes:
-                got = app.state_hashes()
-                for name, expected in rec.hashes[t].items():
-                    if got.get(name) != expected:
-                        return Divergence(t, name, expected, got.get(name, "missing"))
-    finally:
-        app.close()
-    return None
-
-
-class _Tap:
-    """Passes a source's events through and writes them into a recording."""
-
-    def __init__(self, source: InputSource, rec: Recording) -> None:
+    def __init__(self, app: Any, source: InputSource, hash_every: int = 1) -> None:
+        self.recording = Recording(seed=app.seed, config=app.config, hash_every=hash_every)
         self.source = source
-        self.rec = rec
+        self.start_tick = app.clock.tick
+        app.resources[InputSource] = self
+        app.tick_hooks.append(self._after_tick)
 
     def events(self, tick: int) -> list[InputEvent]:
         """Events of `tick` from the wrapped source, remembered for the file."""
         evs = self.source.events(tick)
         if evs:
-            self.rec.events[tick] = [tuple(e) for e in evs]
+            self.recording.events[tick - self.start_tick] = [tuple(e) for e in evs]
         return evs
+
+    def _after_tick(self, app: Any) -> None:
+        t = app.clock.tick - 1 - self.start_tick
+        self.recording.ticks = t + 1
+        if (t + 1) % self.recording.hash_every == 0:
+            self.recording.hashes[t] = app.state_hashes()
+
+    def finish(self, app: Any) -> Recording:
+        """Close the recording: hash the last tick too, detach from the app."""
+        rec = self.recording
+        if rec.ticks and rec.ticks - 1 not in rec.hashes:
+            rec.hashes[rec.ticks - 1] = app.state_hashes()
+        if self._after_tick in app.tick_hooks:
+            app.tick_hooks.remove(self._after_tick)
+        return rec
+
+
+def record(app: Any, source: InputSource, ticks: int, hash_every: int = 1) -> Recording:
+    """Run `ticks` ticks of `app` on `source`, recording events and state hashes."""
+    app.run_ticks(0)
+    recorder = Recorder(app, source, hash_every)
+    app.run_ticks(ticks)
+    return recorder.finish(app)
+
+
+def verify(rec: Recording, make_app: Callable[[Recording], Any]) -> tuple[Divergence | None, int]:
+    """Replay `rec` in a fresh app; return (first divergence or None, hash checks made)."""
+    missing = [t for t in rec.expected_hash_ticks() if t not in rec.hashes]
+    try:
+        app = make_app(rec)
+    except (TypeError, ValueError, KeyError) as exc:
+        raise ReplayError(f"the recording's config cannot build the scene: {exc}") from None
+    checks = 0
+    try:
+        app.resources[InputSource] = RecordedInput(rec.events)
+        app.run_ticks(0)
+        for t in range(rec.ticks):
+            app.tick()
+            if t in missing:
+                return Divergence(t, "hash line", "present", "missing"), checks
+            if t in rec.hashes:
+                checks += 1
+                got = app.state_hashes()
+                for name, expected in rec.hashes[t].items():
+                    if got.get(name) != expected:
+                        return Divergence(t, name, expected, got.get(name, "missing")), checks
+    finally:
+        app.close()
+    if rec.modified:
+        return Divergence(rec.ticks - 1, "checksum", "", ""), checks
+    return None, checks

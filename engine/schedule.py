@@ -35,7 +35,14 @@ class Phase(enum.IntEnum):
 
 
 class ScheduleError(TerraError):
-    """A schedule cannot be resolved: unknown system name, duplicate, or a cycle."""
+    """A schedule cannot be resolved: unknown system name, duplicate, or a cycle.
+
+    `systems` names the systems at fault, so the app can tell which mod broke it.
+    """
+
+    def __init__(self, message: str, systems: tuple[str, ...] = ()) -> None:
+        super().__init__(message)
+        self.systems = systems
 
 
 class System:
@@ -53,6 +60,7 @@ class System:
     writes: ClassVar[tuple[type, ...]] = ()
     after: ClassVar[tuple[str, ...]] = ()
     before: ClassVar[tuple[str, ...]] = ()
+    owner: str | None = None  # the mod that added this system (set on registration)
 
     def setup(self, app: App) -> None:
         """Prepare resources once before the first tick (default: nothing)."""
@@ -66,6 +74,9 @@ class System:
 
     def teardown(self, app: App) -> None:
         """Release resources when the app closes (default: nothing)."""
+
+    def mod_dropped(self, app: App, mod: str) -> None:
+        """React to a mod being dropped, e.g. re-declare passes without its parts."""
 
     def __repr__(self) -> str:
         return f"<system {self.name!r} {self.phase.name}>"
@@ -82,7 +93,7 @@ def resolve(systems: Sequence[System]) -> list[System]:
         if not system.name:
             raise ScheduleError(f"system {type(system).__name__} has no name")
         if system.name in by_name:
-            raise ScheduleError(f"two systems are named {system.name!r}")
+            raise ScheduleError(f"two systems are named {system.name!r}", (system.name,))
         by_name[system.name] = system
 
     edges: dict[str, set[str]] = {name: set() for name in by_name}  # a -> b: a runs before b
@@ -92,14 +103,14 @@ def resolve(systems: Sequence[System]) -> list[System]:
                 raise ScheduleError(
                     f"system {system.name!r} wants to run "
                     f"{'after' if second == system.name else 'before'} {other!r}, "
-                    "which is not a registered system"
+                    "which is not a registered system", (system.name,)
                 )
             a, b = by_name[first], by_name[second]
             if a.phase > b.phase:
                 raise ScheduleError(
                     f"system {first!r} ({a.phase.name}) cannot run before "
                     f"{second!r} ({b.phase.name}): phases run in the order "
-                    + ", ".join(p.name for p in Phase)
+                    + ", ".join(p.name for p in Phase), (first, second)
                 )
             if a.phase == b.phase:
                 edges[first].add(second)
@@ -110,7 +121,8 @@ def resolve(systems: Sequence[System]) -> list[System]:
         try:
             order.extend(by_name[n] for n in toposort(names, edges))
         except CycleError as exc:
-            raise ScheduleError("systems form a cycle: " + " -> ".join(exc.cycle)) from None
+            raise ScheduleError("systems form a cycle: " + " -> ".join(exc.cycle),
+                                tuple(exc.cycle)) from None
     return order
 
 

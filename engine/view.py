@@ -50,7 +50,7 @@ class FrameData:
 
 
 def frame_data(camera: Camera, sun: Sun | None, size: tuple[int, int], time: float,
-               shadow_radius: float = 0.0) -> FrameData:
+               shadow_radius: float = 0.0, shadow_texels: int = 2048) -> FrameData:
     """Compute the frame's matrices from a camera and a sun.
 
     With `shadow_radius` > 0 the frame also gets an orthographic sun camera
@@ -68,7 +68,7 @@ def frame_data(camera: Camera, sun: Sun | None, size: tuple[int, int], time: flo
         colour = glm.vec3(*sun.color) * sun.intensity
     else:
         sun_dir, colour = glm.vec3(0, 1, 0), glm.vec3(1)
-    light = light_matrix(pos + fwd * shadow_radius * 0.5, sun_dir, shadow_radius) \
+    light = light_matrix(pos + fwd * shadow_radius * 0.5, sun_dir, shadow_radius, shadow_texels) \
         if shadow_radius > 0 else None
     return FrameData(view, proj, vp, glm.inverse(vp), pos, sun_dir, colour, size, time, light)
 

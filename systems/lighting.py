@@ -36,3 +36,8 @@ class LightingSystem(System):
         if self.shader is not None:
             ctx.frame = app.resources.get(FrameData)
             self.shader.draw(ctx)
+
+    def teardown(self, app: Any) -> None:
+        """Free the lighting program."""
+        if self.shader is not None:
+            self.shader.release()

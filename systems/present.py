@@ -47,13 +47,17 @@ class PresentSystem(System):
             return
         self.window.screen.use()
         self.window.screen.viewport = (0, 0, *self.window.size)
-        source = next(iter(ctx.units))
-        self.blit.draw(ctx, aliases={source: "t_source"})
+        self.blit.draw_source(ctx)
+
+    def teardown(self, app: Any) -> None:
+        """Free the blit program."""
+        if self.blit is not None:
+            self.blit.release()
 
     def run(self, app: Any, dt: float) -> None:
         """Execute the graph; with a window, swap buffers."""
         if app.runtime is None:
             return
-        app.runtime.execute(app.resources.get(FrameData), app.profiler, app.pass_timer)
+        app.execute_graph(app.resources.get(FrameData))
         if self.window is not None:
             self.window.swap()

@@ -55,7 +55,7 @@ class ShadowSystem(System):
         app.resources.setdefault(ShadowCasters, ShadowCasters())
         size = (self.settings.resolution, self.settings.resolution)
         app.graph.add_pass("shadow", lambda ctx: self.draw(app, ctx),
-                           writes=(Target("shadow_map", "depth32f", size, clear=1.0,
+                           writes=(Target("shadow_map", "depth24", size, clear=1.0,
                                           filter="nearest"),))
 
     def draw(self, app: Any, ctx: Any) -> None:

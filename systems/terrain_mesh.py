@@ -163,3 +163,6 @@ class TerrainMeshSystem(System):
             for obj in mesh.gpu.values():
                 obj.release()
             mesh.gpu.clear()
+        for program in (self.program, self.depth_program):
+            if program is not None:
+                program.release()

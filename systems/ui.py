@@ -39,6 +39,7 @@ class UISystem(System):
         """Declare the split-screen pass and make its target the graph's output."""
         view = app.resources.get(BufferView)
         self.names = list(view.resources) if view else []
+        self.shader = None
         if not self.names:
             return
         self.shader = FullscreenProgram(app.gl, "ui/buffer_view.frag") if app.gl else None
@@ -61,3 +62,8 @@ class UISystem(System):
             fmt = self.formats.get(name, "rgba8")
             mode = "depth" if FORMATS[fmt].depth else ("normal" if name == "normal" else "colour")
             self.shader.draw(ctx, aliases={name: "t_source"}, u_mode=_MODES[mode])
+
+    def teardown(self, app: Any) -> None:
+        """Free the view's program."""
+        if self.shader is not None:
+            self.shader.release()

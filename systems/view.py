@@ -31,4 +31,5 @@ class ViewSystem(System):
         shadow = app.resources.get(ShadowSettings)
         app.resources[FrameData] = frame_data(cams[0][1], suns[0][1] if suns else None,
                                               app.output_size, app.clock.time,
-                                              shadow.radius if shadow else 0.0)
+                                              shadow.radius if shadow else 0.0,
+                                              shadow.resolution if shadow else 2048)

@@ -50,13 +50,13 @@ def test_cycle_names_passes():
     g.add_pass("a", noop, reads=("y",), writes=(Target("x", "rgba8"),))
     g.add_pass("b", noop, reads=("x",), writes=(Target("y", "rgba8"),))
     g.add_pass("out", noop, reads=("x",), writes=(Target("ldr", "rgba8"),))
-    with pytest.raises(FrameGraphError, match=r"cycle.*'?a'? -> '?b'?|cycle.*b -> a"):
+    with pytest.raises(FrameGraphError, match=r"cycle.*b -\(y\)-> a -\(x\)-> b"):
         g.compile((8, 8))
 
 
 def test_format_mismatch_on_read():
     g = deferred_graph()
-    g.add_pass("ssao", noop, reads=(Read("depth", "depth32f"),), writes=(Target("ao", "r8"),))
+    g.add_pass("ssao", noop, reads=(Read("depth", "r32f"),), writes=(Target("ao", "r8"),))
     g.add_pass("use_ao", noop, reads=("ao", "hdr"), writes=("ldr",))
     with pytest.raises(FrameGraphError, match=r"format mismatch.*'ssao'.*'depth'.*depth24"):
         g.compile((8, 8))
@@ -146,3 +146,45 @@ def test_describe_lists_everything():
     text = deferred_graph().compile((64, 32)).describe()
     for word in ("gbuffer", "lighting", "tonemap", "rgba16f", "depth24", "unit", "aliasing", "life"):
         assert word in text
+
+
+def test_culled_targets_are_not_allocated():
+    g = deferred_graph()
+    g.add_pass("unused", noop, writes=(Target("junk", "rgba32f"),))
+    c = g.compile((50, 50))
+    assert "unused" in c.culled and "junk" not in c.resources
+    assert all("junk" not in p.resources for p in c.physical) and c.bytes_saved >= 0
+
+
+def test_after_a_disabled_pass_only_orders():
+    g = deferred_graph()
+    g.add_pass("fx", noop, reads=("hdr",), writes=(Target("fx_out", "rgba8"),))
+    g.add_pass("ui", noop, reads=("ldr",), writes=(Target("ui_out", "rgba8"),), after=("fx",))
+    g.output = "ui_out"
+    g.set_enabled("fx", False)
+    assert [p.name for p in g.compile((8, 8)).passes][-1] == "ui"
+    g.set_enabled("fx", True)
+    c = g.compile((8, 8))
+    assert "fx" in c.culled  # after= orders but does not keep a pass alive
+
+
+def test_pass_writing_targets_of_different_sizes_fails_at_compile():
+    g = FrameGraph()
+    g.add_pass("p", noop, writes=(Target("ldr", "rgba8"), Target("half", "rgba8", Relative(0.5))))
+    with pytest.raises(FrameGraphError, match=r"'p' writes targets of different sizes"):
+        g.compile((100, 100))
+
+
+def test_output_must_be_created_by_a_pass():
+    g = FrameGraph()
+    g.import_texture("ldr", "rgba8", (4, 4))
+    g.add_pass("p", noop, reads=("ldr",), writes=(Target("x", "rgba8"),))
+    with pytest.raises(FrameGraphError, match="output 'ldr' is created by no enabled pass"):
+        g.compile((8, 8))
+
+
+def test_duplicate_reads_take_one_unit():
+    g = FrameGraph()
+    g.add_pass("a", noop, writes=(Target("x", "rgba8"),))
+    g.add_pass("b", noop, reads=("x", "x"), writes=(Target("ldr", "rgba8"),))
+    assert g.compile((8, 8), max_units=1).units["b"] == {"x": 0}

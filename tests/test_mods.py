@@ -101,16 +101,113 @@ def test_entry_point_mods_are_loaded(monkeypatch):
 
 @pytest.mark.gl
 def test_example_mod_adds_system_and_pass(gl_ctx):
-    app = build_app(gl=gl_ctx, size=(64, 40), mods=[MODS], use_entry_points=False,
-                    config={"time_of_day": 0.5})
+    def render(mods):
+        app = build_app(gl=gl_ctx, size=(96, 64), mods=mods, use_entry_points=False,
+                        config={"time_of_day": 0.5})
+        try:
+            app.start()
+            app.frame(1 / 60)
+            return app, app.runtime.read_output()[..., :3].astype(float)
+        finally:
+            app.close()
+
+    app, hazy = render([MODS])
+    order = names(app)
+    assert order.index("sun") < order.index("heat_haze")
+    passes = [p.name for p in app.compiled.passes]
+    assert passes.index("lighting") < passes.index("post.heat_haze") < passes.index("post.tonemap")
+    assert app.resources["heat_haze.effect"].uniforms["u_strength"] > 0 and not app.mod_reports
+    _, clear = render([])
+    lower, upper = slice(40, 64), slice(0, 16)
+    assert np.abs(hazy[lower] - clear[lower]).mean() > 0.5  # the shimmer moves pixels
+    assert np.abs(hazy[upper] - clear[upper]).mean() < 0.5  # only in the lower part
+
+
+PASS_MOD = """
+    from engine.gpu.resources import Target
+
+    calls = []
+
+    def overlay(ctx):
+        calls.append(1)
+        raise RuntimeError("pass exploded")
+
+    def mod(app):
+        app.graph.add_pass("mod.overlay", overlay, reads=("ldr",),
+                           writes=(Target("overlay", "rgba8"),), side_effect=True)
+"""
+
+
+@pytest.mark.gl
+def test_mod_pass_that_raises_is_dropped_and_frames_go_on(gl_ctx, tmp_path):
+    app = build_app(gl=gl_ctx, size=(48, 32), mods=[write_mod(tmp_path, "passmod", PASS_MOD)],
+                    use_entry_points=False)
     try:
         app.start()
-        order = names(app)
-        assert order.index("sun") < order.index("heat_haze")
-        passes = [p.name for p in app.compiled.passes]
-        assert passes.index("lighting") < passes.index("post.heat_haze") < passes.index("post.tonemap")
+        assert "mod.overlay" in [p.name for p in app.compiled.passes]
+        for _ in range(3):
+            app.frame(1 / 60)
+        assert [(r.name, r.stage) for r in app.mod_reports] == [("passmod", "pass 'mod.overlay'")]
+        assert "mod.overlay" not in [p.name for p in app.compiled.passes]
+        import sys
+        assert len(sys.modules["terra_mod_passmod"].calls) == 1  # never ran again
+    finally:
+        app.close()
+
+
+def test_dropped_mod_stops_at_once_and_is_reported_once(tmp_path):
+    body = """
+        from engine.schedule import Phase, System
+        ran = []
+        class Boom(System):
+            name = "boom"
+            def run(self, app, dt):
+                raise RuntimeError("first")
+        class Boom2(System):
+            name = "boom2"
+            after = ("boom",)
+            def run(self, app, dt):
+                ran.append(app.clock.tick)
+        def mod(app):
+            app.add_system(Boom())
+            app.add_system(Boom2())
+    """
+    app = build_app(gl=None, script=None, mods=[write_mod(tmp_path, "m", body)],
+                    use_entry_points=False)
+    try:
+        app.run_ticks(3)
+        import sys
+        assert sys.modules["terra_mod_m"].ran == []
+        assert len(app.mod_reports) == 1 and app.mod_reports[0].stage == "system 'boom'"
+    finally:
+        app.close()
+
+
+def test_mod_reusing_a_core_system_name_is_dropped_not_the_core(tmp_path):
+    body = GOOD.replace('"wind"', '"camera"')
+    app = build_app(gl=None, script="flyover", mods=[write_mod(tmp_path, "dup", body)],
+                    use_entry_points=False)
+    try:
+        app.run_ticks(5)
+        assert app.mod_reports[0].name == "dup" and "two systems" in app.mod_reports[0].message
+        assert type(app.system("camera")).__name__ == "CameraSystem"
+    finally:
+        app.close()
+
+
+@pytest.mark.gl
+def test_mod_effect_with_a_broken_shader_is_dropped(gl_ctx, tmp_path):
+    body = """
+        from systems.post import PostEffect
+        def mod(app):
+            app.system("post").add_effect(app, PostEffect("bad", "mods/does_not_exist.frag"))
+    """
+    app = build_app(gl=gl_ctx, size=(48, 32), mods=[write_mod(tmp_path, "badfx", body)],
+                    use_entry_points=False)
+    try:
+        app.start()
         app.frame(1 / 60)
-        assert app.resources["heat_haze.effect"].uniforms["u_strength"] > 0
-        assert np.isfinite(app.runtime.read_output()).all() and not app.mod_reports
+        assert app.mod_reports[0].name == "badfx" and "does_not_exist" in app.mod_reports[0].message
+        assert "post.bad" not in [p.name for p in app.compiled.passes]
     finally:
         app.close()

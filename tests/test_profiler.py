@@ -31,6 +31,10 @@ def test_trace_has_one_event_per_system_and_pass_per_frame(gl_ctx, tmp_path):
     summary = paths["summary"].read_text()
     assert "median ms" in summary and "p95 ms" in summary and "lighting" in summary
     assert Image.open(paths["chart"]).size[0] > 100
+    frame_ms = {e["args"]["frame"]: e["dur"] / 1e3 for e in events if e["cat"] == "frame"}
+    for f, parts in app.profiler.frame_breakdown().items():
+        assert sum(parts.values()) <= frame_ms[f] * 1.02  # nested spans are not counted twice
+        assert sum(parts.values()) >= frame_ms[f] * 0.5
 
 
 def test_llvmpipe_timer_queries_are_detected(gl_ctx):

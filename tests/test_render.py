@@ -71,10 +71,15 @@ def test_demo_renders_and_sun_moves(gl_ctx):
 
 
 def test_resize_reallocates_targets(gl_ctx):
+    import moderngl
+
     app = build_app(gl=gl_ctx, size=(64, 32), use_entry_points=False)
     try:
         app.start()
+        app.frame(1 / 60)
+        old = list(app.runtime.textures) + [f for f in app.runtime.fbos.values() if f is not None]
         app.resize((80, 48))
+        assert all(isinstance(o.mglo, moderngl.InvalidObject) for o in old)  # freed
         app.frame(1 / 60)
         assert app.runtime.read_output().shape[:2] == (48, 80)
         assert app.runtime.texture("albedo").size == (80, 48)

@@ -28,7 +28,7 @@ def test_600_ticks_replay_identically(recording, tmp_path):
     recording.save(path)
     loaded = Recording.load(path)
     assert loaded.events == recording.events and loaded.hashes == recording.hashes
-    assert verify(loaded, make_app) is None
+    assert verify(loaded, make_app) == (None, 600) and not loaded.modified
 
 
 def test_camera_actually_moves(recording):
@@ -48,7 +48,9 @@ def test_tampered_event_caught_at_its_tick(recording, tmp_path):
     line = next(f"e {tick} " + " ".join(ev) for ev in recording.events[tick])
     parts = line.split()
     changed = " ".join(parts[:-2] + [str(float(parts[-2]) + 5.0), parts[-1]])
-    div = verify(tamper(recording, tmp_path, line, changed), make_app)
+    rec = tamper(recording, tmp_path, line, changed)
+    div, _ = verify(rec, make_app)
+    assert rec.modified
     assert div is not None and div.tick == tick and div.component == "camera"
     assert f"tick {tick}" in str(div)
 
@@ -59,13 +61,13 @@ def test_tampered_hash_caught_at_its_tick(recording, tmp_path):
                  f"camera={recording.hashes[450]['camera']} sun={h}",
                  f"h 450 input={recording.hashes[450]['input']} "
                  f"camera={recording.hashes[450]['camera']} sun={'0' * 16}")
-    div = verify(rec, make_app)
+    div, _ = verify(rec, make_app)
     assert (div.tick, div.component) == (450, "sun")
 
 
 def test_dropped_release_caught(recording, tmp_path):
     rec = tamper(recording, tmp_path, "e 120 key E release\n", "")
-    div = verify(rec, make_app)
+    div, _ = verify(rec, make_app)
     assert div.tick == 120 and div.component in ("input", "camera")
 
 
@@ -82,3 +84,43 @@ def test_wrong_version_and_garbage(tmp_path):
         Recording.load(bad)
     with pytest.raises(ReplayError, match="cannot read"):
         Recording.load(tmp_path / "missing.replay")
+
+
+def test_removed_hash_lines_and_truncation_are_caught(recording, tmp_path):
+    text = recording.dumps()
+    lines = text.splitlines(keepends=True)
+    path = tmp_path / "cut.replay"
+    path.write_text("".join(ln for ln in lines if not ln.startswith("h 2")))
+    div, _ = verify(Recording.load(path), make_app)
+    assert div.component == "hash line" and div.tick == 2
+    path.write_text("".join(lines[:-1]))
+    with pytest.raises(ReplayError, match="truncated"):
+        Recording.load(path)
+    path.write_text(text.replace("ticks 600", "ticks 5"))
+    with pytest.raises(ReplayError, match=r"cut.replay:\d+: .*tick \d+ outside 0..4"):
+        Recording.load(path)
+
+
+def test_edited_file_whose_hashes_still_match_is_reported(recording, tmp_path):
+    text = recording.dumps()
+    end = text.rstrip("\n").rsplit("\n", 1)[1]
+    path = tmp_path / "edit.replay"
+    path.write_text(text.replace(end, end[:-4] + "beef"))
+    rec = Recording.load(path)
+    assert rec.modified
+    div, checks = verify(rec, make_app)
+    assert div.component == "checksum" and checks == 600 and "modified" in str(div)
+
+
+def test_bad_headers_and_configs_are_clear_errors(tmp_path):
+    path = tmp_path / "b.replay"
+    for text, pattern in [("terra-replay \n", "not a terra replay"),
+                          ("terra-replay 1\nconfig [1, 2]\n", r":2: .*JSON object"),
+                          ("terra-replay 1\nhash-every 0\n", r":2: .*at least 1"),
+                          ("terra-replay 1\nticks 5\ne 2  key W press\n", r":3: .*empty field")]:
+        path.write_text(text)
+        with pytest.raises(ReplayError, match=pattern):
+            Recording.load(path)
+    bad = Recording(0, {"terrain_cells": "abc"}, ticks=1)
+    with pytest.raises(ReplayError, match="config cannot build the scene"):
+        verify(bad, make_app)

@@ -76,9 +76,24 @@ def test_sim_runs_before_render_whatever_the_registration():
 
 def test_clock_is_decoupled_from_frame_rate():
     clock = FixedClock(60.0)
-    ticks = sum(clock.advance(1 / 144) for _ in range(144))
-    assert ticks in (59, 60)
+    ticks = sum(clock.advance(1 / 144) for _ in range(1440))
+    assert ticks == 600 and 0.0 <= clock.alpha < 1.0
     clock = FixedClock(60.0)
     assert sum(clock.advance(1 / 30) for _ in range(30)) == 60
     clock = FixedClock(60.0, max_ticks=8)
     assert clock.advance(1.0) == 8 and clock.dropped_s > 0.8
+    assert clock.advance(float("inf")) == 8 and clock.advance(float("nan")) == 0
+
+
+def test_demo_systems_follow_the_product_order():
+    from game.scene import build_app
+
+    app = build_app(gl=None, script=None, use_entry_points=False)
+    try:
+        app.start()
+        names = [s.name for s in app.order]
+    finally:
+        app.close()
+    present = [n for n in DEFAULT_ORDER if n in names]
+    assert len(present) >= 6  # input, camera, shadow, gbuffer, lighting, post, ui, present
+    assert [n for n in names if n in DEFAULT_ORDER] == present

@@ -60,3 +60,12 @@ def test_no_shader_hard_codes_a_texture_unit():
     pattern = re.compile(r"layout\s*\([^)]*binding\s*=")
     offenders = [p for p in SHADERS.rglob("*") if p.is_file() and pattern.search(p.read_text())]
     assert offenders == []
+
+
+@pytest.mark.gl
+def test_error_in_fragment_mentioning_vertex_names_the_fragment_file(gl_ctx, tmp_path):
+    write(tmp_path, "v.vert", "out vec3 vertex_normal;\nvoid main() { gl_Position = vec4(0.0); }\n")
+    write(tmp_path, "f.frag", "out vec4 c;\n\nvoid main() { c = vec4(vertex_colour); }\n")
+    with pytest.raises(ShaderError) as err:
+        load_program(gl_ctx, "v.vert", "f.frag", root=tmp_path)
+    assert "shaders/f.frag:3:" in str(err.value) and "v.vert:" not in str(err.value)

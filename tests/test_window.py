@@ -14,12 +14,16 @@ pytestmark = [pytest.mark.gl, pytest.mark.slow]
 
 @pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="needs xvfb-run (apt-get install xvfb)")
 def test_play_in_a_window_shows_sky_and_terrain(tmp_path):
-    shot = tmp_path / "play.png"
+    shot, replay = tmp_path / "play.png", tmp_path / "live.replay"
     res = subprocess.run(
         ["xvfb-run", "-a", "-s", "-screen 0 640x480x24", sys.executable, "-m", "game.cli", "play",
-         "--frames", "10", "--size", "160x100", "--screenshot", str(shot), "--no-entry-point-mods"],
+         "--frames", "10", "--size", "160x100", "--screenshot", str(shot), "--record", str(replay),
+         "--no-entry-point-mods"],
         capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
+    res = subprocess.run([sys.executable, "-m", "game.cli", "replay", str(replay), "--verify"],
+                         capture_output=True, text=True)
+    assert res.returncode == 0 and "verified" in res.stdout, res.stderr
     img = np.asarray(Image.open(shot)).astype(float)
     top, bottom = img[:10].mean(axis=(0, 1)), img[-10:].mean(axis=(0, 1))
     assert top[2] > top[0] + 10, "sky (bluish) at the top"

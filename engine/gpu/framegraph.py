@@ -33,6 +33,7 @@ class PassDecl:
     after: tuple[str, ...] = ()
     enabled: bool = True
     side_effect: bool = False  # kept even when nothing reads its outputs (e.g. present)
+    owner: str | None = None  # the mod that declared it
 
 
 @dataclass(slots=True)
@@ -162,6 +163,7 @@ class FrameGraph:
         self.passes: list[PassDecl] = []
         self.imports: dict[str, Imported] = {}
         self.output = "ldr"
+        self.registering: str | None = None  # mod whose registration is running
 
     def add_pass(
         self,
@@ -171,16 +173,21 @@ class FrameGraph:
         writes: Sequence[str | Target] = (),
         after: Sequence[str] = (),
         side_effect: bool = False,
+        owner: str | None = None,
     ) -> PassDecl:
-        """Declare a pass; `writes` mixes created `Target`s and names drawn on top of."""
+        """Declare a pass; `writes` mixes created `Target`s and names drawn on top of.
+
+        `owner` names the mod the pass belongs to (default: the mod registering now).
+        """
         if any(p.name == name for p in self.passes):
             raise FrameGraphError(f"pass {name!r} is declared twice")
+        unique = {(r.name if isinstance(r, Read) else r): r for r in reads}
         decl = PassDecl(
             name=name, execute=execute,
-            reads=tuple(r if isinstance(r, Read) else Read(r) for r in reads),
+            reads=tuple(r if isinstance(r, Read) else Read(r) for r in unique.values()),
             creates=tuple(w for w in writes if isinstance(w, Target)),
             modifies=tuple(w for w in writes if isinstance(w, str)),
-            after=tuple(after), side_effect=side_effect,
+            after=tuple(after), side_effect=side_effect, owner=owner or self.registering,
         )
         self.passes.append(decl)
         return decl

@@ -28,6 +28,11 @@ class FullscreenProgram:
         self.gl.disable(self.gl.DEPTH_TEST | self.gl.CULL_FACE)
         self.vao.render(vertices=3)
 
+    def draw_source(self, ctx: Any, **uniforms: Any) -> None:
+        """Draw a pass with a single input, sampled as `t_source` whatever its name."""
+        (source,) = ctx.units
+        self.draw(ctx, aliases={source: "t_source"}, **uniforms)
+
     def release(self) -> None:
         """Free the program and its vertex array."""
         self.vao.release()

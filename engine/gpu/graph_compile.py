@@ -19,19 +19,23 @@ def compile_graph(graph: FrameGraph, output_size: tuple[int, int], max_units: in
 
     enabled = [p for p in graph.passes if p.enabled]
     resources = _collect_resources(graph, enabled, output_size)
-    if graph.output not in resources:
-        raise FrameGraphError(f"the graph's output {graph.output!r} is written by no enabled pass")
-    resources[graph.output].kind = "output"
+    out = resources.get(graph.output)
+    if out is None or out.creator is None:
+        raise FrameGraphError(f"the graph's output {graph.output!r} is created by no enabled pass")
+    out.kind = "output"
     live, culled = _cull(graph, enabled, resources)
-    ordered = _order(live, resources)
+    names = {p.name for p in live}
+    resources = {n: r for n, r in resources.items()
+                 if any(u in names for u in [r.creator, *r.modifiers, *r.readers])}
     for r in resources.values():
-        r.readers = [p for p in r.readers if p in {q.name for q in ordered}]
-        r.modifiers = [p for p in r.modifiers if p in {q.name for q in ordered}]
+        r.readers = [p for p in r.readers if p in names]
+        r.modifiers = [p for p in r.modifiers if p in names]
+    ordered = _order(live, resources)
     _lifetimes(ordered, resources)
     physical = _alias(resources)
     units = _assign_units(ordered, resources, max_units)
-    return CompiledGraph(ordered, culled, {n: r for n, r in resources.items() if _used(r, ordered)},
-                         physical, units, graph.output, output_size, max_units)
+    return CompiledGraph(ordered, culled, resources, physical, units, graph.output, output_size,
+                         max_units)
 
 
 def _collect_resources(
@@ -62,6 +66,11 @@ def _collect_resources(
             res[t.name] = ResourceInfo(t.name, t.format, resolve_size(t.size, output_size),
                                        kind, p.name, target=t)
     for p in passes:
+        sizes = {t.name: res[t.name].size for t in p.creates}
+        sizes.update({m: res[m].size for m in p.modifies if m in res})
+        if len(set(sizes.values())) > 1:
+            raise FrameGraphError(f"pass {p.name!r} writes targets of different sizes: "
+                                  + ", ".join(f"{n} {w}x{h}" for n, (w, h) in sizes.items()))
         written = {t.name for t in p.creates} | set(p.modifies)
         for m in p.modifies:
             if m not in res or res[m].creator is None:
@@ -106,7 +115,6 @@ def _cull(
         for d in p.modifies:  # drawing on top needs the writers before it in the chain
             stack.append(res[d].creator)
             stack.extend(m for m in res[d].modifiers if _before(passes, m, name))
-        stack.extend(a for a in p.after if a in by_name)
     return [p for p in passes if p.name in needed], [p.name for p in passes if p.name not in needed]
 
 
@@ -121,25 +129,30 @@ def _order(passes: list[PassDecl], res: dict[str, ResourceInfo]) -> list[PassDec
     names = [p.name for p in passes]
     live = set(names)
     edges: dict[str, set[str]] = {n: set() for n in names}
+    via: dict[tuple[str, str], str] = {}  # which resource (or after=) put a before b
+
+    def edge(a: str, b: str, why: str) -> None:
+        edges[a].add(b)
+        via.setdefault((a, b), why)
+
     for r in res.values():
         chain = [n for n in [r.creator, *r.modifiers] if n in live]
         for a, b in zip(chain, chain[1:], strict=False):
-            edges[a].add(b)
-        if chain:
-            for reader in r.readers:
-                if reader in live:
-                    edges[chain[-1]].add(reader)
+            edge(a, b, r.name)
+        for reader in r.readers:
+            if chain and reader in live:
+                edge(chain[-1], reader, r.name)
     for p in passes:
-        for a in p.after:
-            if a not in live:
-                raise FrameGraphError(f"pass {p.name!r} wants to run after {a!r}, which is not an "
-                                      "enabled pass")
-            edges[a].add(p.name)
+        for a in p.after:  # ordering only; an absent (disabled, culled) pass imposes nothing
+            if a in live:
+                edge(a, p.name, "after=")
     try:
         order = toposort(names, edges)
     except CycleError as exc:
+        steps = [f"{a} -({via.get((a, b), '?')})-> " for a, b in zip(exc.cycle, exc.cycle[1:],
+                                                                      strict=False)]
         raise FrameGraphError("passes form a cycle through their resources: "
-                              + " -> ".join(exc.cycle)) from None
+                              + "".join(steps) + exc.cycle[-1]) from None
     by_name = {p.name: p for p in passes}
     return [by_name[n] for n in order]
 
@@ -152,12 +165,6 @@ def _lifetimes(passes: list[PassDecl], res: dict[str, ResourceInfo]) -> None:
         r.first, r.last = (min(uses), max(uses)) if uses else (0, 0)
         if r.kind == "output":
             r.last = len(passes)
-
-
-def _used(r: ResourceInfo, passes: list[PassDecl]) -> bool:
-    """True when a live pass touches `r`."""
-    names = {p.name for p in passes}
-    return any(n in names for n in [r.creator, *r.modifiers, *r.readers])
 
 
 def _alias(res: dict[str, ResourceInfo]) -> list:

@@ -9,6 +9,8 @@ the matching sampler uniform `t_<name>` — shaders never choose units.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from contextlib import nullcontext
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -135,30 +137,43 @@ class GraphRuntime:
         return self.textures[res.physical]
 
     def execute(self, frame: Any = None, profiler: Profiler | None = None,
-                timer: PassTimer | None = None) -> None:
-        """Run every pass once, in compiled order."""
-        from contextlib import nullcontext
+                timer: PassTimer | None = None,
+                on_error: Callable[[PassDecl, Exception], None] | None = None) -> None:
+        """Run every pass once, in compiled order.
 
+        A pass that belongs to a mod and raises is handed to `on_error` and the
+        frame goes on; engine passes raise as usual.
+        """
         for p in self.compiled.passes:
+            if timer:
+                timer.begin(p.name)
             span = profiler.span("pass", p.name) if profiler else nullcontext()
             with span:
-                if timer:
-                    timer.begin(p.name)
-                for cf, value in self.clear_fbos[p.name]:
-                    if isinstance(value, tuple):
-                        cf.clear(*value)
-                    else:
-                        cf.clear(depth=float(value))
-                fbo = self.fbos[p.name]
-                size = self.compiled.resources[(p.creates[0].name if p.creates else p.modifies[0])].size \
-                    if fbo is not None else self.compiled.output_size
-                if fbo is not None:
-                    fbo.use()
-                    fbo.viewport = (0, 0, *size)
-                ctx = PassContext(self.gl, p, fbo, size, self.compiled.units[p.name], self, frame)
-                p.execute(ctx)
-                if timer:
-                    timer.end(p.name)
+                if p.owner is not None and on_error is not None:
+                    try:
+                        self._run_pass(p, frame)
+                    except Exception as exc:  # a broken mod must not take the frame down
+                        on_error(p, exc)
+                else:
+                    self._run_pass(p, frame)
+            if timer:
+                timer.end(p.name)
+
+    def _run_pass(self, p: PassDecl, frame: Any) -> None:
+        """Clear what the pass creates, bind its framebuffer and call its execute."""
+        for cf, value in self.clear_fbos[p.name]:
+            if isinstance(value, tuple):
+                cf.clear(*value)
+            else:
+                cf.clear(depth=float(value))
+        fbo = self.fbos[p.name]
+        size = self.compiled.output_size
+        if fbo is not None:
+            first = p.creates[0].name if p.creates else p.modifies[0]
+            size = self.compiled.resources[first].size
+            fbo.use()
+            fbo.viewport = (0, 0, *size)
+        p.execute(PassContext(self.gl, p, fbo, size, self.compiled.units[p.name], self, frame))
 
     def read_output(self) -> Any:
         """The output texture's pixels as an (h, w, 4) uint8 array, top row first."""

@@ -36,7 +36,6 @@ FORMATS: dict[str, Format] = {
     "rg32f": Format(2, "f4", 8),
     "rgba32f": Format(4, "f4", 16),
     "depth24": Format(1, "f4", 4, depth=True),
-    "depth32f": Format(1, "f4", 4, depth=True),
 }
 
 

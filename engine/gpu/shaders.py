@@ -18,6 +18,7 @@ from engine.paths import SHADERS
 
 __all__ = ["ShaderError", "ShaderSource", "preprocess", "load_program"]
 
+_STAGE = re.compile(r"^(vertex|fragment|geometry)_shader$", re.MULTILINE)
 _INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$')
 # Mesa: "0:12(3): error: ..."; NVIDIA: "0(12) : error C0000: ..."
 _LOCATIONS = (re.compile(r"^(\d+):(\d+)\(\d+\):\s*(.*)$"), re.compile(r"^(\d+)\((\d+)\)\s*:\s*(.*)$"))
@@ -102,10 +103,13 @@ def load_program(gl: Any, vertex: str, fragment: str, defines: dict[str, object]
         return gl.program(**{k: s.text for k, s in sources.items()})
     except Exception as exc:  # moderngl.Error carries the driver log
         log = str(exc)
-        stage = next((k for k in stages if k.split("_")[0] in log.lower()), None)
-        located = sources[stage].locate(log) if stage else log
-        if stage is None:
-            for s in sources.values():
-                located = s.locate(located)
-        lines = [ln for ln in located.splitlines() if ln.startswith("shaders/")] or [located]
-        raise ShaderError(f"{' + '.join(stages.values())}: " + "\n".join(lines[:8])) from exc
+        m = _STAGE.search(log)  # moderngl names the failing stage on a line of its own
+        if m and m.group(1) + "_shader" in sources:
+            located = sources[m.group(1) + "_shader"].locate(log)
+            failing = stages[m.group(1) + "_shader"]
+        else:  # a link error: no stage; try every stage's file table
+            located, failing = log, " + ".join(stages.values())
+            for src in sources.values():
+                located = src.locate(located)
+        lines = [ln for ln in located.splitlines() if ln.startswith("shaders/")] or [located.strip()]
+        raise ShaderError(f"{failing}: " + "\n".join(lines[:8])) from exc

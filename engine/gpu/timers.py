@@ -21,12 +21,14 @@ _GARBAGE = {0, 0xFFFFFFFF, 0xFFFFFFFFFFFFFFFF}
 def detect_timer_mode(gl: Any, repeats: int = 3) -> str:
     """Return 'timer-query' when GL time queries give plausible numbers, else 'fenced-cpu'.
 
-    Plausible means: never a sentinel value, never longer than the fenced wall
-    time around the same work, and growing with the work (8x the clears must
-    read at least 3x longer) in every repetition.
+    Plausible means, in every repetition: never a sentinel value; never longer
+    than the fenced wall time around the same work; for the large probe, at
+    least a quarter of that wall time (the GPU work dominates it); and growing
+    with the work (8x the clears must read at least 3x longer). llvmpipe
+    answers with sentinels or with a few microseconds for milliseconds of work.
     """
     try:
-        tex = gl.texture((512, 512), 4)
+        tex = gl.texture((1024, 1024), 4)
         fbo = gl.framebuffer(color_attachments=[tex])
         ok = True
         for _ in range(repeats):
@@ -34,7 +36,7 @@ def detect_timer_mode(gl: Any, repeats: int = 3) -> str:
             large, large_wall = _probe(gl, fbo, 32)
             ok &= small not in _GARBAGE and large not in _GARBAGE
             ok &= 0 < small <= small_wall * 1.5 and 0 < large <= large_wall * 1.5
-            ok &= large >= 3 * small
+            ok &= large >= 3 * small and large >= 0.25 * large_wall
         fbo.release()
         tex.release()
     except Exception:

@@ -20,6 +20,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_app_arguments(p, size="1280x720")
     p.add_argument("--frames", type=int, default=0, help="quit after N frames (0: run until "
                                                          "closed)")
+    p.add_argument("--record", type=Path, default=None, metavar="FILE",
+                   help="record the live input and state hashes into a replay file")
     p.add_argument("--screenshot", type=Path, default=None,
                    help="save the window's last frame to this PNG when quitting")
     p.set_defaults(func=run_play)
@@ -46,9 +48,14 @@ def run_play(args: argparse.Namespace) -> int:
                     use_entry_points=not args.no_entry_point_mods)
     app.resources[InputSource] = events
     app.resources[Window] = window
+    recorder = None
     try:
         app.start()
         report_mods(app)
+        if args.record:
+            from engine.replay import Recorder
+
+            recorder = Recorder(app, events)
         last = time.perf_counter()
         frames = 0
         while not window.should_close():
@@ -63,6 +70,10 @@ def run_play(args: argparse.Namespace) -> int:
                 break
         if getattr(args, "screenshot", None):
             _screenshot(window, args.screenshot)
+        if recorder is not None:
+            rec = recorder.finish(app)
+            rec.save(args.record)
+            print(f"recorded {rec.ticks} ticks -> {args.record}")
     finally:
         app.close()
         window.close()
@@ -87,6 +98,7 @@ def run_demo(args: argparse.Namespace) -> int:
 
     if has_display():
         args.frames = 0
+        args.record = args.screenshot = None
         return run_play(args)
     from engine.gpu.context import create_headless_context
     from game.headless import render_frames, write_outputs

@@ -66,12 +66,12 @@ def run_replay(args: argparse.Namespace) -> int:
     from engine.replay import Recording, verify
 
     rec = Recording.load(args.file)
-    divergence = verify(rec, _make_app)
+    divergence, checks = verify(rec, _make_app)
     if not args.verify:
         print(f"replayed {rec.ticks} ticks")
         return 0
     if divergence is not None:
         print(f"terra replay: {args.file}: {divergence}", file=sys.stderr)
         return 1
-    print(f"replay verified: {rec.ticks} ticks, {len(rec.hashes)} hash checks match")
+    print(f"replay verified: {rec.ticks} ticks, {checks} hash checks match")
     return 0

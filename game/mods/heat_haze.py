@@ -53,7 +53,7 @@ def mod(app: Any) -> None:
     """Add the haze system and its post effect."""
     post = app.system("post")
     assert isinstance(post, PostSystem)
-    effect = PostEffect("heat_haze", "mods/heat_haze.frag", uniforms={"u_strength": 0.0})
-    post.effects.append(effect)
+    effect = post.add_effect(app, PostEffect("heat_haze", "mods/heat_haze.frag",
+                                             uniforms={"u_strength": 0.0}))
     app.resources["heat_haze.effect"] = effect
     app.add_system(HeatHazeSystem())
