@@ -8,6 +8,14 @@ pass and the resource), culls passes nothing needs, orders the rest, computes
 each resource's lifetime, lets transient targets with disjoint lifetimes share
 one texture, and assigns every sampled input of a pass its own texture unit.
 Compiling needs no GPU; `engine.gpu.graph_runtime` allocates and executes.
+
+Ordering rule: a resource's creator runs first, then every pass that draws
+on top of it (in declaration order), then every pass that samples it. So a
+sampler always sees the finished resource, whichever plugin declared its
+passes first (vegetation can be added after lighting and still draws into
+the G-buffer before it is lit). The price: a pass cannot sample a target and
+have a later pass draw on top of it in the same frame; write a new target
+instead (the post chain does exactly that).
 """
 
 from __future__ import annotations
