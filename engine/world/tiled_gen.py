@@ -1,0 +1,252 @@
+"""Generate a world tile by tile into a store: bounded memory, process pool or Dask, resumable.
+
+A *tile* is `tile_blocks x tile_blocks` store blocks. Each tile task calls the generator for its
+vertex window (`tile_fn(recipe, x0, z0, w, h)` -> arrays with `height`, `normal`, `material`;
+by default `engine.terrain.generate_tile`, which is tile-exact), cuts the result into blocks and
+encodes them, and returns the blobs; only the parent writes, one transaction per tile, so a tile
+is either fully stored or absent. On restart, tiles whose blocks are all stored are skipped and
+the rest regenerated -- the result equals an uninterrupted run. At most `2 x workers` tiles are
+in flight, so memory stays bounded whatever the world size.
+
+With `scheduler` (a Dask distributed address, e.g. ``tcp://host:8786``) the same tasks run on
+that cluster instead of a local process pool.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import time
+from collections.abc import Callable, Iterator
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .block import BlockData, StoreFormatError
+from .codec import encode_block
+from .progress import ProgressBar
+from .store import WorldStore
+
+__all__ = ["GenResult", "generate_into_store", "tile_task", "recipe_dict"]
+
+TileFn = Callable[[Any, int, int, int, int], Any]
+Blobs = list[tuple[int, int, bytes]]
+
+
+@dataclass(slots=True)
+class GenResult:
+    """What a worldgen run did: tiles generated now, tiles found done, seconds, file size."""
+
+    tiles_total: int
+    tiles_done_before: int
+    tiles_generated: int
+    seconds: float
+    file_bytes: int
+
+
+def recipe_dict(recipe: Any) -> dict[str, Any]:
+    """The recipe as a plain dict for the store header (`to_dict()` or a dict)."""
+    if recipe is None:
+        return {}
+    if isinstance(recipe, dict):
+        return dict(recipe)
+    return dict(recipe.to_dict())
+
+
+def _default_tile_fn() -> TileFn:
+    from engine.terrain import generate_tile
+
+    return generate_tile
+
+
+def tile_task(tile_fn: TileFn | None, recipe: Any, codec: str, size: int, bs: int,
+              tile_blocks: int, tx: int, tz: int) -> Blobs:
+    """Generate tile (tx, tz) and return its blocks as encoded blobs (runs in a worker)."""
+    fn = tile_fn or _default_tile_fn()
+    span = tile_blocks * bs
+    x0, z0 = tx * span, tz * span
+    w, h = min(span, size - x0), min(span, size - z0)
+    arrays = fn(recipe, x0, z0, w, h)
+    if arrays.height.shape != (h, w):
+        raise StoreFormatError(
+            f"tile ({tx}, {tz}): generator returned {arrays.height.shape}, expected {(h, w)}"
+        )
+    out: Blobs = []
+    for j in range(-(-h // bs)):
+        for i in range(-(-w // bs)):
+            sl = (slice(j * bs, (j + 1) * bs), slice(i * bs, (i + 1) * bs))
+            block = BlockData(
+                x0 // bs + i,
+                z0 // bs + j,
+                _pad(arrays.height[sl], bs),
+                _pad(arrays.normal[sl], bs),
+                _pad(arrays.material[sl], bs),
+            )
+            out.append((block.bx, block.bz, encode_block(block, codec)))
+    return out
+
+
+def _pad(a: np.ndarray, bs: int) -> np.ndarray:
+    """Pad a partial edge block to bs x bs by repeating its last row/column."""
+    ph, pw = bs - a.shape[0], bs - a.shape[1]
+    if ph == 0 and pw == 0:
+        return np.ascontiguousarray(a)
+    pad = [(0, ph), (0, pw)] + [(0, 0)] * (a.ndim - 2)
+    return np.pad(a, pad, mode="edge")
+
+
+def _open_or_create(out: Path, size: int, bs: int, seed: int, recipe: dict, codec: str,
+                    overwrite: bool) -> WorldStore:
+    if out.exists() and not overwrite:
+        store = WorldStore.open(out)
+        h = store.header
+        want = (size, bs, seed, recipe, codec)
+        have = (h.size, h.block_size, h.seed, h.recipe, h.codec)
+        if want != have:
+            store.close()
+            names = ("size", "block size", "seed", "recipe", "codec")
+            diff = [f"{n}: {a!r} != {b!r}" for n, a, b in zip(names, have, want, strict=True)
+                    if a != b]
+            raise StoreFormatError(
+                f"{out}: exists with a different world ({'; '.join(diff)}); pass --overwrite"
+                " to replace it"
+            )
+        return store
+    return WorldStore.create(out, size, bs, seed, recipe, codec, overwrite=overwrite)
+
+
+def _tiles(size: int, bs: int, tb: int) -> list[tuple[int, int]]:
+    nt = -(-size // (bs * tb))
+    return [(tx, tz) for tz in range(nt) for tx in range(nt)]
+
+
+def _tile_blocks(tile: tuple[int, int], size: int, bs: int, tb: int) -> Iterator[tuple[int, int]]:
+    nb = -(-size // bs)
+    for bz in range(tile[1] * tb, min(nb, tile[1] * tb + tb)):
+        for bx in range(tile[0] * tb, min(nb, tile[0] * tb + tb)):
+            yield (bx, bz)
+
+
+def generate_into_store(
+    out: str | Path,
+    size: int,
+    *,
+    recipe: Any = None,
+    seed: int = 0,
+    block_size: int = 256,
+    tile_blocks: int = 4,
+    codec: str = "q16",
+    workers: int | None = None,
+    scheduler: str | None = None,
+    tile_fn: TileFn | None = None,
+    overwrite: bool = False,
+    progress: bool = True,
+    on_tile: Callable[[int, int], None] | None = None,
+) -> GenResult:
+    """Generate a `size x size` world into the store at `out`, resuming a partial one.
+
+    `workers` = local processes (default: CPU count; 1 runs in this process); `scheduler` = a
+    Dask address instead. `on_tile(done, total)` is called after each stored tile.
+    """
+    t0 = time.monotonic()
+    out = Path(out)
+    rdict = recipe_dict(recipe)
+    store = _open_or_create(out, size, block_size, seed, rdict, codec, overwrite)
+    try:
+        have = store.block_ids()
+        tiles = _tiles(size, block_size, tile_blocks)
+        todo = [t for t in tiles if not all(b in have for b in
+                                            _tile_blocks(t, size, block_size, tile_blocks))]
+        done_before = len(tiles) - len(todo)
+        bar = ProgressBar(len(tiles), "tiles", enabled=progress, start=done_before)
+        args = (tile_fn, recipe, codec, size, block_size, tile_blocks)
+        count = [done_before]
+
+        def store_tile(blobs: Blobs) -> None:
+            store.write_blobs(blobs)
+            count[0] += 1
+            bar.advance()
+            if on_tile is not None:
+                on_tile(count[0], len(tiles))
+
+        try:
+            if scheduler:
+                _run_dask(scheduler, args, todo, store_tile)
+            elif (workers or os.cpu_count() or 1) <= 1:
+                for tx, tz in todo:
+                    store_tile(tile_task(*args, tx, tz))
+            else:
+                _run_pool(workers or os.cpu_count() or 1, args, todo, store_tile)
+        finally:
+            bar.close()
+        store.set_meta("worldgen_complete", 1)
+        store.checkpoint()
+        return GenResult(len(tiles), done_before, len(todo), time.monotonic() - t0,
+                         store.file_bytes())
+    finally:
+        store.close()
+
+
+def _run_pool(workers: int, args: tuple, todo: list, store_tile: Callable[[Blobs], None]) -> None:
+    """Run tile tasks on a local process pool, at most 2 x workers in flight."""
+    ctx = mp.get_context("spawn")  # no fork of a process that may hold threads and sqlite
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        pending: set = set()
+        it = iter(todo)
+        try:
+            while True:
+                while len(pending) < 2 * workers:
+                    t = next(it, None)
+                    if t is None:
+                        break
+                    pending.add(pool.submit(tile_task, *args, *t))
+                if not pending:
+                    break
+                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for f in finished:
+                    store_tile(f.result())
+        except BaseException:
+            for f in pending:
+                f.cancel()
+            raise
+
+
+def _run_dask(address: str, args: tuple, todo: list, store_tile: Callable[[Blobs], None]) -> None:
+    """Run tile tasks on a Dask distributed cluster, a bounded number in flight."""
+    try:
+        from distributed import Client, as_completed
+    except ImportError as exc:  # pragma: no cover - dask is an optional dependency
+        raise StoreFormatError("--scheduler needs dask[distributed] installed") from exc
+    try:
+        client = Client(address, timeout=30)
+    except OSError as exc:
+        raise StoreFormatError(f"cannot reach Dask scheduler {address}: {exc}") from exc
+    try:
+        limit = 2 * max(1, sum(client.nthreads().values()))
+        it = iter(todo)
+        first = [client.submit(tile_task, *args, *t, pure=False) for t in _take(it, limit)]
+        ac = as_completed(first)
+        try:
+            for fut in ac:
+                store_tile(fut.result())
+                fut.release()
+                for t in _take(it, 1):
+                    ac.add(client.submit(tile_task, *args, *t, pure=False))
+        except BaseException:
+            client.cancel(list(ac.futures))
+            raise
+    finally:
+        client.close()
+
+
+def _take(it: Iterator, n: int) -> list:
+    out = []
+    for _ in range(n):
+        t = next(it, None)
+        if t is None:
+            break
+        out.append(t)
+    return out
