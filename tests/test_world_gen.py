@@ -71,7 +71,8 @@ from tests.world_fakes import fake_tile
 def tick(done, total):
     print(done, flush=True)
     time.sleep(0.05)
-generate_into_store(sys.argv[1], {SIZE}, recipe={RECIPE!r}, seed=3, block_size={BS}, tile_blocks={TB},
+generate_into_store(sys.argv[1], {SIZE}, recipe={RECIPE!r}, seed=3, block_size={BS},
+                    tile_blocks={TB},
                     codec="f32", workers=1, tile_fn=fake_tile, progress=False, on_tile=tick)
 """
 
