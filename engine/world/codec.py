@@ -105,9 +105,12 @@ def oct_decode(u: np.ndarray, v: np.ndarray, bits: int) -> np.ndarray:
     if np.any(low):
         fx = (1 - np.abs(z)) * np.where(x >= 0, 1, -1)
         fz = (1 - np.abs(x)) * np.where(z >= 0, 1, -1)
-        x, z = np.where(low, fx, x), np.where(low, fz, z)
-    out = np.stack([x, y, z], axis=-1).astype(np.float32)
-    out /= np.linalg.norm(out, axis=-1, keepdims=True)
+        x, z = np.where(low, fx, x).astype(np.float32), np.where(low, fz, z).astype(np.float32)
+    inv = 1 / np.sqrt(x * x + y * y + z * z)  # norm over a length-3 last axis is 5x slower
+    out = np.empty((*x.shape, 3), np.float32)
+    np.multiply(x, inv, out=out[..., 0])
+    np.multiply(y, inv, out=out[..., 1])
+    np.multiply(z, inv, out=out[..., 2])
     return out
 
 

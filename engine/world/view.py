@@ -23,7 +23,9 @@ from __future__ import annotations
 
 import logging
 import math
+import os
 import queue
+import sys
 import threading
 from collections import OrderedDict, deque
 from collections.abc import Sequence
@@ -61,8 +63,14 @@ class TerrainView:
         prefetch: bool = True,
         spare_blocks: int | None = None,
         dummy_height: float | None = None,
+        switch_interval: float | None = 0.0005,
     ) -> None:
-        """Stream blocks of `store`; `spacing` is world units between vertices."""
+        """Stream blocks of `store`; `spacing` is world units between vertices.
+
+        `switch_interval`: lower the interpreter's thread switch interval to at most this many
+        seconds (None: leave it). CPython's default of 5 ms lets the loader thread hold the GIL
+        that long while the main thread waits -- measured here as 2.6 ms frame stalls.
+        """
         if k < 1 or k % 2 == 0:
             raise ValueError(f"ring size k={k} must be odd and positive")
         if not 0 <= threshold <= k // 2:
@@ -94,6 +102,8 @@ class TerrainView:
         self._requests: queue.PriorityQueue = queue.PriorityQueue()
         self._results: deque[tuple[BlockId, BlockData | None, str | None]] = deque()
         self._seq = 0
+        if switch_interval is not None and sys.getswitchinterval() > switch_interval:
+            sys.setswitchinterval(switch_interval)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._load_loop, name="terrain-loader", daemon=True)
         self._thread.start()
@@ -208,6 +218,10 @@ class TerrainView:
 
     # -- loader thread -------------------------------------------------------------------
     def _load_loop(self) -> None:
+        try:  # Linux niceness is per thread: let the frame thread win the CPU
+            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 10)
+        except (AttributeError, OSError):
+            pass
         while not self._stop.is_set():
             try:
                 _, _, bid = self._requests.get(timeout=0.1)
