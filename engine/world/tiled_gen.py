@@ -14,6 +14,7 @@ that cluster instead of a local process pool.
 
 from __future__ import annotations
 
+import json
 import multiprocessing as mp
 import os
 import time
@@ -51,9 +52,8 @@ def recipe_dict(recipe: Any) -> dict[str, Any]:
     """The recipe as a plain dict for the store header (`to_dict()` or a dict)."""
     if recipe is None:
         return {}
-    if isinstance(recipe, dict):
-        return dict(recipe)
-    return dict(recipe.to_dict())
+    d = recipe if isinstance(recipe, dict) else recipe.to_dict()
+    return json.loads(json.dumps(d, sort_keys=True))  # as the header will read it back
 
 
 def _default_tile_fn() -> TileFn:
@@ -108,8 +108,13 @@ def _open_or_create(out: Path, size: int, bs: int, seed: int, recipe: dict, code
         if want != have:
             store.close()
             names = ("size", "block size", "seed", "recipe", "codec")
-            diff = [f"{n}: {a!r} != {b!r}" for n, a, b in zip(names, have, want, strict=True)
-                    if a != b]
+            diff = []
+            for name, a, b in zip(names, have, want, strict=True):
+                if name == "recipe" and a != b:
+                    keys = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
+                    diff.append(f"recipe differs in {', '.join(keys)}")
+                elif a != b:
+                    diff.append(f"{name}: {a!r} != {b!r}")
             raise StoreFormatError(
                 f"{out}: exists with a different world ({'; '.join(diff)}); pass --overwrite"
                 " to replace it"

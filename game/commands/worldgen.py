@@ -55,6 +55,9 @@ def register(sub: Any) -> None:
     )
     p.add_argument("--workers", type=int, default=None, help="threads (default: up to 2)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    from ._worldgen_store import add_store_arguments
+
+    add_store_arguments(p)
     p.set_defaults(func=handler)
 
 
@@ -164,6 +167,10 @@ def report(
 def handler(args: argparse.Namespace) -> int:
     """Run `terra worldgen`."""
     recipe = build_recipe(args)
+    if args.out:
+        from ._worldgen_store import run_to_store
+
+        return run_to_store(recipe, args)
     world, timings, total = generate(recipe, args)
     report(recipe, world, timings, total, args)
     return 0

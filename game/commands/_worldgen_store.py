@@ -1,0 +1,66 @@
+"""`terra worldgen --out world.terra`: generate tile by tile into a world store.
+
+Kept apart from `worldgen.py` so that command only dispatches here when --out is given.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+__all__ = ["add_store_arguments", "run_to_store"]
+
+
+def add_store_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of the store path: --out, --scheduler, --block-size, --tile-blocks, ..."""
+    g = p.add_argument_group("world store (with --out)")
+    g.add_argument("--out", metavar="world.terra", default=None,
+                   help="generate tile by tile into this world store (resumes a partial one);"
+                   " --workers then counts processes (default: CPU count)")
+    g.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="run the tile tasks on this Dask distributed scheduler (tcp://host:8786)")
+    g.add_argument("--block-size", type=int, default=256,
+                   help="vertices per store block side, a power of two (default 256)")
+    g.add_argument("--tile-blocks", type=int, default=4,
+                   help="blocks per tile side; one tile is one task (default 4)")
+    g.add_argument("--codec", choices=("q16", "f32"), default="q16",
+                   help="q16: heights quantized per block (default); f32: exact heights")
+    g.add_argument("--overwrite", action="store_true",
+                   help="replace an existing store instead of resuming it")
+
+
+def run_to_store(recipe: Any, args: argparse.Namespace) -> int:
+    """Generate `recipe` into the store at args.out; print figures (JSON with --json)."""
+    import resource
+
+    from engine.errors import TerraError
+    from engine.world.tiled_gen import generate_into_store
+
+    if args.scheduler and args.workers:
+        raise TerraError("--workers and --scheduler exclude each other (the cluster has its own)")
+    if args.tile_blocks < 1:
+        raise TerraError(f"--tile-blocks must be >= 1, got {args.tile_blocks}")
+    r = generate_into_store(
+        args.out, recipe.size, recipe=recipe, seed=recipe.seed, block_size=args.block_size,
+        tile_blocks=args.tile_blocks, codec=args.codec, workers=args.workers,
+        scheduler=args.scheduler, overwrite=args.overwrite, progress=not args.no_progress,
+    )
+    peak = max(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
+               resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss) / 1024
+    verts = recipe.size * recipe.size
+    out = {
+        "out": str(args.out), "size": recipe.size, "seed": recipe.seed,
+        "tiles": r.tiles_total, "tiles_resumed": r.tiles_done_before,
+        "tiles_generated": r.tiles_generated, "total_s": round(r.seconds, 3),
+        "file_bytes": r.file_bytes, "bytes_per_vertex": round(r.file_bytes / verts, 4),
+        "peak_rss_mb_one_process": round(peak, 1),
+    }
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"world {recipe.size}x{recipe.size} seed {recipe.seed} -> {args.out}:"
+              f" {r.tiles_generated} tiles generated ({r.tiles_done_before} already done) in"
+              f" {r.seconds:.1f} s, {r.file_bytes / 1e6:.1f} MB"
+              f" ({out['bytes_per_vertex']} bytes/vertex)")
+    return 0

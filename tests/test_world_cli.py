@@ -1,0 +1,49 @@
+"""`terra worldgen --out`: the store equals the in-memory world; resume and errors via the CLI."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from engine.world import Terrain, WorldStore
+from game.cli import main
+
+
+def test_worldgen_out_equals_generate_world(tmp_path, capsys):
+    from engine.terrain import WorldRecipe, generate_world
+
+    out = tmp_path / "w.terra"
+    argv = ["worldgen", "--size", "300", "--seed", "7", "--out", str(out), "--workers", "1",
+            "--block-size", "64", "--tile-blocks", "2", "--codec", "f32", "--no-progress",
+            "--json"]
+    assert main(argv) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["tiles"] == 9 and info["tiles_generated"] == 9
+    assert 0 < info["bytes_per_vertex"] < 20
+    world = generate_world(WorldRecipe.default(300, 7))
+    with Terrain.open(out) as t:
+        h = t.store.header
+        assert (h.size, h.block_size, h.seed, h.recipe["seed"]) == (300, 64, 7, 7)
+        r = t.read_region(0, 0, 300, 300)
+    np.testing.assert_array_equal(r.height, world.height)
+    np.testing.assert_array_equal(r.material, world.material)
+    assert np.abs(r.normal - world.normal).max() < 1e-3
+    assert main(argv) == 0  # again: everything is resumed, nothing generated
+    assert json.loads(capsys.readouterr().out)["tiles_generated"] == 0
+
+
+def test_worldgen_out_refuses_other_world_and_bad_options(tmp_path, capsys):
+    out = tmp_path / "w.terra"
+    base = ["worldgen", "--size", "130", "--out", str(out), "--workers", "1", "--no-progress",
+            "--block-size", "64"]
+    assert main(base + ["--seed", "1"]) == 0
+    capsys.readouterr()
+    assert main(base + ["--seed", "2"]) == 2
+    err = capsys.readouterr().err
+    assert "seed: 1 != 2" in err and "--overwrite" in err and len(err.splitlines()) == 1
+    assert main(base + ["--seed", "2", "--overwrite"]) == 0
+    with WorldStore.open(out) as s:
+        assert s.header.seed == 2
+    assert main(base + ["--block-size", "100", "--overwrite"]) == 2
+    assert "power of two" in capsys.readouterr().err
