@@ -133,3 +133,22 @@ def test_view_memory_is_the_ring(store):
         v.update(_pos(6, 6))
         v.wait_ready()
         assert v.nbytes == 26 * N * N * 17
+
+
+def test_invalidate_reloads_changed_blocks(store):
+    with TerrainView(store, k=3, threshold=0) as v:
+        v.update(_pos(5, 5))
+        v.wait_ready()
+        v.update(_pos(5, 5))
+        rev = v.revision
+        b = _block(5, 5)
+        b.height += 0.5
+        store.write_block(b)
+        v.invalidate([(5, 5)])
+        ch = v.update(_pos(5, 5))
+        assert ch.dropped == [(5, 5)] and v.block(5, 5) is v.dummy
+        v.wait_ready()
+        ch = v.update(_pos(5, 5))
+        assert ch.loaded == [(5, 5)]
+        assert v.block(5, 5).height[0, 0] == 5050.5
+        assert v.changes_since(rev) == [(5, 5)]

@@ -59,13 +59,14 @@ class TerrainView:
         store: WorldStore,
         k: int = 9,
         threshold: int = 1,
-        spacing: float = 1.0,
+        spacing: float | None = None,
         prefetch: bool = True,
         spare_blocks: int | None = None,
         dummy_height: float | None = None,
         switch_interval: float | None = 0.0005,
     ) -> None:
-        """Stream blocks of `store`; `spacing` is world units between vertices.
+        """Stream blocks of `store`; `spacing`: world units between vertices (default: the
+        recipe's `spacing` in the store header, else 1).
 
         `switch_interval`: lower the interpreter's thread switch interval to at most this many
         seconds (None: leave it). CPython's default of 5 ms lets the loader thread hold the GIL
@@ -77,7 +78,8 @@ class TerrainView:
             raise ValueError(f"threshold {threshold} must be in [0, {k // 2}] for k={k}")
         self.store = store
         self.k, self.radius, self.threshold = k, k // 2, threshold
-        self.spacing = float(spacing)
+        self.spacing = float(store.header.recipe.get("spacing", 1.0) if spacing is None
+                             else spacing)
         self.block_size = store.header.block_size
         self.size = store.header.size
         self.blocks_per_side = store.header.blocks_per_side
@@ -102,6 +104,7 @@ class TerrainView:
         self._requests: queue.PriorityQueue = queue.PriorityQueue()
         self._results: deque[tuple[BlockId, BlockData | None, str | None]] = deque()
         self._seq = 0
+        self._events = ViewChanges()  # changes not yet returned by `update`
         if switch_interval is not None and sys.getswitchinterval() > switch_interval:
             sys.setswitchinterval(switch_interval)
         self._stop = threading.Event()
@@ -134,7 +137,7 @@ class TerrainView:
             heading = (_sign(cam[0] - self._last_cam[0]), _sign(cam[1] - self._last_cam[1]))
             turned, self._heading = heading != self._heading, heading
         self._last_cam = cam
-        changes = ViewChanges()
+        changes, self._events = self._events, ViewChanges()
         if self.center is None or _cheb(cam, self.center) > self.threshold:
             self._recentre(cam, changes)
         elif turned:
@@ -196,6 +199,8 @@ class TerrainView:
                 self.errors[bid] = err
                 log.error("terrain view: %s (served as the dummy block)", err)
                 if bid in self._ring:
+                    if self._ring[bid] is not None and not self._ring[bid].dummy:
+                        changes.dropped.append(bid)
                     self._ring[bid] = self.dummy
                 continue
             if block is None:
@@ -304,8 +309,9 @@ class TerrainView:
             self._spare.pop(bid, None)
             self.errors.pop(bid, None)
             if bid in self._ring and self.in_world(bid):
+                if self._ring[bid] is not None and not self._ring[bid].dummy:
+                    self._changed(bid, self._events.dropped)
                 self._ring[bid] = None
-                self._changed(bid, [])
         if self.center is not None:
             self._request(self.center)
 
@@ -321,7 +327,7 @@ class TerrainView:
 
         end = time.monotonic() + timeout
         while self.pending and time.monotonic() < end:
-            self._drain(ViewChanges())
+            self._drain(self._events)  # reported by the next `update`
             time.sleep(0.002)
         return not self.pending
 
