@@ -72,3 +72,15 @@ def test_sigkill_mid_write_leaves_every_block_old_or_new(tmp_path, trial):
     assert all(a >= b for a, b in zip(gens, gens[1:], strict=False)), gens
     assert gens[0] - gens[-1] <= 1
     assert max(gens) >= 1, "the writer never committed anything before the kill"
+    if gens[0] != gens[-1]:  # killed mid-pass: the split must fall between two batches
+        g, split = gens[0], gens.index(gens[-1])
+        assert split in _batch_starts(g, NB * NB), (split, gens)
+
+
+def _batch_starts(g: int, count: int) -> set[int]:
+    """Indices where the writer's transactions start in pass g (mirrors WRITER)."""
+    starts, i = set(), 0
+    while i < count:
+        starts.add(i)
+        i += 1 + (g + i) % 3
+    return starts

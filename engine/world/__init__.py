@@ -18,6 +18,7 @@ from .block import (
 from .cache import BlockCache
 from .store import FORMAT_VERSION, StoreHeader, WorldStore
 from .terrain import Terrain
+from .view import TerrainView, ViewChanges
 
 __all__ = [
     "ATTRIBUTES",
@@ -29,7 +30,9 @@ __all__ = [
     "StoreFormatError",
     "StoreHeader",
     "Terrain",
+    "TerrainView",
     "VertexArrays",
+    "ViewChanges",
     "WorldStore",
     "filled_block",
 ]
