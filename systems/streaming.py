@@ -21,7 +21,7 @@ from engine.world.block import BlockData
 from engine.world.store import WorldStore
 from engine.world.view import TerrainView
 
-__all__ = ["TerrainChunk", "StreamingSystem"]
+__all__ = ["TerrainChunk", "StreamingSystem", "terrain_streaming"]
 
 
 @dataclass(slots=True)
@@ -141,3 +141,12 @@ class StreamingSystem(System):
             self.view.close()
         if self._own_store is not None:
             self._own_store.close()
+
+
+def terrain_streaming(store: str | WorldStore, **kwargs: Any) -> Callable[[Any], None]:
+    """A plugin: `app.use(terrain_streaming("world.terra", k=9))` adds the streaming system."""
+
+    def plugin(app: Any) -> None:
+        app.add_system(StreamingSystem(store=store, **kwargs))
+
+    return plugin

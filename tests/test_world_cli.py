@@ -47,3 +47,19 @@ def test_worldgen_out_refuses_other_world_and_bad_options(tmp_path, capsys):
         assert s.header.seed == 2
     assert main(base + ["--block-size", "100", "--overwrite"]) == 2
     assert "power of two" in capsys.readouterr().err
+
+
+def test_worldgen_out_on_a_dask_cluster_equals_local(tmp_path, capsys):
+    from distributed import LocalCluster
+
+    args = ["worldgen", "--size", "200", "--block-size", "64", "--tile-blocks", "1",
+            "--no-progress", "--codec", "f32"]
+    assert main(args + ["--out", str(tmp_path / "local.terra"), "--workers", "1"]) == 0
+    with LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                      dashboard_address=None) as cluster:
+        assert main(args + ["--out", str(tmp_path / "dask.terra"), "--scheduler",
+                            cluster.scheduler_address]) == 0
+    with WorldStore.open(tmp_path / "local.terra") as a, WorldStore.open(tmp_path / "dask.terra") as b:
+        assert a.block_ids() == b.block_ids() and len(a.block_ids()) == 16
+        for bid in a.block_ids():
+            assert a.read_blob(*bid) == b.read_blob(*bid)  # byte-identical blobs

@@ -59,7 +59,13 @@ def test_sigkill_mid_write_leaves_every_block_old_or_new(tmp_path, trial):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
         assert proc.stdout.readline().strip() == b"started", proc.stderr.read()
-        time.sleep(random.Random(trial).uniform(0.2, 0.8))
+        end = time.monotonic() + random.Random(trial).uniform(0.2, 0.8)
+        reads = 0
+        with WorldStore.open(path, readonly=True) as reader:  # reads on while the writer writes
+            while time.monotonic() < end:
+                _generation(reader.read_block(reads % NB, (reads // NB) % NB))
+                reads += 1
+        assert reads > 0
     finally:
         proc.send_signal(signal.SIGKILL)
         proc.wait()

@@ -125,3 +125,10 @@ def test_dask_local_cluster_gives_the_same_store(tmp_path):
         r = _gen(tmp_path / "b.terra", scheduler=cluster.scheduler_address, workers=None)
     assert r.tiles_generated == 16
     _assert_same(_blocks(tmp_path / "a.terra"), _blocks(tmp_path / "b.terra"))
+
+
+def test_unreachable_scheduler_is_a_clear_error(tmp_path):
+    from engine.errors import TerraError
+
+    with pytest.raises(TerraError, match="cannot reach Dask scheduler tcp://127.0.0.1:1"):
+        _gen(tmp_path / "w.terra", scheduler="tcp://127.0.0.1:1", connect_timeout=1)

@@ -11,7 +11,7 @@ from engine.world import WorldStore, filled_block
 from engine.world.view import TerrainView
 from systems.camera import CameraSystem
 from systems.input import InputSystem
-from systems.streaming import StreamingSystem, TerrainChunk
+from systems.streaming import StreamingSystem, TerrainChunk, terrain_streaming
 
 N, NB = 16, 10
 
@@ -68,8 +68,8 @@ def test_streaming_takes_a_position_callable_and_store_path(tmp_path):
     pos = [(-100.0, 0.0, -100.0)]  # outside the world: no chunks
     app = App()
     app.use(_core)
-    app.add_system(StreamingSystem(store=str(tmp_path / "w.terra"), position=lambda: pos[0],
-                                   k=3, sync=True))
+    app.use(terrain_streaming(str(tmp_path / "w.terra"), position=lambda: pos[0], k=3,
+                              sync=True))
     app.run_ticks(2)
     assert _chunks() == {}
     pos[0] = (0.5 * N * 2.0, 0.0, 0.5 * N * 2.0)

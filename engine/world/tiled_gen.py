@@ -26,6 +26,8 @@ from typing import Any
 
 import numpy as np
 
+from engine.errors import TerraError
+
 from .block import BlockData, StoreFormatError
 from .codec import encode_block
 from .progress import ProgressBar
@@ -150,6 +152,7 @@ def generate_into_store(
     overwrite: bool = False,
     progress: bool = True,
     on_tile: Callable[[int, int], None] | None = None,
+    connect_timeout: float = 30.0,
 ) -> GenResult:
     """Generate a `size x size` world into the store at `out`, resuming a partial one.
 
@@ -179,7 +182,7 @@ def generate_into_store(
 
         try:
             if scheduler:
-                _run_dask(scheduler, args, todo, store_tile)
+                _run_dask(scheduler, args, todo, store_tile, connect_timeout)
             elif (workers or os.cpu_count() or 1) <= 1:
                 for tx, tz in todo:
                     store_tile(tile_task(*args, tx, tz))
@@ -219,16 +222,17 @@ def _run_pool(workers: int, args: tuple, todo: list, store_tile: Callable[[Blobs
             raise
 
 
-def _run_dask(address: str, args: tuple, todo: list, store_tile: Callable[[Blobs], None]) -> None:
+def _run_dask(address: str, args: tuple, todo: list, store_tile: Callable[[Blobs], None],
+              timeout: float) -> None:
     """Run tile tasks on a Dask distributed cluster, a bounded number in flight."""
     try:
         from distributed import Client, as_completed
     except ImportError as exc:  # pragma: no cover - dask is an optional dependency
-        raise StoreFormatError("--scheduler needs dask[distributed] installed") from exc
+        raise TerraError("--scheduler needs dask[distributed] installed") from exc
     try:
-        client = Client(address, timeout=30)
+        client = Client(address, timeout=timeout)
     except OSError as exc:
-        raise StoreFormatError(f"cannot reach Dask scheduler {address}: {exc}") from exc
+        raise TerraError(f"cannot reach Dask scheduler {address}: {exc}") from exc
     try:
         limit = 2 * max(1, sum(client.nthreads().values()))
         it = iter(todo)
