@@ -58,12 +58,7 @@ def _connected(mask: np.ndarray, a: tuple[int, int], b: tuple[int, int]) -> bool
             return True
         for dz, dx in ((1, 0), (-1, 0), (0, 1), (0, -1)):
             nz, nx = z + dz, x + dx
-            if (
-                0 <= nz < mask.shape[0]
-                and 0 <= nx < mask.shape[1]
-                and mask[nz, nx]
-                and not seen[nz, nx]
-            ):
+            if 0 <= nz < mask.shape[0] and 0 <= nx < mask.shape[1] and mask[nz, nx] and not seen[nz, nx]:
                 seen[nz, nx] = True
                 q.append((nz, nx))
     return False
@@ -72,9 +67,7 @@ def _connected(mask: np.ndarray, a: tuple[int, int], b: tuple[int, int]) -> bool
 def test_river_connects_start_and_end_with_earth_banks_but_not_over_a_lake():
     lake = LakeSpec(150, 140, radius=18, depth=6.0)
     base = _land_recipe(lakes=[lake])
-    river = _land_recipe(
-        lakes=[lake], rivers=[RiverSpec((30, 40), (150, 140), width=4.0, depth=3.0)]
-    )
+    river = _land_recipe(lakes=[lake], rivers=[RiverSpec((30, 40), (150, 140), width=4.0, depth=3.0)])
     w0, w1 = generate_world(base), generate_world(river)
     bed = w1.material == Material.RIVER_BED
     lakebed = w1.material == Material.LAKE_BED
@@ -207,3 +200,44 @@ def test_worldgen_cli_json_and_preview(tmp_path, capsys):
 
     assert Image.open(png).size == (129, 129)
     assert main(["worldgen", "--config", str(tmp_path / "missing.toml")]) == 2
+
+
+def test_progress_reports_rising_fractions_up_to_one():
+    calls = []
+    generate_world(WorldRecipe.default(129, 1), lambda s, f: calls.append((s, f)), band_rows=16)
+    fr = [f for s, f in calls if s == "terrain"]
+    assert fr == sorted(fr) and fr[-1] == 1.0 and len(fr) == 9
+
+
+@pytest.mark.parametrize("macro", ["noise", "desert", "mountain1", "mountain2", "mountain3"])
+def test_noisemap_macro_structures_differ(macro):
+    r = WorldRecipe(seed=2, size=129, method="noisemap", macro=macro, height_scale=50.0)
+    w = generate_world(r)
+    assert np.all(np.isfinite(w.height)) and float(w.height.std()) > 0.5
+    other = WorldRecipe(seed=2, size=129, method="noisemap", macro="noise", height_scale=50.0)
+    if macro != "noise":
+        assert not np.array_equal(w.height, generate_world(other).height)
+
+
+def test_diamond_square_world_uses_the_flatland_map():
+    r = WorldRecipe(seed=4, size=129, method="diamond-square", height_scale=40.0)
+    r.smoothing = {k: 0 for k in r.smoothing}
+    w = generate_world(r)
+    ds = make_plan(r).ds_map
+    np.testing.assert_array_equal(w.height, ds)  # no stamps, no smoothing: the map itself
+    assert float(w.height.min()) < 0 < float(w.height.max())
+
+
+def test_lake_in_a_world_reaches_its_depth_and_leaves_the_rest_alone():
+    lake = LakeSpec(96, 90, radius=20, depth=5.0, rotation=35.0, stretch=0.6)
+    dry = _land_recipe()
+    wet = _land_recipe(lakes=[lake])
+    for r in (dry, wet):
+        r.smoothing = {k: 0 for k in r.smoothing}
+    w0, w1 = generate_world(dry), generate_world(wet)
+    assert w1.height[90, 96] == pytest.approx(w0.height[90, 96] - 5.0, abs=1e-3)
+    ext = float(np.hypot(20, 12))
+    z, x = np.mgrid[0:193, 0:193]
+    far = (np.abs(z - 90) > ext + 1) | (np.abs(x - 96) > ext + 1)
+    assert np.array_equal(w1.height[far], w0.height[far])
+    assert w1.material[90, 96] == Material.LAKE_BED

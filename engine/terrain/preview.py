@@ -37,7 +37,7 @@ def save_relief(t: TerrainArrays, path: str | Path, max_px: int = 2048) -> Path:
 
     p = Path(path)
     try:
-        Image.fromarray(relief_image(t, max_px), "RGB").save(p)
+        Image.fromarray(relief_image(t, max_px), "RGB").save(p, compress_level=2)
     except OSError as exc:
         raise TerraError(f"{p}: cannot write preview: {exc}") from None
     return p
@@ -52,7 +52,5 @@ def terrain_stats(t: TerrainArrays) -> dict[str, object]:
         "min": float(t.height.min()),
         "max": float(t.height.max()),
         "mean": mean,
-        "materials": {
-            MATERIAL_NAMES[i]: round(float(counts[i]) / total, 6) for i in MATERIAL_NAMES
-        },
+        "materials": {MATERIAL_NAMES[i]: round(float(counts[i]) / total, 6) for i in MATERIAL_NAMES},
     }

@@ -30,7 +30,7 @@ def register(sub: Any) -> None:
         "--config",
         metavar="world.toml",
         default=None,
-        help="world recipe (TOML); --size/--seed/--method override it",
+        help="world recipe (TOML); --seed/--method override it, --size must match",
     )
     p.add_argument(
         "--method",
@@ -44,9 +44,7 @@ def register(sub: Any) -> None:
         default=None,
         help="write a shaded relief picture coloured by material",
     )
-    p.add_argument(
-        "--json", action="store_true", help="print one JSON object with timings and stats"
-    )
+    p.add_argument("--json", action="store_true", help="print one JSON object with timings and stats")
     p.add_argument(
         "--dump-recipe",
         metavar="world.toml",
@@ -142,8 +140,13 @@ def report(
         save_relief(world, args.preview)
         timings["preview"] = time.perf_counter() - t
     if args.dump_recipe:
-        with open(args.dump_recipe, "w", encoding="utf-8") as f:
-            f.write(recipe.to_toml())
+        from engine.errors import TerraError
+
+        try:
+            with open(args.dump_recipe, "w", encoding="utf-8") as f:
+                f.write(recipe.to_toml())
+        except OSError as exc:
+            raise TerraError(f"{args.dump_recipe}: cannot write recipe: {exc.strerror}") from None
     t = time.perf_counter()
     stats = terrain_stats(world)
     timings["stats"] = time.perf_counter() - t
