@@ -152,3 +152,21 @@ def test_invalidate_reloads_changed_blocks(store):
         assert ch.loaded == [(5, 5)]
         assert v.block(5, 5).height[0, 0] == 5050.5
         assert v.changes_since(rev) == [(5, 5)]
+
+
+@pytest.mark.parametrize("x0,z0,w,h,step", [(-20, -7, 30, 25, 3), (150, 170, 20, 19, 5),
+                                            (17, 33, 40, 1, 1), (0, 0, 7, 9, 16)])
+def test_sample_region_matches_per_vertex_lookup(store, x0, z0, w, h, step):
+    with TerrainView(store, k=NB * 2 + 1, threshold=0) as v:
+        v.update(_pos(6, 6))
+        assert v.wait_ready()
+        s = v.sample_region(x0, z0, w, h, step)
+        for j in range(h):
+            for i in range(w):
+                x, z = x0 + i * step, z0 + j * step
+                if 0 <= x < v.size and 0 <= z < v.size:
+                    blk = v.block(x // N, z // N)
+                    want = (blk.height[z % N, x % N], blk.material[z % N, x % N])
+                else:
+                    want = (-7.0, 0)
+                assert (s.height[j, i], s.material[j, i]) == want, (i, j)

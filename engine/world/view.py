@@ -274,34 +274,42 @@ class TerrainView:
 
     def sample_region(self, x0: int, z0: int, w: int, h: int, step: int = 1) -> VertexArrays:
         """Served data at vertices (x0 + i*step, z0 + j*step), arrays `[h, w]`."""
-        bs = self.block_size
-        xs = x0 + step * np.arange(w)
-        zs = z0 + step * np.arange(h)
+        if step < 1 or w < 0 or h < 0:
+            raise ValueError(f"sample_region: step {step} must be >= 1 and w, h >= 0")
         out = VertexArrays(
             np.empty((h, w), np.float32),
             np.empty((h, w, 3), np.float32),
             np.empty((h, w), np.uint8),
         )
-        bxs, lxs = np.divmod(xs, bs)
-        bzs, lzs = np.divmod(zs, bs)
-        inside_x = (xs >= 0) & (xs < self.size)
-        inside_z = (zs >= 0) & (zs < self.size)
-        for bz in np.unique(bzs):
-            rows = np.nonzero(bzs == bz)[0]
-            for bx in np.unique(bxs):
-                cols = np.nonzero(bxs == bx)[0]
-                blk = self.block(int(bx), int(bz))
-                ix = np.ix_(lzs[rows], lxs[cols])
-                dst = np.ix_(rows, cols)
-                out.height[dst] = blk.height[ix]
-                out.normal[dst] = blk.normal[ix]
-                out.material[dst] = blk.material[ix]
-        outside = ~(inside_z[:, None] & inside_x[None, :])  # edge-block padding -> dummy
-        if outside.any():
+        # inside one block the samples are an arithmetic run: copy with basic strided slices
+        for bz, rows, lz in self._runs(z0, h, step):
+            for bx, cols, lx in self._runs(x0, w, step):
+                blk = self.block(bx, bz)
+                out.height[rows, cols] = blk.height[lz, lx]
+                out.normal[rows, cols] = blk.normal[lz, lx]
+                out.material[rows, cols] = blk.material[lz, lx]
+        xs = x0 + step * np.arange(w)
+        zs = z0 + step * np.arange(h)
+        in_x = (xs >= 0) & (xs < self.size)
+        in_z = (zs >= 0) & (zs < self.size)
+        if not (in_x.all() and in_z.all()):  # edge-block padding and beyond: the dummy's values
+            outside = ~(in_z[:, None] & in_x[None, :])
             out.height[outside] = self.dummy.height[0, 0]
             out.normal[outside] = (0.0, 1.0, 0.0)
             out.material[outside] = 0
         return out
+
+    def _runs(self, start: int, count: int, step: int):
+        """(block index, output slice, in-block slice) for samples start + i*step, i < count."""
+        bs = self.block_size
+        i = 0
+        while i < count:
+            v = start + i * step
+            b = v // bs
+            local = v - b * bs
+            n = min(count - i, (bs - 1 - local) // step + 1)
+            yield b, slice(i, i + n), slice(local, local + (n - 1) * step + 1, step)
+            i += n
 
     def invalidate(self, ids: Sequence[BlockId]) -> None:
         """Reload these blocks (after the store changed under them); served as dummy meanwhile."""
