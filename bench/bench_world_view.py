@@ -117,6 +117,13 @@ def main() -> None:
         print(f"  frames with a dummy block next to the camera: {near_pending}")
         print(f"  memory held by the {a.k}x{a.k} ring + spare LRU: {view.nbytes / 1e6:.1f} MB"
               f" ({a.k * a.k} x {BS}^2 x 17 B = {a.k * a.k * BS * BS * 17 / 1e6:.1f} MB ring)")
+        for step in (1, 4, 16):
+            x, z = view.camera_block[0] * BS - 127 * step, cz * BS - 127 * step
+            t = time.perf_counter()
+            for _ in range(10):
+                view.sample_region(x, z, 255, 255, step)
+            print(f"  sample_region 255x255 at step {step:2d}:"
+                  f" {(time.perf_counter() - t) / 10 * 1e3:.2f} ms")
         view.close()
         store.close()
 

@@ -170,3 +170,14 @@ def test_sample_region_matches_per_vertex_lookup(store, x0, z0, w, h, step):
                 else:
                     want = (-7.0, 0)
                 assert (s.height[j, i], s.material[j, i]) == want, (i, j)
+
+
+def test_height_at_interpolates_in_world_units(store):
+    with TerrainView(store, k=3, threshold=0, spacing=2.0) as v:
+        v.update((5.5 * N * 2, 0.0, 5.5 * N * 2))
+        v.wait_ready()
+        x, z = 5 * N + 3, 5 * N + 4  # vertex indices
+        h00 = v.block(5, 5).height[4, 3]
+        assert v.height_at(x * 2.0, z * 2.0) == pytest.approx(h00)
+        assert v.height_at(x * 2.0 + 1.0, z * 2.0) == pytest.approx(h00 + 0.005, abs=1e-3)
+        assert v.height_at(-50.0, 3.0) == -7.0  # outside the world: the dummy

@@ -299,6 +299,15 @@ class TerrainView:
             out.material[outside] = 0
         return out
 
+    def height_at(self, x: float, z: float) -> float:
+        """Bilinear height of the served data at world position (x, z) (for ground clamps)."""
+        fx, fz = x / self.spacing, z / self.spacing
+        i, j = math.floor(fx), math.floor(fz)
+        s = self.sample_region(i, j, 2, 2).height
+        tx, tz = fx - i, fz - j
+        top = s[0, 0] * (1 - tx) + s[0, 1] * tx
+        return float(top * (1 - tz) + (s[1, 0] * (1 - tx) + s[1, 1] * tx) * tz)
+
     def _runs(self, start: int, count: int, step: int):
         """(block index, output slice, in-block slice) for samples start + i*step, i < count."""
         bs = self.block_size
