@@ -277,3 +277,12 @@ def test_ds_mountain_rises_in_its_centre_and_stays_in_its_range():
     z, x = np.mgrid[0:100, 0:100]
     outside = (np.abs(z - 40) > 30) | (np.abs(x - 50) > 30)
     assert np.all(band.h[outside] == 0)
+
+
+def test_tiles_are_exact_with_other_spacing_sea_level_and_blocks():
+    r = WorldRecipe.default(200, 5)
+    r.spacing, r.sea_level = 2.5, 3.0
+    w = generate_world(r, band_rows=23, chunk_cols=77)
+    t = generate_tile(r, 13, 150, 187, 50)
+    for f in ("height", "normal", "material"):
+        assert np.array_equal(getattr(t, f), getattr(w, f)[150:200, 13:200]), f
