@@ -10,7 +10,6 @@ from collections.abc import Sequence
 from typing import Any
 
 import esper
-import numpy as np
 
 from engine.app import App
 from engine.components import Camera, InputState, Sun
@@ -22,37 +21,43 @@ from systems.input import InputSystem
 from systems.lighting import LightingSystem
 from systems.post import PostSystem
 from systems.present import PresentSystem
+from systems.sea import Sea, SeaSystem
 from systems.shadow import ShadowSystem
 from systems.sun import SunSystem
-from systems.terrain_mesh import TerrainMesh, TerrainMeshSystem, rolling_hills
+from systems.terrain_mesh import TerrainMesh, TerrainMeshSystem
 from systems.ui import BufferView, UISystem
 from systems.view import ViewSystem
 
 __all__ = ["core", "demo_scene", "build_app", "DEFAULT_CONFIG"]
 
-DEFAULT_CONFIG: dict[str, Any] = {"scene": "demo", "terrain_cells": 256, "spacing": 2.0}
+DEFAULT_CONFIG: dict[str, Any] = {"scene": "demo", "world_size": 257, "spacing": 2.0}
 
 
 def core(app: App) -> None:
     """The engine's core systems in the product's order, and the input state entity."""
     for system in (InputSystem(), CameraSystem(), SunSystem(), ViewSystem(), ShadowSystem(),
                    GBufferSystem(),
-                   TerrainMeshSystem(), LightingSystem(), PostSystem(), UISystem(),
+                   TerrainMeshSystem(), SeaSystem(), LightingSystem(), PostSystem(), UISystem(),
                    PresentSystem()):
         app.add_system(system)
     esper.create_entity(InputState())
 
 
 def demo_scene(app: App) -> None:
-    """Entities of the demo: a terrain mesh, the camera above it, the sun."""
-    cells = int(app.config.get("terrain_cells", 256))
-    spacing = float(app.config.get("spacing", 2.0))
-    half = cells * spacing / 2
-    z, x = np.mgrid[0:cells + 1, 0:cells + 1].astype(np.float32) * spacing - half
-    mesh = TerrainMesh(rolling_hills(x, z), spacing=spacing, origin=(-half, -half))
+    """Entities of the demo: the generated world as a mesh, the sea, the camera, the sun."""
+    from engine.terrain import WorldRecipe, generate_world
+
+    size = int(app.config.get("world_size", 257))
+    recipe = WorldRecipe.default(size, app.seed)
+    recipe.spacing = float(app.config.get("spacing", 2.0))
+    world = generate_world(recipe)
+    half = (size - 1) * recipe.spacing / 2
+    mesh = TerrainMesh(world.height, recipe.spacing, (-half, -half),
+                       normals=world.normal, materials=world.material)
     esper.create_entity(mesh)
+    esper.create_entity(Sea(level=recipe.sea_level))
     app.resources[GroundClamp] = GroundClamp(mesh.height_at, clearance=6.0)
-    esper.create_entity(Camera(position=(0.0, 70.0, half * 0.8), yaw=0.0, pitch=-0.28))
+    esper.create_entity(Camera(position=(0.0, 90.0, half * 0.9), yaw=0.0, pitch=-0.3))
     esper.create_entity(Sun(time_of_day=float(app.config.get("time_of_day", 0.33))))
 
 

@@ -16,6 +16,7 @@ import numpy as np
 
 from engine.gpu.shaders import load_program
 from engine.schedule import Phase, System
+from engine.terrain.materials import MATERIAL_COLORS, Material
 from engine.view import FrameData
 from systems.gbuffer import GBUFFER_TARGETS
 from systems.shadow import ShadowCasters
@@ -24,13 +25,10 @@ __all__ = ["TerrainMesh", "TerrainMeshSystem", "grid_mesh", "rolling_hills", "ma
 
 HeightFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
-# id: (name, albedo) — the colours of the basic material palette
-_PALETTE = {
-    0: ("sea bed", (0.35, 0.33, 0.25)), 1: ("sand", (0.76, 0.70, 0.50)),
-    2: ("grass", (0.30, 0.45, 0.16)), 3: ("earth", (0.40, 0.30, 0.20)),
-    4: ("light rock", (0.55, 0.53, 0.50)), 5: ("dark rock", (0.33, 0.31, 0.30)),
-    6: ("snow", (0.92, 0.93, 0.96)),
-}
+# albedo (sRGB) per Material id; the sea bed is drawn as wet sand under the water
+_ALBEDO = {int(m): tuple(c / 255.0 for c in rgb) for m, rgb in MATERIAL_COLORS.items()}
+_ALBEDO[int(Material.SEA_BED)] = (0.45, 0.42, 0.32)
+_LUT = np.array([_ALBEDO[i] for i in range(max(_ALBEDO) + 1)], np.float32)
 
 
 @dataclass(slots=True)
@@ -41,6 +39,8 @@ class TerrainMesh:
     spacing: float = 2.0
     origin: tuple[float, float] = (0.0, 0.0)
     uniform_albedo: tuple[float, float, float] | None = None  # tests: one colour everywhere
+    normals: np.ndarray | None = None  # float32[h, w, 3]; computed from heights when None
+    materials: np.ndarray | None = None  # uint8[h, w] Material ids; from height/slope when None
     gpu: dict[str, Any] = field(default_factory=dict)
 
     def height_at(self, x: float, z: float) -> float:
@@ -67,27 +67,34 @@ def rolling_hills(x: np.ndarray, z: np.ndarray) -> np.ndarray:
 def material_colours(heights: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Material ids and albedo per vertex from height and slope (sand, grass, rock, snow)."""
     slope = 1.0 - normals[..., 1]
-    mat = np.full(heights.shape, 2, np.uint8)
-    mat[heights < 2.0] = 1
-    mat[heights < -12.0] = 0
-    mat[(slope > 0.12) & (heights >= 2.0)] = 3
-    mat[slope > 0.25] = 4
-    mat[slope > 0.45] = 5
-    mat[(heights > 70.0) & (slope < 0.35)] = 6
-    lut = np.array([_PALETTE[i][1] for i in range(len(_PALETTE))], np.float32)
-    return mat, lut[mat]
+    mat = np.full(heights.shape, Material.GRASS, np.uint8)
+    mat[heights < 2.0] = Material.SAND
+    mat[heights < -12.0] = Material.SEA_BED
+    mat[(slope > 0.12) & (heights >= 2.0)] = Material.EARTH
+    mat[slope > 0.25] = Material.LIGHT_ROCK
+    mat[slope > 0.45] = Material.DARK_ROCK
+    mat[(heights > 70.0) & (slope < 0.35)] = Material.SNOW
+    return mat, _LUT[mat]
 
 
-def grid_mesh(heights: np.ndarray, spacing: float, origin: tuple[float, float]) -> dict[str, np.ndarray]:
+def grid_mesh(heights: np.ndarray, spacing: float, origin: tuple[float, float],
+              normals: np.ndarray | None = None,
+              materials: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """Vertices (position, normal, albedo, material) and triangle indices of a height grid."""
     rows, cols = heights.shape
     z, x = np.mgrid[0:rows, 0:cols].astype(np.float32)
     x = origin[0] + x * spacing
     z = origin[1] + z * spacing
-    dz, dx = np.gradient(heights.astype(np.float32), spacing)
-    n = np.stack([-dx, np.ones_like(dx), -dz], axis=-1)
-    n /= np.linalg.norm(n, axis=-1, keepdims=True)
-    mat, albedo = material_colours(heights, n)
+    if normals is None:
+        dz, dx = np.gradient(heights.astype(np.float32), spacing)
+        n = np.stack([-dx, np.ones_like(dx), -dz], axis=-1)
+        n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    else:
+        n = normals.astype(np.float32)
+    if materials is None:
+        mat, albedo = material_colours(heights, n)
+    else:
+        mat, albedo = materials, _LUT[materials]
     pos = np.stack([x, heights, z], axis=-1)
     verts = np.concatenate([pos, n, albedo, mat[..., None].astype(np.float32)], axis=-1)
     i = np.arange(rows * cols, dtype=np.uint32).reshape(rows, cols)
@@ -144,7 +151,7 @@ class TerrainMeshSystem(System):
 
     def _upload(self, gl: Any, mesh: TerrainMesh) -> Any:
         """Create the mesh's vertex and index buffers once."""
-        data = grid_mesh(mesh.heights, mesh.spacing, mesh.origin)
+        data = grid_mesh(mesh.heights, mesh.spacing, mesh.origin, mesh.normals, mesh.materials)
         if mesh.uniform_albedo is not None:
             data["vertices"][:, 6:9] = mesh.uniform_albedo
         vbo = gl.buffer(data["vertices"].tobytes())

@@ -121,6 +121,6 @@ def test_bad_headers_and_configs_are_clear_errors(tmp_path):
         path.write_text(text)
         with pytest.raises(ReplayError, match=pattern):
             Recording.load(path)
-    bad = Recording(0, {"terrain_cells": "abc"}, ticks=1)
+    bad = Recording(0, {"world_size": "abc"}, ticks=1)
     with pytest.raises(ReplayError, match="config cannot build the scene"):
         verify(bad, make_app)

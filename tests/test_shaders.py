@@ -46,14 +46,17 @@ def test_compile_error_names_included_file_and_line(gl_ctx, tmp_path):
 @pytest.mark.gl
 def test_every_shipped_shader_compiles(gl_ctx):
     from engine.gpu.fullscreen import FullscreenProgram
+    from systems.sea import WATER_MATERIAL_ID
 
+    # the constants the systems inject
+    defines = {"WATER_ID": float(WATER_MATERIAL_ID), "SHADOWS": 1, "SHADOW_TEXEL": 1 / 2048}
     for frag in sorted(SHADERS.rglob("*.frag")):
         rel = frag.relative_to(SHADERS).as_posix()
         vert = frag.with_suffix(".vert")
         if vert.exists():
-            load_program(gl_ctx, vert.relative_to(SHADERS).as_posix(), rel).release()
+            load_program(gl_ctx, vert.relative_to(SHADERS).as_posix(), rel, defines).release()
         else:
-            FullscreenProgram(gl_ctx, rel).release()
+            FullscreenProgram(gl_ctx, rel, defines).release()
 
 
 def test_no_shader_hard_codes_a_texture_unit():
