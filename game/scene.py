@@ -26,7 +26,7 @@ from systems.sun import SunSystem
 from systems.terrain_mesh import TerrainMesh, TerrainMeshSystem, rolling_hills
 from systems.view import ViewSystem
 
-__all__ = ["core", "demo_scene", "build_app", "DEFAULT_CONFIG"]
+__all__ = ["core", "demo_scene", "clipmap_scene", "build_app", "DEFAULT_CONFIG"]
 
 DEFAULT_CONFIG: dict[str, Any] = {"scene": "demo", "terrain_cells": 256, "spacing": 2.0}
 
@@ -52,6 +52,24 @@ def demo_scene(app: App) -> None:
     esper.create_entity(Sun(time_of_day=float(app.config.get("time_of_day", 0.33))))
 
 
+def clipmap_scene(app: App) -> None:
+    """The demo's entities over a geometry-clipmap terrain instead of the static mesh."""
+    from engine.terrain.clipmap import ArrayHeightSource, ClipmapConfig
+    from systems.clipmap import clipmap
+
+    cells = int(app.config.get("clipmap_world_cells", 1024))
+    spacing = float(app.config.get("spacing", 2.0))
+    half = cells * spacing / 2
+    z, x = np.mgrid[0:cells + 1, 0:cells + 1].astype(np.float32) * spacing - half
+    source = ArrayHeightSource(rolling_hills(x, z), spacing=spacing, origin=(-half, -half))
+    config = ClipmapConfig(int(app.config.get("clipmap_n", 127)),
+                           int(app.config.get("clipmap_levels", 5)))
+    clipmap(app, source, config)
+    app.resources[GroundClamp] = GroundClamp(source.height_at, clearance=6.0)
+    esper.create_entity(Camera(position=(0.0, 70.0, half * 0.8), yaw=0.0, pitch=-0.28))
+    esper.create_entity(Sun(time_of_day=float(app.config.get("time_of_day", 0.33))))
+
+
 def build_app(seed: int = 0, config: dict[str, Any] | None = None, gl: Any = None,
               size: tuple[int, int] = (640, 360), profile: bool = False,
               mods: Sequence[str] = (), script: str | None = "flyover",
@@ -62,7 +80,7 @@ def build_app(seed: int = 0, config: dict[str, Any] | None = None, gl: Any = Non
     cfg = dict(DEFAULT_CONFIG)
     cfg.update(config or {})
     app = App(seed=seed, config=cfg, gl=gl, output_size=size, profile=profile)
-    app.use(core, demo_scene)
+    app.use(core, clipmap_scene if cfg.get("scene") == "clipmap" else demo_scene)
     load_mods(app, mods, use_entry_points=use_entry_points)
     if script is not None:
         app.resources[InputSource] = ScriptedInput(get_script(script), script)

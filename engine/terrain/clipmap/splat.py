@@ -1,0 +1,86 @@
+"""Procedural tileable splat textures (albedo + normal maps), seeded, made with NumPy.
+
+Six layers — grass, sand, earth, rock, snow, river bed — each from periodic
+spectral noise (filtered white noise through the FFT, so every texture tiles
+seamlessly), coloured from a small palette; normal maps come from the same noise
+as a height, with wrap-around differences. `MATERIAL_LAYERS` maps the terrain's
+material ids to a layer, a tint and specular values.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["LAYERS", "MATERIAL_LAYERS", "splat_textures", "periodic_noise", "glsl_material_table"]
+
+LAYERS = ("grass", "sand", "earth", "rock", "snow", "river_bed")
+
+# material id -> (layer, tint, specular strength, shininess); ids as in source.MATERIALS
+MATERIAL_LAYERS = (
+    (5, (0.75, 0.75, 0.7), 0.10, 24.0),   # sea bed
+    (1, (1.0, 1.0, 1.0), 0.08, 16.0),     # sand
+    (0, (1.0, 1.0, 1.0), 0.05, 12.0),     # grass
+    (2, (1.0, 1.0, 1.0), 0.05, 12.0),     # earth
+    (3, (1.15, 1.12, 1.08), 0.25, 32.0),  # light rock
+    (3, (0.6, 0.58, 0.56), 0.20, 32.0),   # dark rock
+    (4, (1.0, 1.0, 1.0), 0.45, 64.0),     # snow
+    (5, (1.0, 1.0, 1.0), 0.30, 48.0),     # river bed
+)
+
+# per layer: dark colour, light colour, (octave amplitudes by feature scale), bump strength
+_STYLE = {
+    "grass": ((0.16, 0.30, 0.08), (0.36, 0.52, 0.18), (0.2, 0.5, 1.0), 2.0),
+    "sand": ((0.68, 0.60, 0.40), (0.84, 0.77, 0.56), (0.6, 0.4, 0.6), 1.5),
+    "earth": ((0.28, 0.20, 0.12), (0.48, 0.36, 0.24), (0.8, 0.8, 0.5), 3.0),
+    "rock": ((0.36, 0.35, 0.33), (0.62, 0.60, 0.57), (1.0, 0.6, 0.4), 6.0),
+    "snow": ((0.82, 0.85, 0.92), (0.97, 0.98, 1.0), (0.7, 0.3, 0.15), 1.0),
+    "river_bed": ((0.30, 0.28, 0.22), (0.55, 0.52, 0.42), (0.3, 1.0, 0.7), 4.0),
+}
+
+
+def periodic_noise(rng: np.random.Generator, size: int, scales: tuple[float, ...]) -> np.ndarray:
+    """Tileable noise in [0, 1]: white noise band-filtered at wavelengths size/4, /16, /64."""
+    f = np.fft.fftfreq(size)
+    k = np.sqrt(f[None, :] ** 2 + f[:, None] ** 2)
+    spectrum = np.fft.fft2(rng.standard_normal((size, size)))
+    out = np.zeros((size, size))
+    for amp, wavelength in zip(scales, (4.0, 16.0, 64.0), strict=False):
+        centre = wavelength / size
+        band = np.exp(-((k - centre) ** 2) / (2 * (0.5 * centre) ** 2))
+        layer = np.real(np.fft.ifft2(spectrum * band))
+        out += amp * layer / (layer.std() + 1e-9)
+    out -= out.min()
+    return out / max(out.max(), 1e-9)
+
+
+def splat_textures(size: int = 128, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Albedo and tangent-space normal maps, each (layers, size, size, 4) uint8, tileable."""
+    rng = np.random.default_rng(seed)
+    albedo = np.zeros((len(LAYERS), size, size, 4), np.uint8)
+    normal = np.zeros_like(albedo)
+    for i, name in enumerate(LAYERS):
+        dark, light, scales, bump = _STYLE[name]
+        h = periodic_noise(rng, size, scales)
+        t = h[..., None]
+        col = np.array(dark) * (1 - t) + np.array(light) * t
+        albedo[i, ..., :3] = np.clip(col * 255 + 0.5, 0, 255).astype(np.uint8)
+        albedo[i, ..., 3] = 255
+        dx = (np.roll(h, -1, 1) - np.roll(h, 1, 1)) * 0.5 * bump
+        dy = (np.roll(h, -1, 0) - np.roll(h, 1, 0)) * 0.5 * bump
+        n = np.stack([-dx, -dy, np.ones_like(h)], -1)
+        n /= np.linalg.norm(n, axis=-1, keepdims=True)
+        normal[i, ..., :3] = np.clip((n * 0.5 + 0.5) * 255 + 0.5, 0, 255).astype(np.uint8)
+        normal[i, ..., 3] = 255
+    return albedo, normal
+
+
+def glsl_material_table() -> dict[str, str]:
+    """#defines with the material table as GLSL constant arrays (one source for both sides)."""
+    count = len(MATERIAL_LAYERS)
+    layers = ", ".join(str(m[0]) for m in MATERIAL_LAYERS)
+    tints = ", ".join("vec3({:.3f}, {:.3f}, {:.3f})".format(*m[1]) for m in MATERIAL_LAYERS)
+    spec = ", ".join(f"vec2({m[2]:.3f}, {m[3]:.1f})" for m in MATERIAL_LAYERS)
+    return {"MATERIAL_COUNT": count, "LAYER_COUNT": len(LAYERS),
+            "MATERIAL_LAYER": f"int[{count}]({layers})",
+            "MATERIAL_TINT": f"vec3[{count}]({tints})",
+            "MATERIAL_SPEC": f"vec2[{count}]({spec})"}

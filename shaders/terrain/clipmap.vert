@@ -1,0 +1,85 @@
+// Geometry clipmap vertex shader: heights, normals and materials come from the
+// level's toroidal texture (layer u_level of the arrays), fetched by grid position.
+// Near the level's outer border everything blends towards the next coarser level
+// (the transition alpha of Asirvatham & Hoppe), so borders match and nothing pops.
+// Defines: CLIP_N, TEX_MASK, BLEND_W, MORPH, MATERIAL_COUNT.
+in vec2 in_grid;
+
+uniform ivec2 u_patch;        // patch corner in absolute level cells
+uniform int u_level;
+uniform int u_coarsest;
+uniform float u_scale;        // world cells per level cell (2^level)
+uniform vec2 u_world_origin;  // world position of grid point (0, 0)
+uniform float u_spacing;      // metres per world cell
+uniform vec3 u_camera_pos;
+uniform mat4 u_view_proj;
+uniform sampler2DArray t_clipmap_height;
+uniform sampler2DArray t_clipmap_normal;
+
+out vec3 v_world;
+out vec3 v_normal;
+out vec3 v_tangent;
+out vec3 v_bitangent;
+out vec4 v_mat0;   // material weights 0..3
+out vec4 v_mat1;   // material weights 4..7
+out float v_alpha;
+
+float fetch_height(ivec2 ij, int level) {
+    return texelFetch(t_clipmap_height, ivec3(ij & ivec2(TEX_MASK), level), 0).r;
+}
+
+vec4 fetch_normal(ivec2 ij, int level) {
+    return texelFetch(t_clipmap_normal, ivec3(ij & ivec2(TEX_MASK), level), 0);
+}
+
+void add_material(inout vec4 w0, inout vec4 w1, float code, float weight) {
+    int id = clamp(int(code * 255.0 + 0.5), 0, MATERIAL_COUNT - 1);
+    if (id < 4) w0[id] += weight; else w1[id - 4] += weight;
+}
+
+void main() {
+    ivec2 ij = u_patch + ivec2(in_grid);
+    float h = fetch_height(ij, u_level);
+    vec4 nm = fetch_normal(ij, u_level);
+    vec3 n = nm.xyz * 2.0 - 1.0;
+    vec4 w0 = vec4(0.0), w1 = vec4(0.0);
+    add_material(w0, w1, nm.a, 1.0);
+
+    vec2 viewer = (u_camera_pos.xz - u_world_origin) / (u_spacing * u_scale);
+    vec2 d = abs(vec2(ij) - viewer);
+    float half_extent = float(CLIP_N - 1) * 0.5;
+    vec2 a2 = clamp((d - (half_extent - 1.0 - BLEND_W)) / BLEND_W, 0.0, 1.0);
+    float alpha = (u_level < u_coarsest && MORPH == 1) ? max(a2.x, a2.y) : 0.0;
+    if (alpha > 0.0) {
+        // the coarser level at this vertex: its texel, or the mean of the 2 or 4 around it
+        ivec2 lo = ivec2(floor(vec2(ij) * 0.5));
+        ivec2 hi = ivec2(ceil(vec2(ij) * 0.5));
+        int c = u_level + 1;
+        float hc = 0.25 * (fetch_height(lo, c) + fetch_height(ivec2(hi.x, lo.y), c)
+                         + fetch_height(ivec2(lo.x, hi.y), c) + fetch_height(hi, c));
+        vec4 n00 = fetch_normal(lo, c), n10 = fetch_normal(ivec2(hi.x, lo.y), c);
+        vec4 n01 = fetch_normal(ivec2(lo.x, hi.y), c), n11 = fetch_normal(hi, c);
+        vec3 nc = 0.25 * (n00.xyz + n10.xyz + n01.xyz + n11.xyz) * 2.0 - 1.0;
+        vec4 c0 = vec4(0.0), c1 = vec4(0.0);
+        add_material(c0, c1, n00.a, 0.25);
+        add_material(c0, c1, n10.a, 0.25);
+        add_material(c0, c1, n01.a, 0.25);
+        add_material(c0, c1, n11.a, 0.25);
+        h = mix(h, hc, alpha);
+        n = mix(n, nc, alpha);
+        w0 = mix(w0, c0, alpha);
+        w1 = mix(w1, c1, alpha);
+    }
+    n = normalize(n);
+    // tangent frame from the height derivatives dh/dx = -n.x / n.y, dh/dz = -n.z / n.y
+    float inv_y = 1.0 / max(n.y, 0.05);
+    v_tangent = normalize(vec3(1.0, -n.x * inv_y, 0.0));
+    v_bitangent = normalize(vec3(0.0, -n.z * inv_y, 1.0));
+    v_normal = n;
+    v_mat0 = w0;
+    v_mat1 = w1;
+    v_alpha = alpha;
+    vec2 xz = u_world_origin + vec2(ij) * (u_scale * u_spacing);
+    v_world = vec3(xz.x, h, xz.y);
+    gl_Position = u_view_proj * vec4(v_world, 1.0);
+}

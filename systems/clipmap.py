@@ -1,0 +1,126 @@
+"""The clipmap update system: level placement and the texture uploads it needs.
+
+`ClipmapSystem` (SIM, after "camera") places every level under the camera and plans,
+per level, the toroidal uploads that bring the level's texture from what was last
+uploaded to the new window. `systems.clipmap_draw.ClipmapDrawSystem` (RENDER) does
+the uploads and draws the pass "gbuffer.clipmap". `clipmap(app, source)` adds both
+and the `Clipmap` entity; `set_debug_view` switches the debug views.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import esper
+
+from engine.components import Camera
+from engine.errors import TerraError
+from engine.schedule import Phase, System
+from engine.terrain.clipmap.geometry import ClipmapConfig
+from engine.terrain.clipmap.placement import Placement, place_levels
+from engine.terrain.clipmap.source import HeightSource
+from engine.terrain.clipmap.toroidal import Upload, plan_update
+
+__all__ = ["Clipmap", "ClipmapStats", "ClipmapSystem", "DEBUG_VIEWS", "set_debug_view",
+           "clipmap", "camera_cells", "update_clipmap"]
+
+DEBUG_VIEWS = ("clipmap-levels", "wireframe")
+
+
+@dataclass(slots=True)
+class ClipmapStats:
+    """What the last frame did: draws, triangles, culled patches, bytes uploaded."""
+
+    draws: int = 0
+    culled: int = 0
+    triangles: int = 0
+    bytes_uploaded: int = 0
+    bytes_total: int = 0
+    frames: int = 0
+
+
+@dataclass(slots=True)
+class Clipmap:
+    """A geometry-clipmap terrain: its height source, shape, placement and pending uploads."""
+
+    source: HeightSource
+    config: ClipmapConfig = field(default_factory=ClipmapConfig)
+    placement: Placement | None = None
+    uploaded: list[tuple[int, int] | None] = field(default_factory=list)  # window per level
+    pending: list[list[Upload]] = field(default_factory=list)  # uploads per level
+    culling: bool = True
+    morph: bool = True  # the transition blend (off only to show what it prevents)
+    debug: str | None = None
+    tile_m: float = 8.0  # metres per splat texture repeat
+    stats: ClipmapStats = field(default_factory=ClipmapStats)
+
+
+def camera_cells(clip: Clipmap, position: tuple[float, float, float]) -> tuple[float, float]:
+    """The camera's (x, z) in world grid cells of the clipmap's source."""
+    src = clip.source
+    return ((position[0] - src.origin[0]) / src.spacing,
+            (position[2] - src.origin[1]) / src.spacing)
+
+
+def update_clipmap(clip: Clipmap, position: tuple[float, float, float]) -> None:
+    """Place the levels for a camera at `position` and plan each level's uploads."""
+    cfg = clip.config
+    clip.placement = place_levels(cfg, camera_cells(clip, position))
+    if len(clip.uploaded) != cfg.levels:
+        clip.uploaded = [None] * cfg.levels
+    size = cfg.texture_size
+    clip.pending = []
+    for lvl in range(cfg.levels):
+        ox, oz = clip.placement.origins[lvl]
+        window = (int(ox) >> lvl, int(oz) >> lvl)
+        clip.pending.append(plan_update(clip.uploaded[lvl], window, size))
+
+
+class ClipmapSystem(System):
+    """Places the clipmap levels under the first camera every tick."""
+
+    name = "clipmap"
+    phase = Phase.SIM
+    reads = (Camera,)
+    writes = (Clipmap,)
+    after = ("camera",)
+
+    def run(self, app: Any, dt: float) -> None:
+        """Update placement and planned uploads of every clipmap."""
+        cams = esper.get_component(Camera)
+        if not cams:
+            return
+        for _, clip in esper.get_component(Clipmap):
+            update_clipmap(clip, cams[0][1].position)
+
+    def state_hash(self, app: Any) -> bytes | None:
+        """The level origins of every clipmap."""
+        clips = esper.get_component(Clipmap)
+        if not clips:
+            return None
+        return b"".join(c.placement.key() for _, c in clips if c.placement is not None)
+
+
+def set_debug_view(app: Any, mode: str | None) -> None:
+    """Show the clipmap as 'clipmap-levels' (colour by level), 'wireframe', or normally (None)."""
+    if mode is not None and mode not in DEBUG_VIEWS:
+        raise TerraError(f"unknown clipmap debug view {mode!r} (known: {', '.join(DEBUG_VIEWS)})")
+    app.activate()
+    clips = esper.get_component(Clipmap)
+    if not clips:
+        raise TerraError(f"debug view {mode!r}: this scene has no clipmap terrain")
+    for _, clip in clips:
+        clip.debug = mode
+
+
+def clipmap(app: Any, source: HeightSource, config: ClipmapConfig | None = None,
+            **options: Any) -> Clipmap:
+    """Plugin step: add the clipmap systems and a `Clipmap` entity over `source`."""
+    from systems.clipmap_draw import ClipmapDrawSystem
+
+    clip = Clipmap(source, config or ClipmapConfig(), **options)
+    esper.create_entity(clip)
+    app.add_system(ClipmapSystem())
+    app.add_system(ClipmapDrawSystem())
+    return clip

@@ -1,0 +1,191 @@
+"""The clipmap draw system: toroidal texture uploads and the "gbuffer.clipmap" pass.
+
+Vertex buffers of the seven patch kinds are built once; each draw sets the patch
+corner, level and scale as uniforms. Heights live in an r32f texture array (one
+layer per level), normals with the material id in alpha in an rgba8 array; both
+are imported into the frame graph, as are the splat texture arrays, so the pass
+gets its units from the graph.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import esper
+import numpy as np
+
+from engine.components import Camera
+from engine.gpu.shaders import load_program
+from engine.schedule import Phase, System
+from engine.terrain.clipmap.culling import boxes_visible, frustum_planes
+from engine.terrain.clipmap.geometry import build_patches, level_draws
+from engine.terrain.clipmap.splat import glsl_material_table, splat_textures
+from engine.view import FrameData
+from systems.clipmap import Clipmap, update_clipmap
+from systems.gbuffer import GBUFFER_TARGETS
+
+__all__ = ["ClipmapDrawSystem", "TEXTURES", "BYTES_PER_TEXEL", "encode_normals"]
+
+TEXTURES = ("clipmap.height", "clipmap.normal", "clipmap.splat_albedo", "clipmap.splat_normal")
+BYTES_PER_TEXEL = 4 + 4  # r32f height + rgba8 normal/material
+
+
+def encode_normals(normal: np.ndarray, material: np.ndarray) -> np.ndarray:
+    """Normals (h, w, 3) and material ids (h, w) as rgba8 texels: xyz * 0.5 + 0.5, id."""
+    out = np.empty(normal.shape[:2] + (4,), np.uint8)
+    out[..., :3] = np.clip(np.rint((normal * 0.5 + 0.5) * 255.0), 0, 255)
+    out[..., 3] = material
+    return out
+
+
+class ClipmapDrawSystem(System):
+    """Uploads newly exposed texels of each level and declares the clipmap G-buffer pass."""
+
+    name = "clipmap_draw"
+    phase = Phase.RENDER
+    reads = (Clipmap,)
+    after = ("gbuffer",)
+    before = ("present",)
+
+    def setup(self, app: Any) -> None:
+        """Create textures, buffers and program; import the textures; declare the pass."""
+        clips = esper.get_component(Clipmap)
+        self.clip: Clipmap | None = clips[0][1] if clips else None
+        self.gl = app.gl
+        if self.clip is None:
+            return
+        cfg = self.clip.config
+        size = cfg.texture_size
+        self.patches = build_patches(cfg)
+        self.program: Any = None
+        self.textures: dict[str, Any] = {}
+        if app.gl is not None:
+            self._create_gl(app.gl, cfg)
+        fmt = {"clipmap.height": "r32f", "clipmap.normal": "rgba8",
+               "clipmap.splat_albedo": "rgba8", "clipmap.splat_normal": "rgba8"}
+        for name in TEXTURES:
+            app.graph.import_texture(name, fmt[name], (size, size),
+                                     lambda n=name: self.textures.get(n))
+        app.graph.add_pass("gbuffer.clipmap", lambda ctx: self.draw(app, ctx),
+                           reads=TEXTURES, writes=GBUFFER_TARGETS)
+
+    def _create_gl(self, gl: Any, cfg: Any) -> None:
+        """GL objects: patch VAOs, level texture arrays, splat texture arrays, program."""
+        import moderngl
+
+        defines: dict[str, object] = {"CLIP_N": cfg.n, "TEX_MASK": cfg.texture_size - 1,
+                                      "BLEND_W": float(cfg.blend_width),
+                                      "MORPH": int(self.clip.morph),
+                                      "TILE_M": float(self.clip.tile_m)}
+        defines.update(glsl_material_table())
+        self.program = load_program(gl, "terrain/clipmap.vert", "terrain/clipmap.frag", defines)
+        self.vaos = {}
+        self.buffers = []
+        for kind, patch in self.patches.items():
+            vbo = gl.buffer(patch.vertices.astype(np.float32).tobytes())
+            ibo = gl.buffer(patch.indices.astype(np.uint32).tobytes())
+            self.buffers += [vbo, ibo]
+            self.vaos[kind] = gl.vertex_array(self.program, [(vbo, "2f", "in_grid")],
+                                              index_buffer=ibo, index_element_size=4)
+        size, levels = cfg.texture_size, cfg.levels
+        height = gl.texture_array((size, size, levels), 1, dtype="f4")
+        normal = gl.texture_array((size, size, levels), 4, dtype="f1")
+        for tex in (height, normal):
+            tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        albedo, nmap = splat_textures(128, seed=7)
+        layers = albedo.shape[0]
+        splat_a = gl.texture_array((128, 128, layers), 4, albedo.tobytes())
+        splat_n = gl.texture_array((128, 128, layers), 4, nmap.tobytes())
+        for tex in (splat_a, splat_n):
+            tex.build_mipmaps()
+            tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+            tex.repeat_x = tex.repeat_y = True
+        self.textures = dict(zip(TEXTURES, (height, normal, splat_a, splat_n), strict=True))
+
+    def run(self, app: Any, dt: float) -> None:
+        """Write the planned uploads of every level into the level textures."""
+        clip = self.clip
+        if clip is None or app.gl is None:
+            return
+        if clip.placement is None:
+            cams = [c for _, c in esper.get_component(Camera)]
+            if not cams:
+                return
+            update_clipmap(clip, cams[0].position)
+        written = 0
+        src = clip.source
+        height, normal = self.textures["clipmap.height"], self.textures["clipmap.normal"]
+        for lvl, plan in enumerate(clip.pending):
+            step = 1 << lvl
+            for u in plan:
+                h, n, mat = src.sample(u.x0 * step, u.z0 * step, u.w, u.h, step)
+                viewport = (u.tx, u.tz, lvl, u.w, u.h, 1)
+                height.write(np.ascontiguousarray(h, np.float32).tobytes(), viewport=viewport)
+                normal.write(encode_normals(n, mat).tobytes(), viewport=viewport)
+                written += u.texels * BYTES_PER_TEXEL
+            origin = clip.placement.origins[lvl]
+            clip.uploaded[lvl] = (int(origin[0]) >> lvl, int(origin[1]) >> lvl)
+        clip.pending = [[] for _ in clip.pending]
+        clip.stats.bytes_uploaded = written
+        clip.stats.bytes_total += written
+        clip.stats.frames += 1
+
+    def visible_draws(self, frame: FrameData | None) -> list[tuple[int, Any, tuple[int, int]]]:
+        """(level, draw, absolute patch corner in level cells) of every patch to draw."""
+        clip = self.clip
+        cfg, place, src = clip.config, clip.placement, clip.source
+        out, lo, hi = [], [], []
+        ymin, ymax = src.height_range
+        for lvl in range(cfg.levels):
+            base = place.origins[lvl] >> lvl
+            scale = src.spacing * (1 << lvl)
+            for d in level_draws(cfg, lvl, tuple(place.trims[lvl])):
+                corner = (int(base[0] + d.offset[0]), int(base[1] + d.offset[1]))
+                w, h = self.patches[d.kind].size
+                x0 = src.origin[0] + corner[0] * scale
+                z0 = src.origin[1] + corner[1] * scale
+                lo.append((x0, ymin, z0))
+                hi.append((x0 + w * scale, ymax, z0 + h * scale))
+                out.append((lvl, d, corner))
+        if not clip.culling or frame is None:
+            return out
+        keep = boxes_visible(frustum_planes(frame.view_proj), np.array(lo), np.array(hi))
+        return [item for item, k in zip(out, keep, strict=True) if k]
+
+    def draw(self, app: Any, ctx: Any) -> None:
+        """Draw every visible patch of every level into the G-buffer."""
+        clip = self.clip
+        frame = app.resources.get(FrameData)
+        if clip is None or self.program is None or frame is None or clip.placement is None:
+            return
+        gl, prog = ctx.gl, self.program
+        ctx.bind(prog)
+        frame.apply(prog)
+        src, cfg = clip.source, clip.config
+        prog["u_world_origin"].value = src.origin
+        prog["u_spacing"].value = src.spacing
+        prog["u_coarsest"].value = cfg.levels - 1
+        prog["u_debug"].value = 1 if clip.debug == "clipmap-levels" else 0
+        gl.enable(gl.DEPTH_TEST)
+        gl.disable(gl.CULL_FACE)
+        gl.wireframe = clip.debug == "wireframe"
+        draws = self.visible_draws(frame)
+        tris = 0
+        for lvl, d, corner in draws:
+            prog["u_level"].value = lvl
+            prog["u_scale"].value = float(1 << lvl)
+            prog["u_patch"].value = corner
+            self.vaos[d.kind].render()
+            tris += len(self.patches[d.kind].indices)
+        gl.wireframe = False
+        total = sum(len(level_draws(cfg, lvl)) for lvl in range(cfg.levels))
+        clip.stats.draws, clip.stats.culled = len(draws), total - len(draws)
+        clip.stats.triangles = tris
+
+    def teardown(self, app: Any) -> None:
+        """Free GL objects."""
+        if getattr(self, "program", None) is None:
+            return
+        for obj in [*self.vaos.values(), *self.buffers, *self.textures.values(), self.program]:
+            obj.release()
+        self.program = None
