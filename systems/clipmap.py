@@ -51,6 +51,7 @@ class Clipmap:
     pending: list[list[Upload]] = field(default_factory=list)  # uploads per level
     culling: bool = True
     morph: bool = True  # the transition blend (off only to show what it prevents)
+    close_seams: bool = True  # draw the outer degenerate triangles (likewise)
     debug: str | None = None
     tile_m: float = 8.0  # metres per splat texture repeat
     stats: ClipmapStats = field(default_factory=ClipmapStats)

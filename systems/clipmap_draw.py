@@ -172,6 +172,8 @@ class ClipmapDrawSystem(System):
         draws = self.visible_draws(frame)
         tris = 0
         for lvl, d, corner in draws:
+            if d.kind == "degenerate" and not clip.close_seams:
+                continue
             prog["u_level"].value = lvl
             prog["u_scale"].value = float(1 << lvl)
             prog["u_patch"].value = corner

@@ -9,6 +9,8 @@ material ids to a layer, a tint and specular values.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 __all__ = ["LAYERS", "MATERIAL_LAYERS", "splat_textures", "periodic_noise", "glsl_material_table"]
@@ -53,6 +55,7 @@ def periodic_noise(rng: np.random.Generator, size: int, scales: tuple[float, ...
     return out / max(out.max(), 1e-9)
 
 
+@lru_cache(maxsize=4)
 def splat_textures(size: int = 128, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Albedo and tangent-space normal maps, each (layers, size, size, 4) uint8, tileable."""
     rng = np.random.default_rng(seed)
@@ -71,6 +74,7 @@ def splat_textures(size: int = 128, seed: int = 0) -> tuple[np.ndarray, np.ndarr
         n /= np.linalg.norm(n, axis=-1, keepdims=True)
         normal[i, ..., :3] = np.clip((n * 0.5 + 0.5) * 255 + 0.5, 0, 255).astype(np.uint8)
         normal[i, ..., 3] = 255
+    albedo.flags.writeable = normal.flags.writeable = False  # cached: shared by every caller
     return albedo, normal
 
 

@@ -1,0 +1,83 @@
+"""Height sources (mirrored repeat), splat textures (tileable) and frustum culling."""
+
+from __future__ import annotations
+
+from pyglm import glm
+import numpy as np
+
+from engine.terrain.clipmap import (
+    ArrayHeightSource,
+    FunctionHeightSource,
+    boxes_visible,
+    frustum_planes,
+    mirror_index,
+)
+from engine.terrain.clipmap.splat import LAYERS, periodic_noise, splat_textures
+
+
+def _hills(x, z):
+    return 30 * np.sin(x / 9.0) + 10 * np.cos(z / 7.0) + 0.2 * x
+
+
+def test_mirror_index_reflects_at_both_ends() -> None:
+    idx, sign = mirror_index(np.arange(-3, 12), 5)
+    assert idx.tolist() == [3, 2, 1, 0, 1, 2, 3, 4, 3, 2, 1, 0, 1, 2, 3]
+    assert sign.tolist()[:4] == [-1, -1, -1, 1] and sign.tolist()[8] == -1
+
+
+def test_array_source_repeats_mirrored_outside_the_world() -> None:
+    size = 33
+    z, x = np.mgrid[0:size, 0:size].astype(np.float32)
+    src = ArrayHeightSource(_hills(x, z).astype(np.float32), spacing=2.0)
+    h, n, m = src.sample(-10, 5, 60, 4, 1)
+    # grid x = -k mirrors to +k, and the normal's x flips with it
+    inner_h, inner_n, _ = src.sample(1, 5, 10, 4, 1)
+    assert np.array_equal(h[:, 9::-1], inner_h)
+    assert np.allclose(n[:, 9::-1, 0], -inner_n[..., 0]) and np.allclose(n[:, 9::-1, 1:],
+                                                                          inner_n[..., 1:])
+    # past the far edge (index 32) the world repeats backwards, so no seam in height
+    assert h[0, 10 + 32] == src.height[5, 32] and h[0, 10 + 33] == src.height[5, 31]
+    assert m.dtype == np.uint8 and m.shape == (4, 60)
+
+
+def test_strided_samples_are_the_grid_points() -> None:
+    z, x = np.mgrid[0:65, 0:65].astype(np.float32)
+    src = ArrayHeightSource(_hills(x, z).astype(np.float32))
+    h, _, _ = src.sample(8, 4, 5, 6, 4)
+    assert np.array_equal(h, src.height[4:28:4, 8:28:4])
+
+
+def test_function_source_agrees_with_array_source() -> None:
+    size, spacing = 65, 1.5
+    z, x = np.mgrid[0:size, 0:size] * spacing
+    arr = ArrayHeightSource(_hills(x, z).astype(np.float32), spacing=spacing)
+    fn = FunctionHeightSource(_hills, size, spacing=spacing)
+    ha, na, _ = arr.sample(2, 3, 20, 20, 3)
+    hf, nf, _ = fn.sample(2, 3, 20, 20, 3)
+    assert np.allclose(ha, hf, atol=1e-4)
+    assert np.abs(na - nf).max() < 0.05  # central differences of the grid vs of the function
+
+
+def test_splat_textures_tile_and_are_seeded() -> None:
+    albedo, normal = splat_textures(64, seed=3)
+    assert albedo.shape == normal.shape == (len(LAYERS), 64, 64, 4)
+    again, _ = splat_textures(64, seed=3)
+    assert np.array_equal(albedo, again)
+    noise = periodic_noise(np.random.default_rng(0), 64, (1.0, 1.0, 1.0))
+    inner = np.abs(np.diff(noise, axis=1)).mean()
+    seam = np.abs(noise[:, 0] - noise[:, -1]).mean()  # wrap-around neighbours
+    assert seam < 2 * inner
+    # the layers differ (grass is green, snow is bright)
+    mean = albedo[..., :3].mean(axis=(1, 2))
+    assert mean[LAYERS.index("grass")][1] > mean[LAYERS.index("grass")][0]
+    assert mean[LAYERS.index("snow")].min() > 200
+
+
+def test_frustum_culls_boxes_behind_and_beside_the_camera() -> None:
+    view = glm.lookAt(glm.vec3(0, 10, 0), glm.vec3(0, 10, -1), glm.vec3(0, 1, 0))
+    proj = glm.perspective(np.radians(60), 16 / 9, 0.5, 1000.0)
+    planes = frustum_planes(proj * view)
+    lo = np.array([[-5, 0, -50], [-5, 0, 40], [500, 0, -60], [-20, -5, -2000], [-1, 0, -3]])
+    hi = lo + np.array([10, 20, 10])
+    assert boxes_visible(planes, lo.astype(float), hi.astype(float)).tolist() == \
+        [True, False, False, False, True]
