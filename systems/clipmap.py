@@ -52,6 +52,8 @@ class Clipmap:
     culling: bool = True
     morph: bool = True  # the transition blend (off only to show what it prevents)
     close_seams: bool = True  # draw the outer degenerate triangles (likewise)
+    viewer: tuple[float, float, float] | None = None  # lock the level of detail here (debug)
+    viewer_used: tuple[float, float, float] = (0.0, 0.0, 0.0)  # where the levels were placed
     debug: str | None = None
     tile_m: float = 8.0  # metres per splat texture repeat
     stats: ClipmapStats = field(default_factory=ClipmapStats)
@@ -65,8 +67,10 @@ def camera_cells(clip: Clipmap, position: tuple[float, float, float]) -> tuple[f
 
 
 def update_clipmap(clip: Clipmap, position: tuple[float, float, float]) -> None:
-    """Place the levels for a camera at `position` and plan each level's uploads."""
+    """Place the levels for a camera at `position` (or the locked viewer); plan the uploads."""
     cfg = clip.config
+    position = clip.viewer if clip.viewer is not None else position
+    clip.viewer_used = tuple(float(v) for v in position)  # type: ignore[assignment]
     clip.placement = place_levels(cfg, camera_cells(clip, position))
     if len(clip.uploaded) != cfg.levels:
         clip.uploaded = [None] * cfg.levels

@@ -38,6 +38,13 @@ def encode_normals(normal: np.ndarray, material: np.ndarray) -> np.ndarray:
     return out
 
 
+def _set(program: Any, name: str, value: Any) -> None:
+    """Set a uniform when the compiled program still has it (the driver drops unused ones)."""
+    uniform = program.get(name, None)
+    if uniform is not None:
+        uniform.value = value
+
+
 class ClipmapDrawSystem(System):
     """Uploads newly exposed texels of each level and declares the clipmap G-buffer pass."""
 
@@ -162,10 +169,11 @@ class ClipmapDrawSystem(System):
         ctx.bind(prog)
         frame.apply(prog)
         src, cfg = clip.source, clip.config
-        prog["u_world_origin"].value = src.origin
-        prog["u_spacing"].value = src.spacing
-        prog["u_coarsest"].value = cfg.levels - 1
-        prog["u_debug"].value = 1 if clip.debug == "clipmap-levels" else 0
+        _set(prog, "u_world_origin", src.origin)
+        _set(prog, "u_spacing", src.spacing)
+        _set(prog, "u_viewer", (clip.viewer_used[0], clip.viewer_used[2]))
+        _set(prog, "u_coarsest", cfg.levels - 1)
+        _set(prog, "u_debug", 1 if clip.debug == "clipmap-levels" else 0)
         gl.enable(gl.DEPTH_TEST)
         gl.disable(gl.CULL_FACE)
         gl.wireframe = clip.debug == "wireframe"

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from pyglm import glm
 import numpy as np
+from pyglm import glm
 
 from engine.terrain.clipmap import (
     ArrayHeightSource,

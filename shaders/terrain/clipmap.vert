@@ -11,7 +11,7 @@ uniform int u_coarsest;
 uniform float u_scale;        // world cells per level cell (2^level)
 uniform vec2 u_world_origin;  // world position of grid point (0, 0)
 uniform float u_spacing;      // metres per world cell
-uniform vec3 u_camera_pos;
+uniform vec2 u_viewer;        // x, z where the levels were placed (the camera, unless locked)
 uniform mat4 u_view_proj;
 uniform sampler2DArray t_clipmap_height;
 uniform sampler2DArray t_clipmap_normal;
@@ -45,26 +45,31 @@ void main() {
     vec4 w0 = vec4(0.0), w1 = vec4(0.0);
     add_material(w0, w1, nm.a, 1.0);
 
-    vec2 viewer = (u_camera_pos.xz - u_world_origin) / (u_spacing * u_scale);
+    vec2 viewer = (u_viewer - u_world_origin) / (u_spacing * u_scale);
     vec2 d = abs(vec2(ij) - viewer);
     float half_extent = float(CLIP_N - 1) * 0.5;
     vec2 a2 = clamp((d - (half_extent - 1.0 - BLEND_W)) / BLEND_W, 0.0, 1.0);
     float alpha = (u_level < u_coarsest && MORPH == 1) ? max(a2.x, a2.y) : 0.0;
     if (alpha > 0.0) {
-        // the coarser level at this vertex: its texel, or the mean of the 2 or 4 around it
+        // The coarser level's surface at this vertex: its texel, the middle of a coarse
+        // edge, or (odd x and z) the middle of the cell's diagonal, which every patch
+        // draws from (x + 1, z) to (x, z + 1); so alpha = 1 reproduces the coarse mesh.
         ivec2 lo = ivec2(floor(vec2(ij) * 0.5));
         ivec2 hi = ivec2(ceil(vec2(ij) * 0.5));
         int c = u_level + 1;
-        float hc = 0.25 * (fetch_height(lo, c) + fetch_height(ivec2(hi.x, lo.y), c)
-                         + fetch_height(ivec2(lo.x, hi.y), c) + fetch_height(hi, c));
-        vec4 n00 = fetch_normal(lo, c), n10 = fetch_normal(ivec2(hi.x, lo.y), c);
-        vec4 n01 = fetch_normal(ivec2(lo.x, hi.y), c), n11 = fetch_normal(hi, c);
-        vec3 nc = 0.25 * (n00.xyz + n10.xyz + n01.xyz + n11.xyz) * 2.0 - 1.0;
+        ivec2 p10 = ivec2(hi.x, lo.y), p01 = ivec2(lo.x, hi.y);
+        bool centre = ((ij.x & 1) == 1) && ((ij.y & 1) == 1);
+        vec4 k = centre ? vec4(0.0, 0.5, 0.5, 0.0) : vec4(0.25);  // weights of lo, p10, p01, hi
+        float hc = k.x * fetch_height(lo, c) + k.y * fetch_height(p10, c)
+                 + k.z * fetch_height(p01, c) + k.w * fetch_height(hi, c);
+        vec4 n00 = fetch_normal(lo, c), n10 = fetch_normal(p10, c);
+        vec4 n01 = fetch_normal(p01, c), n11 = fetch_normal(hi, c);
+        vec3 nc = (k.x * n00.xyz + k.y * n10.xyz + k.z * n01.xyz + k.w * n11.xyz) * 2.0 - 1.0;
         vec4 c0 = vec4(0.0), c1 = vec4(0.0);
-        add_material(c0, c1, n00.a, 0.25);
-        add_material(c0, c1, n10.a, 0.25);
-        add_material(c0, c1, n01.a, 0.25);
-        add_material(c0, c1, n11.a, 0.25);
+        add_material(c0, c1, n00.a, k.x);
+        add_material(c0, c1, n10.a, k.y);
+        add_material(c0, c1, n01.a, k.z);
+        add_material(c0, c1, n11.a, k.w);
         h = mix(h, hc, alpha);
         n = mix(n, nc, alpha);
         w0 = mix(w0, c0, alpha);
