@@ -19,7 +19,7 @@ from engine.gpu.shaders import load_program
 from engine.schedule import Phase, System
 from engine.terrain.clipmap.culling import boxes_visible, frustum_planes
 from engine.terrain.clipmap.geometry import build_patches, level_draws
-from engine.terrain.clipmap.splat import glsl_material_table, splat_textures
+from engine.terrain.clipmap.splat import material_uniforms, splat_textures
 from engine.view import FrameData
 from systems.clipmap import Clipmap, update_clipmap
 from systems.gbuffer import GBUFFER_TARGETS
@@ -80,12 +80,12 @@ class ClipmapDrawSystem(System):
         """GL objects: patch VAOs, level texture arrays, splat texture arrays, program."""
         import moderngl
 
-        defines: dict[str, object] = {"CLIP_N": cfg.n, "TEX_MASK": cfg.texture_size - 1,
-                                      "BLEND_W": float(cfg.blend_width),
-                                      "MORPH": int(self.clip.morph),
-                                      "TILE_M": float(self.clip.tile_m)}
-        defines.update(glsl_material_table())
-        self.program = load_program(gl, "terrain/clipmap.vert", "terrain/clipmap.frag", defines)
+        self.program = load_program(gl, "terrain/clipmap.vert", "terrain/clipmap.frag")
+        constants: dict[str, Any] = {"u_clip_n": cfg.n, "u_tex_mask": cfg.texture_size - 1,
+                                     "u_blend_w": float(cfg.blend_width),
+                                     "u_tile_m": float(self.clip.tile_m), **material_uniforms()}
+        for name, value in constants.items():
+            _set(self.program, name, value)
         self.vaos = {}
         self.buffers = []
         for kind, patch in self.patches.items():
@@ -174,6 +174,7 @@ class ClipmapDrawSystem(System):
         _set(prog, "u_viewer", (clip.viewer_used[0], clip.viewer_used[2]))
         _set(prog, "u_coarsest", cfg.levels - 1)
         _set(prog, "u_debug", 1 if clip.debug == "clipmap-levels" else 0)
+        _set(prog, "u_morph", int(clip.morph))
         gl.enable(gl.DEPTH_TEST)
         gl.disable(gl.CULL_FACE)
         gl.wireframe = clip.debug == "wireframe"

@@ -1,6 +1,7 @@
 // Geometry clipmap fragment shader: texture splatting of the procedural layers by the
 // interpolated material weights, normal mapping in the vertex tangent frame, G-buffer out.
-// Defines: MATERIAL_COUNT, LAYER_COUNT, MATERIAL_LAYER, MATERIAL_TINT, MATERIAL_SPEC, TILE_M.
+// The material table (layer, tint, specular per id) comes as uniforms from
+// engine.terrain.clipmap.splat.MATERIAL_LAYERS.
 #include "common/gbuffer.glsl"
 
 in vec3 v_world;
@@ -15,14 +16,16 @@ uniform sampler2DArray t_clipmap_splat_albedo;
 uniform sampler2DArray t_clipmap_splat_normal;
 uniform int u_debug;      // 0 shaded, 1 colour by level
 uniform int u_level;
+uniform float u_tile_m;   // metres per texture repeat
+const int MATERIAL_COUNT = 8;
+uniform int u_material_layer[MATERIAL_COUNT];
+uniform vec3 u_material_tint[MATERIAL_COUNT];
+uniform vec2 u_material_spec[MATERIAL_COUNT];
 
 layout(location = 0) out vec4 o_albedo;
 layout(location = 1) out vec4 o_normal;
 layout(location = 2) out vec4 o_material;
 
-const int LAYERS[MATERIAL_COUNT] = MATERIAL_LAYER;
-const vec3 TINTS[MATERIAL_COUNT] = MATERIAL_TINT;
-const vec2 SPECS[MATERIAL_COUNT] = MATERIAL_SPEC;
 const vec3 LEVEL_COLOURS[6] = vec3[6](vec3(0.9, 0.2, 0.2), vec3(0.2, 0.8, 0.2),
     vec3(0.2, 0.4, 0.95), vec3(0.95, 0.85, 0.2), vec3(0.8, 0.3, 0.9), vec3(0.2, 0.85, 0.9));
 
@@ -36,17 +39,17 @@ void main() {
         if (w[i] > w[dominant]) dominant = i;
     }
     total = max(total, 1e-4);
-    vec2 uv = v_world.xz / TILE_M;
+    vec2 uv = v_world.xz / u_tile_m;
     vec3 albedo = vec3(0.0);
     vec3 tn = vec3(0.0);
     vec2 spec = vec2(0.0);
     for (int i = 0; i < MATERIAL_COUNT; ++i) {
         float wi = w[i] / total;
         if (wi < 0.002) continue;
-        vec3 st = vec3(uv, float(LAYERS[i]));
-        albedo += wi * TINTS[i] * texture(t_clipmap_splat_albedo, st).rgb;
+        vec3 st = vec3(uv, float(u_material_layer[i]));
+        albedo += wi * u_material_tint[i] * texture(t_clipmap_splat_albedo, st).rgb;
         tn += wi * (texture(t_clipmap_splat_normal, st).xyz * 2.0 - 1.0);
-        spec += wi * SPECS[i];
+        spec += wi * u_material_spec[i];
     }
     vec3 n = normalize(v_normal);
     vec3 t = normalize(v_tangent - n * dot(n, v_tangent));

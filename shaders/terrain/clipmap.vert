@@ -2,7 +2,8 @@
 // level's toroidal texture (layer u_level of the arrays), fetched by grid position.
 // Near the level's outer border everything blends towards the next coarser level
 // (the transition alpha of Asirvatham & Hoppe), so borders match and nothing pops.
-// Defines: CLIP_N, TEX_MASK, BLEND_W, MORPH, MATERIAL_COUNT.
+// The shape constants are uniforms set from the ClipmapConfig (the one source).
+const int MATERIAL_COUNT = 8;  // material weights travel as two vec4s
 in vec2 in_grid;
 
 uniform ivec2 u_patch;        // patch corner in absolute level cells
@@ -13,6 +14,10 @@ uniform vec2 u_world_origin;  // world position of grid point (0, 0)
 uniform float u_spacing;      // metres per world cell
 uniform vec2 u_viewer;        // x, z where the levels were placed (the camera, unless locked)
 uniform mat4 u_view_proj;
+uniform int u_clip_n;         // vertices per level side
+uniform int u_tex_mask;       // level texture size - 1 (a power of two minus one)
+uniform float u_blend_w;      // transition band width in level cells
+uniform int u_morph;          // 1: blend towards the coarser level
 uniform sampler2DArray t_clipmap_height;
 uniform sampler2DArray t_clipmap_normal;
 
@@ -25,11 +30,11 @@ out vec4 v_mat1;   // material weights 4..7
 out float v_alpha;
 
 float fetch_height(ivec2 ij, int level) {
-    return texelFetch(t_clipmap_height, ivec3(ij & ivec2(TEX_MASK), level), 0).r;
+    return texelFetch(t_clipmap_height, ivec3(ij & ivec2(u_tex_mask), level), 0).r;
 }
 
 vec4 fetch_normal(ivec2 ij, int level) {
-    return texelFetch(t_clipmap_normal, ivec3(ij & ivec2(TEX_MASK), level), 0);
+    return texelFetch(t_clipmap_normal, ivec3(ij & ivec2(u_tex_mask), level), 0);
 }
 
 void add_material(inout vec4 w0, inout vec4 w1, float code, float weight) {
@@ -47,9 +52,9 @@ void main() {
 
     vec2 viewer = (u_viewer - u_world_origin) / (u_spacing * u_scale);
     vec2 d = abs(vec2(ij) - viewer);
-    float half_extent = float(CLIP_N - 1) * 0.5;
-    vec2 a2 = clamp((d - (half_extent - 1.0 - BLEND_W)) / BLEND_W, 0.0, 1.0);
-    float alpha = (u_level < u_coarsest && MORPH == 1) ? max(a2.x, a2.y) : 0.0;
+    float half_extent = float(u_clip_n - 1) * 0.5;
+    vec2 a2 = clamp((d - (half_extent - 1.0 - u_blend_w)) / u_blend_w, 0.0, 1.0);
+    float alpha = (u_level < u_coarsest && u_morph == 1) ? max(a2.x, a2.y) : 0.0;
     if (alpha > 0.0) {
         // The coarser level's surface at this vertex: its texel, the middle of a coarse
         // edge, or (odd x and z) the middle of the cell's diagonal, which every patch

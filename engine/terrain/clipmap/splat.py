@@ -13,7 +13,7 @@ from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["LAYERS", "MATERIAL_LAYERS", "splat_textures", "periodic_noise", "glsl_material_table"]
+__all__ = ["LAYERS", "MATERIAL_LAYERS", "splat_textures", "periodic_noise", "material_uniforms"]
 
 LAYERS = ("grass", "sand", "earth", "rock", "snow", "river_bed")
 
@@ -78,13 +78,8 @@ def splat_textures(size: int = 128, seed: int = 0) -> tuple[np.ndarray, np.ndarr
     return albedo, normal
 
 
-def glsl_material_table() -> dict[str, str]:
-    """#defines with the material table as GLSL constant arrays (one source for both sides)."""
-    count = len(MATERIAL_LAYERS)
-    layers = ", ".join(str(m[0]) for m in MATERIAL_LAYERS)
-    tints = ", ".join("vec3({:.3f}, {:.3f}, {:.3f})".format(*m[1]) for m in MATERIAL_LAYERS)
-    spec = ", ".join(f"vec2({m[2]:.3f}, {m[3]:.1f})" for m in MATERIAL_LAYERS)
-    return {"MATERIAL_COUNT": count, "LAYER_COUNT": len(LAYERS),
-            "MATERIAL_LAYER": f"int[{count}]({layers})",
-            "MATERIAL_TINT": f"vec3[{count}]({tints})",
-            "MATERIAL_SPEC": f"vec2[{count}]({spec})"}
+def material_uniforms() -> dict[str, list]:
+    """The material table as the clipmap shader's uniform arrays (one source for both sides)."""
+    return {"u_material_layer": [m[0] for m in MATERIAL_LAYERS],
+            "u_material_tint": [tuple(m[1]) for m in MATERIAL_LAYERS],
+            "u_material_spec": [(m[2], m[3]) for m in MATERIAL_LAYERS]}
