@@ -26,6 +26,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--view", default=None, metavar="NAMES",
                    help="split-screen buffer view of comma-separated graph resources, "
                         "e.g. ldr,albedo,normal,depth,shadow_map")
+    p.add_argument("--scene", choices=("demo", "clipmap"), default=None,
+                   help="terrain: the static mesh demo or the geometry clipmap")
+    p.add_argument("--debug", choices=("clipmap-levels", "wireframe"), default=None,
+                   help="clipmap debug view: colour by level, or wireframe (implies --scene clipmap)")
     p.set_defaults(func=run)
 
 
@@ -39,10 +43,16 @@ def run(args: argparse.Namespace) -> int:
     config: dict[str, object] = {} if args.time_of_day is None else {"time_of_day": args.time_of_day}
     if args.view:
         config["buffer_view"] = [n.strip() for n in args.view.split(",") if n.strip()]
+    if args.scene or args.debug:
+        config["scene"] = args.scene or "clipmap"
     gl = create_headless_context()
     app = build_app(args.seed, config, gl, args.size, mods=args.mod, script=args.script,
                     use_entry_points=not args.no_entry_point_mods)
     try:
+        if args.debug:
+            from systems.clipmap import set_debug_view
+
+            set_debug_view(app, args.debug)
         images = render_frames(app, args.frames, args.ticks_per_frame)
         report_mods(app)
         for path in write_outputs(images, args.out):
