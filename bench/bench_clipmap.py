@@ -1,0 +1,139 @@
+"""Clipmap figures, one run, same view and resolution (headless GL; medians).
+
+1. triangles per frame for 1,025^2, 4,097^2 and 16,385^2 worlds (should stay constant);
+2. frame time of the clipmap vs drawing the full-resolution mesh of the 4,097^2 world
+   (a one-level grid of spacing 1 over the whole world, no culling, same shaders);
+3. mean absolute pixel error of the clipmap image against that full-resolution image;
+4. bytes uploaded per frame while flying vs a full re-upload of every level.
+
+Run: PYTHONPATH=. python bench/bench_clipmap.py [--n 255 --levels 5 --size 320x180]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import esper
+import numpy as np
+
+from engine.app import App
+from engine.components import Camera, Sun
+from engine.gpu.context import create_headless_context
+from engine.terrain.clipmap import ArrayHeightSource, ClipmapConfig, FunctionHeightSource
+from game.scene import core
+from systems.clipmap import clipmap
+from systems.clipmap_draw import BYTES_PER_TEXEL
+
+
+def terrain(x: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Hills, ridges and fine detail in metres (x, z in metres)."""
+    h = 90 * np.sin(x / 410.0) * np.cos(z / 330.0) + 35 * np.sin((x + 0.6 * z) / 130.0)
+    h = h + 12 * np.cos(x / 47.0 - z / 61.0) + 2.5 * np.sin(x / 7.1) * np.cos(z / 9.3)
+    return h
+
+
+def make_app(gl, source, cfg: ClipmapConfig, size, position, culling=True) -> tuple[App, object]:
+    """An app with the core systems, one clipmap and a camera."""
+    app = App(gl=gl, output_size=size)
+    app.use(core)
+    clip = clipmap(app, source, cfg, culling=culling)
+    esper.create_entity(Camera(position=position, yaw=0.4, pitch=-0.22, far=6000.0))
+    esper.create_entity(Sun(time_of_day=0.4))
+    app.start()
+    return app, clip
+
+
+def frame(app: App) -> tuple[float, np.ndarray]:
+    """Place, upload and render one frame; wall time including the GPU finishing."""
+    t = time.perf_counter()
+    app.run_ticks(1)
+    app.frame(0.0)
+    img = app.runtime.read_output()[..., :3].astype(np.float64)  # read back = synchronised
+    return time.perf_counter() - t, img
+
+
+def main() -> None:
+    """Print the figures."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=255)
+    ap.add_argument("--levels", type=int, default=5)
+    ap.add_argument("--size", default="320x180")
+    ap.add_argument("--frames", type=int, default=7)
+    ap.add_argument("--reference-frames", type=int, default=3)
+    args = ap.parse_args()
+    size = tuple(int(v) for v in args.size.split("x"))
+    gl = create_headless_context()
+    cfg = ClipmapConfig(args.n, args.levels)
+    print(f"renderer: {gl.info['GL_RENDERER']}; output {size[0]}x{size[1]}; clipmap n={cfg.n}, "
+          f"L={cfg.levels}, view square {cfg.extent_cells()} cells of 1 m")
+
+    print("\n1. triangles per frame (same view, camera over the world centre)")
+    for world in (1025, 4097, 16385):
+        src = FunctionHeightSource(terrain, world, spacing=1.0, height_range=(-140.0, 140.0))
+        centre = (world - 1) / 2
+        app, clip = make_app(gl, src, cfg, size, (centre, 180.0, centre))
+        frame(app)
+        print(f"   world {world:>6}^2: {clip.stats.triangles:>9,} triangles, "
+              f"{clip.stats.draws} draws ({clip.stats.culled} patches culled)")
+        app.close()
+
+    world = 4097
+    z, x = np.mgrid[0:world, 0:world].astype(np.float32)
+    t = time.perf_counter()
+    src = ArrayHeightSource(terrain(x, z).astype(np.float32), spacing=1.0)
+    del x, z
+    print(f"\n   (4,097^2 world arrays built in {time.perf_counter() - t:.1f} s)")
+    pos = (2048.3, 180.0, 2048.7)
+
+    app, clip = make_app(gl, src, cfg, size, pos)
+    frame(app)
+    times, img = [], None
+    for _ in range(args.frames):
+        dt, img = frame(app)
+        times.append(dt)
+    clip_ms, clip_tris = statistics.median(times) * 1e3, clip.stats.triangles
+    clipmap_img = img
+
+    # flying: 60 m/s along a curve, one frame per 1/60 s
+    cam = esper.get_component(Camera)[0][1]
+    uploaded, fly_times = [], []
+    for i in range(120):
+        a = i / 120 * 1.5
+        cam.position = (pos[0] + 900 * np.sin(a), 180.0, pos[2] - 900 * (1 - np.cos(a)))
+        dt, _ = frame(app)
+        fly_times.append(dt)
+        uploaded.append(clip.stats.bytes_uploaded)
+    full_bytes = cfg.levels * cfg.texture_size ** 2 * BYTES_PER_TEXEL
+    app.close()
+
+    ref_cfg = ClipmapConfig(4095, 1)
+    ref, ref_clip = make_app(gl, src, ref_cfg, size, pos, culling=False)
+    t = time.perf_counter()
+    frame(ref)
+    first = time.perf_counter() - t
+    ref_times = []
+    for _ in range(args.reference_frames):
+        dt, ref_img = frame(ref)
+        ref_times.append(dt)
+    ref_ms, ref_tris = statistics.median(ref_times) * 1e3, ref_clip.stats.triangles
+    ref.close()
+
+    print("\n2. frame time, 4,097^2 world, same view (median wall time incl. read-back)")
+    print(f"   clipmap:              {clip_ms:9.1f} ms  {clip_tris:>11,} triangles")
+    print(f"   full-resolution mesh: {ref_ms:9.1f} ms  {ref_tris:>11,} triangles "
+          f"(first frame with upload {first:.1f} s)")
+    print(f"   ratio full / clipmap: {ref_ms / clip_ms:9.1f} x")
+    mae = np.abs(clipmap_img - ref_img).mean()
+    print(f"\n3. mean absolute pixel error clipmap vs full resolution: {mae:.2f} / 255 "
+          f"(pixels off by > 16: {(np.abs(clipmap_img - ref_img).max(-1) > 16).mean():.1%})")
+    print("\n4. uploads while flying at 60 m/s (120 frames at 1/60 s)")
+    print(f"   mean {statistics.mean(uploaded) / 1024:8.1f} KiB/frame, max "
+          f"{max(uploaded) / 1024:8.1f} KiB; full re-upload of all levels "
+          f"{full_bytes / 1024:8.1f} KiB/frame ({full_bytes / max(statistics.mean(uploaded), 1):.0f}x)")
+    print(f"   frame time while flying: median {statistics.median(fly_times) * 1e3:.1f} ms")
+
+
+if __name__ == "__main__":
+    main()
