@@ -45,6 +45,22 @@ def make_app(gl, source, cfg: ClipmapConfig, size, position, culling=True) -> tu
     return app, clip
 
 
+def time_pass(app: App) -> list[float]:
+    """Record the fenced wall time of every `gbuffer.clipmap` pass execution (seconds)."""
+    system = app.system("clipmap_draw")
+    draw, times = system.draw, []
+
+    def timed(app_: App, ctx) -> None:
+        ctx.gl.finish()
+        t = time.perf_counter()
+        draw(app_, ctx)
+        ctx.gl.finish()
+        times.append(time.perf_counter() - t)
+
+    system.draw = timed  # the pass calls self.draw at run time
+    return times
+
+
 def frame(app: App) -> tuple[float, np.ndarray]:
     """Place, upload and render one frame; wall time including the GPU finishing."""
     t = time.perf_counter()
@@ -89,11 +105,13 @@ def main() -> None:
 
     app, clip = make_app(gl, src, cfg, size, pos)
     frame(app)
+    clip_pass = time_pass(app)
     times, img = [], None
     for _ in range(args.frames):
         dt, img = frame(app)
         times.append(dt)
     clip_ms, clip_tris = statistics.median(times) * 1e3, clip.stats.triangles
+    clip_pass_ms = statistics.median(clip_pass) * 1e3
     clipmap_img = img
 
     # flying: 60 m/s along a curve, one frame per 1/60 s
@@ -113,18 +131,23 @@ def main() -> None:
     t = time.perf_counter()
     frame(ref)
     first = time.perf_counter() - t
+    ref_pass = time_pass(ref)
     ref_times = []
     for _ in range(args.reference_frames):
         dt, ref_img = frame(ref)
         ref_times.append(dt)
     ref_ms, ref_tris = statistics.median(ref_times) * 1e3, ref_clip.stats.triangles
+    ref_pass_ms = statistics.median(ref_pass) * 1e3
     ref.close()
 
-    print("\n2. frame time, 4,097^2 world, same view (median wall time incl. read-back)")
-    print(f"   clipmap:              {clip_ms:9.1f} ms  {clip_tris:>11,} triangles")
-    print(f"   full-resolution mesh: {ref_ms:9.1f} ms  {ref_tris:>11,} triangles "
-          f"(first frame with upload {first:.1f} s)")
-    print(f"   ratio full / clipmap: {ref_ms / clip_ms:9.1f} x")
+    print("\n2. frame time, 4,097^2 world, same view (medians; frame = whole frame incl. "
+          "shadow, lighting, read-back; pass = the terrain G-buffer pass alone, fenced)")
+    print(f"   clipmap:              frame {clip_ms:9.1f} ms  pass {clip_pass_ms:9.1f} ms  "
+          f"{clip_tris:>11,} triangles")
+    print(f"   full-resolution mesh: frame {ref_ms:9.1f} ms  pass {ref_pass_ms:9.1f} ms  "
+          f"{ref_tris:>11,} triangles (first frame with upload {first:.1f} s)")
+    print(f"   ratio full / clipmap: frame {ref_ms / clip_ms:9.1f} x   pass "
+          f"{ref_pass_ms / clip_pass_ms:9.1f} x")
     mae = np.abs(clipmap_img - ref_img).mean()
     print(f"\n3. mean absolute pixel error clipmap vs full resolution: {mae:.2f} / 255 "
           f"(pixels off by > 16: {(np.abs(clipmap_img - ref_img).max(-1) > 16).mean():.1%})")
