@@ -23,7 +23,7 @@ from engine.terrain.clipmap.source import HeightSource
 from engine.terrain.clipmap.toroidal import Upload, plan_update
 
 __all__ = ["Clipmap", "ClipmapStats", "ClipmapSystem", "DEBUG_VIEWS", "set_debug_view",
-           "clipmap", "camera_cells", "update_clipmap"]
+           "clipmap", "camera_cells", "update_clipmap", "invalidate"]
 
 DEBUG_VIEWS = ("clipmap-levels", "wireframe")
 
@@ -80,6 +80,16 @@ def update_clipmap(clip: Clipmap, position: tuple[float, float, float]) -> None:
         ox, oz = clip.placement.origins[lvl]
         window = (int(ox) >> lvl, int(oz) >> lvl)
         clip.pending.append(plan_update(clip.uploaded[lvl], window, size))
+
+
+def invalidate(clip: Clipmap) -> None:
+    """Forget what the level textures hold, so the next frame uploads every level in full
+    (after the source's data changed, e.g. streamed blocks arrived)."""
+    clip.uploaded = [None] * clip.config.levels
+    if clip.placement is not None:
+        size = clip.config.texture_size
+        clip.pending = [plan_update(None, (int(o[0]) >> lvl, int(o[1]) >> lvl), size)
+                        for lvl, o in enumerate(clip.placement.origins)]
 
 
 class ClipmapSystem(System):

@@ -81,3 +81,24 @@ def test_frustum_culls_boxes_behind_and_beside_the_camera() -> None:
     hi = lo + np.array([10, 20, 10])
     assert boxes_visible(planes, lo.astype(float), hi.astype(float)).tolist() == \
         [True, False, False, False, True]
+
+
+def test_view_adapter_serves_a_terrain_view_like_source() -> None:
+    from types import SimpleNamespace
+
+    from engine.terrain.clipmap import ViewHeightSource
+
+    z, x = np.mgrid[0:33, 0:33].astype(np.float32)
+    arr = ArrayHeightSource(_hills(x, z).astype(np.float32), spacing=2.0)
+
+    class FakeView:  # the world store's TerrainView interface
+        size, spacing = 33, 2.0
+
+        def sample_region(self, x0, z0, w, h, step=1):
+            hgt, nrm, mat = arr.sample(x0, z0, w, h, step)
+            return SimpleNamespace(height=hgt, normal=nrm, material=mat)
+
+    src = ViewHeightSource(FakeView())
+    assert src.world_size == 33 and src.spacing == 2.0
+    got, want = src.sample(3, 4, 5, 6, 2), arr.sample(3, 4, 5, 6, 2)
+    assert all(np.array_equal(a, b) for a, b in zip(got, want, strict=True))

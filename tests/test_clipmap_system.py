@@ -29,3 +29,20 @@ def test_sim_places_levels_under_the_camera_and_plans_uploads() -> None:
     app.run_ticks(1)
     assert app.state_hashes()["clipmap"] != first
     app.close()
+
+
+def test_invalidate_plans_full_uploads() -> None:
+    from systems.clipmap import invalidate
+
+    src = ArrayHeightSource(np.zeros((33, 33), np.float32))
+    app = App(gl=None)
+    app.use(core)
+    clip = clipmap(app, src, ClipmapConfig(15, 2))
+    esper.create_entity(Camera(position=(3.0, 30.0, 3.0)))
+    app.run_ticks(1)
+    clip.uploaded = [tuple(int(v) >> lvl for v in clip.placement.origins[lvl]) for lvl in range(2)]
+    app.run_ticks(1)
+    assert clip.pending == [[], []]
+    invalidate(clip)
+    assert [sum(u.texels for u in p) for p in clip.pending] == [256, 256]
+    app.close()

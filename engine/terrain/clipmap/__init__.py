@@ -19,6 +19,7 @@ from engine.terrain.clipmap.source import (
     ArrayHeightSource,
     FunctionHeightSource,
     HeightSource,
+    ViewHeightSource,
     mirror_index,
 )
 from engine.terrain.clipmap.toroidal import ToroidalCache, Upload, plan_update, split_wrap
@@ -26,6 +27,6 @@ from engine.terrain.clipmap.toroidal import ToroidalCache, Upload, plan_update, 
 __all__ = [
     "ClipmapConfig", "Draw", "Patch", "build_patches", "expected_counts", "level_counts",
     "level_draws", "world_triangles", "Placement", "place_levels", "ArrayHeightSource",
-    "FunctionHeightSource", "HeightSource", "mirror_index", "ToroidalCache", "Upload",
+    "FunctionHeightSource", "HeightSource", "ViewHeightSource", "mirror_index", "ToroidalCache", "Upload",
     "plan_update", "split_wrap", "boxes_visible", "frustum_planes",
 ]

@@ -11,11 +11,12 @@ report), so a small world still fills a large view. The world store's
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
-__all__ = ["HeightSource", "ArrayHeightSource", "FunctionHeightSource", "mirror_index",
+__all__ = ["HeightSource", "ArrayHeightSource", "FunctionHeightSource", "ViewHeightSource",
+           "mirror_index",
            "slope_materials", "MATERIALS"]
 
 # Material ids as data (the terrain generator's IntEnum uses the same numbers).
@@ -139,3 +140,21 @@ class FunctionHeightSource:
         gx = int(round((x - self.origin[0]) / self.spacing))
         gz = int(round((z - self.origin[1]) / self.spacing))
         return float(self.sample(gx, gz, 1, 1, 1)[0][0, 0])
+
+
+class ViewHeightSource:
+    """Adapter: anything with `sample_region(x0, z0, w, h, step)` returning arrays with
+    `.height`, `.normal`, `.material` (the world store's TerrainView) as a HeightSource."""
+
+    def __init__(self, view: Any, height_range: tuple[float, float] = (-500.0, 2000.0),
+                 origin: tuple[float, float] = (0.0, 0.0)) -> None:
+        self.view = view
+        self.world_size = int(view.size)
+        self.spacing = float(view.spacing)
+        self.origin = (float(origin[0]), float(origin[1]))
+        self.height_range = height_range
+
+    def sample(self, x0: int, z0: int, w: int, h: int, step: int) -> Samples:
+        """The view's served data at the strided window (its dummy outside the world)."""
+        out = self.view.sample_region(x0, z0, w, h, step)
+        return out.height, out.normal, out.material
