@@ -17,7 +17,9 @@ __all__ = ["LAYERS", "MATERIAL_LAYERS", "splat_textures", "periodic_noise", "mat
 
 LAYERS = ("grass", "sand", "earth", "rock", "snow", "river_bed")
 
-# material id -> (layer, tint, specular strength, shininess); ids as in source.MATERIALS
+# material id -> (layer, tint, specular strength, shininess); ids as in source.MATERIALS.
+# Ids above 7 (the generator's lake bed) are drawn as river bed: the vertex shader
+# clamps ids to the eight weight slots it carries.
 MATERIAL_LAYERS = (
     (5, (0.75, 0.75, 0.7), 0.10, 24.0),   # sea bed
     (1, (1.0, 1.0, 1.0), 0.08, 16.0),     # sand
