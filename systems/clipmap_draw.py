@@ -15,6 +15,7 @@ import esper
 import numpy as np
 
 from engine.components import Camera
+from engine.gpu.resources import Read
 from engine.gpu.shaders import load_program
 from engine.schedule import Phase, System
 from engine.terrain.clipmap.culling import boxes_visible, frustum_planes
@@ -23,6 +24,7 @@ from engine.terrain.clipmap.splat import material_uniforms, splat_textures
 from engine.view import FrameData
 from systems.clipmap import Clipmap, update_clipmap
 from systems.gbuffer import GBUFFER_TARGETS
+from systems.shadow import ShadowCasters
 
 __all__ = ["ClipmapDrawSystem", "TEXTURES", "BYTES_PER_TEXEL", "encode_normals"]
 
@@ -65,6 +67,7 @@ class ClipmapDrawSystem(System):
         size = cfg.texture_size
         self.patches = build_patches(cfg)
         self.program: Any = None
+        self.depth_program: Any = None
         self.textures: dict[str, Any] = {}
         if app.gl is not None:
             self._create_gl(app.gl, cfg)
@@ -75,18 +78,28 @@ class ClipmapDrawSystem(System):
                                      lambda n=name: self.textures.get(n))
         app.graph.add_pass("gbuffer.clipmap", lambda ctx: self.draw(app, ctx),
                            reads=TEXTURES, writes=GBUFFER_TARGETS)
+        casters = app.resources.get(ShadowCasters)
+        if casters is not None and any(p.name == "shadow" for p in app.graph.passes):
+            # The caster samples the level textures inside the shadow pass, so that pass
+            # must declare them to get units from the graph.
+            shadow = app.graph.get_pass("shadow")
+            shadow.reads = shadow.reads + tuple(Read(n) for n in TEXTURES[:2]
+                                                if n not in {r.name for r in shadow.reads})
+            casters.add(lambda ctx, frame: self.draw_depth(ctx, frame))
 
     def _create_gl(self, gl: Any, cfg: Any) -> None:
         """GL objects: patch VAOs, level texture arrays, splat texture arrays, program."""
         import moderngl
 
         self.program = load_program(gl, "terrain/clipmap.vert", "terrain/clipmap.frag")
+        self.depth_program = load_program(gl, "terrain/clipmap.vert", "common/depth_only.frag")
         constants: dict[str, Any] = {"u_clip_n": cfg.n, "u_tex_mask": cfg.texture_size - 1,
                                      "u_blend_w": float(cfg.blend_width),
                                      "u_tile_m": float(self.clip.tile_m), **material_uniforms()}
-        for name, value in constants.items():
-            _set(self.program, name, value)
-        self.vaos = {}
+        for prog in (self.program, self.depth_program):
+            for name, value in constants.items():
+                _set(prog, name, value)
+        self.vaos, self.depth_vaos = {}, {}
         self.buffers = []
         for kind, patch in self.patches.items():
             vbo = gl.buffer(patch.vertices.astype(np.float32).tobytes())
@@ -94,6 +107,8 @@ class ClipmapDrawSystem(System):
             self.buffers += [vbo, ibo]
             self.vaos[kind] = gl.vertex_array(self.program, [(vbo, "2f", "in_grid")],
                                               index_buffer=ibo, index_element_size=4)
+            self.depth_vaos[kind] = gl.vertex_array(self.depth_program, [(vbo, "2f", "in_grid")],
+                                                    index_buffer=ibo, index_element_size=4)
         size, levels = cfg.texture_size, cfg.levels
         height = gl.texture_array((size, size, levels), 1, dtype="f4")
         normal = gl.texture_array((size, size, levels), 4, dtype="f1")
@@ -137,8 +152,12 @@ class ClipmapDrawSystem(System):
         clip.stats.bytes_total += written
         clip.stats.frames += 1
 
-    def visible_draws(self, frame: FrameData | None) -> list[tuple[int, Any, tuple[int, int]]]:
-        """(level, draw, absolute patch corner in level cells) of every patch to draw."""
+    def visible_draws(self, frame: FrameData | None,
+                      view_proj: Any = None) -> list[tuple[int, Any, tuple[int, int]]]:
+        """(level, draw, absolute patch corner in level cells) of every patch to draw.
+
+        Patches outside the frustum of `view_proj` (default: the camera's) are left out.
+        """
         clip = self.clip
         cfg, place, src = clip.config, clip.placement, clip.source
         out, lo, hi = [], [], []
@@ -156,16 +175,13 @@ class ClipmapDrawSystem(System):
                 out.append((lvl, d, corner))
         if not clip.culling or frame is None:
             return out
-        keep = boxes_visible(frustum_planes(frame.view_proj), np.array(lo), np.array(hi))
+        planes = frustum_planes(frame.view_proj if view_proj is None else view_proj)
+        keep = boxes_visible(planes, np.array(lo), np.array(hi))
         return [item for item, k in zip(out, keep, strict=True) if k]
 
-    def draw(self, app: Any, ctx: Any) -> None:
-        """Draw every visible patch of every level into the G-buffer."""
+    def _prepare(self, ctx: Any, prog: Any, frame: FrameData) -> None:
+        """Bind the pass's textures and set the per-frame uniforms of `prog`."""
         clip = self.clip
-        frame = app.resources.get(FrameData)
-        if clip is None or self.program is None or frame is None or clip.placement is None:
-            return
-        gl, prog = ctx.gl, self.program
         ctx.bind(prog)
         frame.apply(prog)
         src, cfg = clip.source, clip.config
@@ -175,28 +191,55 @@ class ClipmapDrawSystem(System):
         _set(prog, "u_coarsest", cfg.levels - 1)
         _set(prog, "u_debug", 1 if clip.debug == "clipmap-levels" else 0)
         _set(prog, "u_morph", int(clip.morph))
-        gl.enable(gl.DEPTH_TEST)
-        gl.disable(gl.CULL_FACE)
-        gl.wireframe = clip.debug == "wireframe"
-        draws = self.visible_draws(frame)
+
+    def _draw_patches(self, prog: Any, vaos: dict[str, Any],
+                      draws: list[tuple[int, Any, tuple[int, int]]]) -> int:
+        """Draw the given patches with `prog`; return the triangles submitted."""
         tris = 0
         for lvl, d, corner in draws:
-            if d.kind == "degenerate" and not clip.close_seams:
+            if d.kind == "degenerate" and not self.clip.close_seams:
                 continue
             prog["u_level"].value = lvl
             prog["u_scale"].value = float(1 << lvl)
             prog["u_patch"].value = corner
-            self.vaos[d.kind].render()
+            vaos[d.kind].render()
             tris += len(self.patches[d.kind].indices)
+        return tris
+
+    def draw(self, app: Any, ctx: Any) -> None:
+        """Draw every visible patch of every level into the G-buffer."""
+        clip = self.clip
+        frame = app.resources.get(FrameData)
+        if clip is None or self.program is None or frame is None or clip.placement is None:
+            return
+        gl, prog, cfg = ctx.gl, self.program, clip.config
+        self._prepare(ctx, prog, frame)
+        gl.enable(gl.DEPTH_TEST)
+        gl.disable(gl.CULL_FACE)
+        gl.wireframe = clip.debug == "wireframe"
+        draws = self.visible_draws(frame)
+        tris = self._draw_patches(prog, self.vaos, draws)
         gl.wireframe = False
         total = sum(len(level_draws(cfg, lvl)) for lvl in range(cfg.levels))
         clip.stats.draws, clip.stats.culled = len(draws), total - len(draws)
         clip.stats.triangles = tris
 
+    def draw_depth(self, ctx: Any, frame: FrameData) -> None:
+        """Shadow caster: the patches inside the sun's frustum, depth only."""
+        clip = self.clip
+        if clip is None or self.depth_program is None or clip.placement is None \
+                or frame.light_view_proj is None:
+            return
+        prog = self.depth_program
+        self._prepare(ctx, prog, frame)
+        prog["u_view_proj"].write(frame.light_view_proj)
+        self._draw_patches(prog, self.depth_vaos, self.visible_draws(frame, frame.light_view_proj))
+
     def teardown(self, app: Any) -> None:
         """Free GL objects."""
         if getattr(self, "program", None) is None:
             return
-        for obj in [*self.vaos.values(), *self.buffers, *self.textures.values(), self.program]:
+        for obj in [*self.vaos.values(), *self.depth_vaos.values(), *self.buffers,
+                    *self.textures.values(), self.program, self.depth_program]:
             obj.release()
         self.program = None

@@ -161,3 +161,13 @@ def test_debug_views_change_the_image(gl_ctx) -> None:
         set_debug_view(app, "bogus")
     assert esper.get_component(Clipmap)[0][1].debug is None
     app.close()
+
+
+def test_clipmap_casts_into_the_shadow_map(gl_ctx) -> None:
+    app, clip = _app(gl_ctx, _detailed(129), (0.0, 60.0, 0.0), pitch=-0.6,
+                     cfg=ClipmapConfig(31, 4))
+    _render(app)
+    assert set(app.compiled.units["shadow"]) >= {"clipmap.height", "clipmap.normal"}
+    depth = np.frombuffer(app.runtime.texture("shadow_map").read(), np.float32)
+    assert (depth < 1.0).mean() > 0.5  # the terrain covers most of the sun's view
+    app.close()
