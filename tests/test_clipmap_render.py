@@ -155,7 +155,7 @@ def test_debug_views_change_the_image(gl_ctx) -> None:
     wire = _render(app)
     set_debug_view(app, None)
     again = _render(app)
-    assert np.abs(shaded - again).max() <= 2  # only the sun moved on a little
+    assert np.abs(shaded - again).mean() < 0.5  # only the sun (and its shadows) moved a little
     assert np.abs(shaded - levels).mean() > 10 and np.abs(shaded - wire).mean() > 1
     with pytest.raises(TerraError, match="unknown clipmap debug view"):
         set_debug_view(app, "bogus")
@@ -169,5 +169,6 @@ def test_clipmap_casts_into_the_shadow_map(gl_ctx) -> None:
     _render(app)
     assert set(app.compiled.units["shadow"]) >= {"clipmap.height", "clipmap.normal"}
     depth = np.frombuffer(app.runtime.texture("shadow_map").read(), np.float32)
-    assert (depth < 1.0).mean() > 0.5  # the terrain covers most of the sun's view
+    # the clipmap's 240 m square inside the shadow map's 700 m one
+    assert (depth < 1.0).mean() > 0.05
     app.close()
