@@ -30,6 +30,7 @@ __all__ = ["ClipmapDrawSystem", "TEXTURES", "BYTES_PER_TEXEL", "encode_normals"]
 
 TEXTURES = ("clipmap.height", "clipmap.normal", "clipmap.splat_albedo", "clipmap.splat_normal")
 BYTES_PER_TEXEL = 4 + 4  # r32f height + rgba8 normal/material
+SPLAT_SIZE = 128  # texels per side of each splat layer
 
 
 def encode_normals(normal: np.ndarray, material: np.ndarray) -> np.ndarray:
@@ -74,7 +75,8 @@ class ClipmapDrawSystem(System):
         fmt = {"clipmap.height": "r32f", "clipmap.normal": "rgba8",
                "clipmap.splat_albedo": "rgba8", "clipmap.splat_normal": "rgba8"}
         for name in TEXTURES:
-            app.graph.import_texture(name, fmt[name], (size, size),
+            side = SPLAT_SIZE if "splat" in name else size
+            app.graph.import_texture(name, fmt[name], (side, side),
                                      lambda n=name: self.textures.get(n))
         app.graph.add_pass("gbuffer.clipmap", lambda ctx: self.draw(app, ctx),
                            reads=TEXTURES, writes=GBUFFER_TARGETS)
@@ -114,10 +116,10 @@ class ClipmapDrawSystem(System):
         normal = gl.texture_array((size, size, levels), 4, dtype="f1")
         for tex in (height, normal):
             tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
-        albedo, nmap = splat_textures(128, seed=7)
-        layers = albedo.shape[0]
-        splat_a = gl.texture_array((128, 128, layers), 4, albedo.tobytes())
-        splat_n = gl.texture_array((128, 128, layers), 4, nmap.tobytes())
+        albedo, nmap = splat_textures(SPLAT_SIZE, seed=7)
+        shape = (SPLAT_SIZE, SPLAT_SIZE, albedo.shape[0])
+        splat_a = gl.texture_array(shape, 4, albedo.tobytes())
+        splat_n = gl.texture_array(shape, 4, nmap.tobytes())
         for tex in (splat_a, splat_n):
             tex.build_mipmaps()
             tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
