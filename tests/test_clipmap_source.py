@@ -102,3 +102,35 @@ def test_view_adapter_serves_a_terrain_view_like_source() -> None:
     assert src.world_size == 33 and src.spacing == 2.0
     got, want = src.sample(3, 4, 5, 6, 2), arr.sample(3, 4, 5, 6, 2)
     assert all(np.array_equal(a, b) for a, b in zip(got, want, strict=True))
+
+
+def test_view_adapter_over_the_real_world_store(tmp_path) -> None:
+    from engine.terrain.clipmap import ViewHeightSource
+    from engine.world import WorldStore, filled_block
+    from engine.world.view import TerrainView
+
+    bs, nb = 16, 4
+    size = bs * nb
+    z, x = np.mgrid[0:size, 0:size].astype(np.float32)
+    arr = ArrayHeightSource(_hills(x, z).astype(np.float32))
+    store = WorldStore.create(tmp_path / "w.terra", size=size, block_size=bs, codec="f32",
+                              base_height=0.0)
+    blocks = []
+    for bz in range(nb):
+        for bx in range(nb):
+            b = filled_block(bx, bz, bs, 0.0)
+            win = np.s_[bz * bs:(bz + 1) * bs, bx * bs:(bx + 1) * bs]
+            b.height[:], b.normal[:], b.material[:] = arr.height[win], arr.normal[win], \
+                arr.material[win]
+            blocks.append(b)
+    store.write_blocks(blocks)
+    with TerrainView(store, k=9, prefetch=False, spacing=1.0) as view:
+        view.update((size / 2, 10.0, size / 2))
+        assert view.wait_ready()
+        src = ViewHeightSource(view)
+        assert src.world_size == size
+        for window in ((0, 0, 64, 64, 1), (3, 5, 20, 9, 3)):
+            got, want = src.sample(*window), arr.sample(*window)
+            for a, b in zip(got, want, strict=True):
+                assert np.allclose(a, b, atol=1e-3)  # the store packs normals
+    store.close()
