@@ -13,6 +13,7 @@ import esper
 
 from engine.app import App
 from engine.components import Camera, InputState, Sun
+from engine.errors import TerraError
 from engine.input import InputSource, ScriptedInput
 from engine.mods import load_mods
 from systems.camera import CameraSystem, GroundClamp
@@ -28,26 +29,62 @@ from systems.terrain_mesh import TerrainMesh, TerrainMeshSystem
 from systems.ui import BufferView, UISystem
 from systems.view import ViewSystem
 
-__all__ = ["core", "demo_scene", "clipmap_scene", "build_app", "DEFAULT_CONFIG"]
+__all__ = ["core", "world_scene", "mesh_scene", "build_app", "DEFAULT_CONFIG"]
 
-DEFAULT_CONFIG: dict[str, Any] = {"scene": "demo", "world_size": 257, "spacing": 2.0}
+DEFAULT_CONFIG: dict[str, Any] = {
+    "scene": "world",  # "world": clipmap over a streamed store; "mesh": one static mesh
+    "world": None,  # a store file to stream; None: the generated demo world
+    "world_size": 1025, "spacing": 2.0, "world_cache": "out/worlds",
+    "stream_sync": False,  # True: wait for streamed blocks each tick (deterministic replays)
+    "clipmap_n": 127, "clipmap_levels": 5,
+}
 
 
 def core(app: App) -> None:
     """The engine's core systems in the product's order, and the input state entity."""
     for system in (InputSystem(), CameraSystem(), SunSystem(), ViewSystem(), ShadowSystem(),
-                   GBufferSystem(),
-                   TerrainMeshSystem(), SeaSystem(), LightingSystem(), PostSystem(), UISystem(),
+                   GBufferSystem(), SeaSystem(), LightingSystem(), PostSystem(), UISystem(),
                    PresentSystem()):
         app.add_system(system)
     esper.create_entity(InputState())
 
 
-def demo_scene(app: App) -> None:
-    """Entities of the demo: the generated world as a mesh, the sea, the camera, the sun."""
+def world_scene(app: App) -> None:
+    """The demo: a world store streamed around the camera, drawn as a geometry clipmap.
+
+    Without a `world` file in the config, the default world of the seed is generated
+    into `world_cache` once and streamed from there.
+    """
+    from engine.terrain.clipmap import ClipmapConfig, ViewHeightSource
+    from game.world import demo_world_path
+    from systems.clipmap import clipmap
+    from systems.streaming import StreamingSystem
+
+    cfg = app.config
+    path = cfg.get("world") or demo_world_path(int(cfg["world_size"]), app.seed,
+                                               float(cfg["spacing"]), cfg["world_cache"])
+    streaming = app.add_system(StreamingSystem.over_store(str(path), sync=bool(cfg["stream_sync"])))
+    view = streaming.view
+    source = ViewHeightSource(view)
+    clipmap(app, source, ClipmapConfig(int(cfg["clipmap_n"]), int(cfg["clipmap_levels"])))
+    sea_level = float(view.store.header.recipe.get("sea_level", 0.0))
+    esper.create_entity(Sea(level=sea_level))
+    centre = (view.size - 1) * view.spacing / 2
+    start = (centre, 0.0, centre * 1.6)
+    view.update(start)
+    view.wait_ready()  # the first frame shows real terrain; later blocks stream in behind
+    ground = max(view.height_at(start[0], start[2]), sea_level)
+    esper.create_entity(Camera(position=(start[0], ground + 90.0, start[2]), yaw=0.0, pitch=-0.3))
+    app.resources[GroundClamp] = GroundClamp(view.height_at, clearance=6.0)
+    esper.create_entity(Sun(time_of_day=float(cfg.get("time_of_day", 0.33))))
+
+
+def mesh_scene(app: App) -> None:
+    """A small world drawn as one static mesh (no streaming): the sea, the camera, the sun."""
     from engine.terrain import WorldRecipe, generate_world
 
-    size = int(app.config.get("world_size", 257))
+    app.add_system(TerrainMeshSystem())
+    size = int(app.config.get("mesh_size", 257))
     recipe = WorldRecipe.default(size, app.seed)
     recipe.spacing = float(app.config.get("spacing", 2.0))
     world = generate_world(recipe)
@@ -58,24 +95,6 @@ def demo_scene(app: App) -> None:
     esper.create_entity(Sea(level=recipe.sea_level))
     app.resources[GroundClamp] = GroundClamp(mesh.height_at, clearance=6.0)
     esper.create_entity(Camera(position=(0.0, 90.0, half * 0.9), yaw=0.0, pitch=-0.3))
-    esper.create_entity(Sun(time_of_day=float(app.config.get("time_of_day", 0.33))))
-
-
-def clipmap_scene(app: App) -> None:
-    """The demo's entities over a geometry-clipmap terrain instead of the static mesh."""
-    from engine.terrain.clipmap import ArrayHeightSource, ClipmapConfig
-    from systems.clipmap import clipmap
-
-    cells = int(app.config.get("clipmap_world_cells", 1024))
-    spacing = float(app.config.get("spacing", 2.0))
-    half = cells * spacing / 2
-    z, x = np.mgrid[0:cells + 1, 0:cells + 1].astype(np.float32) * spacing - half
-    source = ArrayHeightSource(rolling_hills(x, z), spacing=spacing, origin=(-half, -half))
-    config = ClipmapConfig(int(app.config.get("clipmap_n", 127)),
-                           int(app.config.get("clipmap_levels", 5)))
-    clipmap(app, source, config)
-    app.resources[GroundClamp] = GroundClamp(source.height_at, clearance=6.0)
-    esper.create_entity(Camera(position=(0.0, 70.0, half * 0.8), yaw=0.0, pitch=-0.28))
     esper.create_entity(Sun(time_of_day=float(app.config.get("time_of_day", 0.33))))
 
 
@@ -91,7 +110,10 @@ def build_app(seed: int = 0, config: dict[str, Any] | None = None, gl: Any = Non
     app = App(seed=seed, config=cfg, gl=gl, output_size=size, profile=profile)
     if cfg.get("buffer_view"):
         app.resources[BufferView] = BufferView(list(cfg["buffer_view"]))
-    app.use(core, clipmap_scene if cfg.get("scene") == "clipmap" else demo_scene)
+    scenes = {"world": world_scene, "mesh": mesh_scene}
+    if cfg["scene"] not in scenes:
+        raise TerraError(f"unknown scene {cfg['scene']!r} (known: {', '.join(scenes)})")
+    app.use(core, scenes[cfg["scene"]])
     load_mods(app, mods, use_entry_points=use_entry_points)
     if script is not None:
         app.resources[InputSource] = ScriptedInput(get_script(script), script)

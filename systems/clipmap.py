@@ -57,6 +57,7 @@ class Clipmap:
     debug: str | None = None
     tile_m: float = 8.0  # metres per splat texture repeat
     stats: ClipmapStats = field(default_factory=ClipmapStats)
+    source_revision: int | None = None  # the source's revision the textures were filled from
 
 
 def camera_cells(clip: Clipmap, position: tuple[float, float, float]) -> tuple[float, float]:
@@ -108,6 +109,11 @@ class ClipmapSystem(System):
             return
         for _, clip in esper.get_component(Clipmap):
             update_clipmap(clip, cams[0][1].position)
+            revision = getattr(clip.source, "revision", None)
+            if revision != clip.source_revision:  # streamed data changed under the levels
+                if clip.source_revision is not None:
+                    invalidate(clip)
+                clip.source_revision = revision
 
     def state_hash(self, app: Any) -> bytes | None:
         """The level origins of every clipmap."""

@@ -128,6 +128,18 @@ class StreamingSystem(System):
             else:
                 esper.add_component(ent, chunk)
 
+    @classmethod
+    def over_store(cls, path: str, sync: bool = False, **view_args: Any) -> StreamingSystem:
+        """Open the store at `path` read-only with a view over it, both owned (closed on teardown).
+
+        The view exists at once, so other parts (the clipmap) can be built over it before
+        the app starts.
+        """
+        store = WorldStore.open(path, readonly=True)
+        system = cls(view=TerrainView(store, **view_args), sync=sync)
+        system._own_view, system._own_store = True, store
+        return system
+
     @staticmethod
     def _chunk(view: TerrainView, bid: tuple[int, int], block: BlockData) -> TerrainChunk:
         n = view.block_size

@@ -20,7 +20,7 @@ def test_render_debug_levels_colours_the_terrain_by_level(tmp_path, capsys) -> N
 
 
 def test_debug_view_without_a_clipmap_is_a_clear_error(tmp_path, capsys) -> None:
-    args = ["render", "--scene", "demo", "--debug", "wireframe", "--size", "32x32",
+    args = ["render", "--scene", "mesh", "--debug", "wireframe", "--size", "32x32",
             "--out", str(tmp_path / "x.png")]
     assert main(args) == 2
     assert "has no clipmap terrain" in capsys.readouterr().err

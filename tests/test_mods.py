@@ -44,7 +44,7 @@ def test_mod_inserts_system_where_it_asks(tmp_path):
     try:
         app.run_ticks(3)
         order = names(app)
-        assert order.index("camera") + 1 == order.index("wind") == order.index("sun") - 1
+        assert order.index("camera") < order.index("wind") == order.index("sun") - 1
         assert app.system("wind").ticks == 3 and not app.mod_reports
     finally:
         app.close()

@@ -9,7 +9,7 @@ import pytest
 from engine.app import App
 from engine.components import Camera, Sun
 from game.scene import build_app, core
-from systems.terrain_mesh import TerrainMesh
+from systems.terrain_mesh import TerrainMesh, TerrainMeshSystem
 
 pytestmark = pytest.mark.gl
 
@@ -22,6 +22,7 @@ def read_texture(tex):
 
 def ridge_scene(app):
     """East-west ridges: slopes face +x and -x alternately; the sun is low in the east (+x)."""
+    app.add_system(TerrainMeshSystem())
     z, x = np.mgrid[0:129, 0:129].astype(np.float32) * 2.0 - 128.0
     heights = 25.0 * np.sin(x / 20.0)
     esper.create_entity(TerrainMesh(heights, 2.0, (-128.0, -128.0), uniform_albedo=(0.5, 0.5, 0.5)))
@@ -96,6 +97,7 @@ def test_sun_direction_follows_the_day():
 
 def wall_scene(app):
     """Flat ground with a 40 m wall along z; the sun is 30 degrees up in the +x direction."""
+    app.add_system(TerrainMeshSystem())
     z, x = np.mgrid[0:161, 0:161].astype(np.float32) * 2.0 - 160.0
     heights = np.where((x > -10) & (x < 0), 40.0, 0.0).astype(np.float32)
     esper.create_entity(TerrainMesh(heights, 2.0, (-160.0, -160.0), uniform_albedo=(0.5, 0.5, 0.5)))

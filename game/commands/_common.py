@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from engine.errors import TerraError
 
@@ -29,6 +30,22 @@ def add_app_arguments(p: argparse.ArgumentParser, size: str = "640x360") -> None
                    help="load a mod from a Python file defining mod(app); repeatable")
     p.add_argument("--no-entry-point-mods", action="store_true",
                    help="ignore mods installed through the terra.mods entry point")
+    p.add_argument("--world", type=Path, default=None, metavar="FILE",
+                   help="stream this world store (from `terra worldgen --out`); default: the "
+                        "generated demo world")
+    p.add_argument("--scene", choices=("world", "mesh"), default="world",
+                   help="world: clipmap over the streamed store (default); mesh: a small static mesh")
+
+
+def scene_config(args: argparse.Namespace) -> dict[str, object]:
+    """The scene part of the config from --world and --scene."""
+    config: dict[str, object] = {"scene": args.scene}
+    if args.world is not None:
+        if not args.world.is_file():
+            raise TerraError(f"--world {args.world}: no such world store "
+                             "(make one with `terra worldgen --size N --out FILE`)")
+        config["world"] = str(args.world)
+    return config
 
 
 def report_mods(app: object) -> None:

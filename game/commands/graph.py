@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from game.commands._common import add_app_arguments
+from game.commands._common import add_app_arguments, scene_config
 
 __all__ = ["register"]
 
@@ -26,7 +26,7 @@ def run(args: argparse.Namespace) -> int:
     """Compile and print."""
     from game.scene import build_app
 
-    app = build_app(args.seed, {}, gl=None, size=args.size, mods=args.mod, script=None,
+    app = build_app(args.seed, scene_config(args), gl=None, size=args.size, mods=args.mod, script=None,
                     use_entry_points=not args.no_entry_point_mods)
     try:
         app.start()

@@ -6,7 +6,7 @@ import argparse
 import time
 from pathlib import Path
 
-from game.commands._common import add_app_arguments, report_mods
+from game.commands._common import add_app_arguments, report_mods, scene_config
 
 __all__ = ["register"]
 
@@ -44,7 +44,7 @@ def run_play(args: argparse.Namespace) -> int:
 
     events = QueuedInput()
     window = GlfwWindow(args.size, "terra", events)
-    app = build_app(args.seed, {}, window.gl, tuple(window.size), mods=args.mod, script=None,
+    app = build_app(args.seed, scene_config(args), window.gl, tuple(window.size), mods=args.mod, script=None,
                     use_entry_points=not args.no_entry_point_mods)
     app.resources[InputSource] = events
     app.resources[Window] = window
@@ -105,7 +105,7 @@ def run_demo(args: argparse.Namespace) -> int:
     from game.scene import build_app
 
     print("no display found: rendering the demo headless")
-    app = build_app(args.seed, {}, create_headless_context(), args.size, mods=args.mod,
+    app = build_app(args.seed, scene_config(args), create_headless_context(), args.size, mods=args.mod,
                     use_entry_points=not args.no_entry_point_mods)
     try:
         images = render_frames(app, args.frames, ticks_per_frame=60)

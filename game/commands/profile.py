@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from game.commands._common import add_app_arguments, report_mods, require_positive
+from game.commands._common import add_app_arguments, report_mods, require_positive, scene_config
 
 __all__ = ["register", "profile_app"]
 
@@ -41,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
 
     require_positive(args.frames, "--frames")
     gl = create_headless_context()
-    app = build_app(args.seed, {}, gl, args.size, profile=True, mods=args.mod,
+    app = build_app(args.seed, scene_config(args), gl, args.size, profile=True, mods=args.mod,
                     use_entry_points=not args.no_entry_point_mods)
     try:
         paths = profile_app(app, args.frames, args.out)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from game.commands._common import add_app_arguments, report_mods, require_positive
+from game.commands._common import add_app_arguments, report_mods, require_positive, scene_config
 
 __all__ = ["register"]
 
@@ -26,10 +26,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--view", default=None, metavar="NAMES",
                    help="split-screen buffer view of comma-separated graph resources, "
                         "e.g. ldr,albedo,normal,depth,shadow_map")
-    p.add_argument("--scene", choices=("demo", "clipmap"), default=None,
-                   help="terrain: the static mesh demo or the geometry clipmap")
     p.add_argument("--debug", choices=("clipmap-levels", "wireframe"), default=None,
-                   help="clipmap debug view: colour by level, or wireframe (implies --scene clipmap)")
+                   help="clipmap debug view: colour by level, or wireframe")
     p.set_defaults(func=run)
 
 
@@ -40,11 +38,11 @@ def run(args: argparse.Namespace) -> int:
     from game.scene import build_app
 
     require_positive(args.frames, "--frames")
-    config: dict[str, object] = {} if args.time_of_day is None else {"time_of_day": args.time_of_day}
+    config = scene_config(args)
+    if args.time_of_day is not None:
+        config["time_of_day"] = args.time_of_day
     if args.view:
         config["buffer_view"] = [n.strip() for n in args.view.split(",") if n.strip()]
-    if args.scene or args.debug:
-        config["scene"] = args.scene or "clipmap"
     gl = create_headless_context()
     app = build_app(args.seed, config, gl, args.size, mods=args.mod, script=args.script,
                     use_entry_points=not args.no_entry_point_mods)

@@ -49,7 +49,8 @@ def run_record(args: argparse.Namespace) -> int:
     require_positive(args.ticks, "--ticks")
     require_positive(args.hash_every, "--hash-every")
     script = get_script(args.input_script)
-    app = build_app(args.seed, {"input_script": args.input_script}, gl=None, script=None,
+    app = build_app(args.seed, {"input_script": args.input_script, "stream_sync": True}, gl=None,
+                    script=None,
                     use_entry_points=False)
     try:
         rec = record(app, ScriptedInput(script, args.input_script), args.ticks, args.hash_every)

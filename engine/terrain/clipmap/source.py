@@ -154,6 +154,15 @@ class ViewHeightSource:
         self.origin = (float(origin[0]), float(origin[1]))
         self.height_range = height_range
 
+    @property
+    def revision(self) -> int:
+        """Grows whenever the view serves different data (streamed blocks arrived)."""
+        return int(self.view.revision)
+
+    def height_at(self, x: float, z: float) -> float:
+        """The view's bilinear height at world position (x, z) metres."""
+        return float(self.view.height_at(x - self.origin[0], z - self.origin[1]))
+
     def sample(self, x0: int, z0: int, w: int, h: int, step: int) -> Samples:
         """The view's served data at the strided window (its dummy outside the world)."""
         out = self.view.sample_region(x0, z0, w, h, step)
