@@ -1,0 +1,3 @@
+"""Asset loading: Wavefront OBJ/MTL models and image textures."""
+
+__all__ = ["obj", "mtl", "images", "model"]

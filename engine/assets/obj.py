@@ -1,0 +1,132 @@
+"""Wavefront OBJ importer: `load_obj(path)` -> `Model` with one drawable part per material.
+
+The bytes go through a vectorized reader first (`obj_fast`); any line it does not
+understand sends the whole file to the line-by-line reader (`obj_slow`), which
+also names `file:line` on errors. Both produce the same arrays, so the output
+does not depend on which one ran.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .images import MAX_TEXTURE_SIZE, resolve_asset_path
+from .model import Material, Model, ObjError, default_material
+from .mtl import read_mtl
+from .obj_build import build_parts, collect_triangles
+from .obj_fast import parse_fast
+from .obj_ir import ObjIR
+from .obj_slow import parse_slow
+from .text import Warnings, split_filenames
+
+__all__ = ["load_obj", "parse_obj", "ObjError"]
+
+# Statements of the OBJ spec this importer reads past (free-form geometry, display attributes).
+_UNSUPPORTED = {"l", "p", "vp", "cstype", "deg", "bmat", "step", "curv", "curv2", "surf", "parm",
+                "trim", "hole", "scrv", "sp", "end", "con", "mg", "bevel", "c_interp",
+                "d_interp", "lod", "shadow_obj", "trace_obj", "ctech", "stech", "maplib",
+                "usemap", "call", "csh"}
+
+
+def _events(values: list[tuple[int, object]]) -> tuple[np.ndarray, list[object]]:
+    return np.array([v[0] for v in values], dtype=np.int64), [v[1] for v in values]
+
+
+def _state(event_lines: np.ndarray, face_lines: np.ndarray) -> np.ndarray:
+    """Index of the last event at or before each face line (-1 when none)."""
+    return np.searchsorted(event_lines, face_lines, side="right") - 1
+
+
+def parse_obj(data: bytes, label: str, base: Path, root: Path,
+              max_texture: int = MAX_TEXTURE_SIZE) -> Model:
+    """Import OBJ `data`; `label` names the file in messages, `base` resolves `mtllib` names."""
+    warnings = Warnings()
+    ir: ObjIR | None = parse_fast(data)
+    if ir is None:
+        ir = parse_slow(data, label)
+    materials: dict[str, Material] = {}
+    uses: list[tuple[int, object]] = []
+    groups: list[tuple[int, object]] = []
+    smooth: list[tuple[int, object]] = []
+
+    def exists(name: str) -> bool:
+        p = base / name.replace("\\", "/")
+        return p.is_file()
+
+    for line, kw, rest in ir.directives:
+        where = f"{label}:{line}"
+        if kw == "usemtl":
+            uses.append((line, rest.strip() or "default"))
+        elif kw in ("o", "g"):
+            groups.append((line, rest.strip() or "default"))
+        elif kw == "s":
+            word = rest.strip().lower()
+            if word in ("off", "0", ""):
+                smooth.append((line, 0))
+            else:
+                try:
+                    smooth.append((line, int(word)))
+                except ValueError:
+                    raise ObjError(f"{where}: malformed smoothing group '{rest.strip()}'") from None
+        elif kw == "mtllib":
+            for name in split_filenames(rest, exists):
+                path = resolve_asset_path(name, base, root, where)
+                if not path.is_file():
+                    warnings.add(where, f"material library '{name}' not found; default "
+                                        "materials used")
+                    continue
+                for mname, mat in read_mtl(path, root, warnings, max_texture).items():
+                    materials.setdefault(mname, mat)
+        elif kw in _UNSUPPORTED:
+            warnings.add(where, f"'{kw}' statement not supported; skipped", kind=kw)
+        else:
+            warnings.add(where, f"unknown statement '{kw}' skipped", kind=kw)
+
+    tri = collect_triangles(ir, label)
+    use_lines, use_names = _events(uses)
+    grp_lines, grp_names = _events(groups)
+    sm_lines, sm_vals = _events(smooth)
+    use_idx = _state(use_lines, tri.line)
+    name_of_use = ["default"] + [str(n) for n in use_names]
+    part_names = sorted(set(name_of_use[i + 1] for i in np.unique(use_idx)),
+                        key=lambda n: name_of_use.index(n))
+    part_of_use = np.array([part_names.index(n) if n in part_names else -1 for n in name_of_use])
+    material_of = part_of_use[use_idx + 1]
+    sm = np.array([0] + [int(v) for v in sm_vals], dtype=np.int64)[_state(sm_lines, tri.line) + 1]
+    grp_idx = _state(grp_lines, tri.line)
+
+    part_mats: list[Material] = []
+    names: list[str] = []
+    for m, mname in enumerate(part_names):
+        mat = materials.get(mname)
+        if mat is None:
+            if mname != "default" or uses:
+                line = int(use_lines[name_of_use.index(mname) - 1]) if mname in use_names else 0
+                warnings.add(f"{label}:{line}", f"material '{mname}' not defined; default used")
+            mat = default_material(mname)
+            materials.setdefault(mname, mat)
+        part_mats.append(mat)
+        first = int(np.argmax(material_of == m))
+        g = int(grp_idx[first])
+        names.append(str(grp_names[g]) if g >= 0 else mname)
+    parts = build_parts(ir, tri, material_of, sm, part_mats, names)
+    return Model(source=label, parts=parts, materials=materials,
+                 warnings=warnings.finish(label))
+
+
+def load_obj(path: str | Path, root: str | Path | None = None,
+             max_texture: int = MAX_TEXTURE_SIZE) -> Model:
+    """Import the OBJ file `path`; files it names must stay under `root` (default: its folder).
+
+    Raises `ObjError` (file:line) for malformed content, `PathRefused` for a
+    reference outside the root; missing MTL files or textures are warnings.
+    """
+    path = Path(path)
+    root_path = Path(root) if root is not None else path.parent
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise ObjError(f"{path}: cannot read ({exc.strerror})") from None
+    return parse_obj(data, path.name, path.parent, root_path, max_texture)
