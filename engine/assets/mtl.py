@@ -96,7 +96,7 @@ def read_mtl(path: Path, root: Path, warnings: Warnings, max_texture: int) -> di
             if not args:
                 raise ObjError(f"{where}: {keyword} needs 1 or 3 numbers")
             vals = [_number(a, where) for a in args[:3]]
-            rgb = (vals[0], vals[0], vals[0]) if len(vals) == 1 else tuple(vals + [vals[-1]] * 2)[:3]
+            rgb = vals * 3 if len(vals) == 1 else (vals + [vals[-1]] * 2)[:3]
             setattr(current, _COLOURS[kw], (float(rgb[0]), float(rgb[1]), float(rgb[2])))
         elif kw in _SCALARS or kw in ("d", "tr", "illum"):
             vals = [a for a in args if a != "-halo"]

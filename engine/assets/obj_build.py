@@ -1,4 +1,4 @@
-"""From parsed OBJ arrays to drawable parts: index checks, triangulation, normals, de-duplication."""
+"""From parsed OBJ arrays to drawable parts: index checks, triangulation, normals, dedup."""
 
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ def _resolve(raw: np.ndarray, before: np.ndarray, total: int, what: str, label: 
         r = rows[np.argmin(line[rows])]
         c = int(np.flatnonzero(bad[r])[0])
         raise ObjError(f"{label}:{int(line[r])}: {what} index {int(raw[r, c])} out of range "
-                       f"({total} {what}{'' if total == 1 else 's'} defined)")
+                       f"({total} defined)")
     return idx
 
 
@@ -86,9 +86,12 @@ def _generated_normals(pos: np.ndarray, tri: Triangles, smooth: np.ndarray,
     p = pos[tri.v]
     face = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])  # area weighted
     s = np.broadcast_to(smooth[:, None], n.shape)
-    poly = np.broadcast_to(tri.poly[:, None], n.shape)
     nv = max(len(pos), 1)
-    key = np.where(s > 0, tri.v * (int(smooth.max(initial=0)) + 1) + s, -1 - (poly * nv + tri.v))
+    # flat corners share a normal with coplanar neighbours: key them by the rounded direction
+    q = np.round(_unit(face) * 1e5).astype(np.int64)
+    _, dir_id = np.unique(q, axis=0, return_inverse=True)
+    dir_id = np.broadcast_to(dir_id.reshape(-1)[:, None], n.shape)
+    key = np.where(s > 0, tri.v * (int(smooth.max(initial=0)) + 1) + s, -1 - (dir_id * nv + tri.v))
     uniq, inv = np.unique(key[missing], return_inverse=True)
     rows = np.nonzero(missing)[0]
     acc = _accumulate(inv, face[rows], uniq.size)

@@ -13,7 +13,7 @@ GEOMETRY = ("v", "vt", "vn", "f")
 
 @dataclass(slots=True)
 class FaceBlock:
-    """Faces with `k` corners and the same corner format, indices as written (1-based or negative)."""
+    """Faces with `k` corners in one corner format; indices as written (1-based or negative)."""
 
     k: int
     v: np.ndarray  # int64 [F, k]
