@@ -170,3 +170,19 @@ def test_vertices_are_float32_interleaved_and_indices_uint32(tmp_path):
 def test_parse_obj_from_bytes(tmp_path):
     m = parse_obj(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "mem.obj", tmp_path, tmp_path)
     assert m.source == "mem.obj" and m.triangle_count == 1
+
+
+@pytest.mark.parametrize("text", [
+    b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvn 0 0 1\nf 1/1/1 2/1/1 4/1/1 3/1/1\n",
+    b"v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nvn 0 0 1\r\nf 1//1 2//1 3//1\r\n",
+    b"o a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\no b\nv 0 0 1\nf 1 2 -1\n",
+])
+def test_fast_path_covers_common_forms(text):
+    assert parse_fast(text) is not None
+
+
+def test_many_comments_are_stripped(tmp_path):
+    text = "v 0 0 0 # a\nv 1 0 0 # b\nv 0 1 0\n" + "# c\n" * 25000 + "f 1 2 3 # d\n"
+    ir = parse_fast(text.encode())
+    assert ir is not None and ir.blocks[0].line.tolist() == [25004]
+    assert both_paths(tmp_path, text).parts[0].triangle_count == 1

@@ -13,69 +13,103 @@ from .obj_ir import GEOMETRY, FaceBlock, ObjIR
 
 __all__ = ["parse_fast"]
 
-_SP, _NL, _CR, _BS, _HASH, _SLASH = 32, 10, 13, 92, 35, 47
+_SP, _NL, _CR, _BS, _SLASH = 32, 10, 13, 92, 47
 # corner format codes -> (ints per corner, has vt, has vn)
 _FORMATS = {0: (1, False, False), 1: (2, True, False), 2: (3, True, True), 3: (2, False, True)}
+_WHITE = bytes.maketrans(b"\t\v\f", b"   ")
+_WHITE_CR = bytes.maketrans(b"\t\v\f\r", b"    ")
+_NOSLASH = bytes.maketrans(b"/", b" ")
+_DIGIT = np.zeros(256, bool)
+_DIGIT[48:58] = True
+_MANY_COMMENTS = 20000
 
 
-def _prepare(data: bytes) -> tuple[np.ndarray, np.ndarray]:
-    """Normalize bytes in place (BOM, CR, tabs, continuations, comments); return (bytes, joins)."""
-    a = np.frombuffer(data, np.uint8).copy()
+def _prepare(data: bytes) -> tuple[bytes, np.ndarray]:
+    """Normalize BOM, CR, tabs, continuations and comments; return (bytes, joined newlines)."""
     if data.startswith(b"\xef\xbb\xbf"):
-        a[:3] = _SP
+        data = b"   " + data[3:]
     joins = np.empty(0, np.int64)
-    bs = np.flatnonzero(a == _BS)
-    if bs.size:
+    if b"\\" in data:
+        a = np.frombuffer(data, np.uint8).copy()
+        bs = np.flatnonzero(a == _BS)
         pad = np.concatenate([a, np.zeros(2, np.uint8)])
         m1 = pad[bs + 1] == _NL
         m2 = (pad[bs + 1] == _CR) & (pad[bs + 2] == _NL)
         joins = np.sort(np.concatenate([bs[m1] + 1, bs[m2] + 2]))
         a[bs[m1 | m2]] = _SP
         a[joins] = _SP
-    cr = a == _CR
-    if cr.any():
-        a[cr] = _SP if (a == _NL).any() else _NL
-    a[(a == 9) | (a == 11) | (a == 12)] = _SP
-    hashes = np.flatnonzero(a == _HASH)
-    if hashes.size:
-        nl = np.flatnonzero(a == _NL)
-        line = np.searchsorted(nl, hashes)
-        _, first = np.unique(line, return_index=True)
-        start = hashes[first]
-        stop = np.append(nl, a.size)[line[first]]
-        d = np.zeros(a.size + 1, np.int32)
-        d[start] += 1
-        d[stop] -= 1
-        a[np.cumsum(d[:-1]) > 0] = _SP
-    return a, joins
+        data = a.tobytes()
+    if b"\r" in data and b"\n" not in data:
+        data = data.replace(b"\r", b"\n")
+    data = data.translate(_WHITE_CR)
+    if b"#" in data:
+        data = _strip_comments(data)
+    return data, joins
 
 
-def _tokens(sub: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Token-start mask of `sub` and the number of tokens of each line starting at `offsets`."""
-    word = (sub != _SP) & (sub != _NL)
-    start = word.copy()
-    start[1:] &= ~word[:-1]
-    return start, np.add.reduceat(start, offsets, dtype=np.int64)
+def _strip_comments(data: bytes) -> bytes:
+    """Blank everything from a `#` to the end of its line."""
+    buf = bytearray(data)
+    i = buf.find(b"#")
+    seen = 0
+    while i >= 0 and seen < _MANY_COMMENTS:
+        j = buf.find(b"\n", i)
+        j = len(buf) if j < 0 else j
+        buf[i:j] = b" " * (j - i)
+        i = buf.find(b"#", j)
+        seen += 1
+    if i < 0:
+        return bytes(buf)
+    data = bytes(buf)
+    a = np.frombuffer(data, np.uint8).copy()
+    nl = np.flatnonzero(a == _NL)
+    hashes = np.flatnonzero(a == ord("#"))
+    line = np.searchsorted(nl, hashes)
+    _, first = np.unique(line, return_index=True)
+    d = np.zeros(a.size + 1, np.int32)
+    d[hashes[first]] += 1
+    d[np.append(nl, a.size)[line[first]]] -= 1
+    a[np.cumsum(d[:-1]) > 0] = _SP
+    return a.tobytes()
 
 
-def _numbers(sub: np.ndarray, dtype: type) -> np.ndarray | None:
+def _block(a: np.ndarray, starts: np.ndarray, ends: np.ndarray, lines: np.ndarray) -> np.ndarray:
+    """The bytes of `lines` (sorted line indices) back to back, each followed by a newline."""
+    breaks = np.flatnonzero(np.diff(lines) != 1)
+    first = lines[np.concatenate([[0], breaks + 1])]
+    last = lines[np.concatenate([breaks, [lines.size - 1]])]
+    if first.size == 1:
+        return a[starts[first[0]]:ends[last[0]] + 1]
+    if first.size < 5000:
+        return np.concatenate([a[starts[f]:ends[g] + 1] for f, g in zip(first, last, strict=True)])
+    owner = np.zeros(starts.size, bool)
+    owner[lines] = True
+    return a[np.repeat(owner, ends - starts + 1)[: a.size]]
+
+
+def _numbers(blk: np.ndarray, dtype: type, table: bytes | None = None) -> np.ndarray | None:
+    raw = blk.tobytes()
+    if table is not None:
+        raw = raw.translate(table)
     try:
-        return np.fromstring(sub.tobytes(), dtype=dtype, sep=" ")
+        return np.fromstring(raw, dtype=dtype, sep=" ")
     except ValueError:
         return None
 
 
-def _floats(a: np.ndarray, owner: np.ndarray, lines: np.ndarray, lengths: np.ndarray,
+def _floats(blk: np.ndarray, offsets: np.ndarray,
             allowed: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """Parse the float lines `lines`; return (values, first value index, count) per line."""
-    if lines.size == 0:
+    """Parse a block of float lines; return (values, first value index, count) per line."""
+    if offsets.size == 0:
         return np.empty(0), np.empty(0, np.int64), np.empty(0, np.int64)
-    sub = a[owner]
-    offsets = np.concatenate([[0], np.cumsum(lengths[lines] + 1)[:-1]])
-    _, count = _tokens(sub, offsets)
+    word = blk > _SP
+    start = np.empty_like(word)
+    start[0] = word[0]
+    np.greater(word[1:], word[:-1], out=start[1:])
+    count = np.add.reduceat(start, offsets, dtype=np.int64)
     if not np.isin(count, allowed).all():
         return None
-    vals = _numbers(sub, np.float64)
+    vals = _numbers(blk, np.float64)
     if vals is None or vals.size != int(count.sum()):
         return None
     return vals, np.cumsum(count) - count, count
@@ -83,7 +117,8 @@ def _floats(a: np.ndarray, owner: np.ndarray, lines: np.ndarray, lengths: np.nda
 
 def parse_fast(data: bytes) -> ObjIR | None:
     """Parse OBJ bytes with array operations, or return None when a line needs the slow reader."""
-    a, joins = _prepare(data)
+    data, joins = _prepare(data)
+    a = np.frombuffer(bytearray(data), np.uint8)
     nl = np.flatnonzero(a == _NL)
     starts = np.concatenate([[0], nl + 1])
     ends = np.append(nl, a.size)
@@ -99,9 +134,8 @@ def parse_fast(data: bytes) -> ObjIR | None:
     typ[(c0 == ord("f")) & (c1 == _SP)] = 4
 
     directives: list[tuple[int, str, str]] = []
-    raw = a.tobytes()
     for i in np.flatnonzero((typ == 0) & (lengths > 0)):
-        text = raw[starts[i]:ends[i]].decode("utf-8", errors="replace").strip()
+        text = data[starts[i]:ends[i]].decode("utf-8", errors="replace").strip()
         if not text:
             continue
         parts = text.split(None, 1)
@@ -113,85 +147,95 @@ def parse_fast(data: bytes) -> ObjIR | None:
         sel = starts[typ == t]
         for j in range(width):
             a[sel + j] = _SP
-    owner = np.repeat(typ, lengths + 1)[: a.size]
 
-    lines_v, lines_t, lines_n = (np.flatnonzero(typ == t) for t in (1, 2, 3))
-    got = _floats(a, owner == 1, lines_v, lengths, (3, 4))
-    if got is None:
-        return None
-    vals, first, _ = got
-    pos = vals[first[:, None] + np.arange(3)] if vals.size else np.empty((0, 3))
-    got = _floats(a, owner == 2, lines_t, lengths, (1, 2, 3))
-    if got is None:
-        return None
-    vals, first, count = got
-    uv = np.zeros((lines_t.size, 2))
-    if vals.size:
-        uv[:, 0] = vals[first]
-        two = count >= 2
-        uv[two, 1] = vals[first[two] + 1]
-    got = _floats(a, owner == 3, lines_n, lengths, (3,))
-    if got is None:
-        return None
-    vals, first, _ = got
-    nrm = vals[first[:, None] + np.arange(3)] if vals.size else np.empty((0, 3))
+    arrays = []
+    for t, allowed in ((1, (3, 4)), (2, (1, 2, 3)), (3, (3,))):
+        lines = np.flatnonzero(typ == t)
+        offsets = np.concatenate([[0], np.cumsum(lengths[lines] + 1)[:-1]]).astype(np.int64)
+        blk = _block(a, starts, ends, lines) if lines.size else np.empty(0, np.uint8)
+        got = _floats(blk, offsets[: lines.size], allowed)
+        if got is None:
+            return None
+        arrays.append(got)
+    (pv, pf, _), (tv, tf, tc), (nv, nf, _) = arrays
+    pos = pv[pf[:, None] + np.arange(3)] if pv.size else np.empty((0, 3))
+    uv = np.zeros((tf.size, 2))
+    if tv.size:
+        uv[:, 0] = tv[tf]
+        two = tc >= 2
+        uv[two, 1] = tv[tf[two] + 1]
+    nrm = nv[nf[:, None] + np.arange(3)] if nv.size else np.empty((0, 3))
 
-    blocks = _faces(a, owner == 4, typ, lengths, lineno)
+    blocks = _faces(a, starts, ends, typ, lineno)
     if blocks is None:
         return None
     return ObjIR(pos=pos, uv=uv, nrm=nrm, blocks=blocks, directives=directives)
 
 
-def _faces(a: np.ndarray, owner: np.ndarray, typ: np.ndarray, lengths: np.ndarray,
+def _faces(a: np.ndarray, starts: np.ndarray, ends: np.ndarray, typ: np.ndarray,
            lineno: np.ndarray) -> list[FaceBlock] | None:
     """Parse all `f` lines into face blocks grouped by corner count and format."""
     lines = np.flatnonzero(typ == 4)
     if lines.size == 0:
         return []
-    sub = a[owner]
-    offsets = np.concatenate([[0], np.cumsum(lengths[lines] + 1)[:-1]])
-    start, k = _tokens(sub, offsets)
+    blk = _block(a, starts, ends, lines)
+    offsets = np.concatenate([[0], np.cumsum(ends[lines] - starts[lines] + 1)[:-1]])
+    # every digit run must be followed by '/', ' ' or the line end, in the pattern of one format
+    digit = _DIGIT[blk]
+    end = digit.copy()
+    end[:-1] &= ~digit[1:]
+    at = np.flatnonzero(end)
+    nxt = np.append(blk, np.uint8(_NL))[at + 1]
+    slash_after = nxt == _SLASH
+    if not (slash_after | (nxt == _SP) | (nxt == _NL)).all():
+        return None
+    n = np.add.reduceat(end, offsets, dtype=np.int64)
+    if (n < 3).any():
+        return None
+    noff = np.cumsum(n) - n
+    s = np.add.reduceat(slash_after, noff, dtype=np.int64)
+    k = n - s
     if (k < 3).any():
         return None
-    token = np.cumsum(start, dtype=np.int64) - 1
-    ntok = int(k.sum())
-    slash = sub == _SLASH
-    per_tok = np.bincount(token[slash], minlength=ntok)
-    double = np.flatnonzero(slash[:-1] & slash[1:])
-    dd_tok = np.bincount(token[double], minlength=ntok)
-    tok_off = np.cumsum(k) - k
-    smin = np.minimum.reduceat(per_tok, tok_off)
-    smax = np.maximum.reduceat(per_tok, tok_off)
-    dd = np.add.reduceat(dd_tok, tok_off)
-    if (smin != smax).any() or (smax > 2).any():
+    m = n // k
+    if (m * k != n).any() or (m > 3).any():
         return None
+    mm = np.repeat(m, n)
+    j = np.arange(at.size) - np.repeat(noff, n)
+    if (slash_after != (j % mm != mm - 1)).any():
+        return None
+    dd = np.zeros(lines.size, np.int64)
+    raw = blk.tobytes()
+    if b"//" in raw:
+        double = np.flatnonzero((blk[:-1] == _SLASH) & (blk[1:] == _SLASH))
+        dd = np.bincount(np.searchsorted(offsets, double, side="right") - 1, minlength=lines.size)
     code = np.full(lines.size, -1, np.int64)
-    code[smax == 0] = 0
-    code[(smax == 1) & (dd == 0)] = 1
-    code[(smax == 2) & (dd == 0)] = 2
-    code[(smax == 2) & (dd == k)] = 3
+    code[m == 1] = 0
+    code[(m == 2) & (dd == 0)] = 1
+    code[(m == 3) & (dd == 0)] = 2
+    code[(m == 2) & (dd == k)] = 3
     if (code < 0).any():
         return None
-    m = np.array([_FORMATS[c][0] for c in range(4)])[code]
-    sub[slash] = _SP
-    ints = _numbers(sub, np.int64)
-    per_line = k * m
-    if ints is None or ints.size != int(per_line.sum()) or (ints == 0).any():
+    try:
+        ints = np.fromstring(raw.translate(_NOSLASH), dtype=np.int64, sep=" ")
+    except ValueError:
         return None
-    ioff = np.cumsum(per_line) - per_line
+    if ints.size != at.size or (ints == 0).any():
+        return None
     counts = np.stack([np.cumsum(typ == t) for t in (1, 2, 3)], axis=1)
-    before = counts[lines] - 0  # face lines add nothing to v/vt/vn counts
+    before = counts[lines]  # face lines add nothing to the v/vt/vn counts
     blocks: list[FaceBlock] = []
     key = code * (int(k.max()) + 1) + k
-    for kv in np.unique(key):
-        rows = np.flatnonzero(key == kv)
+    uniq = np.unique(key)
+    for kv in uniq:
+        rows = np.flatnonzero(key == kv) if uniq.size > 1 else np.arange(lines.size)
         c, kk = int(code[rows[0]]), int(k[rows[0]])
         width, has_t, has_n = _FORMATS[c]
-        idx = ints[ioff[rows, None] + np.arange(kk * width)].reshape(rows.size, kk, width)
+        idx = ints[noff[rows, None] + np.arange(kk * width)].reshape(rows.size, kk, width)
         blocks.append(FaceBlock(
-            k=kk, v=idx[:, :, 0].copy(),
-            t=idx[:, :, 1].copy() if has_t else None,
-            n=idx[:, :, width - 1].copy() if has_n else None,
+            k=kk, v=idx[:, :, 0],
+            t=idx[:, :, 1] if has_t else None,
+            n=idx[:, :, width - 1] if has_n else None,
             line=lineno[lines[rows]], before=before[rows],
         ))
     return blocks
