@@ -1,0 +1,160 @@
+"""Instanced drawing of a `ModelLibrary`: one VAO per part, one instance buffer per model.
+
+Each frame the instance arrays of all batches are culled by distance (per model)
+and uploaded once per model; every part of that model is then drawn with one
+instanced call. The same VAOs serve the G-buffer pass and a depth-only (shadow)
+pass. The texture array of all material layers is sampled as
+`t_vegetation_textures`; its unit comes from the frame graph (`ctx.bind`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any
+
+import numpy as np
+
+from engine.assets.library import ModelLibrary
+from engine.gpu.shaders import load_program
+
+__all__ = ["InstancedRenderer", "gather_instances", "VEGETATION_MATERIAL", "TEXTURES"]
+
+VEGETATION_MATERIAL = 16  # material id written to the G-buffer (terrain uses 0..8)
+TEXTURES = "vegetation.textures"  # frame-graph name of the texture array
+_INSTANCE = ("3f 1f 1f/i", "in_offset", "in_yaw", "in_scale")
+
+
+def gather_instances(batches: Iterable[Any], n_models: int, camera: np.ndarray,
+                     cull: np.ndarray) -> list[np.ndarray]:
+    """Per model id: float32 [n, 5] (x, y, z, yaw, scale) of instances within its cull distance.
+
+    `batches` have `model`, `position`, `yaw`, `scale` arrays; `cull` [n_models] in metres.
+    """
+    parts = [b for b in batches if len(b.model)]
+    if not parts:
+        return [np.empty((0, 5), np.float32) for _ in range(n_models)]
+    model = np.concatenate([b.model for b in parts]).astype(np.int64)
+    pos = np.concatenate([b.position for b in parts])
+    yaw = np.concatenate([b.yaw for b in parts])
+    scale = np.concatenate([b.scale for b in parts])
+    d2 = ((pos - np.asarray(camera, np.float32)) ** 2).sum(axis=1)
+    keep = (model < n_models) & (d2 <= cull[np.minimum(model, n_models - 1)] ** 2)
+    packed = np.concatenate([pos, yaw[:, None], scale[:, None]], axis=1)[keep]
+    model = model[keep]
+    order = np.argsort(model, kind="stable")
+    bounds = np.searchsorted(model[order], np.arange(n_models + 1))
+    packed = packed[order]
+    return [np.ascontiguousarray(packed[bounds[m]:bounds[m + 1]], np.float32)
+            for m in range(n_models)]
+
+
+class InstancedRenderer:
+    """GPU side of a model library: buffers, VAOs, texture array, the two programs."""
+
+    def __init__(self, gl: Any, library: ModelLibrary, cull: np.ndarray | None = None) -> None:
+        import moderngl
+
+        self.gl = gl
+        self.library = library
+        n = len(library.models)
+        self.cull = np.full(n, 500.0, np.float32) if cull is None else np.asarray(cull, np.float32)
+        defines = {"VEGETATION_MATERIAL": float(VEGETATION_MATERIAL)}
+        self.program = load_program(gl, "vegetation/gbuffer.vert", "vegetation/gbuffer.frag",
+                                    defines)
+        self.depth_program = load_program(gl, "vegetation/shadow.vert", "vegetation/shadow.frag")
+        layers = library.layers
+        size = library.layer_size
+        self.texture = gl.texture_array((size, size, layers.shape[0]), 4, layers.tobytes())
+        self.texture.build_mipmaps()
+        self.texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+        self.instances = [gl.buffer(reserve=5 * 4 * 64, dynamic=True) for _ in range(n)]
+        self.capacity = [64] * n
+        self.counts = [0] * n
+        self.buffers = [(gl.buffer(p.vertices.tobytes()), gl.buffer(p.indices.tobytes()))
+                        for p in library.parts]
+        self.vaos: list[dict[str, Any]] = [{} for _ in library.parts]
+        self._build_vaos(range(n))
+
+    def _build_vaos(self, models: Iterable[int]) -> None:
+        wanted = set(models)
+        for i, part in enumerate(self.library.parts):
+            if part.model not in wanted:
+                continue
+            for vao in self.vaos[i].values():
+                vao.release()
+            vbo, ibo = self.buffers[i]
+            inst = self.instances[part.model]
+            self.vaos[i] = {
+                "gbuffer": self.gl.vertex_array(
+                    self.program, [(vbo, "3f 2f 3f", "in_position", "in_uv", "in_normal"),
+                                   (inst, *_INSTANCE)], index_buffer=ibo, index_element_size=4),
+                "depth": self.gl.vertex_array(
+                    self.depth_program, [(vbo, "3f 2f 3x4", "in_position", "in_uv"),
+                                         (inst, *_INSTANCE)], index_buffer=ibo,
+                    index_element_size=4),
+            }
+
+    def upload(self, batches: Iterable[Any], camera: np.ndarray) -> list[int]:
+        """Cull and upload this frame's instances; return the count per model."""
+        per_model = gather_instances(batches, len(self.instances), camera, self.cull)
+        grown = []
+        for m, data in enumerate(per_model):
+            n = len(data)
+            if n > self.capacity[m]:
+                self.capacity[m] = max(n, 2 * self.capacity[m])
+                self.instances[m].release()
+                self.instances[m] = self.gl.buffer(reserve=self.capacity[m] * 20, dynamic=True)
+                grown.append(m)
+            if n:
+                self.instances[m].write(data.tobytes())
+            self.counts[m] = n
+        if grown:
+            self._build_vaos(grown)
+        return list(self.counts)
+
+    def draw(self, view_proj: Any, kind: str = "gbuffer") -> int:
+        """Draw every part with its model's uploaded instances; return the instance count drawn.
+
+        `kind` is "gbuffer" (colour targets) or "depth" (shadow map). The caller
+        has bound the texture array (ctx.bind) and the framebuffer.
+        """
+        gl = self.gl
+        prog = self.program if kind == "gbuffer" else self.depth_program
+        matrix = "u_view_proj" if kind == "gbuffer" else "u_light_view_proj"
+        prog[matrix].write(view_proj)
+        gl.enable(gl.DEPTH_TEST)
+        gl.disable(gl.CULL_FACE)
+        drawn = 0
+        for i, part in enumerate(self.library.parts):
+            n = self.counts[part.model]
+            if n == 0:
+                continue
+            _set(prog, "u_layer", part.layer)
+            _set(prog, "u_dissolve", part.dissolve)
+            if kind == "gbuffer":
+                _set(prog, "u_kd", part.kd)
+                _set(prog, "u_specular", part.specular)
+                _set(prog, "u_shininess", part.shininess)
+            self.vaos[i][kind].render(instances=n)
+            drawn += n
+        return drawn
+
+    def release(self) -> None:
+        """Free every GPU object."""
+        for vaos in self.vaos:
+            for vao in vaos.values():
+                vao.release()
+        for vbo, ibo in self.buffers:
+            vbo.release()
+            ibo.release()
+        for b in self.instances:
+            b.release()
+        self.texture.release()
+        self.program.release()
+        self.depth_program.release()
+
+
+def _set(program: Any, name: str, value: Any) -> None:
+    uniform = program.get(name, None)
+    if uniform is not None:
+        uniform.value = value

@@ -1,0 +1,27 @@
+#include "common/gbuffer.glsl"
+#include "vegetation/alpha.glsl"
+
+uniform vec3 u_kd;
+uniform float u_specular;
+uniform float u_shininess;
+
+in vec2 v_uv;
+in vec3 v_normal;
+
+layout(location = 0) out vec4 o_albedo;
+layout(location = 1) out vec4 o_normal;
+layout(location = 2) out vec4 o_material;
+
+void main() {
+    vec4 texel = material_texel(v_uv);
+    if (dissolved(texel.a)) {
+        discard;
+    }
+    vec3 n = normalize(v_normal);
+    if (!gl_FrontFacing) {
+        n = -n;  // cards are two-sided
+    }
+    o_albedo = vec4(texel.rgb * u_kd, 1.0);
+    o_normal = vec4(n, 1.0);
+    o_material = vec4(u_specular, u_shininess / 256.0, VEGETATION_MATERIAL / 255.0, 1.0);
+}

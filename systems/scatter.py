@@ -1,0 +1,102 @@
+"""The scatter system: one `VegetationBatch` entity per terrain chunk, made and dropped with it.
+
+The work is `engine.scatter.scatter_chunk`; this system only finds chunks that
+have no batch yet, and batches whose chunk is gone. Chunks come from
+`TerrainMesh` entities, cut into squares of `CHUNK_CELLS` cells.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+from typing import Any
+
+import esper
+import numpy as np
+
+from engine.scatter import Instances, ScatterTable, scatter_chunk
+from engine.schedule import Phase, System
+from systems.terrain_mesh import TerrainMesh, grid_mesh
+
+__all__ = ["VegetationBatch", "ScatterSystem", "CHUNK_CELLS", "mesh_chunks"]
+
+CHUNK_CELLS = 32
+
+
+@dataclass(slots=True)
+class VegetationBatch:
+    """The instances of one chunk: model id, position, yaw, scale (one entity per chunk)."""
+
+    chunk: tuple[int, ...]
+    source: int  # entity of the terrain the chunk belongs to
+    model: np.ndarray  # uint16 [n]
+    position: np.ndarray  # float32 [n, 3]
+    yaw: np.ndarray  # float32 [n]
+    scale: np.ndarray  # float32 [n]
+    gpu: dict[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def of(cls, chunk: tuple[int, ...], source: int, inst: Instances) -> VegetationBatch:
+        """Wrap a chunk's instance arrays."""
+        return cls(chunk, source, inst.model, inst.position, inst.yaw, inst.scale)
+
+
+def mesh_chunks(mesh: TerrainMesh, cells: int = CHUNK_CELLS):
+    """Yield (chunk id, origin, height, normal, material) squares of a terrain mesh."""
+    data = grid_mesh(mesh.heights, mesh.spacing, mesh.origin)["vertices"]
+    rows, cols = mesh.heights.shape
+    verts = data.reshape(rows, cols, -1)
+    for ci in range(0, rows - 1, cells):
+        for cj in range(0, cols - 1, cells):
+            sl = (slice(ci, min(ci + cells, rows - 1) + 1),
+                  slice(cj, min(cj + cells, cols - 1) + 1))
+            origin = (mesh.origin[0] + cj * mesh.spacing, mesh.origin[1] + ci * mesh.spacing)
+            v = verts[sl]
+            yield (ci // cells, cj // cells), origin, v[..., 1], v[..., 3:6], \
+                v[..., 9].astype(np.uint8)
+
+
+class ScatterSystem(System):
+    """Scatters vegetation over every terrain chunk once; drops batches of vanished chunks."""
+
+    name = "scatter"
+    phase = Phase.SIM
+    reads = (TerrainMesh,)
+    writes = (VegetationBatch,)
+
+    def __init__(self, table: ScatterTable | None = None) -> None:
+        self.table = table
+        self.done: dict[int, list[int]] = {}  # terrain entity -> its batch entities
+
+    def setup(self, app: Any) -> None:
+        """Draw the scatter seed from the world seed; pick the table."""
+        self.seed = int(app.rng("scatter").integers(0, 2**62))
+        if self.table is None:
+            from game.vegetation import default_table
+
+            self.table = default_table()
+
+    def run(self, app: Any, dt: float) -> None:
+        """Create batches for new chunks, delete those whose terrain is gone."""
+        for src in [s for s in self.done if not esper.entity_exists(s)]:
+            for e in self.done.pop(src):
+                if esper.entity_exists(e):
+                    esper.delete_entity(e, immediate=True)
+        for ent, mesh in esper.get_component(TerrainMesh):
+            if ent in self.done:
+                continue
+            assert self.table is not None
+            batches = []
+            for chunk, origin, h, n, m in mesh_chunks(mesh):
+                inst = scatter_chunk(self.seed, chunk, origin, mesh.spacing, h, n, m,
+                                     self.table)
+                batches.append(esper.create_entity(VegetationBatch.of(chunk, ent, inst)))
+            self.done[ent] = batches
+
+    def state_hash(self, app: Any) -> bytes | None:
+        """Digest of every batch's instance arrays, in chunk order."""
+        h = hashlib.blake2b(digest_size=16)
+        for _, b in sorted(esper.get_component(VegetationBatch), key=lambda eb: eb[1].chunk):
+            for arr in (b.model, b.position, b.yaw, b.scale):
+                h.update(arr.tobytes())
+        return h.digest()

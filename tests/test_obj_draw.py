@@ -1,0 +1,129 @@
+"""Instanced vegetation drawing through the frame graph: dissolve rule, culling, shadow depth."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import esper
+import numpy as np
+import pytest
+from PIL import Image
+
+from engine.components import Camera
+from engine.gpu.framegraph import FrameGraph
+from engine.gpu.graph_runtime import GraphRuntime
+from engine.gpu.instanced import VEGETATION_MATERIAL, gather_instances
+from engine.gpu.resources import Target
+from engine.view import frame_data
+from systems.gbuffer import GBUFFER
+from systems.scatter import VegetationBatch
+from systems.vegetation import VegetationSystem
+
+pytestmark = pytest.mark.gl
+SIZE = (64, 64)
+
+
+def card_model(folder, name, d):
+    """A 2 m square card facing +z; its texture is transparent on the left half."""
+    m = folder / name
+    m.mkdir(parents=True)
+    img = np.zeros((16, 16, 4), np.uint8)
+    img[..., :3] = (200, 40, 40)
+    img[:, 8:, 3] = 255  # right half opaque, left half alpha 0
+    Image.fromarray(img).save(m / "card.png")
+    (m / f"{name}.mtl").write_text(f"newmtl card\nKd 1 1 1\nd {d}\nmap_Kd card.png\n"
+                                   "map_d card.png\n")
+    (m / f"{name}.obj").write_text(
+        f"mtllib {name}.mtl\nv -1 0 0\nv 1 0 0\nv 1 2 0\nv -1 2 0\n"
+        "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\nusemtl card\n"
+        "f 1/1/1 2/2/1 3/3/1 4/4/1\n")
+
+
+def render(gl_ctx, tmp_path, instances, d=0.5, cull=100.0, shadow=False):
+    """Draw `instances` [(model, x, y, z)] of the card through a small frame graph."""
+    esper.switch_world(f"veg-draw-{tmp_path.name}-{d}-{cull}-{shadow}")
+    esper.clear_database()
+    card_model(tmp_path, "alpha", d)
+    card_model(tmp_path, "solid", 1.0)
+    names = ("alpha", "solid")
+    graph = FrameGraph()
+    graph.add_pass("gbuffer", lambda ctx: None, writes=GBUFFER)
+    app = SimpleNamespace(gl=gl_ctx, graph=graph)
+    veg = VegetationSystem(names, folder=tmp_path, cull={"alpha": cull, "solid": cull})
+    veg.setup(app)
+    cam = Camera(position=(0.0, 1.0, 4.0), yaw=0.0, pitch=0.0, near=0.1, far=200.0)
+    frame = frame_data(cam, None, SIZE, 0.0)
+    if shadow:
+        graph.add_pass("shadow.vegetation",
+                       lambda ctx: veg.draw(ctx, kind="depth", view_proj=frame.view_proj),
+                       reads=("vegetation.textures",),
+                       writes=(Target("shadow_map", "depth24", clear=1.0, filter="nearest"),))
+        graph.output = "shadow_map"
+    else:
+        graph.output = "albedo"
+    for model, x, y, z in instances:
+        esper.create_entity(VegetationBatch((0, 0), 0, np.array([model], np.uint16),
+                                            np.array([[x, y, z]], np.float32),
+                                            np.zeros(1, np.float32), np.ones(1, np.float32)))
+    compiled = graph.compile(SIZE, int(gl_ctx.info["GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS"]))
+    runtime = GraphRuntime(gl_ctx, graph, compiled)
+    runtime.execute(frame=frame)
+    out = {}
+    for name in ("shadow_map",) if shadow else ("albedo", "material"):
+        tex = runtime.texture(name)
+        if name == "shadow_map":
+            out[name] = np.frombuffer(tex.read(), np.float32).reshape(SIZE[1], SIZE[0])
+        else:
+            out[name] = np.frombuffer(tex.read(), np.uint8).reshape(SIZE[1], SIZE[0], 4)
+    out["drawn"] = veg.drawn
+    out["units"] = compiled.units
+    runtime.release()
+    veg.teardown(app)
+    return out
+
+
+def test_dissolve_rule_discards_transparent_half(gl_ctx, tmp_path):
+    out = render(gl_ctx, tmp_path, [(0, 0.0, 0.0, 0.0)], d=0.5)
+    a = out["albedo"]
+    covered = a[..., 3] > 0
+    cols = np.flatnonzero(covered.any(axis=0))
+    assert cols.size > 5
+    centre = SIZE[0] // 2
+    # only the right half of the card (x > 0 -> right of the image centre) is drawn
+    assert cols.min() >= centre - 1
+    assert (a[covered][:, 0] > 150).all()  # red texel colour
+    assert (out["material"][covered][:, 2] == VEGETATION_MATERIAL).all()
+    assert out["units"]["gbuffer.vegetation"] == {"vegetation.textures": 0}
+
+
+def test_d_equal_one_draws_the_whole_card(gl_ctx, tmp_path):
+    out = render(gl_ctx, tmp_path, [(1, 0.0, 0.0, 0.0)])
+    cols = np.flatnonzero((out["albedo"][..., 3] > 0).any(axis=0))
+    assert cols.min() < SIZE[0] // 2 - 5 < SIZE[0] // 2 + 5 < cols.max()
+
+
+def test_distance_culling(gl_ctx, tmp_path):
+    near = render(gl_ctx, tmp_path / "n", [(1, 0.0, 0.0, -20.0)], cull=30.0)
+    far = render(gl_ctx, tmp_path / "f", [(1, 0.0, 0.0, -40.0)], cull=30.0)
+    assert near["drawn"] == 1 and (near["albedo"][..., 3] > 0).any()
+    assert far["drawn"] == 0 and not (far["albedo"][..., 3] > 0).any()
+
+
+def test_shadow_pass_uses_same_geometry_and_alpha_test(gl_ctx, tmp_path):
+    out = render(gl_ctx, tmp_path, [(0, 0.0, 0.0, 0.0)], shadow=True)
+    depth = out["shadow_map"]
+    hit = depth < 1.0
+    cols = np.flatnonzero(hit.any(axis=0))
+    assert cols.size > 5 and cols.min() >= SIZE[0] // 2 - 1
+
+
+def test_gather_instances_groups_by_model_and_culls():
+    b = SimpleNamespace(model=np.array([1, 0, 1, 0], np.uint16),
+                        position=np.array([[0, 0, 0], [1, 0, 0], [50, 0, 0], [2, 0, 0]],
+                                          np.float32),
+                        yaw=np.arange(4, dtype=np.float32), scale=np.ones(4, np.float32))
+    out = gather_instances([b], 2, np.zeros(3), np.array([10.0, 100.0]))
+    assert out[0][:, 3].tolist() == [1.0, 3.0]
+    assert out[1][:, 3].tolist() == [0.0, 2.0]
+    out = gather_instances([b], 2, np.zeros(3), np.array([10.0, 10.0]))
+    assert len(out[1]) == 1
