@@ -85,7 +85,7 @@ def _crown(rng: np.random.Generator, b: MeshBuilder, centre: np.ndarray, radii: 
     for d in _sphere_dirs(rng, cards, -0.5):
         at = centre + d * radii * rng.uniform(0.5, 0.95)
         out = d + rng.normal(0, 0.25, 3)
-        card = shapes.folded_card(size, size * 0.8, rows, 0.12 * size, droop * size)
+        card = shapes.folded_card(size, size, rows, 0.12 * size, droop * size)
         b.add("foliage", material, _orient(card, out, at, rng.uniform(0.8, 1.2),
                                            rng.uniform(-0.6, 0.6)))
 
@@ -99,7 +99,7 @@ def broadleaf(rng: np.random.Generator, b: MeshBuilder) -> dict[str, MaterialSpe
         start = path[2] + (path[4] - path[2]) * rng.uniform(0.1, 0.8)
         d = np.array([np.cos(yaw), rng.uniform(0.4, 0.9), np.sin(yaw)])
         b.add("branches", "bark", _branch(rng, start, d, rng.uniform(1.3, 1.9), 0.09))
-    _crown(rng, b, path[-1] + [0, 0.6, 0], np.array([2.3, 1.7, 2.3]), 56, 1.5, 3, 0.25, "leaves")
+    _crown(rng, b, path[-1] + [0, 0.6, 0], np.array([2.3, 1.7, 2.3]), 72, 1.4, 3, 0.2, "leaves")
     return {"bark": MaterialSpec(texture="bark.png"),
             "leaves": MaterialSpec(d=LEAF_D, texture="leaves.png", alpha=True)}
 
@@ -222,15 +222,15 @@ _TEXTURES: dict[str, Callable[[np.random.Generator], np.ndarray]] = {
     "palm_bark.png": lambda r: textures.bark(r, TEX, (0.6, 0.48, 0.32)),
     "palm_frond.png": lambda r: textures.palm_frond(r, TEX),
     "bark.png": lambda r: textures.bark(r, TEX, (0.45, 0.33, 0.22)),
-    "leaves.png": lambda r: textures.leaf_branch(r, TEX, (0.22, 0.5, 0.15)),
+    "leaves.png": lambda r: textures.leaf_branch(r, TEX, (0.22, 0.5, 0.15), 16, 0.12),
     "birch_bark.png": lambda r: textures.birch_bark(r, TEX),
-    "birch_leaves.png": lambda r: textures.leaf_branch(r, TEX, (0.45, 0.68, 0.2), 18, 0.07),
+    "birch_leaves.png": lambda r: textures.leaf_branch(r, TEX, (0.45, 0.68, 0.2), 20, 0.09),
     "fir_bark.png": lambda r: textures.bark(r, TEX, (0.38, 0.28, 0.2)),
     "needles.png": lambda r: textures.needles(r, TEX),
     "cactus.png": lambda r: textures.cactus_ribs(r, TEX),
     "cactus_flower.png": lambda r: textures.petals(r, TEX, (0.95, 0.35, 0.55), 8),
     "twig.png": lambda r: textures.bark(r, TEX, (0.35, 0.27, 0.18)),
-    "bush_leaves.png": lambda r: textures.leaf_branch(r, TEX, (0.2, 0.42, 0.14), 16, 0.1),
+    "bush_leaves.png": lambda r: textures.leaf_branch(r, TEX, (0.2, 0.42, 0.14), 16, 0.12),
     "mushroom_stem.png": lambda r: textures.stem(r, TEX, (0.92, 0.9, 0.82)),
     "mushroom_cap.png": lambda r: textures.mushroom_cap(r, TEX),
     "flower_stem.png": lambda r: textures.stem(r, TEX, (0.25, 0.5, 0.18)),

@@ -62,7 +62,9 @@ def build_app(seed: int = 0, config: dict[str, Any] | None = None, gl: Any = Non
     cfg = dict(DEFAULT_CONFIG)
     cfg.update(config or {})
     app = App(seed=seed, config=cfg, gl=gl, output_size=size, profile=profile)
-    app.use(core, demo_scene)
+    from game.vegetation import vegetation
+
+    app.use(core, demo_scene, vegetation)
     load_mods(app, mods, use_entry_points=use_entry_points)
     if script is not None:
         app.resources[InputSource] = ScriptedInput(get_script(script), script)

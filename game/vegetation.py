@@ -5,7 +5,7 @@ from __future__ import annotations
 from engine.scatter import ScatterRule, ScatterTable
 from engine.terrain.materials import Material
 
-__all__ = ["MODEL_NAMES", "model_id", "default_table"]
+__all__ = ["MODEL_NAMES", "model_id", "default_table", "vegetation"]
 
 # Model ids are positions in this list (instance arrays store the id).
 MODEL_NAMES = ("palm", "broadleaf", "birch", "fir", "cactus", "bush", "mushroom", "flower",
@@ -40,3 +40,15 @@ def default_table(density_scale: float = 1.0) -> ScatterTable:
     water = frozenset({int(Material.SEA_BED), int(Material.RIVER_BED), int(Material.LAKE_BED)})
     return ScatterTable(rules={int(k): v for k, v in rules.items()}, scale=scale,
                         water_materials=water)
+
+
+def vegetation(app: object) -> None:
+    """Plugin: scatter plants over the terrain chunks and draw them into the G-buffer."""
+    from systems.scatter import ScatterSystem
+    from systems.vegetation import VegetationSystem
+
+    cfg = getattr(app, "config", {})
+    if not cfg.get("vegetation", True):
+        return
+    app.add_system(ScatterSystem(default_table(float(cfg.get("vegetation_density", 1.0)))))
+    app.add_system(VegetationSystem())

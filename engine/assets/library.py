@@ -51,6 +51,15 @@ def _layer(material: Material, size: int) -> np.ndarray | None:
     return rgba
 
 
+def _bleed(rgba: np.ndarray) -> np.ndarray:
+    """Give fully transparent texels the mean colour of the visible ones (no dark fringes)."""
+    clear = rgba[..., 3] == 0
+    if clear.any() and not clear.all():
+        rgba = rgba.copy()
+        rgba[clear, :3] = rgba[~clear, :3].mean(axis=0).astype(np.uint8)
+    return rgba
+
+
 class ModelLibrary:
     """Models by id (their position in `models`), flattened into parts and texture layers."""
 
@@ -59,6 +68,7 @@ class ModelLibrary:
         self.models = models
         self.layer_size = layer_size
         layers: list[np.ndarray] = []
+        thresholds: list[float] = []
         keys: dict[object, int] = {}
         self.parts: list[PartDraw] = []
         self.radius = np.zeros(len(models), np.float32)
@@ -73,14 +83,17 @@ class ModelLibrary:
                     img = _layer(mat, layer_size)
                     keys[key] = -1 if img is None else len(layers)
                     if img is not None:
-                        layers.append(img)
+                        layers.append(_bleed(img))
+                        thresholds.append(mat.d)
                 self.parts.append(PartDraw(
                     model=mid, name=f"{names[mid]}/{part.name}", vertices=part.vertices[:, :8],
                     indices=part.indices, layer=keys[key], kd=mat.kd, dissolve=mat.d,
                     specular=float(np.mean(mat.ks)), shininess=mat.ns))
         if not layers:
             layers.append(np.full((layer_size, layer_size, 4), 255, np.uint8))
+            thresholds.append(1.0)
         self.layers = np.ascontiguousarray(np.stack(layers))
+        self.thresholds = np.array(thresholds, np.float32)
 
     @property
     def triangles(self) -> list[int]:

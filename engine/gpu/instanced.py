@@ -58,10 +58,12 @@ class InstancedRenderer:
         self.library = library
         n = len(library.models)
         self.cull = np.full(n, 500.0, np.float32) if cull is None else np.asarray(cull, np.float32)
-        defines = {"VEGETATION_MATERIAL": float(VEGETATION_MATERIAL)}
+        defines = {"VEGETATION_MATERIAL": float(VEGETATION_MATERIAL),
+                   "LAYER_SIZE": float(library.layer_size)}
         self.program = load_program(gl, "vegetation/gbuffer.vert", "vegetation/gbuffer.frag",
                                     defines)
-        self.depth_program = load_program(gl, "vegetation/shadow.vert", "vegetation/shadow.frag")
+        self.depth_program = load_program(gl, "vegetation/shadow.vert", "vegetation/shadow.frag",
+                                          defines)
         layers = library.layers
         size = library.layer_size
         self.texture = gl.texture_array((size, size, layers.shape[0]), 4, layers.tobytes())

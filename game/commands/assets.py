@@ -16,6 +16,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     build.add_argument("--seed", type=int, default=7, help="generator seed (default 7)")
     build.add_argument("--only", nargs="*", default=None, help="plant names to build")
     build.set_defaults(func=_build)
+    prev = asub.add_parser("preview", help="render every plant side by side to a PNG (headless)")
+    prev.add_argument("--out", default="out/plants.png", help="PNG path (default out/plants.png)")
+    prev.add_argument("--size", default="1200x400", help="WIDTHxHEIGHT (default 1200x400)")
+    prev.set_defaults(func=_preview)
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
 
 
@@ -40,4 +44,18 @@ def _build(args: argparse.Namespace) -> int:
         print(f"{name:<10} {tris:>5} triangles  {len(model.parts)} parts  -> {obj}{flag}")
         for w in model.warnings:
             print(f"  warning: {w}")
+    return 0
+
+
+def _preview(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from engine.errors import TerraError
+    from game.plant_preview import render_gallery
+
+    try:
+        w, h = (int(v) for v in args.size.lower().split("x"))
+    except ValueError:
+        raise TerraError(f"--size {args.size!r}: expected WIDTHxHEIGHT, e.g. 1200x400") from None
+    print(render_gallery(Path(args.out), (w, h)))
     return 0

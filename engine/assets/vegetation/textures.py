@@ -78,11 +78,11 @@ def leaf_branch(rng: np.random.Generator, size: int, green: tuple[float, float, 
     colour = np.zeros((size, size, 3))
     twig = np.abs(u - 0.5) < 0.012
     for i in range(count):
-        t = 0.08 + 0.86 * i / max(count - 1, 1)
+        t = 0.1 + 0.8 * i / max(count - 1, 1)
         side = -1 if i % 2 else 1
-        ang = side * rng.uniform(0.5, 1.0)
-        cu = 0.5 + side * rng.uniform(0.14, 0.24)
-        m = _ellipse(u, v, cu, t, leaf * 0.55, leaf * 1.25, ang)
+        ang = side * rng.uniform(0.3, 0.8)
+        cu = 0.5 + side * rng.uniform(0.1, 0.3)
+        m = _ellipse(u, v, cu, t + rng.uniform(-0.03, 0.03), leaf * 0.8, leaf * 1.2, ang)
         shade = rng.uniform(0.75, 1.15)
         colour[m] = np.array(green) * shade
         alpha |= m
