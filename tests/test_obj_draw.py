@@ -127,3 +127,19 @@ def test_gather_instances_groups_by_model_and_culls():
     assert out[1][:, 3].tolist() == [0.0, 2.0]
     out = gather_instances([b], 2, np.zeros(3), np.array([10.0, 10.0]))
     assert len(out[1]) == 1
+
+
+def test_demo_frame_contains_vegetation(gl_ctx):
+    from game.headless import render_frames
+    from game.scene import build_app
+
+    app = build_app(0, gl=gl_ctx, size=(160, 90), script="flyover", use_entry_points=False)
+    try:
+        render_frames(app, 1, 10)
+        veg = app.system("vegetation")
+        mat = np.frombuffer(app.runtime.texture("material").read(), np.uint8).reshape(90, 160, 4)
+        assert veg.drawn > 100
+        assert (mat[..., 2] == VEGETATION_MATERIAL).sum() > 20
+        assert "gbuffer.vegetation" in [p.name for p in app.compiled.passes]
+    finally:
+        app.close()
