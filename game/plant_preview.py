@@ -32,7 +32,7 @@ def render_gallery(out: Path, size: tuple[int, int] = (1200, 400), folder: Path 
     esper.clear_database()
     graph = FrameGraph()
     graph.add_pass("gbuffer", lambda ctx: None, writes=GBUFFER)
-    app = SimpleNamespace(gl=gl, graph=graph)
+    app = SimpleNamespace(gl=gl, graph=graph, resources={})
     veg = VegetationSystem(tuple(names), folder=folder)
     veg.setup(app)
     graph.output = "albedo"

@@ -22,8 +22,10 @@ from systems.input import InputSystem
 from systems.lighting import LightingSystem
 from systems.post import PostSystem
 from systems.present import PresentSystem
+from systems.shadow import ShadowSystem
 from systems.sun import SunSystem
 from systems.terrain_mesh import TerrainMesh, TerrainMeshSystem, rolling_hills
+from systems.ui import BufferView, UISystem
 from systems.view import ViewSystem
 
 __all__ = ["core", "demo_scene", "build_app", "DEFAULT_CONFIG"]
@@ -33,8 +35,10 @@ DEFAULT_CONFIG: dict[str, Any] = {"scene": "demo", "terrain_cells": 256, "spacin
 
 def core(app: App) -> None:
     """The engine's core systems in the product's order, and the input state entity."""
-    for system in (InputSystem(), CameraSystem(), SunSystem(), ViewSystem(), GBufferSystem(),
-                   TerrainMeshSystem(), LightingSystem(), PostSystem(), PresentSystem()):
+    for system in (InputSystem(), CameraSystem(), SunSystem(), ViewSystem(), ShadowSystem(),
+                   GBufferSystem(),
+                   TerrainMeshSystem(), LightingSystem(), PostSystem(), UISystem(),
+                   PresentSystem()):
         app.add_system(system)
     esper.create_entity(InputState())
 
@@ -62,6 +66,8 @@ def build_app(seed: int = 0, config: dict[str, Any] | None = None, gl: Any = Non
     cfg = dict(DEFAULT_CONFIG)
     cfg.update(config or {})
     app = App(seed=seed, config=cfg, gl=gl, output_size=size, profile=profile)
+    if cfg.get("buffer_view"):
+        app.resources[BufferView] = BufferView(list(cfg["buffer_view"]))
     from game.vegetation import vegetation
 
     app.use(core, demo_scene, vegetation)

@@ -50,5 +50,9 @@ def vegetation(app: object) -> None:
     cfg = getattr(app, "config", {})
     if not cfg.get("vegetation", True):
         return
-    app.add_system(ScatterSystem(default_table(float(cfg.get("vegetation_density", 1.0)))))
+    present = {s.name for s in getattr(app, "systems", [])}
+    # the product order: input, camera, streaming, clipmap, scatter, sph (after what exists)
+    after = tuple(n for n in ("sun", "streaming", "clipmap") if n in present)
+    table = default_table(float(cfg.get("vegetation_density", 1.0)))
+    app.add_system(ScatterSystem(table, after=after))
     app.add_system(VegetationSystem())

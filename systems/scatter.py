@@ -64,8 +64,9 @@ class ScatterSystem(System):
     reads = (TerrainMesh,)
     writes = (VegetationBatch,)
 
-    def __init__(self, table: ScatterTable | None = None) -> None:
+    def __init__(self, table: ScatterTable | None = None, after: tuple[str, ...] = ()) -> None:
         self.table = table
+        self.after = tuple(after)  # e.g. ("streaming",) once chunks stream in
         self.done: dict[int, list[int]] = {}  # terrain entity -> its batch entities
 
     def setup(self, app: Any) -> None:

@@ -14,10 +14,12 @@ import esper
 import numpy as np
 
 from engine.gpu.instanced import TEXTURES, InstancedRenderer
+from engine.gpu.resources import Read
 from engine.schedule import Phase, System
 from engine.view import FrameData
 from systems.gbuffer import GBUFFER_TARGETS
 from systems.scatter import VegetationBatch
+from systems.shadow import ShadowCasters
 
 __all__ = ["VegetationSystem", "CULL_DISTANCE"]
 
@@ -42,6 +44,7 @@ class VegetationSystem(System):
         self.cull_distance = dict(CULL_DISTANCE, **(cull or {}))
         self.renderer: InstancedRenderer | None = None
         self.drawn = 0
+        self._uploaded: tuple[int, float] | None = None
 
     def setup(self, app: Any) -> None:
         """Load the models, make the GPU objects, declare the pass and its texture input."""
@@ -64,18 +67,42 @@ class VegetationSystem(System):
             p.name == "gbuffer.terrain" for p in app.graph.passes) else ()
         app.graph.add_pass("gbuffer.vegetation", lambda ctx: self.draw(ctx), reads=(TEXTURES,),
                            writes=GBUFFER_TARGETS, after=after)
+        casters = app.resources.get(ShadowCasters)
+        if casters is not None:
+            casters.add(self.draw_shadow)
+            # the alpha test samples the plant textures in the shadow pass too
+            shadow = next((p for p in app.graph.passes if p.name == "shadow"), None)
+            if shadow is not None and all(r.name != TEXTURES for r in shadow.reads):
+                shadow.reads = (*shadow.reads, Read(TEXTURES))
+
+    def _upload(self, frame: FrameData) -> None:
+        """Cull and upload instances once per frame (the shadow and G-buffer passes share them)."""
+        assert self.renderer is not None
+        key = (id(frame), frame.time)
+        if key == self._uploaded:
+            return
+        camera = np.array(frame.camera_pos, np.float32)
+        self.renderer.upload((b for _, b in esper.get_component(VegetationBatch)), camera)
+        self._uploaded = key
 
     def draw(self, ctx: Any, kind: str = "gbuffer", view_proj: Any = None) -> None:
         """Draw all batches; `kind="depth"` with a light matrix serves a shadow pass."""
         frame = ctx.frame if isinstance(ctx.frame, FrameData) else None
-        if self.renderer is None or (frame is None and view_proj is None):
+        if self.renderer is None or frame is None:
             return
         prog = self.renderer.program if kind == "gbuffer" else self.renderer.depth_program
         ctx.bind(prog)
-        camera = np.array(frame.camera_pos if frame is not None else (0, 0, 0), np.float32)
-        self.renderer.upload((b for _, b in esper.get_component(VegetationBatch)), camera)
-        self.drawn = self.renderer.draw(view_proj if view_proj is not None else frame.view_proj,
-                                        kind)
+        self._upload(frame)
+        matrix = view_proj if view_proj is not None else (
+            frame.view_proj if kind == "gbuffer" else frame.light_view_proj)
+        self.drawn = self.renderer.draw(matrix, kind)
+
+    def draw_shadow(self, ctx: Any, frame: FrameData) -> None:
+        """Shadow caster: the same instances, depth only, alpha-tested, from the sun."""
+        if frame.light_view_proj is None:
+            return
+        ctx.frame = frame
+        self.draw(ctx, kind="depth")
 
     def teardown(self, app: Any) -> None:
         """Free the GPU objects."""

@@ -17,6 +17,7 @@ from engine.gpu.resources import Target
 from engine.view import frame_data
 from systems.gbuffer import GBUFFER
 from systems.scatter import VegetationBatch
+from systems.shadow import ShadowCasters
 from systems.vegetation import VegetationSystem
 
 pytestmark = pytest.mark.gl
@@ -48,7 +49,7 @@ def render(gl_ctx, tmp_path, instances, d=0.5, cull=100.0, shadow=False):
     names = ("alpha", "solid")
     graph = FrameGraph()
     graph.add_pass("gbuffer", lambda ctx: None, writes=GBUFFER)
-    app = SimpleNamespace(gl=gl_ctx, graph=graph)
+    app = SimpleNamespace(gl=gl_ctx, graph=graph, resources={})
     veg = VegetationSystem(names, folder=tmp_path, cull={"alpha": cull, "solid": cull})
     veg.setup(app)
     cam = Camera(position=(0.0, 1.0, 4.0), yaw=0.0, pitch=0.0, near=0.1, far=200.0)
@@ -141,5 +142,8 @@ def test_demo_frame_contains_vegetation(gl_ctx):
         assert veg.drawn > 100
         assert (mat[..., 2] == VEGETATION_MATERIAL).sum() > 20
         assert "gbuffer.vegetation" in [p.name for p in app.compiled.passes]
+        # the shadow pass casts the same instances and samples the plant textures
+        assert "vegetation.textures" in app.compiled.units["shadow"]
+        assert veg.draw_shadow in app.resources[ShadowCasters].casters
     finally:
         app.close()

@@ -4,6 +4,7 @@
 uniform vec3 u_kd;
 uniform float u_specular;
 uniform float u_shininess;
+uniform float u_material_id;  // written to the G-buffer's material channel
 
 in vec2 v_uv;
 in vec3 v_normal;
@@ -23,5 +24,5 @@ void main() {
     }
     o_albedo = vec4(texel.rgb * u_kd, 1.0);
     o_normal = vec4(n, 1.0);
-    o_material = vec4(u_specular, u_shininess / 256.0, VEGETATION_MATERIAL / 255.0, 1.0);
+    o_material = vec4(u_specular, u_shininess / 256.0, u_material_id / 255.0, 1.0);
 }
