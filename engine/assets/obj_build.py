@@ -12,16 +12,17 @@ __all__ = ["Triangles", "collect_triangles", "build_parts"]
 
 
 class Triangles:
-    """All triangles of a file: corner indices (0-based, -1 = absent), source line, polygon id."""
+    """All triangles of a file: corner indices (0-based, -1 = absent) and source line."""
 
-    def __init__(self, v: np.ndarray, t: np.ndarray, n: np.ndarray, line: np.ndarray,
-                 poly: np.ndarray) -> None:
-        self.v, self.t, self.n, self.line, self.poly = v, t, n, line, poly
+    def __init__(self, v: np.ndarray, t: np.ndarray, n: np.ndarray, line: np.ndarray) -> None:
+        self.v, self.t, self.n, self.line = v, t, n, line
 
 
 def _resolve(raw: np.ndarray, before: np.ndarray, total: int, what: str, label: str,
              line: np.ndarray) -> np.ndarray:
     """Turn 1-based / negative indices into 0-based ones; raise naming the first bad line."""
+    if raw.size and raw.min() > 0 and raw.max() <= total:
+        return raw - 1
     idx = np.where(raw > 0, raw - 1, before[:, None] + raw)
     bad = (idx < 0) | (idx >= total) | (raw == 0)
     if bad.any():
@@ -35,29 +36,33 @@ def _resolve(raw: np.ndarray, before: np.ndarray, total: int, what: str, label: 
 
 def collect_triangles(ir: ObjIR, label: str) -> Triangles:
     """Check every index of `ir` and triangulate all faces, in file order."""
-    vs, ts, ns, lines, polys = [], [], [], [], []
-    poly_base = 0
+    vs, ts, ns, lines = [], [], [], []
     for b in ir.blocks:
         v = _resolve(b.v, b.before[:, 0], len(ir.pos), "vertex", label, b.line)
         t = (_resolve(b.t, b.before[:, 1], len(ir.uv), "texture coordinate", label, b.line)
              if b.t is not None else np.full_like(v, -1))
         n = (_resolve(b.n, b.before[:, 2], len(ir.nrm), "normal", label, b.line)
              if b.n is not None else np.full_like(v, -1))
-        local = triangulate(ir.pos[v])  # [F, k-2, 3]
-        rows = np.arange(v.shape[0])[:, None, None]
-        vs.append(v[rows, local].reshape(-1, 3))
-        ts.append(t[rows, local].reshape(-1, 3))
-        ns.append(n[rows, local].reshape(-1, 3))
+        if b.k == 3:
+            vs.append(v)
+            ts.append(t)
+            ns.append(n)
+        else:
+            local = triangulate(ir.pos[v])  # [F, k-2, 3]
+            rows = np.arange(v.shape[0])[:, None, None]
+            vs.append(v[rows, local].reshape(-1, 3))
+            ts.append(t[rows, local].reshape(-1, 3))
+            ns.append(n[rows, local].reshape(-1, 3))
         lines.append(np.repeat(b.line, b.k - 2))
-        polys.append(np.repeat(np.arange(v.shape[0]) + poly_base, b.k - 2))
-        poly_base += v.shape[0]
     if not vs:
         e = np.empty((0, 3), np.int64)
-        return Triangles(e, e, e, np.empty(0, np.int64), np.empty(0, np.int64))
+        return Triangles(e, e, e, np.empty(0, np.int64))
     line = np.concatenate(lines)
+    if len(vs) == 1:
+        return Triangles(vs[0], ts[0], ns[0], line)
     order = np.argsort(line, kind="stable")
     return Triangles(np.concatenate(vs)[order], np.concatenate(ts)[order],
-                     np.concatenate(ns)[order], line[order], np.concatenate(polys)[order])
+                     np.concatenate(ns)[order], line[order])
 
 
 def _unit(x: np.ndarray) -> np.ndarray:

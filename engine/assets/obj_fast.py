@@ -19,8 +19,6 @@ _FORMATS = {0: (1, False, False), 1: (2, True, False), 2: (3, True, True), 3: (2
 _WHITE = bytes.maketrans(b"\t\v\f", b"   ")
 _WHITE_CR = bytes.maketrans(b"\t\v\f\r", b"    ")
 _NOSLASH = bytes.maketrans(b"/", b" ")
-_DIGIT = np.zeros(256, bool)
-_DIGIT[48:58] = True
 _MANY_COMMENTS = 20000
 
 
@@ -41,27 +39,23 @@ def _prepare(data: bytes) -> tuple[bytes, np.ndarray]:
         data = a.tobytes()
     if b"\r" in data and b"\n" not in data:
         data = data.replace(b"\r", b"\n")
-    data = data.translate(_WHITE_CR)
-    if b"#" in data:
-        data = _strip_comments(data)
+    if any(c in data for c in (b"\t", b"\r", b"\v", b"\f")):
+        data = data.translate(_WHITE_CR)
     return data, joins
 
 
-def _strip_comments(data: bytes) -> bytes:
-    """Blank everything from a `#` to the end of its line."""
-    buf = bytearray(data)
-    i = buf.find(b"#")
+def _strip_comments(data: bytes, a: np.ndarray) -> None:
+    """Blank (in `a`, the writable copy of `data`) everything from a `#` to its line end."""
+    i = data.find(b"#")
     seen = 0
     while i >= 0 and seen < _MANY_COMMENTS:
-        j = buf.find(b"\n", i)
-        j = len(buf) if j < 0 else j
-        buf[i:j] = b" " * (j - i)
-        i = buf.find(b"#", j)
+        j = data.find(b"\n", i)
+        j = len(data) if j < 0 else j
+        a[i:j] = _SP
+        i = data.find(b"#", j)
         seen += 1
     if i < 0:
-        return bytes(buf)
-    data = bytes(buf)
-    a = np.frombuffer(data, np.uint8).copy()
+        return
     nl = np.flatnonzero(a == _NL)
     hashes = np.flatnonzero(a == ord("#"))
     line = np.searchsorted(nl, hashes)
@@ -70,7 +64,6 @@ def _strip_comments(data: bytes) -> bytes:
     d[hashes[first]] += 1
     d[np.append(nl, a.size)[line[first]]] -= 1
     a[np.cumsum(d[:-1]) > 0] = _SP
-    return a.tobytes()
 
 
 def _block(a: np.ndarray, starts: np.ndarray, ends: np.ndarray, lines: np.ndarray) -> np.ndarray:
@@ -106,7 +99,7 @@ def _floats(blk: np.ndarray, offsets: np.ndarray,
     start = np.empty_like(word)
     start[0] = word[0]
     np.greater(word[1:], word[:-1], out=start[1:])
-    count = np.add.reduceat(start, offsets, dtype=np.int64)
+    count = np.diff(np.searchsorted(np.flatnonzero(start), np.append(offsets, blk.size)))
     if not np.isin(count, allowed).all():
         return None
     vals = _numbers(blk, np.float64)
@@ -119,6 +112,8 @@ def parse_fast(data: bytes) -> ObjIR | None:
     """Parse OBJ bytes with array operations, or return None when a line needs the slow reader."""
     data, joins = _prepare(data)
     a = np.frombuffer(bytearray(data), np.uint8)
+    if b"#" in data:
+        _strip_comments(data, a)
     nl = np.flatnonzero(a == _NL)
     starts = np.concatenate([[0], nl + 1])
     ends = np.append(nl, a.size)
@@ -135,7 +130,7 @@ def parse_fast(data: bytes) -> ObjIR | None:
 
     directives: list[tuple[int, str, str]] = []
     for i in np.flatnonzero((typ == 0) & (lengths > 0)):
-        text = data[starts[i]:ends[i]].decode("utf-8", errors="replace").strip()
+        text = a[starts[i]:ends[i]].tobytes().decode("utf-8", errors="replace").strip()
         if not text:
             continue
         parts = text.split(None, 1)
@@ -180,30 +175,43 @@ def _faces(a: np.ndarray, starts: np.ndarray, ends: np.ndarray, typ: np.ndarray,
         return []
     blk = _block(a, starts, ends, lines)
     offsets = np.concatenate([[0], np.cumsum(ends[lines] - starts[lines] + 1)[:-1]])
-    # every digit run must be followed by '/', ' ' or the line end, in the pattern of one format
-    digit = _DIGIT[blk]
-    end = digit.copy()
-    end[:-1] &= ~digit[1:]
+    # every digit run must be followed by '/', ' ' or the line end, in the pattern of one format;
+    # the other valid bytes (space, newline, '/', '-', '+') are all below '0'
+    digit = blk > 47
+    end = np.empty_like(digit)
+    np.greater(digit[:-1], digit[1:], out=end[:-1])
+    end[-1] = digit[-1]
     at = np.flatnonzero(end)
-    nxt = np.append(blk, np.uint8(_NL))[at + 1]
+    if at.size == 0:
+        return None
+    nxt = blk[np.minimum(at + 1, blk.size - 1)]
+    if at[-1] == blk.size - 1:
+        nxt[-1] = _NL
     slash_after = nxt == _SLASH
     if not (slash_after | (nxt == _SP) | (nxt == _NL)).all():
         return None
-    n = np.add.reduceat(end, offsets, dtype=np.int64)
+    n = np.diff(np.searchsorted(at, np.append(offsets, blk.size)))
     if (n < 3).any():
         return None
     noff = np.cumsum(n) - n
-    s = np.add.reduceat(slash_after, noff, dtype=np.int64)
+    cs = np.concatenate([[0], np.cumsum(slash_after, dtype=np.int64)])
+    s = cs[noff + n] - cs[noff]
     k = n - s
     if (k < 3).any():
         return None
     m = n // k
     if (m * k != n).any() or (m > 3).any():
         return None
-    mm = np.repeat(m, n)
-    j = np.arange(at.size) - np.repeat(noff, n)
-    if (slash_after != (j % mm != mm - 1)).any():
-        return None
+    if m.min() == m.max():  # each line holds a multiple of m numbers: global index works
+        width0 = int(m[0])
+        sa = slash_after.reshape(-1, width0)
+        if not sa[:, : width0 - 1].all() or sa[:, width0 - 1].any():
+            return None
+    else:
+        mm = np.repeat(m, n)
+        j = np.arange(at.size) - np.repeat(noff, n)
+        if (slash_after != (j % mm != mm - 1)).any():
+            return None
     dd = np.zeros(lines.size, np.int64)
     raw = blk.tobytes()
     if b"//" in raw:
