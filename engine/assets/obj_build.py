@@ -37,12 +37,22 @@ def _resolve(raw: np.ndarray, before: np.ndarray, total: int, what: str, label: 
 def collect_triangles(ir: ObjIR, label: str) -> Triangles:
     """Check every index of `ir` and triangulate all faces, in file order."""
     vs, ts, ns, lines = [], [], [], []
+    errors: list[tuple[int, ObjError]] = []
+    resolved = []
     for b in ir.blocks:
-        v = _resolve(b.v, b.before[:, 0], len(ir.pos), "vertex", label, b.line)
-        t = (_resolve(b.t, b.before[:, 1], len(ir.uv), "texture coordinate", label, b.line)
-             if b.t is not None else np.full_like(v, -1))
-        n = (_resolve(b.n, b.before[:, 2], len(ir.nrm), "normal", label, b.line)
-             if b.n is not None else np.full_like(v, -1))
+        try:
+            v = _resolve(b.v, b.before[:, 0], len(ir.pos), "vertex", label, b.line)
+            t = (_resolve(b.t, b.before[:, 1], len(ir.uv), "texture coordinate", label, b.line)
+                 if b.t is not None else np.full_like(v, -1))
+            n = (_resolve(b.n, b.before[:, 2], len(ir.nrm), "normal", label, b.line)
+                 if b.n is not None else np.full_like(v, -1))
+        except ObjError as exc:  # report the first bad line of the file, whatever its block
+            errors.append((int(str(exc).split(":")[1]), exc))
+            continue
+        resolved.append((b, v, t, n))
+    if errors:
+        raise min(errors, key=lambda e: e[0])[1]
+    for b, v, t, n in resolved:
         if b.k == 3:
             vs.append(v)
             ts.append(t)

@@ -212,10 +212,19 @@ def _faces(a: np.ndarray, starts: np.ndarray, ends: np.ndarray, typ: np.ndarray,
         j = np.arange(at.size) - np.repeat(noff, n)
         if (slash_after != (j % mm != mm - 1)).any():
             return None
-    dd = np.zeros(lines.size, np.int64)
+    # every '/' follows a number (or another '/') and is followed by a number (or '/'):
+    # "1/ 2" or "/1" would otherwise pass the digit-run check above
     raw = blk.tobytes()
+    last = blk.size - 1
+    if raw.count(b"/") != int(slash_after.sum()) + raw.count(b"//"):
+        return None
+    if (blk[np.minimum(at[slash_after] + 2, last)] <= _SP).any():
+        return None
+    dd = np.zeros(lines.size, np.int64)
     if b"//" in raw:
         double = np.flatnonzero((blk[:-1] == _SLASH) & (blk[1:] == _SLASH))
+        if (blk[np.minimum(double + 2, last)] <= _SP).any():
+            return None
         dd = np.bincount(np.searchsorted(offsets, double, side="right") - 1, minlength=lines.size)
     code = np.full(lines.size, -1, np.int64)
     code[m == 1] = 0

@@ -6,6 +6,8 @@ from collections.abc import Iterator
 
 __all__ = ["logical_lines", "split_filenames", "Warnings"]
 
+_WHITE = str.maketrans("\t\v\f\r", "    ")  # every other whitespace reads as a space
+
 
 def logical_lines(data: bytes) -> Iterator[tuple[int, str]]:
     """Yield (first line number, text) of each non-empty logical line, comments removed.
@@ -17,10 +19,11 @@ def logical_lines(data: bytes) -> Iterator[tuple[int, str]]:
     text = data.decode("utf-8", errors="replace")
     if "\n" not in text:
         text = text.replace("\r", "\n")
+    text = text.replace("\r\n", "\n").translate(_WHITE)
     pending = ""
     start = 0
     for number, raw in enumerate(text.split("\n"), start=1):
-        line = raw.rstrip("\r")
+        line = raw
         if not pending:
             start = number
         if line.endswith("\\"):
