@@ -54,5 +54,12 @@ def vegetation(app: object) -> None:
     # the product order: input, camera, streaming, clipmap, scatter, sph (after what exists)
     after = tuple(n for n in ("sun", "streaming", "clipmap") if n in present)
     table = default_table(float(cfg.get("vegetation_density", 1.0)))
-    app.add_system(ScatterSystem(table, after=after))
+    sources = None
+    if "streaming" in present:  # streamed worlds: one batch per streamed chunk entity
+        from systems.streaming import TerrainChunk  # type: ignore[import-not-found]
+
+        from systems.scatter import terrain_chunk
+
+        sources = [(TerrainChunk, terrain_chunk)]
+    app.add_system(ScatterSystem(table, after=after, sources=sources))
     app.add_system(VegetationSystem())

@@ -1,13 +1,18 @@
 """The scatter system: one `VegetationBatch` entity per terrain chunk, made and dropped with it.
 
 The work is `engine.scatter.scatter_chunk`; this system only finds chunks that
-have no batch yet, and batches whose chunk is gone. Chunks come from
-`TerrainMesh` entities, cut into squares of `CHUNK_CELLS` cells.
+have no batch yet, and batches whose chunk is gone. Chunks come from chunk
+sources: a component type and a function that yields the chunks of one such
+component. By default `TerrainMesh` entities are cut into squares of
+`CHUNK_CELLS` cells; `terrain_chunk` reads one streamed chunk entity (any
+component with `block`, `origin`, `spacing`, `valid` and `data.height`,
+`data.normal`, `data.material`, as the streaming system's `TerrainChunk`).
 """
 
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -18,7 +23,8 @@ from engine.scatter import Instances, ScatterTable, scatter_chunk
 from engine.schedule import Phase, System
 from systems.terrain_mesh import TerrainMesh, grid_mesh
 
-__all__ = ["VegetationBatch", "ScatterSystem", "CHUNK_CELLS", "mesh_chunks"]
+__all__ = ["VegetationBatch", "ScatterSystem", "CHUNK_CELLS", "mesh_chunks", "terrain_chunk",
+           "ChunkSource"]
 
 CHUNK_CELLS = 32
 
@@ -41,8 +47,24 @@ class VegetationBatch:
         return cls(chunk, source, inst.model, inst.position, inst.yaw, inst.scale)
 
 
-def mesh_chunks(mesh: TerrainMesh, cells: int = CHUNK_CELLS):
-    """Yield (chunk id, origin, height, normal, material) squares of a terrain mesh."""
+Chunk = tuple[tuple[int, ...], tuple[float, float], float, np.ndarray, np.ndarray, np.ndarray]
+ChunkSource = tuple[type, Callable[[Any], Iterable[Chunk]]]
+
+
+def terrain_chunk(chunk: Any) -> Iterator[Chunk]:
+    """The one chunk of a streamed block: its real (not padded) vertices.
+
+    Blocks do not share their edge vertices, so the one-cell strip between two
+    blocks belongs to neither and gets no plants.
+    """
+    cols, rows = chunk.valid
+    d = chunk.data
+    yield (tuple(chunk.block), tuple(chunk.origin), float(chunk.spacing), d.height[:rows, :cols],
+           d.normal[:rows, :cols], d.material[:rows, :cols])
+
+
+def mesh_chunks(mesh: TerrainMesh, cells: int = CHUNK_CELLS) -> Iterator[Chunk]:
+    """Yield (chunk id, origin, spacing, height, normal, material) squares of a terrain mesh."""
     data = grid_mesh(mesh.heights, mesh.spacing, mesh.origin)["vertices"]
     rows, cols = mesh.heights.shape
     verts = data.reshape(rows, cols, -1)
@@ -52,8 +74,8 @@ def mesh_chunks(mesh: TerrainMesh, cells: int = CHUNK_CELLS):
                   slice(cj, min(cj + cells, cols - 1) + 1))
             origin = (mesh.origin[0] + cj * mesh.spacing, mesh.origin[1] + ci * mesh.spacing)
             v = verts[sl]
-            yield (ci // cells, cj // cells), origin, v[..., 1], v[..., 3:6], \
-                v[..., 9].astype(np.uint8)
+            yield ((ci // cells, cj // cells), origin, mesh.spacing, v[..., 1], v[..., 3:6],
+                   v[..., 9].astype(np.uint8))
 
 
 class ScatterSystem(System):
@@ -64,9 +86,12 @@ class ScatterSystem(System):
     reads = (TerrainMesh,)
     writes = (VegetationBatch,)
 
-    def __init__(self, table: ScatterTable | None = None, after: tuple[str, ...] = ()) -> None:
+    def __init__(self, table: ScatterTable | None = None, after: tuple[str, ...] = (),
+                 sources: list[ChunkSource] | None = None) -> None:
         self.table = table
-        self.after = tuple(after)  # e.g. ("streaming",) once chunks stream in
+        self.after = tuple(after)  # e.g. ("streaming",) when chunks stream in
+        self.sources: list[ChunkSource] = sources or [(TerrainMesh, mesh_chunks)]
+        self.reads = tuple(t for t, _ in self.sources)
         self.done: dict[int, list[int]] = {}  # terrain entity -> its batch entities
 
     def setup(self, app: Any) -> None:
@@ -83,16 +108,16 @@ class ScatterSystem(System):
             for e in self.done.pop(src):
                 if esper.entity_exists(e):
                     esper.delete_entity(e, immediate=True)
-        for ent, mesh in esper.get_component(TerrainMesh):
-            if ent in self.done:
-                continue
-            assert self.table is not None
-            batches = []
-            for chunk, origin, h, n, m in mesh_chunks(mesh):
-                inst = scatter_chunk(self.seed, chunk, origin, mesh.spacing, h, n, m,
-                                     self.table)
-                batches.append(esper.create_entity(VegetationBatch.of(chunk, ent, inst)))
-            self.done[ent] = batches
+        assert self.table is not None
+        for kind, chunks_of in self.sources:
+            for ent, comp in esper.get_component(kind):
+                if ent in self.done:
+                    continue
+                batches = []
+                for chunk, origin, spacing, h, n, m in chunks_of(comp):
+                    inst = scatter_chunk(self.seed, chunk, origin, spacing, h, n, m, self.table)
+                    batches.append(esper.create_entity(VegetationBatch.of(chunk, ent, inst)))
+                self.done[ent] = batches
 
     def state_hash(self, app: Any) -> bytes | None:
         """Digest of every batch's instance arrays, in chunk order."""

@@ -74,3 +74,39 @@ def test_demo_schedule_has_scatter_and_vegetation():
     assert "scatter" in names and "vegetation" in names
     assert names.index("gbuffer") < names.index("vegetation")
     app.close()
+
+
+class FakeChunk:
+    """Stands in for the streaming system's TerrainChunk (same fields)."""
+
+    def __init__(self, block, size=33):
+        from types import SimpleNamespace
+
+        h = np.full((size, size), 5.0, np.float32)
+        n = np.zeros((size, size, 3), np.float32)
+        n[..., 1] = 1
+        m = np.full((size, size), 2, np.uint8)
+        self.block, self.spacing, self.size = block, 2.0, size
+        self.origin = (block[0] * size * 2.0, block[1] * size * 2.0)
+        self.valid = (size, size - 3)  # last rows are padding
+        self.data = SimpleNamespace(height=h, normal=n, material=m)
+        self.revision = 0
+
+
+def test_streamed_chunks_get_one_batch_each_and_lose_it_with_the_chunk():
+    from systems.scatter import terrain_chunk
+
+    app = App(seed=4)
+    app.add_system(ScatterSystem(default_table(4.0), sources=[(FakeChunk, terrain_chunk)]))
+    a = esper.create_entity(FakeChunk((0, 0)))
+    esper.create_entity(FakeChunk((1, 0)))
+    app.run_ticks(1)
+    got = batches()
+    assert [b.chunk for b in got] == [(0, 0), (1, 0)]
+    first = next(b for b in got if b.chunk == (0, 0))
+    assert (first.position[:, 1] == 5.0).all()
+    assert (first.position[:, 2] < (33 - 3 - 1) * 2.0).all()  # padding rows get nothing
+    esper.delete_entity(a, immediate=True)
+    app.run_ticks(1)
+    assert [b.chunk for b in batches()] == [(1, 0)]
+    app.close()
