@@ -47,5 +47,11 @@ def test_every_model_has_trunk_or_foliage_parts():
 @pytest.mark.parametrize("name", ["palm", "stone"])
 def test_generation_is_deterministic_and_committed(tmp_path, name):
     build_plant(name, tmp_path)
-    for f in (MODELS / name).iterdir():
-        assert (tmp_path / name / f.name).read_bytes() == f.read_bytes(), f.name
+    committed = sorted(f.name for f in (MODELS / name).iterdir())
+    assert committed == sorted(f.name for f in (tmp_path / name).iterdir())
+    for fname in committed:
+        new, old = tmp_path / name / fname, MODELS / name / fname
+        if fname.endswith(".png"):  # compare pixels: encoders may differ between machines
+            np.testing.assert_array_equal(load_image(new), load_image(old))
+        else:
+            assert new.read_text() == old.read_text(), fname

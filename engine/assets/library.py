@@ -71,10 +71,7 @@ class ModelLibrary:
         thresholds: list[float] = []
         keys: dict[object, int] = {}
         self.parts: list[PartDraw] = []
-        self.radius = np.zeros(len(models), np.float32)
         for mid, model in enumerate(models):
-            lo, hi = model.bounds()
-            self.radius[mid] = float(np.max(np.abs(np.stack([lo, hi]))))
             for part in model.parts:
                 mat = part.material
                 kd = mat.maps.get("Kd")
