@@ -186,3 +186,10 @@ def test_many_comments_are_stripped(tmp_path):
     ir = parse_fast(text.encode())
     assert ir is not None and ir.blocks[0].line.tolist() == [25004]
     assert both_paths(tmp_path, text).parts[0].triangle_count == 1
+
+
+def test_vertex_colours_are_read_past(tmp_path):
+    text = "v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 1 0.5 0 1\nf 1 2 3\n"
+    assert parse_fast(text.encode()) is not None
+    m = both_paths(tmp_path, text)
+    np.testing.assert_allclose(np.sort(m.parts[0].positions[:, 0]), [0, 0, 1])

@@ -144,7 +144,7 @@ def parse_fast(data: bytes) -> ObjIR | None:
             a[sel + j] = _SP
 
     arrays = []
-    for t, allowed in ((1, (3, 4)), (2, (1, 2, 3)), (3, (3,))):
+    for t, allowed in ((1, (3, 4, 6, 7)), (2, (1, 2, 3)), (3, (3,))):
         lines = np.flatnonzero(typ == t)
         offsets = np.concatenate([[0], np.cumsum(lengths[lines] + 1)[:-1]]).astype(np.int64)
         blk = _block(a, starts, ends, lines) if lines.size else np.empty(0, np.uint8)
