@@ -54,11 +54,17 @@ def vegetation(app: object) -> None:
     # the product order: input, camera, streaming, clipmap, scatter, sph (after what exists)
     after = tuple(n for n in ("sun", "streaming", "clipmap") if n in present)
     table = default_table(float(cfg.get("vegetation_density", 1.0)))
+    import esper
+
+    from systems.sea import Sea
+
+    seas = [sea.level for _, sea in esper.get_component(Sea)]
+    if seas:  # nothing grows under the sea surface, whatever the material there
+        table.water_level = max(seas)
     sources = None
     if "streaming" in present:  # streamed worlds: one batch per streamed chunk entity
-        from systems.streaming import TerrainChunk  # type: ignore[import-not-found]
-
         from systems.scatter import terrain_chunk
+        from systems.streaming import TerrainChunk  # type: ignore[import-not-found]
 
         sources = [(TerrainChunk, terrain_chunk)]
     app.add_system(ScatterSystem(table, after=after, sources=sources))

@@ -65,7 +65,8 @@ def terrain_chunk(chunk: Any) -> Iterator[Chunk]:
 
 def mesh_chunks(mesh: TerrainMesh, cells: int = CHUNK_CELLS) -> Iterator[Chunk]:
     """Yield (chunk id, origin, spacing, height, normal, material) squares of a terrain mesh."""
-    data = grid_mesh(mesh.heights, mesh.spacing, mesh.origin)["vertices"]
+    data = grid_mesh(mesh.heights, mesh.spacing, mesh.origin, mesh.normals,
+                     mesh.materials)["vertices"]
     rows, cols = mesh.heights.shape
     verts = data.reshape(rows, cols, -1)
     for ci in range(0, rows - 1, cells):

@@ -77,16 +77,26 @@ def _ds_levels(m: np.ndarray):
     while step > 1:
         h = step // 2
         c = m[h::step, h::step]
-        mean_c = (m[:-1:step, :-1:step] + m[:-1:step, step::step] + m[step::step, :-1:step]
-                  + m[step::step, step::step]) / 4
+        mean_c = (
+            m[:-1:step, :-1:step]
+            + m[:-1:step, step::step]
+            + m[step::step, :-1:step]
+            + m[step::step, step::step]
+        ) / 4
         res = [(c - mean_c).ravel()]
         pad = np.full((size + 2 * h, size + 2 * h), np.nan)
         pad[h:-h, h:-h] = m
         for r0, c0 in ((0, h), (h, 0)):
             pts = m[r0::step, c0::step]
             rr, cc = np.meshgrid(np.arange(r0, size, step), np.arange(c0, size, step), indexing="ij")
-            nb = np.stack([pad[rr + h - h, cc + h], pad[rr + h + h, cc + h],
-                           pad[rr + h, cc + h - h], pad[rr + h, cc + h + h]])
+            nb = np.stack(
+                [
+                    pad[rr + h - h, cc + h],
+                    pad[rr + h + h, cc + h],
+                    pad[rr + h, cc + h - h],
+                    pad[rr + h, cc + h + h],
+                ]
+            )
             res.append((pts - np.nanmean(nb, axis=0)).ravel())
         yield step, np.concatenate(res)
         step = h
@@ -163,5 +173,24 @@ def test_materials_from_height_and_slope():
     h = np.array([-5.0, 0.5, 10.0, 45.0, 90.0, 90.0], np.float32)
     s = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 5.0], np.float32)
     m = classify(h, s, sea_level=0.0, height_scale=100.0)
-    assert list(m) == [Material.SEA_BED, Material.SAND, Material.GRASS, Material.LIGHT_ROCK,
-                       Material.SNOW, Material.DARK_ROCK]
+    assert list(m) == [
+        Material.SEA_BED,
+        Material.SAND,
+        Material.GRASS,
+        Material.LIGHT_ROCK,
+        Material.SNOW,
+        Material.DARK_ROCK,
+    ]
+
+
+def test_material_table_matches_the_mask_rule():
+    from engine.terrain.materials import MaterialRule, _classify_masks
+
+    rng = np.random.default_rng(8)
+    h = (rng.random(200_000) * 1.4 - 0.3).astype(np.float32) * 100
+    s = (rng.random(200_000) * 2).astype(np.float32)
+    r = MaterialRule()
+    for i, th in enumerate((r.beach, r.earth, r.rock, r.snow, 0.0)):  # on the thresholds too
+        h[i * 50 : (i + 1) * 50] = np.float32(th) * np.float32(100)
+    want = _classify_masks((h - np.float32(0)) * np.float32(1 / 100), s, r)
+    np.testing.assert_array_equal(classify(h, s, 0.0, 100.0), want)

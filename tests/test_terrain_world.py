@@ -74,7 +74,7 @@ def test_river_connects_start_and_end_with_earth_banks_but_not_over_a_lake():
     assert bed[40, 30]
     assert _connected(bed | lakebed, (40, 30), (140, 150))
     assert float(w1.height[bed].mean()) < float(w0.height[bed].mean()) - 1.0  # carved
-    assert np.all(w1.height <= w0.height + 1e-4) or np.all(w1.height[bed] < w0.height[bed])
+    assert np.all(w1.height[bed] < w0.height[bed])  # every river-bed vertex was lowered
     was_wet = np.isin(w0.material, [Material.LAKE_BED, Material.SEA_BED])
     assert np.all(np.isin(w1.material[was_wet], [Material.LAKE_BED, Material.SEA_BED]))
     nb = np.zeros_like(bed)
@@ -102,7 +102,7 @@ def test_river_with_given_midpoints_follows_them():
 
 def test_same_seed_same_bits_other_seed_different():
     a = generate_world(WorldRecipe.default(129, 1))
-    b = generate_world(WorldRecipe.default(129, 1), workers=1, band_rows=17)
+    b = generate_world(WorldRecipe.default(129, 1), workers=1, band_rows=17, chunk_cols=50)
     c = generate_world(WorldRecipe.default(129, 2))
     for f in ("height", "normal", "material"):
         assert np.array_equal(getattr(a, f), getattr(b, f))
@@ -151,7 +151,10 @@ def test_recipe_round_trips_through_toml(tmp_path):
     "text, key",
     [
         ('seed = 1\nsize = 65\nmethod = "fractal"\n', "method"),
-        ("seed = 1\nsize = 65\n[[lakes]]\nx = 1\nz = 2\nradius = 'big'\ndepth = 3\n", "lakes[0].radius"),
+        (
+            "seed = 1\nsize = 65\n[[lakes]]\nx = 1\nz = 2\nradius = 'big'\ndepth = 3\n",
+            "lakes[0].radius",
+        ),
         ("seed = 1\nsize = 65\ncolour = 3\n", "colour"),
         ("size = 65\n", "seed"),
         ("seed = 1\nsize = 65\n[smoothing]\nsand = 5\n", "smoothing.sand"),
@@ -174,8 +177,19 @@ def test_worldgen_cli_json_and_preview(tmp_path, capsys):
     from game.cli import main
 
     png = tmp_path / "relief.png"
-    rc = main(["worldgen", "--size", "129", "--seed", "3", "--preview", str(png), "--json",
-               "--no-progress"])
+    rc = main(
+        [
+            "worldgen",
+            "--size",
+            "129",
+            "--seed",
+            "3",
+            "--preview",
+            str(png),
+            "--json",
+            "--no-progress",
+        ]
+    )
     assert rc == 0
     out = json.loads(capsys.readouterr().out)
     assert out["size"] == 129 and out["seed"] == 3 and out["total_s"] > 0
@@ -186,3 +200,89 @@ def test_worldgen_cli_json_and_preview(tmp_path, capsys):
 
     assert Image.open(png).size == (129, 129)
     assert main(["worldgen", "--config", str(tmp_path / "missing.toml")]) == 2
+
+
+def test_progress_reports_rising_fractions_up_to_one():
+    calls = []
+    generate_world(WorldRecipe.default(129, 1), lambda s, f: calls.append((s, f)), band_rows=16)
+    fr = [f for s, f in calls if s == "terrain"]
+    assert fr == sorted(fr) and fr[-1] == 1.0 and len(fr) == 9  # 9 bands of one block each
+
+
+@pytest.mark.parametrize("macro", ["noise", "desert", "mountain1", "mountain2", "mountain3"])
+def test_noisemap_macro_structures_differ(macro):
+    r = WorldRecipe(seed=2, size=129, method="noisemap", macro=macro, height_scale=50.0)
+    w = generate_world(r)
+    assert np.all(np.isfinite(w.height)) and float(w.height.std()) > 0.5
+    other = WorldRecipe(seed=2, size=129, method="noisemap", macro="noise", height_scale=50.0)
+    if macro != "noise":
+        assert not np.array_equal(w.height, generate_world(other).height)
+
+
+def test_diamond_square_world_uses_the_flatland_map():
+    r = WorldRecipe(seed=4, size=129, method="diamond-square", height_scale=40.0)
+    r.smoothing = {k: 0 for k in r.smoothing}
+    w = generate_world(r)
+    ds = make_plan(r).ds_map
+    np.testing.assert_array_equal(w.height, ds)  # no stamps, no smoothing: the map itself
+    assert float(w.height.min()) < 0 < float(w.height.max())
+
+
+def test_lake_in_a_world_reaches_its_depth_and_leaves_the_rest_alone():
+    lake = LakeSpec(96, 90, radius=20, depth=5.0, rotation=35.0, stretch=0.6)
+    dry = _land_recipe()
+    wet = _land_recipe(lakes=[lake])
+    for r in (dry, wet):
+        r.smoothing = {k: 0 for k in r.smoothing}
+    w0, w1 = generate_world(dry), generate_world(wet)
+    assert w1.height[90, 96] == pytest.approx(w0.height[90, 96] - 5.0, abs=1e-3)
+    ext = float(np.hypot(20, 12))
+    z, x = np.mgrid[0:193, 0:193]
+    far = (np.abs(z - 90) > ext + 1) | (np.abs(x - 96) > ext + 1)
+    assert np.array_equal(w1.height[far], w0.height[far])
+    assert w1.material[90, 96] == Material.LAKE_BED
+
+
+def test_desert_flattens_adds_dunes_and_marks_sand_inside_its_radius():
+    from engine.terrain.biomes import Desert
+    from engine.terrain.maps import desert_maps, mountain_maps
+
+    rng = np.random.default_rng(1)
+    zs = np.arange(120)
+    band = Band.empty(zs, zs)
+    rough = (rng.random((120, 120)) * 20).astype(np.float32)
+    band.h[...] = rough
+    _, d2 = desert_maps(rng)
+    Desert(60, 60, 40, level=5.0, dune_height=2.0, dunes=3.0, weight=mountain_maps()[2], dune_map=d2).apply(
+        band
+    )
+    inner = band.h[45:75, 45:75]
+    assert float(inner.std()) < 0.2 * float(rough[45:75, 45:75].std())
+    assert 5.0 <= float(inner.mean()) <= 7.0  # the level plus dunes of up to 2 m
+    assert np.all(band.bio[50:70, 50:70] == Material.SAND)
+    assert np.array_equal(band.h[:19], rough[:19]) and np.all(band.bio[:19] != Material.SAND)
+
+
+def test_ds_mountain_rises_in_its_centre_and_stays_in_its_range():
+    from engine.terrain.biomes import DSMountain
+    from engine.terrain.diamond_square import diamond_square
+    from engine.terrain.maps import mountain_maps
+
+    zs = np.arange(100)
+    band = Band.empty(zs, zs)
+    ds = diamond_square(6, 1.0, 2, apply_flatland=False)
+    ds /= np.abs(ds).max()
+    DSMountain(50, 40, 30, height=80.0, roughness=0.35, ds=ds, weight=mountain_maps()[2]).apply(band)
+    assert band.h[40, 50] > 40.0 and np.all(band.h >= 0)
+    z, x = np.mgrid[0:100, 0:100]
+    outside = (np.abs(z - 40) > 30) | (np.abs(x - 50) > 30)
+    assert np.all(band.h[outside] == 0)
+
+
+def test_tiles_are_exact_with_other_spacing_sea_level_and_blocks():
+    r = WorldRecipe.default(200, 5)
+    r.spacing, r.sea_level = 2.5, 3.0
+    w = generate_world(r, band_rows=23, chunk_cols=77)
+    t = generate_tile(r, 13, 150, 187, 50)
+    for f in ("height", "normal", "material"):
+        assert np.array_equal(getattr(t, f), getattr(w, f)[150:200, 13:200]), f

@@ -48,7 +48,7 @@ class Octave:
 def fbm_octaves(
     rng: np.random.Generator, wavelength: float, amplitude: float, octaves: int, jitter: bool = True
 ) -> list[Octave]:
-    """Octaves with frequency x~2 and amplitude /~2; `jitter` adds the report's small random factor."""
+    """Octaves: frequency x~2, amplitude /~2; `jitter` adds the report's small random factor."""
     out: list[Octave] = []
     freq, amp = 1.0 / wavelength, amplitude
     for _ in range(octaves):
@@ -94,6 +94,10 @@ class OctaveColumns:
     p: np.ndarray
     q: np.ndarray
 
+    def columns(self, a: int, b: int) -> OctaveColumns:
+        """The tables of prepared columns a:b only (views)."""
+        return OctaveColumns(self.octave, self.jmin, self.p[:, a:b], self.q[:, a:b])
+
 
 def prepare_columns(octave: Octave, xs_m: np.ndarray, z_lo_m: float, z_hi_m: float) -> OctaveColumns:
     """Column tables of `octave` for columns xs (metres) and rows between z_lo and z_hi (metres)."""
@@ -125,12 +129,18 @@ def add_rows(cols: OctaveColumns, zs_m: np.ndarray, out: np.ndarray) -> np.ndarr
         ((1 - s) * fz).astype(np.float32)[:, None],
         (s * (fz - 1)).astype(np.float32)[:, None],
     )
-    if b0[0] == b0[-1]:  # one lattice row pair: broadcast rows instead of gathering them
-        b = int(b0[0])
-        terms = (cols.p[b], cols.p[b + 1], cols.q[b], cols.q[b + 1])
-    else:
-        terms = (cols.p[b0], cols.p[b0 + 1], cols.q[b0], cols.q[b0 + 1])
     tmp = np.empty(out.shape, np.float32)
+    cuts = np.flatnonzero(np.diff(b0)) + 1
+    if len(cuts) <= 16:  # few lattice rows: broadcast each one over its run of output rows
+        for ra, rb in zip(np.r_[0, cuts], np.r_[cuts, len(b0)], strict=True):
+            b = int(b0[ra])
+            terms = (cols.p[b], cols.p[b + 1], cols.q[b], cols.q[b + 1])
+            t, o_ = tmp[ra:rb], out[ra:rb]
+            for wk, tk in zip(w, terms, strict=True):
+                np.multiply(wk[ra:rb], tk, out=t)
+                o_ += t
+        return out
+    terms = (cols.p[b0], cols.p[b0 + 1], cols.q[b0], cols.q[b0 + 1])
     for wk, tk in zip(w, terms, strict=True):
         np.multiply(wk, tk, out=tmp)
         out += tmp
@@ -138,7 +148,7 @@ def add_rows(cols: OctaveColumns, zs_m: np.ndarray, out: np.ndarray) -> np.ndarr
 
 
 def gradient_grid(octave: Octave, zs_m: np.ndarray, xs_m: np.ndarray) -> np.ndarray:
-    """One octave of 2-D gradient (Perlin) noise on the grid zs x xs (metres), float32, times amp."""
+    """One octave of 2-D gradient (Perlin) noise on the grid zs x xs (metres), float32."""
     zs = np.asarray(zs_m, dtype=np.float64)
     cols = prepare_columns(octave, xs_m, float(zs.min()), float(zs.max()))
     return add_rows(cols, zs, np.zeros((len(zs), len(xs_m)), np.float32))
@@ -180,7 +190,7 @@ def noisemap_grid(
     out: np.ndarray | None = None,
     mode: str = "wrap",
 ) -> np.ndarray:
-    """Sum `amp * model` stretched `freq` times over the world for each pass (report `bilinIpol`)."""
+    """Sum `amp * model` stretched `freq` times over the world per pass (report `bilinIpol`)."""
     if out is None:
         out = np.zeros((len(zs), len(xs)), np.float32)
     z = np.asarray(zs, dtype=np.float64)

@@ -8,7 +8,13 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["edge_inv_dist", "gradients", "normals_core", "normals_from_heights", "slope_from_heights"]
+__all__ = [
+    "edge_inv_dist",
+    "gradients",
+    "normals_core",
+    "normals_from_heights",
+    "slope_from_heights",
+]
 
 
 def edge_inv_dist(idx: np.ndarray, n: int, spacing: float) -> np.ndarray:

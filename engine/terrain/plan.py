@@ -14,7 +14,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .biomes import Band, Desert, DSMountain, Lake, MapMountain, Stamp, bezier_chain, river_controls
+from .biomes import (
+    Band,
+    Desert,
+    DSMountain,
+    Lake,
+    MapMountain,
+    Stamp,
+    apply_stamps,
+    bezier_chain,
+    river_controls,
+)
 from .diamond_square import diamond_square
 from .maps import desert_maps, gauss17, mountain_maps, noise_map
 from .noise import (
@@ -39,7 +49,7 @@ _MACRO = {
     "mountain3": ("mountain3", [(10.0, 10.0)]),
 }
 # Report units per height-scale metre for the noise-map method (its amplitudes reach ~15).
-_REPORT_UNITS = 25.0
+_REPORT_UNITS = 50.0
 
 
 @dataclass(slots=True)
@@ -52,6 +62,13 @@ class Plan:
     passes: list[tuple[str, list[tuple[float, float]]]] = field(default_factory=list)
     ds_map: np.ndarray | None = None
     stamps: list[Stamp] = field(default_factory=list)
+    _boxes: np.ndarray | None = None
+
+    def boxes(self) -> np.ndarray:
+        """Bounding boxes of all stamps (stamps x 4: z0, z1, x0, x1), built once."""
+        if self._boxes is None or len(self._boxes) != len(self.stamps):
+            self._boxes = np.array([s.bbox() for s in self.stamps]).reshape(-1, 4)
+        return self._boxes
 
 
 def _rng(seed: int, purpose: int, index: int = 0) -> np.random.Generator:
@@ -75,11 +92,17 @@ def _build(r: WorldRecipe) -> Plan:
     plan = Plan(r)
     m1, m2, m3 = mountain_maps()
     d1, d2 = desert_maps(_rng(r.seed, 2))
-    plan.maps = {"noise": noise_map(_rng(r.seed, 1)), "mountain1": m1, "mountain2": m2,
-                 "mountain3": m3, "desert1": d1, "desert2": d2, "gauss17": gauss17()}
+    plan.maps = {
+        "noise": noise_map(_rng(r.seed, 1)),
+        "mountain1": m1,
+        "mountain2": m2,
+        "mountain3": m3,
+        "desert1": d1,
+        "desert2": d2,
+        "gauss17": gauss17(),
+    }
     if r.method == "gradient":
-        plan.octaves = fbm_octaves(_rng(r.seed, 3), r.wavelength, 0.55 * r.height_scale,
-                                   r.octaves, r.jitter)
+        plan.octaves = fbm_octaves(_rng(r.seed, 3), r.wavelength, 0.55 * r.height_scale, r.octaves, r.jitter)
     elif r.method == "noisemap":
         unit = r.height_scale / _REPORT_UNITS
         name, macro = _MACRO[r.macro]
@@ -114,12 +137,32 @@ def _add_stamps(plan: Plan) -> None:
         if level is None:
             here = float(heights_at(plan, np.array([d.z]), np.array([d.x]))[0])
             level = max(here, r.sea_level + 0.03 * r.height_scale)
-        plan.stamps.append(Desert(d.x, d.z, d.range, level, d.dune_height, d.dunes,
-                                  maps["mountain3"], maps["desert2"]))
+        plan.stamps.append(
+            Desert(
+                d.x,
+                d.z,
+                d.range,
+                level,
+                d.dune_height,
+                d.dunes,
+                maps["mountain3"],
+                maps[f"desert{d.dune_map}"],
+            )
+        )
     for lk in r.lakes:
         here = float(heights_at(plan, np.array([lk.z]), np.array([lk.x]))[0])
-        plan.stamps.append(Lake(lk.x, lk.z, lk.radius, lk.stretch, lk.rotation, here - lk.depth,
-                                maps["gauss17"], shore=lk.shore))
+        plan.stamps.append(
+            Lake(
+                lk.x,
+                lk.z,
+                lk.radius,
+                lk.stretch,
+                lk.rotation,
+                here - lk.depth,
+                maps["gauss17"],
+                shore=lk.shore,
+            )
+        )
     river_lakes: list[Stamp] = []
     for i, rv in enumerate(r.rivers):
         if rv.midpoints is not None:
@@ -134,8 +177,9 @@ def _add_stamps(plan: Plan) -> None:
     plan.stamps.extend(river_lakes)
 
 
-def base_heights(plan: Plan, zs: np.ndarray, xs: np.ndarray,
-                 columns: list[OctaveColumns] | None = None) -> np.ndarray:
+def base_heights(
+    plan: Plan, zs: np.ndarray, xs: np.ndarray, columns: list[OctaveColumns] | None = None
+) -> np.ndarray:
     """Heights before biomes on the grid of world rows zs x columns xs (float32, metres)."""
     r = plan.recipe
     if r.method == "gradient":
@@ -156,13 +200,20 @@ def base_heights(plan: Plan, zs: np.ndarray, xs: np.ndarray,
     return plan.ds_map[np.asarray(zs)][:, np.asarray(xs)]
 
 
-def raw_band(plan: Plan, zs: np.ndarray, xs: np.ndarray,
-             columns: list[OctaveColumns] | None = None, stamps: list[Stamp] | None = None) -> Band:
+def raw_band(
+    plan: Plan,
+    zs: np.ndarray,
+    xs: np.ndarray,
+    columns: list[OctaveColumns] | None = None,
+    stamps: list[Stamp] | None = None,
+) -> Band:
     """Heights with biomes applied (and biome material marks) on the grid zs x xs."""
     band = Band.empty(zs, xs)
     band.h[...] = base_heights(plan, band.zs, band.xs, columns)
-    for s in plan.stamps if stamps is None else stamps:
-        s.apply(band)
+    if stamps is None:
+        apply_stamps(plan.stamps, band, plan.boxes())
+    else:
+        apply_stamps(stamps, band)
     return band
 
 

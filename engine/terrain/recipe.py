@@ -34,12 +34,38 @@ MOUNTAIN_KINDS = ("ds", "map1", "map2", "map3")
 # Field kinds for validation: f=float, i=int, b=bool, s=str, p=point (x, z), P=list of points,
 # F=float or absent.
 _KINDS: dict[str, str] = {
-    "x": "f", "z": "f", "range": "f", "height": "f", "kind": "s", "roughness": "f",
-    "dune_height": "f", "dunes": "f", "level": "F", "radius": "f", "depth": "f",
-    "rotation": "f", "stretch": "f", "shore": "b", "start": "p", "end": "p", "width": "f",
-    "midpoints": "P", "wiggle": "f", "seed": "i", "size": "i", "method": "s", "spacing": "f",
-    "height_scale": "f", "sea_level": "f", "wavelength": "f", "octaves": "i", "jitter": "b",
-    "base": "f", "macro": "s", "ds_roughness": "f",
+    "x": "f",
+    "z": "f",
+    "range": "f",
+    "height": "f",
+    "kind": "s",
+    "roughness": "f",
+    "dune_height": "f",
+    "dunes": "f",
+    "dune_map": "i",
+    "level": "F",
+    "radius": "f",
+    "depth": "f",
+    "rotation": "f",
+    "stretch": "f",
+    "shore": "b",
+    "start": "p",
+    "end": "p",
+    "width": "f",
+    "midpoints": "P",
+    "wiggle": "f",
+    "seed": "i",
+    "size": "i",
+    "method": "s",
+    "spacing": "f",
+    "height_scale": "f",
+    "sea_level": "f",
+    "wavelength": "f",
+    "octaves": "i",
+    "jitter": "b",
+    "base": "f",
+    "macro": "s",
+    "ds_roughness": "f",
 }
 
 
@@ -64,6 +90,7 @@ class DesertSpec:
     range: float
     dune_height: float = 6.0
     dunes: float = 3.0
+    dune_map: int = 2
     level: float | None = None
 
 
@@ -93,13 +120,25 @@ class RiverSpec:
 
 
 _SPECS: dict[str, type] = {
-    "mountains": MountainSpec, "deserts": DesertSpec, "lakes": LakeSpec, "rivers": RiverSpec,
+    "mountains": MountainSpec,
+    "deserts": DesertSpec,
+    "lakes": LakeSpec,
+    "rivers": RiverSpec,
 }
 
 
 def _default_smoothing() -> dict[str, int]:
-    return {"sand": 7, "snow": 7, "grass": 3, "earth": 3, "light_rock": 3, "dark_rock": 0,
-            "sea_bed": 3, "lake_bed": 3, "river_bed": 3}
+    return {
+        "sand": 7,
+        "snow": 7,
+        "grass": 3,
+        "earth": 3,
+        "light_rock": 3,
+        "dark_rock": 0,
+        "sea_bed": 3,
+        "lake_bed": 3,
+        "river_bed": 3,
+    }
 
 
 @dataclass(slots=True)
@@ -128,34 +167,19 @@ class WorldRecipe:
     def default(cls, size: int, seed: int) -> WorldRecipe:
         """The demo world: tile-exact gradient noise with mountains, a desert, lakes and a river.
 
-        Biomes are placed on land of the seed's base terrain (looked at on a coarse grid), and
+        Biomes are placed on land of the seed's base terrain (see `placement.py`) and
         written into the recipe, so the recipe alone defines the world.
         """
-        s = float(size)
-        lam = s / 2.5
-        hs = round(lam * 0.3, 3)
-        r = cls(seed=seed, size=size, wavelength=round(lam, 3), height_scale=hs, base=0.2)
-        site = _Sites(r)
-        mx, mz = site.pick(0.11, high=True)
-        m2x, m2z = site.pick(0.09, high=True)
-        lx, lz = site.pick(0.07, high=False, near=(mx, mz))
-        dx, dz = site.pick(0.12, high=False)
-        l2x, l2z = site.pick(0.05, high=False)
-        r.mountains = [MountainSpec(mx, mz, round(0.13 * s, 3), round(0.55 * hs, 3), "ds"),
-                       MountainSpec(m2x, m2z, round(0.09 * s, 3), round(0.40 * hs, 3), "map3")]
-        r.deserts = [DesertSpec(dx, dz, round(0.13 * s, 3), dune_height=round(0.08 * hs, 3))]
-        r.lakes = [LakeSpec(lx, lz, round(0.045 * s, 3), round(0.12 * hs, 3), rotation=20.0, stretch=0.7),
-                   LakeSpec(l2x, l2z, round(0.03 * s, 3), round(0.10 * hs, 3))]
-        sx = round(mx + (lx - mx) * 0.25, 3)
-        sz = round(mz + (lz - mz) * 0.25, 3)
-        r.rivers = [RiverSpec((sx, sz), (lx, lz), width=round(max(3.0, s / 300.0), 3),
-                              depth=round(0.02 * hs, 3))]
-        return r
+        from .placement import default_recipe
+
+        return default_recipe(size, seed)
 
     def validate(self, where: str = "recipe") -> None:
         """Raise TerraError naming `where` and the key for any value out of range."""
+
         def bad(key: str, msg: str) -> TerraError:
             return TerraError(f"{where}: key '{key}': {msg}")
+
         if self.size < 3:
             raise bad("size", f"must be >= 3, got {self.size}")
         if self.method not in METHODS:
@@ -170,17 +194,26 @@ class WorldRecipe:
             raise bad("octaves", f"must be 1..32, got {self.octaves}")
         for name, size in self.smoothing.items():
             if name not in MATERIAL_NAMES.values():
-                raise bad(f"smoothing.{name}", f"unknown material (known: {', '.join(MATERIAL_NAMES.values())})")
+                raise bad(
+                    f"smoothing.{name}",
+                    f"unknown material (known: {', '.join(MATERIAL_NAMES.values())})",
+                )
             if size not in (0, 3, 7):
                 raise bad(f"smoothing.{name}", f"filter size must be 0, 3 or 7, got {size}")
         for i, m in enumerate(self.mountains):
             if m.kind not in MOUNTAIN_KINDS:
-                raise bad(f"mountains[{i}].kind", f"unknown kind {m.kind!r} (known: {', '.join(MOUNTAIN_KINDS)})")
+                raise bad(
+                    f"mountains[{i}].kind",
+                    f"unknown kind {m.kind!r} (known: {', '.join(MOUNTAIN_KINDS)})",
+                )
         for group in ("mountains", "deserts", "lakes"):
             for i, spec in enumerate(getattr(self, group)):
                 key = "radius" if group == "lakes" else "range"
                 if not getattr(spec, key) > 0:
                     raise bad(f"{group}[{i}].{key}", "must be > 0")
+        for i, d in enumerate(self.deserts):
+            if d.dune_map not in (1, 2):
+                raise bad(f"deserts[{i}].dune_map", f"must be 1 or 2, got {d.dune_map}")
         for i, rv in enumerate(self.rivers):
             if not rv.width > 0:
                 raise bad(f"rivers[{i}].width", "must be > 0")
@@ -201,8 +234,7 @@ class WorldRecipe:
     def to_toml(self) -> str:
         """TOML text that `from_toml` reads back to an equal recipe."""
         d = self.to_dict()
-        lines = [f"{k} = {_toml_value(v)}" for k, v in d.items()
-                 if k not in _SPECS and k != "smoothing"]
+        lines = [f"{k} = {_toml_value(v)}" for k, v in d.items() if k not in _SPECS and k != "smoothing"]
         lines += ["", "[smoothing]"] + [f"{k} = {v}" for k, v in d["smoothing"].items()]
         for group in _SPECS:
             for spec in d[group]:
@@ -284,6 +316,7 @@ def _spec_from(cls: type, data: Any, key: str, where: str) -> Any:
 def _convert(kind: str, v: Any, key: str, where: str) -> Any:
     def bad(expected: str) -> TerraError:
         return TerraError(f"{where}: key '{key}': expected {expected}, got {v!r}")
+
     if kind in ("f", "F"):
         if isinstance(v, bool) or not isinstance(v, int | float):
             raise bad("a number")
@@ -301,8 +334,11 @@ def _convert(kind: str, v: Any, key: str, where: str) -> Any:
             raise bad("a string")
         return v
     if kind == "p":
-        if (not isinstance(v, list) or len(v) != 2
-                or not all(isinstance(c, int | float) and not isinstance(c, bool) for c in v)):
+        if (
+            not isinstance(v, list)
+            or len(v) != 2
+            or not all(isinstance(c, int | float) and not isinstance(c, bool) for c in v)
+        ):
             raise bad("a point [x, z]")
         return (float(v[0]), float(v[1]))
     if kind == "P":
@@ -324,37 +360,3 @@ def _toml_value(v: Any) -> str:
     if isinstance(v, list | tuple):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     raise TypeError(f"cannot write {type(v).__name__} to TOML")
-
-
-class _Sites:
-    """Greedy biome placement on land of a recipe's base terrain (coarse look-up)."""
-
-    def __init__(self, r: WorldRecipe, grid: int = 40) -> None:
-        import numpy as np
-
-        from .plan import base_heights, make_plan
-
-        self.size = r.size
-        lo, hi = 0.14 * (r.size - 1), 0.86 * (r.size - 1)
-        self.coords = np.linspace(lo, hi, grid)
-        idx = np.rint(self.coords).astype(np.int64)
-        self.h = base_heights(make_plan(r), idx, idx).astype(np.float64) / r.height_scale
-        self.land = self.h > 0.12
-        self.taken: list[tuple[float, float, float]] = []
-
-    def pick(self, radius: float, high: bool, near: tuple[float, float] | None = None) -> tuple[float, float]:
-        """A land site (x, z) at least clear of the sites taken so far."""
-        import numpy as np
-
-        zz, xx = np.meshgrid(self.coords, self.coords, indexing="ij")
-        score = np.where(self.land, self.h if high else -np.abs(self.h - 0.25), -1e9)
-        for tx, tz, tr in self.taken:
-            d = np.hypot(xx - tx, zz - tz)
-            score = np.where(d < (tr + radius) * self.size * 1.3, -1e9, score)
-        if near is not None:
-            d = np.hypot(xx - near[0], zz - near[1]) / self.size
-            score = np.where(score > -1e8, score - 2.0 * np.abs(d - 0.3), score)
-        k = int(np.argmax(score))
-        x, z = float(xx.flat[k]), float(zz.flat[k])
-        self.taken.append((x, z, radius))
-        return round(x, 3), round(z, 3)

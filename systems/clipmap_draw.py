@@ -1,0 +1,247 @@
+"""The clipmap draw system: toroidal texture uploads and the "gbuffer.clipmap" pass.
+
+Vertex buffers of the seven patch kinds are built once; each draw sets the patch
+corner, level and scale as uniforms. Heights live in an r32f texture array (one
+layer per level), normals with the material id in alpha in an rgba8 array; both
+are imported into the frame graph, as are the splat texture arrays, so the pass
+gets its units from the graph.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import esper
+import numpy as np
+
+from engine.components import Camera
+from engine.gpu.resources import Read
+from engine.gpu.shaders import load_program
+from engine.schedule import Phase, System
+from engine.terrain.clipmap.culling import boxes_visible, frustum_planes
+from engine.terrain.clipmap.geometry import build_patches, level_draws
+from engine.terrain.clipmap.splat import material_uniforms, splat_textures
+from engine.view import FrameData
+from systems.clipmap import Clipmap, update_clipmap
+from systems.gbuffer import GBUFFER_TARGETS
+from systems.shadow import ShadowCasters
+
+__all__ = ["ClipmapDrawSystem", "TEXTURES", "BYTES_PER_TEXEL", "encode_normals"]
+
+TEXTURES = ("clipmap.height", "clipmap.normal", "clipmap.splat_albedo", "clipmap.splat_normal")
+BYTES_PER_TEXEL = 4 + 4  # r32f height + rgba8 normal/material
+SPLAT_SIZE = 128  # texels per side of each splat layer
+
+
+def encode_normals(normal: np.ndarray, material: np.ndarray) -> np.ndarray:
+    """Normals (h, w, 3) and material ids (h, w) as rgba8 texels: xyz * 0.5 + 0.5, id."""
+    out = np.empty(normal.shape[:2] + (4,), np.uint8)
+    out[..., :3] = np.clip(np.rint((normal * 0.5 + 0.5) * 255.0), 0, 255)
+    out[..., 3] = material
+    return out
+
+
+def _set(program: Any, name: str, value: Any) -> None:
+    """Set a uniform when the compiled program still has it (the driver drops unused ones)."""
+    uniform = program.get(name, None)
+    if uniform is not None:
+        uniform.value = value
+
+
+class ClipmapDrawSystem(System):
+    """Uploads newly exposed texels of each level and declares the clipmap G-buffer pass."""
+
+    name = "clipmap_draw"
+    phase = Phase.RENDER
+    reads = (Clipmap,)
+    after = ("gbuffer",)
+    before = ("present",)
+
+    def setup(self, app: Any) -> None:
+        """Create textures, buffers and program; import the textures; declare the pass."""
+        clips = esper.get_component(Clipmap)
+        self.clip: Clipmap | None = clips[0][1] if clips else None
+        self.gl = app.gl
+        if self.clip is None:
+            return
+        cfg = self.clip.config
+        size = cfg.texture_size
+        self.patches = build_patches(cfg)
+        self.program: Any = None
+        self.depth_program: Any = None
+        self.textures: dict[str, Any] = {}
+        if app.gl is not None:
+            self._create_gl(app.gl, cfg)
+        fmt = {"clipmap.height": "r32f", "clipmap.normal": "rgba8",
+               "clipmap.splat_albedo": "rgba8", "clipmap.splat_normal": "rgba8"}
+        for name in TEXTURES:
+            side = SPLAT_SIZE if "splat" in name else size
+            app.graph.import_texture(name, fmt[name], (side, side),
+                                     lambda n=name: self.textures.get(n))
+        app.graph.add_pass("gbuffer.clipmap", lambda ctx: self.draw(app, ctx),
+                           reads=TEXTURES, writes=GBUFFER_TARGETS)
+        casters = app.resources.get(ShadowCasters)
+        if casters is not None and any(p.name == "shadow" for p in app.graph.passes):
+            # The caster samples the level textures inside the shadow pass, so that pass
+            # must declare them to get units from the graph.
+            shadow = app.graph.get_pass("shadow")
+            shadow.reads = shadow.reads + tuple(Read(n) for n in TEXTURES[:2]
+                                                if n not in {r.name for r in shadow.reads})
+            casters.add(lambda ctx, frame: self.draw_depth(ctx, frame))
+
+    def _create_gl(self, gl: Any, cfg: Any) -> None:
+        """GL objects: patch VAOs, level texture arrays, splat texture arrays, program."""
+        import moderngl
+
+        self.program = load_program(gl, "terrain/clipmap.vert", "terrain/clipmap.frag")
+        self.depth_program = load_program(gl, "terrain/clipmap.vert", "common/depth_only.frag")
+        constants: dict[str, Any] = {"u_clip_n": cfg.n, "u_tex_mask": cfg.texture_size - 1,
+                                     "u_blend_w": float(cfg.blend_width),
+                                     "u_tile_m": float(self.clip.tile_m), **material_uniforms()}
+        for prog in (self.program, self.depth_program):
+            for name, value in constants.items():
+                _set(prog, name, value)
+        self.vaos, self.depth_vaos = {}, {}
+        self.buffers = []
+        for kind, patch in self.patches.items():
+            vbo = gl.buffer(patch.vertices.astype(np.float32).tobytes())
+            ibo = gl.buffer(patch.indices.astype(np.uint32).tobytes())
+            self.buffers += [vbo, ibo]
+            self.vaos[kind] = gl.vertex_array(self.program, [(vbo, "2f", "in_grid")],
+                                              index_buffer=ibo, index_element_size=4)
+            self.depth_vaos[kind] = gl.vertex_array(self.depth_program, [(vbo, "2f", "in_grid")],
+                                                    index_buffer=ibo, index_element_size=4)
+        size, levels = cfg.texture_size, cfg.levels
+        height = gl.texture_array((size, size, levels), 1, dtype="f4")
+        normal = gl.texture_array((size, size, levels), 4, dtype="f1")
+        for tex in (height, normal):
+            tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        albedo, nmap = splat_textures(SPLAT_SIZE, seed=7)
+        shape = (SPLAT_SIZE, SPLAT_SIZE, albedo.shape[0])
+        splat_a = gl.texture_array(shape, 4, albedo.tobytes())
+        splat_n = gl.texture_array(shape, 4, nmap.tobytes())
+        for tex in (splat_a, splat_n):
+            tex.build_mipmaps()
+            tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+            tex.repeat_x = tex.repeat_y = True
+        self.textures = dict(zip(TEXTURES, (height, normal, splat_a, splat_n), strict=True))
+
+    def run(self, app: Any, dt: float) -> None:
+        """Write the planned uploads of every level into the level textures."""
+        clip = self.clip
+        if clip is None or app.gl is None:
+            return
+        if clip.placement is None:
+            cams = [c for _, c in esper.get_component(Camera)]
+            if not cams:
+                return
+            update_clipmap(clip, cams[0].position)
+        written = 0
+        src = clip.source
+        height, normal = self.textures["clipmap.height"], self.textures["clipmap.normal"]
+        for lvl, plan in enumerate(clip.pending):
+            step = 1 << lvl
+            for u in plan:
+                h, n, mat = src.sample(u.x0 * step, u.z0 * step, u.w, u.h, step)
+                viewport = (u.tx, u.tz, lvl, u.w, u.h, 1)
+                height.write(np.ascontiguousarray(h, np.float32).tobytes(), viewport=viewport)
+                normal.write(encode_normals(n, mat).tobytes(), viewport=viewport)
+                written += u.texels * BYTES_PER_TEXEL
+            origin = clip.placement.origins[lvl]
+            clip.uploaded[lvl] = (int(origin[0]) >> lvl, int(origin[1]) >> lvl)
+        clip.pending = [[] for _ in clip.pending]
+        clip.stats.bytes_uploaded = written
+        clip.stats.bytes_total += written
+        clip.stats.frames += 1
+
+    def visible_draws(self, frame: FrameData | None,
+                      view_proj: Any = None) -> list[tuple[int, Any, tuple[int, int]]]:
+        """(level, draw, absolute patch corner in level cells) of every patch to draw.
+
+        Patches outside the frustum of `view_proj` (default: the camera's) are left out.
+        """
+        clip = self.clip
+        cfg, place, src = clip.config, clip.placement, clip.source
+        out, lo, hi = [], [], []
+        ymin, ymax = src.height_range
+        for lvl in range(cfg.levels):
+            base = place.origins[lvl] >> lvl
+            scale = src.spacing * (1 << lvl)
+            for d in level_draws(cfg, lvl, tuple(place.trims[lvl])):
+                corner = (int(base[0] + d.offset[0]), int(base[1] + d.offset[1]))
+                w, h = self.patches[d.kind].size
+                x0 = src.origin[0] + corner[0] * scale
+                z0 = src.origin[1] + corner[1] * scale
+                lo.append((x0, ymin, z0))
+                hi.append((x0 + w * scale, ymax, z0 + h * scale))
+                out.append((lvl, d, corner))
+        if not clip.culling or frame is None:
+            return out
+        planes = frustum_planes(frame.view_proj if view_proj is None else view_proj)
+        keep = boxes_visible(planes, np.array(lo), np.array(hi))
+        return [item for item, k in zip(out, keep, strict=True) if k]
+
+    def _prepare(self, ctx: Any, prog: Any, frame: FrameData) -> None:
+        """Bind the pass's textures and set the per-frame uniforms of `prog`."""
+        clip = self.clip
+        ctx.bind(prog)
+        frame.apply(prog)
+        src, cfg = clip.source, clip.config
+        _set(prog, "u_world_origin", src.origin)
+        _set(prog, "u_spacing", src.spacing)
+        _set(prog, "u_viewer", (clip.viewer_used[0], clip.viewer_used[2]))
+        _set(prog, "u_coarsest", cfg.levels - 1)
+        _set(prog, "u_debug", 1 if clip.debug == "clipmap-levels" else 0)
+        _set(prog, "u_morph", int(clip.morph))
+
+    def _draw_patches(self, prog: Any, vaos: dict[str, Any],
+                      draws: list[tuple[int, Any, tuple[int, int]]]) -> int:
+        """Draw the given patches with `prog`; return the triangles submitted."""
+        tris = 0
+        for lvl, d, corner in draws:
+            if d.kind == "degenerate" and not self.clip.close_seams:
+                continue
+            prog["u_level"].value = lvl
+            prog["u_scale"].value = float(1 << lvl)
+            prog["u_patch"].value = corner
+            vaos[d.kind].render()
+            tris += len(self.patches[d.kind].indices)
+        return tris
+
+    def draw(self, app: Any, ctx: Any) -> None:
+        """Draw every visible patch of every level into the G-buffer."""
+        clip = self.clip
+        frame = app.resources.get(FrameData)
+        if clip is None or self.program is None or frame is None or clip.placement is None:
+            return
+        gl, prog, cfg = ctx.gl, self.program, clip.config
+        self._prepare(ctx, prog, frame)
+        gl.enable(gl.DEPTH_TEST)
+        gl.disable(gl.CULL_FACE)
+        gl.wireframe = clip.debug == "wireframe"
+        draws = self.visible_draws(frame)
+        tris = self._draw_patches(prog, self.vaos, draws)
+        gl.wireframe = False
+        total = sum(len(level_draws(cfg, lvl)) for lvl in range(cfg.levels))
+        clip.stats.draws, clip.stats.culled = len(draws), total - len(draws)
+        clip.stats.triangles = tris
+
+    def draw_depth(self, ctx: Any, frame: FrameData) -> None:
+        """Shadow caster: the patches inside the sun's frustum, depth only."""
+        clip = self.clip
+        if clip is None or self.depth_program is None or clip.placement is None \
+                or frame.light_view_proj is None:
+            return
+        prog = self.depth_program
+        self._prepare(ctx, prog, frame)
+        prog["u_view_proj"].write(frame.light_view_proj)
+        self._draw_patches(prog, self.depth_vaos, self.visible_draws(frame, frame.light_view_proj))
+
+    def teardown(self, app: Any) -> None:
+        """Free GL objects."""
+        if getattr(self, "program", None) is None:
+            return
+        for obj in [*self.vaos.values(), *self.depth_vaos.values(), *self.buffers,
+                    *self.textures.values(), self.program, self.depth_program]:
+            obj.release()
+        self.program = None
