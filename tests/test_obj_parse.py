@@ -193,3 +193,13 @@ def test_vertex_colours_are_read_past(tmp_path):
     assert parse_fast(text.encode()) is not None
     m = both_paths(tmp_path, text)
     np.testing.assert_allclose(np.sort(m.parts[0].positions[:, 0]), [0, 0, 1])
+
+
+@pytest.mark.parametrize("objects", [40, 6000])
+def test_many_interleaved_objects(tmp_path, objects):
+    # v and f runs alternate; 6000 runs take the masked-block branch of the fast reader
+    rows = [f"o obj{i}\nv {i} 0 0\nv {i} 1 0\nv {i} 0 1\nf -3 -2 -1\n" for i in range(objects)]
+    text = "".join(rows)
+    assert parse_fast(text.encode()) is not None
+    m = both_paths(tmp_path, text)
+    assert m.parts[0].triangle_count == objects and m.parts[0].name == "obj0"
