@@ -147,3 +147,22 @@ def test_demo_frame_contains_vegetation(gl_ctx):
         assert veg.draw_shadow in app.resources[ShadowCasters].casters
     finally:
         app.close()
+
+
+def test_instance_cache_repacks_only_when_batches_change():
+    from engine.gpu.instanced import InstanceCache
+
+    def batch(x, model):
+        return SimpleNamespace(model=np.array([model], np.uint16), chunk=(x,),
+                               position=np.array([[x, 0, 0]], np.float32),
+                               yaw=np.zeros(1, np.float32), scale=np.ones(1, np.float32))
+
+    a, b = batch(1.0, 0), batch(2.0, 1)
+    cache = InstanceCache(2)
+    cache.update([a, b])
+    packed = cache.packed
+    cache.update([a, b])
+    assert cache.packed is packed  # unchanged batches: no repacking
+    cache.update([a])
+    vis = cache.visible(np.zeros(3), np.array([10.0, 10.0]))
+    assert len(vis[0]) == 1 and len(vis[1]) == 0

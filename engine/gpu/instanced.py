@@ -17,11 +17,55 @@ import numpy as np
 from engine.assets.library import ModelLibrary
 from engine.gpu.shaders import load_program
 
-__all__ = ["InstancedRenderer", "gather_instances", "VEGETATION_MATERIAL", "TEXTURES"]
+__all__ = ["InstancedRenderer", "InstanceCache", "gather_instances", "VEGETATION_MATERIAL", "TEXTURES"]
 
 VEGETATION_MATERIAL = 16  # material id written to the G-buffer (terrain uses 0..8)
 TEXTURES = "vegetation.textures"  # frame-graph name of the texture array
 _INSTANCE = ("3f 1f 1f/i", "in_offset", "in_yaw", "in_scale")
+
+
+class InstanceCache:
+    """All batches' instances packed and sorted by model; rebuilt only when the batches change.
+
+    A batch's arrays are never edited in place (a re-scattered chunk is a new
+    batch), so the batch objects, their sizes and chunks identify the content.
+    """
+
+    def __init__(self, n_models: int) -> None:
+        self.n_models = n_models
+        self.key: tuple[tuple[Any, ...], ...] | None = None
+        self.packed = np.empty((0, 5), np.float32)
+        self.bounds = np.zeros(n_models + 1, np.int64)
+
+    def update(self, batches: Iterable[Any]) -> None:
+        """Repack when the set of batches (or their sizes) differs from last time."""
+        parts = [b for b in batches if len(b.model)]
+        key = tuple((id(b), len(b.model), getattr(b, "chunk", None)) for b in parts)
+        if key == self.key:
+            return
+        self.key = key
+        if not parts:
+            self.packed = np.empty((0, 5), np.float32)
+            self.bounds = np.zeros(self.n_models + 1, np.int64)
+            return
+        model = np.concatenate([b.model for b in parts]).astype(np.int64)
+        packed = np.concatenate([np.concatenate([b.position for b in parts]),
+                                 np.concatenate([b.yaw for b in parts])[:, None],
+                                 np.concatenate([b.scale for b in parts])[:, None]], axis=1)
+        keep = model < self.n_models
+        model, packed = model[keep], packed[keep]
+        order = np.argsort(model, kind="stable")
+        self.packed = np.ascontiguousarray(packed[order], np.float32)
+        self.bounds = np.searchsorted(model[order], np.arange(self.n_models + 1))
+
+    def visible(self, camera: np.ndarray, cull: np.ndarray) -> list[np.ndarray]:
+        """Per model id: float32 [n, 5] (x, y, z, yaw, scale) within its cull distance."""
+        d2 = ((self.packed[:, :3] - np.asarray(camera, np.float32)) ** 2).sum(axis=1)
+        out = []
+        for m in range(self.n_models):
+            lo, hi = self.bounds[m], self.bounds[m + 1]
+            out.append(self.packed[lo:hi][d2[lo:hi] <= float(cull[m]) ** 2])
+        return out
 
 
 def gather_instances(batches: Iterable[Any], n_models: int, camera: np.ndarray,
@@ -30,22 +74,9 @@ def gather_instances(batches: Iterable[Any], n_models: int, camera: np.ndarray,
 
     `batches` have `model`, `position`, `yaw`, `scale` arrays; `cull` [n_models] in metres.
     """
-    parts = [b for b in batches if len(b.model)]
-    if not parts:
-        return [np.empty((0, 5), np.float32) for _ in range(n_models)]
-    model = np.concatenate([b.model for b in parts]).astype(np.int64)
-    pos = np.concatenate([b.position for b in parts])
-    yaw = np.concatenate([b.yaw for b in parts])
-    scale = np.concatenate([b.scale for b in parts])
-    d2 = ((pos - np.asarray(camera, np.float32)) ** 2).sum(axis=1)
-    keep = (model < n_models) & (d2 <= cull[np.minimum(model, n_models - 1)] ** 2)
-    packed = np.concatenate([pos, yaw[:, None], scale[:, None]], axis=1)[keep]
-    model = model[keep]
-    order = np.argsort(model, kind="stable")
-    bounds = np.searchsorted(model[order], np.arange(n_models + 1))
-    packed = packed[order]
-    return [np.ascontiguousarray(packed[bounds[m]:bounds[m + 1]], np.float32)
-            for m in range(n_models)]
+    cache = InstanceCache(n_models)
+    cache.update(batches)
+    return cache.visible(camera, cull)
 
 
 class InstancedRenderer:
@@ -69,6 +100,7 @@ class InstancedRenderer:
         self.instances = [gl.buffer(reserve=5 * 4 * 64, dynamic=True) for _ in range(n)]
         self.capacity = [64] * n
         self.counts = [0] * n
+        self.cache = InstanceCache(n)
         self.buffers = [(gl.buffer(p.vertices.tobytes()), gl.buffer(p.indices.tobytes()))
                         for p in library.parts]
         self.vaos: list[dict[str, Any]] = [{} for _ in library.parts]
@@ -95,7 +127,8 @@ class InstancedRenderer:
 
     def upload(self, batches: Iterable[Any], camera: np.ndarray) -> list[int]:
         """Cull and upload this frame's instances; return the count per model."""
-        per_model = gather_instances(batches, len(self.instances), camera, self.cull)
+        self.cache.update(batches)
+        per_model = self.cache.visible(camera, self.cull)
         grown = []
         for m, data in enumerate(per_model):
             n = len(data)
@@ -112,7 +145,7 @@ class InstancedRenderer:
         return list(self.counts)
 
     def draw(self, view_proj: Any, kind: str = "gbuffer") -> int:
-        """Draw every part with its model's uploaded instances; return the instance count drawn.
+        """Draw every part with its model's uploaded instances; return the instances drawn.
 
         `kind` is "gbuffer" (colour targets) or "depth" (shadow map). The caller
         has bound the texture array (ctx.bind) and the framebuffer.
@@ -123,7 +156,7 @@ class InstancedRenderer:
         prog[matrix].write(view_proj)
         gl.enable(gl.DEPTH_TEST)
         gl.disable(gl.CULL_FACE)
-        drawn = 0
+        drawn = set()
         for i, part in enumerate(self.library.parts):
             n = self.counts[part.model]
             if n == 0:
@@ -135,8 +168,8 @@ class InstancedRenderer:
                 _set(prog, "u_specular", part.specular)
                 _set(prog, "u_shininess", part.shininess)
             self.vaos[i][kind].render(instances=n)
-            drawn += n
-        return drawn
+            drawn.add(part.model)
+        return sum(self.counts[m] for m in drawn)
 
     def release(self) -> None:
         """Free every GPU object."""
