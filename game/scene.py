@@ -110,10 +110,12 @@ def build_app(seed: int = 0, config: dict[str, Any] | None = None, gl: Any = Non
     app = App(seed=seed, config=cfg, gl=gl, output_size=size, profile=profile)
     if cfg.get("buffer_view"):
         app.resources[BufferView] = BufferView(list(cfg["buffer_view"]))
+    from game.vegetation import vegetation
+
     scenes = {"world": world_scene, "mesh": mesh_scene}
     if cfg["scene"] not in scenes:
         raise TerraError(f"unknown scene {cfg['scene']!r} (known: {', '.join(scenes)})")
-    app.use(core, scenes[cfg["scene"]])
+    app.use(core, scenes[cfg["scene"]], vegetation)
     load_mods(app, mods, use_entry_points=use_entry_points)
     if script is not None:
         app.resources[InputSource] = ScriptedInput(get_script(script), script)
