@@ -15,7 +15,6 @@ import esper
 import numpy as np
 
 from engine.components import Camera
-from engine.gpu.resources import Read
 from engine.gpu.shaders import load_program
 from engine.schedule import Phase, System
 from engine.terrain.clipmap.culling import boxes_visible, frustum_planes
@@ -81,13 +80,8 @@ class ClipmapDrawSystem(System):
         app.graph.add_pass("gbuffer.clipmap", lambda ctx: self.draw(app, ctx),
                            reads=TEXTURES, writes=GBUFFER_TARGETS)
         casters = app.resources.get(ShadowCasters)
-        if casters is not None and any(p.name == "shadow" for p in app.graph.passes):
-            # The caster samples the level textures inside the shadow pass, so that pass
-            # must declare them to get units from the graph.
-            shadow = app.graph.get_pass("shadow")
-            shadow.reads = shadow.reads + tuple(Read(n) for n in TEXTURES[:2]
-                                                if n not in {r.name for r in shadow.reads})
-            casters.add(lambda ctx, frame: self.draw_depth(ctx, frame))
+        if casters is not None:  # the depth pass samples the level textures too
+            casters.add(lambda ctx, frame: self.draw_depth(ctx, frame), reads=TEXTURES[:2])
 
     def _create_gl(self, gl: Any, cfg: Any) -> None:
         """GL objects: patch VAOs, level texture arrays, splat texture arrays, program."""

@@ -12,7 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from engine.gpu.resources import Target
+from engine.gpu.resources import Read, Target
 from engine.schedule import Phase, System
 from engine.view import FrameData
 
@@ -29,13 +29,20 @@ class ShadowSettings:
 
 @dataclass(slots=True)
 class ShadowCasters:
-    """Callables that draw shadow-casting depth: `draw(ctx, frame)`."""
+    """Callables that draw shadow-casting depth: `draw(ctx, frame)`, and what they sample."""
 
     casters: list[Callable[[Any, FrameData], None]] = field(default_factory=list)
+    shadow_pass: Any = None  # the declared `shadow` pass, once the shadow system set up
 
-    def add(self, draw: Callable[[Any, FrameData], None]) -> None:
-        """Register a caster."""
+    def add(self, draw: Callable[[Any, FrameData], None], reads: tuple[str, ...] = ()) -> None:
+        """Register a caster; `reads` are the textures it samples (alpha tests, heights).
+
+        They become sampled inputs of the shadow pass, so the graph gives them units.
+        """
         self.casters.append(draw)
+        if reads and self.shadow_pass is not None:
+            have = {r.name for r in self.shadow_pass.reads}
+            self.shadow_pass.reads += tuple(Read(n) for n in dict.fromkeys(reads) if n not in have)
 
 
 class ShadowSystem(System):
@@ -54,9 +61,9 @@ class ShadowSystem(System):
         app.resources[ShadowSettings] = self.settings
         app.resources.setdefault(ShadowCasters, ShadowCasters())
         size = (self.settings.resolution, self.settings.resolution)
-        app.graph.add_pass("shadow", lambda ctx: self.draw(app, ctx),
-                           writes=(Target("shadow_map", "depth24", size, clear=1.0,
-                                          filter="nearest"),))
+        app.resources[ShadowCasters].shadow_pass = app.graph.add_pass(
+            "shadow", lambda ctx: self.draw(app, ctx),
+            writes=(Target("shadow_map", "depth24", size, clear=1.0, filter="nearest"),))
 
     def draw(self, app: Any, ctx: Any) -> None:
         """Render depth from the sun."""

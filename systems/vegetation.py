@@ -14,7 +14,6 @@ import esper
 import numpy as np
 
 from engine.gpu.instanced import TEXTURES, InstancedRenderer
-from engine.gpu.resources import Read
 from engine.schedule import Phase, System
 from engine.view import FrameData
 from systems.gbuffer import GBUFFER_TARGETS
@@ -68,12 +67,8 @@ class VegetationSystem(System):
         app.graph.add_pass("gbuffer.vegetation", lambda ctx: self.draw(ctx), reads=(TEXTURES,),
                            writes=GBUFFER_TARGETS, after=after)
         casters = app.resources.get(ShadowCasters)
-        if casters is not None:
-            casters.add(self.draw_shadow)
-            # the alpha test samples the plant textures in the shadow pass too
-            shadow = next((p for p in app.graph.passes if p.name == "shadow"), None)
-            if shadow is not None and all(r.name != TEXTURES for r in shadow.reads):
-                shadow.reads = (*shadow.reads, Read(TEXTURES))
+        if casters is not None:  # the alpha test samples the plant textures there too
+            casters.add(self.draw_shadow, reads=(TEXTURES,))
 
     def _upload(self, frame: FrameData) -> None:
         """Cull and upload instances once per frame (the shadow and G-buffer passes share them)."""
