@@ -1,0 +1,327 @@
+"""`SphSolver`: SPH water in OpenCL with an atomic or a sorted uniform grid.
+
+Particle state lives in two float4 buffers, as in the report: position (w: age
+in seconds, negative while waiting to spawn) and velocity (w: emitter index or
+-1). The state is never permuted; the sorted grid works on gathered copies and
+writes the step back through the permutation, so particle ids stay stable for
+emitters and the replay hash.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from engine.errors import TerraError
+from engine.gpu.cl import ClDevice, build_program
+from engine.paths import KERNELS
+from engine.sph.params import SphParams
+from engine.sph.setup import Box, EmitterSpec, HeightField, emitter_slots
+
+__all__ = ["SphSolver", "SphStats", "GRIDS", "kernel_defines"]
+
+GRIDS = ("atomic", "sorted")
+_SOURCES = ("sph_common.cl", "sph_grid.cl", "sph_forces_{grid}.cl", "sph_integrate.cl")
+_SCAN_B = 256
+_NSTATS = 8
+_BIG = 1.0e30
+SORTED_SUB = 1  # sorted-grid cells per smoothing radius (1: 3 cells a row, SIMD-friendly)  # "no wall" coordinate (finite: nothing infinite enters a kernel)
+
+
+@dataclass(slots=True)
+class SphStats:
+    """Counters accumulated over all steps; events name the substep and particle."""
+
+    steps: int = 0
+    nonfinite: int = 0
+    killed: int = 0
+    overflow: int = 0
+    accel_clamped: int = 0
+    vel_clamped: int = 0
+    events: list[tuple[int, int]] = field(default_factory=list)  # (substep, particle)
+
+
+def _f(v: float) -> str:
+    return f"{float(v)!r}f"
+
+
+def kernel_defines(
+    p: SphParams, n: int, origin: np.ndarray, dims: np.ndarray, walls: Box | None,
+    terrain: HeightField | None, sorted_grid: bool, cap: int, vw: int = 8,
+) -> dict[str, object]:
+    """Every constant the kernels use, as -D defines (one source of truth: SphParams)."""
+    h = p.h
+    sub = SORTED_SUB if sorted_grid else 1
+    lo = walls.lo if walls else (-_BIG,) * 3
+    hi = walls.hi if walls else (_BIG,) * 3
+    d: dict[str, object] = {
+        "N": n, "GNX": int(dims[0]), "GNY": int(dims[1]), "GNZ": int(dims[2]),
+        "NCELLS": int(np.prod(dims)), "CELL": _f(h / sub), "SUB": sub,
+        "NBLOCKS": -(-(int(np.prod(dims)) + 1) // _SCAN_B), "ORIGIN_X": _f(origin[0]),
+        "ORIGIN_Y": _f(origin[1]), "ORIGIN_Z": _f(origin[2]), "SORTED": int(sorted_grid),
+        "CAP": cap, "SCAN_B": _SCAN_B, "VW": vw, "H": _f(h), "H2": _f(h * h), "MASS": _f(p.mass),
+        "RHO0": _f(p.rho0), "K_STIFF": _f(p.k), "NEG_P": _f(p.negative_pressure), "MU": _f(p.mu), "SIGMA": _f(p.sigma),
+        "SURF_THRESH": _f(p.surface_threshold), "TIE_EPS": _f(1e-6 * h),
+        "POLY6_C": _f(315.0 / (64.0 * math.pi * h**9)),
+        "POLY6_GRAD_C": _f(945.0 / (32.0 * math.pi * h**9)),
+        "SPIKY_C": _f(45.0 / (math.pi * h**6)), "VISC_C": _f(45.0 / (math.pi * h**6)),
+        "GRAV_X": _f(p.gravity[0]), "GRAV_Y": _f(p.gravity[1]), "GRAV_Z": _f(p.gravity[2]),
+        "DT": _f(p.dt), "V_MAX": _f(p.v_max), "A_MAX": _f(p.a_max), "RADIUS": _f(p.radius),
+        "RESTITUTION": _f(p.restitution), "FRICTION": _f(p.friction),
+        "WALL_MIN_X": _f(lo[0]), "WALL_MIN_Y": _f(lo[1]), "WALL_MIN_Z": _f(lo[2]),
+        "WALL_MAX_X": _f(hi[0]), "WALL_MAX_Y": _f(hi[1]), "WALL_MAX_Z": _f(hi[2]),
+        "HAS_TERRAIN": int(terrain is not None),
+    }
+    if terrain is not None:
+        nz, nx = terrain.heights.shape
+        d.update(TNX=nx, TNZ=nz, T_OX=_f(terrain.origin[0]), T_OZ=_f(terrain.origin[1]),
+                 T_SP=_f(terrain.spacing))
+    return d
+
+
+class SphSolver:
+    """Runs SPH substeps on an OpenCL device; `step()` advances one engine tick."""
+
+    def __init__(
+        self, dev: ClDevice, params: SphParams, positions: np.ndarray, domain: Box, *,
+        velocities: np.ndarray | None = None, walls: Box | None = None,
+        terrain: HeightField | None = None, emitters: Sequence[EmitterSpec] = (),
+        grid: str = "sorted", cap: int = 48,
+    ) -> None:
+        """Upload the fluid particles (n, 3) plus one slot block per emitter and build kernels."""
+        import pyopencl as cl
+
+        if grid not in GRIDS:
+            raise TerraError(f"unknown SPH grid '{grid}', expected one of {', '.join(GRIDS)}")
+        if terrain is not None:
+            params = params.with_(terrain_spacing=min(params.terrain_spacing, terrain.spacing))
+        self.dev, self.params, self.grid = dev, params, grid
+        self.sorted = grid == "sorted"
+        self.domain = domain
+        self.origin = np.asarray(domain.lo, np.float64)
+        self.cell = params.h / (SORTED_SUB if self.sorted else 1)
+        self.dims = np.maximum(1, np.ceil(domain.size() / self.cell - 1e-9)).astype(np.int64)
+        self.ncells = int(np.prod(self.dims))
+        pos4, vel4, self._emit = self._initial_state(positions, velocities, emitters)
+        self.n = len(pos4)
+        if self.n == 0:
+            raise TerraError("SPH scene has no particles and no emitters")
+        self.stats = SphStats()
+        if self.n >= 1 << 24:
+            raise TerraError(f"SPH supports fewer than 2**24 particles, got {self.n}")
+        native = int(getattr(dev.device, "native_vector_width_float", 4) or 4)
+        self.vw = 8 if native >= 8 else 4
+        defines = kernel_defines(params, self.n, self.origin, self.dims, walls, terrain,
+                                 self.sorted, cap, self.vw)
+        src = "\n".join((KERNELS / name.format(grid=grid)).read_text() for name in _SOURCES)
+        self._prg = build_program(dev, src, defines)
+        ctx, mf = dev.context, cl.mem_flags
+        rw = mf.READ_WRITE
+
+        def buf(arr: np.ndarray) -> Any:
+            return cl.Buffer(ctx, rw | mf.COPY_HOST_PTR, hostbuf=np.ascontiguousarray(arr))
+
+        def empty(nbytes: int) -> Any:
+            return cl.Buffer(ctx, rw, max(4, int(nbytes)))
+
+        n = self.n
+        self.pos, self.vel = buf(pos4), buf(vel4)
+        self.acc, self.rho_p = empty(16 * n), empty(8 * n)
+        self._stats_host = self._fresh_stats()
+        self.stats_buf = buf(self._stats_host)
+        hf = terrain.heights if terrain is not None else np.zeros(1, np.float32)
+        self.hf = buf(hf.astype(np.float32).ravel())
+        self.em = buf(self._emit)
+        k = {kn.function_name: kn for kn in self._prg.all_kernels()}
+        self._k = k
+        if self.sorted:
+            nc1 = self.ncells + 1
+            self._nblocks = -(-nc1 // _SCAN_B)
+            self.pcell, self.rank, self.order = empty(4 * n), empty(4 * n), empty(4 * n)
+            self.counts, self.start = empty(4 * nc1), empty(4 * (nc1 + 1))
+            self.sums = empty(4 * self._nblocks)
+            pad = np.zeros(n + self.vw, np.float32)
+            # x y z vx vy vz rho p 1/rho p/rho in cell order, padded by one SIMD width
+            self.soa = [buf(pad) for _ in range(10)]
+            grid_args = (self.start,)
+            k["grid_reset"].set_args(self.counts, np.int32(nc1))
+            k["sort_count"].set_args(self.pos, self.pcell, self.rank, self.counts)
+            k["scan_block_sums"].set_args(self.counts, self.sums)
+            k["scan_sums"].set_args(self.sums, np.int32(self._nblocks))
+            k["scan_write"].set_args(self.counts, self.sums, self.start)
+            k["sort_scatter"].set_args(self.pcell, self.rank, self.start, self.order)
+            k["sort_cells"].set_args(self.start, self.order)
+            k["sort_gather"].set_args(self.order, self.pos, self.vel, *self.soa[:6])
+            k["density"].set_args(*self.soa[:3], *grid_args, self.hf, *self.soa[6:])
+            k["forces"].set_args(*self.soa, *grid_args, self.hf, self.acc)  # noqa: B026
+        else:
+            self.counter = empty(4 * self.ncells)
+            self.cells = empty(4 * self.ncells * cap)
+            self.order = empty(4)
+            grid_args = (self.counter, self.cells)
+            k["grid_reset"].set_args(self.counter, np.int32(self.ncells))
+            k["grid_insert"].set_args(self.pos, self.counter, self.cells, self.stats_buf)
+            k["density"].set_args(self.pos, *grid_args, self.hf, self.rho_p)
+            k["forces"].set_args(self.pos, self.vel, self.rho_p, *grid_args, self.hf, self.acc)
+        k["integrate"].set_args(self.pos, self.vel, self.acc, self.order, *grid_args, self.hf,
+                                self.em, self.stats_buf, np.int32(0))
+        self._n_integrate_args = 8 + len(grid_args)
+
+    # ------------------------------------------------------------------ setup
+    def _initial_state(
+        self, positions: np.ndarray, velocities: np.ndarray | None,
+        emitters: Sequence[EmitterSpec],
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        pos = np.asarray(positions, np.float32).reshape(-1, 3)
+        nf = len(pos)
+        vel = (np.zeros((nf, 3), np.float32) if velocities is None
+               else np.asarray(velocities, np.float32).reshape(nf, 3))
+        pos4 = [np.column_stack([pos, np.zeros(nf, np.float32)])]
+        vel4 = [np.column_stack([vel, np.full(nf, -1.0, np.float32)])]
+        table = np.zeros((max(1, len(emitters)), 4, 4), np.float32)
+        first = nf
+        for e, spec in enumerate(emitters):
+            slots, period = emitter_slots(spec, self.params.dx, e)
+            d = np.asarray(spec.direction, np.float64)
+            d = d / np.linalg.norm(d)
+            table[e, 0] = (*spec.position, self.params.dx)
+            table[e, 1] = (*d, spec.speed)
+            table[e, 2] = (first, slots, period, spec.lifetime)
+            table[e, 3, 0] = spec.side
+            ages = -np.arange(slots, dtype=np.float64) / spec.rate
+            p = np.tile(np.asarray(spec.position, np.float32), (slots, 1))
+            pos4.append(np.column_stack([p, ages.astype(np.float32)]))
+            vel4.append(np.column_stack([np.zeros((slots, 3), np.float32),
+                                         np.full(slots, e, np.float32)]))
+            first += slots
+        return (np.vstack(pos4).astype(np.float32), np.vstack(vel4).astype(np.float32),
+                table.reshape(-1, 4))
+
+    @staticmethod
+    def _fresh_stats() -> np.ndarray:
+        s = np.zeros(_NSTATS, np.int32)
+        s[1] = np.iinfo(np.int32).max
+        return s
+
+    # ------------------------------------------------------------------ stepping
+    def _enqueue(self, name: str, size: int) -> None:
+        import pyopencl as cl
+
+        cl.enqueue_nd_range_kernel(self.dev.queue, self._k[name], (max(1, size),), None)
+
+    def substep(self, index: int = 0) -> None:
+        """Enqueue one substep (grid build, density, forces, integrate); does not wait."""
+        n = self.n
+        if self.sorted:
+            self._enqueue("grid_reset", self.ncells + 1)
+            self._enqueue("sort_count", n)
+            self._enqueue("scan_block_sums", self._nblocks)
+            self._enqueue("scan_sums", 1)
+            self._enqueue("scan_write", self._nblocks)
+            self._enqueue("sort_scatter", n)
+            self._enqueue("sort_cells", self.ncells)
+            self._enqueue("sort_gather", n)
+        else:
+            self._enqueue("grid_reset", self.ncells)
+            self._enqueue("grid_insert", n)
+        self._enqueue("density", n)
+        self._enqueue("forces", n)
+        self._k["integrate"].set_arg(self._n_integrate_args - 1, np.int32(index))
+        self._enqueue("integrate", n)
+
+    def step(self, substeps: int | None = None) -> SphStats:
+        """Advance one engine tick (params.substeps substeps), then collect the counters."""
+        import pyopencl as cl
+
+        count = self.params.substeps if substeps is None else substeps
+        for s in range(count):
+            self.substep(s)
+        host = np.empty(_NSTATS, np.int32)
+        cl.enqueue_copy(self.dev.queue, host, self.stats_buf)
+        cl.enqueue_copy(self.dev.queue, self.stats_buf, self._fresh_stats()).wait()
+        st = self.stats
+        if host[0]:
+            sub, particle = divmod(int(host[1]), self.n)
+            st.events.append((st.steps + sub, particle))
+        st.nonfinite += int(host[0])
+        st.killed += int(host[2])
+        st.overflow += int(host[3])
+        st.accel_clamped += int(host[4])
+        st.vel_clamped += int(host[5])
+        st.steps += count
+        return st
+
+    def run(self, ticks: int) -> SphStats:
+        """Advance `ticks` engine ticks."""
+        for _ in range(ticks):
+            self.step()
+        return self.stats
+
+    # ------------------------------------------------------------------ read-back
+    def read(self) -> tuple[np.ndarray, np.ndarray]:
+        """Positions and velocities as (n, 4) float32 arrays (copies)."""
+        import pyopencl as cl
+
+        pos = np.empty((self.n, 4), np.float32)
+        vel = np.empty((self.n, 4), np.float32)
+        cl.enqueue_copy(self.dev.queue, pos, self.pos)
+        cl.enqueue_copy(self.dev.queue, vel, self.vel).wait()
+        return pos, vel
+
+    def write(self, pos: np.ndarray, vel: np.ndarray) -> None:
+        """Replace the particle state with (n, 4) arrays."""
+        import pyopencl as cl
+
+        cl.enqueue_copy(self.dev.queue, self.pos, np.ascontiguousarray(pos, np.float32))
+        cl.enqueue_copy(self.dev.queue, self.vel, np.ascontiguousarray(vel, np.float32)).wait()
+
+    def fields(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Density, pressure (n,) and acceleration (n, 3) of the last substep, in particle order.
+
+        These are the values that moved the particles from the state before that substep.
+        """
+        import pyopencl as cl
+
+        rp = np.empty((self.n, 2), np.float32)
+        acc = np.empty((self.n, 4), np.float32)
+        cl.enqueue_copy(self.dev.queue, acc, self.acc).wait()
+        if not self.sorted:
+            cl.enqueue_copy(self.dev.queue, rp, self.rho_p).wait()
+        else:
+            for col, b in enumerate(self.soa[6:8]):
+                tmp = np.empty(self.n + self.vw, np.float32)
+                cl.enqueue_copy(self.dev.queue, tmp, b).wait()
+                rp[:, col] = tmp[: self.n]
+                if col == 1:
+                    break
+            order = np.empty(self.n, np.int32)
+            cl.enqueue_copy(self.dev.queue, order, self.order).wait()
+            out_rp, out_acc = np.empty_like(rp), np.zeros_like(acc)
+            out_rp[order], out_acc[order] = rp, acc
+            pos, _ = self.read()
+            inactive = pos[:, 3] < 0
+            out_acc[inactive] = 0
+            rp, acc = out_rp, out_acc
+        return rp[:, 0], rp[:, 1], acc[:, :3]
+
+    def active_mask(self) -> np.ndarray:
+        """Particles currently simulated (spawned and inside the domain)."""
+        pos, _ = self.read()
+        lo = self.origin
+        hi = lo + self.dims * self.cell
+        inside = np.all((pos[:, :3] >= lo) & (pos[:, :3] < hi), axis=1)
+        return (pos[:, 3] >= 0) & inside
+
+    def state_bytes(self) -> bytes:
+        """The raw particle buffers (positions then velocities)."""
+        pos, vel = self.read()
+        return pos.tobytes() + vel.tobytes()
+
+    def state_hash(self) -> bytes:
+        """BLAKE2b-128 digest of the particle buffers (for the replay state hash)."""
+        return hashlib.blake2b(self.state_bytes(), digest_size=16).digest()

@@ -1,0 +1,137 @@
+// SPH shared definitions. Every constant arrives as a -D define from engine/sph/solver.py.
+// Particle state: pos.xyz [m], pos.w = age [s] (< 0: waiting to spawn / inactive),
+//                 vel.xyz [m/s], vel.w = emitter index (-1: none).
+
+#define STAT_NONFINITE 0   // count of non-finite values caught
+#define STAT_FIRST_BAD 1   // min over (substep * N + particle) of those events
+#define STAT_KILLED 2      // particles that left the domain
+#define STAT_OVERFLOW 3    // atomic grid: insertions beyond the per-cell cap
+#define STAT_ACLAMP 4      // accelerations clamped to A_MAX
+#define STAT_VCLAMP 5      // velocities clamped to V_MAX
+#define NSTATS 8
+
+#define GRID_EXTENT ((float3)(GNX * CELL, GNY * CELL, GNZ * CELL))
+#define ORIGIN ((float3)(ORIGIN_X, ORIGIN_Y, ORIGIN_Z))
+
+inline bool in_domain(float3 x) {
+    float3 r = x - ORIGIN;
+    return all(r >= (float3)(0.0f)) && all(r < GRID_EXTENT) && all(isfinite(x));
+}
+
+inline bool is_active(float4 p) { return p.w >= 0.0f && in_domain(p.xyz); }
+
+// Integer cell coordinates of a point known to be inside the domain.
+inline int3 cell_coord(float3 x) {
+    int3 c = convert_int3_rtn((x - ORIGIN) * (1.0f / CELL));
+    return clamp(c, (int3)(0), (int3)(GNX - 1, GNY - 1, GNZ - 1));
+}
+
+inline int cell_index(int3 c) { return c.x + GNX * (c.y + GNY * c.z); }
+
+// Neighbour loops: FOR_NEIGHBOURS(x, c, j) visits every candidate j near point x in cell c.
+#if SORTED
+// Cells are H / SUB wide. A row of cells along x whose slab lies within H of the particle is
+// cut to the chord of the smoothing sphere, so each row is one contiguous particle range.
+#define GRID_ARGS global const int* cell_start
+inline int2 row_range(global const int* cell_start, float3 x, int3 c, int y, int z) {
+#if SUB == 1
+    int row = GNX * (y + GNY * z);
+    return (int2)(cell_start[row + max(c.x - 1, 0)], cell_start[row + min(c.x + 1, GNX - 1) + 1]);
+#else
+    float3 lo = ORIGIN + (float3)(0.0f, y * CELL, z * CELL);
+    float ddy = fmax(0.0f, fmax(lo.y - x.y, x.y - (lo.y + CELL)));
+    float ddz = fmax(0.0f, fmax(lo.z - x.z, x.z - (lo.z + CELL)));
+    float w2 = H2 - ddy * ddy - ddz * ddz;
+    if (w2 <= 0.0f) return (int2)(0, 0);
+    float w = sqrt(w2);
+    int x0 = clamp((int)floor((x.x - w - ORIGIN_X) * (1.0f / CELL)), 0, GNX - 1);
+    int x1 = clamp((int)floor((x.x + w - ORIGIN_X) * (1.0f / CELL)), 0, GNX - 1);
+    int row = GNX * (y + GNY * z);
+    return (int2)(cell_start[row + x0], cell_start[row + x1 + 1]);
+#endif
+}
+#define FOR_ROWS(XP, c, lo, hi)                                                    \
+    for (int _z = max((c).z - SUB, 0); _z <= min((c).z + SUB, GNZ - 1); ++_z)     \
+        for (int _y = max((c).y - SUB, 0); _y <= min((c).y + SUB, GNY - 1); ++_y) \
+            for (int2 _r = row_range(cell_start, (XP), (c), _y, _z); _r.x < _r.y;  \
+                 _r.x = _r.y)                                                     \
+                for (int lo = _r.x, hi = _r.y, _once = 1; _once; _once = 0)
+#else
+// The report's grid: 3x3x3 cells of size H, each a list of at most CAP particle ids.
+#define GRID_ARGS global const int* counter, global const int* cells
+#define FOR_NEIGHBOURS(XP, c, j)                                                     \
+    for (int _z = max((c).z - 1, 0); _z <= min((c).z + 1, GNZ - 1); ++_z)           \
+        for (int _y = max((c).y - 1, 0); _y <= min((c).y + 1, GNY - 1); ++_y)       \
+            for (int _x = max((c).x - 1, 0); _x <= min((c).x + 1, GNX - 1); ++_x)   \
+                for (int _cid = _x + GNX * (_y + GNY * _z), _m = 0,                 \
+                         _n = min(counter[_cid], CAP), j = 0;                       \
+                     _m < _n && ((j = cells[_cid * CAP + _m]), 1); ++_m)
+#endif
+
+// Separation direction for (nearly) coincident particles: antisymmetric, deterministic.
+inline float3 tie_direction(int i, int j) {
+    int lo = min(i, j), hi = max(i, j);
+    float s = i < j ? 1.0f : -1.0f;
+    int axis = (lo + hi) % 3;
+    return s * (float3)(axis == 0, axis == 1, axis == 2);
+}
+
+#if HAS_TERRAIN
+// Bilinear height and the normal of that bilinear patch at (x, z).
+inline float terrain_sample(global const float* hf, float x, float z, float3* normal) {
+    float2 t = ((float2)(x, z) - (float2)(T_OX, T_OZ)) * (1.0f / T_SP);
+    t = clamp(t, (float2)(0.0f), (float2)(TNX - 1, TNZ - 1));
+    int ix = min((int)t.x, TNX - 2), iz = min((int)t.y, TNZ - 2);
+    float fx = t.x - ix, fz = t.y - iz;
+    float h00 = hf[iz * TNX + ix], h10 = hf[iz * TNX + ix + 1];
+    float h01 = hf[(iz + 1) * TNX + ix], h11 = hf[(iz + 1) * TNX + ix + 1];
+    float dhdx = ((h10 - h00) * (1.0f - fz) + (h11 - h01) * fz) * (1.0f / T_SP);
+    float dhdz = ((h01 - h00) * (1.0f - fx) + (h11 - h10) * fx) * (1.0f / T_SP);
+    *normal = normalize((float3)(-dhdx, 1.0f, -dhdz));
+    return mix(mix(h00, h10, fx), mix(h01, h11, fx), fz);
+}
+#endif
+
+// Solid walls as a continuum of mirror particles (rest density, the particle's own pressure),
+// integrated in closed form over the half-space beyond a plane at distance y < H.
+// poly6 mass beyond the plane: rho0 * integral of W over the half-space.
+inline float wall_density(float y) {
+    float h = H, z = clamp(y, 0.0f, H);
+    float h2 = H2, h4 = h2 * h2, h6 = h4 * h2, h8 = h4 * h4;
+#define PRIM(t) (h8 * (t) - 4.0f / 3.0f * h6 * pown(t, 3) + 1.2f * h4 * pown(t, 5) \
+                 - 4.0f / 7.0f * h2 * pown(t, 7) + pown(t, 9) / 9.0f)
+    float v = PRIM(h) - PRIM(z);
+#undef PRIM
+    return RHO0 * (0.25f * M_PI_F * POLY6_C) * v;
+}
+
+// Plane integrals at distance y: spiky kernel (pressure), poly6 kernel and its y-derivative.
+inline float wall_spiky(float y) {
+    float u = H - clamp(y, 0.0f, H);
+    return 30.0f / (H2 * H2 * H2) * (H * pown(u, 4) * 0.25f - pown(u, 5) * 0.2f);
+}
+inline float wall_poly6(float y) { return 0.25f * M_PI_F * POLY6_C * pown(H2 - y * y, 4); }
+inline float wall_poly6_dy(float y) { return -2.0f * M_PI_F * POLY6_C * y * pown(H2 - y * y, 3); }
+
+// Call BODY(n, y) for every solid plane within H of x: the box faces and the terrain's
+// tangent plane under x.
+#if HAS_TERRAIN
+#define TERRAIN_PLANE(P_, BODY)                                          \
+    {                                                                   \
+        float3 _n;                                                      \
+        float _y = ((P_).y - terrain_sample(hf, (P_).x, (P_).z, &_n)) * _n.y; \
+        if (_y < H) BODY(_n, max(_y, 0.0f));                            \
+    }
+#else
+#define TERRAIN_PLANE(P_, BODY)
+#endif
+#define FOR_WALLS(P_, BODY)                                                            \
+    {                                                                                 \
+        if ((P_).x - WALL_MIN_X < H) BODY(((float3)(1, 0, 0)), max((P_).x - WALL_MIN_X, 0.0f));  \
+        if (WALL_MAX_X - (P_).x < H) BODY(((float3)(-1, 0, 0)), max(WALL_MAX_X - (P_).x, 0.0f)); \
+        if ((P_).y - WALL_MIN_Y < H) BODY(((float3)(0, 1, 0)), max((P_).y - WALL_MIN_Y, 0.0f));  \
+        if (WALL_MAX_Y - (P_).y < H) BODY(((float3)(0, -1, 0)), max(WALL_MAX_Y - (P_).y, 0.0f)); \
+        if ((P_).z - WALL_MIN_Z < H) BODY(((float3)(0, 0, 1)), max((P_).z - WALL_MIN_Z, 0.0f));  \
+        if (WALL_MAX_Z - (P_).z < H) BODY(((float3)(0, 0, -1)), max(WALL_MAX_Z - (P_).z, 0.0f)); \
+        TERRAIN_PLANE(P_, BODY)                                                        \
+    }

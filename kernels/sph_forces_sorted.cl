@@ -1,0 +1,139 @@
+// Density, pressure and accelerations after Müller, Charypar & Gross (2003), sorted grid.
+// Work-item = slot of the cell-sorted copy, stored as structure of arrays so that each
+// contiguous candidate range is read VW particles at a time (one SIMD register on a CPU).
+// Lanes past the end of a range are masked; the arrays are padded by VW elements.
+
+#define CAT_(a, b) a##b
+#define CAT(a, b) CAT_(a, b)
+#define floatV CAT(float, VW)
+#define intV CAT(int, VW)
+#define VLOAD CAT(vload, VW)
+#if VW == 4
+#define LANES ((float4)(0, 1, 2, 3))
+#elif VW == 8
+#define LANES ((float8)(0, 1, 2, 3, 4, 5, 6, 7))
+#else
+#define LANES ((float16)(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15))
+#endif
+
+inline float hsum(floatV v) {
+#if VW == 4
+    return (v.s0 + v.s1) + (v.s2 + v.s3);
+#elif VW == 8
+    float4 a = v.lo + v.hi;
+    return (a.s0 + a.s1) + (a.s2 + a.s3);
+#else
+    float8 b = v.lo + v.hi;
+    float4 a = b.lo + b.hi;
+    return (a.s0 + a.s1) + (a.s2 + a.s3);
+#endif
+}
+
+kernel void density(global const float* sx, global const float* sy, global const float* sz,
+                    GRID_ARGS, global const float* hf, global float* srho, global float* sp,
+                    global float* sinv, global float* spr) {
+    int i = get_global_id(0);
+    if (i >= N) return;
+    if (i >= cell_start[NCELLS]) {
+        srho[i] = RHO0;
+        sp[i] = 0.0f;
+        sinv[i] = 1.0f / RHO0;
+        spr[i] = 0.0f;
+        return;
+    }
+    float3 xi = (float3)(sx[i], sy[i], sz[i]);
+    int3 c = cell_coord(xi);
+    floatV acc = (floatV)(0.0f);
+    FOR_ROWS(xi, c, lo, hi) {
+        for (int j = lo; j < hi; j += VW) {
+            floatV dx = xi.x - VLOAD(0, sx + j), dy = xi.y - VLOAD(0, sy + j),
+                   dz = xi.z - VLOAD(0, sz + j);
+            floatV q = H2 - (dx * dx + dy * dy + dz * dz);
+            intV keep = (q > 0.0f) & (LANES < (float)(hi - j));
+            q = select((floatV)(0.0f), q, keep);
+            acc += q * q * q;
+        }
+    }
+    float rho = MASS * POLY6_C * hsum(acc);
+#define ADD_WALL_RHO(NRM, DIST) rho += wall_density(DIST)
+    FOR_WALLS(xi, ADD_WALL_RHO)
+    // Tension is scaled by NEG_P: at a free surface the kernel's missing neighbours read as
+    // a low density, and with a stiff k the full negative pressure would dwarf gravity.
+    float pr = K_STIFF * (rho - RHO0);
+    pr = pr < 0.0f ? NEG_P * pr : pr;
+    srho[i] = rho;
+    sp[i] = pr;
+    sinv[i] = 1.0f / rho;  // the force pass reads 1/rho and p/rho: no divisions per pair
+    spr[i] = pr / rho;
+}
+
+kernel void forces(global const float* sx, global const float* sy, global const float* sz,
+                   global const float* svx, global const float* svy, global const float* svz,
+                   global const float* srho, global const float* sp,
+                   global const float* sinv, global const float* spr, GRID_ARGS,
+                   global const float* hf, global float4* acc) {
+    int i = get_global_id(0);
+    if (i >= N || i >= cell_start[NCELLS]) return;
+    float3 xi = (float3)(sx[i], sy[i], sz[i]);
+    float3 vi = (float3)(svx[i], svy[i], svz[i]);
+    float rho_i = srho[i], p_i = sp[i];
+    int3 c = cell_coord(xi);
+    floatV fpx = 0.0f, fpy = 0.0f, fpz = 0.0f, fvx = 0.0f, fvy = 0.0f, fvz = 0.0f;
+    floatV gx = 0.0f, gy = 0.0f, gz = 0.0f, lap = 0.0f;
+    FOR_ROWS(xi, c, lo, hi) {
+        for (int j = lo; j < hi; j += VW) {
+            floatV dx = xi.x - VLOAD(0, sx + j), dy = xi.y - VLOAD(0, sy + j),
+                   dz = xi.z - VLOAD(0, sz + j);
+            floatV r2 = dx * dx + dy * dy + dz * dz;
+            floatV jl = (float)j + LANES;
+            intV inr = (r2 < H2) & (LANES < (float)(hi - j));
+            intV other = inr & (jl != (float)i);
+            floatV inv_rho = select((floatV)(0.0f), VLOAD(0, sinv + j), inr);
+            floatV q = H2 - r2;
+            lap += inv_rho * q * (3.0f * H2 - 7.0f * r2);
+            intV tie = other & (r2 <= TIE_EPS * TIE_EPS);
+            floatV inv_r = select((floatV)(0.0f), rsqrt(r2), other & ~tie);
+            floatV r = r2 * inv_r;
+            floatV ux = dx * inv_r, uy = dy * inv_r, uz = dz * inv_r;
+            if (any(tie)) {
+                // Coincident particles: separate along an antisymmetric, index-chosen axis.
+                floatV lo_ = fmin(jl, (float)i), hi_ = fmax(jl, (float)i);
+                floatV axis = fmod(lo_ + hi_, 3.0f);
+                floatV s = select((floatV)(-1.0f), (floatV)(1.0f), (float)i < jl);
+                ux = select(ux, select((floatV)(0.0f), s, axis == 0.0f), tie);
+                uy = select(uy, select((floatV)(0.0f), s, axis == 1.0f), tie);
+                uz = select(uz, select((floatV)(0.0f), s, axis == 2.0f), tie);
+            }
+            floatV hr = select((floatV)(0.0f), H - r, other);
+            floatV wp = 0.5f * (p_i * inv_rho + select((floatV)(0.0f), VLOAD(0, spr + j), other)) * hr * hr;
+            fpx += wp * ux;
+            fpy += wp * uy;
+            fpz += wp * uz;
+            floatV wv = inv_rho * hr;
+            fvx += wv * (VLOAD(0, svx + j) - vi.x);
+            fvy += wv * (VLOAD(0, svy + j) - vi.y);
+            fvz += wv * (VLOAD(0, svz + j) - vi.z);
+            floatV wg = select((floatV)(0.0f), inv_rho * q * q, other);
+            gx += wg * dx;
+            gy += wg * dy;
+            gz += wg * dz;
+        }
+    }
+    float3 f_press = (float3)(hsum(fpx), hsum(fpy), hsum(fpz)) * (MASS * SPIKY_C);
+    float3 f_visc = (float3)(hsum(fvx), hsum(fvy), hsum(fvz)) * (MU * MASS * VISC_C);
+    float3 grad_c = (float3)(hsum(gx), hsum(gy), hsum(gz)) * (-MASS * POLY6_GRAD_C);
+    float lap_c = hsum(lap) * (-MASS * POLY6_GRAD_C);
+    // Mirror continuum beyond each wall: pushes with the particle's own pressure and fills
+    // the colour field, so walls are neither sticky nor read as a free surface.
+#define ADD_WALL_FORCE(NRM, DIST)                       \
+    {                                                   \
+        f_press += (p_i * wall_spiky(DIST)) * (NRM);    \
+        grad_c -= wall_poly6(DIST) * (NRM);             \
+        lap_c -= wall_poly6_dy(DIST);                   \
+    }
+    FOR_WALLS(xi, ADD_WALL_FORCE)
+    float n = length(grad_c);
+    float3 f_surf = n > SURF_THRESH ? (-SIGMA * lap_c / n) * grad_c : (float3)(0.0f);
+    float3 a = (f_press + f_visc + f_surf) / rho_i + (float3)(GRAV_X, GRAV_Y, GRAV_Z);
+    acc[i] = (float4)(a, n);
+}
