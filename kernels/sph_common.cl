@@ -96,22 +96,28 @@ inline float terrain_sample(global const float* hf, float x, float z, float3* no
 // integrated in closed form over the half-space beyond a plane at distance y < H.
 // poly6 mass beyond the plane: rho0 * integral of W over the half-space.
 inline float wall_density(float y) {
-    float h = H, z = clamp(y, 0.0f, H);
-    float h2 = H2, h4 = h2 * h2, h6 = h4 * h2, h8 = h4 * h4;
-#define PRIM(t) (h8 * (t) - 4.0f / 3.0f * h6 * pown(t, 3) + 1.2f * h4 * pown(t, 5) \
-                 - 4.0f / 7.0f * h2 * pown(t, 7) + pown(t, 9) / 9.0f)
-    float v = PRIM(h) - PRIM(z);
-#undef PRIM
-    return RHO0 * (0.25f * M_PI_F * POLY6_C) * v;
+    // rho0 * pi/4 * POLY6_C * integral_y^h (h^2 - z^2)^4 dz, antiderivative in Horner form
+    float z = clamp(y, 0.0f, H), z2 = z * z;
+    float h2 = H2, h4 = h2 * h2;
+    float f_z = z * (h4 * h4 + z2 * (-4.0f / 3.0f * h4 * h2 + z2 * (1.2f * h4
+                + z2 * (-4.0f / 7.0f * h2 + z2 * (1.0f / 9.0f)))));
+    const float f_h = H * h4 * h4 * (1.0f - 4.0f / 3.0f + 1.2f - 4.0f / 7.0f + 1.0f / 9.0f);
+    return RHO0 * (0.25f * M_PI_F * POLY6_C) * (f_h - f_z);
 }
 
 // Plane integrals at distance y: spiky kernel (pressure), poly6 kernel and its y-derivative.
 inline float wall_spiky(float y) {
-    float u = H - clamp(y, 0.0f, H);
-    return 30.0f / (H2 * H2 * H2) * (H * pown(u, 4) * 0.25f - pown(u, 5) * 0.2f);
+    float u = H - clamp(y, 0.0f, H), u2 = u * u;
+    return 30.0f / (H2 * H2 * H2) * (u2 * u2 * (0.25f * H - 0.2f * u));
 }
-inline float wall_poly6(float y) { return 0.25f * M_PI_F * POLY6_C * pown(H2 - y * y, 4); }
-inline float wall_poly6_dy(float y) { return -2.0f * M_PI_F * POLY6_C * y * pown(H2 - y * y, 3); }
+inline float wall_poly6(float y) {
+    float q = H2 - y * y, q2 = q * q;
+    return 0.25f * M_PI_F * POLY6_C * q2 * q2;
+}
+inline float wall_poly6_dy(float y) {
+    float q = H2 - y * y;
+    return -2.0f * M_PI_F * POLY6_C * y * q * q * q;
+}
 
 // Call BODY(n, y) for every solid plane within H of x: the box faces and the terrain's
 // tangent plane under x.

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from engine.errors import TerraError
 
-__all__ = ["Box", "HeightField", "EmitterSpec", "emitter_slots"]
+__all__ = ["Box", "HeightField", "EmitterSpec", "emitter_slots", "IMMORTAL"]
+
+IMMORTAL = 1.0e30  # lifetime and period of a fill emitter (finite: no inf in buffers)
 
 
 @dataclass(slots=True, frozen=True)
@@ -68,11 +70,15 @@ class EmitterSpec:
     rate: float = 1000.0  # particles per second
     lifetime: float = 5.0  # [s]
     side: int = 4  # nozzle points per row
-    extra: dict[str, float] = field(default_factory=dict)
+    count: int | None = None  # emit this many particles once, never dying (fills a basin)
 
 
 def emitter_slots(spec: EmitterSpec, dx: float, index: int) -> tuple[int, float]:
-    """Number of particle slots and the respawn period [s]; raise when spawns would overlap."""
+    """Number of particle slots and the respawn period [s]; raise when spawns would overlap.
+
+    A stream (count None) has rate * lifetime slots, so slot k spawns at k / rate and
+    respawns when it dies. A fill (count set) spawns count particles once, which never die.
+    """
     if spec.rate <= 0 or spec.lifetime <= 0 or spec.speed <= 0 or spec.side < 1:
         raise TerraError(
             f"emitter {index}: rate, lifetime and speed must be positive and side >= 1 "
@@ -85,5 +91,9 @@ def emitter_slots(spec: EmitterSpec, dx: float, index: int) -> tuple[int, float]
             f"closer than the particle spacing {dx:.4g} m; lower the rate, raise the speed or "
             f"widen the nozzle (side)"
         )
+    if spec.count is not None:
+        if spec.count < 1:
+            raise TerraError(f"emitter {index}: count must be >= 1, got {spec.count}")
+        return int(spec.count), IMMORTAL
     slots = int(math.ceil(spec.rate * spec.lifetime))
     return slots, slots / spec.rate

@@ -21,7 +21,7 @@ from engine.errors import TerraError
 from engine.gpu.cl import ClDevice, build_program
 from engine.paths import KERNELS
 from engine.sph.params import SphParams
-from engine.sph.setup import Box, EmitterSpec, HeightField, emitter_slots
+from engine.sph.setup import IMMORTAL, Box, EmitterSpec, HeightField, emitter_slots
 
 __all__ = ["SphSolver", "SphStats", "GRIDS", "kernel_defines"]
 
@@ -191,7 +191,8 @@ class SphSolver:
             d = d / np.linalg.norm(d)
             table[e, 0] = (*spec.position, self.params.dx)
             table[e, 1] = (*d, spec.speed)
-            table[e, 2] = (first, slots, period, spec.lifetime)
+            life = IMMORTAL if spec.count is not None else spec.lifetime
+            table[e, 2] = (first, slots, period, life)
             table[e, 3, 0] = spec.side
             ages = -np.arange(slots, dtype=np.float64) / spec.rate
             p = np.tile(np.asarray(spec.position, np.float32), (slots, 1))
