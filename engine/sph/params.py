@@ -48,7 +48,7 @@ class SphParams:
     k: float = 400.0  # stiffness in p = k (rho - rho0) [m^2/s^2] = c^2
     # factor on negative pressure: 0 clamps p >= 0 (free surfaces read as low density)
     negative_pressure: float = 0.0
-    mu: float = 0.5  # dynamic viscosity [Pa s]; stabilises WCSPH (Müller: 3.5)
+    mu: float = 3.5  # dynamic viscosity [Pa s], Müller's value: damps WCSPH pressure noise
     sigma: float = 0.0728  # surface tension coefficient of water [N/m]
     # colour-field gradient threshold [1/m]; Kelager's 7.065 at h = 0.0457 m scaled with 1/h
     surface_threshold_h: float = 7.065 * 0.0457
