@@ -59,7 +59,8 @@ kernel void integrate(global float4* pos, global float4* vel, global const float
 #endif
     float4 p = pos[i], v = vel[i];
     float age = p.w;
-    int e = (int)v.w;
+    int e = (isfinite(v.w) && v.w >= 0.0f && v.w < NEMIT) ? (int)v.w : -1;
+    v.w = (float)e;
     bool was_active = age >= 0.0f;
     if (is_active(p)) {
         if (!all(isfinite(a))) {
@@ -86,11 +87,21 @@ kernel void integrate(global float4* pos, global float4* vel, global const float
             was_active = false;
             v.xyz = (float3)(0.0f);
         }
-    } else if (was_active) {
-        // Active by age but outside the domain (placed there): kill without integrating.
-        atomic_inc(stats + STAT_KILLED);
-        age = e >= 0 ? age - emitters[4 * e + 2].z : -1.0f;
-        was_active = false;
+    } else {
+        if (!all(isfinite(p.xyz)) || !all(isfinite(v.xyz)) || !isfinite(age)) {
+            // Corrupt input (written from outside): count it, park the particle, never spread.
+            atomic_inc(stats + STAT_NONFINITE);
+            atomic_min(stats + STAT_FIRST_BAD, substep * N + i);
+            p.xyz = ORIGIN;
+            v.xyz = (float3)(0.0f);
+            if (!isfinite(age)) age = -1.0f;
+        }
+        if (was_active) {
+            // Active by age but outside the domain (placed there): kill without integrating.
+            atomic_inc(stats + STAT_KILLED);
+            age = e >= 0 ? age - emitters[4 * e + 2].z : -1.0f;
+            was_active = false;
+        }
     }
     if (e >= 0) {
         float4 e0 = emitters[4 * e], e1 = emitters[4 * e + 1], e2 = emitters[4 * e + 2];

@@ -27,10 +27,14 @@ __all__ = ["SphSolver", "SphStats", "GRIDS", "kernel_defines"]
 
 GRIDS = ("atomic", "sorted")
 _SOURCES = ("sph_common.cl", "sph_grid.cl", "sph_forces_{grid}.cl", "sph_integrate.cl")
+# kernels/sph_forces_atomic.cl: scalar, per particle id; sph_forces_sorted.cl: SIMD over
+# structure-of-arrays copies in cell order.
 _SCAN_B = 256
 _NSTATS = 8
 _BIG = 1.0e30
-SORTED_SUB = 1  # sorted-grid cells per smoothing radius (1: 3 cells a row, SIMD-friendly)  # "no wall" coordinate (finite: nothing infinite enters a kernel)
+# Sorted-grid cells per smoothing radius: 1 gives rows of 3 cells (best with SIMD here);
+# 2 trims each row to the smoothing sphere's chord (fewer candidates, more row overhead).
+SORTED_SUB = 1  # "no wall" coordinate (finite: nothing infinite enters a kernel)
 
 
 @dataclass(slots=True)
@@ -53,6 +57,7 @@ def _f(v: float) -> str:
 def kernel_defines(
     p: SphParams, n: int, origin: np.ndarray, dims: np.ndarray, walls: Box | None,
     terrain: HeightField | None, sorted_grid: bool, cap: int, vw: int = 8,
+    n_emitters: int = 0,
 ) -> dict[str, object]:
     """Every constant the kernels use, as -D defines (one source of truth: SphParams)."""
     h = p.h
@@ -64,8 +69,9 @@ def kernel_defines(
         "NCELLS": int(np.prod(dims)), "CELL": _f(h / sub), "SUB": sub,
         "NBLOCKS": -(-(int(np.prod(dims)) + 1) // _SCAN_B), "ORIGIN_X": _f(origin[0]),
         "ORIGIN_Y": _f(origin[1]), "ORIGIN_Z": _f(origin[2]), "SORTED": int(sorted_grid),
-        "CAP": cap, "SCAN_B": _SCAN_B, "VW": vw, "H": _f(h), "H2": _f(h * h), "MASS": _f(p.mass),
-        "RHO0": _f(p.rho0), "K_STIFF": _f(p.k), "NEG_P": _f(p.negative_pressure), "MU": _f(p.mu), "SIGMA": _f(p.sigma),
+        "CAP": cap, "SCAN_B": _SCAN_B, "VW": vw, "NEMIT": n_emitters,
+        "H": _f(h), "H2": _f(h * h), "MASS": _f(p.mass), "RHO0": _f(p.rho0), "K_STIFF": _f(p.k),
+        "NEG_P": _f(p.negative_pressure), "MU": _f(p.mu), "SIGMA": _f(p.sigma),
         "SURF_THRESH": _f(p.surface_threshold), "TIE_EPS": _f(1e-6 * h),
         "POLY6_C": _f(315.0 / (64.0 * math.pi * h**9)),
         "POLY6_GRAD_C": _f(945.0 / (32.0 * math.pi * h**9)),
@@ -117,7 +123,7 @@ class SphSolver:
         native = int(getattr(dev.device, "native_vector_width_float", 4) or 4)
         self.vw = 8 if native >= 8 else 4
         defines = kernel_defines(params, self.n, self.origin, self.dims, walls, terrain,
-                                 self.sorted, cap, self.vw)
+                                 self.sorted, cap, self.vw, len(emitters))
         src = "\n".join((KERNELS / name.format(grid=grid)).read_text() for name in _SOURCES)
         self._prg = build_program(dev, src, defines)
         ctx, mf = dev.context, cl.mem_flags
