@@ -3,11 +3,12 @@
 //                 vel.xyz [m/s], vel.w = emitter index (-1: none).
 
 #define STAT_NONFINITE 0   // count of non-finite values caught
-#define STAT_FIRST_BAD 1   // min over (substep * N + particle) of those events
+#define STAT_FIRST_BAD 1   // min over (substep * N + particle) of corrupt particle state
 #define STAT_KILLED 2      // particles that left the domain
 #define STAT_OVERFLOW 3    // atomic grid: insertions beyond the per-cell cap
 #define STAT_ACLAMP 4      // accelerations clamped to A_MAX
 #define STAT_VCLAMP 5      // velocities clamped to V_MAX
+#define STAT_FIRST_FORCE 6 // like STAT_FIRST_BAD, for non-finite forces / results
 #define NSTATS 8
 
 #define GRID_EXTENT ((float3)(GNX * CELL, GNY * CELL, GNZ * CELL))

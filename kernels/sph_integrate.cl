@@ -63,9 +63,16 @@ kernel void integrate(global float4* pos, global float4* vel, global const float
     v.w = (float)e;
     bool was_active = age >= 0.0f;
     if (is_active(p)) {
-        if (!all(isfinite(a))) {
+        if (!all(isfinite(v.xyz))) {
+            // Corrupt velocity: the source of the trouble, reported as such.
             atomic_inc(stats + STAT_NONFINITE);
             atomic_min(stats + STAT_FIRST_BAD, substep * N + i);
+            v.xyz = (float3)(0.0f);
+            a = (float3)(0.0f);
+        } else if (!all(isfinite(a))) {
+            // A neighbour's corrupt state (or an overflow) reached this force sum.
+            atomic_inc(stats + STAT_NONFINITE);
+            atomic_min(stats + STAT_FIRST_FORCE, substep * N + i);
             a = (float3)(0.0f);
         }
         a = limit(a, A_MAX, stats, STAT_ACLAMP);
@@ -74,7 +81,7 @@ kernel void integrate(global float4* pos, global float4* vel, global const float
         collide(&xn, &vn, hf);
         if (!all(isfinite(xn)) || !all(isfinite(vn))) {
             atomic_inc(stats + STAT_NONFINITE);
-            atomic_min(stats + STAT_FIRST_BAD, substep * N + i);
+            atomic_min(stats + STAT_FIRST_FORCE, substep * N + i);
             xn = p.xyz;
             vn = (float3)(0.0f);
         }

@@ -17,38 +17,36 @@ from engine.sph.setup import Box
 __all__ = ["reference_fields", "wall_integrals"]
 
 
-def _quad(f: np.ndarray, x: np.ndarray) -> float:
-    return float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(x)))
+def wall_integrals(p: SphParams, y: np.ndarray, samples: int = 2001) -> np.ndarray:
+    """Mirror-wall terms at distances y, by numerical quadrature (checks the kernel's closed forms).
 
-
-def wall_integrals(p: SphParams, y: float, samples: int = 4001) -> tuple[float, float, float, float]:
-    """Mirror-wall terms at distance y, by numerical quadrature (checks the kernel's closed forms).
-
-    Returns (density added, spiky plane integral, poly6 plane integral, its y-derivative).
+    Returns an array (4, len(y)): density added [kg/m^3], the spiky kernel's and the poly6
+    kernel's integral over the wall plane, and the y-derivative of the latter. Tables on a
+    fine grid of distances are integrated with the trapezoid rule and interpolated.
     """
     h = p.h
     c6 = 315.0 / (64.0 * math.pi * h**9)
-    y = min(max(y, 0.0), h)
+    zt = np.linspace(0.0, h, samples)
+    t = np.linspace(0.0, 1.0, samples)
+    a = np.sqrt(np.maximum(h * h - zt * zt, 0.0))[:, None]
+    s = a * t[None, :]  # radial samples in each plane
+    f = c6 * (h * h - zt[:, None] ** 2 - s * s) ** 3 * 2.0 * math.pi * s
+    plane = np.trapezoid(f, s, axis=1)  # poly6 over the plane at distance z
+    seg = 0.5 * (plane[1:] + plane[:-1]) * np.diff(zt)
+    beyond = np.concatenate([np.cumsum(seg[::-1])[::-1], [0.0]])  # integral from z to h
+    r = zt
+    g = 15.0 / (math.pi * h**6) * (h - r) ** 3 * 2.0 * math.pi * r
+    seg = 0.5 * (g[1:] + g[:-1]) * np.diff(r)
+    spiky = np.concatenate([np.cumsum(seg[::-1])[::-1], [0.0]])
+    dplane = np.gradient(plane, zt)
+    yy = np.clip(np.asarray(y, np.float64), 0.0, h)
+    return np.stack([p.rho0 * np.interp(yy, zt, beyond), np.interp(yy, zt, spiky),
+                     np.interp(yy, zt, plane), np.interp(yy, zt, dplane)])
 
-    def plane_poly6(yy: float) -> float:
-        a = math.sqrt(max(h * h - yy * yy, 0.0))
-        s = np.linspace(0.0, a, samples)
-        return _quad(c6 * (h * h - yy * yy - s * s) ** 3 * 2.0 * math.pi * s, s)
 
-    z = np.linspace(y, h, samples)
-    slab = np.array([plane_poly6(float(zz)) for zz in z[:: max(1, samples // 200)]])
-    density = p.rho0 * _quad(slab, z[:: max(1, samples // 200)])
-    r = np.linspace(y, h, samples)
-    spiky = _quad(15.0 / (math.pi * h**6) * (h - r) ** 3 * 2.0 * math.pi * r, r)
-    eps = 1e-4 * h
-    dpoly = (plane_poly6(min(y + eps, h)) - plane_poly6(max(y - eps, 0.0))) / (
-        min(y + eps, h) - max(y - eps, 0.0))
-    return density, spiky, plane_poly6(y), dpoly
-
-
-def _walls(p: SphParams, x: np.ndarray, walls: Box | None) -> list[tuple[np.ndarray, list]]:
-    """Per particle: the (normal, wall terms) of each box face within h."""
-    out: list[tuple[np.ndarray, list]] = []
+def _walls(p: SphParams, x: np.ndarray, walls: Box | None) -> list[tuple[np.ndarray, np.ndarray]]:
+    """For each box face: its normal and the wall terms (4, n) of every particle (0 beyond h)."""
+    out: list[tuple[np.ndarray, np.ndarray]] = []
     if walls is None:
         return out
     for axis in range(3):
@@ -56,8 +54,7 @@ def _walls(p: SphParams, x: np.ndarray, walls: Box | None) -> list[tuple[np.ndar
             dist = sign * (x[:, axis] - plane)
             n = np.zeros(3)
             n[axis] = sign
-            terms = [wall_integrals(p, float(d)) if d < p.h else None for d in dist]
-            out.append((n, terms))
+            out.append((n, np.where(dist < p.h, wall_integrals(p, dist), 0.0)))
     return out
 
 
@@ -83,7 +80,7 @@ def reference_fields(
     rho = p.mass * poly6 * (q**3).sum(axis=1)
     faces = _walls(p, x, walls)
     for _, terms in faces:
-        rho += np.array([t[0] if t else 0.0 for t in terms])
+        rho += terms[0]
     pr = p.k * (rho - p.rho0)
     pr = np.where(pr < 0, p.negative_pressure * pr, pr)
     r = np.sqrt(r2)
@@ -102,12 +99,9 @@ def reference_fields(
         inv_rho[None, :] * np.where(near, q * (3 * h2 - 7 * r2), 0.0)
     ).sum(axis=1)
     for normal, terms in faces:
-        spk = np.array([t[1] if t else 0.0 for t in terms])
-        pl = np.array([t[2] if t else 0.0 for t in terms])
-        dpl = np.array([t[3] if t else 0.0 for t in terms])
-        f_press += (pr * spk)[:, None] * normal
-        grad_c -= pl[:, None] * normal
-        lap_c -= dpl
+        f_press += (pr * terms[1])[:, None] * normal
+        grad_c -= terms[2][:, None] * normal
+        lap_c -= terms[3]
     n = np.linalg.norm(grad_c, axis=1)
     on_surface = n > p.surface_threshold
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -47,7 +47,9 @@ class SphStats:
     overflow: int = 0
     accel_clamped: int = 0
     vel_clamped: int = 0
-    events: list[tuple[int, int]] = field(default_factory=list)  # (substep, particle)
+    # (substep, particle, kind): kind "state" names a particle whose own position or
+    # velocity was not finite, "force" one whose force sum or result was not finite
+    events: list[tuple[int, int, str]] = field(default_factory=list)
 
 
 def _f(v: float) -> str:
@@ -212,7 +214,7 @@ class SphSolver:
     @staticmethod
     def _fresh_stats() -> np.ndarray:
         s = np.zeros(_NSTATS, np.int32)
-        s[1] = np.iinfo(np.int32).max
+        s[1] = s[6] = np.iinfo(np.int32).max
         return s
 
     # ------------------------------------------------------------------ stepping
@@ -252,9 +254,10 @@ class SphSolver:
         cl.enqueue_copy(self.dev.queue, host, self.stats_buf)
         cl.enqueue_copy(self.dev.queue, self.stats_buf, self._fresh_stats()).wait()
         st = self.stats
-        if host[0]:
-            sub, particle = divmod(int(host[1]), self.n)
-            st.events.append((st.steps + sub, particle))
+        for slot, kind in ((1, "state"), (6, "force")):
+            if host[0] and host[slot] != np.iinfo(np.int32).max:
+                sub, particle = divmod(int(host[slot]), self.n)
+                st.events.append((st.steps + sub, particle, kind))
         st.nonfinite += int(host[0])
         st.killed += int(host[2])
         st.overflow += int(host[3])

@@ -1,0 +1,67 @@
+"""Emitters: staggered spawning in index order, death and respawn, validation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from engine.errors import TerraError
+from engine.sph.params import SphParams
+from engine.sph.setup import Box, EmitterSpec
+from engine.sph.solver import SphSolver
+
+pytestmark = pytest.mark.opencl
+
+DOMAIN = Box((-0.1, -0.1, -0.1), (0.1, 0.3, 0.1))
+
+
+def _stream(dev, lifetime: float = 0.1) -> tuple[SphSolver, EmitterSpec]:
+    em = EmitterSpec(position=(0.0, 0.2, 0.0), direction=(0.0, -1.0, 0.0), speed=1.0,
+                     rate=360.0, lifetime=lifetime, side=2)
+    p = SphParams.for_scene(0.01, 0.2, gravity=(0.0, 0.0, 0.0))
+    return SphSolver(dev, p, np.zeros((0, 3)), DOMAIN, emitters=[em]), em
+
+
+def test_particles_appear_in_index_order_never_together(cl_device):
+    """Slot k appears at k / rate; no two particles spawn at the same place and time."""
+    s, em = _stream(cl_device)
+    seen = 0
+    for tick in range(5):
+        s.step()
+        pos, _ = s.read()
+        act = np.flatnonzero(pos[:, 3] >= 0)
+        t = (tick + 1) * s.params.tick
+        due = int(np.floor(t * em.rate))  # slots 0..due have k / rate <= t (float32 ages)
+        assert len(act) in (due, due + 1) or len(act) == s.n
+        assert (act == np.arange(len(act))).all()  # in index order
+        if len(act) > 1:
+            d = np.linalg.norm(pos[act, None, :3] - pos[None, act, :3], axis=2)
+            np.fill_diagonal(d, np.inf)
+            assert d.min() >= 0.9 * s.params.dx
+        seen = len(act)
+    assert seen > 20
+
+
+def test_particles_die_at_end_of_life_and_respawn(cl_device):
+    """With a 0.1 s life, the stream saturates at rate * lifetime particles; ages wrap."""
+    s, em = _stream(cl_device, lifetime=0.1)
+    assert s.n == 36
+    for _ in range(12):  # 0.2 s: every slot has lived once and respawned
+        s.step()
+    pos, vel = s.read()
+    age = pos[:, 3]
+    assert (age < em.lifetime + 1e-6).all()
+    assert np.count_nonzero(age >= 0) >= s.n - 1
+    # a respawned particle is back near the nozzle: the youngest are the highest
+    young = age >= 0
+    order = np.argsort(age[young])
+    assert pos[young][order[0], 1] > pos[young][order[-1], 1]
+    assert np.allclose(vel[young, 1], -1.0, atol=0.05)  # no gravity; only weak SPH forces
+
+
+def test_emitter_that_would_overlap_is_refused():
+    """A rate that stacks particles closer than dx is the report's explosion: an error."""
+    from engine.sph.setup import emitter_slots
+
+    with pytest.raises(TerraError, match="closer than the particle spacing"):
+        emitter_slots(EmitterSpec((0, 0, 0), speed=0.5, rate=5000.0, side=2), 0.01, 0)

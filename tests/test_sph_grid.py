@@ -1,0 +1,102 @@
+"""Grids: sorted-grid determinism, atomic-grid overflow, and a randomized stress test."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from engine.sph.params import SphParams
+from engine.sph.scenes import lattice
+from engine.sph.setup import Box, EmitterSpec
+from engine.sph.solver import SphSolver
+
+pytestmark = pytest.mark.opencl
+
+BOX = Box((0.0, 0.0, 0.0), (0.12, 0.12, 0.12))
+
+
+def _splash(dev, grid: str, cap: int = 48) -> SphSolver:
+    """A block with random velocities plus an emitter stream: a busy, irregular scene."""
+    rng = np.random.default_rng(7)
+    x = lattice((0.01, 0.0, 0.01), (8, 6, 8), 0.01)
+    v = rng.normal(0.0, 0.5, x.shape).astype(np.float32)
+    em = EmitterSpec(position=(0.06, 0.1, 0.06), direction=(0.3, -1.0, 0.0), speed=1.0,
+                     rate=300.0, lifetime=0.3, side=2)
+    p = SphParams.for_scene(0.01, 0.12)
+    return SphSolver(dev, p, x, BOX, velocities=v, walls=BOX, emitters=[em], grid=grid, cap=cap)
+
+
+def test_sorted_grid_is_bit_identical_across_runs(cl_device):
+    """Two runs from the same state give the same particle bytes, tick after tick."""
+    a, b = _splash(cl_device, "sorted"), _splash(cl_device, "sorted")
+    for _ in range(4):
+        a.step()
+        b.step()
+        assert a.state_bytes() == b.state_bytes()
+    assert a.state_hash() == b.state_hash()
+    pos, _ = a.read()
+    assert np.count_nonzero(pos[:, 3] >= 0) > 384  # the emitter has added particles
+
+
+def test_atomic_and_sorted_grids_agree(cl_device):
+    """Both grids find the same neighbours: densities match to float rounding."""
+    a, s = _splash(cl_device, "atomic"), _splash(cl_device, "sorted")
+    a.step(1)
+    s.step(1)
+    ra, _, aa = a.fields()
+    rs, _, as_ = s.fields()
+    assert np.allclose(ra, rs, rtol=1e-5)
+    assert np.allclose(aa, as_, atol=1e-4 * np.abs(aa).max())
+
+
+def test_atomic_grid_overflow_is_counted(cl_device):
+    """Particles beyond the per-cell cap are counted, never silently dropped."""
+    x = lattice((0.0, 0.0, 0.0), (10, 10, 10), 0.004)  # 8 ... 125 particles per 2 cm cell
+    p = SphParams(dx=0.01)
+    s = SphSolver(cl_device, p, x, BOX, walls=BOX, grid="atomic", cap=8)
+    s.step(1)
+    per_cell = np.unique(np.floor(x / p.h).astype(int), axis=0, return_counts=True)[1]
+    assert s.stats.overflow == int(np.maximum(per_cell - 8, 0).sum())
+    roomy = SphSolver(cl_device, p, x, BOX, walls=BOX, grid="atomic", cap=128)
+    roomy.step(1)
+    assert roomy.stats.overflow == 0
+
+
+@pytest.mark.parametrize("grid", ["sorted", "atomic"])
+def test_randomized_stress_never_leaves_domain_or_goes_nan(cl_device, grid):
+    """Overlapping spawns, huge velocities, points outside: all finite, all inside, damped."""
+    rng = np.random.default_rng(11)
+    n = 1500
+    x = rng.uniform(-0.05, 0.17, (n, 3)).astype(np.float32)  # some start outside the domain
+    x[:300] = x[0]  # 300 particles on one spot
+    v = rng.normal(0.0, 200.0, (n, 3)).astype(np.float32)  # far past v_max
+    domain = Box((0.0, 0.0, 0.0), (0.12, 0.12, 0.12))
+    walls = Box((0.0, 0.0, 0.0), (0.12, 0.2, 0.06))  # open on the +z side and above
+    p = SphParams.for_scene(0.01, 0.12)
+    s = SphSolver(cl_device, p, x, domain, velocities=v, walls=walls, grid=grid)
+    for _ in range(3):
+        s.step()
+        pos, vel = s.read()
+        assert np.isfinite(pos).all() and np.isfinite(vel).all()
+        act = s.active_mask()
+        assert (pos[act, :3] >= 0).all() and (pos[act, :3] < 0.12 + p.h).all()
+        assert np.linalg.norm(vel[act, :3], axis=1).max() <= p.v_max * (1 + 1e-5)
+    assert s.stats.killed > 0 and s.stats.vel_clamped > 0
+    assert s.stats.nonfinite == 0
+
+
+def test_nan_input_is_detected_reported_and_cleaned(cl_device):
+    """A NaN written into the state is caught: counted, named, and gone from the buffers."""
+    x = lattice((0.02, 0.0, 0.02), (6, 6, 6), 0.01)
+    s = SphSolver(cl_device, SphParams(dx=0.01), x, BOX, walls=BOX)
+    s.step()
+    pos, vel = s.read()
+    vel[17, 0] = np.nan
+    pos[40, 1] = np.inf
+    s.write(pos, vel)
+    s.step()
+    pos, vel = s.read()
+    assert np.isfinite(pos).all() and np.isfinite(vel).all()
+    assert s.stats.nonfinite >= 2
+    step, particle, kind = s.stats.events[0]
+    assert (particle, kind) == (17, "state") and step == s.params.substeps

@@ -1,0 +1,65 @@
+"""Terrain collision: bilinear height field, restitution and friction, no tunnelling."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from engine.sph.params import SphParams
+from engine.sph.setup import Box, HeightField
+from engine.sph.solver import SphSolver
+
+pytestmark = pytest.mark.opencl
+
+
+def _ridge(spacing: float = 0.01) -> HeightField:
+    """A 45-degree ridge along z: height 0 for x < 0, rising to 0.1 m at x = 0.1."""
+    x = np.arange(-10, 31) * spacing - 0.1
+    h = np.clip(x, 0.0, 0.1)
+    return HeightField(np.tile(h, (41, 1)).astype(np.float32), (-0.2, -0.2), spacing)
+
+
+def test_bilinear_sampling_matches_the_grid():
+    """HeightField.sample is exact on the grid and linear between samples."""
+    hf = _ridge()
+    assert hf.sample(np.array([0.05]), np.array([0.0]))[0] == pytest.approx(0.05, abs=1e-6)
+    assert hf.sample(np.array([0.055]), np.array([0.013]))[0] == pytest.approx(0.055, abs=1e-6)
+
+
+def test_no_tunnelling_through_a_slope_at_maximum_speed(cl_device):
+    """Single particles thrown at v_max into a 45-degree slope never end up below it."""
+    hf = _ridge()
+    p = SphParams.for_scene(0.01, 0.1, gravity=(0.0, -9.81, 0.0))
+    n = 64
+    rng = np.random.default_rng(5)
+    # far apart (no SPH forces between them): a line along z, at x in front of the slope
+    x = np.c_[np.full(n, -0.05), np.full(n, 0.02), np.linspace(-0.15, 0.15, n)]
+    x[:, 0] += rng.uniform(0.0, 0.01, n)
+    v = np.c_[np.full(n, p.v_max), rng.uniform(-1.0, 0.0, n), np.zeros(n)]
+    domain = Box((-0.2, -0.1, -0.2), (0.2, 0.4, 0.2))
+    s = SphSolver(cl_device, p.with_(mu=0.0), x[::2], domain, velocities=v[::2], terrain=hf)
+    for _ in range(3):
+        for _ in range(s.params.substeps):
+            s.substep()
+            pos, _ = s.read()
+            ground = hf.sample(pos[:, 0], pos[:, 2])
+            act = pos[:, 3] >= 0
+            assert (pos[act, 1] >= ground[act] + p.radius - 1e-5).all()
+    assert s.params.dt * s.params.v_max <= 0.5 * hf.spacing + 1e-9
+
+
+@pytest.mark.parametrize("restitution,friction", [(0.0, 0.0), (0.5, 0.0), (0.0, 0.2)])
+def test_contact_splits_normal_and_tangential_velocity(cl_device, restitution, friction):
+    """On a flat floor the normal speed is scaled by -e, the tangential reduced by Coulomb."""
+    flat = HeightField(np.zeros((4, 4), np.float32), (-0.2, -0.2), 0.2)
+    p = SphParams(dx=0.01, gravity=(0.0, 0.0, 0.0), sigma=0.0, restitution=restitution,
+                  friction=friction)
+    vn, vt = -2.0, 1.0
+    x = np.array([[0.0, p.radius + 1e-4, 0.0]])
+    s = SphSolver(cl_device, p, x, Box((-0.2, -0.1, -0.2), (0.2, 0.3, 0.2)),
+                  velocities=np.array([[vt, vn, 0.0]]), terrain=flat)
+    s.substep()
+    _, vel = s.read()
+    assert vel[0, 1] == pytest.approx(-restitution * vn, abs=1e-4)
+    expect_t = vt * max(0.0, 1.0 - friction * (1.0 + restitution) * abs(vn) / vt)
+    assert vel[0, 0] == pytest.approx(expect_t, abs=1e-4)
