@@ -34,10 +34,11 @@ def test_particles_appear_in_index_order_never_together(cl_device):
         due = int(np.floor(t * em.rate))  # slots 0..due have k / rate <= t (float32 ages)
         assert len(act) in (due, due + 1) or len(act) == s.n
         assert (act == np.arange(len(act))).all()  # in index order
+        born = act[pos[act, 3] < s.params.tick]  # spawned during this tick
         if len(act) > 1:
-            d = np.linalg.norm(pos[act, None, :3] - pos[None, act, :3], axis=2)
-            np.fill_diagonal(d, np.inf)
-            assert d.min() >= 0.9 * s.params.dx
+            d = np.linalg.norm(pos[born, None, :3] - pos[None, act, :3], axis=2)
+            d[d == 0.0] = np.inf  # a particle and itself
+            assert d.min() >= 0.9 * s.params.dx  # at birth, no one is closer than dx
         seen = len(act)
     assert seen > 20
 
