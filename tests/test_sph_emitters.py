@@ -23,24 +23,23 @@ def _stream(dev, lifetime: float = 0.1) -> tuple[SphSolver, EmitterSpec]:
 
 
 def test_particles_appear_in_index_order_never_together(cl_device):
-    """Slot k appears at k / rate; no two particles spawn at the same place and time."""
+    """Slot k appears at k / rate; at its birth no other particle is closer than dx."""
     s, em = _stream(cl_device)
-    seen = 0
-    for tick in range(5):
-        s.step()
+    dt = s.params.dt
+    for step in range(1, 3 * s.params.substeps + 1):
+        s.substep(0)
         pos, _ = s.read()
         act = np.flatnonzero(pos[:, 3] >= 0)
-        t = (tick + 1) * s.params.tick
-        due = int(np.floor(t * em.rate))  # slots 0..due have k / rate <= t (float32 ages)
-        assert len(act) in (due, due + 1) or len(act) == s.n
+        due = int(np.floor(step * dt * em.rate))  # slots 0..due have k / rate <= t
+        assert len(act) in (due, due + 1)  # (float32 ages may lag by one slot)
         assert (act == np.arange(len(act))).all()  # in index order
-        born = act[pos[act, 3] < s.params.tick]  # spawned during this tick
-        if len(act) > 1:
-            d = np.linalg.norm(pos[born, None, :3] - pos[None, act, :3], axis=2)
-            d[d == 0.0] = np.inf  # a particle and itself
-            assert d.min() >= 0.9 * s.params.dx  # at birth, no one is closer than dx
-        seen = len(act)
-    assert seen > 20
+        born = act[pos[act, 3] < dt]
+        assert len(born) <= 1
+        if len(born) and len(act) > 1:
+            d = np.linalg.norm(pos[act, :3] - pos[born[0], :3], axis=1)
+            d[born[0]] = np.inf
+            assert d.min() >= 0.9 * s.params.dx
+    assert len(act) > 15
 
 
 def test_particles_die_at_end_of_life_and_respawn(cl_device):
