@@ -23,15 +23,15 @@ def _stream(dev, lifetime: float = 0.1) -> tuple[SphSolver, EmitterSpec]:
 
 
 def test_particles_appear_in_index_order_never_together(cl_device):
-    """Slot k appears at k / rate; at its birth no other particle is closer than dx."""
+    """Slot k appears at (k + 1) / rate; at its birth no other particle is closer than dx."""
     s, em = _stream(cl_device)
     dt = s.params.dt
     for step in range(1, 3 * s.params.substeps + 1):
         s.substep(0)
         pos, _ = s.read()
         act = np.flatnonzero(pos[:, 3] >= 0)
-        due = int(np.floor(step * dt * em.rate))  # slots 0..due have k / rate <= t
-        assert len(act) in (due, due + 1)  # (float32 ages may lag by one slot)
+        due = int(np.floor(step * dt * em.rate + 1e-9))  # slots with (k + 1) / rate <= t
+        assert len(act) in (due - 1, due)  # (float32 ages may lag by one slot)
         assert (act == np.arange(len(act))).all()  # in index order
         born = act[pos[act, 3] < dt]
         assert len(born) <= 1

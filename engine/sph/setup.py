@@ -76,7 +76,7 @@ class EmitterSpec:
 def emitter_slots(spec: EmitterSpec, dx: float, index: int) -> tuple[int, float]:
     """Number of particle slots and the respawn period [s]; raise when spawns would overlap.
 
-    A stream (count None) has rate * lifetime slots, so slot k spawns at k / rate and
+    A stream (count None) has rate * lifetime slots, so slot k spawns at (k + 1) / rate and
     respawns when it dies. A fill (count set) spawns count particles once, which never die.
     """
     if spec.rate <= 0 or spec.lifetime <= 0 or spec.speed <= 0 or spec.side < 1:

@@ -202,7 +202,7 @@ class SphSolver:
             life = IMMORTAL if spec.count is not None else spec.lifetime
             table[e, 2] = (first, slots, period, life)
             table[e, 3, 0] = spec.side
-            ages = -np.arange(slots, dtype=np.float64) / spec.rate
+            ages = -np.arange(1, slots + 1, dtype=np.float64) / spec.rate  # k at (k+1)/rate
             p = np.tile(np.asarray(spec.position, np.float32), (slots, 1))
             pos4.append(np.column_stack([p, ages.astype(np.float32)]))
             vel4.append(np.column_stack([np.zeros((slots, 3), np.float32),
