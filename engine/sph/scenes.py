@@ -8,7 +8,6 @@ knows how to measure itself. Experimental reference for the dam break: Martin & 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -123,11 +122,13 @@ def front_position(pos: np.ndarray, dx: float) -> float:
     return float(act[order[0], 0] + 0.5 * dx)
 
 
-def surface_heights(pos: np.ndarray, cell: float) -> np.ndarray:
-    """Height of the highest particle in each occupied (x, z) column of width `cell`."""
+def surface_heights(pos: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """The highest particle in each occupied (x, z) column of width `cell`: (xyz (m, 3), y (m,))."""
     act = pos[pos[:, 3] >= 0, :3]
     keys = np.floor(act[:, [0, 2]] / cell).astype(np.int64)
-    _, inv = np.unique(keys, axis=0, return_inverse=True)
-    top = np.full(inv.max() + 1, -math.inf)
-    np.maximum.at(top, inv.ravel(), act[:, 1])
-    return top
+    order = np.lexsort((-act[:, 1], keys[:, 1], keys[:, 0]))
+    k = keys[order]
+    first = np.ones(len(k), bool)
+    first[1:] = np.any(k[1:] != k[:-1], axis=1)
+    top = act[order[first]]
+    return top, top[:, 1]

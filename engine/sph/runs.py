@@ -1,0 +1,119 @@
+"""Run the validation scenes and measure them (shared by the tests and `terra sph scene`)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from engine.gpu.cl import ClDevice
+from engine.sph.scenes import (
+    MARTIN_MOYCE,
+    Scene,
+    front_position,
+    make_scene,
+    martin_moyce_front,
+    surface_heights,
+)
+from engine.sph.solver import SphSolver
+
+__all__ = ["build_solver", "run_scene", "dambreak_error", "default_ticks"]
+
+Frame = Callable[[SphSolver, int], None]
+
+
+def build_solver(dev: ClDevice, scene: Scene, grid: str = "sorted") -> SphSolver:
+    """A solver for `scene`."""
+    return SphSolver(dev, scene.params, scene.positions, scene.domain, walls=scene.walls,
+                     terrain=scene.terrain, emitters=scene.emitters, grid=grid)
+
+
+def default_ticks(scene: Scene) -> int:
+    """Ticks that show the scene's point: settling, the surge to T = 3, or fill and settle."""
+    tick = scene.params.tick
+    if scene.name == "dambreak":
+        return math.ceil(3.0 / math.sqrt(2.0 * 9.81 / scene.meta["L"]) / tick)
+    if scene.name == "basin":
+        return math.ceil((scene.meta["fill_time"] + 0.8) / tick)
+    return math.ceil(0.4 / tick)
+
+
+def _summary(scene: Scene, solver: SphSolver) -> dict[str, Any]:
+    pos, vel = solver.read()
+    act = solver.active_mask()
+    rho, _, _ = solver.fields()
+    p = scene.params
+    mass = p.mass * max(1, int(act.sum()))
+    ke = 0.5 * p.mass * float((vel[act, :3].astype(np.float64) ** 2).sum())
+    height = float(scene.meta.get("height", scene.meta.get("H", scene.meta.get("depth", 0.1))))
+    out: dict[str, Any] = {
+        "scene": scene.name, "particles": int(act.sum()), "steps": solver.stats.steps,
+        "t": solver.stats.steps * p.dt, "dt": p.dt, "rho0": p.rho0,
+        "mean_density": float(rho[act].mean()) if act.any() else 0.0,
+        "kinetic_energy": ke, "ke_over_mgh": ke / (mass * 9.81 * height),
+        "max_speed": float(np.linalg.norm(vel[act, :3], axis=1).max()) if act.any() else 0.0,
+        "nonfinite": solver.stats.nonfinite, "killed": solver.stats.killed,
+        "overflow": solver.stats.overflow,
+    }
+    if scene.name == "basin":
+        # the free surface away from the shore: columns at least 2 dx deep
+        tops, y = surface_heights(pos, 2.0 * p.dx)
+        assert scene.terrain is not None
+        deep = y - scene.terrain.sample(tops[:, 0], tops[:, 2]) >= 2.0 * p.dx
+        y = y[deep] if deep.any() else y
+        out.update(surface_mean=float(y.mean()), surface_std=float(y.std()),
+                   surface_range=float(np.ptp(y)), surface_columns=int(deep.sum()))
+    return out
+
+
+def run_scene(dev: ClDevice, name: str, ticks: int | None = None, grid: str = "sorted",
+              frame: Frame | None = None, **scene_kw: Any) -> dict[str, Any]:
+    """Run scene `name` for `ticks` engine ticks; return its measurements.
+
+    The dam break also returns the report's series: t [s] and front [m] from the wall the
+    column stood against, sampled every tick. `frame(solver, tick)` is called after each tick.
+    """
+    scene = make_scene(name, **scene_kw)
+    solver = build_solver(dev, scene, grid)
+    ticks = default_ticks(scene) if ticks is None else ticks
+    times: list[float] = []
+    fronts: list[float] = []
+    for tick in range(ticks):
+        solver.step()
+        if name == "dambreak":
+            pos, _ = solver.read()
+            times.append(solver.stats.steps * scene.params.dt)
+            fronts.append(front_position(pos, scene.params.dx))
+        if frame is not None:
+            frame(solver, tick)
+    out = _summary(scene, solver)
+    out["grid"] = grid
+    if name == "dambreak":
+        out.update(L=scene.meta["L"], H=scene.meta["H"], g=9.81, t=times, front=fronts)
+    return out
+
+
+def dambreak_error(result: dict[str, Any]) -> dict[str, float]:
+    """Compare a dam-break run with Martin & Moyce in Z = x/L against T = t sqrt(2g/L).
+
+    Returns the RMS and largest |Z_sim - Z_exp| at the experiment's points inside the run,
+    the RMS relative error, and the same RMS after the best constant shift in T (the
+    experiment's gate needs time to open, which the literature discusses as a time offset).
+    """
+    L, g = result["L"], result["g"]
+    T = np.asarray(result["t"]) * math.sqrt(2.0 * g / L)
+    Z = np.asarray(result["front"]) / L
+    pts = MARTIN_MOYCE[MARTIN_MOYCE[:, 0] <= T[-1]]
+    sim = np.interp(pts[:, 0], T, Z)
+    diff = sim - pts[:, 1]
+    best = min(
+        (float(np.sqrt(np.mean((np.interp(pts[:, 0] + s, T, Z) - pts[:, 1]) ** 2))), s)
+        for s in np.linspace(-0.6, 0.6, 121)
+        if (pts[:, 0] + s).max() <= T[-1]
+    )
+    return {"rms": float(np.sqrt(np.mean(diff**2))), "max": float(np.abs(diff).max()),
+            "rel_rms": float(np.sqrt(np.mean((diff / pts[:, 1]) ** 2))),
+            "points": int(len(pts)), "shift_T": best[1], "rms_shifted": best[0],
+            "Z_at_T2": float(np.interp(2.0, T, Z)), "Z_exp_at_T2": float(martin_moyce_front(2.0))}

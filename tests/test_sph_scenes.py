@@ -1,0 +1,43 @@
+"""Validation scenes: hydrostatic column, dam break against Martin & Moyce, basin filling."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from engine.sph.runs import dambreak_error, run_scene
+
+pytestmark = [pytest.mark.opencl, pytest.mark.slow]
+
+
+def test_hydrostatic_column_settles_at_rest_density(cl_device):
+    """After 0.4 s the column is within 3 % of rho0 and nearly still."""
+    r = run_scene(cl_device, "hydrostatic")
+    assert abs(r["mean_density"] - r["rho0"]) <= 0.03 * r["rho0"]
+    assert r["ke_over_mgh"] < 2e-3  # kinetic energy against the column's potential scale
+    assert r["max_speed"] < 0.2 * math.sqrt(2 * 9.81 * 0.2)
+    assert r["nonfinite"] == 0 and r["killed"] == 0
+
+
+def test_dambreak_front_follows_martin_moyce(cl_device):
+    """Z(T) of the surge front: within 0.5 L of the experiment, within 0.1 L after a T shift."""
+    r = run_scene(cl_device, "dambreak")
+    err = dambreak_error(r)
+    assert err["points"] >= 4
+    assert err["max"] < 0.5  # the simulated front leads the experiment, as usual for SPH
+    assert err["rms_shifted"] < 0.1 and abs(err["shift_T"]) <= 0.5
+    Z = np.asarray(r["front"]) / r["L"]
+    assert (np.diff(Z) >= -0.05).all()  # the front advances, never jumps back
+    assert Z[-1] > 3.0
+
+
+def test_basin_on_terrain_fills_to_a_level_surface(cl_device):
+    """An emitter fills a bowl on a height field; the water surface ends up level."""
+    r = run_scene(cl_device, "basin", count=1500)
+    dx = 0.01
+    assert r["particles"] >= 1400  # a few splash over the rim and are killed
+    assert r["surface_std"] < 0.3 * dx
+    assert r["surface_range"] < 2.0 * dx
+    assert r["nonfinite"] == 0
