@@ -80,6 +80,7 @@ kernel void forces(global const float* sx, global const float* sy, global const 
     int3 c = cell_coord(xi);
     floatV fpx = 0.0f, fpy = 0.0f, fpz = 0.0f, fvx = 0.0f, fvy = 0.0f, fvz = 0.0f;
     floatV gx = 0.0f, gy = 0.0f, gz = 0.0f, lap = 0.0f;
+    intV ties = (intV)(0);
     FOR_ROWS(xi, c, lo, hi) {
         for (int j = lo; j < hi; j += VW) {
             floatV dx = xi.x - VLOAD(0, sx + j), dy = xi.y - VLOAD(0, sy + j),
@@ -95,15 +96,7 @@ kernel void forces(global const float* sx, global const float* sy, global const 
             floatV inv_r = select((floatV)(0.0f), rsqrt(r2), other & ~tie);
             floatV r = r2 * inv_r;
             floatV ux = dx * inv_r, uy = dy * inv_r, uz = dz * inv_r;
-            if (any(tie)) {
-                // Coincident particles: separate along an antisymmetric, index-chosen axis.
-                floatV lo_ = fmin(jl, (float)i), hi_ = fmax(jl, (float)i);
-                floatV axis = fmod(lo_ + hi_, 3.0f);
-                floatV s = select((floatV)(-1.0f), (floatV)(1.0f), (float)i < jl);
-                ux = select(ux, select((floatV)(0.0f), s, axis == 0.0f), tie);
-                uy = select(uy, select((floatV)(0.0f), s, axis == 1.0f), tie);
-                uz = select(uz, select((floatV)(0.0f), s, axis == 2.0f), tie);
-            }
+            ties |= tie;
             floatV hr = select((floatV)(0.0f), H - r, other);
             floatV wp = 0.5f * (p_i * inv_rho + select((floatV)(0.0f), VLOAD(0, spr + j), other)) * hr * hr;
             fpx += wp * ux;
@@ -119,7 +112,20 @@ kernel void forces(global const float* sx, global const float* sy, global const 
             gz += wg * dz;
         }
     }
-    float3 f_press = (float3)(hsum(fpx), hsum(fpy), hsum(fpz)) * (MASS * SPIKY_C);
+    float3 f_press = (float3)(hsum(fpx), hsum(fpy), hsum(fpz));
+    if (any(ties)) {
+        // Coincident particles (spawned on one spot): push apart along an antisymmetric,
+        // index-chosen axis. Rare, so handled outside the SIMD loop.
+        FOR_ROWS(xi, c, lo, hi) {
+            for (int j = lo; j < hi; ++j) {
+                float3 d = xi - (float3)(sx[j], sy[j], sz[j]);
+                if (j == i || dot(d, d) > TIE_EPS * TIE_EPS) continue;
+                float wp = 0.5f * (p_i * sinv[j] + spr[j]) * H * H;
+                f_press += wp * tie_direction(i, j);
+            }
+        }
+    }
+    f_press *= MASS * SPIKY_C;
     float3 f_visc = (float3)(hsum(fvx), hsum(fvy), hsum(fvz)) * (MU * MASS * VISC_C);
     float3 grad_c = (float3)(hsum(gx), hsum(gy), hsum(gz)) * (-MASS * POLY6_GRAD_C);
     float lap_c = hsum(lap) * (-MASS * POLY6_GRAD_C);

@@ -123,7 +123,7 @@ class SphSolver:
         if self.n >= 1 << 24:
             raise TerraError(f"SPH supports fewer than 2**24 particles, got {self.n}")
         native = int(getattr(dev.device, "native_vector_width_float", 4) or 4)
-        self.vw = 8 if native >= 8 else 4
+        self.vw = 16 if native >= 16 else 8 if native >= 8 else 4
         defines = kernel_defines(params, self.n, self.origin, self.dims, walls, terrain,
                                  self.sorted, cap, self.vw, len(emitters))
         src = "\n".join((KERNELS / name.format(grid=grid)).read_text() for name in _SOURCES)
