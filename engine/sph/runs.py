@@ -106,13 +106,15 @@ def dambreak_error(result: dict[str, Any]) -> dict[str, float]:
     T = np.asarray(result["t"]) * math.sqrt(2.0 * g / L)
     Z = np.asarray(result["front"]) / L
     pts = MARTIN_MOYCE[MARTIN_MOYCE[:, 0] <= T[-1]]
+    if len(pts) == 0:
+        return {"points": 0}  # the run ended before the first measured point (T = 0.83)
     sim = np.interp(pts[:, 0], T, Z)
     diff = sim - pts[:, 1]
     best = min(
-        (float(np.sqrt(np.mean((np.interp(pts[:, 0] + s, T, Z) - pts[:, 1]) ** 2))), s)
+        (float(np.sqrt(np.mean((np.interp(pts[:, 0] + s, T, Z) - pts[:, 1]) ** 2))), float(s))
         for s in np.linspace(-0.6, 0.6, 121)
         if (pts[:, 0] + s).max() <= T[-1]
-    )
+    ) if len(pts) else (math.nan, 0.0)
     return {"rms": float(np.sqrt(np.mean(diff**2))), "max": float(np.abs(diff).max()),
             "rel_rms": float(np.sqrt(np.mean((diff / pts[:, 1]) ** 2))),
             "points": int(len(pts)), "shift_T": best[1], "rms_shifted": best[0],
