@@ -31,7 +31,11 @@ def test_dambreak_json_and_video(capsys, tmp_path):
     assert out["front"][0] >= out["L"] * 0.99
     import imageio.v2 as imageio
 
-    assert len(list(imageio.get_reader(str(video)))) == 3
+    reader = imageio.get_reader(str(video))
+    first = reader.get_data(0)
+    assert first.ndim == 3 and first.shape[2] == 3 and first.std() > 0  # particles drawn
+    assert reader.count_frames() == 3
+    reader.close()
 
 
 def test_hydrostatic_json(capsys):
