@@ -74,6 +74,7 @@ def test_randomized_stress_never_leaves_domain_or_goes_nan(cl_device, grid):
     walls = Box((0.0, 0.0, 0.0), (0.12, 0.2, 0.06))  # open on the +z side and above
     p = SphParams.for_scene(0.01, 0.12)
     s = SphSolver(cl_device, p, x, domain, velocities=v, walls=walls, grid=grid)
+    energies = []
     for _ in range(3):
         s.step()
         pos, vel = s.read()
@@ -81,6 +82,8 @@ def test_randomized_stress_never_leaves_domain_or_goes_nan(cl_device, grid):
         act = s.active_mask()
         assert (pos[act, :3] >= 0).all() and (pos[act, :3] < 0.12 + p.h).all()
         assert np.linalg.norm(vel[act, :3], axis=1).max() <= p.v_max * (1 + 1e-5)
+        energies.append(float((vel[act, :3].astype(np.float64) ** 2).sum()))
+    assert energies[-1] < energies[0]  # damped, not blown up
     assert s.stats.killed > 0 and s.stats.vel_clamped > 0
     assert s.stats.nonfinite == 0
 
