@@ -11,7 +11,8 @@
 #define STAT_FIRST_FORCE 6 // like STAT_FIRST_BAD, for non-finite forces / results
 #define NSTATS 8
 
-#define GRID_EXTENT ((float3)(GNX * CELL, GNY * CELL, GNZ * CELL))
+#define GRID_EXTENT ((float3)(GNX * CELL_X, GNY * CELL, GNZ * CELL))
+#define INV_CELL ((float3)(1.0f / CELL_X, 1.0f / CELL, 1.0f / CELL))
 #define ORIGIN ((float3)(ORIGIN_X, ORIGIN_Y, ORIGIN_Z))
 
 inline bool in_domain(float3 x) {
@@ -23,7 +24,7 @@ inline bool is_active(float4 p) { return p.w >= 0.0f && in_domain(p.xyz); }
 
 // Integer cell coordinates of a point known to be inside the domain.
 inline int3 cell_coord(float3 x) {
-    int3 c = convert_int3_rtn((x - ORIGIN) * (1.0f / CELL));
+    int3 c = convert_int3_rtn((x - ORIGIN) * INV_CELL);
     return clamp(c, (int3)(0), (int3)(GNX - 1, GNY - 1, GNZ - 1));
 }
 
@@ -31,29 +32,29 @@ inline int cell_index(int3 c) { return c.x + GNX * (c.y + GNY * c.z); }
 
 // Neighbour loops: FOR_NEIGHBOURS(x, c, j) visits every candidate j near point x in cell c.
 #if SORTED
-// Cells are H / SUB wide. A row of cells along x whose slab lies within H of the particle is
-// cut to the chord of the smoothing sphere, so each row is one contiguous particle range.
+// Cells are CELL_X = H / SUB_X along x and H along y and z; cell index is x-fastest, so
+// the x-neighbour cells of a (y, z) row are one contiguous range of sorted particles.
+// With SUB_X > 1 the range is cut to the chord of the smoothing sphere through that row.
 #define GRID_ARGS global const int* cell_start
 inline int2 row_range(global const int* cell_start, float3 x, int3 c, int y, int z) {
-#if SUB == 1
     int row = GNX * (y + GNY * z);
+#if SUB_X == 1
     return (int2)(cell_start[row + max(c.x - 1, 0)], cell_start[row + min(c.x + 1, GNX - 1) + 1]);
 #else
-    float3 lo = ORIGIN + (float3)(0.0f, y * CELL, z * CELL);
-    float ddy = fmax(0.0f, fmax(lo.y - x.y, x.y - (lo.y + CELL)));
-    float ddz = fmax(0.0f, fmax(lo.z - x.z, x.z - (lo.z + CELL)));
+    float ylo = ORIGIN_Y + y * CELL, zlo = ORIGIN_Z + z * CELL;
+    float ddy = fmax(0.0f, fmax(ylo - x.y, x.y - (ylo + CELL)));
+    float ddz = fmax(0.0f, fmax(zlo - x.z, x.z - (zlo + CELL)));
     float w2 = H2 - ddy * ddy - ddz * ddz;
     if (w2 <= 0.0f) return (int2)(0, 0);
     float w = sqrt(w2);
-    int x0 = clamp((int)floor((x.x - w - ORIGIN_X) * (1.0f / CELL)), 0, GNX - 1);
-    int x1 = clamp((int)floor((x.x + w - ORIGIN_X) * (1.0f / CELL)), 0, GNX - 1);
-    int row = GNX * (y + GNY * z);
+    int x0 = clamp((int)floor((x.x - w - ORIGIN_X) * (1.0f / CELL_X)), 0, GNX - 1);
+    int x1 = clamp((int)floor((x.x + w - ORIGIN_X) * (1.0f / CELL_X)), 0, GNX - 1);
     return (int2)(cell_start[row + x0], cell_start[row + x1 + 1]);
 #endif
 }
 #define FOR_ROWS(XP, c, lo, hi)                                                    \
-    for (int _z = max((c).z - SUB, 0); _z <= min((c).z + SUB, GNZ - 1); ++_z)     \
-        for (int _y = max((c).y - SUB, 0); _y <= min((c).y + SUB, GNY - 1); ++_y) \
+    for (int _z = max((c).z - 1, 0); _z <= min((c).z + 1, GNZ - 1); ++_z)         \
+        for (int _y = max((c).y - 1, 0); _y <= min((c).y + 1, GNY - 1); ++_y)     \
             for (int2 _r = row_range(cell_start, (XP), (c), _y, _z); _r.x < _r.y;  \
                  _r.x = _r.y)                                                     \
                 for (int lo = _r.x, hi = _r.y, _once = 1; _once; _once = 0)

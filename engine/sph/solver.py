@@ -31,10 +31,11 @@ _SOURCES = ("sph_common.cl", "sph_grid.cl", "sph_forces_{grid}.cl", "sph_integra
 # structure-of-arrays copies in cell order.
 _SCAN_B = 256
 _NSTATS = 8
-_BIG = 1.0e30
-# Sorted-grid cells per smoothing radius: 1 gives rows of 3 cells (best with SIMD here);
-# 2 trims each row to the smoothing sphere's chord (fewer candidates, more row overhead).
-SORTED_SUB = 1  # "no wall" coordinate (finite: nothing infinite enters a kernel)
+_BIG = 1.0e30  # "no wall" coordinate (finite: nothing infinite enters a kernel)
+# Sorted grid: cells are h / SORTED_SUB_X along x and h along y and z, so each of the 9
+# (y, z) rows is one contiguous range; with 2 or more the range is trimmed to the smoothing
+# sphere's chord in x (fewer candidates, but measured slower with PoCL here: 1 is default).
+SORTED_SUB_X = 1
 
 
 @dataclass(slots=True)
@@ -63,12 +64,12 @@ def kernel_defines(
 ) -> dict[str, object]:
     """Every constant the kernels use, as -D defines (one source of truth: SphParams)."""
     h = p.h
-    sub = SORTED_SUB if sorted_grid else 1
+    sub = SORTED_SUB_X if sorted_grid else 1
     lo = walls.lo if walls else (-_BIG,) * 3
     hi = walls.hi if walls else (_BIG,) * 3
     d: dict[str, object] = {
         "N": n, "GNX": int(dims[0]), "GNY": int(dims[1]), "GNZ": int(dims[2]),
-        "NCELLS": int(np.prod(dims)), "CELL": _f(h / sub), "SUB": sub,
+        "NCELLS": int(np.prod(dims)), "CELL_X": _f(h / sub), "CELL": _f(h), "SUB_X": sub,
         "NBLOCKS": -(-(int(np.prod(dims)) + 1) // _SCAN_B), "ORIGIN_X": _f(origin[0]),
         "ORIGIN_Y": _f(origin[1]), "ORIGIN_Z": _f(origin[2]), "SORTED": int(sorted_grid),
         "CAP": cap, "SCAN_B": _SCAN_B, "VW": vw, "NEMIT": n_emitters,
@@ -112,7 +113,8 @@ class SphSolver:
         self.sorted = grid == "sorted"
         self.domain = domain
         self.origin = np.asarray(domain.lo, np.float64)
-        self.cell = params.h / (SORTED_SUB if self.sorted else 1)
+        sub = SORTED_SUB_X if self.sorted else 1
+        self.cell = np.array([params.h / sub, params.h, params.h])  # cell edges x, y, z [m]
         self.dims = np.maximum(1, np.ceil(domain.size() / self.cell - 1e-9)).astype(np.int64)
         self.ncells = int(np.prod(self.dims))
         pos4, vel4, self._emit = self._initial_state(positions, velocities, emitters)
