@@ -27,7 +27,7 @@ def bench_block(n: int, dx: float = 0.01) -> tuple[Any, Box, SphParams]:
 
 def measure(dev: ClDevice, n: int, grid: str = "sorted", substeps: int = 5,
             repeats: int = 3) -> dict[str, Any]:
-    """Median particle-steps/s over `repeats` batches of `substeps` substeps after a warm-up."""
+    """Median (and best) particle-steps/s over `repeats` batches of `substeps` substeps."""
     pos, box, params = bench_block(n)
     solver = SphSolver(dev, params, pos, box, walls=box, grid=grid)
     solver.step(substeps)  # compile for these work sizes, settle the first contacts
@@ -37,5 +37,5 @@ def measure(dev: ClDevice, n: int, grid: str = "sorted", substeps: int = 5,
         solver.step(substeps)  # ends with a blocking read of the counters
         rates.append(n * substeps / (time.perf_counter() - t0))
     return {"particles": n, "grid": grid, "device": dev.name,
-            "particle_steps_per_s": statistics.median(rates),
+            "particle_steps_per_s": statistics.median(rates), "best": max(rates),
             "substep_ms": 1e3 * n / statistics.median(rates), "overflow": solver.stats.overflow}
