@@ -50,7 +50,7 @@ def _summary(scene: Scene, solver: SphSolver) -> dict[str, Any]:
     height = float(scene.meta.get("height", scene.meta.get("H", scene.meta.get("depth", 0.1))))
     out: dict[str, Any] = {
         "scene": scene.name, "particles": int(act.sum()), "steps": solver.stats.steps,
-        "t": solver.stats.steps * p.dt, "dt": p.dt, "rho0": p.rho0,
+        "time_s": solver.stats.steps * p.dt, "dt": p.dt, "rho0": p.rho0,
         "mean_density": float(rho[act].mean()) if act.any() else 0.0,
         "kinetic_energy": ke, "ke_over_mgh": ke / (mass * 9.81 * height),
         "max_speed": float(np.linalg.norm(vel[act, :3], axis=1).max()) if act.any() else 0.0,
