@@ -63,3 +63,18 @@ def test_contact_splits_normal_and_tangential_velocity(cl_device, restitution, f
     assert vel[0, 1] == pytest.approx(-restitution * vn, abs=1e-4)
     expect_t = vt * max(0.0, 1.0 - friction * (1.0 + restitution) * abs(vn) / vt)
     assert vel[0, 0] == pytest.approx(expect_t, abs=1e-4)
+
+
+def test_bad_inputs_are_clear_errors(cl_device):
+    """A NaN height, an unknown grid or an empty domain is a TerraError naming the problem."""
+    from engine.errors import TerraError
+
+    h = np.zeros((4, 4), np.float32)
+    h[2, 1] = np.nan
+    with pytest.raises(TerraError, match=r"\(iz, ix\) = \(2, 1\)"):
+        HeightField(h, (0.0, 0.0), 0.1)
+    x = np.zeros((1, 3), np.float32)
+    with pytest.raises(TerraError, match="unknown SPH grid 'octree'"):
+        SphSolver(cl_device, SphParams(), x, Box((0, 0, 0), (1, 1, 1)), grid="octree")
+    with pytest.raises(TerraError, match="positive size"):
+        SphSolver(cl_device, SphParams(), x, Box((0, 0, 0), (1, 0, 1)))

@@ -117,6 +117,13 @@ class SphSolver:
         self.cell = np.array([params.h / sub, params.h, params.h])  # cell edges x, y, z [m]
         self.dims = np.maximum(1, np.ceil(domain.size() / self.cell - 1e-9)).astype(np.int64)
         self.ncells = int(np.prod(self.dims))
+        if not (domain.size() > 0).all():
+            raise TerraError(f"SPH domain must have a positive size, got lo={domain.lo} hi={domain.hi}")
+        if self.ncells * (1 if self.sorted else cap) > 1 << 28 or cap < 1:
+            raise TerraError(
+                f"SPH grid of {self.dims.tolist()} cells (cap {cap}) is too large or the cap is "
+                f"below 1; shrink the domain or raise dx"
+            )
         pos4, vel4, self._emit = self._initial_state(positions, velocities, emitters)
         self.n = len(pos4)
         if self.n == 0:
@@ -168,7 +175,7 @@ class SphSolver:
             k["sort_cells"].set_args(self.start, self.order)
             k["sort_gather"].set_args(self.order, self.pos, self.vel, *self.soa[:6])
             k["density"].set_args(*self.soa[:3], *grid_args, self.hf, *self.soa[6:])
-            k["forces"].set_args(*self.soa, *grid_args, self.hf, self.acc)  # noqa: B026
+            k["forces"].set_args(*self.soa, *grid_args, self.hf, self.acc)
         else:
             self.counter = empty(4 * self.ncells)
             self.cells = empty(4 * self.ncells * cap)
