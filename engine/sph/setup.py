@@ -40,8 +40,8 @@ class HeightField:
         if h.ndim != 2 or min(h.shape) < 2:
             raise TerraError(f"height field must be 2-D with at least 2x2 samples, got {h.shape}")
         if not np.isfinite(h).all():
-            bad = np.argwhere(~np.isfinite(h))[0]
-            raise TerraError(f"height field has a non-finite sample at (iz, ix) = {tuple(bad)}")
+            bad = tuple(int(v) for v in np.argwhere(~np.isfinite(h))[0])
+            raise TerraError(f"height field has a non-finite sample at (iz, ix) = {bad}")
         if not self.spacing > 0:
             raise TerraError(f"height field spacing must be positive, got {self.spacing}")
         self.heights = h
