@@ -95,18 +95,19 @@ kernel void forces(global const float* sx, global const float* sy, global const 
             intV tie = other & (r2 <= TIE_EPS * TIE_EPS);
             floatV inv_r = select((floatV)(0.0f), rsqrt(r2), other & ~tie);
             floatV r = r2 * inv_r;
-            floatV ux = dx * inv_r, uy = dy * inv_r, uz = dz * inv_r;
             ties |= tie;
+            // Lanes that are not neighbours have hr = 0 or inv_rho = 0, which zeroes every
+            // term below (the values they read are finite: other particles or padding).
             floatV hr = select((floatV)(0.0f), H - r, other);
-            floatV wp = 0.5f * (p_i * inv_rho + select((floatV)(0.0f), VLOAD(0, spr + j), other)) * hr * hr;
-            fpx += wp * ux;
-            fpy += wp * uy;
-            fpz += wp * uz;
+            floatV wp = 0.5f * (p_i * inv_rho + VLOAD(0, spr + j)) * hr * hr * inv_r;
+            fpx += wp * dx;
+            fpy += wp * dy;
+            fpz += wp * dz;
             floatV wv = inv_rho * hr;
             fvx += wv * (VLOAD(0, svx + j) - vi.x);
             fvy += wv * (VLOAD(0, svy + j) - vi.y);
             fvz += wv * (VLOAD(0, svz + j) - vi.z);
-            floatV wg = select((floatV)(0.0f), inv_rho * q * q, other);
+            floatV wg = inv_rho * q * q;  // the particle itself has d = 0
             gx += wg * dx;
             gy += wg * dy;
             gz += wg * dz;

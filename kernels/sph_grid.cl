@@ -96,6 +96,11 @@ kernel void sort_gather(global const int* order, global const float4* pos,
     if (s >= N) return;
     int i = order[s];
     float4 p = pos[i], v = vel[i];
+    // The SIMD loops read whole vectors past a range's end and rely on 0 * value = 0, so the
+    // copies must be finite: inactive particles go far away, corrupt velocities read as 0
+    // (the state itself is reported and repaired by the integrate kernel).
+    if (!is_active(p)) p.xyz = (float3)(1.0e15f);
+    if (!all(isfinite(v.xyz))) v.xyz = (float3)(0.0f);
     sx[s] = p.x;
     sy[s] = p.y;
     sz[s] = p.z;
