@@ -70,9 +70,8 @@ def run_scene_cmd(args: argparse.Namespace) -> int:
     if args.name == "dambreak":
         r["martin_moyce"] = dambreak_error(r)
     if args.json:
-        if args.name == "dambreak":
-            keys = ("L", "H", "g", "t", "front")
-            print(json.dumps({k: r[k] for k in keys} | {"martin_moyce": r["martin_moyce"]}))
+        if args.name == "dambreak":  # exactly the series; the comparison is in the text form
+            print(json.dumps({k: r[k] for k in ("L", "H", "g", "t", "front")}))
         else:
             print(json.dumps(r))
     else:
