@@ -28,7 +28,13 @@ inline int3 cell_coord(float3 x) {
     return clamp(c, (int3)(0), (int3)(GNX - 1, GNY - 1, GNZ - 1));
 }
 
-inline int cell_index(int3 c) { return c.x + GNX * (c.y + GNY * c.z); }
+// Cell order: x fastest, then y inside a band of BAND rows, then z, then the band. Rows stay
+// contiguous along x, and a sweep over the cells touches only 3 z-planes of one band at a
+// time, which keeps the neighbour data of big grids in cache. NCELLS counts the padded grid.
+inline int cell_index(int3 c) {
+    int band = c.y / BAND, yb = c.y - band * BAND;
+    return c.x + GNX * (yb + BAND * (c.z + GNZ * band));
+}
 
 // Neighbour loops: FOR_NEIGHBOURS(x, c, j) visits every candidate j near point x in cell c.
 #if SORTED
@@ -37,7 +43,7 @@ inline int cell_index(int3 c) { return c.x + GNX * (c.y + GNY * c.z); }
 // With SUB_X > 1 the range is cut to the chord of the smoothing sphere through that row.
 #define GRID_ARGS global const int* cell_start
 inline int2 row_range(global const int* cell_start, float3 x, int3 c, int y, int z) {
-    int row = GNX * (y + GNY * z);
+    int row = cell_index((int3)(0, y, z));
 #if SUB_X == 1
     return (int2)(cell_start[row + max(c.x - 1, 0)], cell_start[row + min(c.x + 1, GNX - 1) + 1]);
 #else
@@ -65,7 +71,7 @@ inline int2 row_range(global const int* cell_start, float3 x, int3 c, int y, int
     for (int _z = max((c).z - 1, 0); _z <= min((c).z + 1, GNZ - 1); ++_z)           \
         for (int _y = max((c).y - 1, 0); _y <= min((c).y + 1, GNY - 1); ++_y)       \
             for (int _x = max((c).x - 1, 0); _x <= min((c).x + 1, GNX - 1); ++_x)   \
-                for (int _cid = _x + GNX * (_y + GNY * _z), _m = 0,                 \
+                for (int _cid = cell_index((int3)(_x, _y, _z)), _m = 0,             \
                          _n = min(counter[_cid], CAP), j = 0;                       \
                      _m < _n && ((j = cells[_cid * CAP + _m]), 1); ++_m)
 #endif

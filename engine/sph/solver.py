@@ -36,6 +36,7 @@ _BIG = 1.0e30  # "no wall" coordinate (finite: nothing infinite enters a kernel)
 # (y, z) rows is one contiguous range; with 2 or more the range is trimmed to the smoothing
 # sphere's chord in x (fewer candidates, but measured slower with PoCL here: 1 is default).
 SORTED_SUB_X = 1
+_BAND = 8  # rows of cells per band in the cell order (cache blocking)
 
 
 @dataclass(slots=True)
@@ -51,6 +52,11 @@ class SphStats:
     # (substep, particle, kind): kind "state" names a particle whose own position or
     # velocity was not finite, "force" one whose force sum or result was not finite
     events: list[tuple[int, int, str]] = field(default_factory=list)
+
+
+def padded_cells(dims: np.ndarray) -> int:
+    """Cells of the grid with y rounded up to whole bands (see cell_index in sph_common.cl)."""
+    return int(dims[0]) * (-(-int(dims[1]) // _BAND) * _BAND) * int(dims[2])
 
 
 def _f(v: float) -> str:
@@ -69,8 +75,9 @@ def kernel_defines(
     hi = walls.hi if walls else (_BIG,) * 3
     d: dict[str, object] = {
         "N": n, "GNX": int(dims[0]), "GNY": int(dims[1]), "GNZ": int(dims[2]),
-        "NCELLS": int(np.prod(dims)), "CELL_X": _f(h / sub), "CELL": _f(h), "SUB_X": sub,
-        "NBLOCKS": -(-(int(np.prod(dims)) + 1) // _SCAN_B), "ORIGIN_X": _f(origin[0]),
+        "NCELLS": padded_cells(dims), "BAND": _BAND,
+        "CELL_X": _f(h / sub), "CELL": _f(h), "SUB_X": sub,
+        "NBLOCKS": -(-(padded_cells(dims) + 1) // _SCAN_B), "ORIGIN_X": _f(origin[0]),
         "ORIGIN_Y": _f(origin[1]), "ORIGIN_Z": _f(origin[2]), "SORTED": int(sorted_grid),
         "CAP": cap, "SCAN_B": _SCAN_B, "VW": vw, "NEMIT": n_emitters,
         "H": _f(h), "H2": _f(h * h), "MASS": _f(p.mass), "RHO0": _f(p.rho0), "K_STIFF": _f(p.k),
@@ -116,7 +123,7 @@ class SphSolver:
         sub = SORTED_SUB_X if self.sorted else 1
         self.cell = np.array([params.h / sub, params.h, params.h])  # cell edges x, y, z [m]
         self.dims = np.maximum(1, np.ceil(domain.size() / self.cell - 1e-9)).astype(np.int64)
-        self.ncells = int(np.prod(self.dims))
+        self.ncells = padded_cells(self.dims)
         if not (domain.size() > 0).all():
             raise TerraError(f"SPH domain must have a positive size, got lo={domain.lo} hi={domain.hi}")
         if self.ncells * (1 if self.sorted else cap) > 1 << 28 or cap < 1:
