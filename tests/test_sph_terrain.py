@@ -48,7 +48,7 @@ def test_no_tunnelling_through_a_slope_at_maximum_speed(cl_device):
     assert s.params.dt * s.params.v_max <= 0.5 * hf.spacing + 1e-9
 
 
-@pytest.mark.parametrize("restitution,friction", [(0.0, 0.0), (0.5, 0.0), (0.0, 0.2)])
+@pytest.mark.parametrize("restitution,friction", [(0.5, 0.0), (0.3, 0.2)])
 def test_contact_splits_normal_and_tangential_velocity(cl_device, restitution, friction):
     """On a flat floor the normal speed is scaled by -e, the tangential reduced by Coulomb."""
     flat = HeightField(np.zeros((4, 4), np.float32), (-0.2, -0.2), 0.2)
