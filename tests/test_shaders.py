@@ -46,17 +46,29 @@ def test_compile_error_names_included_file_and_line(gl_ctx, tmp_path):
 @pytest.mark.gl
 def test_every_shipped_shader_compiles(gl_ctx):
     from engine.gpu.fullscreen import FullscreenProgram
+    from systems.sea import WATER_MATERIAL_ID
 
+    # the constants the systems inject
+    defines = {"WATER_ID": float(WATER_MATERIAL_ID), "SHADOWS": 1, "SHADOW_TEXEL": 1 / 2048}
     for frag in sorted(SHADERS.rglob("*.frag")):
         rel = frag.relative_to(SHADERS).as_posix()
         vert = frag.with_suffix(".vert")
         if vert.exists():
-            load_program(gl_ctx, vert.relative_to(SHADERS).as_posix(), rel).release()
+            load_program(gl_ctx, vert.relative_to(SHADERS).as_posix(), rel, defines).release()
         else:
-            FullscreenProgram(gl_ctx, rel).release()
+            FullscreenProgram(gl_ctx, rel, defines).release()
 
 
 def test_no_shader_hard_codes_a_texture_unit():
     pattern = re.compile(r"layout\s*\([^)]*binding\s*=")
     offenders = [p for p in SHADERS.rglob("*") if p.is_file() and pattern.search(p.read_text())]
     assert offenders == []
+
+
+@pytest.mark.gl
+def test_error_in_fragment_mentioning_vertex_names_the_fragment_file(gl_ctx, tmp_path):
+    write(tmp_path, "v.vert", "out vec3 vertex_normal;\nvoid main() { gl_Position = vec4(0.0); }\n")
+    write(tmp_path, "f.frag", "out vec4 c;\n\nvoid main() { c = vec4(vertex_colour); }\n")
+    with pytest.raises(ShaderError) as err:
+        load_program(gl_ctx, "v.vert", "f.frag", root=tmp_path)
+    assert "shaders/f.frag:3:" in str(err.value) and "v.vert:" not in str(err.value)

@@ -49,7 +49,8 @@ def run_record(args: argparse.Namespace) -> int:
     require_positive(args.ticks, "--ticks")
     require_positive(args.hash_every, "--hash-every")
     script = get_script(args.input_script)
-    app = build_app(args.seed, {"input_script": args.input_script}, gl=None, script=None,
+    app = build_app(args.seed, {"input_script": args.input_script, "stream_sync": True}, gl=None,
+                    script=None,
                     use_entry_points=False)
     try:
         rec = record(app, ScriptedInput(script, args.input_script), args.ticks, args.hash_every)
@@ -66,12 +67,12 @@ def run_replay(args: argparse.Namespace) -> int:
     from engine.replay import Recording, verify
 
     rec = Recording.load(args.file)
-    divergence = verify(rec, _make_app)
+    divergence, checks = verify(rec, _make_app)
     if not args.verify:
         print(f"replayed {rec.ticks} ticks")
         return 0
     if divergence is not None:
         print(f"terra replay: {args.file}: {divergence}", file=sys.stderr)
         return 1
-    print(f"replay verified: {rec.ticks} ticks, {len(rec.hashes)} hash checks match")
+    print(f"replay verified: {rec.ticks} ticks, {checks} hash checks match")
     return 0
