@@ -81,10 +81,11 @@ def test_replay_verifies_the_water_and_names_a_divergence(cl_device):
     rec = record(app, ScriptedInput(lambda tick: []), ticks=2)
     app.close()
     assert all("sph" in h for h in rec.hashes.values())
-    assert verify(rec, lambda r: _app(cl_device)) is None
+    div, checks = verify(rec, lambda r: _app(cl_device))
+    assert div is None and checks == 2
 
     def other_seed(r):  # another seed jitters the block differently: caught at the first tick
         return _app(cl_device, seed=1)
 
-    div = verify(rec, other_seed)
+    div, _ = verify(rec, other_seed)
     assert div is not None and div.component == "sph" and div.tick == 0
