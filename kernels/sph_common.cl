@@ -1,0 +1,151 @@
+// SPH shared definitions. Every constant arrives as a -D define from engine/sph/solver.py.
+// Particle state: pos.xyz [m], pos.w = age [s] (< 0: waiting to spawn / inactive),
+//                 vel.xyz [m/s], vel.w = emitter index (-1: none).
+
+#define STAT_NONFINITE 0   // count of non-finite values caught
+#define STAT_FIRST_BAD 1   // min over (substep * N + particle) of corrupt particle state
+#define STAT_KILLED 2      // particles that left the domain
+#define STAT_OVERFLOW 3    // atomic grid: insertions beyond the per-cell cap
+#define STAT_ACLAMP 4      // accelerations clamped to A_MAX
+#define STAT_VCLAMP 5      // velocities clamped to V_MAX
+#define STAT_FIRST_FORCE 6 // like STAT_FIRST_BAD, for non-finite forces / results
+#define NSTATS 8
+
+#define GRID_EXTENT ((float3)(GNX * CELL_X, GNY * CELL, GNZ * CELL))
+#define INV_CELL ((float3)(1.0f / CELL_X, 1.0f / CELL, 1.0f / CELL))
+#define ORIGIN ((float3)(ORIGIN_X, ORIGIN_Y, ORIGIN_Z))
+
+inline bool in_domain(float3 x) {
+    float3 r = x - ORIGIN;
+    return all(r >= (float3)(0.0f)) && all(r < GRID_EXTENT) && all(isfinite(x));
+}
+
+inline bool is_active(float4 p) { return p.w >= 0.0f && in_domain(p.xyz); }
+
+// Integer cell coordinates of a point known to be inside the domain.
+inline int3 cell_coord(float3 x) {
+    int3 c = convert_int3_rtn((x - ORIGIN) * INV_CELL);
+    return clamp(c, (int3)(0), (int3)(GNX - 1, GNY - 1, GNZ - 1));
+}
+
+// Cell order: x fastest, then y inside a band of BAND rows, then z, then the band. Rows stay
+// contiguous along x, and a sweep over the cells touches only 3 z-planes of one band at a
+// time, which keeps the neighbour data of big grids in cache. NCELLS counts the padded grid.
+inline int cell_index(int3 c) {
+    int band = c.y / BAND, yb = c.y - band * BAND;
+    return c.x + GNX * (yb + BAND * (c.z + GNZ * band));
+}
+
+// Neighbour loops: FOR_NEIGHBOURS(x, c, j) visits every candidate j near point x in cell c.
+#if SORTED
+// Cells are CELL_X = H / SUB_X along x and H along y and z; cell index is x-fastest, so
+// the x-neighbour cells of a (y, z) row are one contiguous range of sorted particles.
+// With SUB_X > 1 the range is cut to the chord of the smoothing sphere through that row.
+#define GRID_ARGS global const int* cell_start
+inline int2 row_range(global const int* cell_start, float3 x, int3 c, int y, int z) {
+    int row = cell_index((int3)(0, y, z));
+#if SUB_X == 1
+    return (int2)(cell_start[row + max(c.x - 1, 0)], cell_start[row + min(c.x + 1, GNX - 1) + 1]);
+#else
+    float ylo = ORIGIN_Y + y * CELL, zlo = ORIGIN_Z + z * CELL;
+    float ddy = fmax(0.0f, fmax(ylo - x.y, x.y - (ylo + CELL)));
+    float ddz = fmax(0.0f, fmax(zlo - x.z, x.z - (zlo + CELL)));
+    float w2 = H2 - ddy * ddy - ddz * ddz;
+    if (w2 <= 0.0f) return (int2)(0, 0);
+    float w = sqrt(w2);
+    int x0 = clamp((int)floor((x.x - w - ORIGIN_X) * (1.0f / CELL_X)), 0, GNX - 1);
+    int x1 = clamp((int)floor((x.x + w - ORIGIN_X) * (1.0f / CELL_X)), 0, GNX - 1);
+    return (int2)(cell_start[row + x0], cell_start[row + x1 + 1]);
+#endif
+}
+#define FOR_ROWS(XP, c, lo, hi)                                                    \
+    for (int _z = max((c).z - 1, 0); _z <= min((c).z + 1, GNZ - 1); ++_z)         \
+        for (int _y = max((c).y - 1, 0); _y <= min((c).y + 1, GNY - 1); ++_y)     \
+            for (int2 _r = row_range(cell_start, (XP), (c), _y, _z); _r.x < _r.y;  \
+                 _r.x = _r.y)                                                     \
+                for (int lo = _r.x, hi = _r.y, _once = 1; _once; _once = 0)
+#else
+// The report's grid: 3x3x3 cells of size H, each a list of at most CAP particle ids.
+#define GRID_ARGS global const int* counter, global const int* cells
+#define FOR_NEIGHBOURS(XP, c, j)                                                     \
+    for (int _z = max((c).z - 1, 0); _z <= min((c).z + 1, GNZ - 1); ++_z)           \
+        for (int _y = max((c).y - 1, 0); _y <= min((c).y + 1, GNY - 1); ++_y)       \
+            for (int _x = max((c).x - 1, 0); _x <= min((c).x + 1, GNX - 1); ++_x)   \
+                for (int _cid = cell_index((int3)(_x, _y, _z)), _m = 0,             \
+                         _n = min(counter[_cid], CAP), j = 0;                       \
+                     _m < _n && ((j = cells[_cid * CAP + _m]), 1); ++_m)
+#endif
+
+// Separation direction for (nearly) coincident particles: antisymmetric, deterministic.
+inline float3 tie_direction(int i, int j) {
+    int lo = min(i, j), hi = max(i, j);
+    float s = i < j ? 1.0f : -1.0f;
+    int axis = (lo + hi) % 3;
+    return s * (float3)(axis == 0, axis == 1, axis == 2);
+}
+
+#if HAS_TERRAIN
+// Bilinear height and the normal of that bilinear patch at (x, z).
+inline float terrain_sample(global const float* hf, float x, float z, float3* normal) {
+    float2 t = ((float2)(x, z) - (float2)(T_OX, T_OZ)) * (1.0f / T_SP);
+    t = clamp(t, (float2)(0.0f), (float2)(TNX - 1, TNZ - 1));
+    int ix = min((int)t.x, TNX - 2), iz = min((int)t.y, TNZ - 2);
+    float fx = t.x - ix, fz = t.y - iz;
+    float h00 = hf[iz * TNX + ix], h10 = hf[iz * TNX + ix + 1];
+    float h01 = hf[(iz + 1) * TNX + ix], h11 = hf[(iz + 1) * TNX + ix + 1];
+    float dhdx = ((h10 - h00) * (1.0f - fz) + (h11 - h01) * fz) * (1.0f / T_SP);
+    float dhdz = ((h01 - h00) * (1.0f - fx) + (h11 - h10) * fx) * (1.0f / T_SP);
+    *normal = normalize((float3)(-dhdx, 1.0f, -dhdz));
+    return mix(mix(h00, h10, fx), mix(h01, h11, fx), fz);
+}
+#endif
+
+// Solid walls as a continuum of mirror particles (rest density, the particle's own pressure),
+// integrated in closed form over the half-space beyond a plane at distance y < H.
+// poly6 mass beyond the plane: rho0 * integral of W over the half-space.
+inline float wall_density(float y) {
+    // rho0 * pi/4 * POLY6_C * integral_y^h (h^2 - z^2)^4 dz, antiderivative in Horner form
+    float z = clamp(y, 0.0f, H), z2 = z * z;
+    float h2 = H2, h4 = h2 * h2;
+    float f_z = z * (h4 * h4 + z2 * (-4.0f / 3.0f * h4 * h2 + z2 * (1.2f * h4
+                + z2 * (-4.0f / 7.0f * h2 + z2 * (1.0f / 9.0f)))));
+    const float f_h = H * h4 * h4 * (1.0f - 4.0f / 3.0f + 1.2f - 4.0f / 7.0f + 1.0f / 9.0f);
+    return RHO0 * (0.25f * M_PI_F * POLY6_C) * (f_h - f_z);
+}
+
+// Plane integrals at distance y: spiky kernel (pressure), poly6 kernel and its y-derivative.
+inline float wall_spiky(float y) {
+    float u = H - clamp(y, 0.0f, H), u2 = u * u;
+    return 30.0f / (H2 * H2 * H2) * (u2 * u2 * (0.25f * H - 0.2f * u));
+}
+inline float wall_poly6(float y) {
+    float q = H2 - y * y, q2 = q * q;
+    return 0.25f * M_PI_F * POLY6_C * q2 * q2;
+}
+inline float wall_poly6_dy(float y) {
+    float q = H2 - y * y;
+    return -2.0f * M_PI_F * POLY6_C * y * q * q * q;
+}
+
+// Call BODY(n, y) for every solid plane within H of x: the box faces and the terrain's
+// tangent plane under x.
+#if HAS_TERRAIN
+#define TERRAIN_PLANE(P_, BODY)                                          \
+    {                                                                   \
+        float3 _n;                                                      \
+        float _y = ((P_).y - terrain_sample(hf, (P_).x, (P_).z, &_n)) * _n.y; \
+        if (_y < H) BODY(_n, max(_y, 0.0f));                            \
+    }
+#else
+#define TERRAIN_PLANE(P_, BODY)
+#endif
+#define FOR_WALLS(P_, BODY)                                                            \
+    {                                                                                 \
+        if ((P_).x - WALL_MIN_X < H) BODY(((float3)(1, 0, 0)), max((P_).x - WALL_MIN_X, 0.0f));  \
+        if (WALL_MAX_X - (P_).x < H) BODY(((float3)(-1, 0, 0)), max(WALL_MAX_X - (P_).x, 0.0f)); \
+        if ((P_).y - WALL_MIN_Y < H) BODY(((float3)(0, 1, 0)), max((P_).y - WALL_MIN_Y, 0.0f));  \
+        if (WALL_MAX_Y - (P_).y < H) BODY(((float3)(0, -1, 0)), max(WALL_MAX_Y - (P_).y, 0.0f)); \
+        if ((P_).z - WALL_MIN_Z < H) BODY(((float3)(0, 0, 1)), max((P_).z - WALL_MIN_Z, 0.0f));  \
+        if (WALL_MAX_Z - (P_).z < H) BODY(((float3)(0, 0, -1)), max(WALL_MAX_Z - (P_).z, 0.0f)); \
+        TERRAIN_PLANE(P_, BODY)                                                        \
+    }
