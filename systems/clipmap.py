@@ -20,7 +20,7 @@ from engine.schedule import Phase, System
 from engine.terrain.clipmap.geometry import ClipmapConfig
 from engine.terrain.clipmap.placement import Placement, place_levels
 from engine.terrain.clipmap.source import HeightSource
-from engine.terrain.clipmap.toroidal import Upload, plan_update
+from engine.terrain.clipmap.toroidal import Upload, plan_update, split_wrap
 
 __all__ = ["Clipmap", "ClipmapStats", "ClipmapSystem", "DEBUG_VIEWS", "set_debug_view",
            "clipmap", "camera_cells", "update_clipmap", "invalidate"]
@@ -58,6 +58,7 @@ class Clipmap:
     tile_m: float = 8.0  # metres per splat texture repeat
     stats: ClipmapStats = field(default_factory=ClipmapStats)
     source_revision: int | None = None  # the source's revision the textures were filled from
+    dirty: list[tuple[int, int, int, int]] = field(default_factory=list)  # (x0, z0, x1, z1) cells
 
 
 def camera_cells(clip: Clipmap, position: tuple[float, float, float]) -> tuple[float, float]:
@@ -80,7 +81,39 @@ def update_clipmap(clip: Clipmap, position: tuple[float, float, float]) -> None:
     for lvl in range(cfg.levels):
         ox, oz = clip.placement.origins[lvl]
         window = (int(ox) >> lvl, int(oz) >> lvl)
-        clip.pending.append(plan_update(clip.uploaded[lvl], window, size))
+        plan = plan_update(clip.uploaded[lvl], window, size)
+        if clip.uploaded[lvl] is not None:
+            plan += _dirty_uploads(clip.dirty, window, lvl, size)
+        clip.pending.append(plan)
+
+
+def _dirty_uploads(dirty: list[tuple[int, int, int, int]], window: tuple[int, int], lvl: int,
+                   size: int) -> list[Upload]:
+    """Uploads re-fetching the part of level `lvl`'s window that changed source regions cover."""
+    out: list[Upload] = []
+    step = 1 << lvl
+    for x0, z0, x1, z1 in dirty:
+        ax, az = max(window[0], x0 // step), max(window[1], z0 // step)
+        bx = min(window[0] + size, -(-x1 // step))
+        bz = min(window[1] + size, -(-z1 // step))
+        if ax < bx and az < bz:
+            out += split_wrap(ax, az, bx - ax, bz - az, size)
+    return out
+
+
+def mark_changed(clip: Clipmap, regions: list[tuple[int, int, int, int]]) -> None:
+    """Re-fetch these source regions (x0, z0, x1, z1 in grid cells) at the next upload.
+
+    Regions are in the source's own cells; a source that mirrors itself outside the world
+    must list the mirrored copies too (the world store's view does not mirror).
+    """
+    clip.dirty.extend(regions)
+    if clip.placement is not None:  # re-plan now so this tick's uploads include them
+        for lvl, origin in enumerate(clip.placement.origins):
+            if clip.uploaded[lvl] is not None:
+                window = (int(origin[0]) >> lvl, int(origin[1]) >> lvl)
+                clip.pending[lvl] += _dirty_uploads(regions, window, lvl,
+                                                    clip.config.texture_size)
 
 
 def invalidate(clip: Clipmap) -> None:
@@ -112,7 +145,11 @@ class ClipmapSystem(System):
             revision = getattr(clip.source, "revision", None)
             if revision != clip.source_revision:  # streamed data changed under the levels
                 if clip.source_revision is not None:
-                    invalidate(clip)
+                    regions = clip.source.changed_regions(clip.source_revision)
+                    if regions is None:  # the source cannot say where: re-fetch everything
+                        invalidate(clip)
+                    else:
+                        mark_changed(clip, regions)
                 clip.source_revision = revision
 
     def state_hash(self, app: Any) -> bytes | None:

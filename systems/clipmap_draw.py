@@ -144,6 +144,7 @@ class ClipmapDrawSystem(System):
             origin = clip.placement.origins[lvl]
             clip.uploaded[lvl] = (int(origin[0]) >> lvl, int(origin[1]) >> lvl)
         clip.pending = [[] for _ in clip.pending]
+        clip.dirty.clear()
         clip.stats.bytes_uploaded = written
         clip.stats.bytes_total += written
         clip.stats.frames += 1

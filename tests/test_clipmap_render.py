@@ -172,3 +172,45 @@ def test_clipmap_casts_into_the_shadow_map(gl_ctx) -> None:
     # the clipmap's 240 m square inside the shadow map's 700 m one
     assert (depth < 1.0).mean() > 0.05
     app.close()
+
+
+class _ChangingSource:
+    """An array source that can change a region and say so, like a streamed view."""
+
+    def __init__(self, inner: ArrayHeightSource) -> None:
+        self.inner = inner
+        self.revision = 0
+        self.log: list[tuple[int, tuple[int, int, int, int]]] = []
+        for name in ("world_size", "spacing", "origin", "height_range"):
+            setattr(self, name, getattr(inner, name))
+
+    def sample(self, *args):
+        return self.inner.sample(*args)
+
+    def change(self, x0: int, z0: int, x1: int, z1: int, dh: float) -> None:
+        self.inner.height[z0:z1, x0:x1] += dh
+        self.revision += 1
+        self.log.append((self.revision, (x0, z0, x1, z1)))
+
+    def changed_regions(self, since: int):
+        return [r for rev, r in self.log if rev > since]
+
+
+def test_changed_source_regions_are_reuploaded_without_a_full_upload(gl_ctx) -> None:
+    cfg = ClipmapConfig(31, 4)
+    source = _ChangingSource(_detailed(513))  # big: no mirrored copies in view
+    app, clip = _app(gl_ctx, source, (3.0, 80.0, 5.0), cfg=cfg)
+    _render(app)
+    source.change(250, 252, 262, 260, 7.5)  # a streamed block arrived with other heights
+    _render(app)
+    full_bytes = cfg.levels * cfg.texture_size ** 2 * 8
+    assert 0 < clip.stats.bytes_uploaded < full_bytes // 4  # only the changed part
+    patched = [app.system("clipmap_draw").textures[n].read() for n in ("clipmap.height",
+                                                                       "clipmap.normal")]
+    app.close()
+    fresh, _ = _app(gl_ctx, source, (3.0, 80.0, 5.0), cfg=cfg)
+    _render(fresh)
+    full = [fresh.system("clipmap_draw").textures[n].read() for n in ("clipmap.height",
+                                                                       "clipmap.normal")]
+    fresh.close()
+    assert patched[0] == full[0] and patched[1] == full[1]

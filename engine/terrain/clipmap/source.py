@@ -159,6 +159,15 @@ class ViewHeightSource:
         """Grows whenever the view serves different data (streamed blocks arrived)."""
         return int(self.view.revision)
 
+    def changed_regions(self, since: int) -> list[tuple[int, int, int, int]] | None:
+        """Grid-cell rectangles (x0, z0, x1, z1) whose data changed after revision `since`,
+        one per changed block; None when the view no longer remembers that far back."""
+        blocks = self.view.changes_since(since)
+        if blocks is None:
+            return None
+        n = self.view.block_size
+        return [(bx * n, bz * n, (bx + 1) * n, (bz + 1) * n) for bx, bz in blocks]
+
     def height_at(self, x: float, z: float) -> float:
         """The view's bilinear height at world position (x, z) metres."""
         return float(self.view.height_at(x - self.origin[0], z - self.origin[1]))
