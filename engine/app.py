@@ -239,8 +239,15 @@ class App:
 
     def close(self) -> None:
         """Tear systems down, free GPU resources and delete the world."""
-        for system in reversed(self.order):
-            system.teardown(self)
+        if self.started:
+            for system in reversed(self.order):
+                system.teardown(self)
+        else:  # never set up: release what constructors acquired (e.g. an open world store)
+            for system in reversed(self.systems):
+                try:
+                    system.teardown(self)
+                except Exception:  # teardown of a system whose setup never ran
+                    pass
         if self.runtime is not None:
             self.runtime.release()
             self.runtime = None

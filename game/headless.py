@@ -20,7 +20,8 @@ def render_frames(app: Any, frames: int, ticks_per_frame: int = 10,
     app.start()
     images = []
     for i in range(frames):
-        app.frame(ticks_per_frame * app.clock.dt)
+        app.run_ticks(ticks_per_frame)  # all of them: a live frame would cap the catch-up
+        app.frame(0.0)
         img = np.ascontiguousarray(app.runtime.read_output()[..., :3])
         images.append(img)
         if on_frame:

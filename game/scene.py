@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -37,6 +38,7 @@ DEFAULT_CONFIG: dict[str, Any] = {
     "world_size": 1025, "spacing": 2.0, "world_cache": "out/worlds",
     "stream_sync": False,  # True: wait for streamed blocks each tick (deterministic replays)
     "clipmap_n": 127, "clipmap_levels": 5,
+    "ring": None,  # blocks per side of the streamed ring; None: enough for the clipmap
 }
 
 
@@ -56,6 +58,7 @@ def world_scene(app: App) -> None:
     into `world_cache` once and streamed from there.
     """
     from engine.terrain.clipmap import ClipmapConfig, ViewHeightSource
+    from engine.world.store import WorldStore
     from game.world import demo_world_path
     from systems.clipmap import clipmap
     from systems.streaming import StreamingSystem
@@ -63,11 +66,18 @@ def world_scene(app: App) -> None:
     cfg = app.config
     path = cfg.get("world") or demo_world_path(int(cfg["world_size"]), app.seed,
                                                float(cfg["spacing"]), cfg["world_cache"])
-    streaming = app.add_system(StreamingSystem.over_store(str(path), sync=bool(cfg["stream_sync"])))
+    clip_cfg = ClipmapConfig(int(cfg["clipmap_n"]), int(cfg["clipmap_levels"]))
+    with WorldStore.open(path, readonly=True) as store:
+        sea_level = float(store.header.recipe.get("sea_level", 0.0))
+        block = store.header.block_size
+    # The ring must hold the coarsest level (n cells of 2^(L-1)) plus the recentring slack;
+    # off the world the view serves a dummy block well under the sea.
+    reach = clip_cfg.n * (1 << (clip_cfg.levels - 1)) / 2
+    k = int(cfg.get("ring") or 2 * (math.ceil(reach / block) + 1) + 1)
+    streaming = app.add_system(StreamingSystem.over_store(
+        str(path), sync=bool(cfg["stream_sync"]), k=k, dummy_height=sea_level - 50.0))
     view = streaming.view
-    source = ViewHeightSource(view)
-    clipmap(app, source, ClipmapConfig(int(cfg["clipmap_n"]), int(cfg["clipmap_levels"])))
-    sea_level = float(view.store.header.recipe.get("sea_level", 0.0))
+    clipmap(app, ViewHeightSource(view), clip_cfg)
     esper.create_entity(Sea(level=sea_level))
     centre = (view.size - 1) * view.spacing / 2
     start = (centre, 0.0, centre * 1.6)

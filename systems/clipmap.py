@@ -107,6 +107,8 @@ def mark_changed(clip: Clipmap, regions: list[tuple[int, int, int, int]]) -> Non
     Regions are in the source's own cells; a source that mirrors itself outside the world
     must list the mirrored copies too (the world store's view does not mirror).
     """
+    if all(u is None for u in clip.uploaded):
+        return  # nothing uploaded yet (or no GL): the first upload fetches everything anyway
     clip.dirty.extend(regions)
     if clip.placement is not None:  # re-plan now so this tick's uploads include them
         for lvl, origin in enumerate(clip.placement.origins):
@@ -145,7 +147,8 @@ class ClipmapSystem(System):
             revision = getattr(clip.source, "revision", None)
             if revision != clip.source_revision:  # streamed data changed under the levels
                 if clip.source_revision is not None:
-                    regions = clip.source.changed_regions(clip.source_revision)
+                    changed = getattr(clip.source, "changed_regions", None)
+                    regions = changed(clip.source_revision) if changed else None
                     if regions is None:  # the source cannot say where: re-fetch everything
                         invalidate(clip)
                     else:

@@ -17,7 +17,7 @@ from engine.schedule import Phase, System
 
 __all__ = ["BufferView", "UISystem"]
 
-_MODES = {"colour": 0, "depth": 1, "normal": 2}
+_MODES = {"colour": 0, "depth": 1, "normal": 2, "light_depth": 3}
 
 
 @dataclass(slots=True)
@@ -39,10 +39,13 @@ class UISystem(System):
         """Declare the split-screen pass and make its target the graph's output."""
         view = app.resources.get(BufferView)
         self.names = list(view.resources) if view else []
-        self.shader = None
+        self.shader = self.array_shader = None
         if not self.names:
             return
-        self.shader = FullscreenProgram(app.gl, "ui/buffer_view.frag") if app.gl else None
+        self.shader = self.array_shader = None
+        if app.gl:
+            self.shader = FullscreenProgram(app.gl, "ui/buffer_view.frag", {"ARRAY": 0})
+            self.array_shader = FullscreenProgram(app.gl, "ui/buffer_view.frag", {"ARRAY": 1})
         self.formats = {t.name: t.format for p in app.graph.passes for t in p.creates}
         self.formats.update({n: i.format for n, i in app.graph.imports.items()})
         app.graph.add_pass("ui.buffer_view", self.draw, reads=tuple(self.names),
@@ -60,10 +63,18 @@ class UISystem(System):
             col, row = i % cols, rows - 1 - i // cols
             ctx.fbo.viewport = (col * w, row * h, w, h)
             fmt = self.formats.get(name, "rgba8")
-            mode = "depth" if FORMATS[fmt].depth else ("normal" if name == "normal" else "colour")
-            self.shader.draw(ctx, aliases={name: "t_source"}, u_mode=_MODES[mode])
+            if FORMATS[fmt].depth:
+                mode = "depth" if name == "depth" else "light_depth"
+            else:
+                mode = "normal" if name == "normal" else "colour"
+            import moderngl
+
+            shader = self.array_shader if isinstance(ctx.texture(name), moderngl.TextureArray) \
+                else self.shader
+            shader.draw(ctx, aliases={name: "t_source"}, u_mode=_MODES[mode])
 
     def teardown(self, app: Any) -> None:
-        """Free the view's program."""
-        if self.shader is not None:
-            self.shader.release()
+        """Free the view's programs."""
+        for shader in (self.shader, self.array_shader):
+            if shader is not None:
+                shader.release()

@@ -149,3 +149,5 @@ def test_split_screen_buffer_view(gl_ctx):
     assert ldr_sky[2] > 100 and albedo_sky.max() < 5  # the G-buffer holds no sky
     depth_tile = img[24:, :64].mean(axis=-1)
     assert np.ptp(depth_tile) > 20  # near ground and far hills differ
+    shadow_tile = img[24:, 64:].mean(axis=-1)
+    assert np.ptp(shadow_tile) > 20  # the light's depth map shows the terrain

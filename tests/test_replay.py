@@ -124,3 +124,26 @@ def test_bad_headers_and_configs_are_clear_errors(tmp_path):
     bad = Recording(0, {"world_size": "abc"}, ticks=1)
     with pytest.raises(ReplayError, match="config cannot build the scene"):
         verify(bad, make_app)
+
+
+def test_replay_with_blocks_streaming_in_during_the_run(tmp_path):
+    """A world of small blocks and a small ring: the flight loads blocks tick by tick."""
+    from engine.terrain import WorldRecipe
+    from engine.world.tiled_gen import generate_into_store
+    from engine.world.view import TerrainView
+
+    recipe = WorldRecipe.default(257, 5)
+    recipe.spacing = 2.0
+    path = tmp_path / "small-blocks.terra"
+    generate_into_store(path, 257, recipe=recipe, seed=5, block_size=16, tile_blocks=4, workers=1,
+                        progress=False)
+    config = {"world": str(path), "ring": 5, "stream_sync": True, "clipmap_n": 31,
+              "clipmap_levels": 3, "vegetation": False}
+    app = build_app(5, config, gl=None, script=None, use_entry_points=False)
+    try:
+        rec = record(app, ScriptedInput(flyover), 300)
+        view = app.resources[TerrainView]
+        assert view.disk_reads > 5 * 5  # blocks arrived after the first ring
+    finally:
+        app.close()
+    assert verify(rec, make_app) == (None, 300)

@@ -49,7 +49,8 @@ def test_every_shipped_shader_compiles(gl_ctx):
     from systems.sea import WATER_MATERIAL_ID
 
     # the constants the systems inject
-    defines = {"WATER_ID": float(WATER_MATERIAL_ID), "SHADOWS": 1, "SHADOW_TEXEL": 1 / 2048}
+    defines = {"WATER_ID": float(WATER_MATERIAL_ID), "SHADOWS": 1, "SHADOW_TEXEL": 1 / 2048,
+               "ARRAY": 0}
     for frag in sorted(SHADERS.rglob("*.frag")):
         rel = frag.relative_to(SHADERS).as_posix()
         vert = frag.with_suffix(".vert")

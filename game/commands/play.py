@@ -44,7 +44,10 @@ def run_play(args: argparse.Namespace) -> int:
 
     events = QueuedInput()
     window = GlfwWindow(args.size, "terra", events)
-    app = build_app(args.seed, scene_config(args), window.gl, tuple(window.size), mods=args.mod, script=None,
+    config = scene_config(args)
+    if args.record:  # replays need the streamed blocks to arrive at the same ticks
+        config.update(stream_sync=True, mods=[str(m) for m in args.mod])
+    app = build_app(args.seed, config, window.gl, tuple(window.size), mods=args.mod, script=None,
                     use_entry_points=not args.no_entry_point_mods)
     app.resources[InputSource] = events
     app.resources[Window] = window

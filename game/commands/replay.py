@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from game.commands._common import require_positive
+from game.commands._common import add_app_arguments, require_positive, scene_config
 
 __all__ = ["register"]
 
@@ -19,7 +19,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--ticks", type=int, default=600, help="ticks to record (default 600)")
     p.add_argument("--input-script", default="flyover", help="input script (flyover, idle)")
     p.add_argument("--out", type=Path, required=True, help="replay file to write")
-    p.add_argument("--seed", type=int, default=0, help="world seed (default 0)")
+    add_app_arguments(p)
     p.add_argument("--hash-every", type=int, default=1, help="ticks between state hashes")
     p.set_defaults(func=run_record)
 
@@ -36,7 +36,8 @@ def _make_app(rec):  # type: ignore[no-untyped-def]
     """A sim-only demo app for a recording's seed and config."""
     from game.scene import build_app
 
-    return build_app(rec.seed, rec.config, gl=None, script=None, use_entry_points=False)
+    return build_app(rec.seed, rec.config, gl=None, script=None,
+                     mods=rec.config.get("mods", []), use_entry_points=False)
 
 
 def run_record(args: argparse.Namespace) -> int:
@@ -49,8 +50,9 @@ def run_record(args: argparse.Namespace) -> int:
     require_positive(args.ticks, "--ticks")
     require_positive(args.hash_every, "--hash-every")
     script = get_script(args.input_script)
-    app = build_app(args.seed, {"input_script": args.input_script, "stream_sync": True}, gl=None,
-                    script=None,
+    config = {**scene_config(args), "input_script": args.input_script, "stream_sync": True,
+              "mods": [str(m) for m in args.mod]}
+    app = build_app(args.seed, config, gl=None, script=None, mods=args.mod,
                     use_entry_points=False)
     try:
         rec = record(app, ScriptedInput(script, args.input_script), args.ticks, args.hash_every)
