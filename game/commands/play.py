@@ -103,18 +103,7 @@ def run_demo(args: argparse.Namespace) -> int:
         args.frames = 0
         args.record = args.screenshot = None
         return run_play(args)
-    from engine.gpu.context import create_headless_context
-    from game.headless import render_frames, write_outputs
-    from game.scene import build_app
+    from game.commands.render import render_headless
 
     print("no display found: rendering the demo headless")
-    app = build_app(args.seed, scene_config(args), create_headless_context(), args.size, mods=args.mod,
-                    use_entry_points=not args.no_entry_point_mods)
-    try:
-        images = render_frames(app, args.frames, ticks_per_frame=60)
-        report_mods(app)
-        for path in write_outputs(images, args.out):
-            print(path)
-    finally:
-        app.close()
-    return 0
+    return render_headless(args, scene_config(args), ticks_per_frame=60)

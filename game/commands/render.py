@@ -7,7 +7,7 @@ from pathlib import Path
 
 from game.commands._common import add_app_arguments, report_mods, require_positive, scene_config
 
-__all__ = ["register"]
+__all__ = ["register", "render_headless"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -33,25 +33,30 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Render and print the written paths."""
-    from engine.gpu.context import create_headless_context
-    from game.headless import render_frames, write_outputs
-    from game.scene import build_app
-
     require_positive(args.frames, "--frames")
     config = scene_config(args)
     if args.time_of_day is not None:
         config["time_of_day"] = args.time_of_day
     if args.view:
         config["buffer_view"] = [n.strip() for n in args.view.split(",") if n.strip()]
-    gl = create_headless_context()
-    app = build_app(args.seed, config, gl, args.size, mods=args.mod, script=args.script,
-                    use_entry_points=not args.no_entry_point_mods)
+    return render_headless(args, config, args.ticks_per_frame, args.script, args.debug)
+
+
+def render_headless(args: argparse.Namespace, config: dict[str, object], ticks_per_frame: int,
+                    script: str = "flyover", debug: str | None = None) -> int:
+    """Build the demo headless, render `args.frames` frames, write them to `args.out`."""
+    from engine.gpu.context import create_headless_context
+    from game.headless import render_frames, write_outputs
+    from game.scene import build_app
+
+    app = build_app(args.seed, config, create_headless_context(), args.size, mods=args.mod,
+                    script=script, use_entry_points=not args.no_entry_point_mods)
     try:
-        if args.debug:
+        if debug:
             from systems.clipmap import set_debug_view
 
-            set_debug_view(app, args.debug)
-        images = render_frames(app, args.frames, args.ticks_per_frame)
+            set_debug_view(app, debug)
+        images = render_frames(app, args.frames, ticks_per_frame)
         report_mods(app)
         for path in write_outputs(images, args.out):
             print(path)
