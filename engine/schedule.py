@@ -19,7 +19,7 @@ from engine.toposort import CycleError, toposort
 if TYPE_CHECKING:
     from engine.app import App
 
-__all__ = ["Phase", "System", "ScheduleError", "resolve", "DEFAULT_ORDER"]
+__all__ = ["Phase", "System", "ScheduleError", "resolve", "ambiguities", "DEFAULT_ORDER"]
 
 DEFAULT_ORDER = (
     "input", "camera", "streaming", "clipmap", "scatter", "sph",
@@ -132,3 +132,37 @@ def _constraints(system: System) -> Iterable[tuple[str, str, str]]:
         yield other, other, system.name
     for other in system.before:
         yield other, system.name, other
+
+
+def ambiguities(systems: Sequence[System]) -> list[tuple[str, str, str]]:
+    """Pairs of systems of one phase that touch a component type, at least one writing it,
+    with no `after`/`before` path between them: their relative order is only registration
+    order, which a mod or a reordered plugin list silently changes.
+
+    Returns (first, second, component name) triples, sorted.
+    """
+    names = [s.name for s in systems]
+    succ: dict[str, set[str]] = {n: set() for n in names}
+    for s in systems:
+        for _other, first, second in _constraints(s):
+            if first in succ and second in succ:
+                succ[first].add(second)
+    reach: dict[str, set[str]] = {}
+
+    def reachable(n: str) -> set[str]:
+        if n not in reach:
+            reach[n] = set()
+            for m in succ[n]:
+                reach[n] |= {m} | reachable(m)
+        return reach[n]
+
+    out = []
+    for i, a in enumerate(systems):
+        for b in systems[i + 1:]:
+            if a.phase != b.phase:
+                continue
+            shared = (set(a.writes) & (set(b.writes) | set(b.reads))) | (set(b.writes) & set(a.reads))
+            if shared and b.name not in reachable(a.name) and a.name not in reachable(b.name):
+                for comp in sorted(c.__name__ for c in shared):
+                    out.append(tuple(sorted((a.name, b.name))) + (comp,))
+    return sorted(set(out))  # type: ignore[arg-type]

@@ -97,3 +97,34 @@ def test_demo_systems_follow_the_product_order():
     present = [n for n in DEFAULT_ORDER if n in names]
     assert len(present) >= 6  # input, camera, shadow, gbuffer, lighting, post, ui, present
     assert [n for n in names if n in DEFAULT_ORDER] == present
+
+
+def test_unordered_writers_of_one_component_are_reported():
+    from dataclasses import dataclass
+
+    from engine.schedule import ambiguities
+
+    @dataclass
+    class Wind:
+        speed: float = 0.0
+
+    a = make("gust")
+    a.writes = (Wind,)
+    b = make("calm")
+    b.writes = (Wind,)
+    c = make("reader", after=("gust",))
+    c.reads = (Wind,)
+    assert ambiguities([a, b, c]) == [("calm", "gust", "Wind"), ("calm", "reader", "Wind")]
+    b.after = ("reader",)  # now gust -> reader -> calm: fully ordered
+    assert ambiguities([a, b, c]) == []
+
+
+def test_demo_has_no_unordered_writers():
+    from engine.schedule import ambiguities
+    from game.scene import build_app
+
+    app = build_app(gl=None, script=None, use_entry_points=False)
+    try:
+        assert ambiguities(app.systems) == []
+    finally:
+        app.close()
