@@ -45,7 +45,8 @@ inline int cell_index(int3 c) {
 inline int2 row_range(global const int* cell_start, float3 x, int3 c, int y, int z) {
     int row = cell_index((int3)(0, y, z));
 #if SUB_X == 1
-    return (int2)(cell_start[row + max(c.x - 1, 0)], cell_start[row + min(c.x + 1, GNX - 1) + 1]);
+    return (int2)(cell_start[row + (c.x > 0 ? c.x - 1 : 0)],
+                  cell_start[row + (c.x < GNX - 1 ? c.x + 1 : GNX - 1) + 1]);
 #else
     float ylo = ORIGIN_Y + y * CELL, zlo = ORIGIN_Z + z * CELL;
     float ddy = fmax(0.0f, fmax(ylo - x.y, x.y - (ylo + CELL)));
@@ -58,9 +59,10 @@ inline int2 row_range(global const int* cell_start, float3 x, int3 c, int y, int
     return (int2)(cell_start[row + x0], cell_start[row + x1 + 1]);
 #endif
 }
+// Bounds with ?: rather than min/max: PoCL calls those builtins instead of inlining them.
 #define FOR_ROWS(XP, c, lo, hi)                                                    \
-    for (int _z = max((c).z - 1, 0); _z <= min((c).z + 1, GNZ - 1); ++_z)         \
-        for (int _y = max((c).y - 1, 0); _y <= min((c).y + 1, GNY - 1); ++_y)     \
+    for (int _z = (c).z > 0 ? (c).z - 1 : 0; _z <= ((c).z < GNZ - 1 ? (c).z + 1 : GNZ - 1); ++_z) \
+        for (int _y = (c).y > 0 ? (c).y - 1 : 0; _y <= ((c).y < GNY - 1 ? (c).y + 1 : GNY - 1); ++_y) \
             for (int2 _r = row_range(cell_start, (XP), (c), _y, _z); _r.x < _r.y;  \
                  _r.x = _r.y)                                                     \
                 for (int lo = _r.x, hi = _r.y, _once = 1; _once; _once = 0)

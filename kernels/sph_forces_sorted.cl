@@ -7,7 +7,15 @@
 #define CAT(a, b) CAT_(a, b)
 #define floatV CAT(float, VW)
 #define intV CAT(int, VW)
-#define VLOAD CAT(vload, VW)
+#define asintV CAT(as_int, VW)
+#define asfloatV CAT(as_float, VW)
+// PoCL (3.0, LLVM 14) calls its builtins (vloadn, select, min, ...) instead of inlining
+// them; inside the candidate loops each call spills every live vector register. The hot
+// loops therefore use plain language operations: an unaligned vector type for the loads and
+// bit masks for the selects.
+typedef float floatVu __attribute__((ext_vector_type(VW), aligned(4)));
+#define VLOAD(off, p) (*(global const floatVu*)(p))
+#define MASKF(m, v) asfloatV(asintV(v) & (m))  // v where the lane mask m is set, else 0
 #if VW == 4
 #define LANES ((float4)(0, 1, 2, 3))
 #elif VW == 8
@@ -50,7 +58,7 @@ kernel void density(global const float* sx, global const float* sy, global const
                    dz = xi.z - VLOAD(0, sz + j);
             floatV q = H2 - (dx * dx + dy * dy + dz * dz);
             intV keep = (q > 0.0f) & (LANES < (float)(hi - j));
-            q = select((floatV)(0.0f), q, keep);
+            q = MASKF(keep, q);
             acc += q * q * q;
         }
     }
@@ -89,16 +97,16 @@ kernel void forces(global const float* sx, global const float* sy, global const 
             floatV jl = (float)j + LANES;
             intV inr = (r2 < H2) & (LANES < (float)(hi - j));
             intV other = inr & (jl != (float)i);
-            floatV inv_rho = select((floatV)(0.0f), VLOAD(0, sinv + j), inr);
+            floatV inv_rho = MASKF(inr, VLOAD(0, sinv + j));
             floatV q = H2 - r2;
             lap += inv_rho * q * (3.0f * H2 - 7.0f * r2);
             intV tie = other & (r2 <= TIE_EPS * TIE_EPS);
-            floatV inv_r = select((floatV)(0.0f), rsqrt(r2), other & ~tie);
+            floatV inv_r = MASKF(other & ~tie, rsqrt(r2));
             floatV r = r2 * inv_r;
             ties |= tie;
             // Lanes that are not neighbours have hr = 0 or inv_rho = 0, which zeroes every
             // term below (the values they read are finite: other particles or padding).
-            floatV hr = select((floatV)(0.0f), H - r, other);
+            floatV hr = MASKF(other, H - r);
             floatV wp = 0.5f * (p_i * inv_rho + VLOAD(0, spr + j)) * hr * hr * inv_r;
             fpx += wp * dx;
             fpy += wp * dy;
