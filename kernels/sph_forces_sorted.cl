@@ -16,6 +16,15 @@
 typedef float floatVu __attribute__((ext_vector_type(VW), aligned(4)));
 #define VLOAD(off, p) (*(global const floatVu*)(p))
 #define MASKF(m, v) asfloatV(asintV(v) & (m))  // v where the lane mask m is set, else 0
+#if VW == 16 && defined(__AVX512F__) && __has_builtin(__builtin_ia32_rsqrt14ps512_mask)
+// rsqrt is one of those calls; AVX-512's 14-bit estimate plus one Newton step is good to
+// about 1e-7 relative (inf / NaN for r2 = 0 only in lanes that are masked out).
+typedef float v16sf_ __attribute__((vector_size(64)));
+#define RSQRT_EST(x) __builtin_astype(__builtin_ia32_rsqrt14ps512_mask(__builtin_astype((x), v16sf_), __builtin_astype((floatV)(0.0f), v16sf_), (unsigned short)0xFFFF), floatV)
+#define RSQRTV(x, y) (y = RSQRT_EST(x), y * (1.5f - 0.5f * (x) * y * y))
+#else
+#define RSQRTV(x, y) rsqrt(x)
+#endif
 #if VW == 4
 #define LANES ((float4)(0, 1, 2, 3))
 #elif VW == 8
@@ -101,7 +110,8 @@ kernel void forces(global const float* sx, global const float* sy, global const 
             floatV q = H2 - r2;
             lap += inv_rho * q * (3.0f * H2 - 7.0f * r2);
             intV tie = other & (r2 <= TIE_EPS * TIE_EPS);
-            floatV inv_r = MASKF(other & ~tie, rsqrt(r2));
+            floatV y0;
+            floatV inv_r = MASKF(other & ~tie, RSQRTV(r2, y0));
             floatV r = r2 * inv_r;
             ties |= tie;
             // Lanes that are not neighbours have hr = 0 or inv_rho = 0, which zeroes every
