@@ -38,34 +38,32 @@ inline int cell_index(int3 c) {
 
 // Neighbour loops: FOR_NEIGHBOURS(x, c, j) visits every candidate j near point x in cell c.
 #if SORTED
-// Cells are CELL_X = H / SUB_X along x and H along y and z; cell index is x-fastest, so
-// the x-neighbour cells of a (y, z) row are one contiguous range of sorted particles.
-// With SUB_X > 1 the range is cut to the chord of the smoothing sphere through that row.
+// Cells are H wide and the cell index is x-fastest, so the x-neighbour cells of a (y, z) row
+// are one contiguous range of sorted particles, and sorted by x inside (sort_cells).
 #define GRID_ARGS global const int* cell_start
-inline int2 row_range(global const int* cell_start, float3 x, int3 c, int y, int z) {
+#define INLINE __attribute__((always_inline)) inline
+// Slots of the three cells around c.x in row (y, z) (any particle within H of x is there).
+INLINE int2 row_range(global const int* cell_start, int3 c, int y, int z) {
     int row = cell_index((int3)(0, y, z));
-#if SUB_X == 1
     return (int2)(cell_start[row + (c.x > 0 ? c.x - 1 : 0)],
                   cell_start[row + (c.x < GNX - 1 ? c.x + 1 : GNX - 1) + 1]);
-#else
-    float ylo = ORIGIN_Y + y * CELL, zlo = ORIGIN_Z + z * CELL;
-    float ddy = fmax(0.0f, fmax(ylo - x.y, x.y - (ylo + CELL)));
-    float ddz = fmax(0.0f, fmax(zlo - x.z, x.z - (zlo + CELL)));
-    float w2 = H2 - ddy * ddy - ddz * ddz;
-    if (w2 <= 0.0f) return (int2)(0, 0);
-    float w = sqrt(w2);
-    int x0 = clamp((int)floor((x.x - w - ORIGIN_X) * (1.0f / CELL_X)), 0, GNX - 1);
-    int x1 = clamp((int)floor((x.x + w - ORIGIN_X) * (1.0f / CELL_X)), 0, GNX - 1);
-    return (int2)(cell_start[row + x0], cell_start[row + x1 + 1]);
-#endif
 }
-// Bounds with ?: rather than min/max: PoCL calls those builtins instead of inlining them.
-#define FOR_ROWS(XP, c, lo, hi)                                                    \
-    for (int _z = (c).z > 0 ? (c).z - 1 : 0; _z <= ((c).z < GNZ - 1 ? (c).z + 1 : GNZ - 1); ++_z) \
-        for (int _y = (c).y > 0 ? (c).y - 1 : 0; _y <= ((c).y < GNY - 1 ? (c).y + 1 : GNY - 1); ++_y) \
-            for (int2 _r = row_range(cell_start, (XP), (c), _y, _z); _r.x < _r.y;  \
-                 _r.x = _r.y)                                                     \
-                for (int lo = _r.x, hi = _r.y, _once = 1; _once; _once = 0)
+// Half-width of the smoothing sphere's chord through the slab of row (y, z) at x, widened
+// by a rounding margin; negative when the sphere misses the slab.
+INLINE float row_chord(float3 x, int y, int z) {
+    float ylo = ORIGIN_Y + y * CELL, zlo = ORIGIN_Z + z * CELL;
+    float ay = ylo - x.y, by = x.y - (ylo + CELL), az = zlo - x.z, bz = x.z - (zlo + CELL);
+    float ddy = ay > 0.0f ? ay : by > 0.0f ? by : 0.0f;
+    float ddz = az > 0.0f ? az : bz > 0.0f ? bz : 0.0f;
+    float w2 = H2 - ddy * ddy - ddz * ddz;
+    return w2 > 0.0f ? __builtin_sqrtf(w2) + 1.0e-4f * H : -1.0f;  // builtin: no library call
+}
+// The 9 rows of candidates around cell c, as slot indices _k = 0..8; rows off the grid are
+// skipped. Bounds with ?: rather than min/max: PoCL calls those builtins, never inlines them.
+#define FOR_ROW_SLOTS(c, y, z, k)                                                       \
+    for (int z = (c).z - 1, k = 0; z <= (c).z + 1; ++z)                                \
+        for (int y = (c).y - 1; y <= (c).y + 1; ++y, ++k)                               \
+            if (y >= 0 && y < GNY && z >= 0 && z < GNZ)
 #else
 // The report's grid: 3x3x3 cells of size H, each a list of at most CAP particle ids.
 #define GRID_ARGS global const int* counter, global const int* cells

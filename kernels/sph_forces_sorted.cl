@@ -33,6 +33,19 @@ typedef float v16sf_ __attribute__((vector_size(64)));
 #define LANES ((float16)(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15))
 #endif
 
+inline int hsum_int(intV v) {
+#if VW == 4
+    return (v.s0 + v.s1) + (v.s2 + v.s3);
+#elif VW == 8
+    int4 a = v.lo + v.hi;
+    return (a.s0 + a.s1) + (a.s2 + a.s3);
+#else
+    int8 b = v.lo + v.hi;
+    int4 a = b.lo + b.hi;
+    return (a.s0 + a.s1) + (a.s2 + a.s3);
+#endif
+}
+
 inline float hsum(floatV v) {
 #if VW == 4
     return (v.s0 + v.s1) + (v.s2 + v.s3);
@@ -46,9 +59,12 @@ inline float hsum(floatV v) {
 #endif
 }
 
+// The density pass reads the 9 full rows of candidates and, as it goes, counts for each row
+// the slots left of and inside the smoothing sphere's chord: rows are sorted by x, so the
+// chord is one sub-range, which it stores in `ranges` (9 per particle) for the force pass.
 kernel void density(global const float* sx, global const float* sy, global const float* sz,
                     GRID_ARGS, global const float* hf, global float* srho, global float* sp,
-                    global float* sinv, global float* spr) {
+                    global float* sinv, global float* spr, global int2* ranges) {
     int i = get_global_id(0);
     if (i >= N) return;
     if (i >= cell_start[NCELLS]) {
@@ -61,15 +77,26 @@ kernel void density(global const float* sx, global const float* sy, global const
     float3 xi = (float3)(sx[i], sy[i], sz[i]);
     int3 c = cell_coord(xi);
     floatV acc = (floatV)(0.0f);
-    FOR_ROWS(xi, c, lo, hi) {
+    global int2* out = ranges + 9 * (size_t)i;
+    for (int k = 0; k < 9; ++k) out[k] = (int2)(0, 0);
+    FOR_ROW_SLOTS(c, y, z, k) {
+        int2 r = row_range(cell_start, c, y, z);
+        int lo = r.x, hi = r.y;
+        float w = row_chord(xi, y, z);
+        // a missed slab gives an empty chord: both bounds count the same slots
+        float xl = w < 0.0f ? xi.x : xi.x - w, xh = w < 0.0f ? xi.x : xi.x + w;
+        intV cnt = (intV)(0);  // low 16 bits: slots left of the chord; high: left of its end
         for (int j = lo; j < hi; j += VW) {
-            floatV dx = xi.x - VLOAD(0, sx + j), dy = xi.y - VLOAD(0, sy + j),
-                   dz = xi.z - VLOAD(0, sz + j);
+            floatV px = VLOAD(0, sx + j);
+            floatV dx = xi.x - px, dy = xi.y - VLOAD(0, sy + j), dz = xi.z - VLOAD(0, sz + j);
             floatV q = H2 - (dx * dx + dy * dy + dz * dz);
-            intV keep = (q > 0.0f) & (LANES < (float)(hi - j));
-            q = MASKF(keep, q);
+            intV valid = LANES < (float)(hi - j);
+            q = MASKF((q > 0.0f) & valid, q);
             acc += q * q * q;
+            cnt += (((px < xl) & valid) & 1) + (((px < xh) & valid) & 0x10000);
         }
+        int s = hsum_int(cnt);
+        out[k] = hi - lo < 0x8000 ? (int2)(lo + (s & 0xffff), lo + (s >> 16)) : r;
     }
     float rho = MASS * POLY6_C * hsum(acc);
 #define ADD_WALL_RHO(NRM, DIST) rho += wall_density(DIST)
@@ -88,7 +115,7 @@ kernel void forces(global const float* sx, global const float* sy, global const 
                    global const float* svx, global const float* svy, global const float* svz,
                    global const float* srho, global const float* sp,
                    global const float* sinv, global const float* spr, GRID_ARGS,
-                   global const float* hf, global float4* acc) {
+                   global const float* hf, global const int2* ranges, global float4* acc) {
     int i = get_global_id(0);
     if (i >= N || i >= cell_start[NCELLS]) return;
     float3 xi = (float3)(sx[i], sy[i], sz[i]);
@@ -98,7 +125,9 @@ kernel void forces(global const float* sx, global const float* sy, global const 
     floatV fpx = 0.0f, fpy = 0.0f, fpz = 0.0f, fvx = 0.0f, fvy = 0.0f, fvz = 0.0f;
     floatV gx = 0.0f, gy = 0.0f, gz = 0.0f, lap = 0.0f;
     intV ties = (intV)(0);
-    FOR_ROWS(xi, c, lo, hi) {
+    global const int2* rows = ranges + 9 * (size_t)i;
+    for (int k = 0; k < 9; ++k) {
+        int lo = rows[k].x, hi = rows[k].y;
         for (int j = lo; j < hi; j += VW) {
             floatV dx = xi.x - VLOAD(0, sx + j), dy = xi.y - VLOAD(0, sy + j),
                    dz = xi.z - VLOAD(0, sz + j);
@@ -135,8 +164,8 @@ kernel void forces(global const float* sx, global const float* sy, global const 
     if (any(ties)) {
         // Coincident particles (spawned on one spot): push apart along an antisymmetric,
         // index-chosen axis. Rare, so handled outside the SIMD loop.
-        FOR_ROWS(xi, c, lo, hi) {
-            for (int j = lo; j < hi; ++j) {
+        for (int k = 0; k < 9; ++k) {
+            for (int j = rows[k].x; j < rows[k].y; ++j) {
                 float3 d = xi - (float3)(sx[j], sy[j], sz[j]);
                 if (j == i || dot(d, d) > TIE_EPS * TIE_EPS) continue;
                 float wp = 0.5f * (p_i * sinv[j] + spr[j]) * H * H;

@@ -70,16 +70,21 @@ kernel void sort_scatter(global const int* pcell, global const int* rank,
     order[start[pcell[i]] + rank[i]] = i;
 }
 
-// Atomic arrival order is not deterministic: restore particle-index order inside each cell.
+// Atomic arrival order is not deterministic: restore a fixed order inside each cell, by x
+// and then by particle index. Cells are x-fastest, so every (y, z) row of cells is then
+// sorted by x and the force kernels cut it to the smoothing sphere's chord by bisection.
 // The inactive sentinel cell is left alone; its order never reaches the particle state.
-kernel void sort_cells(global const int* start, global int* order) {
+#define BEFORE(xa, a, xb, b) ((xa) < (xb) || ((xa) == (xb) && (a) < (b)))
+
+kernel void sort_cells(global const int* start, global int* order, global const float4* pos) {
     int c = get_global_id(0);
     if (c >= NCELLS) return;
     int lo = start[c], hi = start[c + 1];
     for (int a = lo + 1; a < hi; ++a) {
         int key = order[a];
+        float kx = pos[key].x;
         int b = a - 1;
-        while (b >= lo && order[b] > key) {
+        while (b >= lo && BEFORE(kx, key, pos[order[b]].x, order[b])) {
             order[b + 1] = order[b];
             --b;
         }

@@ -172,6 +172,7 @@ class SphSolver:
             pad = np.zeros(n + self.vw, np.float32)
             # x y z vx vy vz rho p 1/rho p/rho in cell order, padded by one SIMD width
             self.soa = [buf(pad) for _ in range(10)]
+            self.ranges = empty(9 * 8 * n)  # per particle: 9 rows cut to the chord (int2)
             grid_args = (self.start,)
             k["grid_reset"].set_args(self.counts, np.int32(nc1))
             k["sort_count"].set_args(self.pos, self.pcell, self.rank, self.counts)
@@ -179,10 +180,10 @@ class SphSolver:
             k["scan_sums"].set_args(self.sums, np.int32(self._nblocks))
             k["scan_write"].set_args(self.counts, self.sums, self.start)
             k["sort_scatter"].set_args(self.pcell, self.rank, self.start, self.order)
-            k["sort_cells"].set_args(self.start, self.order)
+            k["sort_cells"].set_args(self.start, self.order, self.pos)
             k["sort_gather"].set_args(self.order, self.pos, self.vel, *self.soa[:6])
-            k["density"].set_args(*self.soa[:3], *grid_args, self.hf, *self.soa[6:])
-            k["forces"].set_args(*self.soa, *grid_args, self.hf, self.acc)
+            k["density"].set_args(*self.soa[:3], *grid_args, self.hf, *self.soa[6:], self.ranges)
+            k["forces"].set_args(*self.soa, *grid_args, self.hf, self.ranges, self.acc)
         else:
             self.counter = empty(4 * self.ncells)
             self.cells = empty(4 * self.ncells * cap)
