@@ -15,23 +15,36 @@
 #define INV_CELL ((float3)(1.0f / CELL_X, 1.0f / CELL, 1.0f / CELL))
 #define ORIGIN ((float3)(ORIGIN_X, ORIGIN_Y, ORIGIN_Z))
 
-inline bool in_domain(float3 x) {
+// PoCL (3.0, LLVM 14) calls its builtins (min, max, clamp, dot, isfinite, all, vloadn,
+// select, rsqrt, ...) instead of inlining them, and each call spills the live vector
+// registers; the per-particle and per-candidate code therefore uses these plain forms.
+#define INLINE __attribute__((always_inline)) inline
+#define FINITE1(f) ((as_uint(f) & 0x7f800000u) != 0x7f800000u)
+#define FINITE3(v) (FINITE1((v).x) && FINITE1((v).y) && FINITE1((v).z))
+#define DOT3(a, b) ((a).x * (b).x + (a).y * (b).y + (a).z * (b).z)
+#define MAX0(f) ((f) > 0.0f ? (f) : 0.0f)
+#define CLAMP_H(f) ((f) > 0.0f ? ((f) < H ? (f) : H) : 0.0f)
+
+INLINE bool in_domain(float3 x) {
     float3 r = x - ORIGIN;
-    return all(r >= (float3)(0.0f)) && all(r < GRID_EXTENT) && all(isfinite(x));
+    return r.x >= 0.0f && r.y >= 0.0f && r.z >= 0.0f && r.x < GNX * CELL_X && r.y < GNY * CELL
+           && r.z < GNZ * CELL && FINITE3(x);
 }
 
-inline bool is_active(float4 p) { return p.w >= 0.0f && in_domain(p.xyz); }
+INLINE bool is_active(float4 p) { return p.w >= 0.0f && in_domain(p.xyz); }
 
 // Integer cell coordinates of a point known to be inside the domain.
-inline int3 cell_coord(float3 x) {
-    int3 c = convert_int3_rtn((x - ORIGIN) * INV_CELL);
-    return clamp(c, (int3)(0), (int3)(GNX - 1, GNY - 1, GNZ - 1));
+INLINE int3 cell_coord(float3 x) {
+    float3 r = (x - ORIGIN) * INV_CELL;  // >= 0 inside the domain: truncation is floor
+    int3 c = (int3)((int)r.x, (int)r.y, (int)r.z);
+    return (int3)(c.x < GNX - 1 ? c.x : GNX - 1, c.y < GNY - 1 ? c.y : GNY - 1,
+                  c.z < GNZ - 1 ? c.z : GNZ - 1);
 }
 
 // Cell order: x fastest, then y inside a band of BAND rows, then z, then the band. Rows stay
 // contiguous along x, and a sweep over the cells touches only 3 z-planes of one band at a
 // time, which keeps the neighbour data of big grids in cache. NCELLS counts the padded grid.
-inline int cell_index(int3 c) {
+INLINE int cell_index(int3 c) {
     int band = c.y / BAND, yb = c.y - band * BAND;
     return c.x + GNX * (yb + BAND * (c.z + GNZ * band));
 }
@@ -41,7 +54,6 @@ inline int cell_index(int3 c) {
 // Cells are H wide and the cell index is x-fastest, so the x-neighbour cells of a (y, z) row
 // are one contiguous range of sorted particles, and sorted by x inside (sort_cells).
 #define GRID_ARGS global const int* cell_start
-#define INLINE __attribute__((always_inline)) inline
 // Slots of the three cells around c.x in row (y, z) (any particle within H of x is there).
 INLINE int2 row_range(global const int* cell_start, int3 c, int y, int z) {
     int row = cell_index((int3)(0, y, z));
@@ -68,11 +80,11 @@ INLINE float row_chord(float3 x, int y, int z) {
 // The report's grid: 3x3x3 cells of size H, each a list of at most CAP particle ids.
 #define GRID_ARGS global const int* counter, global const int* cells
 #define FOR_NEIGHBOURS(XP, c, j)                                                     \
-    for (int _z = max((c).z - 1, 0); _z <= min((c).z + 1, GNZ - 1); ++_z)           \
-        for (int _y = max((c).y - 1, 0); _y <= min((c).y + 1, GNY - 1); ++_y)       \
-            for (int _x = max((c).x - 1, 0); _x <= min((c).x + 1, GNX - 1); ++_x)   \
+    for (int _z = (c).z > 0 ? (c).z - 1 : 0; _z <= ((c).z < GNZ - 1 ? (c).z + 1 : GNZ - 1); ++_z) \
+        for (int _y = (c).y > 0 ? (c).y - 1 : 0; _y <= ((c).y < GNY - 1 ? (c).y + 1 : GNY - 1); ++_y) \
+            for (int _x = (c).x > 0 ? (c).x - 1 : 0; _x <= ((c).x < GNX - 1 ? (c).x + 1 : GNX - 1); ++_x) \
                 for (int _cid = cell_index((int3)(_x, _y, _z)), _m = 0,             \
-                         _n = min(counter[_cid], CAP), j = 0;                       \
+                         _n = counter[_cid] < CAP ? counter[_cid] : CAP, j = 0;     \
                      _m < _n && ((j = cells[_cid * CAP + _m]), 1); ++_m)
 #endif
 
@@ -103,9 +115,9 @@ inline float terrain_sample(global const float* hf, float x, float z, float3* no
 // Solid walls as a continuum of mirror particles (rest density, the particle's own pressure),
 // integrated in closed form over the half-space beyond a plane at distance y < H.
 // poly6 mass beyond the plane: rho0 * integral of W over the half-space.
-inline float wall_density(float y) {
+INLINE float wall_density(float y) {
     // rho0 * pi/4 * POLY6_C * integral_y^h (h^2 - z^2)^4 dz, antiderivative in Horner form
-    float z = clamp(y, 0.0f, H), z2 = z * z;
+    float z = CLAMP_H(y), z2 = z * z;
     float h2 = H2, h4 = h2 * h2;
     float f_z = z * (h4 * h4 + z2 * (-4.0f / 3.0f * h4 * h2 + z2 * (1.2f * h4
                 + z2 * (-4.0f / 7.0f * h2 + z2 * (1.0f / 9.0f)))));
@@ -114,15 +126,15 @@ inline float wall_density(float y) {
 }
 
 // Plane integrals at distance y: spiky kernel (pressure), poly6 kernel and its y-derivative.
-inline float wall_spiky(float y) {
-    float u = H - clamp(y, 0.0f, H), u2 = u * u;
+INLINE float wall_spiky(float y) {
+    float u = H - CLAMP_H(y), u2 = u * u;
     return 30.0f / (H2 * H2 * H2) * (u2 * u2 * (0.25f * H - 0.2f * u));
 }
-inline float wall_poly6(float y) {
+INLINE float wall_poly6(float y) {
     float q = H2 - y * y, q2 = q * q;
     return 0.25f * M_PI_F * POLY6_C * q2 * q2;
 }
-inline float wall_poly6_dy(float y) {
+INLINE float wall_poly6_dy(float y) {
     float q = H2 - y * y;
     return -2.0f * M_PI_F * POLY6_C * y * q * q * q;
 }
@@ -134,18 +146,18 @@ inline float wall_poly6_dy(float y) {
     {                                                                   \
         float3 _n;                                                      \
         float _y = ((P_).y - terrain_sample(hf, (P_).x, (P_).z, &_n)) * _n.y; \
-        if (_y < H) BODY(_n, max(_y, 0.0f));                            \
+        if (_y < H) BODY(_n, MAX0(_y));                            \
     }
 #else
 #define TERRAIN_PLANE(P_, BODY)
 #endif
 #define FOR_WALLS(P_, BODY)                                                            \
     {                                                                                 \
-        if ((P_).x - WALL_MIN_X < H) BODY(((float3)(1, 0, 0)), max((P_).x - WALL_MIN_X, 0.0f));  \
-        if (WALL_MAX_X - (P_).x < H) BODY(((float3)(-1, 0, 0)), max(WALL_MAX_X - (P_).x, 0.0f)); \
-        if ((P_).y - WALL_MIN_Y < H) BODY(((float3)(0, 1, 0)), max((P_).y - WALL_MIN_Y, 0.0f));  \
-        if (WALL_MAX_Y - (P_).y < H) BODY(((float3)(0, -1, 0)), max(WALL_MAX_Y - (P_).y, 0.0f)); \
-        if ((P_).z - WALL_MIN_Z < H) BODY(((float3)(0, 0, 1)), max((P_).z - WALL_MIN_Z, 0.0f));  \
-        if (WALL_MAX_Z - (P_).z < H) BODY(((float3)(0, 0, -1)), max(WALL_MAX_Z - (P_).z, 0.0f)); \
+        if ((P_).x - WALL_MIN_X < H) BODY(((float3)(1, 0, 0)), MAX0((P_).x - WALL_MIN_X));  \
+        if (WALL_MAX_X - (P_).x < H) BODY(((float3)(-1, 0, 0)), MAX0(WALL_MAX_X - (P_).x)); \
+        if ((P_).y - WALL_MIN_Y < H) BODY(((float3)(0, 1, 0)), MAX0((P_).y - WALL_MIN_Y));  \
+        if (WALL_MAX_Y - (P_).y < H) BODY(((float3)(0, -1, 0)), MAX0(WALL_MAX_Y - (P_).y)); \
+        if ((P_).z - WALL_MIN_Z < H) BODY(((float3)(0, 0, 1)), MAX0((P_).z - WALL_MIN_Z));  \
+        if (WALL_MAX_Z - (P_).z < H) BODY(((float3)(0, 0, -1)), MAX0(WALL_MAX_Z - (P_).z)); \
         TERRAIN_PLANE(P_, BODY)                                                        \
     }

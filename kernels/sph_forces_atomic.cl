@@ -17,7 +17,7 @@ kernel void density(global const float4* pos, GRID_ARGS, global const float* hf,
     float sum = 0.0f;
     FOR_NEIGHBOURS(pi.xyz, c, j) {
         float3 d = pi.xyz - pos[j].xyz;
-        float q = H2 - dot(d, d);
+        float q = H2 - DOT3(d, d);
         if (q > 0.0f) sum += q * q * q;
     }
     float rho = MASS * POLY6_C * sum;
@@ -47,14 +47,14 @@ kernel void forces(global const float4* pos, global const float4* vel,
     float lap_c = 0.0f;
     FOR_NEIGHBOURS(pi.xyz, c, j) {
         float3 d = pi.xyz - pos[j].xyz;
-        float r2 = dot(d, d);
+        float r2 = DOT3(d, d);
         if (r2 >= H2) continue;
         float2 rpj = rho_p[j];
         float inv_rho_j = 1.0f / rpj.x;
         float q = H2 - r2;
         lap_c += inv_rho_j * q * (3.0f * H2 - 7.0f * r2);
         if (j == i) continue;
-        float r = sqrt(r2);
+        float r = __builtin_sqrtf(r2);
         float3 dir = r > TIE_EPS ? d / r : tie_direction(i, j);
         float hr = H - r;
         // -grad W_spiky(d) = SPIKY_C (h - r)^2 d/r, so the symmetric pressure force pushes apart.
@@ -75,7 +75,7 @@ kernel void forces(global const float4* pos, global const float4* vel,
         lap_c -= wall_poly6_dy(DIST);                 \
     }
     FOR_WALLS(pi.xyz, ADD_WALL_FORCE)
-    float n = length(grad_c);
+    float n = __builtin_sqrtf(DOT3(grad_c, grad_c));
     float3 f_surf = n > SURF_THRESH ? (-SIGMA * lap_c / n) * grad_c : (float3)(0.0f);
     float3 a = (f_press + f_visc + f_surf) / rpi.x + (float3)(GRAV_X, GRAV_Y, GRAV_Z);
     acc[i] = (float4)(a, n);

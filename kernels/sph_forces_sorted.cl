@@ -186,7 +186,7 @@ kernel void forces(global const float* sx, global const float* sy, global const 
         lap_c -= wall_poly6_dy(DIST);                   \
     }
     FOR_WALLS(xi, ADD_WALL_FORCE)
-    float n = length(grad_c);
+    float n = __builtin_sqrtf(DOT3(grad_c, grad_c));
     float3 f_surf = n > SURF_THRESH ? (-SIGMA * lap_c / n) * grad_c : (float3)(0.0f);
     float3 a = (f_press + f_visc + f_surf) / rho_i + (float3)(GRAV_X, GRAV_Y, GRAV_Z);
     acc[i] = (float4)(a, n);

@@ -105,7 +105,7 @@ kernel void sort_gather(global const int* order, global const float4* pos,
     // copies must be finite: inactive particles go far away, corrupt velocities read as 0
     // (the state itself is reported and repaired by the integrate kernel).
     if (!is_active(p)) p.xyz = (float3)(1.0e15f);
-    if (!all(isfinite(v.xyz))) v.xyz = (float3)(0.0f);
+    if (!FINITE3(v.xyz)) v.xyz = (float3)(0.0f);
     sx[s] = p.x;
     sy[s] = p.y;
     sz[s] = p.z;

@@ -36,11 +36,11 @@ inline void collide(float3* x, float3* v, global const float* hf) {
 #endif
 }
 
-inline float3 limit(float3 a, float cap, global int* stats, int which) {
-    float m2 = dot(a, a);
+INLINE float3 limit(float3 a, float cap, global int* stats, int which) {
+    float m2 = DOT3(a, a);
     if (m2 > cap * cap) {
         atomic_inc(stats + which);
-        return a * (cap / sqrt(m2));
+        return a * (cap / __builtin_sqrtf(m2));
     }
     return a;
 }
@@ -59,17 +59,17 @@ kernel void integrate(global float4* pos, global float4* vel, global const float
 #endif
     float4 p = pos[i], v = vel[i];
     float age = p.w;
-    int e = (isfinite(v.w) && v.w >= 0.0f && v.w < NEMIT) ? (int)v.w : -1;
+    int e = (FINITE1(v.w) && v.w >= 0.0f && v.w < NEMIT) ? (int)v.w : -1;
     v.w = (float)e;
     bool was_active = age >= 0.0f;
     if (is_active(p)) {
-        if (!all(isfinite(v.xyz))) {
+        if (!FINITE3(v.xyz)) {
             // Corrupt velocity: the source of the trouble, reported as such.
             atomic_inc(stats + STAT_NONFINITE);
             atomic_min(stats + STAT_FIRST_BAD, substep * N + i);
             v.xyz = (float3)(0.0f);
             a = (float3)(0.0f);
-        } else if (!all(isfinite(a))) {
+        } else if (!FINITE3(a)) {
             // A neighbour's corrupt state (or an overflow) reached this force sum.
             atomic_inc(stats + STAT_NONFINITE);
             atomic_min(stats + STAT_FIRST_FORCE, substep * N + i);
@@ -79,7 +79,7 @@ kernel void integrate(global float4* pos, global float4* vel, global const float
         float3 vn = limit(v.xyz + a * DT, V_MAX, stats, STAT_VCLAMP);
         float3 xn = p.xyz + vn * DT;
         collide(&xn, &vn, hf);
-        if (!all(isfinite(xn)) || !all(isfinite(vn))) {
+        if (!FINITE3(xn) || !FINITE3(vn)) {
             atomic_inc(stats + STAT_NONFINITE);
             atomic_min(stats + STAT_FIRST_FORCE, substep * N + i);
             xn = p.xyz;
@@ -95,13 +95,13 @@ kernel void integrate(global float4* pos, global float4* vel, global const float
             v.xyz = (float3)(0.0f);
         }
     } else {
-        if (!all(isfinite(p.xyz)) || !all(isfinite(v.xyz)) || !isfinite(age)) {
+        if (!FINITE3(p.xyz) || !FINITE3(v.xyz) || !FINITE1(age)) {
             // Corrupt input (written from outside): count it, park the particle, never spread.
             atomic_inc(stats + STAT_NONFINITE);
             atomic_min(stats + STAT_FIRST_BAD, substep * N + i);
             p.xyz = ORIGIN;
             v.xyz = (float3)(0.0f);
-            if (!isfinite(age)) age = -1.0f;
+            if (!FINITE1(age)) age = -1.0f;
         }
         if (was_active) {
             // Active by age but outside the domain (placed there): kill without integrating.
