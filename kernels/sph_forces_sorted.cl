@@ -9,10 +9,9 @@
 #define intV CAT(int, VW)
 #define asintV CAT(as_int, VW)
 #define asfloatV CAT(as_float, VW)
-// PoCL (3.0, LLVM 14) calls its builtins (vloadn, select, min, ...) instead of inlining
-// them; inside the candidate loops each call spills every live vector register. The hot
-// loops therefore use plain language operations: an unaligned vector type for the loads and
-// bit masks for the selects.
+// No builtins in the candidate loops (see sph_common.cl: PoCL calls them, and each call
+// spills every live vector register): an unaligned vector type for the loads, bit masks for
+// the selects.
 typedef float floatVu __attribute__((ext_vector_type(VW), aligned(4)));
 #define VLOAD(off, p) (*(global const floatVu*)(p))
 #define MASKF(m, v) asfloatV(asintV(v) & (m))  // v where the lane mask m is set, else 0
@@ -20,7 +19,10 @@ typedef float floatVu __attribute__((ext_vector_type(VW), aligned(4)));
 // rsqrt is one of those calls; AVX-512's 14-bit estimate plus one Newton step is good to
 // about 1e-7 relative (inf / NaN for r2 = 0 only in lanes that are masked out).
 typedef float v16sf_ __attribute__((vector_size(64)));
-#define RSQRT_EST(x) __builtin_astype(__builtin_ia32_rsqrt14ps512_mask(__builtin_astype((x), v16sf_), __builtin_astype((floatV)(0.0f), v16sf_), (unsigned short)0xFFFF), floatV)
+#define AS_V16SF(x) __builtin_astype((x), v16sf_)
+#define RSQRT_EST(x)                                                                     \
+    __builtin_astype(__builtin_ia32_rsqrt14ps512_mask(AS_V16SF(x), AS_V16SF((floatV)(0.0f)), \
+                                                      (unsigned short)0xFFFF), floatV)
 #define RSQRTV(x, y) (y = RSQRT_EST(x), y * (1.5f - 0.5f * (x) * y * y))
 #else
 #define RSQRTV(x, y) rsqrt(x)
@@ -33,7 +35,7 @@ typedef float v16sf_ __attribute__((vector_size(64)));
 #define LANES ((float16)(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15))
 #endif
 
-inline int hsum_int(intV v) {
+INLINE int hsum_int(intV v) {
 #if VW == 4
     return (v.s0 + v.s1) + (v.s2 + v.s3);
 #elif VW == 8
@@ -46,7 +48,7 @@ inline int hsum_int(intV v) {
 #endif
 }
 
-inline float hsum(floatV v) {
+INLINE float hsum(floatV v) {
 #if VW == 4
     return (v.s0 + v.s1) + (v.s2 + v.s3);
 #elif VW == 8

@@ -32,10 +32,6 @@ _SOURCES = ("sph_common.cl", "sph_grid.cl", "sph_forces_{grid}.cl", "sph_integra
 _SCAN_B = 256
 _NSTATS = 8
 _BIG = 1.0e30  # "no wall" coordinate (finite: nothing infinite enters a kernel)
-# Sorted grid: cells are h / SORTED_SUB_X along x and h along y and z, so each of the 9
-# (y, z) rows is one contiguous range; with 2 or more the range is trimmed to the smoothing
-# sphere's chord in x (fewer candidates, but measured slower with PoCL here: 1 is default).
-SORTED_SUB_X = 1
 _BAND = 8  # rows of cells per band in the cell order (cache blocking)
 
 
@@ -70,13 +66,12 @@ def kernel_defines(
 ) -> dict[str, object]:
     """Every constant the kernels use, as -D defines (one source of truth: SphParams)."""
     h = p.h
-    sub = SORTED_SUB_X if sorted_grid else 1
     lo = walls.lo if walls else (-_BIG,) * 3
     hi = walls.hi if walls else (_BIG,) * 3
     d: dict[str, object] = {
         "N": n, "GNX": int(dims[0]), "GNY": int(dims[1]), "GNZ": int(dims[2]),
         "NCELLS": padded_cells(dims), "BAND": _BAND,
-        "CELL_X": _f(h / sub), "CELL": _f(h), "SUB_X": sub,
+        "CELL_X": _f(h), "CELL": _f(h),
         "NBLOCKS": -(-(padded_cells(dims) + 1) // _SCAN_B), "ORIGIN_X": _f(origin[0]),
         "ORIGIN_Y": _f(origin[1]), "ORIGIN_Z": _f(origin[2]), "SORTED": int(sorted_grid),
         "CAP": cap, "SCAN_B": _SCAN_B, "VW": vw, "NEMIT": n_emitters,
@@ -120,8 +115,7 @@ class SphSolver:
         self.sorted = grid == "sorted"
         self.domain = domain
         self.origin = np.asarray(domain.lo, np.float64)
-        sub = SORTED_SUB_X if self.sorted else 1
-        self.cell = np.array([params.h / sub, params.h, params.h])  # cell edges x, y, z [m]
+        self.cell = np.array([params.h] * 3)  # cell edges x, y, z [m]
         self.dims = np.maximum(1, np.ceil(domain.size() / self.cell - 1e-9)).astype(np.int64)
         self.ncells = padded_cells(self.dims)
         if not (domain.size() > 0).all():
