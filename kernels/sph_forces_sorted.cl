@@ -80,7 +80,6 @@ kernel void density(global const float* sx, global const float* sy, global const
     int3 c = cell_coord(xi);
     floatV acc = (floatV)(0.0f);
     global int2* out = ranges + 9 * (size_t)i;
-    for (int k = 0; k < 9; ++k) out[k] = (int2)(0, 0);
     FOR_ROW_SLOTS(c, y, z, k) {
         int2 r = row_range(cell_start, c, y, z);
         int lo = r.x, hi = r.y;
@@ -99,6 +98,8 @@ kernel void density(global const float* sx, global const float* sy, global const
         }
         int s = hsum_int(cnt);
         out[k] = hi - lo < 0x8000 ? (int2)(lo + (s & 0xffff), lo + (s >> 16)) : r;
+    } else {
+        out[k] = (int2)(0, 0);  // a row off the grid
     }
     float rho = MASS * POLY6_C * hsum(acc);
 #define ADD_WALL_RHO(NRM, DIST) rho += wall_density(DIST)

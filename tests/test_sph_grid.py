@@ -103,3 +103,35 @@ def test_nan_input_is_detected_reported_and_cleaned(cl_device):
     assert s.stats.nonfinite >= 2
     step, particle, kind = s.stats.events[0]
     assert (particle, kind) == (17, "state") and step == s.params.substeps
+
+
+def test_sorted_rows_cut_to_the_chord_keep_every_neighbour(cl_device):
+    """The per-row ranges the force pass reads hold every particle within h, and fewer."""
+    import pyopencl as cl
+
+    rng = np.random.default_rng(5)
+    x = rng.uniform(0.0, 0.12, (1200, 3)).astype(np.float32)
+    x[:200] = rng.normal(0.06, 0.004, (200, 3))  # a dense clump: long rows
+    x[200:260, 0] = x[200, 0]  # equal x: ties in the sort by x
+    p = SphParams.for_scene(0.01, 0.12)
+    s = SphSolver(cl_device, p, x, BOX, walls=BOX, grid="sorted")
+    s.step(1)  # ranges and sorted copies of the state before that substep
+    n, q = s.n, cl_device.queue
+    pos = np.empty((3, n + s.vw), np.float32)
+    for k in range(3):
+        cl.enqueue_copy(q, pos[k], s.soa[k])
+    ranges = np.empty((n, 9, 2), np.int32)
+    cl.enqueue_copy(q, ranges, s.ranges).wait()
+    sp = pos[:, :n].T.astype(np.float64)
+    d2 = ((sp[:, None, :] - sp[None, :, :]) ** 2).sum(-1)
+    inside = np.zeros((n, n), bool)
+    for k in range(9):
+        lo, hi = ranges[:, k, 0], ranges[:, k, 1]
+        j = np.arange(n)
+        inside |= (j[None, :] >= lo[:, None]) & (j[None, :] < hi[:, None])
+    active = sp[:, 0] < 1.0  # inactive particles sit at 1e15 in the copies, past the cells
+    assert active.sum() >= 1100
+    need = (d2 < p.h**2 * (1 - 1e-6)) & active[:, None] & active[None, :]
+    inside &= active[:, None]
+    assert not (need & ~inside).any()
+    assert inside.sum() < 3.5 * need.sum()  # about 3 candidates per neighbour, not 7
