@@ -84,8 +84,11 @@ kernel void density(global const float* sx, global const float* sy, global const
         int2 r = row_range(cell_start, c, y, z);
         int lo = r.x, hi = r.y;
         float w = row_chord(xi, y, z);
-        // a missed slab gives an empty chord: both bounds count the same slots
-        float xl = w < 0.0f ? xi.x : xi.x - w, xh = w < 0.0f ? xi.x : xi.x + w;
+        if (w < 0.0f) {  // the sphere misses the row's slab: no neighbour, no density there
+            out[k] = (int2)(0, 0);
+            continue;
+        }
+        float xl = xi.x - w, xh = xi.x + w;
         intV cnt = (intV)(0);  // low 16 bits: slots left of the chord; high: left of its end
         for (int j = lo; j < hi; j += VW) {
             floatV px = VLOAD(0, sx + j);
