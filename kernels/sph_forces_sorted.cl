@@ -7,7 +7,26 @@
 #define CAT(a, b) CAT_(a, b)
 #define floatV CAT(float, VW)
 #define intV CAT(int, VW)
-#define VLOAD CAT(vload, VW)
+#define asintV CAT(as_int, VW)
+#define asfloatV CAT(as_float, VW)
+// No builtins in the candidate loops (see sph_common.cl: PoCL calls them, and each call
+// spills every live vector register): an unaligned vector type for the loads, bit masks for
+// the selects.
+typedef float floatVu __attribute__((ext_vector_type(VW), aligned(4)));
+#define VLOAD(off, p) (*(global const floatVu*)(p))
+#define MASKF(m, v) asfloatV(asintV(v) & (m))  // v where the lane mask m is set, else 0
+#if VW == 16 && defined(__AVX512F__) && __has_builtin(__builtin_ia32_rsqrt14ps512_mask)
+// rsqrt is one of those calls; AVX-512's 14-bit estimate plus one Newton step is good to
+// about 1e-7 relative (inf / NaN for r2 = 0 only in lanes that are masked out).
+typedef float v16sf_ __attribute__((vector_size(64)));
+#define AS_V16SF(x) __builtin_astype((x), v16sf_)
+#define RSQRT_EST(x)                                                                     \
+    __builtin_astype(__builtin_ia32_rsqrt14ps512_mask(AS_V16SF(x), AS_V16SF((floatV)(0.0f)), \
+                                                      (unsigned short)0xFFFF), floatV)
+#define RSQRTV(x, y) (y = RSQRT_EST(x), y * (1.5f - 0.5f * (x) * y * y))
+#else
+#define RSQRTV(x, y) rsqrt(x)
+#endif
 #if VW == 4
 #define LANES ((float4)(0, 1, 2, 3))
 #elif VW == 8
@@ -16,7 +35,20 @@
 #define LANES ((float16)(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15))
 #endif
 
-inline float hsum(floatV v) {
+INLINE int hsum_int(intV v) {
+#if VW == 4
+    return (v.s0 + v.s1) + (v.s2 + v.s3);
+#elif VW == 8
+    int4 a = v.lo + v.hi;
+    return (a.s0 + a.s1) + (a.s2 + a.s3);
+#else
+    int8 b = v.lo + v.hi;
+    int4 a = b.lo + b.hi;
+    return (a.s0 + a.s1) + (a.s2 + a.s3);
+#endif
+}
+
+INLINE float hsum(floatV v) {
 #if VW == 4
     return (v.s0 + v.s1) + (v.s2 + v.s3);
 #elif VW == 8
@@ -29,9 +61,12 @@ inline float hsum(floatV v) {
 #endif
 }
 
+// The density pass reads the 9 full rows of candidates and, as it goes, counts for each row
+// the slots left of and inside the smoothing sphere's chord: rows are sorted by x, so the
+// chord is one sub-range, which it stores in `ranges` (9 per particle) for the force pass.
 kernel void density(global const float* sx, global const float* sy, global const float* sz,
                     GRID_ARGS, global const float* hf, global float* srho, global float* sp,
-                    global float* sinv, global float* spr) {
+                    global float* sinv, global float* spr, global int2* ranges) {
     int i = get_global_id(0);
     if (i >= N) return;
     if (i >= cell_start[NCELLS]) {
@@ -44,15 +79,30 @@ kernel void density(global const float* sx, global const float* sy, global const
     float3 xi = (float3)(sx[i], sy[i], sz[i]);
     int3 c = cell_coord(xi);
     floatV acc = (floatV)(0.0f);
-    FOR_ROWS(xi, c, lo, hi) {
-        for (int j = lo; j < hi; j += VW) {
-            floatV dx = xi.x - VLOAD(0, sx + j), dy = xi.y - VLOAD(0, sy + j),
-                   dz = xi.z - VLOAD(0, sz + j);
-            floatV q = H2 - (dx * dx + dy * dy + dz * dz);
-            intV keep = (q > 0.0f) & (LANES < (float)(hi - j));
-            q = select((floatV)(0.0f), q, keep);
-            acc += q * q * q;
+    global int2* out = ranges + 9 * (size_t)i;
+    FOR_ROW_SLOTS(c, y, z, k) {
+        int2 r = row_range(cell_start, c, y, z);
+        int lo = r.x, hi = r.y;
+        float w = row_chord(xi, y, z);
+        if (w < 0.0f) {  // the sphere misses the row's slab: no neighbour, no density there
+            out[k] = (int2)(0, 0);
+            continue;
         }
+        float xl = xi.x - w, xh = xi.x + w;
+        intV cnt = (intV)(0);  // low 16 bits: slots left of the chord; high: left of its end
+        for (int j = lo; j < hi; j += VW) {
+            floatV px = VLOAD(0, sx + j);
+            floatV dx = xi.x - px, dy = xi.y - VLOAD(0, sy + j), dz = xi.z - VLOAD(0, sz + j);
+            floatV q = H2 - (dx * dx + dy * dy + dz * dz);
+            intV valid = LANES < (float)(hi - j);
+            q = MASKF((q > 0.0f) & valid, q);
+            acc += q * q * q;
+            cnt += (((px < xl) & valid) & 1) + (((px < xh) & valid) & 0x10000);
+        }
+        int s = hsum_int(cnt);
+        out[k] = hi - lo < 0x8000 ? (int2)(lo + (s & 0xffff), lo + (s >> 16)) : r;
+    } else {
+        out[k] = (int2)(0, 0);  // a row off the grid
     }
     float rho = MASS * POLY6_C * hsum(acc);
 #define ADD_WALL_RHO(NRM, DIST) rho += wall_density(DIST)
@@ -71,7 +121,7 @@ kernel void forces(global const float* sx, global const float* sy, global const 
                    global const float* svx, global const float* svy, global const float* svz,
                    global const float* srho, global const float* sp,
                    global const float* sinv, global const float* spr, GRID_ARGS,
-                   global const float* hf, global float4* acc) {
+                   global const float* hf, global const int2* ranges, global float4* acc) {
     int i = get_global_id(0);
     if (i >= N || i >= cell_start[NCELLS]) return;
     float3 xi = (float3)(sx[i], sy[i], sz[i]);
@@ -81,7 +131,9 @@ kernel void forces(global const float* sx, global const float* sy, global const 
     floatV fpx = 0.0f, fpy = 0.0f, fpz = 0.0f, fvx = 0.0f, fvy = 0.0f, fvz = 0.0f;
     floatV gx = 0.0f, gy = 0.0f, gz = 0.0f, lap = 0.0f;
     intV ties = (intV)(0);
-    FOR_ROWS(xi, c, lo, hi) {
+    global const int2* rows = ranges + 9 * (size_t)i;
+    for (int k = 0; k < 9; ++k) {
+        int lo = rows[k].x, hi = rows[k].y;
         for (int j = lo; j < hi; j += VW) {
             floatV dx = xi.x - VLOAD(0, sx + j), dy = xi.y - VLOAD(0, sy + j),
                    dz = xi.z - VLOAD(0, sz + j);
@@ -89,16 +141,17 @@ kernel void forces(global const float* sx, global const float* sy, global const 
             floatV jl = (float)j + LANES;
             intV inr = (r2 < H2) & (LANES < (float)(hi - j));
             intV other = inr & (jl != (float)i);
-            floatV inv_rho = select((floatV)(0.0f), VLOAD(0, sinv + j), inr);
+            floatV inv_rho = MASKF(inr, VLOAD(0, sinv + j));
             floatV q = H2 - r2;
             lap += inv_rho * q * (3.0f * H2 - 7.0f * r2);
             intV tie = other & (r2 <= TIE_EPS * TIE_EPS);
-            floatV inv_r = select((floatV)(0.0f), rsqrt(r2), other & ~tie);
+            floatV y0;
+            floatV inv_r = MASKF(other & ~tie, RSQRTV(r2, y0));
             floatV r = r2 * inv_r;
             ties |= tie;
             // Lanes that are not neighbours have hr = 0 or inv_rho = 0, which zeroes every
             // term below (the values they read are finite: other particles or padding).
-            floatV hr = select((floatV)(0.0f), H - r, other);
+            floatV hr = MASKF(other, H - r);
             floatV wp = 0.5f * (p_i * inv_rho + VLOAD(0, spr + j)) * hr * hr * inv_r;
             fpx += wp * dx;
             fpy += wp * dy;
@@ -117,8 +170,8 @@ kernel void forces(global const float* sx, global const float* sy, global const 
     if (any(ties)) {
         // Coincident particles (spawned on one spot): push apart along an antisymmetric,
         // index-chosen axis. Rare, so handled outside the SIMD loop.
-        FOR_ROWS(xi, c, lo, hi) {
-            for (int j = lo; j < hi; ++j) {
+        for (int k = 0; k < 9; ++k) {
+            for (int j = rows[k].x; j < rows[k].y; ++j) {
                 float3 d = xi - (float3)(sx[j], sy[j], sz[j]);
                 if (j == i || dot(d, d) > TIE_EPS * TIE_EPS) continue;
                 float wp = 0.5f * (p_i * sinv[j] + spr[j]) * H * H;
@@ -139,7 +192,7 @@ kernel void forces(global const float* sx, global const float* sy, global const 
         lap_c -= wall_poly6_dy(DIST);                   \
     }
     FOR_WALLS(xi, ADD_WALL_FORCE)
-    float n = length(grad_c);
+    float n = __builtin_sqrtf(DOT3(grad_c, grad_c));
     float3 f_surf = n > SURF_THRESH ? (-SIGMA * lap_c / n) * grad_c : (float3)(0.0f);
     float3 a = (f_press + f_visc + f_surf) / rho_i + (float3)(GRAV_X, GRAV_Y, GRAV_Z);
     acc[i] = (float4)(a, n);

@@ -32,10 +32,6 @@ _SOURCES = ("sph_common.cl", "sph_grid.cl", "sph_forces_{grid}.cl", "sph_integra
 _SCAN_B = 256
 _NSTATS = 8
 _BIG = 1.0e30  # "no wall" coordinate (finite: nothing infinite enters a kernel)
-# Sorted grid: cells are h / SORTED_SUB_X along x and h along y and z, so each of the 9
-# (y, z) rows is one contiguous range; with 2 or more the range is trimmed to the smoothing
-# sphere's chord in x (fewer candidates, but measured slower with PoCL here: 1 is default).
-SORTED_SUB_X = 1
 _BAND = 8  # rows of cells per band in the cell order (cache blocking)
 
 
@@ -70,13 +66,12 @@ def kernel_defines(
 ) -> dict[str, object]:
     """Every constant the kernels use, as -D defines (one source of truth: SphParams)."""
     h = p.h
-    sub = SORTED_SUB_X if sorted_grid else 1
     lo = walls.lo if walls else (-_BIG,) * 3
     hi = walls.hi if walls else (_BIG,) * 3
     d: dict[str, object] = {
         "N": n, "GNX": int(dims[0]), "GNY": int(dims[1]), "GNZ": int(dims[2]),
         "NCELLS": padded_cells(dims), "BAND": _BAND,
-        "CELL_X": _f(h / sub), "CELL": _f(h), "SUB_X": sub,
+        "CELL_X": _f(h), "CELL": _f(h),
         "NBLOCKS": -(-(padded_cells(dims) + 1) // _SCAN_B), "ORIGIN_X": _f(origin[0]),
         "ORIGIN_Y": _f(origin[1]), "ORIGIN_Z": _f(origin[2]), "SORTED": int(sorted_grid),
         "CAP": cap, "SCAN_B": _SCAN_B, "VW": vw, "NEMIT": n_emitters,
@@ -120,8 +115,7 @@ class SphSolver:
         self.sorted = grid == "sorted"
         self.domain = domain
         self.origin = np.asarray(domain.lo, np.float64)
-        sub = SORTED_SUB_X if self.sorted else 1
-        self.cell = np.array([params.h / sub, params.h, params.h])  # cell edges x, y, z [m]
+        self.cell = np.array([params.h] * 3)  # cell edges x, y, z [m]
         self.dims = np.maximum(1, np.ceil(domain.size() / self.cell - 1e-9)).astype(np.int64)
         self.ncells = padded_cells(self.dims)
         if not (domain.size() > 0).all():
@@ -172,6 +166,7 @@ class SphSolver:
             pad = np.zeros(n + self.vw, np.float32)
             # x y z vx vy vz rho p 1/rho p/rho in cell order, padded by one SIMD width
             self.soa = [buf(pad) for _ in range(10)]
+            self.ranges = empty(9 * 8 * n)  # per particle: 9 rows cut to the chord (int2)
             grid_args = (self.start,)
             k["grid_reset"].set_args(self.counts, np.int32(nc1))
             k["sort_count"].set_args(self.pos, self.pcell, self.rank, self.counts)
@@ -179,10 +174,10 @@ class SphSolver:
             k["scan_sums"].set_args(self.sums, np.int32(self._nblocks))
             k["scan_write"].set_args(self.counts, self.sums, self.start)
             k["sort_scatter"].set_args(self.pcell, self.rank, self.start, self.order)
-            k["sort_cells"].set_args(self.start, self.order)
+            k["sort_cells"].set_args(self.start, self.order, self.pos)
             k["sort_gather"].set_args(self.order, self.pos, self.vel, *self.soa[:6])
-            k["density"].set_args(*self.soa[:3], *grid_args, self.hf, *self.soa[6:])
-            k["forces"].set_args(*self.soa, *grid_args, self.hf, self.acc)
+            k["density"].set_args(*self.soa[:3], *grid_args, self.hf, *self.soa[6:], self.ranges)
+            k["forces"].set_args(*self.soa, *grid_args, self.hf, self.ranges, self.acc)
         else:
             self.counter = empty(4 * self.ncells)
             self.cells = empty(4 * self.ncells * cap)
