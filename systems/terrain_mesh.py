@@ -16,12 +16,13 @@ import numpy as np
 
 from engine.gpu.shaders import load_program
 from engine.schedule import Phase, System
+from engine.terrain.clipmap.source import slope_materials
 from engine.terrain.materials import MATERIAL_COLORS, Material
 from engine.view import FrameData
 from systems.gbuffer import GBUFFER_TARGETS
 from systems.shadow import ShadowCasters
 
-__all__ = ["TerrainMesh", "TerrainMeshSystem", "grid_mesh", "rolling_hills", "material_colours"]
+__all__ = ["TerrainMesh", "TerrainMeshSystem", "grid_mesh", "rolling_hills"]
 
 HeightFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
@@ -64,19 +65,6 @@ def rolling_hills(x: np.ndarray, z: np.ndarray) -> np.ndarray:
     return h.astype(np.float32)
 
 
-def material_colours(heights: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Material ids and albedo per vertex from height and slope (sand, grass, rock, snow)."""
-    slope = 1.0 - normals[..., 1]
-    mat = np.full(heights.shape, Material.GRASS, np.uint8)
-    mat[heights < 2.0] = Material.SAND
-    mat[heights < -12.0] = Material.SEA_BED
-    mat[(slope > 0.12) & (heights >= 2.0)] = Material.EARTH
-    mat[slope > 0.25] = Material.LIGHT_ROCK
-    mat[slope > 0.45] = Material.DARK_ROCK
-    mat[(heights > 70.0) & (slope < 0.35)] = Material.SNOW
-    return mat, _LUT[mat]
-
-
 def grid_mesh(heights: np.ndarray, spacing: float, origin: tuple[float, float],
               normals: np.ndarray | None = None,
               materials: np.ndarray | None = None) -> dict[str, np.ndarray]:
@@ -91,10 +79,8 @@ def grid_mesh(heights: np.ndarray, spacing: float, origin: tuple[float, float],
         n /= np.linalg.norm(n, axis=-1, keepdims=True)
     else:
         n = normals.astype(np.float32)
-    if materials is None:
-        mat, albedo = material_colours(heights, n)
-    else:
-        mat, albedo = materials, _LUT[materials]
+    mat = slope_materials(heights, n) if materials is None else materials
+    albedo = _LUT[mat]
     pos = np.stack([x, heights, z], axis=-1)
     verts = np.concatenate([pos, n, albedo, mat[..., None].astype(np.float32)], axis=-1)
     i = np.arange(rows * cols, dtype=np.uint32).reshape(rows, cols)
