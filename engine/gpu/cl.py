@@ -71,8 +71,8 @@ def create_cl_context(prefer: str = "gpu") -> ClDevice:
 def build_program(dev: ClDevice, source: str, defines: dict[str, object] | None = None) -> Any:
     """Compile OpenCL C `source` with `defines` injected as -D options.
 
-    A build failure raises DeviceUnavailable-free `TerraError` carrying the
-    compiler log, so kernel typos name their line.
+    A build failure raises `TerraError` carrying the compiler log, so kernel
+    typos name their line.
     """
     import pyopencl as cl
 

@@ -106,10 +106,6 @@ class GraphRuntime:
             return None, []
         colour = [self.texture(n) for n in names if not FORMATS[self.compiled.resources[n].format].depth]
         depth = [self.texture(n) for n in names if FORMATS[self.compiled.resources[n].format].depth]
-        sizes = {self.compiled.resources[n].size for n in names}
-        if len(sizes) > 1:
-            raise FrameGraphError(f"pass {p.name!r} writes targets of different sizes: "
-                                  + ", ".join(f"{n} {self.compiled.resources[n].size}" for n in names))
         fbo = self.gl.framebuffer(color_attachments=colour, depth_attachment=depth[0] if depth else None)
         clears = []
         for t in p.creates:
