@@ -22,7 +22,7 @@ import numpy as np  # noqa: E402
 from _world_data import tile_source  # noqa: E402
 
 from engine.world import BlockData, WorldStore  # noqa: E402
-from engine.world.view import TerrainView  # noqa: E402
+from engine.world.terrain_view import TerrainView  # noqa: E402
 
 BS = 256
 

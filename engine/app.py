@@ -18,10 +18,12 @@ from typing import Any
 import esper
 import numpy as np
 
+from engine.access import Resources, checking, unchecked
 from engine.clock import FixedClock
 from engine.gpu.framegraph import CompiledGraph, FrameGraph
 from engine.profiler import Profiler
 from engine.schedule import Phase, ScheduleError, System, resolve
+from engine.settings import Settings
 
 __all__ = ["App", "ModReport", "Plugin"]
 
@@ -51,7 +53,10 @@ class App:
         self.config: dict[str, Any] = dict(config or {})
         self.gl = gl
         self.world = f"terra-{next(_ids)}"
-        self.resources: dict[Any, Any] = {}
+        self.resources = Resources()
+        self.settings = Settings()
+        self.settings.listeners.append(self._setting_changed)
+        self.closers: list[Callable[[], None]] = []  # release GPU objects of features
         self.systems: list[System] = []
         self.order: list[System] = []
         self.registering: str | None = None  # the mod whose mod(app) is running
@@ -75,6 +80,17 @@ class App:
     def activate(self) -> None:
         """Make this app's esper world the current one."""
         esper.switch_world(self.world)
+
+    def _setting_changed(self, key: str, value: Any) -> None:
+        """A feature's `enabled` switch culls or restores its passes; any change recompiles."""
+        group, _, name = key.partition(".")
+        if name == "enabled":
+            self.graph.set_feature_enabled(group, bool(value))
+        self._graph_dirty = True
+
+    def on_close(self, release: Callable[[], None]) -> None:
+        """Call `release` when the app closes (features free their GL objects there)."""
+        self.closers.append(release)
 
     def use(self, *plugins: Plugin) -> App:
         """Apply plugins (functions that add systems, passes and entities)."""
@@ -142,8 +158,31 @@ class App:
         for system in list(self.order):
             if system.owner not in self.dropped:
                 self._guarded(system, system.setup, self)
+        self.settings.check_pending()
         self.started = True
         if self.gl is not None:
+            self.compile_graph()
+            self._prepare_passes()
+
+    def _prepare_passes(self) -> None:
+        """Build the GL objects of every live pass once (shader compile errors show here);
+        a mod whose pass fails to prepare is dropped and the graph recompiled."""
+        while True:
+            failed = False
+            for decl in list(self.compiled.passes if self.compiled else []):
+                if decl.prepare is None or decl.prepared:
+                    continue
+                try:
+                    with unchecked():
+                        decl.prepare(self.gl)
+                    decl.prepared = True
+                except Exception as exc:
+                    if decl.owner is None:
+                        raise
+                    self.drop_mod(decl.owner, f"pass {decl.name!r}", f"{type(exc).__name__}: {exc}")
+                    failed = True
+            if not failed:
+                return
             self.compile_graph()
 
     def compile_graph(self, output_size: tuple[int, int] | None = None) -> CompiledGraph:
@@ -161,6 +200,8 @@ class App:
             if self.runtime is not None:
                 self.runtime.release()
             self.runtime = GraphRuntime(self.gl, self.graph, self.compiled)
+            if self.started:
+                self._prepare_passes()
         return self.compiled
 
     def resize(self, size: tuple[int, int]) -> None:
@@ -209,11 +250,14 @@ class App:
 
     def _guarded(self, system: System, fn: Callable[..., None], *args: Any) -> None:
         """Call a system method; a mod's system that raises is dropped with a report."""
+        scope = checking(f"system {system.name!r}", system.reads, system.writes)
         if system.owner is None:
-            fn(*args)
+            with scope:
+                fn(*args)
             return
         try:
-            fn(*args)
+            with scope:
+                fn(*args)
         except Exception as exc:  # a broken mod must not take the engine down
             self.drop_mod(system.owner, f"system {system.name!r}", f"{type(exc).__name__}: {exc}")
 
@@ -232,7 +276,8 @@ class App:
         self.activate()
         out = {}
         for system in self.order:
-            data = system.state_hash(self)
+            with checking(f"system {system.name!r}", system.reads, system.writes):
+                data = system.state_hash(self)
             if data is not None:
                 out[system.name] = hashlib.blake2b(data, digest_size=8).hexdigest()
         return out
@@ -251,6 +296,9 @@ class App:
         if self.runtime is not None:
             self.runtime.release()
             self.runtime = None
+        for release in reversed(self.closers):
+            release()
+        self.closers.clear()
         if esper.current_world == self.world:
             esper.switch_world("default")
         if self.world in esper.list_worlds():

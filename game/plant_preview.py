@@ -20,7 +20,7 @@ def render_gallery(out: Path, size: tuple[int, int] = (1200, 400), folder: Path 
     from engine.gpu.context import create_headless_context
     from engine.gpu.framegraph import FrameGraph
     from engine.gpu.graph_runtime import GraphRuntime
-    from engine.view import frame_data
+    from engine.frame_data import frame_data
     from game.vegetation import MODEL_NAMES
     from systems.gbuffer import GBUFFER
     from systems.scatter import VegetationBatch

@@ -28,7 +28,7 @@ from systems.shadow import ShadowSystem
 from systems.sun import SunSystem
 from systems.terrain_mesh import TerrainMesh, TerrainMeshSystem
 from systems.ui import BufferView, UISystem
-from systems.view import ViewSystem
+from systems.view_matrices import ViewSystem
 
 __all__ = ["core", "world_scene", "mesh_scene", "build_app", "DEFAULT_CONFIG"]
 

@@ -20,7 +20,7 @@ from engine.schedule import Phase, System
 from engine.terrain.clipmap.culling import boxes_visible, frustum_planes
 from engine.terrain.clipmap.geometry import build_patches, level_draws
 from engine.terrain.clipmap.splat import material_uniforms, splat_textures
-from engine.view import FrameData
+from engine.frame_data import FrameData
 from systems.clipmap import Clipmap, update_clipmap
 from systems.gbuffer import GBUFFER_TARGETS
 from systems.shadow import ShadowCasters

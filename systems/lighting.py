@@ -7,7 +7,7 @@ from typing import Any
 from engine.gpu.fullscreen import FullscreenProgram
 from engine.gpu.resources import Target
 from engine.schedule import Phase, System
-from engine.view import FrameData
+from engine.frame_data import FrameData
 from systems.shadow import ShadowSettings
 
 __all__ = ["LightingSystem"]

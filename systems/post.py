@@ -15,7 +15,7 @@ from typing import Any
 from engine.gpu.fullscreen import FullscreenProgram
 from engine.gpu.resources import Target
 from engine.schedule import Phase, System
-from engine.view import FrameData
+from engine.frame_data import FrameData
 
 __all__ = ["PostSystem", "PostEffect"]
 

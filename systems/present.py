@@ -11,7 +11,7 @@ from typing import Any
 
 from engine.gpu.fullscreen import FullscreenProgram
 from engine.schedule import Phase, System
-from engine.view import FrameData
+from engine.frame_data import FrameData
 
 __all__ = ["PresentSystem", "Window"]
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from engine.gpu.shaders import load_program
 from engine.schedule import Phase, System
-from engine.view import FrameData
+from engine.frame_data import FrameData
 from systems.gbuffer import GBUFFER_TARGETS
 
 __all__ = ["Sea", "SeaSystem", "WATER_MATERIAL_ID"]

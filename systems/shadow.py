@@ -14,7 +14,7 @@ from typing import Any
 
 from engine.gpu.resources import Read, Target
 from engine.schedule import Phase, System
-from engine.view import FrameData
+from engine.frame_data import FrameData
 
 __all__ = ["ShadowSystem", "ShadowCasters", "ShadowSettings"]
 

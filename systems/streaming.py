@@ -19,7 +19,7 @@ from engine.components import Camera
 from engine.schedule import Phase, System
 from engine.world.block import BlockData
 from engine.world.store import WorldStore
-from engine.world.view import TerrainView
+from engine.world.terrain_view import TerrainView
 
 __all__ = ["TerrainChunk", "StreamingSystem", "terrain_streaming"]
 

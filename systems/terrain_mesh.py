@@ -18,7 +18,7 @@ from engine.gpu.shaders import load_program
 from engine.schedule import Phase, System
 from engine.terrain.clipmap.source import slope_materials
 from engine.terrain.materials import MATERIAL_COLORS, Material
-from engine.view import FrameData
+from engine.frame_data import FrameData
 from systems.gbuffer import GBUFFER_TARGETS
 from systems.shadow import ShadowCasters
 

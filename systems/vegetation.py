@@ -15,7 +15,7 @@ import numpy as np
 
 from engine.gpu.instanced import TEXTURES, InstancedRenderer
 from engine.schedule import Phase, System
-from engine.view import FrameData
+from engine.frame_data import FrameData
 from systems.gbuffer import GBUFFER_TARGETS
 from systems.scatter import VegetationBatch
 from systems.shadow import ShadowCasters

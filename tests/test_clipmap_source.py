@@ -107,7 +107,7 @@ def test_view_adapter_serves_a_terrain_view_like_source() -> None:
 def test_view_adapter_over_the_real_world_store(tmp_path) -> None:
     from engine.terrain.clipmap import ViewHeightSource
     from engine.world import WorldStore, filled_block
-    from engine.world.view import TerrainView
+    from engine.world.terrain_view import TerrainView
 
     bs, nb = 16, 4
     size = bs * nb

@@ -14,7 +14,7 @@ from engine.gpu.framegraph import FrameGraph
 from engine.gpu.graph_runtime import GraphRuntime
 from engine.gpu.instanced import VEGETATION_MATERIAL, gather_instances
 from engine.gpu.resources import Target
-from engine.view import frame_data
+from engine.frame_data import frame_data
 from systems.gbuffer import GBUFFER
 from systems.scatter import VegetationBatch
 from systems.shadow import ShadowCasters

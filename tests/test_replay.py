@@ -130,7 +130,7 @@ def test_replay_with_blocks_streaming_in_during_the_run(tmp_path):
     """A world of small blocks and a small ring: the flight loads blocks tick by tick."""
     from engine.terrain import WorldRecipe
     from engine.world.tiled_gen import generate_into_store
-    from engine.world.view import TerrainView
+    from engine.world.terrain_view import TerrainView
 
     recipe = WorldRecipe.default(257, 5)
     recipe.spacing = 2.0

@@ -8,7 +8,7 @@ import numpy as np
 from engine.app import App
 from engine.components import Camera
 from engine.world import WorldStore, filled_block
-from engine.world.view import TerrainView
+from engine.world.terrain_view import TerrainView
 from systems.camera import CameraSystem
 from systems.input import InputSystem
 from systems.streaming import StreamingSystem, TerrainChunk, terrain_streaming

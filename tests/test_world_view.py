@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from engine.world import BlockData, WorldStore, filled_block
-from engine.world.view import TerrainView
+from engine.world.terrain_view import TerrainView
 
 N, NB = 16, 12  # 12 x 12 blocks of 16 x 16 vertices
 

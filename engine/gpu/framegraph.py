@@ -1,118 +1,189 @@
-"""Frame graph: passes declare the resources they read and write; compile orders them.
+"""Frame graph: passes declare stages, the resources they read and write, and their state.
 
-A pass is declared with `add_pass(name, execute, reads=..., writes=...)`:
-`writes` holds `Target`s the pass creates (cleared, then drawn) and names of
-existing targets it draws on top of; `reads` holds the names (or `Read`s) of
-the textures it samples. Compiling validates the declarations (errors name the
-pass and the resource), culls passes nothing needs, orders the rest, computes
-each resource's lifetime, lets transient targets with disjoint lifetimes share
-one texture, and assigns every sampled input of a pass its own texture unit.
+A pass is declared with `add_pass(name, execute, stage=..., reads=..., writes=...)`:
+`writes` holds `Target`s and `Buffer`s the pass creates (cleared, then drawn) and
+`Write`s (or bare names) of resources it draws onto; `reads` holds the names (or
+`Read`s) of the textures and buffers it samples. Drawing onto a resource makes its next
+version (`hdr` -> `hdr#2`); a pass that reads a resource and writes it reads the
+previous version and writes the next one into a fresh texture (ping-pong), so effects
+chain through one name without knowing their neighbours.
+
+Passes run stage by stage (`Stage`); inside a stage, by their `after`/`before`
+constraints and the creator-first rule, ties broken by pass name, so nothing depends on
+the order in which features were declared. Two writers of one resource in one stage with
+no order between them are an error (unless both are `commutative`), and so is a reader
+in a writer's stage with no order to it.
+
 Compiling needs no GPU; `engine.gpu.graph_runtime` allocates and executes.
-
-Ordering rule: a resource's creator runs first, then every pass that draws
-on top of it (in declaration order), then every pass that samples it. So a
-sampler always sees the finished resource, whichever plugin declared its
-passes first (vegetation can be added after lighting and still draws into
-the G-buffer before it is lit). The price: a pass cannot sample a target and
-have a later pass draw on top of it in the same frame; write a new target
-instead (the post chain does exactly that).
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from engine.gpu.resources import FORMATS, FrameGraphError, Read, Target
+from engine.gpu.resources import (
+    FORMATS,
+    FULLSCREEN,
+    Buffer,
+    FrameGraphError,
+    PassState,
+    Read,
+    Stage,
+    Target,
+    Write,
+)
 
-__all__ = ["FrameGraph", "PassDecl", "Imported", "CompiledGraph", "ResourceInfo", "Physical"]
+__all__ = ["FrameGraph", "PassDecl", "Imported", "CompiledGraph", "ResourceInfo", "Physical",
+           "PassIO"]
 
 
 @dataclass(slots=True)
 class PassDecl:
-    """One declared pass: what it samples, creates and draws into, and its draw callback."""
+    """One declared pass: stage, what it samples, creates and draws onto, state, callback."""
 
     name: str
     execute: Callable[[Any], None]
+    stage: Stage
     reads: tuple[Read, ...]
-    creates: tuple[Target, ...]
-    modifies: tuple[str, ...]
+    creates: tuple[Target | Buffer, ...]
+    writes: tuple[Write, ...]
     after: tuple[str, ...] = ()
+    before: tuple[str, ...] = ()
+    state: PassState = FULLSCREEN
     enabled: bool = True
     side_effect: bool = False  # kept even when nothing reads its outputs (e.g. present)
     owner: str | None = None  # the mod that declared it
+    features: tuple[str, ...] = ()  # settings groups whose `enabled` switches it (all must be on)
+    prepare: Callable[[Any], None] | None = None  # builds GL objects once, before it first runs
+    prepared: bool = False
+
+    @property
+    def feature(self) -> str | None:
+        """The feature the pass belongs to first (its settings group)."""
+        return self.features[0] if self.features else None
+
+    @property
+    def modifies(self) -> tuple[str, ...]:
+        """Names of the resources this pass draws onto."""
+        return tuple(w.name for w in self.writes)
+
+    def written(self) -> list[str]:
+        """Every resource name this pass creates or draws onto."""
+        return [t.name for t in self.creates] + [w.name for w in self.writes]
 
 
 @dataclass(slots=True)
 class Imported:
-    """A texture made outside the graph (material arrays, clipmap levels) that passes sample."""
+    """A texture or buffer made outside the graph (material arrays, particle buffer)."""
 
     name: str
     format: str
     size: tuple[int, int]
-    texture: Any = None  # a moderngl texture, or a callable returning one
+    texture: Any = None  # a moderngl texture or buffer, or a callable returning one
+    kind: str = "texture"  # "texture", "array", "cube" or "buffer"
 
 
 @dataclass(slots=True)
 class ResourceInfo:
-    """A compiled resource: producer, users, lifetime (pass indices) and backing texture."""
+    """A compiled resource: its versions' writers, its readers, lifetime and backing."""
 
     name: str
     format: str
     size: tuple[int, int]
     kind: str  # "transient", "persistent", "output" or "imported"
     creator: str | None
-    modifiers: list[str] = field(default_factory=list)
+    shape: str = "texture"  # "texture", "array", "cube" or "buffer"
+    layers: int = 1
+    mips: int = 1
+    writers: list[str] = field(default_factory=list)  # version k is written by writers[k-1]
     readers: list[str] = field(default_factory=list)
     first: int = 0
     last: int = 0
-    physical: int = -1
-    target: Target | None = None
+    physical: int = -1  # the texture behind its first version
+    target: Target | Buffer | None = None
+
+    @property
+    def modifiers(self) -> list[str]:
+        """Writers after the creator."""
+        return self.writers[1:] if self.creator else list(self.writers)
 
     @property
     def nbytes(self) -> int:
-        """Bytes of one texture of this resource."""
-        return self.size[0] * self.size[1] * FORMATS[self.format].bytes_per_texel
+        """Bytes of one texture (all layers and mips) or of the buffer."""
+        if isinstance(self.target, Buffer):
+            return self.target.size_bytes()
+        if self.shape == "buffer":
+            return 0
+        texels = self.size[0] * self.size[1] * self.layers * (6 if self.shape == "cube" else 1)
+        if self.mips > 1:
+            texels = int(texels * 4 / 3)
+        return texels * FORMATS[self.format].bytes_per_texel
 
 
 @dataclass(slots=True)
 class Physical:
-    """One allocated texture shared by resources whose lifetimes do not overlap."""
+    """One allocated texture shared by resource versions whose lifetimes do not overlap."""
 
     index: int
     format: str
     size: tuple[int, int]
     filter: str
-    resources: list[str]
+    resources: list[str]  # labels of the versions it holds, e.g. "hdr", "hdr#3"
+    shape: str = "texture"
+    layers: int = 1
+    mips: int = 1
 
     @property
     def nbytes(self) -> int:
         """Bytes of this texture."""
-        return self.size[0] * self.size[1] * FORMATS[self.format].bytes_per_texel
+        texels = self.size[0] * self.size[1] * self.layers * (6 if self.shape == "cube" else 1)
+        if self.mips > 1:
+            texels = int(texels * 4 / 3)
+        return texels * FORMATS[self.format].bytes_per_texel
+
+
+@dataclass(slots=True)
+class PassIO:
+    """Which version of each resource a compiled pass reads and writes, and the textures."""
+
+    reads: dict[str, str] = field(default_factory=dict)  # name -> version label
+    writes: dict[str, str] = field(default_factory=dict)
+    read_physical: dict[str, int] = field(default_factory=dict)  # name -> physical (-1: external)
+    write_physical: dict[str, int] = field(default_factory=dict)
+    missing: dict[str, Read] = field(default_factory=dict)  # optional reads nothing produced
 
 
 @dataclass(slots=True)
 class CompiledGraph:
-    """The result of compiling: pass order, resources, aliasing and texture units."""
+    """The result of compiling: pass order, resources, versions, aliasing, texture units."""
 
     passes: list[PassDecl]
     culled: list[str]
     resources: dict[str, ResourceInfo]
     physical: list[Physical]
     units: dict[str, dict[str, int]]
+    io: dict[str, PassIO]
     output: str
     output_size: tuple[int, int]
     max_units: int
 
     @property
     def bytes_virtual(self) -> int:
-        """Bytes the graph's own targets would take with one texture each."""
-        return sum(r.nbytes for r in self.resources.values() if r.kind != "imported")
+        """Bytes the graph's own textures would take with one texture per version."""
+        total = 0
+        for r in self.resources.values():
+            if r.kind != "imported" and r.shape != "buffer":
+                segments = {p.index for p in self.physical if any(
+                    lbl.split("#")[0] == r.name for lbl in p.resources)}
+                total += r.nbytes * max(1, len(segments))
+        return total
 
     @property
     def bytes_allocated(self) -> int:
-        """Bytes actually allocated for the graph's own targets."""
+        """Bytes actually allocated for the graph's own textures."""
         return sum(p.nbytes for p in self.physical)
 
     @property
@@ -120,82 +191,141 @@ class CompiledGraph:
         """Bytes aliasing saves."""
         return self.bytes_virtual - self.bytes_allocated
 
+    @property
+    def max_units_per_pass(self) -> int:
+        """The most texture units any one pass uses."""
+        return max((len(u) for u in self.units.values()), default=0)
+
     def describe(self) -> str:
-        """A readable listing: passes in order with units, resources, aliasing."""
+        """A readable listing: stages with their passes, versions and units; resources."""
         out = [f"frame graph: {len(self.passes)} passes, output {self.output!r} "
                f"at {self.output_size[0]}x{self.output_size[1]}"]
-        out.append("passes (in order):")
+        stage = None
         for i, p in enumerate(self.passes):
-            units = ", ".join(f"{n}@unit{u}" for n, u in self.units[p.name].items()) or "-"
-            writes = ", ".join([t.name for t in p.creates] + [f"{m} (draws on top)" for m in p.modifies])
-            out.append(f"  {i:2d} {p.name:22} samples: {units}")
-            out.append(f"     {'':22} writes:  {writes or '-'}")
+            if p.stage != stage:
+                stage = p.stage
+                out.append(f"stage {stage.name}:")
+            io = self.io[p.name]
+            units = self.units[p.name]
+            reads = ", ".join(f"{io.reads[n]}@unit{units[n]}" if n in units else io.reads[n]
+                              for n in io.reads) or "-"
+            writes = ", ".join(io.writes.values()) or "-"
+            out.append(f"  {i:2d} {p.name:24} reads:  {reads}")
+            out.append(f"     {'':24} writes: {writes}")
         if self.culled:
-            out.append("culled (nothing reads their output): " + ", ".join(self.culled))
+            out.append("culled (disabled, or nothing reads their output): " + ", ".join(self.culled))
         out.append("resources:")
         for r in sorted(self.resources.values(), key=lambda r: (r.first, r.name)):
-            phys = f"texture #{r.physical}" if r.physical >= 0 else "external"
-            out.append(f"  {r.name:18} {r.format:8} {r.size[0]:5}x{r.size[1]:<5} {r.kind:10} "
-                       f"life {r.first}..{r.last}  {phys}")
+            phys = f"texture #{r.physical}" if r.physical >= 0 else (
+                "buffer" if r.shape == "buffer" else "external")
+            shape = r.shape + (f"[{r.layers}]" if r.layers > 1 else "") + (
+                f" {r.mips} mips" if r.mips > 1 else "")
+            versions = f"{len(r.writers)} version{'s' if len(r.writers) != 1 else ''}"
+            out.append(f"  {r.name:18} {r.format:8} {r.size[0]:5}x{r.size[1]:<5} {shape:14} "
+                       f"{r.kind:10} {versions:10} life {r.first}..{r.last}  {phys}")
         out.append("aliasing:")
         for p in self.physical:
             if len(p.resources) > 1:
-                out.append(f"  texture #{p.index} ({p.format} {p.size[0]}x{p.size[1]}) shared by "
+                out.append(f"  texture #{p.index} ({p.format} {p.size[0]}x{p.size[1]}) holds "
                            + ", ".join(p.resources))
         out.append(f"  {self.bytes_virtual / 2**20:.2f} MiB declared, "
                    f"{self.bytes_allocated / 2**20:.2f} MiB allocated, "
                    f"{self.bytes_saved / 2**20:.2f} MiB saved by aliasing")
-        peak = max((len(u) for u in self.units.values()), default=0)
-        out.append(f"texture units: at most {peak} per pass of {self.max_units} available")
+        out.append(f"texture units: at most {self.max_units_per_pass} per pass of "
+                   f"{self.max_units} available")
         return "\n".join(out)
 
+    def to_dict(self) -> dict[str, Any]:
+        """The graph as plain data (what `terra graph --json` prints)."""
+        return {
+            "output": self.output,
+            "passes": [{"name": p.name, "stage": p.stage.name, "feature": p.feature,
+                        "reads": list(self.io[p.name].reads.values()),
+                        "writes": list(self.io[p.name].writes.values()),
+                        "units": self.units[p.name]} for p in self.passes],
+            "culled": list(self.culled),
+            "resources": [{"name": r.name, "format": r.format, "size": list(r.size),
+                           "kind": r.kind, "shape": r.shape, "layers": r.layers, "mips": r.mips,
+                           "versions": len(r.writers)}
+                          for r in sorted(self.resources.values(), key=lambda r: r.name)],
+            "texture_units": {"max_per_pass": self.max_units_per_pass,
+                              "available": self.max_units},
+        }
+
+    def to_json(self) -> str:
+        """`to_dict()` as indented JSON."""
+        return json.dumps(self.to_dict(), indent=2)
+
     def to_dot(self) -> str:
-        """The graph in Graphviz DOT: passes as boxes, resources as ellipses."""
+        """The graph in Graphviz DOT: passes as boxes in stage clusters, versions as ellipses."""
         lines = ["digraph framegraph {", "  rankdir=LR;"]
+        stages: dict[Stage, list[str]] = {}
         for p in self.passes:
-            lines.append(f'  "{p.name}" [shape=box];')
-            for r in p.reads:
-                lines.append(f'  "{r.name}" -> "{p.name}" [label="unit {self.units[p.name][r.name]}"];')
-            for t in p.creates:
-                lines.append(f'  "{p.name}" -> "{t.name}";')
-            for m in p.modifies:
-                lines.append(f'  "{p.name}" -> "{m}" [style=dashed];')
+            stages.setdefault(p.stage, []).append(p.name)
+        for stage, names in stages.items():
+            lines.append(f"  subgraph cluster_{stage.name} {{ label=\"{stage.name}\";")
+            lines += [f'    "{n}" [shape=box];' for n in names]
+            lines.append("  }")
+        for p in self.passes:
+            io = self.io[p.name]
+            for n, label in io.reads.items():
+                unit = self.units[p.name].get(n)
+                attr = f' [label="unit {unit}"]' if unit is not None else ""
+                lines.append(f'  "{label}" -> "{p.name}"{attr};')
+            for label in io.writes.values():
+                lines.append(f'  "{p.name}" -> "{label}";')
         lines.append("}")
         return "\n".join(lines)
 
 
 class FrameGraph:
-    """Declared passes and imported textures; `compile()` turns them into a CompiledGraph."""
+    """Declared passes and imported resources; `compile()` turns them into a CompiledGraph."""
 
     def __init__(self) -> None:
         self.passes: list[PassDecl] = []
         self.imports: dict[str, Imported] = {}
         self.output = "ldr"
         self.registering: str | None = None  # mod whose registration is running
+        self.disabled_features: set[str] = set()
 
     def add_pass(
         self,
         name: str,
         execute: Callable[[Any], None],
+        *,
+        stage: Stage,
         reads: Sequence[str | Read] = (),
-        writes: Sequence[str | Target] = (),
+        writes: Sequence[str | Target | Buffer | Write] = (),
         after: Sequence[str] = (),
+        before: Sequence[str] = (),
+        state: PassState = FULLSCREEN,
         side_effect: bool = False,
         owner: str | None = None,
+        feature: str | tuple[str, ...] | None = None,
+        prepare: Callable[[Any], None] | None = None,
     ) -> PassDecl:
-        """Declare a pass; `writes` mixes created `Target`s and names drawn on top of.
+        """Declare a pass in `stage`; `writes` mixes created `Target`/`Buffer`s and `Write`s
+        (or names) of resources it draws onto.
 
-        `owner` names the mod the pass belongs to (default: the mod registering now).
+        `owner` names the mod the pass belongs to (default: the mod registering now);
+        `feature` the settings group (or groups) whose `enabled` switch culls it;
+        `prepare(gl)` builds its GL objects once before it first runs.
         """
         if any(p.name == name for p in self.passes):
             raise FrameGraphError(f"pass {name!r} is declared twice")
+        if not isinstance(stage, Stage):
+            raise FrameGraphError(f"pass {name!r}: stage must be a Stage, got {stage!r}")
         unique = {(r.name if isinstance(r, Read) else r): r for r in reads}
         decl = PassDecl(
-            name=name, execute=execute,
+            name=name, execute=execute, stage=stage,
             reads=tuple(r if isinstance(r, Read) else Read(r) for r in unique.values()),
-            creates=tuple(w for w in writes if isinstance(w, Target)),
-            modifies=tuple(w for w in writes if isinstance(w, str)),
-            after=tuple(after), side_effect=side_effect, owner=owner or self.registering,
+            creates=tuple(w for w in writes if isinstance(w, Target | Buffer)),
+            writes=tuple(w if isinstance(w, Write) else Write(w) for w in writes
+                         if isinstance(w, str | Write)),
+            after=tuple(after), before=tuple(before), state=state, side_effect=side_effect,
+            owner=owner or self.registering,
+            features=(feature,) if isinstance(feature, str) else tuple(feature or ()),
+            prepare=prepare,
         )
         self.passes.append(decl)
         return decl
@@ -208,6 +338,13 @@ class FrameGraph:
         """Switch a pass on or off; disabled passes are culled at the next compile."""
         self.get_pass(name).enabled = enabled
 
+    def set_feature_enabled(self, feature: str, enabled: bool) -> None:
+        """Switch every pass of a feature on or off (culled at the next compile)."""
+        if enabled:
+            self.disabled_features.discard(feature)
+        else:
+            self.disabled_features.add(feature)
+
     def get_pass(self, name: str) -> PassDecl:
         """The declared pass called `name`."""
         for p in self.passes:
@@ -215,14 +352,24 @@ class FrameGraph:
                 return p
         raise FrameGraphError(f"no pass named {name!r}")
 
-    def import_texture(self, name: str, format: str, size: tuple[int, int], texture: Any = None) -> None:
+    def live_passes(self) -> list[PassDecl]:
+        """Passes that are enabled and whose feature is enabled."""
+        return [p for p in self.passes
+                if p.enabled and not any(f in self.disabled_features for f in p.features)]
+
+    def import_texture(self, name: str, format: str, size: tuple[int, int], texture: Any = None,
+                       kind: str = "texture") -> None:
         """Make an external texture known to the graph so passes can sample it by name."""
         if format not in FORMATS:
             raise FrameGraphError(f"imported texture {name!r}: unknown format {format!r}")
-        self.imports[name] = Imported(name, format, tuple(size), texture)  # type: ignore[arg-type]
+        self.imports[name] = Imported(name, format, (int(size[0]), int(size[1])), texture, kind)
+
+    def import_buffer(self, name: str, buffer: Any = None) -> None:
+        """Make an external GPU buffer (or a callable returning it) known to the graph."""
+        self.imports[name] = Imported(name, "buffer", (0, 0), buffer, "buffer")
 
     def compile(self, output_size: tuple[int, int], max_units: int = 16) -> CompiledGraph:
-        """Validate, cull, order, plan aliasing and assign texture units."""
+        """Validate, order, version, cull, plan aliasing and assign texture units."""
         from engine.gpu.graph_compile import compile_graph
 
         return compile_graph(self, output_size, max_units)

@@ -1,14 +1,23 @@
-"""Compiling a FrameGraph: validate, cull, order, lifetimes, aliasing, texture units."""
+"""Compiling a FrameGraph: validate, order, version, cull, lifetimes, aliasing, texture units."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-from engine.gpu.resources import FORMATS, FrameGraphError, resolve_size
+from engine.gpu.resources import (
+    FORMATS,
+    Buffer,
+    FrameGraphError,
+    Read,
+    Relative,
+    Target,
+    version_label,
+)
 from engine.toposort import CycleError, toposort
 
 if TYPE_CHECKING:
-    from engine.gpu.framegraph import CompiledGraph, FrameGraph, PassDecl, ResourceInfo
+    from engine.gpu.framegraph import CompiledGraph, FrameGraph, PassDecl, PassIO, ResourceInfo
 
 __all__ = ["compile_graph"]
 
@@ -17,206 +26,417 @@ def compile_graph(graph: FrameGraph, output_size: tuple[int, int], max_units: in
     """Compile `graph` for an output of `output_size` pixels and `max_units` texture units."""
     from engine.gpu.framegraph import CompiledGraph
 
-    enabled = [p for p in graph.passes if p.enabled]
-    resources = _collect_resources(graph, enabled, output_size)
-    out = resources.get(graph.output)
+    passes = graph.live_passes()
+    res, missing = _collect_resources(graph, passes)
+    _resolve_sizes(res, output_size)
+    _check_pass_sizes(passes, res)
+    out = res.get(graph.output)
     if out is None or out.creator is None:
         raise FrameGraphError(f"the graph's output {graph.output!r} is created by no enabled pass")
     out.kind = "output"
-    live, culled = _cull(graph, enabled, resources)
+    order = _order(passes, res)
+    live = _cull(graph, order, res, missing)
     names = {p.name for p in live}
-    resources = {n: r for n, r in resources.items()
-                 if any(u in names for u in [r.creator, *r.modifiers, *r.readers])}
-    for r in resources.values():
-        r.readers = [p for p in r.readers if p in names]
-        r.modifiers = [p for p in r.modifiers if p in names]
-    ordered = _order(live, resources)
-    _lifetimes(ordered, resources)
-    physical = _alias(resources)
-    units = _assign_units(ordered, resources, max_units)
-    return CompiledGraph(ordered, culled, resources, physical, units, graph.output, output_size,
-                         max_units)
+    culled = [p.name for p in graph.passes if p.name not in names]
+    res = {n: r for n, r in res.items()
+           if any(u in names for u in [r.creator, *_users(n, live)])}
+    io, segments = _versions(live, res, missing)
+    physical = _alias(segments, res)
+    for seg in segments:
+        for label in seg.labels:
+            for p in live:
+                pio = io[p.name]
+                for name, lbl in pio.reads.items():
+                    if lbl == label and name == seg.resource:
+                        pio.read_physical[name] = seg.physical
+                for name, lbl in pio.writes.items():
+                    if lbl == label and name == seg.resource:
+                        pio.write_physical[name] = seg.physical
+    units = _assign_units(live, io, res, max_units)
+    return CompiledGraph(live, culled, res, physical, units, io, graph.output,
+                         res[graph.output].size, max_units)
+
+
+def _users(name: str, passes: list[PassDecl]) -> list[str]:
+    """Passes that write or read resource `name`."""
+    return [p.name for p in passes
+            if name in p.written() or any(r.name == name for r in p.reads)]
 
 
 def _collect_resources(
-    graph: FrameGraph, passes: list[PassDecl], output_size: tuple[int, int]
-) -> dict[str, ResourceInfo]:
-    """Build one ResourceInfo per name and check creators, modifiers, reads and formats."""
+    graph: FrameGraph, passes: list[PassDecl]
+) -> tuple[dict[str, ResourceInfo], dict[str, dict[str, Read]]]:
+    """One ResourceInfo per name; check creators, writes, reads and formats.
+
+    Returns the resources and, per pass, its optional reads that nothing provides.
+    """
     from engine.gpu.framegraph import ResourceInfo
 
     res: dict[str, ResourceInfo] = {}
     for imp in graph.imports.values():
-        res[imp.name] = ResourceInfo(imp.name, imp.format, imp.size, "imported", None)
+        res[imp.name] = ResourceInfo(imp.name, imp.format, imp.size, "imported", None,
+                                     shape=imp.kind)
     for p in passes:
-        depth = [t.name for t in p.creates if FORMATS[t.format].depth]
+        depth = [t.name for t in p.creates if isinstance(t, Target) and FORMATS[t.format].depth]
         if len(depth) > 1:
             raise FrameGraphError(f"pass {p.name!r} creates two depth targets: {', '.join(depth)}")
         for t in p.creates:
+            fmt = t.format if isinstance(t, Target) else "buffer"
             if t.name in res:
                 other = res[t.name]
-                who = f"pass {other.creator!r}" if other.creator else "an imported texture"
-                if other.format != t.format:
+                who = f"pass {other.creator!r}" if other.creator else "an imported resource"
+                if other.format != fmt:
                     raise FrameGraphError(
-                        f"format mismatch: pass {p.name!r} creates {t.name!r} as {t.format} "
+                        f"format mismatch: pass {p.name!r} creates {t.name!r} as {fmt} "
                         f"but {who} makes it {other.format}")
                 raise FrameGraphError(
                     f"pass {p.name!r} creates {t.name!r}, which {who} already creates; "
-                    "draw on top of it by naming it in writes instead")
-            kind = "persistent" if t.persistent else "transient"
-            res[t.name] = ResourceInfo(t.name, t.format, resolve_size(t.size, output_size),
-                                       kind, p.name, target=t)
+                    "draw onto it by naming it in writes instead")
+            if isinstance(t, Buffer):
+                res[t.name] = ResourceInfo(t.name, "buffer", (0, 0), "persistent", p.name,
+                                           shape="buffer", target=t)
+            else:
+                kind = "persistent" if t.persistent else "transient"
+                res[t.name] = ResourceInfo(t.name, t.format, (0, 0), kind, p.name, shape=t.kind,
+                                           layers=t.layers, mips=t.mips, target=t)
+    missing: dict[str, dict[str, Read]] = {}
     for p in passes:
-        sizes = {t.name: res[t.name].size for t in p.creates}
-        sizes.update({m: res[m].size for m in p.modifies if m in res})
-        if len(set(sizes.values())) > 1:
-            raise FrameGraphError(f"pass {p.name!r} writes targets of different sizes: "
-                                  + ", ".join(f"{n} {w}x{h}" for n, (w, h) in sizes.items()))
-        written = {t.name for t in p.creates} | set(p.modifies)
-        for m in p.modifies:
-            if m not in res or res[m].creator is None:
+        created = {t.name for t in p.creates}
+        for w in p.writes:
+            if w.name not in res or (res[w.name].creator is None and res[w.name].shape != "buffer"):
                 raise FrameGraphError(
-                    f"read before write: pass {p.name!r} draws on top of {m!r}, "
+                    f"read before write: pass {p.name!r} draws onto {w.name!r}, "
                     "but no enabled pass creates it")
-            res[m].modifiers.append(p.name)
+            if w.name in created:
+                raise FrameGraphError(f"pass {p.name!r} both creates and draws onto {w.name!r}")
         for r in p.reads:
             if r.name not in res:
+                if r.optional:
+                    missing.setdefault(p.name, {})[r.name] = r
+                    continue
                 raise FrameGraphError(
                     f"unknown input: pass {p.name!r} reads {r.name!r}, which no enabled pass "
-                    "writes and no imported texture provides")
-            if r.name in written:
+                    "writes and no imported resource provides")
+            if r.name in created:
                 raise FrameGraphError(
-                    f"read before write: pass {p.name!r} samples {r.name!r} while writing it; "
-                    "write a new target and read that in the next pass")
+                    f"read before write: pass {p.name!r} samples {r.name!r} while creating it; "
+                    "read it in a later pass, or draw onto it to make its next version")
             if r.format is not None and r.format != res[r.name].format:
                 raise FrameGraphError(
                     f"format mismatch: pass {p.name!r} reads {r.name!r} as {r.format} "
                     f"but it is {res[r.name].format}")
-            res[r.name].readers.append(p.name)
-    return res
+    return res, missing
 
 
-def _cull(
-    graph: FrameGraph, passes: list[PassDecl], res: dict[str, ResourceInfo]
-) -> tuple[list[PassDecl], list[str]]:
-    """Keep the passes the output (or a side-effect pass) depends on; name the rest."""
-    by_name = {p.name: p for p in passes}
-    needed: set[str] = set()
-    stack = [res[graph.output].creator, *res[graph.output].modifiers]
-    stack += [p.name for p in passes if p.side_effect]
-    while stack:
-        name = stack.pop()
-        if name is None or name in needed:
-            continue
-        needed.add(name)
-        p = by_name[name]
-        for d in [r.name for r in p.reads]:  # a reader needs every writer of its input
-            stack.append(res[d].creator)
-            stack.extend(res[d].modifiers)
-        for d in p.modifies:  # drawing on top needs the writers before it in the chain
-            stack.append(res[d].creator)
-            stack.extend(m for m in res[d].modifiers if _before(passes, m, name))
-    return [p for p in passes if p.name in needed], [p.name for p in passes if p.name not in needed]
+def _resolve_sizes(res: dict[str, ResourceInfo], output: tuple[int, int]) -> None:
+    """Turn every target's declared size into pixels (relative sizes follow their base)."""
+    done: dict[str, tuple[int, int]] = {n: r.size for n, r in res.items()
+                                        if not isinstance(r.target, Target)}
+
+    def size_of(name: str, chain: tuple[str, ...]) -> tuple[int, int]:
+        if name in done:
+            return done[name]
+        if name in chain:
+            raise FrameGraphError("target sizes depend on each other in a cycle: "
+                                  + " -> ".join((*chain, name)))
+        target = res[name].target
+        assert isinstance(target, Target)
+        size = target.size
+        if isinstance(size, Relative):
+            if size.of is None:
+                base = output
+            elif size.of not in res or res[size.of].shape == "buffer":
+                raise FrameGraphError(f"target {name!r}: size relative to {size.of!r}, "
+                                      "which is no texture of the graph")
+            else:
+                base = size_of(size.of, (*chain, name))
+            value = (max(1, round(base[0] * size.scale)), max(1, round(base[1] * size.scale)))
+        else:
+            raw = size() if callable(size) else size
+            try:
+                value = (int(raw[0]), int(raw[1]))
+            except (TypeError, ValueError, IndexError):
+                raise FrameGraphError(f"target {name!r}: size {raw!r} is not (w, h)") from None
+        if not (0 < value[0] <= 16384 and 0 < value[1] <= 16384):
+            raise FrameGraphError(f"target {name!r}: size {value[0]}x{value[1]} out of range "
+                                  "(1..16384 per side)")
+        done[name] = value
+        return value
+
+    for name, r in res.items():
+        r.size = size_of(name, ())
 
 
-def _before(passes: list[PassDecl], a: str, b: str) -> bool:
-    """True when pass `a` is declared before pass `b`."""
-    names = [p.name for p in passes]
-    return names.index(a) < names.index(b)
+def _check_pass_sizes(passes: list[PassDecl], res: dict[str, ResourceInfo]) -> None:
+    """The plain 2D colour/depth textures one pass writes share one framebuffer: one size."""
+    for p in passes:
+        sizes = {n: res[n].size for n in p.written()
+                 if res[n].shape == "texture" and res[n].mips == 1}
+        if len(set(sizes.values())) > 1:
+            raise FrameGraphError(f"pass {p.name!r} writes targets of different sizes: "
+                                  + ", ".join(f"{n} {w}x{h}" for n, (w, h) in sizes.items()))
 
 
 def _order(passes: list[PassDecl], res: dict[str, ResourceInfo]) -> list[PassDecl]:
-    """Creator, then modifiers in declaration order, then readers; plus explicit `after`."""
-    names = [p.name for p in passes]
-    live = set(names)
-    edges: dict[str, set[str]] = {n: set() for n in names}
-    via: dict[tuple[str, str], str] = {}  # which resource (or after=) put a before b
+    """Stage by stage; inside a stage by after/before and creator-first, ties by name."""
+    by_name = {p.name: p for p in passes}
+    edges: dict[str, set[str]] = {n: set() for n in by_name}
+    via: dict[tuple[str, str], str] = {}
 
     def edge(a: str, b: str, why: str) -> None:
         edges[a].add(b)
         via.setdefault((a, b), why)
 
-    for r in res.values():
-        chain = [n for n in [r.creator, *r.modifiers] if n in live]
-        for a, b in zip(chain, chain[1:], strict=False):
-            edge(a, b, r.name)
-        for reader in r.readers:
-            if chain and reader in live:
-                edge(chain[-1], reader, r.name)
     for p in passes:
-        for a in p.after:  # ordering only; an absent (disabled, culled) pass imposes nothing
-            if a in live:
-                edge(a, p.name, "after=")
-    try:
-        order = toposort(names, edges)
-    except CycleError as exc:
-        steps = [f"{a} -({via.get((a, b), '?')})-> " for a, b in zip(exc.cycle, exc.cycle[1:],
-                                                                      strict=False)]
-        raise FrameGraphError("passes form a cycle through their resources: "
-                              + "".join(steps) + exc.cycle[-1]) from None
-    by_name = {p.name: p for p in passes}
-    return [by_name[n] for n in order]
-
-
-def _lifetimes(passes: list[PassDecl], res: dict[str, ResourceInfo]) -> None:
-    """Set first/last pass index of use for each resource."""
-    index = {p.name: i for i, p in enumerate(passes)}
+        for a, b, word in [(a, p.name, "after") for a in p.after] + \
+                          [(p.name, b, "before") for b in p.before]:
+            if a not in by_name or b not in by_name:
+                continue  # ordering only; an absent (disabled) pass imposes nothing
+            if by_name[a].stage > by_name[b].stage:
+                other = b if a == p.name else a
+                raise FrameGraphError(
+                    f"pass {p.name!r} ({p.stage.name}) wants to run {word} {other!r} "
+                    f"({by_name[other].stage.name}), against the stage order")
+            if by_name[a].stage == by_name[b].stage:
+                edge(a, b, f"{word}=")
     for r in res.values():
-        uses = [index[n] for n in [r.creator, *r.modifiers, *r.readers] if n in index]
+        if r.creator is None:
+            continue
+        creator = by_name[r.creator]
+        for user in _users(r.name, passes):
+            if user == r.creator:
+                continue
+            if by_name[user].stage < creator.stage:
+                raise FrameGraphError(
+                    f"read before write: pass {user!r} ({by_name[user].stage.name}) uses "
+                    f"{r.name!r}, which pass {r.creator!r} creates only in {creator.stage.name}")
+            if by_name[user].stage == creator.stage:
+                edge(r.creator, user, r.name)
+    order: list[str] = []
+    stages = sorted({p.stage for p in passes})
+    for stage in stages:
+        names = sorted(p.name for p in passes if p.stage == stage)
+        try:
+            order += toposort(names, edges)
+        except CycleError as exc:
+            steps = [f"{a} -({via.get((a, b), '?')})-> " for a, b in zip(exc.cycle, exc.cycle[1:],
+                                                                          strict=False)]
+            raise FrameGraphError(f"passes of stage {stage.name} form a cycle: "
+                                  + "".join(steps) + exc.cycle[-1]) from None
+    ordered = [by_name[n] for n in order]
+    _check_unordered(ordered, res, edges)
+    return ordered
+
+
+def _check_unordered(order: list[PassDecl], res: dict[str, ResourceInfo],
+                     edges: dict[str, set[str]]) -> None:
+    """Writers of one resource in one stage must be ordered (unless both commutative), and
+    a reader must be ordered against every writer of its stage."""
+    reach: dict[str, set[str]] = {}
+
+    def reachable(n: str) -> set[str]:
+        if n not in reach:
+            reach[n] = set()
+            for m in edges[n]:
+                reach[n] |= {m} | reachable(m)
+        return reach[n]
+
+    def ordered(a: str, b: str) -> bool:
+        return b in reachable(a) or a in reachable(b)
+
+    stage = {p.name: p.stage for p in order}
+
+    def before(a: str, b: str) -> bool:
+        return stage[a] < stage[b] or b in reachable(a)
+
+    for r in res.values():
+        writers = [p for p in order if r.name in p.written()]
+        commutes = {p.name for p in writers
+                    if any(w.name == r.name and w.commutative for w in p.writes)}
+        readers = [p for p in order if any(x.name == r.name for x in p.reads) and p not in writers]
+        for i, a in enumerate(writers):
+            for b in writers[i + 1:]:
+                if a.stage != b.stage or ordered(a.name, b.name):
+                    continue
+                if a.name in commutes and b.name in commutes:
+                    continue
+                version = 1 + sum(1 for w in writers if before(w.name, a.name)
+                                  and before(w.name, b.name))
+                raise FrameGraphError(
+                    f"unordered writers: passes {a.name!r} and {b.name!r} both write "
+                    f"{version_label(r.name, version)} in stage "
+                    f"{a.stage.name} with no after/before between them")
+        for reader in readers:
+            for w in writers:
+                if w.stage == reader.stage and not ordered(w.name, reader.name):
+                    raise FrameGraphError(
+                        f"unordered reader: pass {reader.name!r} reads {r.name!r} in stage "
+                        f"{reader.stage.name} while pass {w.name!r} writes it there, with no "
+                        "after/before between them")
+
+
+def _cull(graph: FrameGraph, order: list[PassDecl], res: dict[str, ResourceInfo],
+          missing: dict[str, dict[str, Read]]) -> list[PassDecl]:
+    """Keep the passes the output's last version (or a side-effect pass) depends on."""
+    writers: dict[str, list[str]] = {n: [] for n in res}
+    read_version: dict[tuple[str, str], int] = {}  # (pass, resource) -> writers before it
+    write_index: dict[tuple[str, str], int] = {}
+    for p in order:
+        for r in p.reads:
+            if r.name in res:
+                read_version[(p.name, r.name)] = len(writers[r.name])
+        for n in p.written():
+            write_index[(p.name, n)] = len(writers[n])
+            writers[n].append(p.name)
+    by_name = {p.name: p for p in order}
+    needed: set[str] = set()
+    stack = [writers[graph.output][-1]] + [p.name for p in order if p.side_effect]
+    while stack:
+        name = stack.pop()
+        if name in needed:
+            continue
+        needed.add(name)
+        p = by_name[name]
+        for r in p.reads:
+            v = read_version.get((name, r.name), 0)
+            if v > 0:
+                stack.append(writers[r.name][v - 1])
+        for n in p.written():
+            i = write_index[(name, n)]
+            if i > 0:
+                stack.append(writers[n][i - 1])
+    return [p for p in order if p.name in needed]
+
+
+@dataclass(slots=True)
+class _Segment:
+    """Consecutive versions of a resource that live in one texture (drawn onto in place)."""
+
+    resource: str
+    labels: list[str]
+    first: int
+    last: int
+    physical: int = -1
+    persistent: bool = False
+    output: bool = False
+    readers: list[str] = field(default_factory=list)
+
+
+def _versions(live: list[PassDecl], res: dict[str, ResourceInfo],
+              missing: dict[str, dict[str, Read]]) -> tuple[dict[str, PassIO], list[_Segment]]:
+    """Per pass the version it reads and writes of each resource; textures as segments."""
+    from engine.gpu.framegraph import PassIO
+
+    io: dict[str, PassIO] = {}
+    version: dict[str, int] = {n: 0 for n in res}
+    current: dict[str, _Segment] = {}
+    segments: list[_Segment] = []
+    for r in res.values():
+        r.writers, r.readers = [], []
+    for i, p in enumerate(live):
+        pio = io[p.name] = PassIO(missing=dict(missing.get(p.name, {})))
+        for r in p.reads:
+            if r.name not in res:
+                continue
+            pio.reads[r.name] = version_label(r.name, version[r.name]) \
+                if version[r.name] else r.name
+            res[r.name].readers.append(p.name)
+            seg = current.get(r.name)
+            if seg is not None:
+                seg.last = max(seg.last, i)
+        for n in p.written():
+            info = res[n]
+            version[n] += 1
+            label = version_label(n, version[n])
+            pio.writes[n] = label
+            info.writers.append(p.name)
+            ping_pong = n in pio.reads and info.shape != "buffer"
+            seg = current.get(n)
+            if info.shape == "buffer" or info.kind == "imported":
+                continue
+            if seg is None or ping_pong:
+                seg = _Segment(n, [label], i, i, persistent=info.kind == "persistent")
+                segments.append(seg)
+                current[n] = seg
+            else:
+                seg.labels.append(label)
+                seg.last = i
+    out = [s for s in segments if res[s.resource].kind == "output"]
+    if out:
+        out[-1].last = len(live)
+        out[-1].output = True
+    for r in res.values():
+        uses = [i for i, p in enumerate(live) if p.name in r.writers or p.name in r.readers]
         r.first, r.last = (min(uses), max(uses)) if uses else (0, 0)
         if r.kind == "output":
-            r.last = len(passes)
+            r.last = len(live)
+    return io, segments
 
 
-def _alias(res: dict[str, ResourceInfo]) -> list:
-    """Give transient targets with disjoint lifetimes and equal shape one shared texture."""
+def _alias(segments: list[_Segment], res: dict[str, ResourceInfo]) -> list:
+    """Give transient segments with disjoint lifetimes and equal shape one shared texture."""
     from engine.gpu.framegraph import Physical
 
     physical: list[Physical] = []
     busy_until: list[int] = []
-    for r in sorted((r for r in res.values() if r.kind != "imported" and r.creator),
-                    key=lambda r: (r.first, r.name)):
-        filt = r.target.filter if r.target else "linear"
+    shareable: list[bool] = []
+    for seg in sorted(segments, key=lambda s: (s.first, s.labels[0])):
+        r = res[seg.resource]
+        target = r.target
+        filt = target.filter if isinstance(target, Target) else "linear"
+        key = (r.format, r.size, filt, r.shape, r.layers, r.mips)
         slot = -1
-        if r.kind == "transient":
+        transient = not seg.persistent and not seg.output
+        if transient:
             for p in physical:
-                if (p.format, p.size, p.filter) == (r.format, r.size, filt) \
-                        and busy_until[p.index] < r.first \
-                        and all(res[n].kind == "transient" for n in p.resources):
+                if (p.format, p.size, p.filter, p.shape, p.layers, p.mips) == key \
+                        and busy_until[p.index] < seg.first and shareable[p.index]:
                     slot = p.index
                     break
         if slot < 0:
             slot = len(physical)
-            physical.append(Physical(slot, r.format, r.size, filt, []))
+            physical.append(Physical(slot, r.format, r.size, filt, [], r.shape, r.layers, r.mips))
             busy_until.append(-1)
-        physical[slot].resources.append(r.name)
-        busy_until[slot] = r.last
-        r.physical = slot
+            shareable.append(transient)
+        physical[slot].resources += seg.labels
+        busy_until[slot] = seg.last
+        seg.physical = slot
+        if r.physical < 0:
+            r.physical = slot
     return physical
 
 
-def _assign_units(
-    passes: list[PassDecl], res: dict[str, ResourceInfo], max_units: int
-) -> dict[str, dict[str, int]]:
-    """Give each sampled input of each pass its own unit, reusing a texture's last unit."""
+def _assign_units(passes: list[PassDecl], io: dict[str, PassIO], res: dict[str, ResourceInfo],
+                  max_units: int) -> dict[str, dict[str, int]]:
+    """Give each sampled texture of each pass its own unit, reusing a texture's last unit."""
     units: dict[str, dict[str, int]] = {}
-    last_unit: dict[str, int] = {}
+    last_unit: dict[object, int] = {}
     for p in passes:
-        if len(p.reads) > max_units:
+        pio = io[p.name]
+        sampled = [r.name for r in p.reads
+                   if (r.name in res and res[r.name].shape != "buffer") or r.name in pio.missing]
+        if len(sampled) > max_units:
             raise FrameGraphError(
-                f"pass {p.name!r} samples {len(p.reads)} textures but only {max_units} texture "
-                f"units exist (GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS): "
-                + ", ".join(r.name for r in p.reads))
+                f"pass {p.name!r} samples {len(sampled)} textures but only {max_units} texture "
+                f"units exist (GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS): " + ", ".join(sampled))
+
+        def key(name: str, pio: PassIO = pio) -> object:
+            if name in pio.missing:
+                return ("default", name)
+            phys = pio.read_physical.get(name, -1)
+            return ("physical", phys) if phys >= 0 else ("imported", name)
+
         taken: dict[str, int] = {}
         used: set[int] = set()
-        for r in p.reads:  # first keep units a texture already had, so fewer rebinds
-            u = last_unit.get(r.name)
+        for name in sampled:  # first keep units a texture already had, so fewer rebinds
+            u = last_unit.get(key(name))
             if u is not None and u < max_units and u not in used:
-                taken[r.name] = u
+                taken[name] = u
                 used.add(u)
         free = (u for u in range(max_units) if u not in used)
-        for r in p.reads:
-            if r.name not in taken:
-                taken[r.name] = next(free)
-        units[p.name] = {r.name: taken[r.name] for r in p.reads}
-        last_unit.update(taken)
+        for name in sampled:
+            if name not in taken:
+                taken[name] = next(free)
+        units[p.name] = {n: taken[n] for n in sampled}
+        last_unit.update({key(n): u for n, u in taken.items()})
     return units

@@ -1,10 +1,11 @@
 """Running a compiled frame graph on a moderngl context.
 
-`GraphRuntime` allocates one texture per physical slot and one framebuffer per
-pass (again on resize), then executes the passes in order: clear the targets a
-pass creates, bind its framebuffer, and call its `execute(PassContext)`. The
-context binds each sampled input to the unit the compiler assigned and sets
-the matching sampler uniform `t_<name>` — shaders never choose units.
+`GraphRuntime` allocates one texture per physical slot, the graph's buffers and one
+framebuffer per pass (again on resize), then executes the passes in order: clear the
+targets a pass creates, bind its framebuffer, apply its declared `PassState`, and call
+its `execute(PassContext)`. The context binds each sampled input to the unit the
+compiler assigned and sets the matching sampler uniform `t_<name>` — shaders never
+choose units, and passes never toggle GL state themselves.
 """
 
 from __future__ import annotations
@@ -14,19 +15,45 @@ from contextlib import nullcontext
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from engine.gpu.resources import FORMATS, FrameGraphError
+from engine.access import checking
+from engine.gpu.resources import FORMATS, Buffer, FrameGraphError, PassState, Read
 
 if TYPE_CHECKING:
     from engine.gpu.framegraph import CompiledGraph, FrameGraph, PassDecl
     from engine.gpu.timers import PassTimer
     from engine.profiler import Profiler
 
-__all__ = ["GraphRuntime", "PassContext", "sampler_uniform"]
+__all__ = ["GraphRuntime", "PassContext", "sampler_uniform", "apply_state"]
 
 
 def sampler_uniform(resource: str) -> str:
     """The sampler uniform name a shader uses for `resource` ('gbuffer.albedo' -> 't_gbuffer_albedo')."""
     return "t_" + resource.replace(".", "_").replace("-", "_")
+
+
+def apply_state(gl: Any, fbo: Any, state: PassState, size: tuple[int, int]) -> None:
+    """Set depth test/write, culling, blending, wireframe and viewport for one pass."""
+    import moderngl
+
+    flags = 0
+    if state.depth_test:
+        flags |= moderngl.DEPTH_TEST
+    if state.cull != "none":
+        flags |= moderngl.CULL_FACE
+        gl.cull_face = state.cull
+    if state.blend != "none":
+        flags |= moderngl.BLEND
+        gl.blend_equation = moderngl.FUNC_ADD
+        gl.blend_func = {
+            "additive": (moderngl.ONE, moderngl.ONE),
+            "alpha": (moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA),
+            "premultiplied": (moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA),
+        }[state.blend]
+    gl.enable_only(flags)
+    gl.wireframe = state.wireframe
+    if fbo is not None:
+        fbo.depth_mask = state.depth_write
+        fbo.viewport = state.viewport or (0, 0, *size)
 
 
 @dataclass
@@ -42,8 +69,21 @@ class PassContext:
     frame: Any = None
 
     def texture(self, name: str) -> Any:
-        """The texture behind resource `name` this frame."""
-        return self.runtime.texture(name)
+        """The texture behind resource `name` as this pass sees it (the version it reads,
+        else the one it writes)."""
+        return self.runtime.texture(name, self.pass_decl.name)
+
+    def target(self, name: str) -> Any:
+        """The texture this pass writes for resource `name`."""
+        return self.runtime.texture(name, self.pass_decl.name, written=True)
+
+    def buffer(self, name: str) -> Any:
+        """The GPU buffer behind buffer resource `name`."""
+        return self.runtime.buffer(name)
+
+    def has(self, name: str) -> bool:
+        """False when optional input `name` has no producer this frame (a default is bound)."""
+        return name not in self.runtime.compiled.io[self.pass_decl.name].missing
 
     def bind(self, program: Any, aliases: dict[str, str] | None = None) -> None:
         """Bind every sampled input to its unit and set the program's sampler uniforms.
@@ -55,7 +95,7 @@ class PassContext:
         aliases = aliases or {}
         declared = set()
         for name, unit in self.units.items():
-            self.runtime.texture(name).use(location=unit)
+            self.texture(name).use(location=unit)
             uniform = aliases.get(name, sampler_uniform(name))
             declared.add(uniform)
             if program.get(uniform, None) is not None:
@@ -68,50 +108,80 @@ class PassContext:
 
 
 class GraphRuntime:
-    """GPU textures and framebuffers for a compiled graph, and its execution."""
+    """GPU textures, buffers and framebuffers for a compiled graph, and its execution."""
 
     def __init__(self, gl: Any, graph: FrameGraph, compiled: CompiledGraph) -> None:
         self.gl = gl
         self.graph = graph
         self.compiled = compiled
         self.textures: list[Any] = []
+        self.buffers: dict[str, Any] = {}
+        self.defaults: dict[tuple[str, str], Any] = {}
         self.fbos: dict[str, Any] = {}
         self.clear_fbos: dict[str, list[tuple[Any, Any]]] = {}
         self._allocate()
 
     def _allocate(self) -> None:
-        """Create the physical textures and per-pass framebuffers."""
+        """Create the physical textures, buffers, defaults and per-pass framebuffers."""
+        import moderngl
+
         self.release()
         for phys in self.compiled.physical:
             fmt = FORMATS[phys.format]
-            if fmt.depth:
+            if phys.shape == "array":
+                size3 = (*phys.size, phys.layers)
+                tex = self.gl.depth_texture_array(size3) if fmt.depth else \
+                    self.gl.texture_array(size3, fmt.components, dtype=fmt.dtype)
+            elif phys.shape == "cube":
+                tex = self.gl.texture_cube(phys.size, fmt.components, dtype=fmt.dtype)
+            elif fmt.depth:
                 tex = self.gl.depth_texture(phys.size)
-                tex.compare_func = ""  # sampled as plain depth values, not shadow compares
             else:
                 tex = self.gl.texture(phys.size, fmt.components, dtype=fmt.dtype)
+            if fmt.depth and hasattr(tex, "compare_func"):
+                tex.compare_func = ""  # sampled as plain depth values, not shadow compares
+            if phys.mips > 1:
+                tex.build_mipmaps(0, phys.mips - 1)
             nearest = phys.filter == "nearest" or fmt.depth
-            import moderngl
-
             f = moderngl.NEAREST if nearest else moderngl.LINEAR
-            tex.filter = (f, f)
+            tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR if phys.mips > 1 else f, f)
             tex.repeat_x = tex.repeat_y = False
             self.textures.append(tex)
+        for name, r in self.compiled.resources.items():
+            if isinstance(r.target, Buffer):
+                self.buffers[name] = self.gl.buffer(reserve=r.target.size_bytes())
         for p in self.compiled.passes:
+            for name, read in self.compiled.io[p.name].missing.items():
+                self.defaults[(p.name, name)] = self._default_texture(read)
             self.fbos[p.name], self.clear_fbos[p.name] = self._framebuffers(p)
 
+    def _default_texture(self, read: Read) -> Any:
+        """A 1x1 texture holding an optional input's default value."""
+        import numpy as np
+
+        if isinstance(read.default, float | int):
+            tex = self.gl.depth_texture((1, 1), np.array([read.default], np.float32).tobytes())
+            tex.compare_func = ""
+        else:
+            tex = self.gl.texture((1, 1), 4, np.array(read.default, np.float32).tobytes(),
+                                  dtype="f4")
+        return tex
+
     def _framebuffers(self, p: PassDecl) -> tuple[Any, list[tuple[Any, Any]]]:
-        """The pass's framebuffer over all it writes, and one per created target to clear."""
-        names = [t.name for t in p.creates] + list(p.modifies)
+        """The pass's framebuffer over the plain textures it writes, and clear framebuffers."""
+        res = self.compiled.resources
+        names = [n for n in p.written() if res[n].shape == "texture" and res[n].mips == 1]
         if not names:
             return None, []
-        colour = [self.texture(n) for n in names if not FORMATS[self.compiled.resources[n].format].depth]
-        depth = [self.texture(n) for n in names if FORMATS[self.compiled.resources[n].format].depth]
+        textures = [self.texture(n, p.name, written=True) for n in names]
+        colour = [t for n, t in zip(names, textures, strict=True) if not FORMATS[res[n].format].depth]
+        depth = [t for n, t in zip(names, textures, strict=True) if FORMATS[res[n].format].depth]
         fbo = self.gl.framebuffer(color_attachments=colour, depth_attachment=depth[0] if depth else None)
         clears = []
         for t in p.creates:
-            if t.clear is None:
+            if isinstance(t, Buffer) or t.clear is None or t.kind != "texture" or t.mips != 1:
                 continue
-            tex = self.texture(t.name)
+            tex = self.texture(t.name, p.name, written=True)
             if FORMATS[t.format].depth:
                 cf = self.gl.framebuffer(color_attachments=(), depth_attachment=tex)
             else:
@@ -119,18 +189,49 @@ class GraphRuntime:
             clears.append((cf, t.clear))
         return fbo, clears
 
-    def texture(self, name: str) -> Any:
-        """The texture for resource `name` (its physical slot, or the imported texture)."""
+    def texture(self, name: str, pass_name: str | None = None, written: bool = False) -> Any:
+        """The texture for resource `name`: as pass `pass_name` reads (or writes) it; without
+        a pass, its last version."""
         res = self.compiled.resources.get(name)
+        if pass_name is not None and (pass_name, name) in self.defaults:
+            return self.defaults[(pass_name, name)]
         if res is None:
             raise FrameGraphError(f"no resource named {name!r} in the compiled graph")
         if res.kind == "imported":
             tex = self.graph.imports[name].texture
             tex = tex() if callable(tex) else tex
             if tex is None:
-                raise FrameGraphError(f"imported texture {name!r} has no texture attached")
+                raise FrameGraphError(f"imported resource {name!r} has nothing attached")
             return tex
-        return self.textures[res.physical]
+        phys = res.physical
+        if pass_name is not None:
+            io = self.compiled.io[pass_name]
+            table = io.write_physical if written or name not in io.read_physical \
+                else io.read_physical
+            phys = table.get(name, phys)
+        else:
+            phys = self._last_physical(name)
+        return self.textures[phys]
+
+    def _last_physical(self, name: str) -> int:
+        """The texture holding the last version of `name`."""
+        for p in reversed(self.compiled.passes):
+            io = self.compiled.io[p.name]
+            if name in io.write_physical:
+                return io.write_physical[name]
+        return self.compiled.resources[name].physical
+
+    def buffer(self, name: str) -> Any:
+        """The GPU buffer for buffer resource `name` (made by the graph, or imported)."""
+        if name in self.buffers:
+            return self.buffers[name]
+        imp = self.graph.imports.get(name)
+        if imp is None or imp.kind != "buffer":
+            raise FrameGraphError(f"no buffer named {name!r} in the compiled graph")
+        buf = imp.texture() if callable(imp.texture) else imp.texture
+        if buf is None:
+            raise FrameGraphError(f"imported buffer {name!r} has nothing attached")
+        return buf
 
     def execute(self, frame: Any = None, profiler: Profiler | None = None,
                 timer: PassTimer | None = None,
@@ -144,7 +245,7 @@ class GraphRuntime:
             if timer:
                 timer.begin(p.name)
             span = profiler.span("pass", p.name) if profiler else nullcontext()
-            with span:
+            with span, checking(f"pass {p.name!r}"):
                 if p.owner is not None and on_error is not None:
                     try:
                         self._run_pass(p, frame)
@@ -156,7 +257,7 @@ class GraphRuntime:
                 timer.end(p.name)
 
     def _run_pass(self, p: PassDecl, frame: Any) -> None:
-        """Clear what the pass creates, bind its framebuffer and call its execute."""
+        """Clear what the pass creates, bind its framebuffer, apply its state, execute it."""
         for cf, value in self.clear_fbos[p.name]:
             if isinstance(value, tuple):
                 cf.clear(*value)
@@ -164,11 +265,12 @@ class GraphRuntime:
                 cf.clear(depth=float(value))
         fbo = self.fbos[p.name]
         size = self.compiled.output_size
+        written = p.written()
+        if written:
+            size = self.compiled.resources[written[0]].size
+        apply_state(self.gl, fbo, p.state, size)
         if fbo is not None:
-            first = p.creates[0].name if p.creates else p.modifies[0]
-            size = self.compiled.resources[first].size
-            fbo.use()
-            fbo.viewport = (0, 0, *size)
+            fbo.use()  # applies the framebuffer's depth mask and viewport set above
         p.execute(PassContext(self.gl, p, fbo, size, self.compiled.units[p.name], self, frame))
 
     def read_output(self) -> Any:
@@ -181,13 +283,14 @@ class GraphRuntime:
         return img
 
     def release(self) -> None:
-        """Free this runtime's textures and framebuffers."""
+        """Free this runtime's textures, buffers and framebuffers."""
         for fbo in self.fbos.values():
             if fbo is not None:
                 fbo.release()
         for clears in self.clear_fbos.values():
             for cf, _ in clears:
                 cf.release()
-        for tex in self.textures:
-            tex.release()
+        for obj in [*self.textures, *self.buffers.values(), *self.defaults.values()]:
+            obj.release()
         self.textures, self.fbos, self.clear_fbos = [], {}, {}
+        self.buffers, self.defaults = {}, {}

@@ -1,18 +1,55 @@
-"""Declarations of frame-graph resources: formats, sizes, targets and reads."""
+"""Declarations of frame-graph resources and passes: stages, formats, sizes, targets, reads,
+writes, buffers and render state.
+
+A pass names what it samples (`Read`), what it creates (`Target`, `Buffer`) and what it
+draws onto (`Write`, or a bare name). Drawing onto a resource makes its next *version*
+(`hdr` -> `hdr#2`); a reader gets the version current at its place in the frame.
+"""
 
 from __future__ import annotations
 
+import enum
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from engine.errors import TerraError
 
 __all__ = [
-    "FORMATS", "Format", "Relative", "Target", "Read", "FrameGraphError", "resolve_size",
+    "FORMATS", "Format", "Stage", "Relative", "Target", "Buffer", "Read", "Write", "PassState",
+    "FrameGraphError", "Size", "BLENDS", "CULLS", "FULLSCREEN", "OPAQUE", "version_label",
 ]
 
 
 class FrameGraphError(TerraError):
     """A frame graph cannot compile; the message names the pass and the resource."""
+
+
+class Stage(enum.IntEnum):
+    """Where a pass runs in the frame; stages run in this order, passes inside a stage by
+    their `after`/`before` constraints (ties broken by name, never by declaration order).
+
+    * SHADOW: depth from the lights (shadow maps, cascades)
+    * GEOMETRY: the G-buffer (terrain, plants, impostors, still water surfaces)
+    * LIGHT_INPUTS: what lighting samples besides the G-buffer (SSAO, sky LUTs, environment)
+    * LIGHTING: the lit HDR image (sun, moon, sky, aerial perspective)
+    * TRANSLUCENT: drawn over the lit image (SPH fluid: depth, thickness, filter, composite)
+    * HDR_POST: effects on the HDR image (god rays, bloom, mods' effects)
+    * TONEMAP: exposure and tone mapping to the LDR image `ldr`
+    * LDR_POST: effects on the LDR image
+    * UI: overlays (buffer view, menu, HUD)
+    * PRESENT: showing the output (window blit)
+    """
+
+    SHADOW = 0
+    GEOMETRY = 1
+    LIGHT_INPUTS = 2
+    LIGHTING = 3
+    TRANSLUCENT = 4
+    HDR_POST = 5
+    TONEMAP = 6
+    LDR_POST = 7
+    UI = 8
+    PRESENT = 9
 
 
 @dataclass(frozen=True, slots=True)
@@ -41,32 +78,71 @@ FORMATS: dict[str, Format] = {
 
 @dataclass(frozen=True, slots=True)
 class Relative:
-    """A size relative to the graph's output size (0.5 = half resolution)."""
+    """A size relative to another resource (`of`), or to the graph's output when `of` is None.
+
+    `Relative(0.5, of="hdr")` is half of hdr's size, whatever hdr's own size rule is.
+    """
 
     scale: float = 1.0
+    of: str | None = None
 
 
-def resolve_size(size: Relative | tuple[int, int], output: tuple[int, int]) -> tuple[int, int]:
-    """Turn a declared size into pixels for an output of `output` pixels."""
-    if isinstance(size, Relative):
-        return (max(1, round(output[0] * size.scale)), max(1, round(output[1] * size.scale)))
-    return (int(size[0]), int(size[1]))
+# absolute (w, h), relative, or a callable returning (w, h) at compile time (a setting)
+Size = Relative | tuple[int, int] | Callable[[], tuple[int, int]]
+
+BLENDS = ("none", "additive", "alpha", "premultiplied")
+CULLS = ("none", "back", "front")
+
+
+@dataclass(frozen=True, slots=True)
+class PassState:
+    """Fixed-function state of a pass, applied by the graph before the pass draws.
+
+    * `depth_test`, `depth_write`: test against / write the pass's depth target
+    * `cull`: "none", "back" or "front" faces culled
+    * `blend`: "none", "additive" (ONE, ONE), "alpha" (SRC_ALPHA, 1 - SRC_ALPHA) or
+      "premultiplied" (ONE, 1 - SRC_ALPHA)
+    * `viewport`: (x, y, w, h) in texels, or None for the whole target
+    * `wireframe`: draw polygons as lines (debug views)
+    """
+
+    depth_test: bool = False
+    depth_write: bool = True
+    cull: str = "none"
+    blend: str = "none"
+    viewport: tuple[int, int, int, int] | None = None
+    wireframe: bool = False
+
+    def __post_init__(self) -> None:
+        if self.blend not in BLENDS:
+            raise FrameGraphError(f"unknown blend mode {self.blend!r} (known: {', '.join(BLENDS)})")
+        if self.cull not in CULLS:
+            raise FrameGraphError(f"unknown cull mode {self.cull!r} (known: {', '.join(CULLS)})")
+
+
+FULLSCREEN = PassState()  # full-screen triangles: no depth, no culling, no blending
+OPAQUE = PassState(depth_test=True)  # opaque geometry into a depth-tested target
 
 
 @dataclass(frozen=True, slots=True)
 class Target:
-    """A render target a pass creates: name, format, size, clear value, filtering.
+    """A texture a pass creates: name, format, size, clear value, filtering, shape.
 
     `persistent` targets keep their content across frames and are never aliased.
     `clear=None` leaves the content undefined (the pass overwrites every texel).
+    `layers` > 1 makes a texture array (shadow cascades), `cube` a cubemap (environment),
+    `mips` > 1 a mip chain of that many levels (a bloom pyramid).
     """
 
     name: str
     format: str
-    size: Relative | tuple[int, int] = Relative(1.0)
+    size: Size = Relative(1.0)
     clear: tuple[float, float, float, float] | float | None = (0.0, 0.0, 0.0, 0.0)
     filter: str = "linear"
     persistent: bool = False
+    layers: int = 1
+    cube: bool = False
+    mips: int = 1
 
     def __post_init__(self) -> None:
         if self.format not in FORMATS:
@@ -74,11 +150,64 @@ class Target:
                 f"target {self.name!r}: unknown format {self.format!r} "
                 f"(known: {', '.join(FORMATS)})"
             )
+        if "#" in self.name:
+            raise FrameGraphError(f"target {self.name!r}: '#' is reserved for versions")
+        if self.layers < 1 or self.mips < 1 or (self.cube and self.layers != 1):
+            raise FrameGraphError(f"target {self.name!r}: layers and mips must be >= 1, and a "
+                                  "cubemap has no layers")
+
+    @property
+    def kind(self) -> str:
+        """'texture', 'array', 'cube' (a mip chain is noted separately)."""
+        return "cube" if self.cube else "array" if self.layers > 1 else "texture"
+
+
+@dataclass(frozen=True, slots=True)
+class Buffer:
+    """A GPU buffer a pass creates (instances, particles): name and size in bytes.
+
+    `nbytes` may be a callable evaluated at compile time. Buffers are written in place:
+    each writer still makes the next version, so readers are ordered after it.
+    """
+
+    name: str
+    nbytes: int | Callable[[], int]
+    persistent: bool = True
+
+    def size_bytes(self) -> int:
+        """The buffer's size now."""
+        n = self.nbytes() if callable(self.nbytes) else self.nbytes
+        if not isinstance(n, int) or n <= 0:
+            raise FrameGraphError(f"buffer {self.name!r}: size must be a positive int, got {n!r}")
+        return n
 
 
 @dataclass(frozen=True, slots=True)
 class Read:
-    """A sampled input of a pass; `format`, when given, must match the producer's."""
+    """A sampled input of a pass; `format`, when given, must match the producer's.
+
+    An `optional` read of a resource nothing produces (its feature is off) is bound to a
+    1x1 texture holding `default` (depth 1.0: nothing in shadow), so the pass runs on.
+    """
 
     name: str
     format: str | None = None
+    optional: bool = False
+    default: tuple[float, float, float, float] | float = (0.0, 0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True, slots=True)
+class Write:
+    """A resource a pass draws onto, producing its next version.
+
+    `commutative` writers (opaque depth-tested geometry, additive blending) give the same
+    result in any order among themselves, so they need no `after`/`before` between them.
+    """
+
+    name: str
+    commutative: bool = False
+
+
+def version_label(name: str, version: int) -> str:
+    """'hdr' for version 1, 'hdr#2' and so on after it."""
+    return name if version <= 1 else f"{name}#{version}"

@@ -18,7 +18,7 @@ from .block import (
 from .cache import BlockCache
 from .store import FORMAT_VERSION, StoreHeader, WorldStore
 from .terrain import Terrain
-from .view import TerrainView, ViewChanges
+from .terrain_view import TerrainView, ViewChanges
 
 __all__ = [
     "ATTRIBUTES",

@@ -8,7 +8,7 @@ import esper
 
 from engine.components import Camera, Sun
 from engine.schedule import Phase, System
-from engine.view import FrameData, frame_data
+from engine.frame_data import FrameData, frame_data
 from systems.shadow import ShadowSettings
 
 __all__ = ["ViewSystem"]
