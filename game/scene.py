@@ -18,19 +18,19 @@ from engine.errors import TerraError
 from engine.input import InputSource, ScriptedInput
 from engine.mods import load_mods
 from systems.camera import CameraSystem, GroundClamp
-from systems.gbuffer import GBufferSystem
+from systems.gbuffer import gbuffer
 from systems.input import InputSystem
-from systems.lighting import LightingSystem
-from systems.post import PostSystem
-from systems.present import PresentSystem
-from systems.sea import Sea, SeaSystem
-from systems.shadow import ShadowSystem
+from systems.lighting import lighting
+from systems.post import tonemap
+from systems.present import present
+from systems.sea import Sea, sea
+from systems.shadow import shadows
 from systems.sun import SunSystem
-from systems.terrain_mesh import TerrainMesh, TerrainMeshSystem
-from systems.ui import BufferView, UISystem
+from systems.terrain_mesh import TerrainMesh, terrain_mesh
+from systems.ui import BufferView, buffer_view
 from systems.view_matrices import ViewSystem
 
-__all__ = ["core", "world_scene", "mesh_scene", "build_app", "DEFAULT_CONFIG"]
+__all__ = ["core", "world_scene", "mesh_scene", "build_app", "DEFAULT_CONFIG", "RENDER_FEATURES"]
 
 DEFAULT_CONFIG: dict[str, Any] = {
     "scene": "world",  # "world": clipmap over a streamed store; "mesh": one static mesh
@@ -42,12 +42,16 @@ DEFAULT_CONFIG: dict[str, Any] = {
 }
 
 
+# The render features of the demo; each declares its passes into stages, so this list's
+# order does not matter to the frame (a test renders it reversed).
+RENDER_FEATURES = (shadows, gbuffer, sea, lighting, tonemap, buffer_view, present)
+
+
 def core(app: App) -> None:
-    """The engine's core systems in the product's order, and the input state entity."""
-    for system in (InputSystem(), CameraSystem(), SunSystem(), ViewSystem(), ShadowSystem(),
-                   GBufferSystem(), SeaSystem(), LightingSystem(), PostSystem(), UISystem(),
-                   PresentSystem()):
+    """The engine's core systems and render features, and the input state entity."""
+    for system in (InputSystem(), CameraSystem(), SunSystem(), ViewSystem()):
         app.add_system(system)
+    app.use(*RENDER_FEATURES)
     esper.create_entity(InputState())
 
 
@@ -93,7 +97,7 @@ def mesh_scene(app: App) -> None:
     """A small world drawn as one static mesh (no streaming): the sea, the camera, the sun."""
     from engine.terrain import WorldRecipe, generate_world
 
-    app.add_system(TerrainMeshSystem())
+    terrain_mesh(app)
     size = int(app.config.get("mesh_size", 257))
     recipe = WorldRecipe.default(size, app.seed)
     recipe.spacing = float(app.config.get("spacing", 2.0))
@@ -118,6 +122,7 @@ def build_app(seed: int = 0, config: dict[str, Any] | None = None, gl: Any = Non
     cfg = dict(DEFAULT_CONFIG)
     cfg.update(config or {})
     app = App(seed=seed, config=cfg, gl=gl, output_size=size, profile=profile)
+    app.settings.override(dict(cfg.get("settings") or {}))  # validated as features register
     if cfg.get("buffer_view"):
         app.resources[BufferView] = BufferView(list(cfg["buffer_view"]))
     from game.vegetation import vegetation

@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+from engine.app import App
 from engine.scatter import ScatterRule, ScatterTable
+from engine.settings import SettingsGroup, setting
 from engine.terrain.materials import Material
 
-__all__ = ["MODEL_NAMES", "model_id", "default_table", "vegetation"]
+__all__ = ["MODEL_NAMES", "model_id", "default_table", "vegetation", "VegetationSettings"]
 
 # Model ids are positions in this list (instance arrays store the id).
 MODEL_NAMES = ("palm", "broadleaf", "birch", "fir", "cactus", "bush", "mushroom", "flower",
@@ -42,15 +46,16 @@ def default_table(density_scale: float = 1.0) -> ScatterTable:
                         water_materials=water)
 
 
-def vegetation(app: object) -> None:
-    """Plugin: scatter plants over the terrain chunks and draw them into the G-buffer."""
+def vegetation(app: App) -> None:
+    """Feature: scatter plants over the terrain chunks and draw them (G-buffer and shadows)."""
     from systems.scatter import ScatterSystem
     from systems.vegetation import VegetationSystem
 
-    cfg = getattr(app, "config", {})
+    cfg = app.config
+    app.settings.add(VegetationSettings)
     if not cfg.get("vegetation", True):
         return
-    present = {s.name for s in getattr(app, "systems", [])}
+    present = {s.name for s in app.systems}
     # the product order: input, camera, streaming, clipmap, scatter, sph (after what exists)
     after = tuple(n for n in ("sun", "streaming", "clipmap") if n in present)
     table = default_table(float(cfg.get("vegetation_density", 1.0)))
@@ -64,8 +69,18 @@ def vegetation(app: object) -> None:
     sources = None
     if "streaming" in present:  # streamed worlds: one batch per streamed chunk entity
         from systems.scatter import terrain_chunk
-        from systems.streaming import TerrainChunk  # type: ignore[import-not-found]
+        from systems.streaming import TerrainChunk
 
         sources = [(TerrainChunk, terrain_chunk)]
     app.add_system(ScatterSystem(table, after=after, sources=sources))
-    app.add_system(VegetationSystem())
+    draw = VegetationSystem(MODEL_NAMES)
+    app.add_system(draw)
+    draw.declare(app)
+
+
+@dataclass(slots=True)
+class VegetationSettings(SettingsGroup):
+    """The plants' drawing."""
+
+    group = "vegetation"
+    enabled: bool = setting(True, "draw the scattered plants (and their shadows)")

@@ -173,6 +173,9 @@ def set_debug_view(app: Any, mode: str | None) -> None:
         raise TerraError(f"debug view {mode!r}: this scene has no clipmap terrain")
     for _, clip in clips:
         clip.debug = mode
+    for system in app.systems:
+        if system.name == "clipmap_draw":
+            system.set_debug(app, mode)  # type: ignore[attr-defined]
 
 
 def clipmap(app: Any, source: HeightSource, config: ClipmapConfig | None = None,
@@ -183,5 +186,7 @@ def clipmap(app: Any, source: HeightSource, config: ClipmapConfig | None = None,
     clip = Clipmap(source, config or ClipmapConfig(), **options)
     esper.create_entity(clip)
     app.add_system(ClipmapSystem())
-    app.add_system(ClipmapDrawSystem())
+    draw = ClipmapDrawSystem(clip, seed=7)
+    app.add_system(draw)
+    draw.declare(app)
     return clip

@@ -14,16 +14,18 @@ from typing import Any
 import esper
 import numpy as np
 
+from engine.app import App
 from engine.components import Camera
+from engine.frame_data import FrameData
+from engine.gpu.resources import OPAQUE, PassState, Stage
 from engine.gpu.shaders import load_program
 from engine.schedule import Phase, System
 from engine.terrain.clipmap.culling import boxes_visible, frustum_planes
 from engine.terrain.clipmap.geometry import build_patches, level_draws
 from engine.terrain.clipmap.splat import material_uniforms, splat_textures
-from engine.frame_data import FrameData
 from systems.clipmap import Clipmap, update_clipmap
-from systems.gbuffer import GBUFFER_TARGETS
-from systems.shadow import ShadowCasters
+from systems.gbuffer import GBUFFER_WRITES
+from systems.shadow import add_caster
 
 __all__ = ["ClipmapDrawSystem", "TEXTURES", "BYTES_PER_TEXEL", "encode_normals"]
 
@@ -48,40 +50,47 @@ def _set(program: Any, name: str, value: Any) -> None:
 
 
 class ClipmapDrawSystem(System):
-    """Uploads newly exposed texels of each level and declares the clipmap G-buffer pass."""
+    """Uploads newly exposed texels of each level and picks the patches its passes draw."""
 
     name = "clipmap_draw"
     phase = Phase.RENDER
-    reads = (Clipmap,)
-    after = ("gbuffer",)
+    reads = (Clipmap, Camera, FrameData)
+    after = ("view",)
     before = ("present",)
 
-    def setup(self, app: Any) -> None:
-        """Create textures, buffers and program; import the textures; declare the pass."""
-        clips = esper.get_component(Clipmap)
-        self.clip: Clipmap | None = clips[0][1] if clips else None
-        self.gl = app.gl
-        if self.clip is None:
-            return
-        cfg = self.clip.config
-        size = cfg.texture_size
-        self.patches = build_patches(cfg)
+    def __init__(self, clip: Clipmap, seed: int) -> None:
+        self.clip = clip
+        self.seed = seed
+        self.patches = build_patches(clip.config)
         self.program: Any = None
         self.depth_program: Any = None
         self.textures: dict[str, Any] = {}
-        if app.gl is not None:
-            self._create_gl(app.gl, cfg)
+        self.draws: list[tuple[int, Any, tuple[int, int]]] = []
+        self.light_draws: list[tuple[int, Any, tuple[int, int]]] = []
+
+    def declare(self, app: App) -> None:
+        """Import the level and splat textures into the graph; declare the two passes."""
+        size = self.clip.config.texture_size
         fmt = {"clipmap.height": "r32f", "clipmap.normal": "rgba8",
                "clipmap.splat_albedo": "rgba8", "clipmap.splat_normal": "rgba8"}
         for name in TEXTURES:
             side = SPLAT_SIZE if "splat" in name else size
             app.graph.import_texture(name, fmt[name], (side, side),
-                                     lambda n=name: self.textures.get(n))
-        app.graph.add_pass("gbuffer.clipmap", lambda ctx: self.draw(app, ctx),
-                           reads=TEXTURES, writes=GBUFFER_TARGETS)
-        casters = app.resources.get(ShadowCasters)
-        if casters is not None:  # the depth pass samples the level textures too
-            casters.add(lambda ctx, frame: self.draw_depth(ctx, frame), reads=TEXTURES[:2])
+                                     lambda n=name: self.textures.get(n), kind="array")
+        app.graph.add_pass("gbuffer.clipmap", self.draw, stage=Stage.GEOMETRY, reads=TEXTURES,
+                           writes=GBUFFER_WRITES, state=OPAQUE, prepare=self.prepare)
+        add_caster(app, "clipmap", self.draw_depth, reads=TEXTURES[:2], prepare=self.prepare)
+
+    def prepare(self, gl: Any) -> None:
+        """Create textures, buffers and programs once."""
+        if self.program is None:
+            self._create_gl(gl, self.clip.config)
+
+    def set_debug(self, app: App, mode: str | None) -> None:
+        """Show levels in colour or as wireframe: the G-buffer pass's declared state changes."""
+        self.clip.debug = mode
+        app.graph.get_pass("gbuffer.clipmap").state = PassState(
+            depth_test=True, wireframe=mode == "wireframe")
 
     def _create_gl(self, gl: Any, cfg: Any) -> None:
         """GL objects: patch VAOs, level texture arrays, splat texture arrays, program."""
@@ -110,7 +119,7 @@ class ClipmapDrawSystem(System):
         normal = gl.texture_array((size, size, levels), 4, dtype="f1")
         for tex in (height, normal):
             tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
-        albedo, nmap = splat_textures(SPLAT_SIZE, seed=7)
+        albedo, nmap = splat_textures(SPLAT_SIZE, seed=self.seed)
         shape = (SPLAT_SIZE, SPLAT_SIZE, albedo.shape[0])
         splat_a = gl.texture_array(shape, 4, albedo.tobytes())
         splat_n = gl.texture_array(shape, 4, nmap.tobytes())
@@ -120,16 +129,32 @@ class ClipmapDrawSystem(System):
             tex.repeat_x = tex.repeat_y = True
         self.textures = dict(zip(TEXTURES, (height, normal, splat_a, splat_n), strict=True))
 
-    def run(self, app: Any, dt: float) -> None:
-        """Write the planned uploads of every level into the level textures."""
+    def run(self, app: App, dt: float) -> None:
+        """Write the planned uploads into the level textures; cull the patches to draw."""
         clip = self.clip
-        if clip is None or app.gl is None:
+        if app.gl is None:
             return
+        self.prepare(app.gl)
         if clip.placement is None:
             cams = [c for _, c in esper.get_component(Camera)]
             if not cams:
                 return
             update_clipmap(clip, cams[0].position)
+        self._upload()
+        frame = app.resources.get(FrameData)
+        self.draws = self.visible_draws(frame)
+        self.light_draws = [] if frame is None or frame.light_view_proj is None else \
+            self.visible_draws(frame, frame.light_view_proj)
+        cfg = clip.config
+        total = sum(len(level_draws(cfg, lvl)) for lvl in range(cfg.levels))
+        clip.stats.draws, clip.stats.culled = len(self.draws), total - len(self.draws)
+        clip.stats.triangles = sum(len(self.patches[d.kind].indices) for _, d, _ in self.draws
+                                   if d.kind != "degenerate" or clip.close_seams)
+
+    def _upload(self) -> None:
+        """Write every level's planned uploads; count the bytes."""
+        clip = self.clip
+        assert clip.placement is not None
         written = 0
         src = clip.source
         height, normal = self.textures["clipmap.height"], self.textures["clipmap.normal"]
@@ -203,38 +228,28 @@ class ClipmapDrawSystem(System):
             tris += len(self.patches[d.kind].indices)
         return tris
 
-    def draw(self, app: Any, ctx: Any) -> None:
-        """Draw every visible patch of every level into the G-buffer."""
-        clip = self.clip
-        frame = app.resources.get(FrameData)
-        if clip is None or self.program is None or frame is None or clip.placement is None:
+    def draw(self, ctx: Any) -> None:
+        """Draw the patches picked this frame into the G-buffer."""
+        frame = ctx.frame
+        if self.program is None or frame is None or self.clip.placement is None:
             return
-        gl, prog, cfg = ctx.gl, self.program, clip.config
-        self._prepare(ctx, prog, frame)
-        gl.enable(gl.DEPTH_TEST)
-        gl.disable(gl.CULL_FACE)
-        gl.wireframe = clip.debug == "wireframe"
-        draws = self.visible_draws(frame)
-        tris = self._draw_patches(prog, self.vaos, draws)
-        gl.wireframe = False
-        total = sum(len(level_draws(cfg, lvl)) for lvl in range(cfg.levels))
-        clip.stats.draws, clip.stats.culled = len(draws), total - len(draws)
-        clip.stats.triangles = tris
+        self._prepare(ctx, self.program, frame)
+        self._draw_patches(self.program, self.vaos, self.draws)
 
-    def draw_depth(self, ctx: Any, frame: FrameData) -> None:
+    def draw_depth(self, ctx: Any) -> None:
         """Shadow caster: the patches inside the sun's frustum, depth only."""
-        clip = self.clip
-        if clip is None or self.depth_program is None or clip.placement is None \
+        frame = ctx.frame
+        if self.depth_program is None or self.clip.placement is None or frame is None \
                 or frame.light_view_proj is None:
             return
         prog = self.depth_program
         self._prepare(ctx, prog, frame)
         prog["u_view_proj"].write(frame.light_view_proj)
-        self._draw_patches(prog, self.depth_vaos, self.visible_draws(frame, frame.light_view_proj))
+        self._draw_patches(prog, self.depth_vaos, self.light_draws)
 
-    def teardown(self, app: Any) -> None:
+    def teardown(self, app: App) -> None:
         """Free GL objects."""
-        if getattr(self, "program", None) is None:
+        if self.program is None:
             return
         for obj in [*self.vaos.values(), *self.depth_vaos.values(), *self.buffers,
                     *self.textures.values(), self.program, self.depth_program]:

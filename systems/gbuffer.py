@@ -1,34 +1,24 @@
-"""The G-buffer: the pass that creates and clears it; geometry passes draw on top.
+"""The G-buffer feature: the pass that creates and clears it; geometry features draw onto it.
 
-Geometry features (terrain mesh, clipmap, vegetation) add passes that write
-`GBUFFER_TARGETS` by name; the lighting pass reads them. The layout is in
-`shaders/common/gbuffer.glsl`.
+Geometry features (terrain mesh, clipmap, sea, vegetation) add GEOMETRY passes that write
+`GBUFFER_WRITES` (commutative: opaque, depth-tested, so their order does not matter);
+the lighting pass reads the finished targets. The layout is `engine.layouts.GBUFFER_LAYOUT`.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from engine.app import App
+from engine.gpu.resources import Stage, Target, Write
+from engine.layouts import GBUFFER_LAYOUT
 
-from engine.gpu.resources import Target
-from engine.schedule import Phase, System
+__all__ = ["gbuffer", "GBUFFER", "GBUFFER_TARGETS", "GBUFFER_WRITES"]
 
-__all__ = ["GBufferSystem", "GBUFFER_TARGETS", "GBUFFER"]
-
-GBUFFER = (
-    Target("albedo", "rgba8", clear=(0.0, 0.0, 0.0, 0.0)),
-    Target("normal", "rgba16f", clear=(0.0, 0.0, 0.0, 0.0)),
-    Target("material", "rgba8", clear=(0.0, 0.0, 0.0, 0.0)),
-    Target("depth", "depth24", clear=1.0, filter="nearest"),
-)
+GBUFFER = tuple(Target(name, fmt, clear=1.0, filter="nearest") if fmt == "depth24"
+                else Target(name, fmt, clear=(0.0, 0.0, 0.0, 0.0)) for name, fmt in GBUFFER_LAYOUT)
 GBUFFER_TARGETS = tuple(t.name for t in GBUFFER)
+GBUFFER_WRITES = tuple(Write(n, commutative=True) for n in GBUFFER_TARGETS)
 
 
-class GBufferSystem(System):
-    """Declares the `gbuffer` pass that creates and clears albedo, normal, material, depth."""
-
-    name = "gbuffer"
-    phase = Phase.RENDER
-
-    def setup(self, app: Any) -> None:
-        """Declare the creating pass; it only clears (the graph does that)."""
-        app.graph.add_pass("gbuffer", lambda ctx: None, writes=GBUFFER)
+def gbuffer(app: App) -> None:
+    """Feature: declare the `gbuffer` pass (it only clears; the graph does that)."""
+    app.graph.add_pass("gbuffer", lambda ctx: None, stage=Stage.GEOMETRY, writes=GBUFFER)

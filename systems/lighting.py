@@ -1,43 +1,32 @@
-"""The lighting system: deferred Blinn-Phong from the sun, sky and fog, into `hdr`."""
+"""The lighting feature: deferred Blinn-Phong from the sun, sky and fog, into `hdr`."""
 
 from __future__ import annotations
 
 from typing import Any
 
+from engine.app import App
 from engine.gpu.fullscreen import FullscreenProgram
-from engine.gpu.resources import Target
-from engine.schedule import Phase, System
-from engine.frame_data import FrameData
-from systems.shadow import ShadowSettings
+from engine.gpu.resources import Read, Stage, Target
+from systems.gbuffer import GBUFFER_TARGETS
+from systems.shadow import SHADOW_MAP, ShadowSettings
 
-__all__ = ["LightingSystem"]
+__all__ = ["lighting"]
 
 
-class LightingSystem(System):
-    """Declares the `lighting` pass: G-buffer in, HDR colour out."""
+def lighting(app: App) -> None:
+    """Feature: the `lighting` pass, G-buffer and (optional) shadow map in, HDR colour out."""
+    shader: list[FullscreenProgram] = []
+    shadow = app.settings.add(ShadowSettings)
 
-    name = "lighting"
-    phase = Phase.RENDER
-    after = ("gbuffer",)
+    def prepare(gl: Any) -> None:
+        shader.append(FullscreenProgram(gl, "lighting/deferred.frag"))
+        app.on_close(shader[0].release)
 
-    def setup(self, app: Any) -> None:
-        """Declare the pass (sampling the shadow map when a shadow system runs) and its program."""
-        shadows = app.resources.get(ShadowSettings)
-        reads = ["albedo", "normal", "material", "depth"] + (["shadow_map"] if shadows else [])
-        defines = {"SHADOWS": int(shadows is not None),
-                   "SHADOW_TEXEL": 1.0 / shadows.resolution if shadows else 0.0}
-        self.shader = FullscreenProgram(app.gl, "lighting/deferred.frag", defines) \
-            if app.gl else None
-        app.graph.add_pass("lighting", lambda ctx: self.draw(app, ctx), reads=reads,
-                           writes=(Target("hdr", "rgba16f", clear=None),))
+    def draw(ctx: Any) -> None:
+        frame = ctx.frame
+        shadowed = ctx.has(SHADOW_MAP) and frame is not None and frame.light_view_proj is not None
+        shader[0].draw(ctx, u_shadows=int(shadowed), u_shadow_texel=1.0 / shadow.resolution)
 
-    def draw(self, app: Any, ctx: Any) -> None:
-        """Shade every pixel."""
-        if self.shader is not None:
-            ctx.frame = app.resources.get(FrameData)
-            self.shader.draw(ctx)
-
-    def teardown(self, app: Any) -> None:
-        """Free the lighting program."""
-        if self.shader is not None:
-            self.shader.release()
+    app.graph.add_pass("lighting", draw, stage=Stage.LIGHTING, prepare=prepare,
+                       reads=(*GBUFFER_TARGETS, Read(SHADOW_MAP, optional=True, default=1.0)),
+                       writes=(Target("hdr", "rgba16f", clear=None),))

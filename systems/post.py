@@ -1,106 +1,67 @@
-"""The post chain: effects that each read the previous stage and write the next.
+"""Full-screen effects and tone mapping.
 
-Effects are added with `PostSystem.add_effect(app, effect)`; the chain wires
-them so no effect names its neighbour (each shader samples its input as
-`t_source`), and tone mapping always comes last and writes the graph's
-output `ldr`. An effect added by a mod belongs to it: if its shader fails or
-the mod is dropped, the chain is rebuilt without it.
+`fullscreen_effect(app, name, fragment, ...)` is the one-call way to add an effect: a
+pass that reads a resource (default `hdr`) and writes its next version, its shader
+sampling the input as `t_source`, so effects chain without naming their neighbours.
+`tonemap(app)` is the TONEMAP feature turning the last `hdr` version into `ldr`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
+from engine.app import App
 from engine.gpu.fullscreen import FullscreenProgram
-from engine.gpu.resources import Target
-from engine.schedule import Phase, System
-from engine.frame_data import FrameData
+from engine.gpu.resources import Read, Stage, Target
+from engine.settings import SettingsGroup, setting
 
-__all__ = ["PostSystem", "PostEffect"]
-
-
-@dataclass
-class PostEffect:
-    """One full-screen effect in the chain; `uniforms` are set every frame."""
-
-    name: str
-    fragment: str
-    format: str = "rgba16f"
-    uniforms: dict[str, Any] = field(default_factory=dict)
-    enabled: bool = True
-    owner: str | None = None
+__all__ = ["fullscreen_effect", "tonemap", "TonemapSettings"]
 
 
-class PostSystem(System):
-    """Declares one pass per enabled effect, HDR in, tone-mapped `ldr` out."""
+def fullscreen_effect(app: App, name: str, fragment: str, *,
+                      uniforms: Callable[[], dict[str, Any]] | None = None,
+                      stage: Stage = Stage.HDR_POST, source: str = "hdr",
+                      reads: Sequence[str | Read] = (), after: Sequence[str] = (),
+                      before: Sequence[str] = (), feature: str | None = None,
+                      defines: dict[str, object] | None = None) -> None:
+    """Declare a full-screen effect pass `name`: `source` in (as `t_source`), its next
+    version out. `uniforms()` is called every frame for the shader's uniforms; `reads`
+    are further inputs (sampled as `t_<name>`). The pass belongs to the mod registering now.
+    """
+    programs: list[FullscreenProgram] = []
 
-    name = "post"
-    phase = Phase.RENDER
-    after = ("lighting",)
+    def prepare(gl: Any) -> None:
+        programs.append(FullscreenProgram(gl, fragment, defines))
+        app.on_close(programs[0].release)
 
-    def __init__(self, exposure: float = 1.0) -> None:
-        self.effects: list[PostEffect] = []
-        self.tonemap = PostEffect("tonemap", "post/tonemap.frag", "rgba8",
-                                  {"u_exposure": exposure})
-        self.programs: dict[str, FullscreenProgram] = {}
-        self.pass_names: list[str] = []
+    def draw(ctx: Any) -> None:
+        programs[0].draw(ctx, aliases={source: "t_source"}, **(uniforms() if uniforms else {}))
 
-    def add_effect(self, app: Any, effect: PostEffect) -> PostEffect:
-        """Append an effect before tone mapping; it belongs to the mod registering now."""
-        effect.owner = app.registering
-        self.effects.append(effect)
-        return effect
+    app.graph.add_pass(name, draw, stage=stage, reads=(source, *reads), writes=(source,),
+                       after=after, before=before, feature=feature, prepare=prepare)
 
-    def setup(self, app: Any) -> None:
-        """Build the effects' programs and wire the chain from `hdr` to `ldr`."""
-        failed = []
-        for effect in [*self.effects, self.tonemap]:
-            if app.gl is None or effect.name in self.programs:
-                continue
-            try:
-                self.programs[effect.name] = FullscreenProgram(app.gl, effect.fragment)
-            except Exception as exc:
-                if effect.owner is None:
-                    raise
-                failed.append((effect, exc))
-        self.declare(app)
-        for effect, exc in failed:
-            app.drop_mod(effect.owner, f"post effect {effect.name!r}", f"{type(exc).__name__}: {exc}")
 
-    def declare(self, app: Any) -> None:
-        """(Re)declare one pass per live effect, each reading the previous stage."""
-        for name in self.pass_names:
-            app.graph.remove_pass(name)
-        chain = [e for e in self.effects if e.enabled and e.owner not in app.dropped
-                 and (app.gl is None or e.name in self.programs)] + [self.tonemap]
-        self.pass_names = []
-        source = "hdr"
-        for i, effect in enumerate(chain):
-            out = "ldr" if i == len(chain) - 1 else f"post.{effect.name}"
-            decl = app.graph.add_pass(
-                f"post.{effect.name}", lambda ctx, e=effect: self.draw(app, ctx, e),
-                reads=(source,), writes=(Target(out, effect.format, clear=None),),
-                owner=effect.owner,
-            )
-            self.pass_names.append(decl.name)
-            source = out
+@dataclass(slots=True)
+class TonemapSettings(SettingsGroup):
+    """Exposure of the global tone-mapping curve."""
 
-    def mod_dropped(self, app: Any, mod: str) -> None:
-        """Rewire the chain without the dropped mod's effects."""
-        if any(e.owner == mod for e in self.effects):
-            self.declare(app)
+    group = "tonemap"
+    exposure: float = setting(1.0, "exposure multiplier before the ACES curve", range=(0.01, 64.0))
 
-    def draw(self, app: Any, ctx: Any, effect: PostEffect) -> None:
-        """Run one effect over the whole target; its shader samples its input as `t_source`."""
-        program = self.programs.get(effect.name)
-        if program is None:
-            return
-        ctx.frame = app.resources.get(FrameData)
-        program.draw_source(ctx, **effect.uniforms)
 
-    def teardown(self, app: Any) -> None:
-        """Free the effects' programs."""
-        for program in self.programs.values():
-            program.release()
-        self.programs.clear()
+def tonemap(app: App) -> None:
+    """Feature: the report's variable exposure with an ACES-style curve, `hdr` -> `ldr`."""
+    settings = app.settings.add(TonemapSettings)
+    programs: list[FullscreenProgram] = []
+
+    def prepare(gl: Any) -> None:
+        programs.append(FullscreenProgram(gl, "post/tonemap.frag"))
+        app.on_close(programs[0].release)
+
+    def draw(ctx: Any) -> None:
+        programs[0].draw(ctx, aliases={"hdr": "t_source"}, u_exposure=settings.exposure)
+
+    app.graph.add_pass("tonemap", draw, stage=Stage.TONEMAP, reads=("hdr",), prepare=prepare,
+                       writes=(Target("ldr", "rgba8", clear=None),))

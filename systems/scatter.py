@@ -87,7 +87,7 @@ class ScatterSystem(System):
     reads = (TerrainMesh,)
     writes = (VegetationBatch,)
 
-    def __init__(self, table: ScatterTable | None = None, after: tuple[str, ...] = (),
+    def __init__(self, table: ScatterTable, after: tuple[str, ...] = (),
                  sources: list[ChunkSource] | None = None) -> None:
         self.table = table
         self.after = tuple(after)  # e.g. ("streaming",) when chunks stream in
@@ -96,12 +96,8 @@ class ScatterSystem(System):
         self.done: dict[int, list[int]] = {}  # terrain entity -> its batch entities
 
     def setup(self, app: Any) -> None:
-        """Draw the scatter seed from the world seed; pick the table."""
+        """Draw the scatter seed from the world seed."""
         self.seed = int(app.rng("scatter").integers(0, 2**62))
-        if self.table is None:
-            from game.vegetation import default_table
-
-            self.table = default_table()
 
     def run(self, app: Any, dt: float) -> None:
         """Create batches for new chunks, delete those whose terrain is gone."""

@@ -1,26 +1,28 @@
-"""The sea: a flat water surface at sea level drawn into the G-buffer.
+"""The sea feature: a flat water surface at sea level drawn into the G-buffer.
 
 The terrain below sea level shows through nowhere: the sea is opaque, lit
 by the lighting pass like any surface, with wave normals and a strong
-specular highlight. (Particle water is the SPH system's.)
+specular highlight. (Particle water is the SPH system's.) `SeaSystem.run` hands the
+`Sea` entity's level and colour to the `gbuffer.sea` pass once per frame.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import esper
 import numpy as np
 
+from engine.app import App
+from engine.gpu.resources import OPAQUE, Stage
 from engine.gpu.shaders import load_program
+from engine.layouts import WATER_MATERIAL_ID
 from engine.schedule import Phase, System
-from engine.frame_data import FrameData
-from systems.gbuffer import GBUFFER_TARGETS
+from engine.settings import SettingsGroup, setting
+from systems.gbuffer import GBUFFER_WRITES
 
-__all__ = ["Sea", "SeaSystem", "WATER_MATERIAL_ID"]
-
-WATER_MATERIAL_ID = 16  # G-buffer material id of water (terrain materials use 0..15)
+__all__ = ["Sea", "SeaSystem", "SeaSettings", "sea", "WATER_MATERIAL_ID"]
 
 
 @dataclass(slots=True)
@@ -29,55 +31,75 @@ class Sea:
 
     level: float = 0.0
     colour: tuple[float, float, float] = (0.08, 0.22, 0.32)
-    gpu: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(slots=True)
+class SeaSettings(SettingsGroup):
+    """The sea surface."""
+
+    group = "sea"
+    enabled: bool = setting(True, "draw the sea surface at sea level")
+    radius: float = setting(4000.0, "metres of sea drawn around the camera", range=(10.0, 1e5))
 
 
 class SeaSystem(System):
-    """Declares the `gbuffer.sea` pass and draws every `Sea` around the camera."""
+    """Hands the first `Sea`'s level and colour to the sea pass every frame."""
 
     name = "sea"
     phase = Phase.RENDER
     reads = (Sea,)
-    after = ("gbuffer",)
+    before = ("present",)
 
-    def setup(self, app: Any) -> None:
-        """Declare the pass; build the grid and program when there is a GL context."""
-        self.program = self.vao = None
-        if app.gl is not None:
-            self.program = load_program(app.gl, "sea/sea.vert", "sea/sea.frag",
-                                        {"WATER_ID": float(WATER_MATERIAL_ID)})
-            n = 64  # cells per side; denser near the centre so depth stays accurate close by
-            u = np.linspace(-1.0, 1.0, n + 1, dtype=np.float32)
-            u = np.sign(u) * u * u
-            gx, gz = np.meshgrid(u, u)
-            verts = np.stack([gx, gz], axis=-1).reshape(-1, 2)
-            i = np.arange((n + 1) ** 2, dtype=np.uint32).reshape(n + 1, n + 1)
-            a, b, c, d = i[:-1, :-1], i[:-1, 1:], i[1:, :-1], i[1:, 1:]
-            idx = np.stack([a, c, b, b, c, d], axis=-1).reshape(-1)
-            self.vbo = app.gl.buffer(verts.tobytes())
-            self.ibo = app.gl.buffer(idx.tobytes())
-            self.vao = app.gl.vertex_array(self.program, [(self.vbo, "2f", "in_xz")],
-                                           index_buffer=self.ibo, index_element_size=4)
-        app.graph.add_pass("gbuffer.sea", lambda ctx: self.draw(app, ctx), writes=GBUFFER_TARGETS)
+    def __init__(self, settings: SeaSettings) -> None:
+        self.settings = settings
+        self.surface: Sea | None = None
+        self.program: Any = None
+        self.vao: Any = None
+        self.buffers: list[Any] = []
 
-    def draw(self, app: Any, ctx: Any) -> None:
-        """Draw the sea with depth testing."""
-        frame = app.resources.get(FrameData)
+    def run(self, app: App, dt: float) -> None:
+        """Take this frame's sea surface (none: nothing is drawn)."""
         seas = esper.get_component(Sea)
-        if frame is None or self.vao is None or not seas:
+        self.surface = seas[0][1] if seas else None
+
+    def prepare(self, gl: Any) -> None:
+        """The grid, denser near the centre so depth stays accurate close by, and its program."""
+        self.program = load_program(gl, "sea/sea.vert", "sea/sea.frag")
+        n = 64  # cells per side
+        u = np.linspace(-1.0, 1.0, n + 1, dtype=np.float32)
+        u = np.sign(u) * u * u
+        gx, gz = np.meshgrid(u, u)
+        verts = np.stack([gx, gz], axis=-1).reshape(-1, 2)
+        i = np.arange((n + 1) ** 2, dtype=np.uint32).reshape(n + 1, n + 1)
+        a, b, c, d = i[:-1, :-1], i[:-1, 1:], i[1:, :-1], i[1:, 1:]
+        idx = np.stack([a, c, b, b, c, d], axis=-1).reshape(-1)
+        self.buffers = [gl.buffer(verts.tobytes()), gl.buffer(idx.tobytes())]
+        self.vao = gl.vertex_array(self.program, [(self.buffers[0], "2f", "in_xz")],
+                                   index_buffer=self.buffers[1], index_element_size=4)
+
+    def draw(self, ctx: Any) -> None:
+        """Draw the sea (depth-tested, by the pass's declared state)."""
+        frame, surface = ctx.frame, self.surface
+        if frame is None or self.vao is None or surface is None:
             return
-        sea = seas[0][1]
-        gl = ctx.gl
-        gl.enable(gl.DEPTH_TEST)
-        gl.disable(gl.CULL_FACE)
         frame.apply(self.program)
-        self.program["u_sea_level"].value = sea.level
-        self.program["u_radius"].value = 4000.0
-        self.program["u_colour"].value = sea.colour
+        self.program["u_sea_level"].value = surface.level
+        self.program["u_radius"].value = self.settings.radius
+        self.program["u_colour"].value = surface.colour
         self.vao.render()
 
-    def teardown(self, app: Any) -> None:
+    def teardown(self, app: App) -> None:
         """Free the grid and program."""
-        for obj in (self.vao, getattr(self, "vbo", None), getattr(self, "ibo", None), self.program):
+        for obj in (self.vao, *self.buffers, self.program):
             if obj is not None:
                 obj.release()
+        self.vao = self.program = None
+        self.buffers = []
+
+
+def sea(app: App) -> None:
+    """Feature: the sea system and its `gbuffer.sea` pass."""
+    system = app.add_system(SeaSystem(app.settings.add(SeaSettings)))
+    assert isinstance(system, SeaSystem)
+    app.graph.add_pass("gbuffer.sea", system.draw, stage=Stage.GEOMETRY, writes=GBUFFER_WRITES,
+                       state=OPAQUE, feature="sea", prepare=system.prepare)

@@ -1,77 +1,55 @@
-"""The shadow system: a depth map of the scene seen from the sun, for the lighting pass.
+"""The shadow feature: a depth map of the scene seen from the sun, for the lighting pass.
 
-Geometry features register casters in the `ShadowCasters` resource: a caster
-is a callable `draw(ctx, frame)` that renders depth with `u_light_view_proj`.
-The lighting pass samples `shadow_map` with a 5x5 filter (the report's
-anti-aliased shadow edges) and a normal-offset bias against self-shadowing.
+`shadows(app)` registers `ShadowSettings` and declares the `shadow` pass that creates
+and clears `shadow_map`. Geometry features add their own caster passes with
+`add_caster`: SHADOW-stage passes that draw depth onto the map (commutatively, so casters
+need not know each other). The lighting pass samples `shadow_map` with a 5x5 filter (the
+report's anti-aliased shadow edges) and a normal-offset bias against self-shadowing.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
-from engine.gpu.resources import Read, Target
-from engine.schedule import Phase, System
-from engine.frame_data import FrameData
+from engine.app import App
+from engine.gpu.resources import OPAQUE, Read, Stage, Target, Write
+from engine.settings import SettingsGroup, setting
 
-__all__ = ["ShadowSystem", "ShadowCasters", "ShadowSettings"]
+__all__ = ["shadows", "ShadowSettings", "add_caster", "SHADOW_MAP"]
+
+SHADOW_MAP = "shadow_map"
 
 
 @dataclass(slots=True)
-class ShadowSettings:
+class ShadowSettings(SettingsGroup):
     """Shadow-map resolution (texels per side) and the radius it covers around the viewer."""
 
-    resolution: int = 2048
-    radius: float = 350.0
+    group = "shadow"
+    enabled: bool = setting(True, "draw the sun's shadow map and shade with it")
+    resolution: int = setting(2048, "shadow-map texels per side", range=(256, 8192))
+    radius: float = setting(350.0, "metres around the viewer the shadow map covers",
+                            range=(10.0, 20000.0))
 
 
-@dataclass(slots=True)
-class ShadowCasters:
-    """Callables that draw shadow-casting depth: `draw(ctx, frame)`, and what they sample."""
-
-    casters: list[Callable[[Any, FrameData], None]] = field(default_factory=list)
-    shadow_pass: Any = None  # the declared `shadow` pass, once the shadow system set up
-
-    def add(self, draw: Callable[[Any, FrameData], None], reads: tuple[str, ...] = ()) -> None:
-        """Register a caster; `reads` are the textures it samples (alpha tests, heights).
-
-        They become sampled inputs of the shadow pass, so the graph gives them units.
-        """
-        self.casters.append(draw)
-        if reads and self.shadow_pass is not None:
-            have = {r.name for r in self.shadow_pass.reads}
-            self.shadow_pass.reads += tuple(Read(n) for n in dict.fromkeys(reads) if n not in have)
+def shadows(app: App) -> None:
+    """Feature: shadow settings and the pass that creates and clears the shadow map."""
+    settings = app.settings.add(ShadowSettings)
+    app.resources[ShadowSettings] = settings
+    app.graph.add_pass("shadow", lambda ctx: None, stage=Stage.SHADOW, feature="shadow",
+                       writes=(Target(SHADOW_MAP, "depth24",
+                                      lambda: (settings.resolution, settings.resolution),
+                                      clear=1.0, filter="nearest"),))
 
 
-class ShadowSystem(System):
-    """Declares the `shadow` pass (depth only) and draws every registered caster into it."""
+def add_caster(app: App, name: str, draw: Callable[[Any], None], reads: Sequence[str | Read] = (),
+               feature: str | None = None, prepare: Callable[[Any], None] | None = None) -> None:
+    """Declare pass `shadow.<name>`: `draw(ctx)` renders depth with `ctx.frame.light_view_proj`.
 
-    name = "shadow"
-    phase = Phase.RENDER
-    after = ("view",)
-    before = ("gbuffer",)
-
-    def __init__(self, settings: ShadowSettings | None = None) -> None:
-        self.settings = settings or ShadowSettings()
-
-    def setup(self, app: Any) -> None:
-        """Publish settings and the caster list, declare the pass."""
-        app.resources[ShadowSettings] = self.settings
-        app.resources.setdefault(ShadowCasters, ShadowCasters())
-        size = (self.settings.resolution, self.settings.resolution)
-        app.resources[ShadowCasters].shadow_pass = app.graph.add_pass(
-            "shadow", lambda ctx: self.draw(app, ctx),
-            writes=(Target("shadow_map", "depth24", size, clear=1.0, filter="nearest"),))
-
-    def draw(self, app: Any, ctx: Any) -> None:
-        """Render depth from the sun."""
-        frame = app.resources.get(FrameData)
-        if frame is None or frame.light_view_proj is None:
-            return
-        gl = ctx.gl
-        gl.enable(gl.DEPTH_TEST)
-        gl.disable(gl.CULL_FACE)
-        for caster in app.resources[ShadowCasters].casters:
-            caster(ctx, frame)
+    `reads` are the textures it samples (alpha tests, heights); the graph gives them units.
+    The pass is culled when shadows or `feature` are switched off.
+    """
+    app.graph.add_pass(f"shadow.{name}", draw, stage=Stage.SHADOW, reads=reads,
+                       writes=(Write(SHADOW_MAP, commutative=True),), state=OPAQUE,
+                       feature=("shadow", feature) if feature else "shadow", prepare=prepare)

@@ -14,15 +14,16 @@ from typing import Any
 import esper
 import numpy as np
 
+from engine.app import App
+from engine.gpu.resources import OPAQUE, Stage
 from engine.gpu.shaders import load_program
 from engine.schedule import Phase, System
 from engine.terrain.clipmap.source import slope_materials
 from engine.terrain.materials import MATERIAL_COLORS, Material
-from engine.frame_data import FrameData
-from systems.gbuffer import GBUFFER_TARGETS
-from systems.shadow import ShadowCasters
+from systems.gbuffer import GBUFFER_WRITES
+from systems.shadow import add_caster
 
-__all__ = ["TerrainMesh", "TerrainMeshSystem", "grid_mesh", "rolling_hills"]
+__all__ = ["TerrainMesh", "TerrainMeshSystem", "terrain_mesh", "grid_mesh", "rolling_hills"]
 
 HeightFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
@@ -90,50 +91,54 @@ def grid_mesh(heights: np.ndarray, spacing: float, origin: tuple[float, float],
 
 
 class TerrainMeshSystem(System):
-    """Declares the `gbuffer.terrain` pass and draws every `TerrainMesh` into the G-buffer."""
+    """Uploads every `TerrainMesh` once and hands the frame's meshes to its two passes."""
 
     name = "terrain_mesh"
     phase = Phase.RENDER
     reads = (TerrainMesh,)
-    after = ("gbuffer",)
+    before = ("present",)
 
-    def setup(self, app: Any) -> None:
-        """Declare the pass; build the program when there is a GL context."""
-        self.program = self.depth_program = None
-        if app.gl is not None:
-            self.program = load_program(app.gl, "terrain/mesh.vert", "terrain/mesh.frag")
-            self.depth_program = load_program(app.gl, "terrain/mesh_depth.vert",
+    def __init__(self) -> None:
+        self.program: Any = None
+        self.depth_program: Any = None
+        self.meshes: list[TerrainMesh] = []
+
+    def prepare(self, gl: Any) -> None:
+        """The G-buffer and depth programs."""
+        if self.program is None:
+            self.program = load_program(gl, "terrain/mesh.vert", "terrain/mesh.frag")
+            self.depth_program = load_program(gl, "terrain/mesh_depth.vert",
                                               "common/depth_only.frag")
-        casters = app.resources.get(ShadowCasters)
-        if casters is not None:
-            casters.add(self.draw_depth)
-        app.graph.add_pass("gbuffer.terrain", lambda ctx: self.draw(app, ctx),
-                           writes=GBUFFER_TARGETS)
 
-    def draw(self, app: Any, ctx: Any) -> None:
-        """Draw the meshes with depth testing into the G-buffer."""
-        frame = app.resources.get(FrameData)
+    def run(self, app: App, dt: float) -> None:
+        """Upload meshes that have no GPU buffers yet; remember this frame's meshes."""
+        self.meshes = [mesh for _, mesh in esper.get_component(TerrainMesh)]
+        if app.gl is None:
+            return
+        self.prepare(app.gl)
+        for mesh in self.meshes:
+            if "vao" not in mesh.gpu:
+                self._upload(app.gl, mesh)
+
+    def draw(self, ctx: Any) -> None:
+        """Draw the meshes into the G-buffer."""
+        frame = ctx.frame
         if frame is None or self.program is None:
             return
-        gl = ctx.gl
-        gl.enable(gl.DEPTH_TEST)
-        gl.disable(gl.CULL_FACE)
         frame.apply(self.program)
-        for _, mesh in esper.get_component(TerrainMesh):
-            vao = mesh.gpu.get("vao")
-            if vao is None:
-                vao = self._upload(gl, mesh)
-            vao.render()
+        for mesh in self.meshes:
+            if "vao" in mesh.gpu:
+                mesh.gpu["vao"].render()
 
-    def draw_depth(self, ctx: Any, frame: FrameData) -> None:
+    def draw_depth(self, ctx: Any) -> None:
         """Draw the meshes' depth from the sun (shadow caster)."""
-        if self.depth_program is None:
+        frame = ctx.frame
+        if frame is None or self.depth_program is None or frame.light_view_proj is None:
             return
         frame.apply(self.depth_program)
-        for _, mesh in esper.get_component(TerrainMesh):
-            if "vao" not in mesh.gpu:
-                self._upload(ctx.gl, mesh)
-            mesh.gpu["depth_vao"].render()
+        for mesh in self.meshes:
+            if "depth_vao" in mesh.gpu:
+                mesh.gpu["depth_vao"].render()
 
     def _upload(self, gl: Any, mesh: TerrainMesh) -> Any:
         """Create the mesh's vertex and index buffers once."""
@@ -150,12 +155,22 @@ class TerrainMeshSystem(System):
         mesh.gpu.update(vbo=vbo, ibo=ibo, vao=vao, depth_vao=depth_vao)
         return vao
 
-    def teardown(self, app: Any) -> None:
+    def teardown(self, app: App) -> None:
         """Free GPU buffers."""
-        for _, mesh in esper.get_component(TerrainMesh):
+        for mesh in self.meshes:
             for obj in mesh.gpu.values():
                 obj.release()
             mesh.gpu.clear()
         for program in (self.program, self.depth_program):
             if program is not None:
                 program.release()
+        self.program = self.depth_program = None
+
+
+def terrain_mesh(app: App) -> None:
+    """Feature: the mesh system, its `gbuffer.terrain` pass and its shadow caster."""
+    system = app.add_system(TerrainMeshSystem())
+    assert isinstance(system, TerrainMeshSystem)
+    app.graph.add_pass("gbuffer.terrain", system.draw, stage=Stage.GEOMETRY,
+                       writes=GBUFFER_WRITES, state=OPAQUE, prepare=system.prepare)
+    add_caster(app, "terrain", system.draw_depth, prepare=system.prepare)

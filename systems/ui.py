@@ -1,8 +1,9 @@
-"""The UI system: the split-screen buffer view (report 3.2.2).
+"""The buffer-view feature: the split-screen view of graph resources (report 3.2.2).
 
-`BufferView(["ldr", "albedo", "normal", "depth"])` shows any named resources
-of the graph side by side in a grid; the view becomes the graph's output.
-Depth is shown linearised, normals mapped from [-1, 1] to colours.
+`BufferView(["ldr", "albedo", "normal", "depth"])` in `app.resources` shows any named
+resources of the graph side by side in a grid, drawn as the next version of `ldr`.
+Depth is shown linearised, normals mapped from [-1, 1] to colours. Formats and shapes
+are looked up in the compiled graph when drawing, so any feature's targets can be shown.
 """
 
 from __future__ import annotations
@@ -11,11 +12,11 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from engine.app import App
 from engine.gpu.fullscreen import FullscreenProgram
-from engine.gpu.resources import FORMATS, Target
-from engine.schedule import Phase, System
+from engine.gpu.resources import FORMATS, Stage
 
-__all__ = ["BufferView", "UISystem"]
+__all__ = ["BufferView", "buffer_view"]
 
 _MODES = {"colour": 0, "depth": 1, "normal": 2, "light_depth": 3}
 
@@ -27,54 +28,39 @@ class BufferView:
     resources: list[str] = field(default_factory=list)
 
 
-class UISystem(System):
-    """Declares the `ui.buffer_view` pass when a BufferView asks for resources."""
+def buffer_view(app: App) -> None:
+    """Feature: declare the `ui.buffer_view` pass when a BufferView asks for resources."""
+    view = app.resources.get(BufferView)
+    names = list(view.resources) if view else []
+    if not names:
+        return
+    shaders: dict[str, FullscreenProgram] = {}
 
-    name = "ui"
-    phase = Phase.RENDER
-    after = ("post",)
-    before = ("present",)
+    def prepare(gl: Any) -> None:
+        shaders["plain"] = FullscreenProgram(gl, "ui/buffer_view.frag", {"ARRAY": 0})
+        shaders["array"] = FullscreenProgram(gl, "ui/buffer_view.frag", {"ARRAY": 1})
+        for s in shaders.values():
+            app.on_close(s.release)
 
-    def setup(self, app: Any) -> None:
-        """Declare the split-screen pass and make its target the graph's output."""
-        view = app.resources.get(BufferView)
-        self.names = list(view.resources) if view else []
-        self.shader = self.array_shader = None
-        if not self.names:
-            return
-        self.shader = self.array_shader = None
-        if app.gl:
-            self.shader = FullscreenProgram(app.gl, "ui/buffer_view.frag", {"ARRAY": 0})
-            self.array_shader = FullscreenProgram(app.gl, "ui/buffer_view.frag", {"ARRAY": 1})
-        self.formats = {t.name: t.format for p in app.graph.passes for t in p.creates}
-        self.formats.update({n: i.format for n, i in app.graph.imports.items()})
-        app.graph.add_pass("ui.buffer_view", self.draw, reads=tuple(self.names),
-                           writes=(Target("buffer_view", "rgba8", clear=(0.0, 0.0, 0.0, 1.0)),))
-        app.graph.output = "buffer_view"
-
-    def draw(self, ctx: Any) -> None:
-        """Draw each resource into its tile of the grid."""
-        if self.shader is None:
-            return
-        cols = math.ceil(math.sqrt(len(self.names)))
-        rows = math.ceil(len(self.names) / cols)
+    def draw(ctx: Any) -> None:
+        ctx.fbo.clear(0.0, 0.0, 0.0, 1.0)  # tiles may leave a margin
+        cols = math.ceil(math.sqrt(len(names)))
+        rows = math.ceil(len(names) / cols)
         w, h = ctx.size[0] // cols, ctx.size[1] // rows
-        for i, name in enumerate(self.names):
+        resources = ctx.runtime.compiled.resources
+        for i, name in enumerate(names):
             col, row = i % cols, rows - 1 - i // cols
             ctx.fbo.viewport = (col * w, row * h, w, h)
-            fmt = self.formats.get(name, "rgba8")
-            if FORMATS[fmt].depth:
+            res = resources[name]
+            if res.format in FORMATS and FORMATS[res.format].depth:
                 mode = "depth" if name == "depth" else "light_depth"
             else:
                 mode = "normal" if name == "normal" else "colour"
             import moderngl
 
-            shader = self.array_shader if isinstance(ctx.texture(name), moderngl.TextureArray) \
-                else self.shader
+            layered = isinstance(ctx.texture(name), moderngl.TextureArray)
+            shader = shaders["array"] if layered else shaders["plain"]
             shader.draw(ctx, aliases={name: "t_source"}, u_mode=_MODES[mode])
 
-    def teardown(self, app: Any) -> None:
-        """Free the view's programs."""
-        for shader in (self.shader, self.array_shader):
-            if shader is not None:
-                shader.release()
+    app.graph.add_pass("ui.buffer_view", draw, stage=Stage.UI, reads=tuple(dict.fromkeys(
+        [*names, "ldr"])), writes=("ldr",), prepare=prepare, feature="buffer_view")

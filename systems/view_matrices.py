@@ -1,4 +1,4 @@
-"""The view system: the frame's matrices and sun from the camera, for every pass."""
+"""The view system: the frame's matrices (camera, sun, shadow light) in `FrameData`."""
 
 from __future__ import annotations
 
@@ -19,8 +19,9 @@ class ViewSystem(System):
 
     name = "view"
     phase = Phase.RENDER
-    reads = (Camera, Sun)
-    before = ("gbuffer",)
+    reads = (Camera, Sun, ShadowSettings)
+    writes = (FrameData,)
+    before = ("present",)
 
     def run(self, app: Any, dt: float) -> None:
         """Store this frame's FrameData in app.resources."""
@@ -29,6 +30,8 @@ class ViewSystem(System):
             return
         suns = esper.get_component(Sun)
         shadow = app.resources.get(ShadowSettings)
+        if shadow is not None and not shadow.enabled:
+            shadow = None
         app.resources[FrameData] = frame_data(cams[0][1], suns[0][1] if suns else None,
                                               app.output_size, app.clock.time,
                                               shadow.radius if shadow else 0.0,

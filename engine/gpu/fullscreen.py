@@ -1,4 +1,7 @@
-"""A full-screen triangle program: the building block of lighting and post passes."""
+"""A full-screen triangle program: the building block of lighting and post passes.
+
+The pass's declared state (no depth test, no culling for `FULLSCREEN`) is set by the graph.
+"""
 
 from __future__ import annotations
 
@@ -25,7 +28,6 @@ class FullscreenProgram:
         for name, value in uniforms.items():
             if self.program.get(name, None) is not None:
                 self.program[name].value = value
-        self.gl.disable(self.gl.DEPTH_TEST | self.gl.CULL_FACE)
         self.vao.render(vertices=3)
 
     def draw_source(self, ctx: Any, **uniforms: Any) -> None:

@@ -16,10 +16,10 @@ import numpy as np
 
 from engine.assets.library import ModelLibrary
 from engine.gpu.shaders import load_program
+from engine.layouts import VEGETATION_MATERIAL_ID as VEGETATION_MATERIAL
 
 __all__ = ["InstancedRenderer", "InstanceCache", "gather_instances", "VEGETATION_MATERIAL", "TEXTURES"]
 
-VEGETATION_MATERIAL = 16  # material id written to the G-buffer (terrain uses 0..8)
 TEXTURES = "vegetation.textures"  # frame-graph name of the texture array
 _INSTANCE = ("3f 1f 1f/i", "in_offset", "in_yaw", "in_scale")
 
@@ -91,7 +91,6 @@ class InstancedRenderer:
         self.cull = np.full(n, 500.0, np.float32) if cull is None else np.asarray(cull, np.float32)
         self.program = load_program(gl, "vegetation/gbuffer.vert", "vegetation/gbuffer.frag")
         self.depth_program = load_program(gl, "vegetation/shadow.vert", "vegetation/shadow.frag")
-        _set(self.program, "u_material_id", float(VEGETATION_MATERIAL))
         layers = library.layers
         size = library.layer_size
         self.texture = gl.texture_array((size, size, layers.shape[0]), 4, layers.tobytes())
@@ -148,14 +147,12 @@ class InstancedRenderer:
         """Draw every part with its model's uploaded instances; return the instances drawn.
 
         `kind` is "gbuffer" (colour targets) or "depth" (shadow map). The caller
-        has bound the texture array (ctx.bind) and the framebuffer.
+        has bound the texture array (ctx.bind) and the framebuffer; the pass's declared state
+        sets depth testing.
         """
-        gl = self.gl
         prog = self.program if kind == "gbuffer" else self.depth_program
         matrix = "u_view_proj" if kind == "gbuffer" else "u_light_view_proj"
         prog[matrix].write(view_proj)
-        gl.enable(gl.DEPTH_TEST)
-        gl.disable(gl.CULL_FACE)
         drawn = set()
         for i, part in enumerate(self.library.parts):
             n = self.counts[part.model]

@@ -98,6 +98,9 @@ def load_program(gl: Any, vertex: str, fragment: str, defines: dict[str, object]
     stages = {"vertex_shader": vertex, "fragment_shader": fragment}
     if geometry:
         stages["geometry_shader"] = geometry
+    from engine.layouts import shader_defines
+
+    defines = {**shader_defines(), **(defines or {})}
     sources = {k: preprocess(v, defines, root) for k, v in stages.items()}
     try:
         return gl.program(**{k: s.text for k, s in sources.items()})

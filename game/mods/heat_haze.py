@@ -1,28 +1,41 @@
-"""Example mod: a heat-haze post effect and a system that drives its strength.
+"""Example mod: a heat-haze post effect with its own settings, and a system that drives it.
 
-It shows both halves of a mod: a SIM system placed by name (`after="sun"`)
-and a frame-graph pass inserted into the post chain before tone mapping.
-Load it with `terra render --mod game/mods/heat_haze.py`.
+It shows the whole recipe for a new full-screen effect in one file: a settings group
+(`heat_haze.enabled`, `heat_haze.strength`), a SIM system placed by name
+(`after="sun"`), and one HDR_POST pass that reads `hdr` and hands on its next version
+(`fullscreen_effect`), without naming any neighbour. Load it with
+`terra render --mod game/mods/heat_haze.py --set heat_haze.strength=2`.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
 
 import esper
 
+from engine.app import App
 from engine.components import Sun
 from engine.schedule import Phase, System
-from systems.post import PostEffect, PostSystem
+from engine.settings import SettingsGroup, setting
+from systems.post import fullscreen_effect
+
+
+@dataclass(slots=True)
+class HeatHazeSettings(SettingsGroup):
+    """The shimmer's switch and strength."""
+
+    group = "heat_haze"
+    enabled: bool = setting(True, "shimmer the lower half of the image when the sun is high")
+    strength: float = setting(1.0, "multiplier on the shimmer's amplitude", range=(0.0, 10.0))
 
 
 @dataclass(slots=True)
 class HeatHaze:
-    """Strength of the shimmer, highest at noon."""
+    """Strength of the shimmer (0..1, highest at noon) and its phase."""
 
     strength: float = 0.0
+    phase: float = 0.0
 
 
 class HeatHazeSystem(System):
@@ -34,26 +47,23 @@ class HeatHazeSystem(System):
     writes = (HeatHaze,)
     after = ("sun",)
 
-    def setup(self, app: Any) -> None:
-        """Create the haze component and hook the post effect's uniforms to it."""
-        self.haze = HeatHaze()
-        esper.create_entity(self.haze)
-        self.effect = app.resources["heat_haze.effect"]
+    def __init__(self, haze: HeatHaze) -> None:
+        self.haze = haze
 
-    def run(self, app: Any, dt: float) -> None:
+    def run(self, app: App, dt: float) -> None:
         """Follow the sun."""
         suns = esper.get_component(Sun)
         elevation = suns[0][1].direction()[1] if suns else 0.0
         self.haze.strength = max(0.0, elevation) ** 2
-        self.effect.uniforms["u_strength"] = self.haze.strength * 0.004
-        self.effect.uniforms["u_time"] = app.clock.time * math.tau
+        self.haze.phase = app.clock.time * math.tau
 
 
-def mod(app: Any) -> None:
-    """Add the haze system and its post effect."""
-    post = app.system("post")
-    assert isinstance(post, PostSystem)
-    effect = post.add_effect(app, PostEffect("heat_haze", "mods/heat_haze.frag",
-                                             uniforms={"u_strength": 0.0}))
-    app.resources["heat_haze.effect"] = effect
-    app.add_system(HeatHazeSystem())
+def mod(app: App) -> None:
+    """Add the settings, the haze system and its post effect."""
+    settings = app.settings.add(HeatHazeSettings)
+    haze = HeatHaze()
+    esper.create_entity(haze)
+    app.add_system(HeatHazeSystem(haze))
+    fullscreen_effect(app, "heat_haze", "mods/heat_haze.frag", feature="heat_haze",
+                      uniforms=lambda: {"u_strength": haze.strength * 0.004 * settings.strength,
+                                        "u_time": haze.phase})

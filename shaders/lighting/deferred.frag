@@ -7,12 +7,15 @@ uniform sampler2D t_albedo;
 uniform sampler2D t_normal;
 uniform sampler2D t_material;
 uniform sampler2D t_depth;
-#if SHADOWS
 uniform sampler2D t_shadow_map;
 uniform mat4 u_light_view_proj;
+uniform int u_shadows;          // 0: no shadow map this frame (shadows off)
+uniform float u_shadow_texel;   // 1 / shadow-map resolution
 
 // Fraction of sunlight reaching p: 5x5 comparisons around its shadow-map texel.
 float sunlight(vec3 p, vec3 n, vec3 l) {
+    if (u_shadows == 0)
+        return 1.0;
     vec3 offset = n * (0.3 + 1.2 * (1.0 - max(dot(n, l), 0.0)));  // normal-offset bias, metres
     vec4 s = u_light_view_proj * vec4(p + offset, 1.0);
     vec3 c = s.xyz / s.w * 0.5 + 0.5;
@@ -21,12 +24,9 @@ float sunlight(vec3 p, vec3 n, vec3 l) {
     float lit = 0.0;
     for (int i = -2; i <= 2; ++i)
         for (int j = -2; j <= 2; ++j)
-            lit += step(c.z - 0.0005, texture(t_shadow_map, c.xy + vec2(i, j) * SHADOW_TEXEL).r);
+            lit += step(c.z - 0.0005, texture(t_shadow_map, c.xy + vec2(i, j) * u_shadow_texel).r);
     return lit / 25.0;
 }
-#else
-float sunlight(vec3 p, vec3 n, vec3 l) { return 1.0; }
-#endif
 uniform mat4 u_inv_view_proj;
 uniform vec3 u_camera_pos;
 uniform vec3 u_sun_dir;

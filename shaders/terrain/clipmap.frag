@@ -17,14 +17,14 @@ uniform sampler2DArray t_clipmap_splat_normal;
 uniform int u_debug;      // 0 shaded, 1 colour by level
 uniform int u_level;
 uniform float u_tile_m;   // metres per texture repeat
-const int MATERIAL_COUNT = 8;
+const int MATERIAL_COUNT = CLIPMAP_MATERIAL_SLOTS;
 uniform int u_material_layer[MATERIAL_COUNT];
 uniform vec3 u_material_tint[MATERIAL_COUNT];
 uniform vec2 u_material_spec[MATERIAL_COUNT];
 
-layout(location = 0) out vec4 o_albedo;
-layout(location = 1) out vec4 o_normal;
-layout(location = 2) out vec4 o_material;
+layout(location = GBUFFER_ALBEDO) out vec4 o_albedo;
+layout(location = GBUFFER_NORMAL) out vec4 o_normal;
+layout(location = GBUFFER_MATERIAL) out vec4 o_material;
 
 const vec3 LEVEL_COLOURS[6] = vec3[6](vec3(0.9, 0.2, 0.2), vec3(0.2, 0.8, 0.2),
     vec3(0.2, 0.4, 0.95), vec3(0.95, 0.85, 0.2), vec3(0.8, 0.3, 0.9), vec3(0.2, 0.85, 0.9));

@@ -3,7 +3,7 @@
 // Near the level's outer border everything blends towards the next coarser level
 // (the transition alpha of Asirvatham & Hoppe), so borders match and nothing pops.
 // The shape constants are uniforms set from the ClipmapConfig (the one source).
-const int MATERIAL_COUNT = 8;  // material weights travel as two vec4s
+const int MATERIAL_COUNT = CLIPMAP_MATERIAL_SLOTS;  // material weights travel as two vec4s
 in vec2 in_grid;
 
 uniform ivec2 u_patch;        // patch corner in absolute level cells

@@ -4,9 +4,9 @@ in vec3 v_normal;
 in vec3 v_albedo;
 in float v_material;
 
-layout(location = 0) out vec4 o_albedo;
-layout(location = 1) out vec4 o_normal;
-layout(location = 2) out vec4 o_material;
+layout(location = GBUFFER_ALBEDO) out vec4 o_albedo;
+layout(location = GBUFFER_NORMAL) out vec4 o_normal;
+layout(location = GBUFFER_MATERIAL) out vec4 o_material;
 
 void main() {
     o_albedo = vec4(v_albedo, 1.0);

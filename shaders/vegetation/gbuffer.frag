@@ -4,14 +4,14 @@
 uniform vec3 u_kd;
 uniform float u_specular;
 uniform float u_shininess;
-uniform float u_material_id;  // written to the G-buffer's material channel
+// the material channel holds VEGETATION_MATERIAL_ID (a shared define)
 
 in vec2 v_uv;
 in vec3 v_normal;
 
-layout(location = 0) out vec4 o_albedo;
-layout(location = 1) out vec4 o_normal;
-layout(location = 2) out vec4 o_material;
+layout(location = GBUFFER_ALBEDO) out vec4 o_albedo;
+layout(location = GBUFFER_NORMAL) out vec4 o_normal;
+layout(location = GBUFFER_MATERIAL) out vec4 o_material;
 
 void main() {
     vec4 texel = material_texel(v_uv);
@@ -24,5 +24,5 @@ void main() {
     }
     o_albedo = vec4(texel.rgb * u_kd, 1.0);
     o_normal = vec4(n, 1.0);
-    o_material = vec4(u_specular, u_shininess / 256.0, u_material_id / 255.0, 1.0);
+    o_material = vec4(u_specular, u_shininess / 256.0, VEGETATION_MATERIAL_ID / 255.0, 1.0);
 }
