@@ -17,10 +17,11 @@ def render_gallery(out: Path, size: tuple[int, int] = (1200, 400), folder: Path 
     from PIL import Image
 
     from engine.components import Camera
+    from engine.frame_data import FrameData, frame_data
     from engine.gpu.context import create_headless_context
     from engine.gpu.framegraph import FrameGraph
     from engine.gpu.graph_runtime import GraphRuntime
-    from engine.frame_data import frame_data
+    from engine.gpu.resources import Stage, Target
     from game.vegetation import MODEL_NAMES
     from systems.gbuffer import GBUFFER
     from systems.scatter import VegetationBatch
@@ -31,10 +32,12 @@ def render_gallery(out: Path, size: tuple[int, int] = (1200, 400), folder: Path 
     esper.switch_world("plant-gallery")
     esper.clear_database()
     graph = FrameGraph()
-    graph.add_pass("gbuffer", lambda ctx: None, writes=GBUFFER)
+    graph.add_pass("gbuffer", lambda ctx: None, stage=Stage.GEOMETRY, writes=GBUFFER)
+    graph.add_pass("shadow", lambda ctx: None, stage=Stage.SHADOW,
+                   writes=(Target("shadow_map", "depth24", (16, 16)),))
     app = SimpleNamespace(gl=gl, graph=graph, resources={})
     veg = VegetationSystem(tuple(names), folder=folder)
-    veg.setup(app)
+    veg.declare(app)
     graph.output = "albedo"
     spacing = 4.5
     xs = (np.arange(len(names)) - (len(names) - 1) / 2) * spacing
@@ -47,8 +50,11 @@ def render_gallery(out: Path, size: tuple[int, int] = (1200, 400), folder: Path 
     cam = Camera(position=(0.0, 3.2, width * 0.42), yaw=0.0, pitch=-0.05, near=0.1, far=500.0,
                  fov_deg=50.0)
     frame = frame_data(cam, None, size, 0.0)
+    app.resources[FrameData] = frame
     compiled = graph.compile(size, int(gl.info["GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS"]))
     runtime = GraphRuntime(gl, graph, compiled)
+    veg.prepare(gl)
+    veg.run(app, 0.0)
     runtime.execute(frame=frame)
     albedo = np.frombuffer(runtime.texture("albedo").read(), np.uint8).reshape(
         size[1], size[0], 4)[::-1] / 255.0

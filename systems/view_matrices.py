@@ -7,8 +7,8 @@ from typing import Any
 import esper
 
 from engine.components import Camera, Sun
-from engine.schedule import Phase, System
 from engine.frame_data import FrameData, frame_data
+from engine.schedule import Phase, System
 from systems.shadow import ShadowSettings
 
 __all__ = ["ViewSystem"]

@@ -49,7 +49,8 @@ def _render(app: App) -> np.ndarray:
 def _holes(app: App) -> int:
     """Pixels the G-buffer albedo still holds its clear value (alpha 0): nothing was drawn."""
     phys = app.compiled.physical[app.compiled.resources["albedo"].physical]
-    assert phys.resources == ["albedo"]  # not aliased, so it still holds this frame's G-buffer
+    # holds only albedo's versions (drawn in place), so it still has this frame's G-buffer
+    assert {label.split("#")[0] for label in phys.resources} == {"albedo"}
     tex = app.runtime.texture("albedo")
     data = np.frombuffer(tex.read(), np.uint8).reshape(tex.height, tex.width, 4)
     return int((data[..., 3] == 0).sum())
@@ -167,7 +168,7 @@ def test_clipmap_casts_into_the_shadow_map(gl_ctx) -> None:
     app, clip = _app(gl_ctx, _detailed(129), (0.0, 60.0, 0.0), pitch=-0.6,
                      cfg=ClipmapConfig(31, 4))
     _render(app)
-    assert set(app.compiled.units["shadow"]) >= {"clipmap.height", "clipmap.normal"}
+    assert set(app.compiled.units["shadow.clipmap"]) >= {"clipmap.height", "clipmap.normal"}
     depth = np.frombuffer(app.runtime.texture("shadow_map").read(), np.float32)
     # the clipmap's 240 m square inside the shadow map's 700 m one
     assert (depth < 1.0).mean() > 0.05

@@ -115,8 +115,9 @@ def test_example_mod_adds_system_and_pass(gl_ctx):
     order = names(app)
     assert order.index("sun") < order.index("heat_haze")
     passes = [p.name for p in app.compiled.passes]
-    assert passes.index("lighting") < passes.index("post.heat_haze") < passes.index("post.tonemap")
-    assert app.resources["heat_haze.effect"].uniforms["u_strength"] > 0 and not app.mod_reports
+    assert passes.index("lighting") < passes.index("heat_haze") < passes.index("tonemap")
+    assert app.compiled.io["heat_haze"].writes["hdr"] == "hdr#2" and not app.mod_reports
+    assert app.settings.value("heat_haze.strength") == 1.0
     _, clear = render([])
     lower, upper = slice(40, 64), slice(0, 16)
     assert np.abs(hazy[lower] - clear[lower]).mean() > 0.5  # the shimmer moves pixels
@@ -124,7 +125,7 @@ def test_example_mod_adds_system_and_pass(gl_ctx):
 
 
 PASS_MOD = """
-    from engine.gpu.resources import Target
+    from engine.gpu.resources import Stage, Target
 
     calls = []
 
@@ -133,7 +134,7 @@ PASS_MOD = """
         raise RuntimeError("pass exploded")
 
     def mod(app):
-        app.graph.add_pass("mod.overlay", overlay, reads=("ldr",),
+        app.graph.add_pass("mod.overlay", overlay, stage=Stage.UI, reads=("ldr",),
                            writes=(Target("overlay", "rgba8"),), side_effect=True)
 """
 
@@ -198,9 +199,9 @@ def test_mod_reusing_a_core_system_name_is_dropped_not_the_core(tmp_path):
 @pytest.mark.gl
 def test_mod_effect_with_a_broken_shader_is_dropped(gl_ctx, tmp_path):
     body = """
-        from systems.post import PostEffect
+        from systems.post import fullscreen_effect
         def mod(app):
-            app.system("post").add_effect(app, PostEffect("bad", "mods/does_not_exist.frag"))
+            fullscreen_effect(app, "bad", "mods/does_not_exist.frag")
     """
     app = build_app(gl=gl_ctx, size=(48, 32), mods=[write_mod(tmp_path, "badfx", body)],
                     use_entry_points=False)
@@ -208,6 +209,6 @@ def test_mod_effect_with_a_broken_shader_is_dropped(gl_ctx, tmp_path):
         app.start()
         app.frame(1 / 60)
         assert app.mod_reports[0].name == "badfx" and "does_not_exist" in app.mod_reports[0].message
-        assert "post.bad" not in [p.name for p in app.compiled.passes]
+        assert "bad" not in [p.name for p in app.compiled.passes]
     finally:
         app.close()

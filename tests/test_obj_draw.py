@@ -10,14 +10,13 @@ import pytest
 from PIL import Image
 
 from engine.components import Camera
+from engine.frame_data import FrameData, frame_data
 from engine.gpu.framegraph import FrameGraph
 from engine.gpu.graph_runtime import GraphRuntime
 from engine.gpu.instanced import VEGETATION_MATERIAL, gather_instances
-from engine.gpu.resources import Target
-from engine.frame_data import frame_data
+from engine.gpu.resources import Stage, Target
 from systems.gbuffer import GBUFFER
 from systems.scatter import VegetationBatch
-from systems.shadow import ShadowCasters
 from systems.vegetation import VegetationSystem
 
 pytestmark = pytest.mark.gl
@@ -48,26 +47,25 @@ def render(gl_ctx, tmp_path, instances, d=0.5, cull=100.0, shadow=False):
     card_model(tmp_path, "solid", 1.0)
     names = ("alpha", "solid")
     graph = FrameGraph()
-    graph.add_pass("gbuffer", lambda ctx: None, writes=GBUFFER)
+    graph.add_pass("gbuffer", lambda ctx: None, stage=Stage.GEOMETRY, writes=GBUFFER)
+    graph.add_pass("shadow", lambda ctx: None, stage=Stage.SHADOW,
+                   writes=(Target("shadow_map", "depth24", SIZE, clear=1.0, filter="nearest"),))
     app = SimpleNamespace(gl=gl_ctx, graph=graph, resources={})
     veg = VegetationSystem(names, folder=tmp_path, cull={"alpha": cull, "solid": cull})
-    veg.setup(app)
+    veg.declare(app)
     cam = Camera(position=(0.0, 1.0, 4.0), yaw=0.0, pitch=0.0, near=0.1, far=200.0)
     frame = frame_data(cam, None, SIZE, 0.0)
-    if shadow:
-        graph.add_pass("shadow.vegetation",
-                       lambda ctx: veg.draw(ctx, kind="depth", view_proj=frame.view_proj),
-                       reads=("vegetation.textures",),
-                       writes=(Target("shadow_map", "depth24", clear=1.0, filter="nearest"),))
-        graph.output = "shadow_map"
-    else:
-        graph.output = "albedo"
+    frame.light_view_proj = frame.view_proj  # the shadow caster draws from the camera here
+    app.resources[FrameData] = frame
+    graph.output = "shadow_map" if shadow else "albedo"
     for model, x, y, z in instances:
         esper.create_entity(VegetationBatch((0, 0), 0, np.array([model], np.uint16),
                                             np.array([[x, y, z]], np.float32),
                                             np.zeros(1, np.float32), np.ones(1, np.float32)))
     compiled = graph.compile(SIZE, int(gl_ctx.info["GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS"]))
     runtime = GraphRuntime(gl_ctx, graph, compiled)
+    veg.prepare(gl_ctx)
+    veg.run(app, 0.0)
     runtime.execute(frame=frame)
     out = {}
     for name in ("shadow_map",) if shadow else ("albedo", "material"):
@@ -143,8 +141,7 @@ def test_demo_frame_contains_vegetation(gl_ctx):
         assert (mat[..., 2] == VEGETATION_MATERIAL).sum() > 20
         assert "gbuffer.vegetation" in [p.name for p in app.compiled.passes]
         # the shadow pass casts the same instances and samples the plant textures
-        assert "vegetation.textures" in app.compiled.units["shadow"]
-        assert veg.draw_shadow in app.resources[ShadowCasters].casters
+        assert "vegetation.textures" in app.compiled.units["shadow.vegetation"]
     finally:
         app.close()
 

@@ -72,7 +72,9 @@ def test_demo_schedule_has_scatter_and_vegetation():
     app = build_app(0, gl=None, script=None, use_entry_points=False)
     names = [s.name for s in resolve(app.systems)]
     assert "scatter" in names and "vegetation" in names
-    assert names.index("gbuffer") < names.index("vegetation")
+    assert names.index("view") < names.index("vegetation") < names.index("present")
+    passes = [p.name for p in app.graph.passes]
+    assert "gbuffer.vegetation" in passes and "shadow.vegetation" in passes
     app.close()
 
 

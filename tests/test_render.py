@@ -9,7 +9,7 @@ import pytest
 from engine.app import App
 from engine.components import Camera, Sun
 from game.scene import build_app, core
-from systems.terrain_mesh import TerrainMesh, TerrainMeshSystem
+from systems.terrain_mesh import TerrainMesh, terrain_mesh
 
 pytestmark = pytest.mark.gl
 
@@ -22,7 +22,7 @@ def read_texture(tex):
 
 def ridge_scene(app):
     """East-west ridges: slopes face +x and -x alternately; the sun is low in the east (+x)."""
-    app.add_system(TerrainMeshSystem())
+    terrain_mesh(app)
     z, x = np.mgrid[0:129, 0:129].astype(np.float32) * 2.0 - 128.0
     heights = 25.0 * np.sin(x / 20.0)
     esper.create_entity(TerrainMesh(heights, 2.0, (-128.0, -128.0), uniform_albedo=(0.5, 0.5, 0.5)))
@@ -97,7 +97,7 @@ def test_sun_direction_follows_the_day():
 
 def wall_scene(app):
     """Flat ground with a 40 m wall along z; the sun is 30 degrees up in the +x direction."""
-    app.add_system(TerrainMeshSystem())
+    terrain_mesh(app)
     z, x = np.mgrid[0:161, 0:161].astype(np.float32) * 2.0 - 160.0
     heights = np.where((x > -10) & (x < 0), 40.0, 0.0).astype(np.float32)
     esper.create_entity(TerrainMesh(heights, 2.0, (-160.0, -160.0), uniform_albedo=(0.5, 0.5, 0.5)))
@@ -106,12 +106,9 @@ def wall_scene(app):
 
 
 def flat_ground_luminance(gl_ctx, with_shadows):
-    from systems.shadow import ShadowSystem
-
     def plugin(app):
         core(app)
-        if not with_shadows:
-            app.systems = [s for s in app.systems if not isinstance(s, ShadowSystem)]
+        app.settings.set("shadow.enabled", with_shadows)
 
     app = App(gl=gl_ctx, output_size=(160, 120))
     app.use(plugin, wall_scene)
@@ -140,7 +137,7 @@ def test_split_screen_buffer_view(gl_ctx):
                     config={"buffer_view": ["ldr", "albedo", "depth", "shadow_map"]})
     try:
         app.start()
-        assert app.compiled.output == "buffer_view"
+        assert app.compiled.io["ui.buffer_view"].writes["ldr"] == "ldr#2"
         app.frame(1 / 60)
         img = app.runtime.read_output()[..., :3].astype(float)
     finally:

@@ -129,8 +129,8 @@ def test_bad_headers_and_configs_are_clear_errors(tmp_path):
 def test_replay_with_blocks_streaming_in_during_the_run(tmp_path):
     """A world of small blocks and a small ring: the flight loads blocks tick by tick."""
     from engine.terrain import WorldRecipe
-    from engine.world.tiled_gen import generate_into_store
     from engine.world.terrain_view import TerrainView
+    from engine.world.tiled_gen import generate_into_store
 
     recipe = WorldRecipe.default(257, 5)
     recipe.spacing = 2.0
