@@ -19,12 +19,8 @@ from engine.toposort import CycleError, toposort
 if TYPE_CHECKING:
     from engine.app import App
 
-__all__ = ["Phase", "System", "ScheduleError", "resolve", "ambiguities", "DEFAULT_ORDER"]
+__all__ = ["Phase", "System", "ScheduleError", "resolve", "ambiguities"]
 
-DEFAULT_ORDER = (
-    "input", "camera", "streaming", "clipmap", "scatter", "sph",
-    "shadow", "gbuffer", "lighting", "post", "ui", "present",
-)
 
 
 class Phase(enum.IntEnum):

@@ -30,7 +30,7 @@ class CameraSystem(System):
 
     name = "camera"
     phase = Phase.SIM
-    reads = (InputState,)
+    reads = (InputState, GroundClamp)
     writes = (Camera,)
     after = ("input",)
 

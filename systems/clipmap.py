@@ -185,7 +185,10 @@ def clipmap(app: Any, source: HeightSource, config: ClipmapConfig | None = None,
 
     clip = Clipmap(source, config or ClipmapConfig(), **options)
     esper.create_entity(clip)
-    app.add_system(ClipmapSystem())
+    placement = ClipmapSystem()
+    if any(s.name == "streaming" for s in app.systems):  # place levels over this tick's blocks
+        placement.after = ("camera", "streaming")
+    app.add_system(placement)
     draw = ClipmapDrawSystem(clip, seed=7)
     app.add_system(draw)
     draw.declare(app)

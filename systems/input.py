@@ -18,6 +18,7 @@ class InputSystem(System):
 
     name = "input"
     phase = Phase.SIM
+    reads = (InputSource,)
     writes = (InputState,)
 
     def run(self, app: Any, dt: float) -> None:

@@ -16,6 +16,7 @@ import esper
 import numpy as np
 
 from engine.errors import TerraError
+from engine.gpu.cl import ClDevice
 from engine.schedule import Phase, System
 from engine.sph.params import SphParams
 from engine.sph.setup import Box, EmitterSpec, HeightField
@@ -67,8 +68,8 @@ class SphStep(System):
 
     name = "sph"
     phase = Phase.SIM
-    reads = (WaterEmitter,)
-    writes = (FluidState,)
+    reads = (WaterEmitter, HeightField)
+    writes = (FluidState, ClDevice)
 
     def setup(self, app: Any) -> None:
         """Build the solver on the app's OpenCL device (created on first use)."""
@@ -101,7 +102,12 @@ class SphHandoff(System):
 
     name = "sph_handoff"
     phase = Phase.RENDER
-    reads = (FluidState,)
+    writes = (FluidState,)  # fills its GL buffer and hand-off
+
+    def setup(self, app: Any) -> None:
+        """Make the particle buffer a graph resource (`sph.particles`) for water passes."""
+        app.graph.import_buffer("sph.particles", lambda: self.buffer)
+        self.buffer: Any = None
 
     def run(self, app: Any, dt: float) -> None:
         """Create the GL buffer on first use, then upload this frame's positions."""
@@ -117,3 +123,4 @@ class SphHandoff(System):
                 fluid.gl_buffer = app.gl.buffer(reserve=fluid.solver.n * 16)
             fluid.handoff = ParticleHandoff(fluid.solver, fluid.gl_buffer)
         fluid.handoff.upload()
+        self.buffer = fluid.gl_buffer

@@ -55,8 +55,8 @@ class StreamingSystem(System):
 
     name = "streaming"
     phase = Phase.SIM
-    reads = (Camera,)
-    writes = (TerrainChunk,)
+    reads = (Camera, WorldStore)
+    writes = (TerrainChunk, TerrainView)
     after = ("camera",)
 
     def __init__(

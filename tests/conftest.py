@@ -4,6 +4,12 @@ from __future__ import annotations
 
 import pytest
 
+from engine.access import enable_checks
+
+# Every test runs systems through the access check: a system that touches a component or
+# resource type it did not declare fails with its name (engine.access).
+enable_checks()
+
 
 @pytest.fixture(scope="session")
 def cl_device():

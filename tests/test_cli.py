@@ -19,8 +19,11 @@ def test_every_command_has_help(capsys):
 
 
 def test_all_commands_registered():
-    text = build_parser().format_help()
-    assert all(c in text for c in COMMANDS)
+    import argparse
+
+    parser = build_parser()
+    (sub,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    assert set(COMMANDS) | {"settings"} <= set(sub.choices)
 
 
 def run(*args):

@@ -1,31 +1,15 @@
-"""Schedule: default order, constraints, cycles, unknown names, determinism, clock."""
+"""Schedule: the demo's order, constraints, cycles, unknown names, determinism, clock."""
 
 import pytest
 
 from engine.clock import FixedClock
-from engine.schedule import DEFAULT_ORDER, Phase, ScheduleError, System, resolve
+from engine.schedule import Phase, ScheduleError, System, resolve
 
 
 def make(name, phase=Phase.SIM, after=(), before=()):
     cls = type(name.title(), (System,), {"name": name, "phase": phase,
                                          "after": tuple(after), "before": tuple(before)})
     return cls()
-
-
-def product_systems():
-    """The product's default systems, declared as a chain, registered shuffled."""
-    render = {"shadow", "gbuffer", "lighting", "post", "ui", "present"}
-    systems = []
-    for i, name in enumerate(DEFAULT_ORDER):
-        after = (DEFAULT_ORDER[i - 1],) if i and (name in render) == (DEFAULT_ORDER[i - 1] in render) else ()
-        systems.append(make(name, Phase.RENDER if name in render else Phase.SIM, after))
-    return systems
-
-
-def test_default_order_is_the_products():
-    systems = product_systems()
-    shuffled = systems[5:] + systems[:5]
-    assert [s.name for s in resolve(shuffled)] == list(DEFAULT_ORDER)
 
 
 def test_ties_keep_registration_order_and_repeat_exactly():
@@ -85,18 +69,36 @@ def test_clock_is_decoupled_from_frame_rate():
     assert clock.advance(float("inf")) == 8 and clock.advance(float("nan")) == 0
 
 
-def test_demo_systems_follow_the_product_order():
+# The product's order of the demo's systems, as the README describes it.
+SIM_ORDER = ("input", "camera", "streaming", "clipmap", "scatter")
+RENDER_ORDER = ("view", "clipmap_draw", "present")
+
+
+def _demo_order(shuffle_seed=None):
+    import random
+
     from game.scene import build_app
 
     app = build_app(gl=None, script=None, use_entry_points=False)
     try:
-        app.start()
-        names = [s.name for s in app.order]
+        systems = list(app.systems)
+        if shuffle_seed is not None:
+            random.Random(shuffle_seed).shuffle(systems)
+        return [s.name for s in resolve(systems)], systems
     finally:
         app.close()
-    present = [n for n in DEFAULT_ORDER if n in names]
-    assert len(present) >= 6  # input, camera, shadow, gbuffer, lighting, post, ui, present
-    assert [n for n in names if n in DEFAULT_ORDER] == present
+
+
+def test_demo_systems_follow_the_product_order_whatever_the_registration():
+    for seed in (None, 1, 2, 3):
+        names, systems = _demo_order(seed)
+        sim = [n for n in names if n in SIM_ORDER]
+        render = [n for n in names if n in RENDER_ORDER]
+        assert sim == list(SIM_ORDER) and render == list(RENDER_ORDER), (seed, names)
+        index = {n: i for i, n in enumerate(names)}
+        for s in systems:  # and every declared constraint holds
+            assert all(index[a] < index[s.name] for a in s.after if a in index)
+            assert all(index[s.name] < index[b] for b in s.before if b in index)
 
 
 def test_unordered_writers_of_one_component_are_reported():

@@ -35,11 +35,19 @@ def add_app_arguments(p: argparse.ArgumentParser, size: str = "640x360") -> None
                         "generated demo world")
     p.add_argument("--scene", choices=("world", "mesh"), default="world",
                    help="world: clipmap over the streamed store (default); mesh: a small static mesh")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="settings",
+                   help="change a feature setting, e.g. --set shadow.enabled=false; repeatable "
+                        "(`terra settings` lists them)")
 
 
 def scene_config(args: argparse.Namespace) -> dict[str, object]:
-    """The scene part of the config from --world and --scene."""
+    """The scene part of the config from --world, --scene and --set."""
+    from engine.settings import parse_assignments
+
     config: dict[str, object] = {"scene": args.scene}
+    settings = parse_assignments(getattr(args, "settings", []) or [])
+    if settings:
+        config["settings"] = settings
     if args.world is not None:
         if not args.world.is_file():
             raise TerraError(f"--world {args.world}: no such world store "

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from game.commands._common import add_app_arguments, scene_config
+from game.commands._common import add_app_arguments, report_mods, scene_config
 
 __all__ = ["register"]
 
@@ -13,10 +13,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add the `graph` subcommand."""
     p = sub.add_parser("graph", help="print the compiled frame graph",
                        description="Compile the demo's frame graph without a GPU and print "
-                                   "passes in order, resources with formats and lifetimes, "
+                                   "stages with their passes and the resource versions they read and "
+                                   "write, resources with formats and lifetimes, "
                                    "aliasing and texture units.")
     add_app_arguments(p, size="1280x720")
     p.add_argument("--dot", action="store_true", help="print Graphviz DOT instead")
+    p.add_argument("--json", action="store_true",
+                   help="print passes (stage, versions read and written), resources and texture "
+                        "units as JSON")
     p.add_argument("--max-units", type=int, default=16,
                    help="texture units to plan for (default 16, GL 3.3's minimum)")
     p.set_defaults(func=run)
@@ -31,7 +35,9 @@ def run(args: argparse.Namespace) -> int:
     try:
         app.start()
         compiled = app.graph.compile(args.size, args.max_units)
-        print(compiled.to_dot() if args.dot else compiled.describe())
+        print(compiled.to_json() if args.json else compiled.to_dot() if args.dot
+              else compiled.describe())
+        report_mods(app)
     finally:
         app.close()
     return 0

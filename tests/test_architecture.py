@@ -1,0 +1,207 @@
+"""Architecture rules: import layers, one source for shared layouts, typed and checked access,
+settings, and feature plugins whose order does not matter."""
+
+from __future__ import annotations
+
+import ast
+import re
+from pathlib import Path
+
+import esper
+import pytest
+
+from engine.access import AccessError, Resources
+from engine.app import App
+from engine.gpu.resources import Stage, Target
+from engine.layouts import GBUFFER_LAYOUT, shader_defines
+from engine.schedule import Phase, System
+from engine.settings import SettingsError, SettingsGroup, setting
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def imports_of(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text())
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out |= {a.name.split(".")[0] for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            out.add(node.module.split(".")[0])
+    return out
+
+
+@pytest.mark.parametrize("package, forbidden", [("engine", {"game", "systems"}),
+                                                ("systems", {"game"})])
+def test_import_layers(package, forbidden):
+    bad = {str(p.relative_to(ROOT)): sorted(imports_of(p) & forbidden)
+           for p in (ROOT / package).rglob("*.py") if imports_of(p) & forbidden}
+    assert not bad
+
+
+def test_no_two_modules_are_called_view():
+    names = [p.relative_to(ROOT) for pkg in ("engine", "systems", "game")
+             for p in (ROOT / pkg).rglob("view.py")]
+    assert names == []
+
+
+def test_shaders_do_not_restate_shared_layouts():
+    """G-buffer locations and material ids come from engine.layouts as #defines."""
+    defines = shader_defines()
+    offenders = []
+    for path in (ROOT / "shaders").rglob("*"):
+        if not path.is_file():
+            continue
+        text = path.read_text()
+        for m in re.finditer(r"layout\s*\(\s*location\s*=\s*(\d+)\s*\)\s*out", text):
+            offenders.append(f"{path.name}: literal output location {m.group(1)}")
+        if re.search(r"MATERIAL_COUNT\s*=\s*\d", text):
+            offenders.append(f"{path.name}: literal material count")
+        if re.search(r"material_id\s*/\s*255|[^A-Z_]1[67]\.0\s*/\s*255", text):
+            offenders.append(f"{path.name}: literal material id")
+        for name in re.findall(r"\b(GBUFFER_[A-Z]+|[A-Z_]+_MATERIAL_ID)\b", text):
+            if name not in defines:
+                offenders.append(f"{path.name}: {name} is no shared define")
+    assert offenders == []
+    colour = [n for n, f in GBUFFER_LAYOUT if f != "depth24"]
+    assert [defines[f"GBUFFER_{n.upper()}"] for n in colour] == list(range(len(colour)))
+
+
+def test_gbuffer_writers_use_the_shared_locations(gl_ctx):
+    """Every G-buffer fragment shader compiles with the injected defines (no literals left)."""
+    from engine.gpu.shaders import load_program
+
+    for vert, frag in (("terrain/mesh.vert", "terrain/mesh.frag"), ("sea/sea.vert", "sea/sea.frag"),
+                       ("vegetation/gbuffer.vert", "vegetation/gbuffer.frag"),
+                       ("terrain/clipmap.vert", "terrain/clipmap.frag")):
+        load_program(gl_ctx, vert, frag).release()
+
+
+def test_resources_are_keyed_by_class():
+    res = Resources()
+    with pytest.raises(TypeError, match="resource keys are classes"):
+        res["heat_haze.effect"] = 1
+
+
+class Secret:
+    pass
+
+
+class Declared:
+    pass
+
+
+class Snoop(System):
+    name = "snoop"
+    phase = Phase.SIM
+    reads = (Declared,)
+
+    def run(self, app, dt):
+        esper.get_component(Secret)
+
+
+class Writer(System):
+    name = "writer"
+    phase = Phase.SIM
+    reads = (Secret,)
+
+    def run(self, app, dt):
+        app.resources[Secret] = Secret()
+
+
+def test_a_system_touching_what_it_did_not_declare_fails_with_its_name():
+    for system, message in ((Snoop(), r"system 'snoop' reads Secret"),
+                            (Writer(), r"system 'writer' writes Secret")):
+        with App() as app:
+            app.add_system(system)
+            with pytest.raises(AccessError, match=message):
+                app.run_ticks(1)
+
+
+def test_a_pass_touching_ecs_data_fails_with_its_name(gl_ctx):
+    app = App(gl=gl_ctx, output_size=(8, 8))
+
+    def peek(ctx):
+        esper.get_component(Declared)
+
+    app.graph.add_pass("peek", peek, stage=Stage.TONEMAP, writes=(Target("ldr", "rgba8"),))
+    with app:
+        app.start()
+        with pytest.raises(AccessError, match=r"pass 'peek' reads Declared"):
+            app.execute_graph()
+
+
+def test_settings_parse_validate_and_name_the_choices():
+    from dataclasses import dataclass
+
+    @dataclass
+    class Fog(SettingsGroup):
+        group = "fog"
+        enabled: bool = setting(True, "fog on")
+        density: float = setting(0.5, "how thick", range=(0.0, 1.0))
+        mode: str = setting("exp", "falloff", choices=("exp", "linear"))
+
+    with App() as app:
+        fog = app.settings.add(Fog)
+        assert app.settings.set("fog.density", "0.25") == 0.25 and fog.density == 0.25
+        app.settings.set("fog.enabled", "off")
+        assert fog.enabled is False and "fog" in app.graph.disabled_features
+        for key, value, message in (("fog.density", "nan", "finite"),
+                                    ("fog.density", "2", r"out of range \[0.0, 1.0\]"),
+                                    ("fog.density", "abc", "expected a number"),
+                                    ("fog.enabled", "maybe", "true or false"),
+                                    ("fog.mode", "cubic", "not one of: exp, linear"),
+                                    ("fog.colour", "1", r"unknown setting 'fog.colour' \(known: "
+                                                        r"fog.density, fog.enabled, fog.mode\)")):
+            with pytest.raises(SettingsError, match=message):
+                app.settings.set(key, value)
+
+
+def test_unknown_override_is_reported_at_start():
+    from game.scene import build_app
+
+    app = build_app(0, {"scene": "mesh", "mesh_size": 33, "settings": {"bloom.enabled": "0"}},
+                    gl=None, script=None, use_entry_points=False)
+    with app, pytest.raises(SettingsError, match=r"unknown setting 'bloom.enabled' \(known: .*"
+                                                  r"shadow.enabled"):
+        app.start()
+
+
+def test_feature_order_does_not_change_the_frame():
+    """The render features declared in reverse give the same compiled graph."""
+    import game.scene as scene
+
+    def compiled(features):
+        saved = scene.RENDER_FEATURES
+        scene.RENDER_FEATURES = features
+        try:
+            app = scene.build_app(0, {"scene": "mesh", "mesh_size": 33}, gl=None, script=None,
+                                  use_entry_points=False)
+            with app:
+                app.start()
+                return app.graph.compile((64, 48))
+        finally:
+            scene.RENDER_FEATURES = saved
+
+    a = compiled(scene.RENDER_FEATURES)
+    b = compiled(tuple(reversed(scene.RENDER_FEATURES)))
+    assert [p.name for p in a.passes] == [p.name for p in b.passes]
+    assert a.io == b.io and a.units == b.units
+
+
+def test_disabling_a_demo_feature_culls_exactly_its_passes():
+    from game.scene import build_app
+
+    def passes(settings):
+        app = build_app(0, {"scene": "mesh", "mesh_size": 33, "settings": settings}, gl=None,
+                        script=None, use_entry_points=False)
+        with app:
+            app.start()
+            return {p.name for p in app.graph.compile((64, 48)).passes}
+
+    every = passes({})
+    assert every - passes({"shadow.enabled": "false"}) == {"shadow", "shadow.terrain",
+                                                           "shadow.vegetation"}
+    assert every - passes({"vegetation.enabled": "false"}) == {"gbuffer.vegetation",
+                                                               "shadow.vegetation"}
+    assert every - passes({"sea.enabled": "false"}) == {"gbuffer.sea"}

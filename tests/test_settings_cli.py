@@ -1,0 +1,73 @@
+"""`--set KEY=VALUE` on every engine command, `terra settings`, `terra graph --json`, replays."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from game.cli import main
+
+ENGINE_COMMANDS = ["play", "demo", "render", "record", "profile", "graph"]
+
+
+@pytest.mark.parametrize("cmd", ENGINE_COMMANDS)
+def test_every_engine_command_takes_set(cmd, capsys):
+    with pytest.raises(SystemExit):
+        main([cmd, "--help"])
+    assert "--set KEY=VALUE" in capsys.readouterr().out
+
+
+def test_settings_lists_every_key_with_type_default_range_help(capsys):
+    assert main(["settings", "--json", "--mod", "game/mods/heat_haze.py"]) == 0
+    rows = {r["key"]: r for r in json.loads(capsys.readouterr().out)}
+    assert {"shadow.enabled", "shadow.resolution", "sea.enabled", "tonemap.exposure",
+            "vegetation.enabled", "heat_haze.strength"} <= set(rows)
+    res = rows["shadow.resolution"]
+    assert res["type"] == "int" and res["default"] == 2048 and res["range"] == [256, 8192]
+    assert all(r["help"] for r in rows.values())
+    assert main(["settings"]) == 0 and "tonemap.exposure" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("item, message", [
+    ("shadow.resolution=nan", "shadow.resolution: expected an integer"),
+    ("shadow.resolution=99999", "out of range"),
+    ("shadow.enabled=perhaps", "expected true or false"),
+    ("nosuch.key=1", "unknown setting 'nosuch.key' (known: "),
+    ("shadow", "expected KEY=VALUE"),
+])
+def test_bad_settings_are_one_error_line(item, message, capsys):
+    assert main(["graph", "--scene", "mesh", "--set", item]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("terra graph: error: ") and message in err and err.count("\n") == 1
+
+
+def test_graph_json_follows_the_settings(capsys):
+    assert main(["graph", "--scene", "mesh", "--size", "320x180", "--json"]) == 0
+    on = json.loads(capsys.readouterr().out)
+    assert main(["graph", "--scene", "mesh", "--size", "320x180", "--json",
+                 "--set", "shadow.enabled=false", "--set", "vegetation.enabled=0"]) == 0
+    off = json.loads(capsys.readouterr().out)
+    names = {p["name"] for p in on["passes"]} - {p["name"] for p in off["passes"]}
+    assert names == {"shadow", "shadow.terrain", "shadow.vegetation", "gbuffer.vegetation"}
+    lighting = next(p for p in on["passes"] if p["name"] == "lighting")
+    assert lighting["stage"] == "LIGHTING" and "shadow_map#3" in lighting["reads"]
+    hdr = next(r for r in on["resources"] if r["name"] == "hdr")
+    assert hdr["size"] == [320, 180] and hdr["format"] == "rgba16f"
+    assert on["texture_units"]["max_per_pass"] <= on["texture_units"]["available"]
+
+
+def test_settings_are_recorded_in_replays(tmp_path, capsys):
+    out = tmp_path / "s.replay"
+    assert main(["record", "--ticks", "3", "--scene", "mesh", "--out", str(out),
+                 "--set", "shadow.radius=120"]) == 0
+    config = next(json.loads(line.split(" ", 1)[1]) for line in out.read_text().splitlines()
+                  if line.startswith("config "))
+    assert config["settings"] == {"shadow.radius": "120"}
+    from engine.replay import Recording
+    from game.commands.replay import _make_app
+
+    app = _make_app(Recording.load(out))
+    with app:
+        app.start()
+        assert app.settings.value("shadow.radius") == 120.0
