@@ -38,10 +38,31 @@ def test_trace_has_one_event_per_system_and_pass_per_frame(gl_ctx, tmp_path):
 
 
 def test_llvmpipe_timer_queries_are_detected(gl_ctx):
-    from engine.gpu.timers import detect_timer_mode
+    from engine.gpu.timers import SOFTWARE_RENDERERS, detect_timer_mode
 
     mode = detect_timer_mode(gl_ctx)
-    if "llvmpipe" in gl_ctx.info["GL_RENDERER"]:
-        assert mode == "fenced-cpu"
+    if any(n in gl_ctx.info["GL_RENDERER"].lower() for n in SOFTWARE_RENDERERS):
+        assert mode == "fenced-cpu"  # by name: no probe, so no load can change it
     else:
         assert mode in ("timer-query", "fenced-cpu")
+
+
+# (small query, small wall, large query, large wall) in ns, as probes answered
+LLVMPIPE_SENTINELS = [(0xFFFFFFFF, 900_000, 0xFFFFFFFF, 6_000_000)] * 3
+LLVMPIPE_TINY = [(2_000, 800_000, 2_100, 5_900_000)] * 3
+LOADED_CPU_LOOKS_PLAUSIBLE = [(400_000, 800_000, 3_000_000, 6_000_000)] * 3
+GPU = [(50_000, 120_000, 400_000, 520_000), (52_000, 130_000, 410_000, 600_000),
+       (49_000, 110_000, 398_000, 515_000)]
+GPU_ONE_BAD = GPU[:2] + [(50_000, 120_000, 0, 520_000)]
+
+
+def test_timer_decision_on_recorded_samples():
+    from engine.gpu.timers import choose_timer_mode
+
+    assert choose_timer_mode(LLVMPIPE_SENTINELS) == "fenced-cpu"
+    assert choose_timer_mode(LLVMPIPE_TINY) == "fenced-cpu"
+    assert choose_timer_mode(GPU) == "timer-query"
+    assert choose_timer_mode(GPU_ONE_BAD) == "fenced-cpu"
+    assert choose_timer_mode([]) == "fenced-cpu"
+    # numbers alone cannot tell a loaded CPU rasterizer from a GPU: hence the renderer name
+    assert choose_timer_mode(LOADED_CPU_LOOKS_PLAUSIBLE) == "timer-query"

@@ -13,35 +13,55 @@ from typing import Any
 
 from engine.profiler import Profiler
 
-__all__ = ["detect_timer_mode", "PassTimer"]
+__all__ = ["detect_timer_mode", "choose_timer_mode", "PassTimer", "SOFTWARE_RENDERERS"]
 
 _GARBAGE = {0, 0xFFFFFFFF, 0xFFFFFFFFFFFFFFFF}
+
+
+# CPU rasterizers: their time queries measure nothing useful, and on a loaded machine
+# their answers can look plausible by chance, so they are decided by name.
+SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "lavapipe")
 
 
 def detect_timer_mode(gl: Any, repeats: int = 3) -> str:
     """Return 'timer-query' when GL time queries give plausible numbers, else 'fenced-cpu'.
 
-    Plausible means, in every repetition: never a sentinel value; never longer
-    than the fenced wall time around the same work; for the large probe, at
-    least a quarter of that wall time (the GPU work dominates it); and growing
-    with the work (8x the clears must read at least 3x longer). llvmpipe
-    answers with sentinels or with a few microseconds for milliseconds of work.
+    A software renderer always gets 'fenced-cpu'. Otherwise `repeats` probes of real work
+    are timed both ways and `choose_timer_mode` judges them.
     """
+    renderer = str(gl.info.get("GL_RENDERER", "")).lower()
+    if any(name in renderer for name in SOFTWARE_RENDERERS):
+        return "fenced-cpu"
     try:
         tex = gl.texture((1024, 1024), 4)
         fbo = gl.framebuffer(color_attachments=[tex])
-        ok = True
-        for _ in range(repeats):
-            small, small_wall = _probe(gl, fbo, 4)
-            large, large_wall = _probe(gl, fbo, 32)
-            ok &= small not in _GARBAGE and large not in _GARBAGE
-            ok &= 0 < small <= small_wall * 1.5 and 0 < large <= large_wall * 1.5
-            ok &= large >= 3 * small and large >= 0.25 * large_wall
+        samples = [(*_probe(gl, fbo, 4), *_probe(gl, fbo, 32)) for _ in range(repeats)]
         fbo.release()
         tex.release()
     except Exception:
         return "fenced-cpu"
-    return "timer-query" if ok else "fenced-cpu"
+    return choose_timer_mode(samples)
+
+
+def choose_timer_mode(samples: list[tuple[int, int, int, int]]) -> str:
+    """Judge probes `(small query ns, small wall ns, large query ns, large wall ns)`.
+
+    Plausible means, in every sample: never a sentinel value; never longer than the
+    fenced wall time around the same work; for the large probe, at least a quarter of
+    that wall time (the GPU work dominates it); and growing with the work (8x the clears
+    must read at least 3x longer). llvmpipe answers with sentinels or with a few
+    microseconds for milliseconds of work.
+    """
+    if not samples:
+        return "fenced-cpu"
+    for small, small_wall, large, large_wall in samples:
+        if small in _GARBAGE or large in _GARBAGE:
+            return "fenced-cpu"
+        if not (0 < small <= small_wall * 1.5 and 0 < large <= large_wall * 1.5):
+            return "fenced-cpu"
+        if large < 3 * small or large < 0.25 * large_wall:
+            return "fenced-cpu"
+    return "timer-query"
 
 
 def _probe(gl: Any, fbo: Any, clears: int) -> tuple[int, int]:
