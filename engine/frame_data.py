@@ -78,7 +78,7 @@ def light_matrix(centre: Any, sun_dir: Any, radius: float, texels: int = 2048) -
     up = glm.vec3(0, 1, 0) if abs(sun_dir.y) < 0.99 else glm.vec3(1, 0, 0)
     view = glm.lookAt(glm.vec3(0), -sun_dir, up)
     texel = 2.0 * radius / texels
-    c = view * glm.vec4(centre, 1.0)
+    c = view * glm.vec4(centre, 1.0)  # type: ignore[call-overload]
     snapped = glm.vec3(math.floor(c.x / texel) * texel, math.floor(c.y / texel) * texel, c.z)
     proj = glm.ortho(snapped.x - radius, snapped.x + radius, snapped.y - radius,
                      snapped.y + radius, -snapped.z - 4 * radius, -snapped.z + 4 * radius)

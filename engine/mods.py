@@ -9,6 +9,7 @@ the engine keeps running without it.
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 import sys
 from collections.abc import Callable, Iterable
@@ -43,7 +44,7 @@ def load_mods(app: Any, paths: Iterable[str | Path] = (), use_entry_points: bool
             candidates.append((ep.name, ep.load))
     for path in paths:
         p = Path(path)
-        candidates.append((p.stem, lambda p=p: _load_file(p)))
+        candidates.append((p.stem, functools.partial(_load_file, p)))
     for name, load in candidates:
         try:
             fn = load()

@@ -52,10 +52,11 @@ class System:
 
     name: ClassVar[str] = ""
     phase: ClassVar[Phase] = Phase.SIM
-    reads: ClassVar[tuple[type, ...]] = ()
-    writes: ClassVar[tuple[type, ...]] = ()
-    after: ClassVar[tuple[str, ...]] = ()
-    before: ClassVar[tuple[str, ...]] = ()
+    # class attributes a system may also set per instance (a plugin's placement, sources)
+    reads: tuple[type, ...] = ()
+    writes: tuple[type, ...] = ()
+    after: tuple[str, ...] = ()
+    before: tuple[str, ...] = ()
     owner: str | None = None  # the mod that added this system (set on registration)
 
     def setup(self, app: App) -> None:

@@ -135,7 +135,7 @@ class ClipmapSystem(System):
     phase = Phase.SIM
     reads = (Camera,)
     writes = (Clipmap,)
-    after = ("camera",)
+    after: tuple[str, ...] = ("camera",)
 
     def run(self, app: Any, dt: float) -> None:
         """Update placement and planned uploads of every clipmap."""

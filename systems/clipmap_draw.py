@@ -182,6 +182,7 @@ class ClipmapDrawSystem(System):
         """
         clip = self.clip
         cfg, place, src = clip.config, clip.placement, clip.source
+        assert place is not None, "visible_draws before the levels were placed"
         out, lo, hi = [], [], []
         ymin, ymax = src.height_range
         for lvl in range(cfg.levels):

@@ -84,7 +84,7 @@ class ScatterSystem(System):
 
     name = "scatter"
     phase = Phase.SIM
-    reads = (TerrainMesh,)
+    reads: tuple[type, ...] = (TerrainMesh,)
     writes = (VegetationBatch,)
 
     def __init__(self, table: ScatterTable, after: tuple[str, ...] = (),
@@ -107,6 +107,7 @@ class ScatterSystem(System):
                     esper.delete_entity(e, immediate=True)
         assert self.table is not None
         for kind, chunks_of in self.sources:
+            comp: Any
             for ent, comp in esper.get_component(kind):
                 if ent in self.done:
                     continue

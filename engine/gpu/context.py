@@ -26,7 +26,7 @@ def create_headless_context() -> Any:
     import moderngl
 
     try:
-        return moderngl.create_standalone_context(require=GL_REQUIRE, backend="egl")
+        return moderngl.create_standalone_context(require=GL_REQUIRE, backend="egl")  # type: ignore[arg-type]
     except Exception as exc:  # moderngl raises plain Exception for missing EGL
         raise DeviceUnavailable(
             "no headless OpenGL 3.3 context could be made through EGL "

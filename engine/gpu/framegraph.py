@@ -224,10 +224,10 @@ class CompiledGraph:
             out.append(f"  {r.name:18} {r.format:8} {r.size[0]:5}x{r.size[1]:<5} {shape:14} "
                        f"{r.kind:10} {versions:10} life {r.first}..{r.last}  {phys}")
         out.append("aliasing:")
-        for p in self.physical:
-            if len(p.resources) > 1:
-                out.append(f"  texture #{p.index} ({p.format} {p.size[0]}x{p.size[1]}) holds "
-                           + ", ".join(p.resources))
+        for tex in self.physical:
+            if len(tex.resources) > 1:
+                out.append(f"  texture #{tex.index} ({tex.format} {tex.size[0]}x{tex.size[1]}) "
+                           "holds " + ", ".join(tex.resources))
         out.append(f"  {self.bytes_virtual / 2**20:.2f} MiB declared, "
                    f"{self.bytes_allocated / 2**20:.2f} MiB allocated, "
                    f"{self.bytes_saved / 2**20:.2f} MiB saved by aliasing")

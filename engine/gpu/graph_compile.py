@@ -331,8 +331,8 @@ def _versions(live: list[PassDecl], res: dict[str, ResourceInfo],
     version: dict[str, int] = {n: 0 for n in res}
     current: dict[str, _Segment] = {}
     segments: list[_Segment] = []
-    for r in res.values():
-        r.writers, r.readers = [], []
+    for info in res.values():
+        info.writers, info.readers = [], []
     for i, p in enumerate(live):
         pio = io[p.name] = PassIO(missing=dict(missing.get(p.name, {})))
         for r in p.reads:
@@ -365,11 +365,11 @@ def _versions(live: list[PassDecl], res: dict[str, ResourceInfo],
     if out:
         out[-1].last = len(live)
         out[-1].output = True
-    for r in res.values():
-        uses = [i for i, p in enumerate(live) if p.name in r.writers or p.name in r.readers]
-        r.first, r.last = (min(uses), max(uses)) if uses else (0, 0)
-        if r.kind == "output":
-            r.last = len(live)
+    for info in res.values():
+        uses = [i for i, p in enumerate(live) if p.name in info.writers or p.name in info.readers]
+        info.first, info.last = (min(uses), max(uses)) if uses else (0, 0)
+        if info.kind == "output":
+            info.last = len(live)
     return io, segments
 
 
