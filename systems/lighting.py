@@ -1,4 +1,9 @@
-"""The lighting feature: deferred Blinn-Phong from the sun, sky and fog, into `hdr`."""
+"""The lighting feature: deferred Blinn-Phong from the sun, sky and fog, into `hdr`.
+
+Optional inputs: `shadow_map` (the shadow feature) and `ao` (ambient occlusion, r channel,
+at any size; it multiplies only ambient light, never the sun). Without them the pass
+samples 1x1 defaults: fully lit, unoccluded.
+"""
 
 from __future__ import annotations
 
@@ -28,5 +33,6 @@ def lighting(app: App) -> None:
         shader[0].draw(ctx, u_shadows=int(shadowed), u_shadow_texel=1.0 / shadow.resolution)
 
     app.graph.add_pass("lighting", draw, stage=Stage.LIGHTING, prepare=prepare,
-                       reads=(*GBUFFER_TARGETS, Read(SHADOW_MAP, optional=True, default=1.0)),
+                       reads=(*GBUFFER_TARGETS, Read(SHADOW_MAP, optional=True, default=1.0),
+                              Read("ao", optional=True, default=(1.0, 1.0, 1.0, 1.0))),
                        writes=(Target("hdr", "rgba16f", clear=None),))

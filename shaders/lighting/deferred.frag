@@ -7,6 +7,7 @@ uniform sampler2D t_albedo;
 uniform sampler2D t_normal;
 uniform sampler2D t_material;
 uniform sampler2D t_depth;
+uniform sampler2D t_ao;         // ambient occlusion (r), 1 where there is none
 uniform sampler2D t_shadow_map;
 uniform mat4 u_light_view_proj;
 uniform int u_shadows;          // 0: no shadow map this frame (shadows off)
@@ -61,7 +62,7 @@ void main() {
     float ndl = max(dot(n, l), 0.0) * day * shadow;
     float spec = pow(max(dot(n, h), 0.0), mat.g * 256.0) * mat.r * step(0.0, dot(n, l)) * day * shadow;
     vec3 ambient = albedo * mix(vec3(0.03, 0.04, 0.07), vec3(0.18, 0.22, 0.3), day)
-                 * (0.6 + 0.4 * n.y);
+                 * (0.6 + 0.4 * n.y) * texture(t_ao, v_uv).r;
     vec3 colour = ambient + albedo * u_sun_color * ndl + u_sun_color * spec;
     float dist = length(p - u_camera_pos);
     float fog = 1.0 - exp(-dist * 0.00035);
