@@ -189,7 +189,8 @@ def clipmap(app: Any, source: HeightSource, config: ClipmapConfig | None = None,
     if any(s.name == "streaming" for s in app.systems):  # place levels over this tick's blocks
         placement.after = ("camera", "streaming")
     app.add_system(placement)
-    draw = ClipmapDrawSystem(clip, seed=7)
+    # the splat textures' noise, like every random draw, comes from the world seed
+    draw = ClipmapDrawSystem(clip, seed=int(app.rng("splat").integers(0, 2**31)))
     app.add_system(draw)
     draw.declare(app)
     return clip

@@ -205,3 +205,17 @@ def test_disabling_a_demo_feature_culls_exactly_its_passes():
     assert every - passes({"vegetation.enabled": "false"}) == {"gbuffer.vegetation",
                                                                "shadow.vegetation"}
     assert every - passes({"sea.enabled": "false"}) == {"gbuffer.sea"}
+
+
+def test_splat_textures_follow_the_world_seed():
+    from engine.terrain.clipmap import ArrayHeightSource, ClipmapConfig
+    from systems.clipmap import clipmap
+
+    def seed_of(world_seed):
+        import numpy as np
+
+        with App(seed=world_seed) as app:
+            clipmap(app, ArrayHeightSource(np.zeros((65, 65), np.float32)), ClipmapConfig(15, 2))
+            return app.system("clipmap_draw").seed
+
+    assert seed_of(1) == seed_of(1) != seed_of(2)
