@@ -111,10 +111,10 @@ def _build(r: WorldRecipe) -> Plan:
         plan.passes.append(("noise", rough))
     else:
         n = max(1, math.ceil(math.log2(r.size - 1)))
-        rough = 8.0 * r.ds_roughness  # the report's surfaceWrink 8 at 4096^2
-        ds = diamond_square(n, rough, _rng(r.seed, 4))
+        wrinkle = 8.0 * r.ds_roughness  # the report's surfaceWrink 8 at 4096^2
+        ds = diamond_square(n, wrinkle, _rng(r.seed, 4))
         ds = ds[: r.size, : r.size]
-        ds *= np.float32(r.height_scale / rough)
+        ds *= np.float32(r.height_scale / wrinkle)
         plan.ds_map = ds
     _add_stamps(plan)
     return plan
