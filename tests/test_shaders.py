@@ -46,11 +46,9 @@ def test_compile_error_names_included_file_and_line(gl_ctx, tmp_path):
 @pytest.mark.gl
 def test_every_shipped_shader_compiles(gl_ctx):
     from engine.gpu.fullscreen import FullscreenProgram
-    from systems.sea import WATER_MATERIAL_ID
 
-    # the constants the systems inject
-    defines = {"WATER_ID": float(WATER_MATERIAL_ID), "SHADOWS": 1, "SHADOW_TEXEL": 1 / 2048,
-               "ARRAY": 0}
+    # the one constant a feature injects itself (the shared layouts come from the loader)
+    defines = {"ARRAY": 0}
     for frag in sorted(SHADERS.rglob("*.frag")):
         rel = frag.relative_to(SHADERS).as_posix()
         vert = frag.with_suffix(".vert")

@@ -65,11 +65,6 @@ class PassDecl:
         """The feature the pass belongs to first (its settings group)."""
         return self.features[0] if self.features else None
 
-    @property
-    def modifies(self) -> tuple[str, ...]:
-        """Names of the resources this pass draws onto."""
-        return tuple(w.name for w in self.writes)
-
     def written(self) -> list[str]:
         """Every resource name this pass creates or draws onto."""
         return [t.name for t in self.creates] + [w.name for w in self.writes]
@@ -104,11 +99,6 @@ class ResourceInfo:
     last: int = 0
     physical: int = -1  # the texture behind its first version
     target: Target | Buffer | None = None
-
-    @property
-    def modifiers(self) -> list[str]:
-        """Writers after the creator."""
-        return self.writers[1:] if self.creator else list(self.writers)
 
     @property
     def nbytes(self) -> int:

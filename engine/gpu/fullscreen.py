@@ -5,9 +5,11 @@ The pass's declared state (no depth test, no culling for `FULLSCREEN`) is set by
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 from engine.gpu.shaders import load_program
+from engine.paths import SHADERS
 
 __all__ = ["FullscreenProgram"]
 
@@ -15,9 +17,10 @@ __all__ = ["FullscreenProgram"]
 class FullscreenProgram:
     """A fragment shader drawn over the whole target with `common/fullscreen.vert`."""
 
-    def __init__(self, gl: Any, fragment: str, defines: dict[str, object] | None = None) -> None:
+    def __init__(self, gl: Any, fragment: str, defines: dict[str, object] | None = None,
+                 root: Path = SHADERS) -> None:
         self.gl = gl
-        self.program = load_program(gl, "common/fullscreen.vert", fragment, defines)
+        self.program = load_program(gl, "common/fullscreen.vert", fragment, defines, root=root)
         self.vao = gl.vertex_array(self.program, [])
 
     def draw(self, ctx: Any, aliases: dict[str, str] | None = None, **uniforms: Any) -> None:

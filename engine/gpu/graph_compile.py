@@ -43,15 +43,10 @@ def compile_graph(graph: FrameGraph, output_size: tuple[int, int], max_units: in
     io, segments = _versions(live, res, missing)
     physical = _alias(segments, res)
     for seg in segments:
-        for label in seg.labels:
-            for p in live:
-                pio = io[p.name]
-                for name, lbl in pio.reads.items():
-                    if lbl == label and name == seg.resource:
-                        pio.read_physical[name] = seg.physical
-                for name, lbl in pio.writes.items():
-                    if lbl == label and name == seg.resource:
-                        pio.write_physical[name] = seg.physical
+        for pass_name, name in seg.read_by:
+            io[pass_name].read_physical[name] = seg.physical
+        for pass_name, name in seg.written_by:
+            io[pass_name].write_physical[name] = seg.physical
     units = _assign_units(live, io, res, max_units)
     return CompiledGraph(live, culled, res, physical, units, io, graph.output,
                          res[graph.output].size, max_units)
@@ -319,7 +314,8 @@ class _Segment:
     physical: int = -1
     persistent: bool = False
     output: bool = False
-    readers: list[str] = field(default_factory=list)
+    read_by: list[tuple[str, str]] = field(default_factory=list)  # (pass, resource)
+    written_by: list[tuple[str, str]] = field(default_factory=list)
 
 
 def _versions(live: list[PassDecl], res: dict[str, ResourceInfo],
@@ -344,6 +340,7 @@ def _versions(live: list[PassDecl], res: dict[str, ResourceInfo],
             seg = current.get(r.name)
             if seg is not None:
                 seg.last = max(seg.last, i)
+                seg.read_by.append((p.name, r.name))
         for n in p.written():
             info = res[n]
             version[n] += 1
@@ -361,6 +358,7 @@ def _versions(live: list[PassDecl], res: dict[str, ResourceInfo],
             else:
                 seg.labels.append(label)
                 seg.last = i
+            seg.written_by.append((p.name, n))
     out = [s for s in segments if res[s.resource].kind == "output"]
     if out:
         out[-1].last = len(live)

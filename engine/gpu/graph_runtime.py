@@ -128,10 +128,14 @@ class GraphRuntime:
         self.release()
         for phys in self.compiled.physical:
             fmt = FORMATS[phys.format]
+            if fmt.depth and phys.shape != "texture":
+                raise FrameGraphError(
+                    f"{', '.join(phys.resources)}: moderngl has no depth texture arrays or "
+                    "cubemaps; declare the layers as r32f (written from the fragment depth) "
+                    "or use one depth atlas with a viewport per layer")
             if phys.shape == "array":
                 size3 = (*phys.size, phys.layers)
-                tex = self.gl.depth_texture_array(size3) if fmt.depth else \
-                    self.gl.texture_array(size3, fmt.components, dtype=fmt.dtype)
+                tex = self.gl.texture_array(size3, fmt.components, dtype=fmt.dtype)
             elif phys.shape == "cube":
                 tex = self.gl.texture_cube(phys.size, fmt.components, dtype=fmt.dtype)
             elif fmt.depth:
