@@ -14,7 +14,7 @@ from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING, ClassVar
 
 from engine.errors import TerraError
-from engine.toposort import CycleError, toposort
+from engine.toposort import CycleError, Reachability, toposort
 
 if TYPE_CHECKING:
     from engine.app import App
@@ -144,14 +144,7 @@ def ambiguities(systems: Sequence[System]) -> list[tuple[str, str, str]]:
         for _other, first, second in _constraints(s):
             if first in succ and second in succ:
                 succ[first].add(second)
-    reach: dict[str, set[str]] = {}
-
-    def reachable(n: str) -> set[str]:
-        if n not in reach:
-            reach[n] = set()
-            for m in succ[n]:
-                reach[n] |= {m} | reachable(m)
-        return reach[n]
+    reach = Reachability(succ)
 
     out = []
     for i, a in enumerate(systems):
@@ -159,7 +152,7 @@ def ambiguities(systems: Sequence[System]) -> list[tuple[str, str, str]]:
             if a.phase != b.phase:
                 continue
             shared = (set(a.writes) & (set(b.writes) | set(b.reads))) | (set(b.writes) & set(a.reads))
-            if shared and b.name not in reachable(a.name) and a.name not in reachable(b.name):
+            if shared and not reach.ordered(a.name, b.name):
                 for comp in sorted(c.__name__ for c in shared):
                     out.append(tuple(sorted((a.name, b.name))) + (comp,))
     return sorted(set(out))  # type: ignore[arg-type]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import heapq
 from collections.abc import Mapping, Sequence, Set
 
-__all__ = ["CycleError", "toposort"]
+__all__ = ["CycleError", "toposort", "Reachability"]
 
 
 class CycleError(Exception):
@@ -61,3 +61,26 @@ def _find_cycle(left: list[str], edges: Mapping[str, Set[str]]) -> list[str]:
     loop = path[seen[node]:]
     loop.reverse()
     return loop + [loop[0]]
+
+
+class Reachability:
+    """Which nodes each node reaches along `edges` (a -> b), computed on demand and cached.
+
+    The edges must be acyclic (sort them with `toposort` first).
+    """
+
+    def __init__(self, edges: Mapping[str, Set[str]]) -> None:
+        self.edges = edges
+        self.cache: dict[str, set[str]] = {}
+
+    def of(self, node: str) -> set[str]:
+        """Every node reachable from `node` (not including itself unless on a cycle)."""
+        if node not in self.cache:
+            self.cache[node] = set()
+            for m in self.edges.get(node, ()):
+                self.cache[node] |= {m} | self.of(m)
+        return self.cache[node]
+
+    def ordered(self, a: str, b: str) -> bool:
+        """True when one of `a` and `b` reaches the other."""
+        return b in self.of(a) or a in self.of(b)

@@ -70,6 +70,14 @@ class PassDecl:
         return [t.name for t in self.creates] + [w.name for w in self.writes]
 
 
+def texture_bytes(fmt: str, size: tuple[int, int], shape: str, layers: int, mips: int) -> int:
+    """Bytes of a texture: all layers (six faces of a cube), a mip chain adds a third."""
+    texels = size[0] * size[1] * layers * (6 if shape == "cube" else 1)
+    if mips > 1:
+        texels = int(texels * 4 / 3)
+    return texels * FORMATS[fmt].bytes_per_texel
+
+
 @dataclass(slots=True)
 class Imported:
     """A texture or buffer made outside the graph (material arrays, particle buffer)."""
@@ -107,10 +115,7 @@ class ResourceInfo:
             return self.target.size_bytes()
         if self.shape == "buffer":
             return 0
-        texels = self.size[0] * self.size[1] * self.layers * (6 if self.shape == "cube" else 1)
-        if self.mips > 1:
-            texels = int(texels * 4 / 3)
-        return texels * FORMATS[self.format].bytes_per_texel
+        return texture_bytes(self.format, self.size, self.shape, self.layers, self.mips)
 
 
 @dataclass(slots=True)
@@ -129,10 +134,7 @@ class Physical:
     @property
     def nbytes(self) -> int:
         """Bytes of this texture."""
-        texels = self.size[0] * self.size[1] * self.layers * (6 if self.shape == "cube" else 1)
-        if self.mips > 1:
-            texels = int(texels * 4 / 3)
-        return texels * FORMATS[self.format].bytes_per_texel
+        return texture_bytes(self.format, self.size, self.shape, self.layers, self.mips)
 
 
 @dataclass(slots=True)

@@ -14,7 +14,7 @@ from engine.gpu.resources import (
     Target,
     version_label,
 )
-from engine.toposort import CycleError, toposort
+from engine.toposort import CycleError, Reachability, toposort
 
 if TYPE_CHECKING:
     from engine.gpu.framegraph import CompiledGraph, FrameGraph, PassDecl, PassIO, ResourceInfo
@@ -227,22 +227,12 @@ def _check_unordered(order: list[PassDecl], res: dict[str, ResourceInfo],
                      edges: dict[str, set[str]]) -> None:
     """Writers of one resource in one stage must be ordered (unless both commutative), and
     a reader must be ordered against every writer of its stage."""
-    reach: dict[str, set[str]] = {}
-
-    def reachable(n: str) -> set[str]:
-        if n not in reach:
-            reach[n] = set()
-            for m in edges[n]:
-                reach[n] |= {m} | reachable(m)
-        return reach[n]
-
-    def ordered(a: str, b: str) -> bool:
-        return b in reachable(a) or a in reachable(b)
-
+    reach = Reachability(edges)
+    ordered = reach.ordered
     stage = {p.name: p.stage for p in order}
 
     def before(a: str, b: str) -> bool:
-        return stage[a] < stage[b] or b in reachable(a)
+        return stage[a] < stage[b] or b in reach.of(a)
 
     for r in res.values():
         writers = [p for p in order if r.name in p.written()]
