@@ -37,6 +37,11 @@ __all__ = ["FORMAT_VERSION", "Recording", "Divergence", "ReplayError", "Recorder
 
 FORMAT_VERSION = 1
 MAGIC = "terra-replay"
+MAX_TICKS = 10_000_000  # 46 hours at 60 Hz
+MAX_SEED = 2**32 - 1
+MAX_LINE = 1 << 20  # bytes in one line (the config line is the longest)
+MAX_EVENTS_PER_TICK = 1000
+MAX_FILE_BYTES = 512 << 20
 
 
 class ReplayError(TerraError):
@@ -77,17 +82,27 @@ class Recording:
         return body + f"end {len(self.hashes)} {_checksum(body)}\n"
 
     def save(self, path: Path) -> None:
-        """Write the recording to `path`."""
-        Path(path).write_text(self.dumps())
+        """Write the recording to `path` (a temporary name, then renamed: never half a file)."""
+        from engine.atomic import atomic_write_bytes
+
+        atomic_write_bytes(Path(path), self.dumps().encode())
 
     @classmethod
     def load(cls, path: Path) -> Recording:
         """Read a replay file; errors name the file and line."""
+        from engine.textfile import InputFileError, read_text
+
         path = Path(path)
         try:
-            text = path.read_text()
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ReplayError(f"{path}: cannot read replay: {exc}") from None
+            text = read_text(path, "replay file", MAX_FILE_BYTES)
+        except InputFileError as exc:
+            raise ReplayError(str(exc)) from None
+        return cls.loads(text, str(path))
+
+    @classmethod
+    def loads(cls, text: str, label: str = "replay") -> Recording:
+        """Parse replay-file text; `label` names the file in errors."""
+        path = label
         lines = text.splitlines()
         head = lines[0].split() if lines else []
         if len(head) != 2 or head[0] != MAGIC:
@@ -102,9 +117,12 @@ class Recording:
             if line.startswith("end "):
                 end = (number, line)
                 break
+            if len(line) > MAX_LINE:
+                raise ReplayError(f"{path}:{number}: line of {len(line)} characters is longer "
+                                  f"than the {MAX_LINE} limit")
             try:
                 rec._parse_line(line)
-            except (ValueError, IndexError) as exc:
+            except (ValueError, IndexError, RecursionError) as exc:
                 raise ReplayError(f"{path}:{number}: malformed line {line[:60]!r} ({exc})") from None
         if end is None:
             raise ReplayError(f"{path}: truncated: no 'end' line (the recording did not finish)")
@@ -120,10 +138,18 @@ class Recording:
         word, _, rest = line.partition(" ")
         if word == "seed":
             self.seed = int(rest)
+            if not 0 <= self.seed <= MAX_SEED:
+                raise ValueError(f"seed must be 0..{MAX_SEED}")
         elif word == "config":
-            config = json.loads(rest)
+            from engine.replay_checks import check_config
+
+            config = json.loads(rest, parse_constant=_no_constant)
             if not isinstance(config, dict):
                 raise ValueError("config must be a JSON object")
+            try:
+                check_config(config)
+            except TerraError as exc:
+                raise ValueError(str(exc)) from None
             self.config = config
         elif word == "hash-every":
             self.hash_every = int(rest)
@@ -131,6 +157,8 @@ class Recording:
                 raise ValueError("hash-every must be at least 1")
         elif word == "ticks":
             self.ticks = int(rest)
+            if not 0 <= self.ticks <= MAX_TICKS:
+                raise ValueError(f"ticks must be 0..{MAX_TICKS}")
         elif word in ("e", "h"):
             tick_text, *items = rest.split(" ")
             tick = int(tick_text)
@@ -139,7 +167,12 @@ class Recording:
             if not items or any(not i for i in items):
                 raise ValueError("empty field")
             if word == "e":
-                self.events.setdefault(tick, []).append(tuple(items))
+                from engine.replay_checks import check_event
+
+                evs = self.events.setdefault(tick, [])
+                if len(evs) >= MAX_EVENTS_PER_TICK:
+                    raise ValueError(f"more than {MAX_EVENTS_PER_TICK} events in tick {tick}")
+                evs.append(check_event(items))
             else:
                 pairs = [i.split("=", 1) for i in items]
                 if any(len(p) != 2 for p in pairs):
@@ -147,6 +180,10 @@ class Recording:
                 self.hashes[tick] = dict(pairs)  # type: ignore[arg-type]
         elif line.strip():
             raise ValueError(f"unknown statement {word!r}")
+
+
+def _no_constant(name: str) -> None:
+    raise ValueError(f"{name} is not a valid JSON value")
 
 
 @dataclass(slots=True)

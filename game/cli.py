@@ -1,8 +1,9 @@
 """The `terra` command line.
 
 Every module in `game.commands` adds its subcommands through
-`register(subparsers)`. A `TerraError` raised by a handler becomes one line on
-stderr and exit status 2, never a traceback.
+`register(subparsers)`. A user mistake -- a `TerraError` raised by a handler,
+an argument argparse refuses, or a file the system refuses -- becomes one line
+`terra CMD: error: ...` on stderr and exit status 2, never a traceback.
 """
 
 from __future__ import annotations
@@ -10,20 +11,65 @@ from __future__ import annotations
 import argparse
 import importlib
 import pkgutil
+import signal
 import sys
+from importlib.metadata import PackageNotFoundError, version
+from typing import Any, NoReturn
 
 from engine.errors import TerraError
 
 from . import commands
 
-__all__ = ["build_parser", "main"]
+__all__ = ["build_parser", "main", "UsageError", "TerraParser"]
+
+
+class UsageError(TerraError):
+    """An argument argparse refused; `prog` is the (sub)command, e.g. 'terra worldgen'."""
+
+    def __init__(self, prog: str, message: str) -> None:
+        super().__init__(message)
+        self.prog = prog
+
+
+class _HelpFormatter(argparse.HelpFormatter):
+    """Shows each option's default, unless its help text already says it."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if ("default" in text or action.default in (None, False, argparse.SUPPRESS)
+                or action.option_strings == [] or isinstance(action.default, list)):
+            return text
+        default = action.default
+        if isinstance(default, tuple) and len(default) == 2:  # a parsed WxH size
+            default = f"{default[0]}x{default[1]}"
+        return f"{text} (default: {default})" if text else f"default: {default}"
+
+
+class TerraParser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors raise `UsageError` instead of printing usage and exiting."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("formatter_class", _HelpFormatter)
+        super().__init__(*args, **kwargs)
+
+    def error(self, message: str) -> NoReturn:
+        """Raise instead of exiting, so `main` prints the one line."""
+        raise UsageError(self.prog, message)
+
+
+def _version() -> str:
+    try:
+        return version("terra")
+    except PackageNotFoundError:  # running from a source tree that was not installed
+        return "unknown"
 
 
 def build_parser() -> argparse.ArgumentParser:
     """Build the argument parser with every subcommand found in `game.commands`."""
-    parser = argparse.ArgumentParser(
+    parser = TerraParser(
         prog="terra", description="terra: a data-oriented ECS game-engine prototype."
     )
+    parser.add_argument("--version", action="version", version=f"terra {_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
         if info.name.startswith("_"):
@@ -33,24 +79,52 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _terminate(signum: int, frame: object) -> None:
+    """SIGTERM/SIGHUP unwind like Ctrl-C: worker pools shut down, recordings are written."""
+    raise KeyboardInterrupt
+
+
+def _describe_os_error(exc: OSError) -> str:
+    where = f"{exc.filename}: " if exc.filename else ""
+    return f"{where}{exc.strerror or exc}"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run `terra` with `argv` (default: the process arguments); return the exit status."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except UsageError as exc:
+        print(f"{exc.prog}: error: {exc}", file=sys.stderr)
+        return 2
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    previous = {}
+    if argv is None:  # the real process, not a test calling main([...])
+        for sig in (signal.SIGTERM, signal.SIGHUP):
+            previous[sig] = signal.signal(sig, _terminate)
+    name = f"terra {args.command}"
     try:
         status = args.func(args)
+    except UsageError as exc:
+        print(f"{exc.prog}: error: {exc}", file=sys.stderr)
+        return 2
     except TerraError as exc:
-        print(f"terra {args.command}: error: {exc}", file=sys.stderr)
+        print(f"{name}: error: {exc}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # output piped into head and closed early
         sys.stderr.close()
         return 0
+    except OSError as exc:  # a file or device the system refused
+        print(f"{name}: error: {_describe_os_error(exc)}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
-        print(f"terra {args.command}: interrupted", file=sys.stderr)
+        print(f"{name}: interrupted", file=sys.stderr)
         return 130
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     return int(status or 0)
 
 

@@ -7,6 +7,8 @@ from pathlib import Path
 
 from engine.errors import TerraError
 
+from ._checks import input_file, seed
+
 __all__ = ["parse_size", "add_app_arguments"]
 
 
@@ -23,7 +25,7 @@ def parse_size(text: str) -> tuple[int, int]:
 
 def add_app_arguments(p: argparse.ArgumentParser, size: str = "640x360") -> None:
     """Options every engine-running command takes: seed, size, mods."""
-    p.add_argument("--seed", type=int, default=0, help="world seed (default 0)")
+    p.add_argument("--seed", type=seed, default=0, help="world seed, 0..2**32-1 (default 0)")
     p.add_argument("--size", type=parse_size, default=parse_size(size),
                    help=f"output size WxH (default {size})")
     p.add_argument("--mod", action="append", default=[], metavar="FILE",
@@ -35,17 +37,35 @@ def add_app_arguments(p: argparse.ArgumentParser, size: str = "640x360") -> None
                         "generated demo world")
     p.add_argument("--scene", choices=("world", "mesh"), default="world",
                    help="world: clipmap over the streamed store (default); mesh: a small static mesh")
+    p.add_argument("--allow-partial", action="store_true",
+                   help="stream a --world store that is not completely generated (missing "
+                        "blocks read as flat sea)")
 
 
 def scene_config(args: argparse.Namespace) -> dict[str, object]:
     """The scene part of the config from --world and --scene."""
+    for mod in args.mod:
+        input_file(mod, "--mod")
     config: dict[str, object] = {"scene": args.scene}
     if args.world is not None:
-        if not args.world.is_file():
+        if not args.world.exists():
             raise TerraError(f"--world {args.world}: no such world store "
                              "(make one with `terra worldgen --size N --out FILE`)")
+        input_file(args.world, "--world")
+        check_store_complete(args.world, getattr(args, "allow_partial", False))
         config["world"] = str(args.world)
     return config
+
+
+def check_store_complete(path: Path, allow_partial: bool) -> None:
+    """Refuse a world store that is not completely written, unless `allow_partial`."""
+    from engine.world.store import WorldStore
+
+    with WorldStore.open(path, readonly=True) as store:
+        have, total = store.completeness()
+    if have < total and not allow_partial:
+        raise TerraError(f"--world {path}: incomplete store, {have} of {total} blocks written "
+                         "(finish it with `terra worldgen --out`, or pass --allow-partial)")
 
 
 def report_mods(app: object) -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from game.commands._checks import int_in
 from game.commands._common import add_app_arguments, scene_config
 
 __all__ = ["register"]
@@ -17,7 +18,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                                    "aliasing and texture units.")
     add_app_arguments(p, size="1280x720")
     p.add_argument("--dot", action="store_true", help="print Graphviz DOT instead")
-    p.add_argument("--max-units", type=int, default=16,
+    p.add_argument("--max-units", type=int_in(1, 1024), default=16,
                    help="texture units to plan for (default 16, GL 3.3's minimum)")
     p.set_defaults(func=run)
 

@@ -6,6 +6,7 @@ import argparse
 import time
 from pathlib import Path
 
+from game.commands._checks import int_in, output_file
 from game.commands._common import add_app_arguments, report_mods, scene_config
 
 __all__ = ["register"]
@@ -18,8 +19,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                                    "A/D strafe, Q/E down/up, Shift faster, mouse to look, Esc "
                                    "to quit.")
     add_app_arguments(p, size="1280x720")
-    p.add_argument("--frames", type=int, default=0, help="quit after N frames (0: run until "
-                                                         "closed)")
+    p.add_argument("--frames", type=int_in(0, 10_000_000), default=0,
+                   help="quit after N frames (default 0: run until closed)")
     p.add_argument("--record", type=Path, default=None, metavar="FILE",
                    help="record the live input and state hashes into a replay file")
     p.add_argument("--screenshot", type=Path, default=None,
@@ -30,7 +31,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description="With a display, same as `terra play`; without one, render "
                                    "frames headless and print their paths.")
     add_app_arguments(p, size="960x540")
-    p.add_argument("--frames", type=int, default=4, help="headless frames (default 4)")
+    p.add_argument("--frames", type=int_in(0, 100_000), default=None,
+                   help="frames to show: headless default 4; in a window 0 or none runs until "
+                        "closed")
     p.add_argument("--out", type=Path, default=Path("out/demo"), help="headless output dir")
     p.set_defaults(func=run_demo)
 
@@ -42,11 +45,17 @@ def run_play(args: argparse.Namespace) -> int:
     from game.scene import build_app
     from systems.present import Window
 
+    if args.record:
+        output_file(args.record, "--record")
+    if getattr(args, "screenshot", None):
+        output_file(args.screenshot, "--screenshot", (".png",))
+    config = scene_config(args)
     events = QueuedInput()
     window = GlfwWindow(args.size, "terra", events)
-    config = scene_config(args)
     if args.record:  # replays need the streamed blocks to arrive at the same ticks
-        config.update(stream_sync=True, mods=[str(m) for m in args.mod])
+        from engine.replay_checks import describe_mods
+
+        config.update(stream_sync=True, mods=describe_mods(args.mod))
     app = build_app(args.seed, config, window.gl, tuple(window.size), mods=args.mod, script=None,
                     use_entry_points=not args.no_entry_point_mods)
     app.resources[InputSource] = events
@@ -59,28 +68,40 @@ def run_play(args: argparse.Namespace) -> int:
             from engine.replay import Recorder
 
             recorder = Recorder(app, events)
-        last = time.perf_counter()
-        frames = 0
-        while not window.should_close():
-            size = window.poll()
-            if size[0] > 0 and size[1] > 0:
-                app.resize(tuple(size))
-            now = time.perf_counter()
-            app.frame(now - last)
-            last = now
-            frames += 1
-            if args.frames and frames >= args.frames:
-                break
-        if getattr(args, "screenshot", None):
+        interrupted = False
+        try:
+            _frame_loop(app, window, args.frames)
+        except KeyboardInterrupt:  # Ctrl-C: stop cleanly, keep what was recorded
+            interrupted = True
+        if getattr(args, "screenshot", None) and not interrupted:
             _screenshot(window, args.screenshot)
         if recorder is not None:
             rec = recorder.finish(app)
             rec.save(args.record)
             print(f"recorded {rec.ticks} ticks -> {args.record}")
+        if interrupted:
+            raise KeyboardInterrupt
     finally:
         app.close()
         window.close()
     return 0
+
+
+def _frame_loop(app, window, frames: int) -> int:  # type: ignore[no-untyped-def]
+    """Draw frames until the window closes or `frames` (> 0) were shown; return the count."""
+    last = time.perf_counter()
+    shown = 0
+    while not window.should_close():
+        size = window.poll()
+        if size[0] > 0 and size[1] > 0:
+            app.resize(tuple(size))
+        now = time.perf_counter()
+        app.frame(now - last)
+        last = now
+        shown += 1
+        if frames and shown >= frames:
+            break
+    return shown
 
 
 def _screenshot(window, path: Path) -> None:  # type: ignore[no-untyped-def]
@@ -100,10 +121,13 @@ def run_demo(args: argparse.Namespace) -> int:
     from engine.gpu.context import has_display
 
     if has_display():
-        args.frames = 0
+        args.frames = args.frames or 0
         args.record = args.screenshot = None
         return run_play(args)
-    from game.commands.render import render_headless
+    from game.commands.render import check_render_out, render_headless
 
+    args.frames = args.frames or 4
+    check_render_out(args.out, args.frames, args.size)
+    config = scene_config(args)
     print("no display found: rendering the demo headless")
-    return render_headless(args, scene_config(args), ticks_per_frame=60)
+    return render_headless(args, config, ticks_per_frame=60)

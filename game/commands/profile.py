@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from game.commands._common import add_app_arguments, report_mods, require_positive, scene_config
+from game.commands._checks import int_in, output_dir
+from game.commands._common import add_app_arguments, report_mods, scene_config
 
 __all__ = ["register", "profile_app"]
 
@@ -16,7 +17,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description="Render frames headless with one tick per frame, timing "
                                    "every system (CPU) and every pass (CPU and GPU).")
     add_app_arguments(p, size="640x360")
-    p.add_argument("--frames", type=int, default=60, help="frames to profile (default 60)")
+    p.add_argument("--frames", type=int_in(1, 100_000), default=60,
+                   help="frames to profile (default 60)")
     p.add_argument("--out", type=Path, default=Path("out/profile"), help="output directory")
     p.set_defaults(func=run)
 
@@ -39,9 +41,10 @@ def run(args: argparse.Namespace) -> int:
     from engine.gpu.context import create_headless_context
     from game.scene import build_app
 
-    require_positive(args.frames, "--frames")
+    output_dir(args.out, "--out")
+    config = scene_config(args)
     gl = create_headless_context()
-    app = build_app(args.seed, scene_config(args), gl, args.size, profile=True, mods=args.mod,
+    app = build_app(args.seed, config, gl, args.size, profile=True, mods=args.mod,
                     use_entry_points=not args.no_entry_point_mods)
     try:
         paths = profile_app(app, args.frames, args.out)

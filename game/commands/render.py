@@ -5,7 +5,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from game.commands._common import add_app_arguments, report_mods, require_positive, scene_config
+from engine.errors import TerraError
+from game.commands._checks import float_in, int_in, output_dir, output_file, require_memory
+from game.commands._common import add_app_arguments, report_mods, scene_config
 
 __all__ = ["register", "render_headless"]
 
@@ -16,13 +18,15 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description="Render the demo headless (EGL) along the default camera "
                                    "path (the 'flyover' input script).")
     add_app_arguments(p)
-    p.add_argument("--frames", type=int, default=1, help="number of frames (default 1)")
-    p.add_argument("--ticks-per-frame", type=int, default=10,
-                   help="simulation ticks between frames (default 10 = 1/6 s)")
+    p.add_argument("--frames", type=int_in(1, 100_000), default=1,
+                   help="number of frames (default 1)")
+    p.add_argument("--ticks-per-frame", type=int_in(0, 3600), default=10,
+                   help="simulation ticks between frames, 0..3600 (default 10 = 1/6 s)")
     p.add_argument("--out", type=Path, default=Path("out/render"),
                    help="a directory (PNG per frame), a .png file or an .mp4 file")
     p.add_argument("--script", default="flyover", help="input script for the camera path")
-    p.add_argument("--time-of-day", type=float, default=None, help="sun time 0..1 (0.5 noon)")
+    p.add_argument("--time-of-day", type=float_in(0.0, 1.0), default=None,
+                   help="sun time 0..1 (0.5 noon)")
     p.add_argument("--view", default=None, metavar="NAMES",
                    help="split-screen buffer view of comma-separated graph resources, "
                         "e.g. ldr,albedo,normal,depth,shadow_map")
@@ -33,7 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Render and print the written paths."""
-    require_positive(args.frames, "--frames")
+    check_render_out(args.out, args.frames, args.size)
     config = scene_config(args)
     if args.time_of_day is not None:
         config["time_of_day"] = args.time_of_day
@@ -42,13 +46,27 @@ def run(args: argparse.Namespace) -> int:
     return render_headless(args, config, args.ticks_per_frame, args.script, args.debug)
 
 
+def check_render_out(out: Path, frames: int, size: tuple[int, int]) -> None:
+    """Check --out (a folder, a .png or an .mp4) and the memory the frames need, up front."""
+    out = Path(out)
+    if out.suffix.lower() in (".png", ".mp4"):
+        output_file(out, "--out", (".png", ".mp4"))
+    elif out.suffix:
+        raise TerraError(f"--out {out}: give a directory, a .png file or an .mp4 file")
+    else:
+        output_dir(out, "--out")
+    require_memory(frames * size[0] * size[1] * 4, f"{frames} frames of {size[0]}x{size[1]}")
+
+
 def render_headless(args: argparse.Namespace, config: dict[str, object], ticks_per_frame: int,
                     script: str = "flyover", debug: str | None = None) -> int:
     """Build the demo headless, render `args.frames` frames, write them to `args.out`."""
     from engine.gpu.context import create_headless_context
     from game.headless import render_frames, write_outputs
+    from game.input_scripts import get_script
     from game.scene import build_app
 
+    get_script(script)  # an unknown name fails before the world is built
     app = build_app(args.seed, config, create_headless_context(), args.size, mods=args.mod,
                     script=script, use_entry_points=not args.no_entry_point_mods)
     try:

@@ -6,7 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from game.commands._common import add_app_arguments, require_positive, scene_config
+from game.commands._checks import input_file, int_in, output_file
+from game.commands._common import add_app_arguments, report_mods, scene_config
 
 __all__ = ["register"]
 
@@ -16,11 +17,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("record", help="record scripted input headless into a replay file",
                        description="Run the simulation headless on an input script and write "
                                    "a versioned text replay with per-tick state hashes.")
-    p.add_argument("--ticks", type=int, default=600, help="ticks to record (default 600)")
+    p.add_argument("--ticks", type=int_in(1, 10_000_000), default=600,
+                   help="ticks to record (default 600)")
     p.add_argument("--input-script", default="flyover", help="input script (flyover, idle)")
     p.add_argument("--out", type=Path, required=True, help="replay file to write")
     add_app_arguments(p)
-    p.add_argument("--hash-every", type=int, default=1, help="ticks between state hashes")
+    p.add_argument("--hash-every", type=int_in(1, 10_000_000), default=1,
+                   help="ticks between state hashes (default 1)")
     p.set_defaults(func=run_record)
 
     p = sub.add_parser("replay", help="re-run a replay file headless and check its hashes",
@@ -29,36 +32,45 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("file", type=Path, help="replay file")
     p.add_argument("--verify", action="store_true", help="compare state hashes (exit 1 on a "
                                                          "divergence)")
+    p.add_argument("--allow-mods", action="store_true",
+                   help="load the mods the recording names (only files whose SHA-256 matches "
+                        "the recording); without it a replay with mods is refused")
+    p.add_argument("--mod", action="append", default=[], metavar="FILE",
+                   help="where to find a recorded mod (matched by file name and SHA-256)")
     p.set_defaults(func=run_replay)
 
 
-def _make_app(rec):  # type: ignore[no-untyped-def]
-    """A sim-only demo app for a recording's seed and config."""
+def _app_factory(mods: list[Path]):  # type: ignore[no-untyped-def]
+    """A factory of sim-only demo apps for a recording's seed and config, with `mods`."""
     from game.scene import build_app
 
-    return build_app(rec.seed, rec.config, gl=None, script=None,
-                     mods=rec.config.get("mods", []), use_entry_points=False)
+    def make(rec):  # type: ignore[no-untyped-def]
+        config = {k: v for k, v in rec.config.items() if k != "mods"}
+        return build_app(rec.seed, config, gl=None, script=None, mods=mods,
+                         use_entry_points=False)
+
+    return make
 
 
 def run_record(args: argparse.Namespace) -> int:
     """Record and write the file."""
     from engine.input import ScriptedInput
     from engine.replay import record
+    from engine.replay_checks import describe_mods
     from game.input_scripts import get_script
     from game.scene import build_app
 
-    require_positive(args.ticks, "--ticks")
-    require_positive(args.hash_every, "--hash-every")
     script = get_script(args.input_script)
+    output_file(args.out, "--out")
     config = {**scene_config(args), "input_script": args.input_script, "stream_sync": True,
-              "mods": [str(m) for m in args.mod]}
+              "mods": describe_mods(args.mod)}
     app = build_app(args.seed, config, gl=None, script=None, mods=args.mod,
                     use_entry_points=False)
     try:
         rec = record(app, ScriptedInput(script, args.input_script), args.ticks, args.hash_every)
     finally:
         app.close()
-    args.out.parent.mkdir(parents=True, exist_ok=True)
+        report_mods(app)
     rec.save(args.out)
     print(f"recorded {rec.ticks} ticks, {len(rec.hashes)} hash lines -> {args.out}")
     return 0
@@ -67,9 +79,14 @@ def run_record(args: argparse.Namespace) -> int:
 def run_replay(args: argparse.Namespace) -> int:
     """Replay (and verify) a file."""
     from engine.replay import Recording, verify
+    from engine.replay_checks import resolve_mods
 
+    input_file(args.file, "replay")
+    for mod in args.mod:
+        input_file(mod, "--mod")
     rec = Recording.load(args.file)
-    divergence, checks = verify(rec, _make_app)
+    mods = resolve_mods(rec.config.get("mods", []), args.allow_mods, args.mod)
+    divergence, checks = verify(rec, _app_factory(mods))
     if not args.verify:
         print(f"replayed {rec.ticks} ticks")
         return 0

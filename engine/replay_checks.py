@@ -1,0 +1,137 @@
+"""What a replay file may ask for: mods by name and content hash, config values in range.
+
+A replay never executes code it carries. Mods are recorded as
+`{"name", "path", "sha256"}`; replaying loads them only when the user passes
+`--allow-mods`, and only files whose SHA-256 matches the recording. Config
+values that size work (world size, clipmap, ring) are checked against ranges
+before anything is built.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import re
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+from engine.errors import TerraError
+
+__all__ = ["ReplayModError", "mod_digest", "describe_mods", "resolve_mods", "check_config",
+           "check_event"]
+
+_HEX64 = re.compile(r"^[0-9a-f]{64}$")
+_KEY_NAME = re.compile(r"^[A-Za-z0-9_]{1,32}$")
+MAX_MOVE = 1e5  # pixels of mouse motion in one event
+
+
+class ReplayModError(TerraError):
+    """A replay's mods cannot be loaded safely (not allowed, missing, or changed)."""
+
+
+def mod_digest(path: str | Path) -> str:
+    """SHA-256 (hex) of a mod file's bytes."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def describe_mods(paths: Iterable[str | Path]) -> list[dict[str, str]]:
+    """The recording entries of mod files: name (file stem), path as given, sha256."""
+    return [{"name": Path(p).stem, "path": str(p), "sha256": mod_digest(p)} for p in paths]
+
+
+def _entries(mods: Any) -> list[dict[str, str]]:
+    if not isinstance(mods, list):
+        raise ReplayModError("config 'mods' must be a list")
+    out = []
+    for m in mods:
+        if isinstance(m, str):
+            raise ReplayModError(f"mod {m!r} was recorded without a content hash (an older "
+                                 "terra); record the replay again")
+        if (not isinstance(m, dict) or not isinstance(m.get("name"), str)
+                or not isinstance(m.get("sha256"), str) or not _HEX64.match(m["sha256"])
+                or not isinstance(m.get("path", ""), str)):
+            raise ReplayModError(f"malformed mod entry {m!r} (expected name, path, sha256)")
+        out.append(m)
+    return out
+
+
+def resolve_mods(mods: Any, allow: bool, supplied: Sequence[str | Path] = ()) -> list[Path]:
+    """The mod files to load for a replay's recorded `mods`, after every check passed.
+
+    Without `allow`, a replay that names mods is refused. A mod is looked up first among
+    `supplied` files of the same name, then at its recorded path; its SHA-256 must match.
+    """
+    entries = _entries(mods)
+    if not entries:
+        return []
+    names = ", ".join(e["name"] for e in entries)
+    if not allow:
+        raise ReplayModError(f"the recording was made with mod(s) {names}; a replay does not "
+                             "run code it names unless you pass --allow-mods (files must match "
+                             "the recorded SHA-256)")
+    by_name = {Path(p).stem: Path(p) for p in supplied}
+    out = []
+    for e in entries:
+        path = by_name.get(e["name"]) or (Path(e["path"]) if e.get("path") else None)
+        if path is None or not path.is_file():
+            raise ReplayModError(f"mod {e['name']!r}: file {path} not found; give it with "
+                                 "--mod FILE")
+        got = mod_digest(path)
+        if got != e["sha256"]:
+            raise ReplayModError(f"mod {e['name']!r}: {path} has SHA-256 {got[:12]}..., the "
+                                 f"recording has {e['sha256'][:12]}...; refusing to load it")
+        out.append(path)
+    return out
+
+
+# key -> (type, lo, hi); None bounds mean any value of the type
+_CONFIG_RANGES: dict[str, tuple[type | tuple[type, ...], float | None, float | None]] = {
+    "world_size": (int, 3, 8193),
+    "mesh_size": (int, 3, 2049),
+    "spacing": ((int, float), 0.01, 100.0),
+    "clipmap_n": (int, 7, 1023),
+    "clipmap_levels": (int, 1, 12),
+    "ring": (int, 1, 255),
+    "time_of_day": ((int, float), 0.0, 1.0),
+    "stream_sync": (bool, None, None),
+    "scene": (str, None, None),
+    "world": (str, None, None),
+    "world_cache": (str, None, None),
+    "input_script": (str, None, None),
+}
+
+
+def check_config(config: dict[str, Any]) -> None:
+    """Raise `TerraError` for a recorded config value of the wrong type or out of range."""
+    for key, (typ, lo, hi) in _CONFIG_RANGES.items():
+        if key not in config or config[key] is None:
+            continue
+        v = config[key]
+        if not isinstance(v, typ) or (typ is not bool and isinstance(v, bool)):
+            raise TerraError(f"config {key!r}: unexpected value {v!r}")
+        if lo is not None and (not math.isfinite(v) or not lo <= v <= hi):
+            raise TerraError(f"config {key!r}: {v!r} is out of range ({lo}..{hi})")
+    bv = config.get("buffer_view")
+    if bv is not None and (not isinstance(bv, list) or not all(isinstance(n, str) for n in bv)):
+        raise TerraError("config 'buffer_view': expected a list of names")
+
+
+def check_event(items: Sequence[str]) -> tuple[str, ...]:
+    """Validate one recorded input event; raise ValueError saying what is wrong."""
+    kind = items[0]
+    if kind == "key":
+        if len(items) != 3 or items[2] not in ("press", "release"):
+            raise ValueError("a key event is 'key NAME press|release'")
+        if not _KEY_NAME.match(items[1]):
+            raise ValueError(f"bad key name {items[1][:40]!r}")
+    elif kind == "move":
+        if len(items) != 3:
+            raise ValueError("a move event is 'move DX DY'")
+        for v in items[1:]:
+            x = float(v)  # ValueError for 'abc'
+            if not math.isfinite(x) or abs(x) > MAX_MOVE:
+                raise ValueError(f"mouse motion {v!r} is not a finite number within ±{MAX_MOVE:g}")
+    else:
+        raise ValueError(f"unknown event type {kind[:40]!r}")
+    return tuple(items)
