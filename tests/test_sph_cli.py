@@ -26,7 +26,8 @@ def test_dambreak_json_and_video(capsys, tmp_path):
     video = tmp_path / "db.mp4"
     assert main(["sph", "scene", "dambreak", "--steps", "3", "--json", "--video", str(video)]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert set(out) == {"L", "H", "g", "t", "front"}
+    assert set(out) == {"L", "H", "g", "t", "front", "ticks", "martin_moyce"}
+    assert out["ticks"] == 3 and isinstance(out["martin_moyce"], dict)
     assert out["L"] == 0.1 and out["H"] == 0.2 and out["g"] == 9.81
     assert len(out["t"]) == len(out["front"]) == 3
     assert out["front"][0] >= out["L"] * 0.99

@@ -23,6 +23,7 @@ __all__ = [
     "CorruptBlockError",
     "OutOfWorldError",
     "StoreFormatError",
+    "StoreWriteError",
     "filled_block",
     "block_nbytes",
 ]
@@ -50,6 +51,10 @@ class OutOfWorldError(TerraError, IndexError):
 
 class StoreFormatError(TerraError):
     """A file is not a world store, or its header disagrees with what was asked for."""
+
+
+class StoreWriteError(TerraError):
+    """Writing to a store failed (disk full, I/O error); the message names the real cause."""
 
 
 @dataclass(slots=True)

@@ -15,6 +15,7 @@ wrong id is caught too. The checksum (crc32 of the whole blob) is kept by the st
 
 from __future__ import annotations
 
+import math
 import struct
 import zlib
 
@@ -118,6 +119,8 @@ def encode_block(block: BlockData, codec: str = DEFAULT_CODEC, level: int = _ZLI
     """Encode one block into a self-describing compressed blob."""
     n = block.size
     h = block.height
+    if not np.isfinite(h).all():
+        raise BlobError(f"block {block.id}: heights are not finite; refusing to store them")
     if codec == "q16":
         hmin = float(h.min())
         span = float(h.max()) - hmin
@@ -140,8 +143,27 @@ def encode_block(block: BlockData, codec: str = DEFAULT_CODEC, level: int = _ZLI
     return head + zlib.compress(payload, level)
 
 
-def decode_block(blob: bytes, expect: tuple[int, int] | None = None) -> BlockData:
-    """Decode a blob from `encode_block`; raise `BlobError` when anything does not fit."""
+def _inflate(data: bytes, limit: int) -> bytes:
+    """zlib-inflate at most `limit` bytes: a blob that inflates further is refused, not expanded."""
+    d = zlib.decompressobj()
+    try:
+        out = d.decompress(data, limit)
+    except zlib.error as exc:
+        raise BlobError(f"payload does not inflate ({exc})") from exc
+    if d.unconsumed_tail:
+        raise BlobError(f"payload inflates past the {limit} bytes a block holds")
+    if not d.eof:
+        raise BlobError("payload is truncated (incomplete zlib stream)")
+    return out
+
+
+def decode_block(blob: bytes, expect: tuple[int, int] | None = None,
+                 expect_size: int | None = None) -> BlockData:
+    """Decode a blob from `encode_block`; raise `BlobError` when anything does not fit.
+
+    `expect_size` (the store's block size) is checked before inflating, so the
+    inflated size is bounded by what one block can hold.
+    """
     if len(blob) < _HEAD.size:
         raise BlobError(f"blob of {len(blob)} bytes is shorter than its header")
     magic, cid, _level, n, bx, bz, hmin, hstep = _HEAD.unpack_from(blob)
@@ -149,10 +171,13 @@ def decode_block(blob: bytes, expect: tuple[int, int] | None = None) -> BlockDat
         raise BlobError(f"bad magic {magic!r}")
     if expect is not None and (bx, bz) != tuple(expect):
         raise BlobError(f"blob says it is block {(bx, bz)}")
-    try:
-        raw = memoryview(zlib.decompress(blob[_HEAD.size :]))
-    except zlib.error as exc:
-        raise BlobError(f"payload does not inflate ({exc})") from exc
+    if expect_size is not None and n != expect_size:
+        raise BlobError(f"blob says it is {n}x{n} vertices, the store's blocks are "
+                        f"{expect_size}x{expect_size}")
+    if n < 1:
+        raise BlobError("blob says it holds 0 vertices")
+    if not (math.isfinite(hmin) and math.isfinite(hstep)):
+        raise BlobError(f"non-finite quantization (hmin {hmin}, hstep {hstep})")
     nn = n * n
     if cid == CODECS["q16"]:
         hdt, ndt, bits = np.uint16, np.uint8, 8
@@ -161,6 +186,7 @@ def decode_block(blob: bytes, expect: tuple[int, int] | None = None) -> BlockDat
     else:
         raise BlobError(f"unknown codec id {cid}")
     hs, ns = np.dtype(hdt).itemsize * nn, np.dtype(ndt).itemsize * nn
+    raw = memoryview(_inflate(blob[_HEAD.size :], hs + 2 * ns + nn))
     if len(raw) != hs + 2 * ns + nn:
         raise BlobError(f"payload has {len(raw)} bytes, expected {hs + 2 * ns + nn}")
     q = _undelta2(_unplanes(raw[:hs], (n, n), hdt))
@@ -173,4 +199,6 @@ def decode_block(blob: bytes, expect: tuple[int, int] | None = None) -> BlockDat
         height = (hmin + q.astype(np.float64) * hstep).astype(np.float32)
     else:
         height = q.view(np.float32)
+    if not np.isfinite(height).all():
+        raise BlobError("heights are not finite")
     return BlockData(bx, bz, height, oct_decode(u, v, bits), mat)

@@ -11,8 +11,10 @@ Every write is one SQLite transaction (a batch of blocks commits together or not
 after any crash a block holds its old or its new blob. Every read checks the crc32 and the id
 inside the blob; a failing block raises `CorruptBlockError` naming the block and is never
 returned as data. A block that was never written reads as `None` (the `Terrain` API fills it
-with the flat base height). Connections are per thread: readers in other threads (the
-`TerrainView` loader) read while one writer writes.
+with the flat base height) -- unless the store is marked complete (``worldgen_complete``):
+then a missing block is damage and raises `CorruptBlockError` too. SQLite errors while
+reading a block (a truncated or overwritten file) are reported the same way. Connections are
+per thread: readers in other threads (the `TerrainView` loader) read while one writer writes.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .block import BlockData, CorruptBlockError, StoreFormatError
+from .block import BlockData, CorruptBlockError, StoreFormatError, StoreWriteError
 from .codec import CODECS, DEFAULT_CODEC, BlobError, checksum, decode_block, encode_block
 
 __all__ = ["FORMAT_VERSION", "StoreHeader", "WorldStore"]
@@ -77,6 +79,7 @@ class WorldStore:
         self._lock = threading.Lock()
         self._conns: list[sqlite3.Connection] = []
         self._closed = False
+        self._complete: bool | None = None
 
     # -- opening -------------------------------------------------------------------------
     @classmethod
@@ -138,9 +141,12 @@ class WorldStore:
                 recipe=json.loads(meta["recipe"]),
                 format_version=int(meta["format_version"]),
             )
-        except (sqlite3.DatabaseError, KeyError, ValueError) as exc:
+        except (sqlite3.DatabaseError, KeyError, ValueError, TypeError, RecursionError) as exc:
             store.close()
             raise StoreFormatError(f"{path}: not a terra world store ({exc})") from exc
+        if not isinstance(header.recipe, dict) or not math.isfinite(header.base_height):
+            store.close()
+            raise StoreFormatError(f"{path}: not a terra world store (bad recipe or base height)")
         if header.format_version > FORMAT_VERSION:
             store.close()
             raise StoreFormatError(
@@ -180,17 +186,44 @@ class WorldStore:
             raise IndexError(f"block {(bx, bz)} is outside the {nb}x{nb} blocks of {self.path}")
         return bz * nb + bx
 
+    @property
+    def complete(self) -> bool:
+        """Whether a generator marked this store as completely written."""
+        if self._complete is None:
+            try:
+                self._complete = self.get_meta("worldgen_complete") == "1"
+            except sqlite3.DatabaseError:
+                self._complete = False
+        return self._complete
+
+    def completeness(self) -> tuple[int, int]:
+        """(blocks stored, blocks the world has)."""
+        nb = self.header.blocks_per_side
+        try:
+            have = self._conn().execute("SELECT COUNT(*) FROM blocks").fetchone()[0]
+        except sqlite3.DatabaseError as exc:
+            raise StoreFormatError(f"{self.path}: cannot count blocks ({exc})") from exc
+        return int(have), nb * nb
+
     def read_blob(self, bx: int, bz: int) -> bytes | None:
         """The checked blob of block (bx, bz), or None if never written."""
-        row = (
-            self._conn()
-            .execute("SELECT crc, data FROM blocks WHERE id = ?", (self._bid(bx, bz),))
-            .fetchone()
-        )
+        try:
+            row = (
+                self._conn()
+                .execute("SELECT crc, data FROM blocks WHERE id = ?", (self._bid(bx, bz),))
+                .fetchone()
+            )
+        except sqlite3.DatabaseError as exc:
+            raise CorruptBlockError(str(self.path), (bx, bz), f"unreadable ({exc})") from exc
         self.reads += 1
         if row is None:
+            if self.complete:
+                raise CorruptBlockError(str(self.path), (bx, bz),
+                                        "missing from a store marked complete")
             return None
         crc, blob = row
+        if not isinstance(blob, bytes) or not isinstance(crc, int):
+            raise CorruptBlockError(str(self.path), (bx, bz), "row holds no blob")
         if checksum(blob) != crc:
             raise CorruptBlockError(
                 str(self.path), (bx, bz), f"checksum mismatch (stored {crc:#010x},"
@@ -204,7 +237,7 @@ class WorldStore:
         if blob is None:
             return None
         try:
-            return decode_block(blob, expect=(bx, bz))
+            return decode_block(blob, expect=(bx, bz), expect_size=self.header.block_size)
         except BlobError as exc:
             raise CorruptBlockError(str(self.path), (bx, bz), str(exc)) from exc
 
@@ -226,19 +259,32 @@ class WorldStore:
             raise StoreFormatError(f"{self.path}: opened read-only")
         rows = [(self._bid(bx, bz), bx, bz, checksum(b), b) for bx, bz, b in blobs]
         con = self._conn()
-        con.execute("BEGIN IMMEDIATE")
         try:
-            con.executemany("INSERT OR REPLACE INTO blocks VALUES (?, ?, ?, ?, ?)", rows)
-            if meta:
-                con.executemany(
-                    "INSERT OR REPLACE INTO meta VALUES (?, ?)",
-                    [(k, str(v)) for k, v in meta.items()],
-                )
-            con.execute("COMMIT")
-        except BaseException:
-            con.execute("ROLLBACK")
-            raise
+            con.execute("BEGIN IMMEDIATE")
+            try:
+                con.executemany("INSERT OR REPLACE INTO blocks VALUES (?, ?, ?, ?, ?)", rows)
+                if meta:
+                    con.executemany(
+                        "INSERT OR REPLACE INTO meta VALUES (?, ?)",
+                        [(k, str(v)) for k, v in meta.items()],
+                    )
+                con.execute("COMMIT")
+            except BaseException:
+                # SQLite may already have rolled back (a full disk does that); the real
+                # cause is the exception in flight, never the failed ROLLBACK
+                if con.in_transaction:
+                    try:
+                        con.execute("ROLLBACK")
+                    except sqlite3.Error:
+                        pass
+                raise
+        except sqlite3.Error as exc:
+            raise StoreWriteError(
+                f"{self.path}: cannot write {len(rows)} block(s): {exc}; what was committed "
+                "before is kept (run the same command again to resume)") from exc
         self.writes += len(rows)
+        if meta and "worldgen_complete" in meta:
+            self._complete = None
         return len(rows)
 
     def has_block(self, bx: int, bz: int) -> bool:
@@ -251,12 +297,24 @@ class WorldStore:
         return {(bx, bz) for bx, bz in self._conn().execute("SELECT bx, bz FROM blocks")}
 
     def verify(self) -> list[tuple[tuple[int, int], str]]:
-        """Check every stored block; return `[(block id, why)]` for the damaged ones."""
+        """Check every block; return `[(block id, why)]` for the damaged ones.
+
+        In a store marked complete every block of the world is checked (a missing one is
+        damage); otherwise every stored block.
+        """
+        nb = self.header.blocks_per_side
+        if self.complete:
+            ids = [(bx, bz) for bz in range(nb) for bx in range(nb)]
+        else:
+            try:
+                ids = sorted(self.block_ids())
+            except sqlite3.DatabaseError as exc:
+                raise StoreFormatError(f"{self.path}: cannot list blocks ({exc})") from exc
         bad = []
-        for bx, bz in sorted(self.block_ids()):
+        for bx, bz in ids:
             try:
                 self.read_block(bx, bz)
-            except CorruptBlockError as exc:
+            except (CorruptBlockError, IndexError) as exc:
                 bad.append(((bx, bz), str(exc)))
         return bad
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import multiprocessing as mp
 import os
+import sys
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -30,6 +31,7 @@ from engine.errors import TerraError
 
 from .block import BlockData, StoreFormatError
 from .codec import encode_block
+from .lock import WriterLock
 from .progress import ProgressBar
 from .store import WorldStore
 
@@ -162,13 +164,28 @@ def generate_into_store(
     t0 = time.monotonic()
     out = Path(out)
     rdict = recipe_dict(recipe)
-    store = _open_or_create(out, size, block_size, seed, rdict, codec, overwrite)
+    client = _dask_client(scheduler, connect_timeout) if scheduler else None
+    try:
+        lock = WriterLock(out)
+    except BaseException:
+        if client is not None:
+            client.close()
+        raise
+    try:
+        store = _open_or_create(out, size, block_size, seed, rdict, codec, overwrite)
+    except BaseException:
+        lock.release()
+        if client is not None:
+            client.close()
+        raise
     try:
         have = store.block_ids()
         tiles = _tiles(size, block_size, tile_blocks)
         todo = [t for t in tiles if not all(b in have for b in
                                             _tile_blocks(t, size, block_size, tile_blocks))]
         done_before = len(tiles) - len(todo)
+        if done_before and todo:
+            print(f"resuming: {done_before} of {len(tiles)} tiles done", file=sys.stderr)
         bar = ProgressBar(len(tiles), "tiles", enabled=progress, start=done_before)
         args = (tile_fn, recipe, codec, size, block_size, tile_blocks)
         count = [done_before]
@@ -181,8 +198,8 @@ def generate_into_store(
                 on_tile(count[0], len(tiles))
 
         try:
-            if scheduler:
-                _run_dask(scheduler, args, todo, store_tile, connect_timeout)
+            if client is not None:
+                _run_dask(client, args, todo, store_tile)
             elif (workers or os.cpu_count() or 1) <= 1:
                 for tx, tz in todo:
                     store_tile(tile_task(*args, tx, tz))
@@ -196,12 +213,16 @@ def generate_into_store(
                          store.file_bytes())
     finally:
         store.close()
+        lock.release()
+        if client is not None:
+            client.close()
 
 
 def _run_pool(workers: int, args: tuple, todo: list, store_tile: Callable[[Blobs], None]) -> None:
     """Run tile tasks on a local process pool, at most 2 x workers in flight."""
     ctx = mp.get_context("spawn")  # no fork of a process that may hold threads and sqlite
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
+                             initializer=_die_with_parent) as pool:
         pending: set = set()
         it = iter(todo)
         try:
@@ -219,36 +240,55 @@ def _run_pool(workers: int, args: tuple, todo: list, store_tile: Callable[[Blobs
         except BaseException:
             for f in pending:
                 f.cancel()
+            # Ctrl-C/SIGTERM or a failed write: stop the running tiles now instead of
+            # waiting for them (the executor has no public way to kill its workers)
+            for proc in list((getattr(pool, "_processes", None) or {}).values()):
+                proc.terminate()
             raise
 
 
-def _run_dask(address: str, args: tuple, todo: list, store_tile: Callable[[Blobs], None],
-              timeout: float) -> None:
-    """Run tile tasks on a Dask distributed cluster, a bounded number in flight."""
+def _die_with_parent() -> None:
+    """Worker initializer: on Linux, have the kernel send SIGTERM when the parent dies."""
     try:
-        from distributed import Client, as_completed
+        import ctypes
+        import signal
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGTERM))  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass  # not Linux: workers end when they find the parent's pipe closed
+
+
+def _dask_client(address: str, timeout: float) -> Any:
+    """Connect to a Dask scheduler before anything is written (a wrong address leaves no store)."""
+    try:
+        from distributed import Client
     except ImportError as exc:  # pragma: no cover - dask is an optional dependency
         raise TerraError("--scheduler needs dask[distributed] installed") from exc
+    print(f"connecting to Dask scheduler {address} (timeout {timeout:g} s)", file=sys.stderr)
     try:
-        client = Client(address, timeout=timeout)
-    except OSError as exc:
+        return Client(address, timeout=timeout)
+    except (OSError, ValueError, TypeError) as exc:
         raise TerraError(f"cannot reach Dask scheduler {address}: {exc}") from exc
+
+
+def _run_dask(client: Any, args: tuple, todo: list, store_tile: Callable[[Blobs], None]) -> None:
+    """Run tile tasks on a connected Dask cluster, a bounded number in flight."""
+    from distributed import as_completed
+
+    limit = 2 * max(1, sum(client.nthreads().values()))
+    it = iter(todo)
+    first = [client.submit(tile_task, *args, *t, pure=False) for t in _take(it, limit)]
+    ac = as_completed(first)
     try:
-        limit = 2 * max(1, sum(client.nthreads().values()))
-        it = iter(todo)
-        first = [client.submit(tile_task, *args, *t, pure=False) for t in _take(it, limit)]
-        ac = as_completed(first)
-        try:
-            for fut in ac:
-                store_tile(fut.result())
-                fut.release()
-                for t in _take(it, 1):
-                    ac.add(client.submit(tile_task, *args, *t, pure=False))
-        except BaseException:
-            client.cancel(list(ac.futures))
-            raise
-    finally:
-        client.close()
+        for fut in ac:
+            store_tile(fut.result())
+            fut.release()
+            for t in _take(it, 1):
+                ac.add(client.submit(tile_task, *args, *t, pure=False))
+    except BaseException:
+        client.cancel(list(ac.futures))
+        raise
 
 
 def _take(it: Iterator, n: int) -> list:

@@ -147,7 +147,7 @@ def require_memory(nbytes: float, what: str) -> None:
                          f"{avail / 2**30:.1f} GiB available")
 
 
-_ADDRESS = re.compile(r"^(tcp|tls|inproc|ucx|ws|wss)://[^\s/:]+(:\d{1,5})?/?$")
+_ADDRESS = re.compile(r"^(tcp|tls|inproc|ucx|ws|wss)://[^\s/:]+(:\d{1,5})?(/\S*)?$")
 
 
 def scheduler_address(text: str) -> str:

@@ -14,15 +14,17 @@ __all__ = ["add_store_arguments", "run_to_store"]
 
 def add_store_arguments(p: argparse.ArgumentParser) -> None:
     """Options of the store path: --out, --scheduler, --block-size, --tile-blocks, ..."""
+    from ._checks import int_in, scheduler_address
+
     g = p.add_argument_group("world store (with --out)")
     g.add_argument("--out", metavar="world.terra", default=None,
                    help="generate tile by tile into this world store (resumes a partial one);"
                    " --workers then counts processes (default: CPU count)")
-    g.add_argument("--scheduler", metavar="ADDRESS", default=None,
+    g.add_argument("--scheduler", metavar="ADDRESS", default=None, type=scheduler_address,
                    help="run the tile tasks on this Dask distributed scheduler (tcp://host:8786)")
-    g.add_argument("--block-size", type=int, default=256,
+    g.add_argument("--block-size", type=int_in(8, 8192), default=256,
                    help="vertices per store block side, a power of two (default 256)")
-    g.add_argument("--tile-blocks", type=int, default=4,
+    g.add_argument("--tile-blocks", type=int_in(1, 64), default=4,
                    help="blocks per tile side; one tile is one task (default 4)")
     g.add_argument("--codec", choices=("q16", "f32"), default="q16",
                    help="q16: heights quantized per block (default); f32: exact heights")
@@ -39,8 +41,8 @@ def run_to_store(recipe: Any, args: argparse.Namespace) -> int:
 
     if args.scheduler and args.workers:
         raise TerraError("--workers and --scheduler exclude each other (the cluster has its own)")
-    if args.tile_blocks < 1:
-        raise TerraError(f"--tile-blocks must be >= 1, got {args.tile_blocks}")
+    if args.block_size & (args.block_size - 1):
+        raise TerraError(f"--block-size must be a power of two, got {args.block_size}")
     r = generate_into_store(
         args.out, recipe.size, recipe=recipe, seed=recipe.seed, block_size=args.block_size,
         tile_blocks=args.tile_blocks, codec=args.codec, workers=args.workers,

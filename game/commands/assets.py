@@ -9,18 +9,34 @@ __all__ = ["register"]
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the `assets` command with its `build` subcommand."""
-    p = sub.add_parser("assets", help="generate the procedural assets")
+    from ._checks import seed
+    from ._common import parse_size
+
+    p = sub.add_parser("assets", help="generate the procedural assets",
+                       description="Generate the plant models (OBJ + MTL + PNG) or render them "
+                                   "side by side.")
     asub = p.add_subparsers(dest="assets_command", metavar="SUBCOMMAND")
-    build = asub.add_parser("build", help="write every plant model to assets/models/<name>/")
+    build = asub.add_parser("build", help="write every plant model to assets/models/<name>/",
+                            description="Write every plant model (or --only some) to "
+                                        "<out>/<name>/ and print its triangle count.")
     build.add_argument("--out", default=None, help="output folder (default: assets/models)")
-    build.add_argument("--seed", type=int, default=7, help="generator seed (default 7)")
+    build.add_argument("--seed", type=seed, default=7, help="generator seed (default 7)")
     build.add_argument("--only", nargs="*", default=None, help="plant names to build")
     build.set_defaults(func=_build)
-    prev = asub.add_parser("preview", help="render every plant side by side to a PNG (headless)")
+    prev = asub.add_parser("preview", help="render every plant side by side to a PNG (headless)",
+                           description="Render every plant model side by side into one PNG "
+                                       "(headless EGL).")
     prev.add_argument("--out", default="out/plants.png", help="PNG path (default out/plants.png)")
-    prev.add_argument("--size", default="1200x400", help="WIDTHxHEIGHT (default 1200x400)")
+    prev.add_argument("--size", type=parse_size, default="1200x400",
+                      help="WIDTHxHEIGHT (default 1200x400)")
     prev.set_defaults(func=_preview)
-    p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
+    p.set_defaults(func=lambda args: _missing())
+
+
+def _missing() -> int:
+    from engine.errors import TerraError
+
+    raise TerraError("give a subcommand: build, preview")
 
 
 def _build(args: argparse.Namespace) -> int:
@@ -31,11 +47,14 @@ def _build(args: argparse.Namespace) -> int:
     from engine.paths import ASSETS
     from game.plants import PLANTS, budget, build_plant
 
+    from ._checks import output_dir
+
     out = Path(args.out) if args.out else ASSETS / "models"
     names = args.only or list(PLANTS)
     unknown = [n for n in names if n not in PLANTS]
     if unknown:
         raise TerraError(f"unknown plant(s) {', '.join(unknown)}; known: {', '.join(PLANTS)}")
+    output_dir(out, "--out")
     for name in names:
         obj = build_plant(name, out, args.seed)
         model = load_obj(obj, root=out)
@@ -48,14 +67,11 @@ def _build(args: argparse.Namespace) -> int:
 
 
 def _preview(args: argparse.Namespace) -> int:
-    from pathlib import Path
 
-    from engine.errors import TerraError
     from game.plant_preview import render_gallery
 
-    try:
-        w, h = (int(v) for v in args.size.lower().split("x"))
-    except ValueError:
-        raise TerraError(f"--size {args.size!r}: expected WIDTHxHEIGHT, e.g. 1200x400") from None
-    print(render_gallery(Path(args.out), (w, h)))
+    from ._checks import output_file
+
+    out = output_file(args.out, "--out", (".png",))
+    print(render_gallery(out, args.size))
     return 0

@@ -11,34 +11,45 @@ __all__ = ["register"]
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the `obj` command with its `info` subcommand."""
-    p = sub.add_parser("obj", help="inspect Wavefront OBJ/MTL models")
+    p = sub.add_parser("obj", help="inspect Wavefront OBJ/MTL models",
+                       description="Inspect Wavefront OBJ/MTL models as the engine imports them.")
     osub = p.add_subparsers(dest="obj_command", metavar="SUBCOMMAND")
-    info = osub.add_parser("info", help="import FILE and summarize parts, materials, warnings")
-    info.add_argument("file", help="the .obj file")
+    info = osub.add_parser("info", help="import FILE and summarize parts, materials, warnings",
+                           description="Import each FILE and print its parts, materials and "
+                                       "warnings (warnings on stderr).")
+    info.add_argument("file", nargs="+", help="the .obj file(s)")
     info.add_argument("--root", default=None,
                       help="asset root that referenced files must stay under (default: the "
                            "file's folder)")
     info.add_argument("--json", action="store_true", help="print JSON instead of a table")
     info.set_defaults(func=_info)
-    p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
+    p.set_defaults(func=lambda args: _missing())
+
+
+def _missing() -> int:
+    from engine.errors import TerraError
+
+    raise TerraError("give a subcommand: info")
 
 
 def _info(args: argparse.Namespace) -> int:
     from engine.assets.obj import load_obj
-    from engine.errors import TerraError
 
-    try:
-        model = load_obj(args.file, root=args.root)
-    except TerraError as exc:
-        print(str(exc), file=sys.stderr)
-        return 2
+    models = [load_obj(f, root=args.root) for f in args.file]
     if args.json:
-        print(json.dumps(model.to_json(), indent=2))
+        out = [m.to_json() for m in models]
+        print(json.dumps(out[0] if len(out) == 1 else out, indent=2))
         return 0
+    for model in models:
+        _print_model(model)
+    return 0
+
+
+def _print_model(model) -> None:  # type: ignore[no-untyped-def]
+    """The text summary of one model; warnings on stderr."""
     print(f"{model.source}: {len(model.parts)} parts, {model.triangle_count} triangles")
     for part in model.parts:
         print(f"  {part.name:<20} {part.material.name:<16} {part.vertex_count:>8} vertices "
               f"{part.triangle_count:>8} triangles")
     for w in model.warnings:
         print(f"warning: {w}", file=sys.stderr)
-    return 0

@@ -5,39 +5,59 @@ from __future__ import annotations
 import argparse
 import json
 
-__all__ = ["register"]
+__all__ = ["register", "MAX_PARTICLES"]
+
+MAX_PARTICLES = 1 << 24
+BYTES_PER_PARTICLE = 256  # positions, velocities, densities, grid keys, on host and device
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add `sph bench` and `sph scene`."""
+    from engine.sph.scenes import SCENES
+
+    from ._checks import int_in
+
     p = sub.add_parser("sph", help="SPH water: benchmark and validation scenes",
                        description="Run the OpenCL SPH water solver.")
     sph = p.add_subparsers(dest="sph_command", metavar="SPH_COMMAND")
-    b = sph.add_parser("bench", help="particle-steps per second of a breaking block")
-    b.add_argument("--particles", type=int, default=65536, help="particle count (default 65536)")
-    b.add_argument("--grid", choices=("atomic", "sorted"), default="sorted")
-    b.add_argument("--substeps", type=int, default=5, help="substeps per timed batch")
+    b = sph.add_parser("bench", help="particle-steps per second of a breaking block",
+                       description="Time the solver on a breaking block of water.")
+    b.add_argument("--particles", type=int_in(1, MAX_PARTICLES), default=65536,
+                   help="particle count (default 65536)")
+    b.add_argument("--grid", choices=("atomic", "sorted"), default="sorted",
+                   help="neighbour grid")
+    b.add_argument("--substeps", type=int_in(1, 1000), default=5,
+                   help="substeps per timed batch (default 5)")
     b.add_argument("--json", action="store_true", help="print one JSON object")
     b.set_defaults(func=run_bench)
-    s = sph.add_parser("scene", help="run a validation scene: hydrostatic, dambreak, basin")
-    s.add_argument("name", help="hydrostatic | dambreak | basin")
-    s.add_argument("--steps", type=int, default=None,
+    s = sph.add_parser("scene", help="run a validation scene: hydrostatic, dambreak, basin",
+                       description="Run a validation scene and print its measurements; the "
+                                   "dam break is compared with Martin & Moyce.")
+    s.add_argument("name", choices=tuple(SCENES), help="the scene")
+    s.add_argument("--steps", type=int_in(1, 100_000), default=None,
                    help="engine ticks of 1/60 s (default: the scene's own length)")
-    s.add_argument("--grid", choices=("atomic", "sorted"), default="sorted")
+    s.add_argument("--grid", choices=("atomic", "sorted"), default="sorted",
+                   help="neighbour grid")
     s.add_argument("--json", action="store_true", help="print the measurements as JSON")
     s.add_argument("--video", metavar="FILE.mp4", help="also write a headless side-view video")
     s.set_defaults(func=run_scene_cmd)
-    p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
+    p.set_defaults(func=lambda args: _missing())
+
+
+def _missing() -> int:
+    from engine.errors import TerraError
+
+    raise TerraError("give a subcommand: bench, scene")
 
 
 def run_bench(args: argparse.Namespace) -> int:
     """Measure and print throughput."""
-    from engine.errors import TerraError
     from engine.gpu.cl import create_cl_context
     from engine.sph.bench import measure
 
-    if args.particles < 1 or args.substeps < 1:
-        raise TerraError("--particles and --substeps must be positive")
+    from ._checks import require_memory
+
+    require_memory(args.particles * BYTES_PER_PARTICLE, f"{args.particles} particles")
     r = measure(create_cl_context(), args.particles, args.grid, args.substeps)
     if args.json:
         print(json.dumps({k: r[k] for k in ("particles", "grid", "device",
@@ -50,34 +70,43 @@ def run_bench(args: argparse.Namespace) -> int:
 
 def run_scene_cmd(args: argparse.Namespace) -> int:
     """Run a scene, print its measurements, optionally write a video."""
-    from engine.errors import TerraError
+    from engine.atomic import atomic_path
     from engine.gpu.cl import create_cl_context
-    from engine.sph.runs import dambreak_error, run_scene
-    from engine.sph.scenes import SCENES, make_scene
+    from engine.sph.runs import dambreak_error, default_ticks, run_scene
+    from engine.sph.scenes import make_scene
 
-    if args.name not in SCENES:
-        raise TerraError(f"unknown scene '{args.name}', expected one of {', '.join(SCENES)}")
-    if args.steps is not None and args.steps < 1:
-        raise TerraError("--steps must be at least 1")
-    writer, frame = None, None
+    from ._checks import output_file
+
+    scene = make_scene(args.name)
+    ticks = args.steps or default_ticks(scene)
     if args.video:
-        writer, frame = _video(args.video, make_scene(args.name).domain)
-    try:
-        r = run_scene(create_cl_context(), args.name, args.steps, args.grid, frame=frame)
-    finally:
-        if writer is not None:
-            writer.close()
+        output_file(args.video, "--video", (".mp4",))
+        with atomic_path(args.video) as tmp:
+            writer, frame = _video(str(tmp), scene.domain)
+            try:
+                r = run_scene(create_cl_context(), args.name, ticks, args.grid, frame=frame)
+            finally:
+                writer.close()
+    else:
+        r = run_scene(create_cl_context(), args.name, ticks, args.grid)
+    r["ticks"] = ticks
+    r["substeps"] = r.pop("steps")  # the solver's steps: several per 1/60 s tick
     if args.name == "dambreak":
         r["martin_moyce"] = dambreak_error(r)
     if args.json:
-        if args.name == "dambreak":  # exactly the series; the comparison is in the text form
-            print(json.dumps({k: r[k] for k in ("L", "H", "g", "t", "front")}))
+        if args.name == "dambreak":  # the series and the comparison with the experiment
+            keys = ("L", "H", "g", "t", "front", "ticks", "martin_moyce")
+            print(json.dumps({k: r[k] for k in keys}))
         else:
             print(json.dumps(r))
     else:
         for k, v in r.items():
-            if k not in ("t", "front"):
-                print(f"{k:16s} {v}")
+            if k in ("t", "front"):
+                continue
+            if isinstance(v, dict):
+                v = "  ".join(f"{a}={b:.4g}" if isinstance(b, float) else f"{a}={b}"
+                              for a, b in v.items())
+            print(f"{k:16s} {v}")
     return 0
 
 

@@ -13,19 +13,28 @@ import sys
 import time
 from typing import Any
 
-__all__ = ["register", "build_recipe", "generate", "report", "ProgressBar"]
+__all__ = ["register", "build_recipe", "generate", "report", "ProgressBar", "MAX_STORE_SIZE"]
+
+MAX_STORE_SIZE = (1 << 20) + 1  # vertices per side; a store of 256-blocks then has 16 M rows
+BYTES_PER_VERTEX = 64  # peak of in-memory generation, measured about 50 at size 1025
 
 
 def register(sub: Any) -> None:
     """Add the `worldgen` subcommand."""
-    p = sub.add_parser("worldgen", help="generate a terrain world (report chapter 1.1)")
+    from ._checks import int_in, seed
+
+    p = sub.add_parser("worldgen", help="generate a terrain world (report chapter 1.1)",
+                       description="Generate a terrain world from a seeded recipe: in memory "
+                                   "(relief picture, timings, statistics) or, with --out, tile "
+                                   "by tile into a resumable world store.")
     p.add_argument(
         "--size",
-        type=int,
+        type=int_in(3, MAX_STORE_SIZE),
         default=None,
         help="vertices per side (default 1025, or the config's size); 2**n+1 suits diamond-square",
     )
-    p.add_argument("--seed", type=int, default=None, help="world seed (default 1, or the config's)")
+    p.add_argument("--seed", type=seed, default=None,
+                   help="world seed, 0..2**32-1 (default 1, or the config's)")
     p.add_argument(
         "--config",
         metavar="world.toml",
@@ -51,7 +60,8 @@ def register(sub: Any) -> None:
         default=None,
         help="write the recipe used (TOML) to this file",
     )
-    p.add_argument("--workers", type=int, default=None, help="threads (default: up to 2)")
+    p.add_argument("--workers", type=int_in(1, 256), default=None,
+                   help="threads (default: up to 2)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     from ._worldgen_store import add_store_arguments
 
@@ -65,6 +75,9 @@ def build_recipe(args: argparse.Namespace) -> Any:
     from engine.terrain.recipe import WorldRecipe
 
     if args.config:
+        from ._checks import input_file
+
+        input_file(args.config, "--config")
         recipe = WorldRecipe.from_toml(args.config)
         if args.size is not None and args.size != recipe.size:
             raise TerraError(
@@ -167,9 +180,25 @@ def report(
         )
 
 
+def check_outputs(recipe: Any, args: argparse.Namespace) -> None:
+    """Check output paths and, for an in-memory world, the memory it needs, before any work."""
+    from ._checks import output_file, require_memory
+
+    if args.preview:
+        output_file(args.preview, "--preview", (".png",))
+    if args.dump_recipe:
+        output_file(args.dump_recipe, "--dump-recipe")
+    if args.out:
+        output_file(args.out, "--out")
+    else:
+        require_memory(recipe.size**2 * BYTES_PER_VERTEX,
+                       f"a {recipe.size}x{recipe.size} world in memory (use --out for tiles)")
+
+
 def handler(args: argparse.Namespace) -> int:
     """Run `terra worldgen`."""
     recipe = build_recipe(args)
+    check_outputs(recipe, args)
     if args.out:
         from ._worldgen_store import run_to_store
 
