@@ -126,4 +126,4 @@ def test_cli_info_json(tmp_path):
 def test_cli_info_error_exit_2(tmp_path):
     r = _cli("obj", "info", str(_obj(tmp_path, TRI + "f 1 2 9\n")), "--json")
     assert r.returncode == 2 and r.stdout == ""
-    assert r.stderr.strip() == "bad.obj:4: vertex index 9 out of range (3 defined)"
+    assert r.stderr.strip() == "terra obj: error: bad.obj:4: vertex index 9 out of range (3 defined)"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -9,7 +10,9 @@ from .images import ImageRefused, probe_image, resolve_asset_path
 from .model import Material, ObjError, TextureMap
 from .text import Warnings, logical_lines
 
-__all__ = ["read_mtl", "parse_map_args", "MAP_KEYS"]
+__all__ = ["read_mtl", "parse_map_args", "MAP_KEYS", "MAX_MTL_BYTES"]
+
+MAX_MTL_BYTES = 64 << 20
 
 # statement -> key in Material.maps
 MAP_KEYS = {
@@ -32,9 +35,12 @@ _IGNORED = {"tf", "sharpness", "pr", "pm", "ps", "pc", "pcr", "aniso", "anisor",
 
 def _number(token: str, where: str) -> float:
     try:
-        return float(token)
+        value = float(token)
     except ValueError:
-        raise ObjError(f"{where}: malformed number '{token}'") from None
+        raise ObjError(f"{where}: malformed number '{token[:40]}'") from None
+    if not math.isfinite(value):
+        raise ObjError(f"{where}: number '{token[:40]}' is not finite")
+    return value
 
 
 def _is_number(token: str) -> bool:
@@ -59,7 +65,7 @@ def parse_map_args(tokens: list[str], where: str) -> tuple[dict[str, tuple[Any, 
             if name in _WORD_OPTIONS:
                 values.append(tok)
             elif _is_number(tok):
-                values.append(float(tok))
+                values.append(_number(tok, where))
             else:
                 break
             i += 1
@@ -77,7 +83,16 @@ def read_mtl(path: Path, root: Path, warnings: Warnings, max_texture: int) -> di
     label = path.name
     materials: dict[str, Material] = {}
     current: Material | None = None
-    for line, text in logical_lines(path.read_bytes()):
+    from engine.textfile import InputFileError, read_bytes
+
+    from .obj import check_text
+
+    try:
+        data = read_bytes(path, "MTL file", MAX_MTL_BYTES)
+    except InputFileError as exc:
+        raise ObjError(str(exc)) from None
+    check_text(data, label, "MTL")
+    for line, text in logical_lines(data):
         where = f"{label}:{line}"
         keyword, _, rest = text.partition(" ")
         kw = keyword.lower()
@@ -108,6 +123,8 @@ def read_mtl(path: Path, root: Path, warnings: Warnings, max_texture: int) -> di
             elif kw == "tr":
                 current.d = 1.0 - value
             elif kw == "illum":
+                if value != int(value) or not 0 <= value <= 10:
+                    raise ObjError(f"{where}: illum must be an integer 0..10, got {vals[0][:40]}")
                 current.illum = int(value)
             else:
                 setattr(current, _SCALARS[kw], value)

@@ -30,6 +30,27 @@ _UNSUPPORTED = {"l", "p", "vp", "cstype", "deg", "bmat", "step", "curv", "curv2"
                 "usemap", "call", "csh"}
 
 
+MAX_OBJ_BYTES = 1 << 30
+_MAX_SMOOTH = 2**31 - 1
+
+
+def check_text(data: bytes, label: str, kind: str) -> None:
+    """Refuse UTF-16/32 and binary data, and text that is not UTF-8, with one error."""
+    if data.startswith((b"\xff\xfe", b"\xfe\xff")) or b"\x00" in data:
+        raise ObjError(f"{label}: not a text {kind} file (unsupported encoding: UTF-16 or "
+                       "binary data)")
+    try:
+        data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ObjError(f"{label}: unsupported encoding (not UTF-8 text: byte {exc.start} is "
+                       f"invalid)") from None
+
+
+def _finite(ir: ObjIR) -> bool:
+    return bool(np.isfinite(ir.pos).all() and np.isfinite(ir.uv).all()
+                and np.isfinite(ir.nrm).all())
+
+
 def _events(values: list[tuple[int, object]]) -> tuple[np.ndarray, list[object]]:
     return np.array([v[0] for v in values], dtype=np.int64), [v[1] for v in values]
 
@@ -42,10 +63,11 @@ def _state(event_lines: np.ndarray, face_lines: np.ndarray) -> np.ndarray:
 def parse_obj(data: bytes, label: str, base: Path, root: Path,
               max_texture: int = MAX_TEXTURE_SIZE) -> Model:
     """Import OBJ `data`; `label` names the file in messages, `base` resolves `mtllib` names."""
+    check_text(data, label, "OBJ")
     warnings = Warnings()
     ir: ObjIR | None = parse_fast(data)
-    if ir is None:
-        ir = parse_slow(data, label)
+    if ir is None or not _finite(ir):
+        ir = parse_slow(data, label)  # names the file:line of what the fast reader refused
     materials: dict[str, Material] = {}
     uses: list[tuple[int, object]] = []
     groups: list[tuple[int, object]] = []
@@ -67,9 +89,13 @@ def parse_obj(data: bytes, label: str, base: Path, root: Path,
                 smooth.append((line, 0))
             else:
                 try:
-                    smooth.append((line, int(word)))
+                    group = int(word)
                 except ValueError:
                     raise ObjError(f"{where}: malformed smoothing group '{rest.strip()}'") from None
+                if not 0 <= group <= _MAX_SMOOTH:
+                    raise ObjError(f"{where}: smoothing group {word[:20]} out of range "
+                                   f"(0..{_MAX_SMOOTH})")
+                smooth.append((line, group))
         elif kw == "mtllib":
             for name in split_filenames(rest, exists):
                 path = resolve_asset_path(name, base, root, where)
@@ -90,20 +116,28 @@ def parse_obj(data: bytes, label: str, base: Path, root: Path,
     sm_lines, sm_vals = _events(smooth)
     use_idx = _state(use_lines, tri.line)
     name_of_use = ["default"] + [str(n) for n in use_names]
+    first_use: dict[str, int] = {}  # name -> first index in name_of_use (dicts keep this linear)
+    for i, n in enumerate(name_of_use):
+        first_use.setdefault(n, i)
     part_names = sorted(set(name_of_use[i + 1] for i in np.unique(use_idx)),
-                        key=lambda n: name_of_use.index(n))
-    part_of_use = np.array([part_names.index(n) if n in part_names else -1 for n in name_of_use])
+                        key=lambda n: first_use[n])
+    part_index = {n: i for i, n in enumerate(part_names)}
+    part_of_use = np.array([part_index.get(n, -1) for n in name_of_use])
     material_of = part_of_use[use_idx + 1]
     sm = np.array([0] + [int(v) for v in sm_vals], dtype=np.int64)[_state(sm_lines, tri.line) + 1]
     grp_idx = _state(grp_lines, tri.line)
 
+    first_named: dict[object, int] = {}
+    for i, n in enumerate(use_names):
+        first_named.setdefault(n, i)
     part_mats: list[Material] = []
     names: list[str] = []
     for m, mname in enumerate(part_names):
         mat = materials.get(mname)
         if mat is None:
             if mname != "default" or uses:
-                line = int(use_lines[name_of_use.index(mname) - 1]) if mname in use_names else 0
+                k = first_named.get(mname)
+                line = int(use_lines[k]) if k is not None else 0
                 warnings.add(f"{label}:{line}", f"material '{mname}' not defined; default used")
             mat = default_material(mname)
             materials.setdefault(mname, mat)
@@ -123,10 +157,12 @@ def load_obj(path: str | Path, root: str | Path | None = None,
     Raises `ObjError` (file:line) for malformed content, `PathRefused` for a
     reference outside the root; missing MTL files or textures are warnings.
     """
+    from engine.textfile import InputFileError, read_bytes
+
     path = Path(path)
     root_path = Path(root) if root is not None else path.parent
     try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise ObjError(f"{path}: cannot read ({exc.strerror})") from None
+        data = read_bytes(path, "OBJ file", MAX_OBJ_BYTES)
+    except InputFileError as exc:
+        raise ObjError(str(exc)) from None
     return parse_obj(data, path.name, path.parent, root_path, max_texture)

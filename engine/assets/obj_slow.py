@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .model import ObjError
@@ -10,13 +12,19 @@ from .text import logical_lines
 
 __all__ = ["parse_slow"]
 
+_MAX_INDEX = 2**62  # int64 arrays hold the indices
+
 
 def _floats(tokens: list[str], where: str) -> list[float]:
     try:
-        return [float(t) for t in tokens]
+        vals = [float(t) for t in tokens]
     except ValueError:
         bad = next(t for t in tokens if not _is_float(t))
-        raise ObjError(f"{where}: malformed number '{bad}'") from None
+        raise ObjError(f"{where}: malformed number '{bad[:40]}'") from None
+    for t, v in zip(tokens, vals, strict=True):
+        if not math.isfinite(v):
+            raise ObjError(f"{where}: number '{t[:40]}' is not finite")
+    return vals
 
 
 def _is_float(token: str) -> bool:
@@ -34,6 +42,8 @@ def _index(token: str, where: str) -> int:
         raise ObjError(f"{where}: malformed index '{token}'") from None
     if value == 0:
         raise ObjError(f"{where}: index 0 is not valid (OBJ indices start at 1)")
+    if abs(value) > _MAX_INDEX:
+        raise ObjError(f"{where}: index {token[:20]} out of range")
     return value
 
 

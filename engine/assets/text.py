@@ -66,26 +66,51 @@ def split_filenames(rest: str, exists: object = None) -> list[str]:
 
 
 class Warnings:
-    """Collects `file:line: message` warnings, keeping at most a few per kind."""
+    """Collects `file:line: message` warnings: a few per kind, a bounded number in all.
+
+    At most `LIMIT` of one kind and `TOTAL` in all are kept; the rest are only counted.
+    `finish` adds a summary line for each of the first `SUMMARIES` kinds that had more,
+    then one line for everything else not shown -- so a junk file costs a few dozen
+    lines, never millions.
+    """
 
     LIMIT = 5
+    TOTAL = 50
+    SUMMARIES = 10
 
     def __init__(self) -> None:
         self.items: list[str] = []
         self._counts: dict[str, int] = {}
+        self._shown: dict[str, int] = {}
+        self._uncounted = 0  # warnings of kinds past the first TOTAL distinct ones
 
     def add(self, where: str, message: str, kind: str | None = None) -> None:
-        """Record one warning; after `LIMIT` of one kind, only count them."""
-        kind = kind or message
-        n = self._counts.get(kind, 0) + 1
-        self._counts[kind] = n
-        if n <= self.LIMIT:
-            self.items.append(f"{where}: {message}")
+        """Record one warning; past the per-kind or total limit, only count it."""
+        kind = (kind or message)[:80]
+        if kind not in self._counts and len(self._counts) >= self.TOTAL:
+            self._uncounted += 1
+            return
+        n = self._counts[kind] = self._counts.get(kind, 0) + 1
+        if n <= self.LIMIT and len(self.items) < self.TOTAL:
+            self.items.append(f"{where}: {message[:200]}")
+            self._shown[kind] = self._shown.get(kind, 0) + 1
+
+    @property
+    def total(self) -> int:
+        """Every warning added, shown or not."""
+        return sum(self._counts.values()) + self._uncounted
 
     def finish(self, where: str) -> list[str]:
-        """The warnings, plus one line per kind that had more than `LIMIT`."""
+        """The kept warnings, a summary line per kind with more (a few), one line for the rest."""
         out = list(self.items)
+        rest = self.total - len(self.items)
+        summaries = 0
         for kind, n in self._counts.items():
-            if n > self.LIMIT:
-                out.append(f"{where}: {n - self.LIMIT} more like '{kind}'")
+            more = n - self._shown.get(kind, 0)
+            if more > 0 and n > self.LIMIT and summaries < self.SUMMARIES:
+                out.append(f"{where}: {more} more like '{kind}'")
+                rest -= more
+                summaries += 1
+        if rest > 0:
+            out.append(f"{where}: {rest} more warnings not shown")
         return out

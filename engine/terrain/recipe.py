@@ -28,6 +28,10 @@ __all__ = [
 ]
 
 METHODS = ("gradient", "noisemap", "diamond-square")
+MAX_RECIPE_BYTES = 4 << 20
+MAX_SPECS = 1000  # biome entries per group: each is work for every cell it covers
+# No height, depth or factor in a sensible world comes near this (metres or plain factors).
+_MAX_ABS = 1e6
 MACROS = ("noise", "desert", "mountain1", "mountain2", "mountain3")
 MOUNTAIN_KINDS = ("ds", "map1", "map2", "map3")
 
@@ -214,9 +218,30 @@ class WorldRecipe:
         for i, d in enumerate(self.deserts):
             if d.dune_map not in (1, 2):
                 raise bad(f"deserts[{i}].dune_map", f"must be 1 or 2, got {d.dune_map}")
+        lo, hi = -float(self.size), 2.0 * self.size  # biomes may reach in from off the map
+
+        def point(key: str, p: tuple[float, float]) -> None:
+            if not all(lo <= c <= hi for c in p):
+                raise bad(key, f"point {list(p)} is far outside the {self.size}-cell world "
+                               f"({lo:g}..{hi:g})")
+
+        for group in ("mountains", "deserts", "lakes"):
+            for i, spec in enumerate(getattr(self, group)):
+                point(f"{group}[{i}]", (spec.x, spec.z))
+                key = "radius" if group == "lakes" else "range"
+                if getattr(spec, key) > 4 * self.size:
+                    raise bad(f"{group}[{i}].{key}", f"must be at most 4 x size ({4 * self.size})")
         for i, rv in enumerate(self.rivers):
-            if not rv.width > 0:
-                raise bad(f"rivers[{i}].width", "must be > 0")
+            if not 0 < rv.width <= self.size:
+                raise bad(f"rivers[{i}].width", f"must be in (0, {self.size}]")
+            if not 0 <= rv.wiggle <= 2:
+                raise bad(f"rivers[{i}].wiggle", f"must be 0..2, got {rv.wiggle}")
+            point(f"rivers[{i}].start", rv.start)
+            point(f"rivers[{i}].end", rv.end)
+            for j, m in enumerate(rv.midpoints or ()):
+                point(f"rivers[{i}].midpoints[{j}]", m)
+            if len(rv.midpoints or ()) > 64:
+                raise bad(f"rivers[{i}].midpoints", "at most 64 points")
 
     def to_dict(self) -> dict[str, Any]:
         """Plain dict (lists and tuples as lists, unset optionals left out)."""
@@ -244,14 +269,21 @@ class WorldRecipe:
     @classmethod
     def from_toml(cls, path: str | Path) -> WorldRecipe:
         """Read a recipe file; errors name the file and the key (or line) at fault."""
+        from engine.textfile import read_text
+
         p = Path(path)
+        return cls.from_text(read_text(p, "world config", MAX_RECIPE_BYTES), str(p))
+
+    @classmethod
+    def from_text(cls, text: str, where: str = "recipe") -> WorldRecipe:
+        """Parse recipe TOML text; errors name `where` and the key (or line) at fault."""
         try:
-            data = tomllib.loads(p.read_text(encoding="utf-8"))
-        except OSError as exc:
-            raise TerraError(f"{p}: cannot read world config: {exc.strerror}") from None
+            data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
-            raise TerraError(f"{p}: invalid TOML: {exc}") from None
-        return cls.from_dict(data, where=str(p))
+            raise TerraError(f"{where}: invalid TOML: {exc}") from None
+        except RecursionError:
+            raise TerraError(f"{where}: invalid TOML: nested too deeply") from None
+        return cls.from_dict(data, where=where)
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], where: str = "recipe") -> WorldRecipe:
@@ -268,6 +300,9 @@ class WorldRecipe:
             if key in _SPECS:
                 if not isinstance(value, list):
                     raise TerraError(f"{where}: key '{key}': expected an array of tables ([[{key}]])")
+                if len(value) > MAX_SPECS:
+                    raise TerraError(f"{where}: key '{key}': {len(value)} entries, at most "
+                                     f"{MAX_SPECS}")
                 kw[key] = [_spec_from(_SPECS[key], v, f"{key}[{i}]", where) for i, v in enumerate(value)]
             elif key == "smoothing":
                 if not isinstance(value, dict):
@@ -320,10 +355,14 @@ def _convert(kind: str, v: Any, key: str, where: str) -> Any:
     if kind in ("f", "F"):
         if isinstance(v, bool) or not isinstance(v, int | float):
             raise bad("a number")
+        if not math.isfinite(v) or abs(v) > _MAX_ABS:
+            raise bad(f"a finite number within ±{_MAX_ABS:g}")
         return float(v)
     if kind == "i":
         if isinstance(v, bool) or not isinstance(v, int):
             raise bad("an integer")
+        if not 0 <= v <= 2**32 - 1:
+            raise bad("an integer in 0..2**32-1")
         return v
     if kind == "b":
         if not isinstance(v, bool):
@@ -338,8 +377,9 @@ def _convert(kind: str, v: Any, key: str, where: str) -> Any:
             not isinstance(v, list)
             or len(v) != 2
             or not all(isinstance(c, int | float) and not isinstance(c, bool) for c in v)
+            or not all(math.isfinite(c) and abs(c) <= _MAX_ABS for c in v)
         ):
-            raise bad("a point [x, z]")
+            raise bad(f"a point [x, z] of finite numbers within ±{_MAX_ABS:g}")
         return (float(v[0]), float(v[1]))
     if kind == "P":
         if not isinstance(v, list):
