@@ -1,10 +1,17 @@
-"""Polygon triangulation: a vectorized fan for convex polygons, ear clipping for concave ones."""
+"""Polygon triangulation: a vectorized fan for convex polygons, ear clipping for concave ones.
+
+Ear clipping costs O(k^3) in the corner count k, so concave polygons of more than
+`MAX_EAR_CLIP` corners keep the fan (drawn with some overlap, but in bounded time):
+such faces come from broken exporters, not from modelled geometry.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["newell_normals", "triangulate", "ear_clip"]
+__all__ = ["newell_normals", "triangulate", "ear_clip", "MAX_EAR_CLIP"]
+
+MAX_EAR_CLIP = 256
 
 
 def newell_normals(p: np.ndarray) -> np.ndarray:
@@ -73,7 +80,7 @@ def triangulate(p: np.ndarray) -> np.ndarray:
     f, k, _ = p.shape
     fan = np.stack([np.zeros(k - 2, np.int64), np.arange(1, k - 1), np.arange(2, k)], axis=1)
     out = np.broadcast_to(fan, (f, k - 2, 3)).copy()
-    if k == 3 or f == 0:
+    if k == 3 or f == 0 or k > MAX_EAR_CLIP:
         return out
     normal = newell_normals(p)
     edge = np.roll(p, -1, axis=1) - p
