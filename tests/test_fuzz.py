@@ -1,0 +1,213 @@
+"""Property-based fuzzing of every parser of user input: the OBJ/MTL importer, the replay
+reader, the recipe loader and the CLI argument layer.
+
+The property is the same everywhere: a valid result or a clean `TerraError`, never another
+exception type. `make test` runs a few dozen derandomized examples per test; `make fuzz`
+runs many random ones (TERRA_FUZZ_EXAMPLES, default 3000 per test).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import os
+import tempfile
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from engine.assets.obj import parse_obj
+from engine.errors import TerraError
+from engine.replay import Recording
+from engine.terrain.recipe import WorldRecipe
+from game.cli import UsageError, build_parser
+
+_LONG = "TERRA_FUZZ_EXAMPLES" in os.environ
+FUZZ = settings(
+    max_examples=int(os.environ.get("TERRA_FUZZ_EXAMPLES", "30")),
+    deadline=None,
+    derandomize=not _LONG,  # `make test` is repeatable; `make fuzz` explores
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
+                           HealthCheck.filter_too_much],
+)
+
+# -- tokens that tend to break parsers ------------------------------------------------------
+_NUMBERS = st.sampled_from(["0", "1", "-1", "0.5", "1e308", "1e999", "-1e999", "nan", "inf",
+                            "-inf", "1e-320", "99999999999999999999", "3.", ".5", "+2", "0x10",
+                            "1_0", "", "abc", "-0", "2147483648", "-9223372036854775809"])
+_WORDS = st.text(alphabet=st.characters(codec="utf-8", exclude_categories=("Cs",)),
+                 max_size=12)
+_TOKEN = st.one_of(_NUMBERS, _WORDS, st.sampled_from(["/", "//", "1/2", "1//3", "1/2/3", "-1/-1",
+                                                      "\\", "#", '"', "a b.mtl", "..", "/etc"]))
+
+
+def _line(keywords: list[str]) -> st.SearchStrategy[str]:
+    return st.builds(lambda kw, toks: " ".join([kw, *toks]), st.sampled_from(keywords),
+                     st.lists(_TOKEN, max_size=8))
+
+
+_OBJ_KW = ["v", "vt", "vn", "f", "usemtl", "mtllib", "s", "o", "g", "l", "p", "vp", "curv",
+           "zap", "#", "f", "f", "v", "v"]
+_MTL_KW = ["newmtl", "Ka", "Kd", "Ks", "Ke", "Ns", "Ni", "d", "Tr", "illum", "map_Kd", "map_Bump",
+           "bump", "-o", "Tf", "sharpness", "foo"]
+_SEPS = st.sampled_from(["\n", "\r\n", "\r", " \\\n", "\t\n"])
+
+
+def _text(keywords: list[str]) -> st.SearchStrategy[str]:
+    return st.builds(lambda lines, sep: sep.join(lines), st.lists(_line(keywords), max_size=30),
+                     _SEPS)
+
+
+@pytest.fixture(scope="module")
+def model_dir():
+    with tempfile.TemporaryDirectory() as d:
+        yield Path(d)
+
+
+def _load(data: bytes, folder: Path) -> None:
+    try:
+        model = parse_obj(data, "f.obj", folder, folder)
+    except TerraError:
+        return
+    for part in model.parts:  # a result must be drawable: indices inside the vertex array
+        assert part.indices.size == 0 or int(part.indices.max()) < len(part.vertices)
+
+
+@FUZZ
+@given(st.binary(max_size=2000))
+def test_obj_random_bytes(model_dir, data):
+    _load(data, model_dir)
+
+
+@FUZZ
+@given(_text(_OBJ_KW))
+def test_obj_structured_lines(model_dir, text):
+    _load(text.encode("utf-8", "surrogatepass"), model_dir)
+
+
+@FUZZ
+@given(_text(_MTL_KW), st.binary(max_size=300))
+def test_mtl_through_an_obj(model_dir, mtl_text, mtl_bytes):
+    (model_dir / "a.mtl").write_text(mtl_text, encoding="utf-8")
+    (model_dir / "b.mtl").write_bytes(mtl_bytes)
+    obj = "mtllib a.mtl b.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl x\nf 1 2 3\n"
+    _load(obj.encode(), model_dir)
+
+
+# -- replay ---------------------------------------------------------------------------------
+_REPLAY_LINE = st.one_of(
+    st.builds(lambda v: f"seed {v}", _NUMBERS),
+    st.builds(lambda v: f"ticks {v}", _NUMBERS),
+    st.builds(lambda v: f"hash-every {v}", _NUMBERS),
+    st.builds(lambda v: f"config {v}", st.sampled_from(
+        ['{"scene": "mesh"}', "[]", "{", '{"world_size": 1e9}', '{"mods": ["x.py"]}',
+         '{"mods": [{"name": "m", "sha256": "00"}]}', '{"time_of_day": NaN}', "null",
+         '{"ring": -1}', '{"spacing": "2"}', "[" * 5000])),
+    st.builds(lambda t, toks: " ".join(["e", t, *toks]), _NUMBERS,
+              st.lists(st.one_of(st.sampled_from(["key", "move", "W", "press", "release"]),
+                                 _TOKEN), max_size=4)),
+    st.builds(lambda t, toks: " ".join(["h", t, *toks]), _NUMBERS,
+              st.lists(st.sampled_from(["camera=ab", "x", "=", "a=b=c"]), max_size=3)),
+    _line(["end", "zz", ""]),
+)
+
+
+@FUZZ
+@given(st.lists(_REPLAY_LINE, max_size=25), st.booleans())
+def test_replay_reader(lines, with_magic):
+    text = "\n".join((["terra-replay 1"] if with_magic else []) + lines) + "\n"
+    try:
+        rec = Recording.loads(text, "f.replay")
+    except TerraError:
+        return
+    assert 0 <= rec.ticks and rec.hash_every >= 1
+    Recording.loads(rec.dumps(), "again")  # what it read, it can write and read back
+
+
+@FUZZ
+@given(st.text(max_size=500))
+def test_replay_random_text(text):
+    with contextlib.suppress(TerraError):
+        Recording.loads("terra-replay 1\n" + text, "f.replay")
+
+
+# -- recipe ---------------------------------------------------------------------------------
+_VALUES = st.one_of(
+    st.integers(min_value=-2**70, max_value=2**70),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.booleans(), st.text(max_size=8),
+    st.lists(st.floats(allow_nan=True, allow_infinity=True, width=32), max_size=3),
+)
+_KEYS = ["seed", "size", "method", "spacing", "height_scale", "sea_level", "wavelength",
+         "octaves", "jitter", "base", "macro", "ds_roughness", "bogus"]
+_SPEC_KEYS = ["x", "z", "range", "height", "kind", "roughness", "radius", "depth", "start", "end",
+              "width", "wiggle", "midpoints", "dune_map", "level", "shore"]
+
+
+@FUZZ
+@given(st.dictionaries(st.sampled_from(_KEYS), _VALUES, max_size=8),
+       st.dictionaries(st.sampled_from(["mountains", "deserts", "lakes", "rivers"]),
+                       st.lists(st.dictionaries(st.sampled_from(_SPEC_KEYS), _VALUES,
+                                                max_size=6), max_size=3), max_size=2),
+       st.booleans())
+def test_recipe_from_dict(top, specs, base):
+    data = ({"seed": 1, "size": 65} if base else {}) | top | specs
+    try:
+        recipe = WorldRecipe.from_dict(data, "f.toml")
+    except TerraError:
+        return
+    assert WorldRecipe.from_text(recipe.to_toml(), "again") == recipe  # round trip
+
+
+@FUZZ
+@given(st.text(max_size=400))
+def test_recipe_random_toml(text):
+    with contextlib.suppress(TerraError):
+        WorldRecipe.from_text("seed = 1\nsize = 65\n" + text, "f.toml")
+
+
+# -- the CLI argument layer -----------------------------------------------------------------
+_PARSER = build_parser()
+
+
+Parsers = dict[tuple[str, ...], argparse.ArgumentParser]
+
+
+def _subparsers(p: argparse.ArgumentParser, prefix: list[str]) -> Parsers:
+    out = {tuple(prefix): p}
+    for action in p._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sp in action.choices.items():
+                out.update(_subparsers(sp, [*prefix, name]))
+    return out
+
+
+_COMMANDS = _subparsers(_PARSER, [])
+_OPTIONS = {cmd: [s for a in p._actions for s in a.option_strings
+                  if s not in ("-h", "--help", "--version")]
+            for cmd, p in _COMMANDS.items()}
+_ARG_VALUES = st.one_of(_NUMBERS, _TOKEN, st.sampled_from(
+    ["640x360", "0x0", "8x8", "99999x1", "flyover", "world", "mesh", "sorted", "q16",
+     "tcp://host:1", "x.png", "x.mp4", "/proc/x", "dambreak", "info", "build"]))
+
+
+@FUZZ
+@given(st.sampled_from(sorted(_COMMANDS)), st.data())
+def test_cli_argument_layer(command, data):
+    opts = _OPTIONS[command]
+    argv = list(command)
+    for _ in range(data.draw(st.integers(0, 6))):
+        if opts and data.draw(st.booleans()):
+            argv.append(data.draw(st.sampled_from(opts)))
+        argv.append(data.draw(_ARG_VALUES))
+    try:
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            _PARSER.parse_args(argv)
+    except UsageError as exc:
+        assert exc.prog.startswith("terra") and str(exc)
+    except SystemExit as exc:  # only help and version exit, and with status 0
+        assert exc.code == 0
