@@ -155,13 +155,28 @@ class App:
         max_units = 16
         if self.gl is not None:
             max_units = int(self.gl.info["GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS"])
-        self.compiled = self.graph.compile(self.output_size, max_units)
+        self.compiled = self._compile_dropping_mods(max_units)
         self._graph_dirty = False
         if self.gl is not None:
             if self.runtime is not None:
                 self.runtime.release()
             self.runtime = GraphRuntime(self.gl, self.graph, self.compiled)
         return self.compiled
+
+    def _compile_dropping_mods(self, max_units: int) -> CompiledGraph:
+        """Compile the graph; an error naming a mod's pass drops that mod, not the run."""
+        from engine.gpu.resources import FrameGraphError
+
+        while True:
+            try:
+                return self.graph.compile(self.output_size, max_units)
+            except FrameGraphError as exc:
+                msg = str(exc)
+                culprit = next((p.owner for p in self.graph.passes
+                                if p.owner and f"pass {p.name!r}" in msg), None)
+                if culprit is None:
+                    raise
+                self.drop_mod(culprit, "frame graph", msg)
 
     def resize(self, size: tuple[int, int]) -> None:
         """Reallocate the graph's targets for a new output size."""
@@ -212,8 +227,12 @@ class App:
         if system.owner is None:
             fn(*args)
             return
+        from engine.mods import mod_budget
+        from engine.watchdog import TimeBudget
+
         try:
-            fn(*args)
+            with TimeBudget(mod_budget(self), f"system {system.name!r}"):
+                fn(*args)
         except Exception as exc:  # a broken mod must not take the engine down
             self.drop_mod(system.owner, f"system {system.name!r}", f"{type(exc).__name__}: {exc}")
 
@@ -231,8 +250,17 @@ class App:
         """Hash of each system's simulation state (systems that provide one), by name."""
         self.activate()
         out = {}
-        for system in self.order:
-            data = system.state_hash(self)
+        for system in list(self.order):
+            if system.owner in self.dropped:
+                continue
+            try:
+                data = system.state_hash(self)
+            except Exception as exc:
+                if system.owner is None:
+                    raise
+                self.drop_mod(system.owner, f"state hash of {system.name!r}",
+                              f"{type(exc).__name__}: {exc}")
+                continue
             if data is not None:
                 out[system.name] = hashlib.blake2b(data, digest_size=8).hexdigest()
         return out
@@ -241,7 +269,14 @@ class App:
         """Tear systems down, free GPU resources and delete the world."""
         if self.started:
             for system in reversed(self.order):
-                system.teardown(self)
+                if system.owner is None:
+                    system.teardown(self)
+                    continue
+                try:
+                    system.teardown(self)
+                except Exception as exc:  # reported like any mod failure; the rest still close
+                    self.mod_reports.append(ModReport(system.owner, f"teardown of {system.name!r}",
+                                                      f"{type(exc).__name__}: {exc}"))
         else:  # never set up: release what constructors acquired (e.g. an open world store)
             for system in reversed(self.systems):
                 try:

@@ -3,8 +3,10 @@
 Mods are found through the entry-point group `terra.mods` and through files
 given on the command line (`--mod path/to/file.py`, which must define
 `mod(app)`). A mod that fails to import, raises while registering, breaks the
-schedule, or raises in one of its systems is dropped with a report naming it;
-the engine keeps running without it.
+schedule, raises in one of its systems, its state hash or its teardown, or runs
+past its time budget (config `mods.budget_ms` per system call, ten times that
+for import and registration) is dropped with a report naming it; the engine
+keeps running without it.
 """
 
 from __future__ import annotations
@@ -16,16 +18,30 @@ from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any
 
-__all__ = ["ENTRY_POINT_GROUP", "load_mods", "apply_mod"]
+__all__ = ["ENTRY_POINT_GROUP", "load_mods", "apply_mod", "mod_budget", "DEFAULT_BUDGET_MS"]
 
 ENTRY_POINT_GROUP = "terra.mods"
+DEFAULT_BUDGET_MS = 500.0  # per call of a mod's system; headless CPU rendering is slow
+LOAD_BUDGET_FACTOR = 10  # import and registration may take ten calls' worth
+
+
+def mod_budget(app: Any) -> float:
+    """Seconds a mod's system may take per call: config `mods.budget_ms` (<= 0: unlimited)."""
+    try:
+        ms = float(app.config.get("mods.budget_ms", DEFAULT_BUDGET_MS))
+    except (TypeError, ValueError, AttributeError):
+        ms = DEFAULT_BUDGET_MS
+    return ms / 1000.0 if ms == ms else DEFAULT_BUDGET_MS / 1000.0
 
 
 def apply_mod(app: Any, name: str, fn: Callable[[Any], None]) -> bool:
     """Run one mod's registration; what it adds belongs to it. False if it failed."""
+    from engine.watchdog import TimeBudget
+
     app.registering = app.graph.registering = name
     try:
-        fn(app)
+        with TimeBudget(mod_budget(app) * LOAD_BUDGET_FACTOR, f"mod {name!r} registration"):
+            fn(app)
     except Exception as exc:
         app.drop_mod(name, "registration", f"{type(exc).__name__}: {exc}")
         return False
@@ -44,9 +60,12 @@ def load_mods(app: Any, paths: Iterable[str | Path] = (), use_entry_points: bool
     for path in paths:
         p = Path(path)
         candidates.append((p.stem, lambda p=p: _load_file(p)))
+    from engine.watchdog import TimeBudget
+
     for name, load in candidates:
         try:
-            fn = load()
+            with TimeBudget(mod_budget(app) * LOAD_BUDGET_FACTOR, f"mod {name!r} import"):
+                fn = load()
         except Exception as exc:
             from engine.app import ModReport
 

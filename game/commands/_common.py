@@ -69,11 +69,14 @@ def check_store_complete(path: Path, allow_partial: bool) -> None:
 
 
 def report_mods(app: object) -> None:
-    """Print one line per failed mod on stderr."""
+    """Print one line per failed mod on stderr (each once, however often this is called)."""
     import sys
 
-    for r in getattr(app, "mod_reports", []):
+    reports = getattr(app, "mod_reports", [])
+    done = getattr(app, "_mod_reports_printed", 0)
+    for r in reports[done:]:
         print(f"terra: {r}", file=sys.stderr)
+    app._mod_reports_printed = len(reports)  # type: ignore[attr-defined]
 
 
 def require_positive(value: int, what: str) -> int:

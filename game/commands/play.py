@@ -83,6 +83,7 @@ def run_play(args: argparse.Namespace) -> int:
             raise KeyboardInterrupt
     finally:
         app.close()
+        report_mods(app)  # failures in teardown too
         window.close()
     return 0
 

@@ -51,6 +51,7 @@ def run(args: argparse.Namespace) -> int:
         report_mods(app)
     finally:
         app.close()
+        report_mods(app)  # failures in teardown too
     print(f"gpu timing: {app.profiler.gpu_mode}")
     for path in paths.values():
         print(path)

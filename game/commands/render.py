@@ -80,4 +80,5 @@ def render_headless(args: argparse.Namespace, config: dict[str, object], ticks_p
             print(path)
     finally:
         app.close()
+        report_mods(app)  # failures in teardown too
     return 0

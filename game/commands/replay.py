@@ -46,9 +46,12 @@ def _app_factory(mods: list[Path]):  # type: ignore[no-untyped-def]
 
     def make(rec):  # type: ignore[no-untyped-def]
         config = {k: v for k, v in rec.config.items() if k != "mods"}
-        return build_app(rec.seed, config, gl=None, script=None, mods=mods,
-                         use_entry_points=False)
+        app = build_app(rec.seed, config, gl=None, script=None, mods=mods,
+                        use_entry_points=False)
+        make.apps.append(app)  # type: ignore[attr-defined]
+        return app
 
+    make.apps = []  # type: ignore[attr-defined]
     return make
 
 
@@ -86,7 +89,12 @@ def run_replay(args: argparse.Namespace) -> int:
         input_file(mod, "--mod")
     rec = Recording.load(args.file)
     mods = resolve_mods(rec.config.get("mods", []), args.allow_mods, args.mod)
-    divergence, checks = verify(rec, _app_factory(mods))
+    factory = _app_factory(mods)
+    try:
+        divergence, checks = verify(rec, factory)
+    finally:
+        for app in factory.apps:
+            report_mods(app)
     if not args.verify:
         print(f"replayed {rec.ticks} ticks")
         return 0
