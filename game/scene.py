@@ -35,7 +35,7 @@ __all__ = ["core", "world_scene", "mesh_scene", "build_app", "DEFAULT_CONFIG"]
 DEFAULT_CONFIG: dict[str, Any] = {
     "scene": "world",  # "world": clipmap over a streamed store; "mesh": one static mesh
     "world": None,  # a store file to stream; None: the generated demo world
-    "world_size": 1025, "spacing": 2.0, "world_cache": "out/worlds",
+    "world_size": 1025, "spacing": 2.0, "world_cache": None,  # None: the user's cache folder
     "stream_sync": False,  # True: wait for streamed blocks each tick (deterministic replays)
     "clipmap_n": 127, "clipmap_levels": 5,
     "ring": None,  # blocks per side of the streamed ring; None: enough for the clipmap

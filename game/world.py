@@ -5,26 +5,49 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-__all__ = ["demo_world_path"]
+__all__ = ["demo_world_path", "default_cache_dir"]
 
 
-def demo_world_path(size: int, seed: int, spacing: float, cache_dir: str | Path) -> Path:
+def default_cache_dir() -> Path:
+    """Where demo worlds are cached: $TERRA_CACHE_DIR, else the user's cache folder."""
+    import os
+
+    env = os.environ.get("TERRA_CACHE_DIR")
+    if env:
+        return Path(env) / "worlds"
+    from platformdirs import user_cache_dir
+
+    return Path(user_cache_dir("terra")) / "worlds"
+
+
+def demo_world_path(size: int, seed: int, spacing: float,
+                    cache_dir: str | Path | None = None) -> Path:
     """The store file of the default world for (size, seed, spacing), generated if missing.
 
+    `cache_dir` None means `default_cache_dir()`, so every working folder shares one cache.
     An interrupted generation resumes on the next call (finished tiles are kept).
     """
+    if cache_dir is None:
+        cache_dir = default_cache_dir()
     from engine.terrain import WorldRecipe
+    from engine.world.lock import StoreLockedError, WriterLock
     from engine.world.store import WorldStore
     from engine.world.tiled_gen import generate_into_store
 
     path = Path(cache_dir) / f"demo-{size}-{seed}-{spacing:g}.terra"
-    if path.exists():
-        with WorldStore.open(path, readonly=True) as store:
-            if store.get_meta("worldgen_complete") == "1":
-                return path
-    path.parent.mkdir(parents=True, exist_ok=True)
-    recipe = WorldRecipe.default(size, seed)
-    recipe.spacing = spacing
-    print(f"terra: generating the {size}x{size} demo world into {path} (once)", file=sys.stderr)
-    generate_into_store(path, size, recipe=recipe, seed=seed, workers=1, progress=False)
-    return path
+    while True:
+        if path.exists():
+            with WorldStore.open(path, readonly=True) as store:
+                if store.complete and store.completeness()[0] == store.completeness()[1]:
+                    return path
+        path.parent.mkdir(parents=True, exist_ok=True)
+        recipe = WorldRecipe.default(size, seed)
+        recipe.spacing = spacing
+        print(f"terra: generating the {size}x{size} demo world into {path} (once)",
+              file=sys.stderr)
+        try:
+            generate_into_store(path, size, recipe=recipe, seed=seed, workers=1, progress=False)
+            return path
+        except StoreLockedError:  # another terra is generating it: wait, then use its result
+            print("terra: waiting for another process generating it", file=sys.stderr)
+            WriterLock(path, wait=True).release()

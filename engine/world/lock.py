@@ -23,13 +23,13 @@ class StoreLockedError(StoreFormatError):
 class WriterLock:
     """Holds the exclusive writer lock of the store at `path` until `release()`."""
 
-    def __init__(self, path: str | Path) -> None:
-        """Take the lock now; `StoreLockedError` if another writer holds it."""
+    def __init__(self, path: str | Path, wait: bool = False) -> None:
+        """Take the lock now; `StoreLockedError` if another writer holds it (unless `wait`)."""
         self.path = Path(str(path) + ".lock")
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._fd: int | None = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666)
         try:
-            fcntl.flock(self._fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            fcntl.flock(self._fd, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
         except BlockingIOError:
             os.close(self._fd)
             self._fd = None

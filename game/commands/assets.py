@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 __all__ = ["register"]
 
@@ -55,14 +56,19 @@ def _build(args: argparse.Namespace) -> int:
     if unknown:
         raise TerraError(f"unknown plant(s) {', '.join(unknown)}; known: {', '.join(PLANTS)}")
     output_dir(out, "--out")
-    for name in names:
-        obj = build_plant(name, out, args.seed)
-        model = load_obj(obj, root=out)
-        tris = model.triangle_count
-        flag = "" if tris <= budget(name) else f"  OVER BUDGET ({budget(name)})"
-        print(f"{name:<10} {tris:>5} triangles  {len(model.parts)} parts  -> {obj}{flag}")
-        for w in model.warnings:
-            print(f"  warning: {w}")
+    from engine.progress import progress_bar
+
+    with progress_bar(len(names), "assets", "model") as bar:
+        for name in names:
+            obj = build_plant(name, out, args.seed)
+            model = load_obj(obj, root=out)
+            tris = model.triangle_count
+            flag = "" if tris <= budget(name) else f"  OVER BUDGET ({budget(name)})"
+            bar.write(f"{name:<10} {tris:>5} triangles  {len(model.parts)} parts  -> {obj}{flag}",
+                      file=sys.stdout)
+            for w in model.warnings:
+                bar.write(f"  warning: {w}", file=sys.stdout)
+            bar.update()
     return 0
 
 

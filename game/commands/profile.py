@@ -26,13 +26,16 @@ def register(sub: argparse._SubParsersAction) -> None:
 def profile_app(app, frames: int, out: Path) -> dict[str, Path]:  # type: ignore[no-untyped-def]
     """Run `frames` frames of one tick each with the profiler on; write the reports."""
     from engine.gpu.timers import PassTimer
+    from engine.progress import progress_bar
 
     app.profiler.enabled = True
     app.start()
     if app.gl is not None:
         app.pass_timer = PassTimer(app.gl, app.profiler)
-    for _ in range(frames):
-        app.frame(app.clock.dt)
+    with progress_bar(frames, "profile", "frame") as bar:
+        for _ in range(frames):
+            app.frame(app.clock.dt)
+            bar.update()
     return app.profiler.write(out)
 
 

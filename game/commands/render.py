@@ -62,6 +62,7 @@ def render_headless(args: argparse.Namespace, config: dict[str, object], ticks_p
                     script: str = "flyover", debug: str | None = None) -> int:
     """Build the demo headless, render `args.frames` frames, write them to `args.out`."""
     from engine.gpu.context import create_headless_context
+    from engine.progress import progress_bar
     from game.headless import render_frames, write_outputs
     from game.input_scripts import get_script
     from game.scene import build_app
@@ -74,7 +75,9 @@ def render_headless(args: argparse.Namespace, config: dict[str, object], ticks_p
             from systems.clipmap import set_debug_view
 
             set_debug_view(app, debug)
-        images = render_frames(app, args.frames, ticks_per_frame)
+        with progress_bar(args.frames, "render", "frame") as bar:
+            images = render_frames(app, args.frames, ticks_per_frame,
+                                   on_frame=lambda i, img: bar.update())
         report_mods(app)
         for path in write_outputs(images, args.out):
             print(path)

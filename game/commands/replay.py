@@ -45,7 +45,8 @@ def _app_factory(mods: list[Path]):  # type: ignore[no-untyped-def]
     from game.scene import build_app
 
     def make(rec):  # type: ignore[no-untyped-def]
-        config = {k: v for k, v in rec.config.items() if k != "mods"}
+        # mods were resolved above; where the demo world is cached is this machine's choice
+        config = {k: v for k, v in rec.config.items() if k not in ("mods", "world_cache")}
         app = build_app(rec.seed, config, gl=None, script=None, mods=mods,
                         use_entry_points=False)
         make.apps.append(app)  # type: ignore[attr-defined]
@@ -58,6 +59,7 @@ def _app_factory(mods: list[Path]):  # type: ignore[no-untyped-def]
 def run_record(args: argparse.Namespace) -> int:
     """Record and write the file."""
     from engine.input import ScriptedInput
+    from engine.progress import progress_bar
     from engine.replay import record
     from engine.replay_checks import describe_mods
     from game.input_scripts import get_script
@@ -70,7 +72,10 @@ def run_record(args: argparse.Namespace) -> int:
     app = build_app(args.seed, config, gl=None, script=None, mods=args.mod,
                     use_entry_points=False)
     try:
-        rec = record(app, ScriptedInput(script, args.input_script), args.ticks, args.hash_every)
+        with progress_bar(args.ticks, "record", "tick") as bar:
+            app.tick_hooks.append(lambda _app: bar.update())
+            rec = record(app, ScriptedInput(script, args.input_script), args.ticks,
+                         args.hash_every)
     finally:
         app.close()
         report_mods(app)

@@ -72,6 +72,7 @@ def run_scene_cmd(args: argparse.Namespace) -> int:
     """Run a scene, print its measurements, optionally write a video."""
     from engine.atomic import atomic_path
     from engine.gpu.cl import create_cl_context
+    from engine.progress import progress_bar
     from engine.sph.runs import dambreak_error, default_ticks, run_scene
     from engine.sph.scenes import make_scene
 
@@ -81,14 +82,22 @@ def run_scene_cmd(args: argparse.Namespace) -> int:
     ticks = args.steps or default_ticks(scene)
     if args.video:
         output_file(args.video, "--video", (".mp4",))
-        with atomic_path(args.video) as tmp:
-            writer, frame = _video(str(tmp), scene.domain)
-            try:
-                r = run_scene(create_cl_context(), args.name, ticks, args.grid, frame=frame)
-            finally:
-                writer.close()
-    else:
-        r = run_scene(create_cl_context(), args.name, ticks, args.grid)
+    with progress_bar(ticks, f"sph {args.name}", "tick") as bar:
+        if args.video:
+            with atomic_path(args.video) as tmp:
+                writer, video_frame = _video(str(tmp), scene.domain)
+
+                def frame(solver, tick):  # type: ignore[no-untyped-def]
+                    video_frame(solver, tick)
+                    bar.update()
+
+                try:
+                    r = run_scene(create_cl_context(), args.name, ticks, args.grid, frame=frame)
+                finally:
+                    writer.close()
+        else:
+            r = run_scene(create_cl_context(), args.name, ticks, args.grid,
+                          frame=lambda solver, tick: bar.update())
     r["ticks"] = ticks
     r["substeps"] = r.pop("steps")  # the solver's steps: several per 1/60 s tick
     if args.name == "dambreak":

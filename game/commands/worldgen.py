@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from typing import Any
 
@@ -98,34 +97,25 @@ def build_recipe(args: argparse.Namespace) -> Any:
 
 
 class ProgressBar:
-    """A one-line progress bar on stderr: `progress(stage, fraction)`."""
+    """The stage-by-stage progress of in-memory generation: `progress(stage, fraction)`."""
 
     def __init__(self, enabled: bool) -> None:
-        self.enabled = enabled
-        self.tty = sys.stderr.isatty()
-        self.start = time.perf_counter()
-        self.last = -1
+        from engine.progress import progress_bar
+
+        self._bar = progress_bar(100, "worldgen", "%", enabled)
+        self._last = 0
 
     def __call__(self, stage: str, fraction: float) -> None:
-        """Redraw the bar when the percentage changes."""
-        if not self.enabled:
-            return
-        pct = int(fraction * 100)
-        if pct == self.last or (not self.tty and pct < 100 and pct - self.last < 25):
-            return  # in a log file: a line every quarter, not a hundred redraws
-        self.last = pct
-        filled = pct * 30 // 100
-        bar = "#" * filled + "-" * (30 - filled)
-        dt = time.perf_counter() - self.start
-        end = "" if self.tty else "\n"
-        sys.stderr.write(f"\rworldgen {stage:<9} [{bar}] {pct:3d}% {dt:6.1f}s{end}")
-        sys.stderr.flush()
+        """Move the bar to `fraction` of the whole, naming the stage."""
+        pct = max(0, min(100, int(fraction * 100)))
+        if pct != self._last:
+            self._bar.set_description(f"worldgen {stage}", refresh=False)
+            self._bar.update(pct - self._last)
+            self._last = pct
 
     def close(self) -> None:
-        """End the bar's line."""
-        if self.enabled and self.tty and self.last >= 0:
-            sys.stderr.write("\n")
-            sys.stderr.flush()
+        """Remove the bar."""
+        self._bar.close()
 
 
 def generate(recipe: Any, args: argparse.Namespace) -> tuple[Any, dict[str, float], float]:
