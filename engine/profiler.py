@@ -105,9 +105,12 @@ class Profiler:
         out_dir.mkdir(parents=True, exist_ok=True)
         paths = {"trace": out_dir / "trace.json", "summary": out_dir / "summary.txt",
                  "chart": out_dir / "frames.png"}
-        paths["trace"].write_text(json.dumps(self.chrome_trace()))
-        paths["summary"].write_text(self.summary())
-        self.frame_chart(paths["chart"])
+        from engine.atomic import atomic_path, atomic_write_bytes
+
+        atomic_write_bytes(paths["trace"], json.dumps(self.chrome_trace()).encode())
+        atomic_write_bytes(paths["summary"], self.summary().encode())
+        with atomic_path(paths["chart"]) as tmp:
+            self.frame_chart(tmp)
         return paths
 
     def frame_breakdown(self) -> dict[int, dict[tuple[str, str], float]]:

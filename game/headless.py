@@ -33,6 +33,8 @@ def write_outputs(images: list[np.ndarray], out: Path, fps: int = 30) -> list[Pa
     """Write images to `out`: a directory (frame_0000.png ...), one .png, or an .mp4 video."""
     from PIL import Image
 
+    from engine.atomic import atomic_path
+
     out = Path(out)
     if out.suffix.lower() == ".mp4":
         try:
@@ -40,17 +42,21 @@ def write_outputs(images: list[np.ndarray], out: Path, fps: int = 30) -> list[Pa
         except ImportError:
             raise TerraError("writing .mp4 needs imageio and imageio-ffmpeg "
                              "(pip install imageio imageio-ffmpeg)") from None
-        out.parent.mkdir(parents=True, exist_ok=True)
-        with imageio.get_writer(out, fps=fps, codec="libx264", quality=7,
-                                macro_block_size=1) as writer:
-            for img in images:
-                writer.append_data(img)
+        try:
+            with atomic_path(out) as tmp, imageio.get_writer(
+                    tmp, fps=fps, codec="libx264", quality=7, macro_block_size=1) as writer:
+                for img in images:
+                    writer.append_data(img)
+        except (OSError, RuntimeError, ValueError) as exc:  # ffmpeg failing to start or write
+            raise TerraError(f"--out {out}: cannot write the video "
+                             f"({str(exc).strip().splitlines()[-1] if str(exc).strip() else exc!r})"
+                             ) from None
         return [out]
     if out.suffix.lower() == ".png":
         if len(images) != 1:
             print(f"terra: writing only the last of {len(images)} frames to {out}", file=sys.stderr)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        Image.fromarray(images[-1]).save(out)
+        with atomic_path(out) as tmp:
+            Image.fromarray(images[-1]).save(tmp)
         return [out]
     if out.suffix:
         raise TerraError(f"--out {out}: give a directory, a .png file or an .mp4 file")
@@ -58,6 +64,7 @@ def write_outputs(images: list[np.ndarray], out: Path, fps: int = 30) -> list[Pa
     paths = []
     for i, img in enumerate(images):
         path = out / f"frame_{i:04d}.png"
-        Image.fromarray(img).save(path)
+        with atomic_path(path) as tmp:
+            Image.fromarray(img).save(tmp)
         paths.append(path)
     return paths

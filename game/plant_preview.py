@@ -60,7 +60,10 @@ def render_gallery(out: Path, size: tuple[int, int] = (1200, 400), folder: Path 
     sky = np.array([0.62, 0.74, 0.86])
     rgb = np.where(albedo[..., 3:] > 0, albedo[..., :3] * light[..., None], sky)
     out.parent.mkdir(parents=True, exist_ok=True)
-    Image.fromarray((np.clip(rgb, 0, 1) * 255).astype(np.uint8)).save(out)
+    from engine.atomic import atomic_path
+
+    with atomic_path(out) as tmp:
+        Image.fromarray((np.clip(rgb, 0, 1) * 255).astype(np.uint8)).save(tmp)
     runtime.release()
     veg.teardown(app)
     return out

@@ -37,7 +37,10 @@ def save_relief(t: TerrainArrays, path: str | Path, max_px: int = 2048) -> Path:
 
     p = Path(path)
     try:
-        Image.fromarray(relief_image(t, max_px), "RGB").save(p, compress_level=2)
+        from engine.atomic import atomic_path
+
+        with atomic_path(p) as tmp:
+            Image.fromarray(relief_image(t, max_px), "RGB").save(tmp, compress_level=2)
     except OSError as exc:
         raise TerraError(f"{p}: cannot write preview: {exc}") from None
     return p

@@ -143,11 +143,11 @@ def report(
         save_relief(world, args.preview)
         timings["preview"] = time.perf_counter() - t
     if args.dump_recipe:
+        from engine.atomic import atomic_write_bytes
         from engine.errors import TerraError
 
         try:
-            with open(args.dump_recipe, "w", encoding="utf-8") as f:
-                f.write(recipe.to_toml())
+            atomic_write_bytes(args.dump_recipe, recipe.to_toml().encode())
         except OSError as exc:
             raise TerraError(f"{args.dump_recipe}: cannot write recipe: {exc.strerror}") from None
     t = time.perf_counter()
