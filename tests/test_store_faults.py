@@ -210,3 +210,20 @@ def test_cli_disk_full_is_one_line(tmp_path, monkeypatch, capsys):
     err = capsys.readouterr().err
     assert rc == 2 and err.startswith("terra worldgen: error:") and "disk is full" in err
     assert err.count("\n") == 1
+
+
+@pytest.mark.gl
+def test_render_of_a_store_with_a_damaged_block_fails_naming_it(tmp_path, capsys):
+    path = tmp_path / "s.terra"
+    assert main(["worldgen", "--size", "513", "--out", str(path), "--block-size", "64",
+                 "--no-progress"]) == 0
+    con = sqlite3.connect(path)
+    con.execute("UPDATE blocks SET data = zeroblob(50), crc = 0 WHERE id = 36")  # block (0, 4)
+    con.commit()
+    con.close()
+    capsys.readouterr()
+    out = tmp_path / "s.png"
+    assert main(["render", "--world", str(path), "--size", "64x40", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "terra render: error: damaged world store" in err and "block (0, 4)" in err
+    assert not out.exists()

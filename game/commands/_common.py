@@ -79,6 +79,19 @@ def report_mods(app: object) -> None:
     app._mod_reports_printed = len(reports)  # type: ignore[attr-defined]
 
 
+def check_streamed_blocks(app: object) -> None:
+    """Raise a `TerraError` naming the blocks the terrain stream found damaged (drawn as sea)."""
+    try:
+        view = app.system("streaming").view  # type: ignore[attr-defined]
+    except (TerraError, AttributeError):
+        return  # a scene without streaming
+    errors = dict(getattr(view, "errors", {}))
+    if errors:
+        first = next(iter(errors.values()))
+        more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
+        raise TerraError(f"damaged world store: {first}{more}; `terra verify` lists them all")
+
+
 def require_positive(value: int, what: str) -> int:
     """Raise a TerraError unless `value` > 0."""
     if value <= 0:

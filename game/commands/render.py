@@ -7,7 +7,12 @@ from pathlib import Path
 
 from engine.errors import TerraError
 from game.commands._checks import float_in, int_in, output_dir, output_file, require_memory
-from game.commands._common import add_app_arguments, report_mods, scene_config
+from game.commands._common import (
+    add_app_arguments,
+    check_streamed_blocks,
+    report_mods,
+    scene_config,
+)
 
 __all__ = ["register", "render_headless"]
 
@@ -78,6 +83,7 @@ def render_headless(args: argparse.Namespace, config: dict[str, object], ticks_p
         with progress_bar(args.frames, "render", "frame") as bar:
             images = render_frames(app, args.frames, ticks_per_frame,
                                    on_frame=lambda i, img: bar.update())
+        check_streamed_blocks(app)
         report_mods(app)
         for path in write_outputs(images, args.out):
             print(path)
