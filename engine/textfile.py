@@ -31,18 +31,18 @@ def read_bytes(path: str | Path, what: str = "file", max_bytes: int = MAX_INPUT_
     except FileNotFoundError:
         raise InputFileError(f"{p}: cannot read {what}: no such file") from None
     except IsADirectoryError:
-        raise InputFileError(f"{p}: is a directory, not a {what}") from None
+        raise InputFileError(f"{p}: is a directory; expected the {what}") from None
     except OSError as exc:
         raise InputFileError(f"{p}: cannot read {what} ({exc.strerror})") from None
     try:
         st = os.fstat(fd)
         if stat.S_ISDIR(st.st_mode):
-            raise InputFileError(f"{p}: is a directory, not a {what}")
+            raise InputFileError(f"{p}: is a directory; expected the {what}")
         if not stat.S_ISREG(st.st_mode):
-            raise InputFileError(f"{p}: not a regular file; a {what} must be a file on disk")
+            raise InputFileError(f"{p}: not a regular file; the {what} must be a file on disk")
         if st.st_size > max_bytes:
             raise InputFileError(f"{p}: {st.st_size} bytes is larger than the {max_bytes}-byte "
-                                 f"limit for a {what}")
+                                 f"limit for the {what}")
         with os.fdopen(fd, "rb", closefd=True) as f:
             fd = -1
             data = f.read(max_bytes + 1)
@@ -52,7 +52,7 @@ def read_bytes(path: str | Path, what: str = "file", max_bytes: int = MAX_INPUT_
         if fd >= 0:
             os.close(fd)
     if len(data) > max_bytes:  # grew while reading
-        raise InputFileError(f"{p}: larger than the {max_bytes}-byte limit for a {what}")
+        raise InputFileError(f"{p}: larger than the {max_bytes}-byte limit for the {what}")
     return data
 
 

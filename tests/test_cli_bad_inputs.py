@@ -46,6 +46,7 @@ BAD: list[tuple[str, ...]] = [
     ("render", "--world", "{fifo}"),
     ("render", "--world", "{tmp}"),
     ("render", "--world", "{file}"),
+    ("render", "--scene", "mesh", "--world", "{file}"),
     ("render", "--mod", "{tmp}/typo.py", "--out", "{tmp}/r"),
     ("render", "--frames", "100000", "--size", "8192x8192", "--out", "{tmp}/r"),
     # record / replay
@@ -97,6 +98,7 @@ BAD: list[tuple[str, ...]] = [
     ("assets",),
     ("assets", "build", "--only", "baobab", "--out", "{tmp}/m"),
     ("assets", "build", "--seed", "-5"),
+    ("assets", "build", "--only"),
     ("assets", "build", "--out", "{file}"),
     ("assets", "preview", "--size", "huge"),
     ("assets", "preview", "--out", "{tmp}/p.jpg"),

@@ -13,8 +13,10 @@ import contextlib
 import io
 import os
 import tempfile
+import zlib
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -23,6 +25,7 @@ from engine.assets.obj import parse_obj
 from engine.errors import TerraError
 from engine.replay import Recording
 from engine.terrain.recipe import WorldRecipe
+from engine.world.codec import _HEAD, _MAGIC, BlobError, decode_block
 from game.cli import UsageError, build_parser
 
 _LONG = "TERRA_FUZZ_EXAMPLES" in os.environ
@@ -168,6 +171,25 @@ def test_recipe_from_dict(top, specs, base):
 def test_recipe_random_toml(text):
     with contextlib.suppress(TerraError):
         WorldRecipe.from_text("seed = 1\nsize = 65\n" + text, "f.toml")
+
+
+# -- world store blocks ---------------------------------------------------------------------
+@FUZZ
+@given(st.integers(0, 3), st.integers(0, 255), st.one_of(st.just(8), st.integers(0, 65535)),
+       st.integers(-2, 2), st.floats(allow_nan=True, allow_infinity=True),
+       st.floats(allow_nan=True, allow_infinity=True),
+       st.one_of(st.binary(max_size=400), st.binary(max_size=200).map(zlib.compress),
+                 # exactly one 8 x 8 block's payload, q16 (5 B/vertex) or f32 (9 B/vertex)
+                 st.binary(min_size=320, max_size=320).map(zlib.compress),
+                 st.binary(min_size=576, max_size=576).map(zlib.compress)))
+def test_block_decoder(cid, level, n, bx, hmin, hstep, payload):
+    """Any blob a damaged store can hold decodes to a block or raises `BlobError`."""
+    blob = _HEAD.pack(_MAGIC, cid, level, n, bx, 0, hmin, hstep) + payload
+    try:
+        block = decode_block(blob, expect=(bx, 0), expect_size=8)
+    except BlobError:
+        return
+    assert block.height.shape == (8, 8) and np.isfinite(block.height).all()
 
 
 # -- the CLI argument layer -----------------------------------------------------------------

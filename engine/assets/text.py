@@ -7,6 +7,14 @@ from collections.abc import Iterator
 __all__ = ["logical_lines", "split_filenames", "Warnings"]
 
 _WHITE = str.maketrans("\t\v\f\r", "    ")  # every other whitespace reads as a space
+MAX_LINE = 16 << 20  # characters in one logical line (a face of a million corners fits)
+
+
+def _too_long(start: int, length: int) -> Exception:
+    from .model import ObjError
+
+    return ObjError(f"line {start}: a logical line of {length} characters is longer than the "
+                    f"{MAX_LINE} limit")
 
 
 def logical_lines(data: bytes) -> Iterator[tuple[int, str]]:
@@ -28,9 +36,13 @@ def logical_lines(data: bytes) -> Iterator[tuple[int, str]]:
             start = number
         if line.endswith("\\"):
             pending += line[:-1] + " "
+            if len(pending) > MAX_LINE:
+                raise _too_long(start, len(pending))
             continue
         line = pending + line
         pending = ""
+        if len(line) > MAX_LINE:
+            raise _too_long(start, len(line))
         cut = line.find("#")
         if cut >= 0:
             line = line[:cut]

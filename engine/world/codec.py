@@ -196,7 +196,8 @@ def decode_block(blob: bytes, expect: tuple[int, int] | None = None,
         np.frombuffer(raw[hs + 2 * ns :], np.uint8).reshape(n, n), axis=1, dtype=np.uint8
     )
     if cid == CODECS["q16"]:
-        height = (hmin + q.astype(np.float64) * hstep).astype(np.float32)
+        with np.errstate(over="ignore"):  # a damaged hstep overflows; caught just below
+            height = (hmin + q.astype(np.float64) * hstep).astype(np.float32)
     else:
         height = q.view(np.float32)
     if not np.isfinite(height).all():

@@ -47,6 +47,9 @@ def scene_config(args: argparse.Namespace) -> dict[str, object]:
     for mod in args.mod:
         input_file(mod, "--mod")
     config: dict[str, object] = {"scene": args.scene}
+    if args.world is not None and args.scene != "world":
+        raise TerraError(f"--world streams a store into the world scene; it does nothing with "
+                         f"--scene {args.scene}")
     if args.world is not None:
         if not args.world.exists():
             raise TerraError(f"--world {args.world}: no such world store "

@@ -22,7 +22,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                                         "<out>/<name>/ and print its triangle count.")
     build.add_argument("--out", default=None, help="output folder (default: assets/models)")
     build.add_argument("--seed", type=seed, default=7, help="generator seed (default 7)")
-    build.add_argument("--only", nargs="*", default=None, help="plant names to build")
+    build.add_argument("--only", nargs="+", default=None, metavar="NAME",
+                       help="plant names to build (default: all)")
     build.set_defaults(func=_build)
     prev = asub.add_parser("preview", help="render every plant side by side to a PNG (headless)",
                            description="Render every plant model side by side into one PNG "
