@@ -166,7 +166,12 @@ class App:
     def _compile_dropping_mods(self, max_units: int) -> CompiledGraph:
         """Compile the graph; an error naming a mod's pass drops that mod, not the run."""
         from engine.gpu.resources import FrameGraphError
+        from engine.mods import mod_budget
+        from engine.watchdog import budgeted
 
+        for p in self.graph.passes:  # a mod's pass runs under the same budget as its systems
+            if p.owner is not None:
+                p.execute = budgeted(p.execute, mod_budget(self), f"pass {p.name!r}")
         while True:
             try:
                 return self.graph.compile(self.output_size, max_units)

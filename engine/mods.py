@@ -4,7 +4,7 @@ Mods are found through the entry-point group `terra.mods` and through files
 given on the command line (`--mod path/to/file.py`, which must define
 `mod(app)`). A mod that fails to import, raises while registering, breaks the
 schedule, raises in one of its systems, its state hash or its teardown, or runs
-past its time budget (config `mods.budget_ms` per system call, ten times that
+past its time budget (config `mods.budget_ms` per system or pass call, ten times that
 for import and registration) is dropped with a report naming it; the engine
 keeps running without it.
 """

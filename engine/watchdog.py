@@ -13,7 +13,7 @@ import time
 from types import TracebackType
 from typing import Any
 
-__all__ = ["BudgetExceeded", "TimeBudget"]
+__all__ = ["BudgetExceeded", "TimeBudget", "budgeted"]
 
 
 class BudgetExceeded(Exception):
@@ -66,3 +66,16 @@ class TimeBudget:
         self._disarm()
         if typ is None and self.seconds > 0 and time.perf_counter() - self._start > self.seconds:
             raise BudgetExceeded(self._message())
+
+
+def budgeted(fn: Any, seconds: float, what: str) -> Any:
+    """`fn` wrapped to run under `TimeBudget(seconds, what)` (wrapping twice is a no-op)."""
+    if getattr(fn, "_terra_budget", None) is not None:
+        return fn
+
+    def run(*args: Any, **kwargs: Any) -> Any:
+        with TimeBudget(seconds, what):
+            return fn(*args, **kwargs)
+
+    run._terra_budget = seconds  # type: ignore[attr-defined]
+    return run

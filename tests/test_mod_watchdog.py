@@ -93,3 +93,32 @@ def test_pass_with_unknown_input_drops_the_mod_not_the_render(tmp_path, gl_ctx):
         app.close()
     assert [(r.name, r.stage) for r in app.mod_reports] == [("reader", "frame graph")]
     assert "no_such_target" in app.mod_reports[0].message
+
+
+SLOW_PASS = """
+    from engine.gpu.resources import Target
+
+    def spin(ctx):
+        while True:
+            pass
+
+    def mod(app):
+        app.graph.add_pass("mod.spin", spin, reads=("ldr",), writes=(Target("spun", "rgba8"),),
+                           side_effect=True)
+"""
+
+
+@pytest.mark.gl
+def test_pass_past_its_budget_is_dropped(tmp_path, gl_ctx):
+    app = build_app(gl=gl_ctx, size=(64, 40), mods=[_mod(tmp_path, "spinner", SLOW_PASS)],
+                    use_entry_points=False, config={"scene": "mesh", "mods.budget_ms": 50})
+    try:
+        app.start()
+        app.frame(1 / 60)
+        app.frame(1 / 60)
+        assert "mod.spin" not in [p.name for p in app.graph.passes]
+    finally:
+        app.close()
+    (report,) = app.mod_reports
+    assert report.name == "spinner" and report.stage == "pass 'mod.spin'"
+    assert "budget" in report.message
