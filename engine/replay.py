@@ -33,7 +33,7 @@ from engine.errors import TerraError
 from engine.input import InputEvent, InputSource, RecordedInput
 
 __all__ = ["FORMAT_VERSION", "Recording", "Divergence", "ReplayError", "Recorder", "record",
-           "verify"]
+           "verify", "RecordingInterrupted"]
 
 FORMAT_VERSION = 1
 MAGIC = "terra-replay"
@@ -232,21 +232,43 @@ class Recorder:
         if (t + 1) % self.recording.hash_every == 0:
             self.recording.hashes[t] = app.state_hashes()
 
-    def finish(self, app: Any) -> Recording:
-        """Close the recording: hash the last tick too, detach from the app."""
+    def finish(self, app: Any, interrupted: bool = False) -> Recording:
+        """Close the recording: hash the last tick too, detach from the app.
+
+        After an interruption (Ctrl-C) the app may be half way through a tick, so its state
+        is not hashed again: the recording ends at the last tick that has a hash.
+        """
         rec = self.recording
-        if rec.ticks and rec.ticks - 1 not in rec.hashes:
+        if interrupted:
+            last = max(rec.hashes, default=-1)
+            rec.ticks = last + 1
+            rec.events = {t: e for t, e in rec.events.items() if t <= last}
+        elif rec.ticks and rec.ticks - 1 not in rec.hashes:
             rec.hashes[rec.ticks - 1] = app.state_hashes()
         if self._after_tick in app.tick_hooks:
             app.tick_hooks.remove(self._after_tick)
         return rec
 
 
+class RecordingInterrupted(KeyboardInterrupt):
+    """Ctrl-C during `record`: `recording` holds every tick up to the last hashed one."""
+
+    def __init__(self, recording: Recording) -> None:
+        super().__init__()
+        self.recording = recording
+
+
 def record(app: Any, source: InputSource, ticks: int, hash_every: int = 1) -> Recording:
-    """Run `ticks` ticks of `app` on `source`, recording events and state hashes."""
+    """Run `ticks` ticks of `app` on `source`, recording events and state hashes.
+
+    Ctrl-C raises `RecordingInterrupted` carrying what was recorded so far.
+    """
     app.run_ticks(0)
     recorder = Recorder(app, source, hash_every)
-    app.run_ticks(ticks)
+    try:
+        app.run_ticks(ticks)
+    except KeyboardInterrupt as exc:
+        raise RecordingInterrupted(recorder.finish(app, interrupted=True)) from exc
     return recorder.finish(app)
 
 

@@ -102,3 +102,35 @@ def test_bad_events_are_refused(line, why):
 def test_bad_header_values_are_refused(line):
     with pytest.raises(ReplayError, match=":2: malformed"):
         Recording.loads(f"terra-replay 1\n{line}\nend 0 x\n", "f.replay")
+
+
+INTERRUPT = """
+from engine.schedule import Phase, System
+
+
+class CtrlC(System):
+    name = "ctrl_c"
+    phase = Phase.SIM
+    after = ("camera",)
+
+    def run(self, app, dt):
+        if app.clock.tick == 50:
+            raise KeyboardInterrupt  # as if the user pressed Ctrl-C half way through a tick
+
+
+def mod(app):
+    app.add_system(CtrlC())
+"""
+
+
+def test_ctrl_c_during_record_still_writes_a_replay_that_verifies(tmp_path, capsys):
+    mod = tmp_path / "ctrl_c.py"
+    mod.write_text(INTERRUPT)
+    out = tmp_path / "cut.replay"
+    assert main(["record", "--ticks", "200", "--scene", "mesh", "--mod", str(mod),
+                 "--out", str(out)]) == 130
+    assert "recorded 50 ticks before the interruption" in capsys.readouterr().out
+    rec = Recording.load(out)
+    assert rec.ticks == 50 and not rec.modified
+    assert main(["replay", str(out), "--verify", "--allow-mods"]) == 0
+    assert "50 hash checks match" in capsys.readouterr().out

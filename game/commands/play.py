@@ -76,7 +76,7 @@ def run_play(args: argparse.Namespace) -> int:
         if getattr(args, "screenshot", None) and not interrupted:
             _screenshot(window, args.screenshot)
         if recorder is not None:
-            rec = recorder.finish(app)
+            rec = recorder.finish(app, interrupted=interrupted)
             rec.save(args.record)
             print(f"recorded {rec.ticks} ticks -> {args.record}")
         if interrupted:

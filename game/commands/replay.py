@@ -60,7 +60,7 @@ def run_record(args: argparse.Namespace) -> int:
     """Record and write the file."""
     from engine.input import ScriptedInput
     from engine.progress import progress_bar
-    from engine.replay import record
+    from engine.replay import RecordingInterrupted, record
     from engine.replay_checks import describe_mods
     from game.input_scripts import get_script
     from game.scene import build_app
@@ -71,15 +71,21 @@ def run_record(args: argparse.Namespace) -> int:
               "mods": describe_mods(args.mod)}
     app = build_app(args.seed, config, gl=None, script=None, mods=args.mod,
                     use_entry_points=False)
+    interrupted = False
     try:
         with progress_bar(args.ticks, "record", "tick") as bar:
             app.tick_hooks.append(lambda _app: bar.update())
             rec = record(app, ScriptedInput(script, args.input_script), args.ticks,
                          args.hash_every)
+    except RecordingInterrupted as exc:  # Ctrl-C: keep what was recorded
+        rec, interrupted = exc.recording, True
     finally:
         app.close()
         report_mods(app)
     rec.save(args.out)
+    if interrupted:
+        print(f"recorded {rec.ticks} ticks before the interruption -> {args.out}")
+        raise KeyboardInterrupt
     print(f"recorded {rec.ticks} ticks, {len(rec.hashes)} hash lines -> {args.out}")
     return 0
 
