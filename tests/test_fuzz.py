@@ -233,3 +233,50 @@ def test_cli_argument_layer(command, data):
         assert exc.prog.startswith("terra") and str(exc)
     except SystemExit as exc:  # only help and version exit, and with status 0
         assert exc.code == 0
+
+
+# -- world store headers --------------------------------------------------------------------
+_META_VALUES = st.one_of(_NUMBERS, st.sampled_from(["q16", "f32", "png", "{}", "[]", "null",
+                                                    '{"a": 1}', "1" * 40, "NaN", "-0.0"]))
+
+
+@pytest.fixture(scope="module")
+def store_template(tmp_path_factory):
+    from engine.world.store import WorldStore
+
+    path = tmp_path_factory.mktemp("store") / "t.terra"
+    with WorldStore.create(path, size=64, block_size=32) as s:
+        from engine.world.block import filled_block
+
+        s.write_blocks([filled_block(bx, bz, 32, 1.0) for bx in range(2) for bz in range(2)])
+        s.set_meta("worldgen_complete", 1)
+        s.checkpoint()
+    return path.read_bytes()
+
+
+@FUZZ
+@given(st.dictionaries(st.sampled_from(["size", "block_size", "seed", "codec", "base_height",
+                                        "recipe", "format_version", "worldgen_complete"]),
+                       _META_VALUES, max_size=4),
+       st.lists(st.integers(0, 5), max_size=3))
+def test_store_with_damaged_header(store_template, meta, deleted):
+    """A store whose header or rows were edited opens and verifies, or raises a TerraError."""
+    import sqlite3
+
+    from engine.world.store import WorldStore
+
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "t.terra"
+        path.write_bytes(store_template)
+        con = sqlite3.connect(path)
+        con.executemany("UPDATE meta SET value = ? WHERE key = ?", [(v, k) for k, v in meta.items()])
+        con.executemany("DELETE FROM blocks WHERE id = ?", [(i,) for i in deleted])
+        con.commit()
+        con.close()
+        try:
+            with WorldStore.open(path, readonly=True) as s:
+                s.completeness()
+                s.verify()
+                s.read_block(0, 0)
+        except TerraError:
+            pass

@@ -12,7 +12,7 @@ import zlib
 
 import pytest
 
-from engine.world import CorruptBlockError, WorldStore
+from engine.world import CorruptBlockError, StoreFormatError, WorldStore
 from engine.world.block import StoreWriteError
 from engine.world.codec import _HEAD, _MAGIC, CODECS
 from engine.world.lock import StoreLockedError, WriterLock
@@ -227,3 +227,25 @@ def test_render_of_a_store_with_a_damaged_block_fails_naming_it(tmp_path, capsys
     err = capsys.readouterr().err
     assert "terra render: error: damaged world store" in err and "block (0, 4)" in err
     assert not out.exists()
+
+
+def _edit_meta(path, **values):
+    con = sqlite3.connect(path)
+    con.executemany("UPDATE meta SET value = ? WHERE key = ?",
+                    [(str(v), k) for k, v in values.items()])
+    con.commit()
+    con.close()
+
+
+def test_header_claiming_a_huge_world_is_refused_or_bounded(reference, tmp_path):
+    """A header edited to claim 10^20 vertices used to make `verify` list 10^38 ids."""
+    path = tmp_path / "h.terra"
+    shutil.copy(reference, path)
+    _edit_meta(path, size=10**20)
+    with pytest.raises(StoreFormatError, match="world size"):
+        WorldStore.open(path, readonly=True)
+    _edit_meta(path, size=(1 << 24) + 1)  # the largest valid world: 2^38 blocks of 32
+    with WorldStore.open(path, readonly=True) as s:
+        bad = s.verify()
+    assert len(bad) <= 49 + 1001  # the stored rows, 1000 missing ones named, one count
+    assert sum(why.endswith("more blocks missing") for _, why in bad) == 1

@@ -35,6 +35,8 @@ __all__ = ["FORMAT_VERSION", "StoreHeader", "WorldStore"]
 
 FORMAT_VERSION = 1
 _PAGE_SIZE = 32768
+MAX_WORLD_SIZE = (1 << 24) + 1  # vertices per side
+MAX_REPORTED_MISSING = 1000  # `verify` names this many missing blocks, then counts the rest
 
 
 @dataclass(slots=True, frozen=True)
@@ -59,8 +61,8 @@ class StoreHeader:
         bs = self.block_size
         if bs < 8 or bs > 8192 or bs & (bs - 1):
             raise StoreFormatError(f"block size {bs} is not a power of two in [8, 8192]")
-        if self.size < 1:
-            raise StoreFormatError(f"world size {self.size} must be at least 1")
+        if not 1 <= self.size <= MAX_WORLD_SIZE:
+            raise StoreFormatError(f"world size {self.size} must be 1..{MAX_WORLD_SIZE}")
         if self.codec not in CODECS:
             raise StoreFormatError(f"unknown codec {self.codec!r}; known: {sorted(CODECS)}")
 
@@ -299,24 +301,41 @@ class WorldStore:
     def verify(self) -> list[tuple[tuple[int, int], str]]:
         """Check every block; return `[(block id, why)]` for the damaged ones.
 
-        In a store marked complete every block of the world is checked (a missing one is
-        damage); otherwise every stored block.
+        Every stored block is read and decoded. In a store marked complete, missing blocks
+        are damage too: the first `MAX_REPORTED_MISSING` are named, one more entry counts
+        the rest (so a header claiming a huge world cannot make a huge list).
         """
-        nb = self.header.blocks_per_side
-        if self.complete:
-            ids = [(bx, bz) for bz in range(nb) for bx in range(nb)]
-        else:
-            try:
-                ids = sorted(self.block_ids())
-            except sqlite3.DatabaseError as exc:
-                raise StoreFormatError(f"{self.path}: cannot list blocks ({exc})") from exc
-        bad = []
+        try:
+            rows = self.block_ids()
+        except sqlite3.DatabaseError as exc:
+            raise StoreFormatError(f"{self.path}: cannot list blocks ({exc})") from exc
+        ids = sorted(b for b in rows if all(isinstance(c, int) for c in b))
+        bad = [((-1, -1), f"{self.path}: a row with the damaged block id {b!r}")
+               for b in rows if not all(isinstance(c, int) for c in b)]
         for bx, bz in ids:
             try:
                 self.read_block(bx, bz)
             except (CorruptBlockError, IndexError) as exc:
                 bad.append(((bx, bz), str(exc)))
-        return bad
+        if self.complete:
+            bad += self._missing(set(ids))
+        return sorted(bad, key=lambda b: (b[0][1], b[0][0]))
+
+    def _missing(self, have: set[tuple[int, int]]) -> list[tuple[tuple[int, int], str]]:
+        nb = self.header.blocks_per_side
+        n_missing = nb * nb - sum(1 for bx, bz in have if 0 <= bx < nb and 0 <= bz < nb)
+        out: list[tuple[tuple[int, int], str]] = []
+        for i in range(nb * nb):
+            if len(out) >= min(n_missing, MAX_REPORTED_MISSING):
+                break
+            bid = (i % nb, i // nb)
+            if bid not in have:
+                out.append((bid, f"{self.path}: block {bid}: missing from a store marked "
+                                 "complete"))
+        if n_missing > len(out):
+            last = out[-1][0] if out else (0, 0)
+            out.append((last, f"{self.path}: {n_missing - len(out)} more blocks missing"))
+        return out
 
     # -- meta ----------------------------------------------------------------------------
     def get_meta(self, key: str, default: str | None = None) -> str | None:
