@@ -1,0 +1,58 @@
+"""Ctrl-C in a window: `terra play --record` still writes a replay that verifies, and
+`terra demo --frames N` stops after N frames (needs Xvfb for a display)."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+pytestmark = [pytest.mark.slow, pytest.mark.skipif(shutil.which("Xvfb") is None,
+                                                   reason="needs Xvfb (apt-get install xvfb)")]
+
+
+@pytest.fixture(scope="module")
+def display():
+    for number in range(140, 160):
+        if not os.path.exists(f"/tmp/.X11-unix/X{number}"):
+            break
+    server = subprocess.Popen(["Xvfb", f":{number}", "-screen", "0", "640x480x24", "-nolisten",
+                               "tcp"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 20
+    while not os.path.exists(f"/tmp/.X11-unix/X{number}") and time.monotonic() < deadline:
+        time.sleep(0.1)
+    yield f":{number}"
+    server.terminate()
+    server.wait(10)
+
+
+def _terra(display, *args, **kw) -> subprocess.Popen:
+    env = {**os.environ, "DISPLAY": display}
+    env.pop("WAYLAND_DISPLAY", None)
+    return subprocess.Popen([sys.executable, "-m", "game", *args], env=env, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, **kw)
+
+
+def test_ctrl_c_during_play_record_keeps_the_recording(display, tmp_path):
+    out = tmp_path / "live.replay"
+    proc = _terra(display, "play", "--size", "160x90", "--scene", "mesh", "--record", str(out))
+    time.sleep(8)  # start-up and some frames; no timing is asserted
+    assert proc.poll() is None, proc.communicate()
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "Traceback" not in stderr, stderr
+    assert "recorded" in stdout and out.exists()
+    res = subprocess.run([sys.executable, "-m", "game", "replay", str(out), "--verify"],
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0 and "verified" in res.stdout, res.stderr
+
+
+def test_demo_frames_is_honoured_in_a_window(display):
+    proc = _terra(display, "demo", "--frames", "3", "--size", "160x90", "--scene", "mesh")
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 0, stderr
