@@ -55,3 +55,25 @@ def test_atomic_write_gives_the_usual_file_mode(tmp_path):
     mask = os.umask(0)
     os.umask(mask)
     assert path.stat().st_mode & 0o777 == 0o666 & ~mask
+
+
+def test_video_write_failing_is_an_error_and_leaves_nothing(tmp_path, monkeypatch):
+    """A full disk under ffmpeg used to leave a 0-byte .mp4 and exit 0."""
+    import imageio.v2 as imageio
+
+    from engine.errors import TerraError
+
+    class FullWriter:
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def append_data(self, img):
+            raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(imageio, "get_writer", lambda *a, **k: FullWriter())
+    with pytest.raises(TerraError, match="cannot write the video.*No space"):
+        write_outputs([np.zeros((4, 4, 3), np.uint8)], tmp_path / "v.mp4")
+    assert list(tmp_path.iterdir()) == []
