@@ -249,3 +249,13 @@ def test_header_claiming_a_huge_world_is_refused_or_bounded(reference, tmp_path)
         bad = s.verify()
     assert len(bad) <= 49 + 1001  # the stored rows, 1000 missing ones named, one count
     assert sum(why.endswith("more blocks missing") for _, why in bad) == 1
+
+
+def test_unreachable_scheduler_leaves_no_store(tmp_path):
+    pytest.importorskip("distributed")
+    from engine.errors import TerraError
+
+    path = tmp_path / "s.terra"
+    with pytest.raises(TerraError, match="cannot reach Dask scheduler"):
+        _gen(path, scheduler="tcp://127.0.0.1:1", connect_timeout=1.0)
+    assert not path.exists()
