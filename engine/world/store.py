@@ -11,8 +11,10 @@ Every write is one SQLite transaction (a batch of blocks commits together or not
 after any crash a block holds its old or its new blob. Every read checks the crc32 and the id
 inside the blob; a failing block raises `CorruptBlockError` naming the block and is never
 returned as data. A block that was never written reads as `None` (the `Terrain` API fills it
-with the flat base height). Connections are per thread: readers in other threads (the
-`TerrainView` loader) read while one writer writes.
+with the flat base height) -- unless the store is marked complete (``worldgen_complete``):
+then a missing block is damage and raises `CorruptBlockError` too. SQLite errors while
+reading a block (a truncated or overwritten file) are reported the same way. Connections are
+per thread: readers in other threads (the `TerrainView` loader) read while one writer writes.
 """
 
 from __future__ import annotations
@@ -26,13 +28,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .block import BlockData, CorruptBlockError, StoreFormatError
+from .block import BlockData, CorruptBlockError, StoreFormatError, StoreWriteError
 from .codec import CODECS, DEFAULT_CODEC, BlobError, checksum, decode_block, encode_block
 
 __all__ = ["FORMAT_VERSION", "StoreHeader", "WorldStore"]
 
 FORMAT_VERSION = 1
 _PAGE_SIZE = 32768
+MAX_WORLD_SIZE = (1 << 24) + 1  # vertices per side
+MAX_REPORTED_MISSING = 1000  # `verify` names this many missing blocks, then counts the rest
 
 
 @dataclass(slots=True, frozen=True)
@@ -57,8 +61,8 @@ class StoreHeader:
         bs = self.block_size
         if bs < 8 or bs > 8192 or bs & (bs - 1):
             raise StoreFormatError(f"block size {bs} is not a power of two in [8, 8192]")
-        if self.size < 1:
-            raise StoreFormatError(f"world size {self.size} must be at least 1")
+        if not 1 <= self.size <= MAX_WORLD_SIZE:
+            raise StoreFormatError(f"world size {self.size} must be 1..{MAX_WORLD_SIZE}")
         if self.codec not in CODECS:
             raise StoreFormatError(f"unknown codec {self.codec!r}; known: {sorted(CODECS)}")
 
@@ -77,6 +81,7 @@ class WorldStore:
         self._lock = threading.Lock()
         self._conns: list[sqlite3.Connection] = []
         self._closed = False
+        self._complete: bool | None = None
 
     # -- opening -------------------------------------------------------------------------
     @classmethod
@@ -138,9 +143,12 @@ class WorldStore:
                 recipe=json.loads(meta["recipe"]),
                 format_version=int(meta["format_version"]),
             )
-        except (sqlite3.DatabaseError, KeyError, ValueError) as exc:
+        except (sqlite3.DatabaseError, KeyError, ValueError, TypeError, RecursionError) as exc:
             store.close()
             raise StoreFormatError(f"{path}: not a terra world store ({exc})") from exc
+        if not isinstance(header.recipe, dict) or not math.isfinite(header.base_height):
+            store.close()
+            raise StoreFormatError(f"{path}: not a terra world store (bad recipe or base height)")
         if header.format_version > FORMAT_VERSION:
             store.close()
             raise StoreFormatError(
@@ -180,17 +188,44 @@ class WorldStore:
             raise IndexError(f"block {(bx, bz)} is outside the {nb}x{nb} blocks of {self.path}")
         return bz * nb + bx
 
+    @property
+    def complete(self) -> bool:
+        """Whether a generator marked this store as completely written."""
+        if self._complete is None:
+            try:
+                self._complete = self.get_meta("worldgen_complete") == "1"
+            except sqlite3.DatabaseError:
+                self._complete = False
+        return self._complete
+
+    def completeness(self) -> tuple[int, int]:
+        """(blocks stored, blocks the world has)."""
+        nb = self.header.blocks_per_side
+        try:
+            have = self._conn().execute("SELECT COUNT(*) FROM blocks").fetchone()[0]
+        except sqlite3.DatabaseError as exc:
+            raise StoreFormatError(f"{self.path}: cannot count blocks ({exc})") from exc
+        return int(have), nb * nb
+
     def read_blob(self, bx: int, bz: int) -> bytes | None:
         """The checked blob of block (bx, bz), or None if never written."""
-        row = (
-            self._conn()
-            .execute("SELECT crc, data FROM blocks WHERE id = ?", (self._bid(bx, bz),))
-            .fetchone()
-        )
+        try:
+            row = (
+                self._conn()
+                .execute("SELECT crc, data FROM blocks WHERE id = ?", (self._bid(bx, bz),))
+                .fetchone()
+            )
+        except sqlite3.DatabaseError as exc:
+            raise CorruptBlockError(str(self.path), (bx, bz), f"unreadable ({exc})") from exc
         self.reads += 1
         if row is None:
+            if self.complete:
+                raise CorruptBlockError(str(self.path), (bx, bz),
+                                        "missing from a store marked complete")
             return None
         crc, blob = row
+        if not isinstance(blob, bytes) or not isinstance(crc, int):
+            raise CorruptBlockError(str(self.path), (bx, bz), "row holds no blob")
         if checksum(blob) != crc:
             raise CorruptBlockError(
                 str(self.path), (bx, bz), f"checksum mismatch (stored {crc:#010x},"
@@ -204,7 +239,7 @@ class WorldStore:
         if blob is None:
             return None
         try:
-            return decode_block(blob, expect=(bx, bz))
+            return decode_block(blob, expect=(bx, bz), expect_size=self.header.block_size)
         except BlobError as exc:
             raise CorruptBlockError(str(self.path), (bx, bz), str(exc)) from exc
 
@@ -226,19 +261,32 @@ class WorldStore:
             raise StoreFormatError(f"{self.path}: opened read-only")
         rows = [(self._bid(bx, bz), bx, bz, checksum(b), b) for bx, bz, b in blobs]
         con = self._conn()
-        con.execute("BEGIN IMMEDIATE")
         try:
-            con.executemany("INSERT OR REPLACE INTO blocks VALUES (?, ?, ?, ?, ?)", rows)
-            if meta:
-                con.executemany(
-                    "INSERT OR REPLACE INTO meta VALUES (?, ?)",
-                    [(k, str(v)) for k, v in meta.items()],
-                )
-            con.execute("COMMIT")
-        except BaseException:
-            con.execute("ROLLBACK")
-            raise
+            con.execute("BEGIN IMMEDIATE")
+            try:
+                con.executemany("INSERT OR REPLACE INTO blocks VALUES (?, ?, ?, ?, ?)", rows)
+                if meta:
+                    con.executemany(
+                        "INSERT OR REPLACE INTO meta VALUES (?, ?)",
+                        [(k, str(v)) for k, v in meta.items()],
+                    )
+                con.execute("COMMIT")
+            except BaseException:
+                # SQLite may already have rolled back (a full disk does that); the real
+                # cause is the exception in flight, never the failed ROLLBACK
+                if con.in_transaction:
+                    try:
+                        con.execute("ROLLBACK")
+                    except sqlite3.Error:
+                        pass
+                raise
+        except sqlite3.Error as exc:
+            raise StoreWriteError(
+                f"{self.path}: cannot write {len(rows)} block(s): {exc}; what was committed "
+                "before is kept (run the same command again to resume)") from exc
         self.writes += len(rows)
+        if meta and "worldgen_complete" in meta:
+            self._complete = None
         return len(rows)
 
     def has_block(self, bx: int, bz: int) -> bool:
@@ -251,14 +299,43 @@ class WorldStore:
         return {(bx, bz) for bx, bz in self._conn().execute("SELECT bx, bz FROM blocks")}
 
     def verify(self) -> list[tuple[tuple[int, int], str]]:
-        """Check every stored block; return `[(block id, why)]` for the damaged ones."""
-        bad = []
-        for bx, bz in sorted(self.block_ids()):
+        """Check every block; return `[(block id, why)]` for the damaged ones.
+
+        Every stored block is read and decoded. In a store marked complete, missing blocks
+        are damage too: the first `MAX_REPORTED_MISSING` are named, one more entry counts
+        the rest (so a header claiming a huge world cannot make a huge list).
+        """
+        try:
+            rows = self.block_ids()
+        except sqlite3.DatabaseError as exc:
+            raise StoreFormatError(f"{self.path}: cannot list blocks ({exc})") from exc
+        ids = sorted(b for b in rows if all(isinstance(c, int) for c in b))
+        bad = [((-1, -1), f"{self.path}: a row with the damaged block id {b!r}")
+               for b in rows if not all(isinstance(c, int) for c in b)]
+        for bx, bz in ids:
             try:
                 self.read_block(bx, bz)
-            except CorruptBlockError as exc:
+            except (CorruptBlockError, IndexError) as exc:
                 bad.append(((bx, bz), str(exc)))
-        return bad
+        if self.complete:
+            bad += self._missing(set(ids))
+        return sorted(bad, key=lambda b: (b[0][1], b[0][0]))
+
+    def _missing(self, have: set[tuple[int, int]]) -> list[tuple[tuple[int, int], str]]:
+        nb = self.header.blocks_per_side
+        n_missing = nb * nb - sum(1 for bx, bz in have if 0 <= bx < nb and 0 <= bz < nb)
+        out: list[tuple[tuple[int, int], str]] = []
+        for i in range(nb * nb):
+            if len(out) >= min(n_missing, MAX_REPORTED_MISSING):
+                break
+            bid = (i % nb, i // nb)
+            if bid not in have:
+                out.append((bid, f"{self.path}: block {bid}: missing from a store marked "
+                                 "complete"))
+        if n_missing > len(out):
+            last = out[-1][0] if out else (0, 0)
+            out.append((last, f"{self.path}: {n_missing - len(out)} more blocks missing"))
+        return out
 
     # -- meta ----------------------------------------------------------------------------
     def get_meta(self, key: str, default: str | None = None) -> str | None:

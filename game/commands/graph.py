@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from game.commands._checks import int_in
 from game.commands._common import add_app_arguments, report_mods, scene_config
 
 __all__ = ["register"]
@@ -21,7 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true",
                    help="print passes (stage, versions read and written), resources and texture "
                         "units as JSON")
-    p.add_argument("--max-units", type=int, default=16,
+    p.add_argument("--max-units", type=int_in(1, 1024), default=16,
                    help="texture units to plan for (default 16, GL 3.3's minimum)")
     p.set_defaults(func=run)
 

@@ -9,23 +9,31 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from typing import Any
 
-__all__ = ["register", "build_recipe", "generate", "report", "ProgressBar"]
+__all__ = ["register", "build_recipe", "generate", "report", "ProgressBar", "MAX_STORE_SIZE"]
+
+MAX_STORE_SIZE = (1 << 20) + 1  # vertices per side; a store of 256-blocks then has 16 M rows
+BYTES_PER_VERTEX = 64  # peak of in-memory generation, measured about 50 at size 1025
 
 
 def register(sub: Any) -> None:
     """Add the `worldgen` subcommand."""
-    p = sub.add_parser("worldgen", help="generate a terrain world (report chapter 1.1)")
+    from ._checks import int_in, seed
+
+    p = sub.add_parser("worldgen", help="generate a terrain world (report chapter 1.1)",
+                       description="Generate a terrain world from a seeded recipe: in memory "
+                                   "(relief picture, timings, statistics) or, with --out, tile "
+                                   "by tile into a resumable world store.")
     p.add_argument(
         "--size",
-        type=int,
+        type=int_in(3, MAX_STORE_SIZE),
         default=None,
         help="vertices per side (default 1025, or the config's size); 2**n+1 suits diamond-square",
     )
-    p.add_argument("--seed", type=int, default=None, help="world seed (default 1, or the config's)")
+    p.add_argument("--seed", type=seed, default=None,
+                   help="world seed, 0..2**32-1 (default 1, or the config's)")
     p.add_argument(
         "--config",
         metavar="world.toml",
@@ -51,7 +59,8 @@ def register(sub: Any) -> None:
         default=None,
         help="write the recipe used (TOML) to this file",
     )
-    p.add_argument("--workers", type=int, default=None, help="threads (default: up to 2)")
+    p.add_argument("--workers", type=int_in(1, 256), default=None,
+                   help="threads (default: up to 2)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     from ._worldgen_store import add_store_arguments
 
@@ -65,6 +74,9 @@ def build_recipe(args: argparse.Namespace) -> Any:
     from engine.terrain.recipe import WorldRecipe
 
     if args.config:
+        from ._checks import input_file
+
+        input_file(args.config, "--config")
         recipe = WorldRecipe.from_toml(args.config)
         if args.size is not None and args.size != recipe.size:
             raise TerraError(
@@ -85,34 +97,25 @@ def build_recipe(args: argparse.Namespace) -> Any:
 
 
 class ProgressBar:
-    """A one-line progress bar on stderr: `progress(stage, fraction)`."""
+    """The stage-by-stage progress of in-memory generation: `progress(stage, fraction)`."""
 
     def __init__(self, enabled: bool) -> None:
-        self.enabled = enabled
-        self.tty = sys.stderr.isatty()
-        self.start = time.perf_counter()
-        self.last = -1
+        from engine.progress import progress_bar
+
+        self._bar = progress_bar(100, "worldgen", "%", enabled)
+        self._last = 0
 
     def __call__(self, stage: str, fraction: float) -> None:
-        """Redraw the bar when the percentage changes."""
-        if not self.enabled:
-            return
-        pct = int(fraction * 100)
-        if pct == self.last or (not self.tty and pct < 100 and pct - self.last < 25):
-            return  # in a log file: a line every quarter, not a hundred redraws
-        self.last = pct
-        filled = pct * 30 // 100
-        bar = "#" * filled + "-" * (30 - filled)
-        dt = time.perf_counter() - self.start
-        end = "" if self.tty else "\n"
-        sys.stderr.write(f"\rworldgen {stage:<9} [{bar}] {pct:3d}% {dt:6.1f}s{end}")
-        sys.stderr.flush()
+        """Move the bar to `fraction` of the whole, naming the stage."""
+        pct = max(0, min(100, int(fraction * 100)))
+        if pct != self._last:
+            self._bar.set_description(f"worldgen {stage}", refresh=False)
+            self._bar.update(pct - self._last)
+            self._last = pct
 
     def close(self) -> None:
-        """End the bar's line."""
-        if self.enabled and self.tty and self.last >= 0:
-            sys.stderr.write("\n")
-            sys.stderr.flush()
+        """Remove the bar."""
+        self._bar.close()
 
 
 def generate(recipe: Any, args: argparse.Namespace) -> tuple[Any, dict[str, float], float]:
@@ -140,11 +143,11 @@ def report(
         save_relief(world, args.preview)
         timings["preview"] = time.perf_counter() - t
     if args.dump_recipe:
+        from engine.atomic import atomic_write_bytes
         from engine.errors import TerraError
 
         try:
-            with open(args.dump_recipe, "w", encoding="utf-8") as f:
-                f.write(recipe.to_toml())
+            atomic_write_bytes(args.dump_recipe, recipe.to_toml().encode())
         except OSError as exc:
             raise TerraError(f"{args.dump_recipe}: cannot write recipe: {exc.strerror}") from None
     t = time.perf_counter()
@@ -167,9 +170,25 @@ def report(
         )
 
 
+def check_outputs(recipe: Any, args: argparse.Namespace) -> None:
+    """Check output paths and, for an in-memory world, the memory it needs, before any work."""
+    from ._checks import output_file, require_memory
+
+    if args.preview:
+        output_file(args.preview, "--preview", (".png",))
+    if args.dump_recipe:
+        output_file(args.dump_recipe, "--dump-recipe")
+    if args.out:
+        output_file(args.out, "--out")
+    else:
+        require_memory(recipe.size**2 * BYTES_PER_VERTEX,
+                       f"a {recipe.size}x{recipe.size} world in memory (use --out for tiles)")
+
+
 def handler(args: argparse.Namespace) -> int:
     """Run `terra worldgen`."""
     recipe = build_recipe(args)
+    check_outputs(recipe, args)
     if args.out:
         from ._worldgen_store import run_to_store
 
