@@ -65,9 +65,9 @@ def test_settings_are_recorded_in_replays(tmp_path, capsys):
                   if line.startswith("config "))
     assert config["settings"] == {"shadow.radius": "120"}
     from engine.replay import Recording
-    from game.commands.replay import _make_app
+    from game.commands.replay import _app_factory
 
-    app = _make_app(Recording.load(out))
+    app = _app_factory([])(Recording.load(out))
     with app:
         app.start()
         assert app.settings.value("shadow.radius") == 120.0
