@@ -1,5 +1,6 @@
 // Symplectic Euler step, collisions (box walls, terrain height field), domain kill,
-// emitters (staggered spawn, death, respawn) and the non-finite guard.
+// emitters (staggered spawn, death, respawn) and the non-finite guard. The step and the
+// caps are arguments: dfsph chooses its step every substep.
 // Emitter e occupies four float4 in `emitters`:
 //   [0] position.xyz, nozzle spacing   [1] direction.xyz (unit), speed
 //   [2] first slot, slot count, period [s], lifetime [s]   [3] nozzle side (points per row)
@@ -47,7 +48,8 @@ INLINE float3 limit(float3 a, float cap, global int* stats, int which) {
 
 kernel void integrate(global float4* pos, global float4* vel, global const float4* acc,
                       global const int* order, GRID_ARGS, global const float* hf,
-                      global const float4* emitters, global int* stats, int substep) {
+                      global const float4* emitters, global int* stats, int substep,
+                      float dt, float vcap, float acap) {
     int s = get_global_id(0);
     if (s >= N) return;
 #if SORTED
@@ -75,9 +77,9 @@ kernel void integrate(global float4* pos, global float4* vel, global const float
             atomic_min(stats + STAT_FIRST_FORCE, substep * N + i);
             a = (float3)(0.0f);
         }
-        a = limit(a, A_MAX, stats, STAT_ACLAMP);
-        float3 vn = limit(v.xyz + a * DT, V_MAX, stats, STAT_VCLAMP);
-        float3 xn = p.xyz + vn * DT;
+        a = limit(a, acap, stats, STAT_ACLAMP);
+        float3 vn = limit(v.xyz + a * dt, vcap, stats, STAT_VCLAMP);
+        float3 xn = p.xyz + vn * dt;
         collide(&xn, &vn, hf);
         if (!FINITE3(xn) || !FINITE3(vn)) {
             atomic_inc(stats + STAT_NONFINITE);
@@ -112,7 +114,7 @@ kernel void integrate(global float4* pos, global float4* vel, global const float
     }
     if (e >= 0) {
         float4 e0 = emitters[4 * e], e1 = emitters[4 * e + 1], e2 = emitters[4 * e + 2];
-        age += DT;
+        age += dt;
         bool died = false;
         if (was_active && age >= e2.w) {
             age -= e2.z;

@@ -24,7 +24,9 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-__all__ = ["SphParams", "poly6_lattice_sum"]
+__all__ = ["SphParams", "SOLVERS", "poly6_lattice_sum", "cubic_lattice_sum", "cubic_w"]
+
+SOLVERS = ("wcsph", "dfsph")
 
 
 def poly6_lattice_sum(dx: float, h: float) -> float:
@@ -36,6 +38,23 @@ def poly6_lattice_sum(dx: float, h: float) -> float:
     h2 = h * h
     w = np.where(r2 < h2, (h2 - r2) ** 3, 0.0)
     return float(315.0 / (64.0 * math.pi * h**9) * w.sum())
+
+
+def cubic_w(r: np.ndarray, h: float) -> np.ndarray:
+    """Cubic spline kernel with support radius h (Monaghan's M4, 3-D), in 1/m^3."""
+    q = np.asarray(r, np.float64) / h
+    k = 8.0 / (math.pi * h**3)
+    inner = k * (6.0 * q**3 - 6.0 * q**2 + 1.0)
+    outer = 2.0 * k * np.maximum(1.0 - q, 0.0) ** 3
+    return np.where(q <= 0.5, inner, outer)
+
+
+def cubic_lattice_sum(dx: float, h: float) -> float:
+    """Sum of the cubic spline kernel over a cubic lattice of spacing dx (self included)."""
+    n = int(math.ceil(h / dx))
+    r = np.arange(-n, n + 1) * dx
+    x, y, z = np.meshgrid(r, r, r, indexing="ij")
+    return float(cubic_w(np.sqrt(x * x + y * y + z * z), h).sum())
 
 
 @dataclass(slots=True, frozen=True)
@@ -60,6 +79,17 @@ class SphParams:
     tick: float = 1.0 / 60.0  # engine tick the substeps add up to [s]
     terrain_spacing: float = math.inf  # spacing of the collision height field [m]
     mass_override: float | None = field(default=None)
+    # pressure solver: "wcsph" (Müller 2003, stiff equation of state, fixed substeps) or
+    # "dfsph" (Bender & Koschier 2015, divergence-free and constant-density solves, CFL step)
+    solver: str = "wcsph"
+    density_tol: float = 0.001  # dfsph: average density error to reach, relative to rho0
+    divergence_tol: float = 0.01  # dfsph: average |d(rho/rho0)/dt| * dt to reach
+    min_iterations: int = 2  # dfsph: pressure iterations at least (per substep)
+    max_iterations: int = 100  # dfsph: pressure (and divergence) iterations at most
+    cfl_dfsph: float = 0.5  # dfsph: travel per substep at the fastest particle, in dx
+    dt_max: float = 0.005  # dfsph: longest substep [s]
+    nu: float = 1.0e-6  # dfsph: kinematic viscosity [m^2/s] (water), explicit
+    xsph: float = 0.02  # dfsph: XSPH velocity smoothing coefficient
 
     @classmethod
     def for_scene(cls, dx: float, height: float, **kw: object) -> SphParams:
@@ -81,7 +111,30 @@ class SphParams:
         """Particle mass [kg], calibrated so a lattice of spacing dx has density rho0."""
         if self.mass_override is not None:
             return self.mass_override
+        if self.solver == "dfsph":
+            return self.rho0 / cubic_lattice_sum(self.dx, self.h)
         return self.rho0 / poly6_lattice_sum(self.dx, self.h)
+
+    @property
+    def volume(self) -> float:
+        """Rest volume of a particle [m^3] (dfsph works with density ratios rho / rho0)."""
+        return self.mass / self.rho0
+
+    def dfsph_dt(self, v_max: float, remaining: float) -> float:
+        """The next dfsph substep [s]: CFL on the fastest particle, split to end on the tick.
+
+        ``(v + g dt) dt <= cfl_dfsph * dx`` with v the largest speed (capped at v_max),
+        at most dt_max, then ``remaining`` is divided into whole substeps of that length.
+        """
+        g = math.sqrt(sum(c * c for c in self.gravity))
+        v = min(max(v_max, 0.0), self.v_max)
+        travel = self.cfl_dfsph * self.dx
+        dt = (2.0 * travel / (v + math.sqrt(v * v + 4.0 * g * travel)) if v > 0 or g > 0
+              else self.dt_max)
+        dt = min(dt, self.dt_max)
+        if remaining <= 0:
+            return dt
+        return remaining / max(1, math.ceil(remaining / dt - 1e-9))
 
     @property
     def c(self) -> float:

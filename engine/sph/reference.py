@@ -1,5 +1,7 @@
 """Plain NumPy SPH with brute-force neighbours: the check for the OpenCL kernels.
 
+`reference_fields` is the WCSPH pass; `reference_dfsph` one substep of the dfsph solver.
+
 Same equations as kernels/sph_forces.cl, written from Müller et al. (2003) in
 float64: poly6 density, p = k (rho - rho0), symmetric spiky pressure force,
 viscosity-kernel laplacian, colour-field surface tension, gravity.
@@ -14,7 +16,7 @@ import numpy as np
 from engine.sph.params import SphParams
 from engine.sph.setup import Box
 
-__all__ = ["reference_fields", "wall_integrals"]
+__all__ = ["reference_fields", "reference_dfsph", "wall_integrals"]
 
 
 def wall_integrals(p: SphParams, y: np.ndarray, samples: int = 2001) -> np.ndarray:
@@ -108,3 +110,115 @@ def reference_fields(
         f_surf = np.where(on_surface[:, None], (-p.sigma * lap_c / n)[:, None] * grad_c, 0.0)
     acc = (f_press + f_visc + f_surf) / rho[:, None] + np.asarray(p.gravity)
     return rho, pr, acc
+
+
+def _solid(p: SphParams, x: np.ndarray, walls: Box | None) -> tuple[np.ndarray, np.ndarray]:
+    """Solid density ratio (n,) and gradient term (n, 3) of box faces, as the dfsph kernels."""
+    from engine.sph.boundary import edge_terms, wall_terms
+
+    n = len(x)
+    rho, grad = np.zeros(n), np.zeros((n, 3))
+    if walls is None:
+        return rho, grad
+    h = p.h
+    lo, hi = np.asarray(walls.lo, np.float64), np.asarray(walls.hi, np.float64)
+    for axis in range(3):
+        for sign, dist in ((1.0, x[:, axis] - lo[axis]), (-1.0, hi[axis] - x[:, axis])):
+            near = dist < h
+            b, pp = wall_terms(p.dx, h, p.volume, np.maximum(dist, 0.0))
+            rho += np.where(near, b, 0.0)
+            grad[:, axis] -= np.where(near, pp * sign, 0.0)
+    dl, dh = x - lo, hi - x
+    d = np.minimum(dl, dh)
+    sg = np.where(dl < dh, 1.0, -1.0)
+    for a, b in ((0, 1), (0, 2), (1, 2)):
+        both = (d[:, a] < h) & (d[:, b] < h)
+        q, qa, qb = edge_terms(p.dx, h, p.volume, np.maximum(d[:, a], 0), np.maximum(d[:, b], 0))
+        rho -= np.where(both, q, 0.0)
+        grad[:, a] -= np.where(both, qa * sg[:, a], 0.0)
+        grad[:, b] -= np.where(both, qb * sg[:, b], 0.0)
+    return rho, grad
+
+
+def reference_dfsph(
+    p: SphParams, pos: np.ndarray, vel: np.ndarray, walls: Box | None = None, *,
+    dt_div: float, remaining: float, warm: np.ndarray | None = None,
+) -> dict[str, object]:
+    """One dfsph substep in float64 with brute-force neighbours (all particles active).
+
+    The same algorithm as engine/sph/dfsph.py and kernels/sph_dfsph.cl: cubic spline
+    density ratio and factor, the divergence solve with step `dt_div`, the CFL step
+    (`SphParams.dfsph_dt`), viscosity and XSPH, the constant-density solve. `warm` is the
+    solver's stored (pressure kappa dt^2, divergence kappa dt) per particle, or None for no
+    warm start. Returns density [kg/m^3], pressure [Pa], acceleration (the velocity change
+    over dt) [m/s^2], dt [s], the iteration counts and the final average errors.
+    """
+    x = np.asarray(pos, np.float64)[:, :3]
+    v0 = np.asarray(vel, np.float64)[:, :3]
+    n, h = len(x), p.h
+    kc = 8.0 / (math.pi * h**3)
+    d = x[:, None, :] - x[None, :, :]
+    r2 = np.einsum("ijk,ijk->ij", d, d)
+    r = np.sqrt(r2)
+    near = r2 < h * h
+    q = r / h
+    w = np.where(near, np.where(q <= 0.5, 6 * q**3 - 6 * q**2 + 1, 2 * (1 - q) ** 3), 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g = np.where(q <= 0.5, 18 * q - 12, -6 * (1 - q) ** 2 / q)
+    g = np.where(near & (r2 > 0), g, 0.0)
+    gw = (p.volume * kc / h**2) * g[..., None] * d  # V_j grad W_ij
+    srho, sgrad = _solid(p, x, walls)
+    rat = p.volume * kc * w.sum(axis=1) + srho
+    grad = gw.sum(axis=1) + sgrad
+    den = (grad**2).sum(axis=1) + (gw**2).sum(axis=(1, 2))
+    alpha = np.where(den > 1e-4 / (h * h), 1.0 / np.where(den > 0, den, 1.0), 0.0)
+    nn = (near & (r2 > 0)).sum(axis=1)
+
+    def div_of(v: np.ndarray) -> np.ndarray:
+        dv = v[:, None, :] - v[None, :, :]
+        return np.einsum("ijk,ijk->i", dv, gw) + (v * sgrad).sum(axis=1)
+
+    def apply(v: np.ndarray, kap: np.ndarray, dt: float) -> np.ndarray:
+        a = np.einsum("ij,ijk->ik", kap[:, None] + kap[None, :], gw) + kap[:, None] * sgrad
+        return v - dt * a
+
+    def predict(v: np.ndarray, dt: float, density: bool) -> tuple[float, np.ndarray]:
+        s = div_of(v)
+        if density:
+            e = np.maximum(rat + dt * s - 1.0, 0.0)
+            return float(e.mean()), e * alpha / (dt * dt)
+        e = np.where(nn >= 20, np.maximum(s, 0.0), 0.0)
+        return float(e.mean()), e * alpha / dt
+
+    warm_k = np.zeros((n, 2)) if warm is None else np.asarray(warm, np.float64)
+    v = v0.copy()
+    ksv, ksp = np.zeros(n), np.zeros(n)
+    if warm is not None:
+        k = 0.5 * warm_k[:, 1] / dt_div
+        v, ksv = apply(v, k, dt_div), ksv + k
+    err, kap = predict(v, dt_div, False)
+    it_v = 0
+    while err * dt_div > p.divergence_tol and it_v < p.max_iterations:
+        v, ksv = apply(v, kap, dt_div), ksv + kap
+        err, kap = predict(v, dt_div, False)
+        it_v += 1
+    div_err = err * dt_div
+    dt = p.dfsph_dt(float(np.sqrt((v**2).sum(axis=1)).max()), remaining)
+    dv = v[None, :, :] - v[:, None, :]  # v_j - v_i
+    m = -np.einsum("ijk,ijk->ij", d, dv) / (r2 + 0.01 * h * h)
+    visc = 10.0 * p.nu * np.einsum("ij,ijk->ik", m, gw)
+    xsph = p.xsph * p.volume * kc * np.einsum("ij,ijk->ik", w, dv)
+    v = v + dt * (visc + np.asarray(p.gravity)) + xsph
+    if warm is not None:
+        k = 0.5 * warm_k[:, 0] / (dt * dt)
+        v, ksp = apply(v, k, dt), ksp + k
+    err, kap = predict(v, dt, True)
+    it_p = 0
+    while (err > p.density_tol or it_p < p.min_iterations) and it_p < p.max_iterations:
+        v, ksp = apply(v, kap, dt), ksp + kap
+        err, kap = predict(v, dt, True)
+        it_p += 1
+    rho = p.rho0 * rat
+    return {"rho": rho, "pressure": ksp * rho * rho / p.rho0, "acc": (v - v0) / dt, "dt": dt,
+            "pressure_iterations": it_p, "divergence_iterations": it_v,
+            "density_error": err, "divergence_error": div_err, "ratio": rat}

@@ -1,5 +1,10 @@
 """`SphSolver`: SPH water in OpenCL with an atomic or a sorted uniform grid.
 
+Two pressure solvers (`SphParams.solver`): "wcsph", Müller et al. 2003 with a stiff
+equation of state and a fixed substep, on either grid; and "dfsph", Bender & Koschier
+2015 with a CFL substep chosen from the particles' speeds, on the sorted grid
+(engine/sph/dfsph.py).
+
 Particle state lives in two float4 buffers, as in the report: position (w: age
 in seconds, negative while waiting to spawn) and velocity (w: emitter index or
 -1). The state is never permuted; the sorted grid works on gathered copies and
@@ -20,10 +25,10 @@ import numpy as np
 from engine.errors import TerraError
 from engine.gpu.cl import ClDevice, build_program
 from engine.paths import KERNELS
-from engine.sph.params import SphParams
+from engine.sph.params import SOLVERS, SphParams
 from engine.sph.setup import IMMORTAL, Box, EmitterSpec, HeightField, emitter_slots
 
-__all__ = ["SphSolver", "SphStats", "GRIDS", "kernel_defines"]
+__all__ = ["SphSolver", "SphStats", "GRIDS", "SOLVERS", "kernel_defines"]
 
 GRIDS = ("atomic", "sorted")
 _SOURCES = ("sph_common.cl", "sph_grid.cl", "sph_forces_{grid}.cl", "sph_integrate.cl")
@@ -45,6 +50,7 @@ class SphStats:
     overflow: int = 0
     accel_clamped: int = 0
     vel_clamped: int = 0
+    sim_time: float = 0.0  # simulated seconds over all steps
     # (substep, particle, kind): kind "state" names a particle whose own position or
     # velocity was not finite, "force" one whose force sum or result was not finite
     events: list[tuple[int, int, str]] = field(default_factory=list)
@@ -109,6 +115,11 @@ class SphSolver:
 
         if grid not in GRIDS:
             raise TerraError(f"unknown SPH grid '{grid}', expected one of {', '.join(GRIDS)}")
+        if params.solver not in SOLVERS:
+            raise TerraError(f"unknown SPH solver '{params.solver}', expected one of "
+                             f"{', '.join(SOLVERS)}")
+        if params.solver == "dfsph" and grid != "sorted":
+            raise TerraError("the dfsph solver runs on the sorted grid only (grid='sorted')")
         if terrain is not None:
             params = params.with_(terrain_spacing=min(params.terrain_spacing, terrain.spacing))
         self.dev, self.params, self.grid = dev, params, grid
@@ -136,7 +147,13 @@ class SphSolver:
         self.vw = 16 if native >= 16 else 8 if native >= 8 else 4
         defines = kernel_defines(params, self.n, self.origin, self.dims, walls, terrain,
                                  self.sorted, cap, self.vw, len(emitters))
-        src = "\n".join((KERNELS / name.format(grid=grid)).read_text() for name in _SOURCES)
+        sources = list(_SOURCES)
+        if params.solver == "dfsph":
+            from engine.sph.dfsph import dfsph_defines
+
+            defines.update(dfsph_defines(params, self.n))
+            sources.append("sph_dfsph.cl")
+        src = "\n".join((KERNELS / name.format(grid=grid)).read_text() for name in sources)
         self._prg = build_program(dev, src, defines)
         ctx, mf = dev.context, cl.mem_flags
         rw = mf.READ_WRITE
@@ -188,8 +205,14 @@ class SphSolver:
             k["density"].set_args(self.pos, *grid_args, self.hf, self.rho_p)
             k["forces"].set_args(self.pos, self.vel, self.rho_p, *grid_args, self.hf, self.acc)
         k["integrate"].set_args(self.pos, self.vel, self.acc, self.order, *grid_args, self.hf,
-                                self.em, self.stats_buf, np.int32(0))
-        self._n_integrate_args = 8 + len(grid_args)
+                                self.em, self.stats_buf, np.int32(0), np.float32(params.dt),
+                                np.float32(params.v_max), np.float32(params.a_max))
+        self._n_integrate_args = 8 + len(grid_args)  # index of `substep` + 1
+        self._df: Any = None
+        if params.solver == "dfsph":
+            from engine.sph.dfsph import DfsphPasses
+
+            self._df = DfsphPasses(self)
 
     # ------------------------------------------------------------------ setup
     def _initial_state(
@@ -234,8 +257,12 @@ class SphSolver:
 
         cl.enqueue_nd_range_kernel(self.dev.queue, self._k[name], (max(1, size),), None)
 
-    def substep(self, index: int = 0) -> None:
-        """Enqueue one substep (grid build, density, forces, integrate); does not wait."""
+    def substep(self, index: int = 0, remaining: float | None = None) -> float:
+        """Run one substep (grid build, pressure solve, integrate); return its length [s].
+
+        WCSPH only enqueues (the step is fixed); dfsph waits for its solvers' error
+        read-backs and ends its step at most `remaining` seconds later (default: one tick).
+        """
         n = self.n
         if self.sorted:
             self._enqueue("grid_reset", self.ncells + 1)
@@ -249,18 +276,43 @@ class SphSolver:
         else:
             self._enqueue("grid_reset", self.ncells)
             self._enqueue("grid_insert", n)
-        self._enqueue("density", n)
-        self._enqueue("forces", n)
-        self._k["integrate"].set_arg(self._n_integrate_args - 1, np.int32(index))
+        p = self.params
+        if self._df is None:
+            self._enqueue("density", n)
+            self._enqueue("forces", n)
+            dt, vcap, acap = p.dt, p.v_max, p.a_max
+        else:
+            dt = self._df.substep(p.tick if remaining is None else remaining)
+            # no tunnelling: a substep's travel stays under half a cell or terrain spacing
+            vcap = min(p.v_max, 0.5 * min(p.h, p.terrain_spacing) / dt)
+            acap = 1.0e3 * vcap / dt  # velocity jumps are the solver's; only v is capped
+        ki = self._k["integrate"]
+        base = self._n_integrate_args - 1
+        ki.set_arg(base, np.int32(index))
+        ki.set_arg(base + 1, np.float32(dt))
+        ki.set_arg(base + 2, np.float32(vcap))
+        ki.set_arg(base + 3, np.float32(acap))
         self._enqueue("integrate", n)
+        return dt
 
     def step(self, substeps: int | None = None) -> SphStats:
         """Advance one engine tick (params.substeps substeps), then collect the counters."""
         import pyopencl as cl
 
-        count = self.params.substeps if substeps is None else substeps
-        for s in range(count):
-            self.substep(s)
+        sim = 0.0
+        if self._df is None:
+            count = self.params.substeps if substeps is None else substeps
+            for s in range(count):
+                sim += self.substep(s)
+        elif substeps is not None:
+            count = substeps
+            for s in range(count):
+                sim += self.substep(s, 0.0)  # remaining 0: the CFL step, not tied to a tick
+        else:
+            tick, count = self.params.tick, 0
+            while tick - sim > 1e-6 * tick:
+                sim += self.substep(count, tick - sim)
+                count += 1
         host = np.empty(_NSTATS, np.int32)
         cl.enqueue_copy(self.dev.queue, host, self.stats_buf)
         cl.enqueue_copy(self.dev.queue, self.stats_buf, self._fresh_stats()).wait()
@@ -275,7 +327,13 @@ class SphSolver:
         st.accel_clamped += int(host[4])
         st.vel_clamped += int(host[5])
         st.steps += count
+        st.sim_time += sim
         return st
+
+    @property
+    def dfsph(self) -> Any:
+        """The dfsph passes (iteration counters, errors), or None for wcsph."""
+        return self._df
 
     def run(self, ticks: int) -> SphStats:
         """Advance `ticks` engine ticks."""

@@ -1,0 +1,195 @@
+"""Host side of the divergence-free SPH solver (Bender & Koschier 2015) on the sorted grid.
+
+One substep, after the sort and gather that `SphSolver` shares with WCSPH:
+
+1. ``row_ranges``: the 9 rows around each particle cut to the smoothing sphere's chord;
+   every later pass reads only those.
+2. ``df_density``: density ratio, the DFSPH factor alpha, neighbour counts.
+3. Divergence solve with the previous step length: warm start with half of the last
+   substep's divergence pressure, then ``df_predict`` / ``df_apply`` until the average
+   density change rate times dt is below ``divergence_tol``.
+4. The step: CFL on the fastest particle after that solve (`SphParams.dfsph_dt`).
+5. ``df_nonpressure``: gravity, explicit viscosity, XSPH, into the predicted velocities.
+6. Constant-density solve: warm start, then iterate until the average predicted density
+   error is below ``density_tol`` (at least ``min_iterations`` times).
+7. ``df_finish`` and the shared integrate kernel (collisions, emitters, NaN guard).
+
+The averages come from ``df_reduce``: partial sums over fixed blocks of slots, added on the
+host in block order in float64, so the iteration counts, like the state, are a
+deterministic function of the state on one device.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from engine.sph.boundary import EDGE_SAMPLES, WALL_SAMPLES, edge_table, wall_table
+from engine.sph.params import SphParams
+
+__all__ = ["DfsphPasses", "DfsphCounters", "dfsph_defines", "REDUCE_BLOCK", "NN_MIN"]
+
+REDUCE_BLOCK = 256  # slots per partial sum
+NN_MIN = 20  # fewer neighbours: at a free surface, where the divergence solve leaves it
+
+
+@dataclass(slots=True)
+class DfsphCounters:
+    """Solver iterations and the last errors, accumulated over substeps."""
+
+    pressure_iterations: int = 0
+    divergence_iterations: int = 0
+    density_error: float = 0.0  # average relative density error after the last solve
+    divergence_error: float = 0.0  # average |d(rho/rho0)/dt| * dt after the last solve
+    max_density_error: float = 0.0  # largest density_error over all substeps
+
+
+def _f(v: float) -> str:
+    return f"{float(v)!r}f"
+
+
+def dfsph_defines(p: SphParams, n: int) -> dict[str, object]:
+    """The dfsph kernels' constants (cubic spline with support h, volumes, blocks)."""
+    h = p.h
+    kc = 8.0 / (math.pi * h**3)
+    return {"VOL": _f(p.volume), "CUBIC_W": _f(p.volume * kc), "CUBIC_G": _f(p.volume * kc / h**2),
+            "WALL_N": WALL_SAMPLES, "EDGE_N": EDGE_SAMPLES, "NN_MIN": NN_MIN, "XSPH": _f(p.xsph),
+            "VISC10": _f(10.0 * p.nu), "RB": REDUCE_BLOCK,
+            "RBLOCKS": max(1, -(-n // REDUCE_BLOCK))}
+
+
+class DfsphPasses:
+    """Buffers and kernels of the dfsph passes for one `SphSolver` (sorted grid)."""
+
+    def __init__(self, solver: Any) -> None:
+        """Allocate the working arrays in cell order and bind the kernels' fixed arguments."""
+        import pyopencl as cl
+
+        self.s = solver
+        p: SphParams = solver.params
+        ctx, mf = solver.dev.context, cl.mem_flags
+        n, vw = solver.n, solver.vw
+
+        def zeros(count: int, dtype: Any = np.float32, width: int = 1) -> Any:
+            host = np.zeros(count * width, dtype)
+            return cl.Buffer(ctx, mf.READ_WRITE | mf.COPY_HOST_PTR, hostbuf=host)
+
+        pad = n + vw
+        ro = mf.READ_ONLY | mf.COPY_HOST_PTR
+        self.wt = cl.Buffer(ctx, ro, hostbuf=wall_table(p.dx, p.h, p.volume))
+        self.wq = cl.Buffer(ctx, ro, hostbuf=edge_table(p.dx, p.h, p.volume))
+        self.swall = zeros(pad, width=4)  # per slot: the solids' gradient term, density ratio
+        self.kappa_p = zeros(n, width=2)  # per particle: (pressure kappa dt^2, divergence kappa dt)
+        self.srat, self.salpha, self.skap = zeros(pad), zeros(pad), zeros(pad)
+        self.snn = zeros(pad, np.int32)
+        self.wv = [zeros(pad) for _ in range(3)]  # velocities through the divergence solve
+        self.ov = [zeros(pad) for _ in range(3)]  # predicted velocities, then the result
+        self.ksv, self.ksp = zeros(pad), zeros(pad)
+        self.skw, self.red = zeros(pad, width=2), zeros(pad, width=2)
+        self.nblocks = max(1, -(-n // REDUCE_BLOCK))
+        self.blocks = zeros(self.nblocks, width=4)
+        self._host = np.empty((self.nblocks, 4), np.float32)
+        self.counters = DfsphCounters()
+        self.dt_prev = p.dt_max
+        self.warm = False
+        prg = solver._prg
+        soa, start, hf = solver.soa, solver.start, solver.hf
+        xyz = soa[:3]
+
+        def kernel(name: str) -> Any:
+            return cl.Kernel(prg, name)
+
+        self.k_ranges = kernel("row_ranges")
+        self.k_ranges.set_args(*xyz, start, solver.ranges)
+        self.k_density = kernel("df_density")
+        self.k_density.set_args(*xyz, *soa[3:6], start, hf, self.wt, solver.ranges,
+                                solver.order, self.kappa_p, self.srat, self.salpha, self.snn,
+                                *self.wv, self.skw, self.ksv, self.ksp, self.wq, self.swall)
+        self.k_predict_v, self.k_predict_p = kernel("df_predict"), kernel("df_predict")
+        self.k_apply_v, self.k_apply_p = kernel("df_apply"), kernel("df_apply")
+        for kp, ka, vel, ksum, mode in ((self.k_predict_v, self.k_apply_v, self.wv, self.ksv, 0),
+                                        (self.k_predict_p, self.k_apply_p, self.ov, self.ksp, 1)):
+            kp.set_args(np.int32(mode), np.float32(0), *xyz, *vel, start, self.swall,
+                        solver.ranges, self.srat, self.salpha, self.snn, self.skap, self.red)
+            ka.set_args(np.float32(0), *xyz, *vel, start, self.swall, solver.ranges,
+                        self.skap, ksum)
+        self.k_warm = kernel("df_warm")
+        self.k_warm.set_args(np.float32(0), np.int32(0), self.skw, self.skap)
+        self.k_nonp = kernel("df_nonpressure")
+        self.k_nonp.set_args(np.float32(0), *xyz, *self.wv, start, solver.ranges, *self.ov)
+        self.k_finish = kernel("df_finish")
+        self.k_finish.set_args(np.float32(0), np.float32(0), solver.order, start, *soa[3:6],
+                               *self.ov, self.srat, self.ksp, self.ksv, soa[6], soa[7],
+                               solver.acc, self.kappa_p)
+        self.k_reduce = kernel("df_reduce")
+        self.k_reduce.set_args(self.red, start, self.blocks)
+
+    def _run(self, k: Any, size: int) -> None:
+        import pyopencl as cl
+
+        cl.enqueue_nd_range_kernel(self.s.dev.queue, k, (max(1, size),), None)
+
+    def _predict(self, k: Any, dt: float) -> tuple[float, float]:
+        """Enqueue a prediction and its reduction; return (average error, largest speed)."""
+        import pyopencl as cl
+
+        k.set_arg(1, np.float32(dt))
+        self._run(k, self.s.n)
+        self._run(self.k_reduce, self.nblocks)
+        cl.enqueue_copy(self.s.dev.queue, self._host, self.blocks).wait()
+        b = self._host.astype(np.float64)
+        count = float(b[:, 2].sum())
+        err = float(b[:, 0].sum()) / count if count > 0 else 0.0
+        return err, math.sqrt(float(b[:, 1].max()))
+
+    def _apply(self, k: Any, dt: float) -> None:
+        k.set_arg(0, np.float32(dt))
+        self._run(k, self.s.n)
+
+    def _warm_start(self, which: int, scale: float, apply: Any, dt: float) -> None:
+        self.k_warm.set_arg(0, np.float32(scale))
+        self.k_warm.set_arg(1, np.int32(which))
+        self._run(self.k_warm, self.s.n)
+        self._apply(apply, dt)
+
+    def substep(self, remaining: float) -> float:
+        """Enqueue one substep after the sort and gather; return its length dt [s]."""
+        p: SphParams = self.s.params
+        c = self.counters
+        n = self.s.n
+        self._run(self.k_ranges, n)
+        self._run(self.k_density, n)
+        dt_v = self.dt_prev
+        if self.warm:
+            self._warm_start(1, 0.5 / dt_v, self.k_apply_v, dt_v)
+        err, vmax = self._predict(self.k_predict_v, dt_v)
+        it = 0
+        while err * dt_v > p.divergence_tol and it < p.max_iterations:
+            self._apply(self.k_apply_v, dt_v)
+            err, vmax = self._predict(self.k_predict_v, dt_v)
+            it += 1
+        c.divergence_iterations += it
+        c.divergence_error = err * dt_v
+        dt = p.dfsph_dt(vmax, remaining)
+        self.k_nonp.set_arg(0, np.float32(dt))
+        self._run(self.k_nonp, n)
+        if self.warm:
+            self._warm_start(0, 0.5 / (dt * dt), self.k_apply_p, dt)
+        err, _ = self._predict(self.k_predict_p, dt)
+        it = 0
+        while (err > p.density_tol or it < p.min_iterations) and it < p.max_iterations:
+            self._apply(self.k_apply_p, dt)
+            err, _ = self._predict(self.k_predict_p, dt)
+            it += 1
+        c.pressure_iterations += it
+        c.density_error = err
+        c.max_density_error = max(c.max_density_error, err)
+        self.k_finish.set_arg(0, np.float32(dt))
+        self.k_finish.set_arg(1, np.float32(dt_v))
+        self._run(self.k_finish, n)
+        self.dt_prev = dt
+        self.warm = True
+        return dt

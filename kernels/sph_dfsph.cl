@@ -1,0 +1,330 @@
+// Divergence-free SPH (Bender & Koschier 2015) on the sorted grid. Quantities are density
+// ratios rho / rho0 and particle volumes VOL = m / rho0; the kernel is the cubic spline with
+// support H. Every pass reads only the rows cut to the smoothing sphere's chord (ranges),
+// computed once per substep by row_ranges. Solids are a boundary volume map: per plane,
+// B(y) (density ratio added) and P(y) (so that the wall's sum_j V_j grad W_ij = -P n),
+// interpolated from the table wt, less the region beyond two perpendicular box faces
+// (table wq); see engine/sph/boundary.py.
+// Uses floatV, VLOAD, MASKF, RSQRTV, LANES, hsum from sph_forces_sorted.cl.
+
+#define SELV(m, a, b) asfloatV((asintV(a) & (m)) | (asintV(b) & ~(m)))
+
+// Candidates J..J+VW-1 against xi: offsets d = xi - xj, lanes inside H (inr), q = r / H,
+// and g with grad W_ij = CUBIC_G / VOL * g * d (zero in lanes outside H and for j = i).
+#define CUBIC_PAIR(J)                                                                  \
+    floatV dx = xi.x - VLOAD(0, sx + (J)), dy = xi.y - VLOAD(0, sy + (J)),             \
+           dz = xi.z - VLOAD(0, sz + (J));                                           \
+    floatV r2 = dx * dx + dy * dy + dz * dz;                                         \
+    intV inr = (r2 < H2) & (LANES < (float)(hi - (J)));                              \
+    floatV y0_;                                                                      \
+    floatV inv_r = MASKF(inr & (r2 > 0.0f), RSQRTV(r2, y0_));                        \
+    floatV q = r2 * inv_r * (1.0f / H);                                              \
+    intV inner = q <= 0.5f;                                                          \
+    floatV omq = 1.0f - q;                                                           \
+    floatV g = MASKF(inr, SELV(inner, 18.0f * q - 12.0f, -6.0f * omq * omq * (H * inv_r)))
+#define CUBIC_W_OF_Q() MASKF(inr, SELV(inner, (6.0f * q - 6.0f) * q * q + 1.0f, 2.0f * omq * omq * omq))
+
+#define FOR_CUT_ROWS(J)                                          \
+    for (int k_ = 0; k_ < 9; ++k_)                               \
+        for (int lo = rows[k_].x, hi = rows[k_].y, J = lo; J < hi; J += VW)
+
+// (B, P) of a plane at distance y, linear in the table.
+INLINE float2 wall_map(global const float2* wt, float y) {
+    float u = CLAMP_H(y) * (WALL_N / H);
+    int k = (int)u;
+    k = k < WALL_N - 1 ? k : WALL_N - 1;
+    float f = u - (float)k;
+    float2 a = wt[k], b = wt[k + 1];
+    return a + f * (b - a);
+}
+
+// (Q, dQ/dy1, dQ/dy2) of the region beyond two perpendicular faces at distances a, b; the
+// table holds (Q, dQ/dy1) and Q is symmetric, so dQ/dy2 (a, b) = dQ/dy1 (b, a).
+#define WQ(I, J) wq[(I) * (EDGE_N + 1) + (J)]
+INLINE float3 edge_map(global const float2* wq, float a, float b) {
+    float u = CLAMP_H(a) * (EDGE_N / H), v = CLAMP_H(b) * (EDGE_N / H);
+    int i = (int)u, j = (int)v;
+    i = i < EDGE_N - 1 ? i : EDGE_N - 1;
+    j = j < EDGE_N - 1 ? j : EDGE_N - 1;
+    float fu = u - (float)i, fv = v - (float)j;
+    float2 lo = WQ(i, j) + fv * (WQ(i, j + 1) - WQ(i, j));
+    float2 hi = WQ(i + 1, j) + fv * (WQ(i + 1, j + 1) - WQ(i + 1, j));
+    float2 q = lo + fu * (hi - lo);
+    float lo2 = WQ(j, i).y + fu * (WQ(j, i + 1).y - WQ(j, i).y);
+    float hi2 = WQ(j + 1, i).y + fu * (WQ(j + 1, i + 1).y - WQ(j + 1, i).y);
+    return (float3)(q.x, q.y, lo2 + fv * (hi2 - lo2));
+}
+
+// The solids around x: the density ratio they add (w) and their share of sum_j V grad W_ij
+// (xyz): every box face and the terrain's tangent plane, less the doubly counted region
+// where two perpendicular box faces are both within H.
+INLINE float4 solid_volume(float3 x, global const float* hf, global const float2* wt,
+                           global const float2* wq) {
+    float rho = 0.0f;
+    float3 grad = (float3)(0.0f);
+#define ADD_WALL_VOLUME(NRM, DIST)      \
+    {                                   \
+        float2 t_ = wall_map(wt, DIST); \
+        rho += t_.x;                    \
+        grad -= t_.y * (NRM);           \
+    }
+    FOR_WALLS(x, ADD_WALL_VOLUME)
+    float3 lo = x - (float3)(WALL_MIN_X, WALL_MIN_Y, WALL_MIN_Z);
+    float3 hi = (float3)(WALL_MAX_X, WALL_MAX_Y, WALL_MAX_Z) - x;
+    float3 d = (float3)(lo.x < hi.x ? lo.x : hi.x, lo.y < hi.y ? lo.y : hi.y,
+                        lo.z < hi.z ? lo.z : hi.z);
+    float3 sg = (float3)(lo.x < hi.x ? 1.0f : -1.0f, lo.y < hi.y ? 1.0f : -1.0f,
+                         lo.z < hi.z ? 1.0f : -1.0f);
+#define EDGE(A, B, NA, NB)                                    \
+    if ((A) < H && (B) < H) {                                 \
+        float3 e_ = edge_map(wq, MAX0(A), MAX0(B));           \
+        rho -= e_.x;                                          \
+        grad -= e_.y * (NA) + e_.z * (NB);                    \
+    }
+    EDGE(d.x, d.y, (float3)(sg.x, 0, 0), (float3)(0, sg.y, 0))
+    EDGE(d.x, d.z, (float3)(sg.x, 0, 0), (float3)(0, 0, sg.z))
+    EDGE(d.y, d.z, (float3)(0, sg.y, 0), (float3)(0, 0, sg.z))
+    return (float4)(grad, rho);
+}
+
+#define ACTIVE_SLOT(i) ((i) < cell_start[NCELLS])
+#define LOAD_XI(i) float3 xi = (float3)(sx[i], sy[i], sz[i])
+
+// The 9 rows around each particle cut to the chord (the same sub-ranges the WCSPH density
+// pass counts on the way); a pass over x only, reused by every dfsph pass of the substep.
+kernel void row_ranges(global const float* sx, global const float* sy, global const float* sz,
+                       GRID_ARGS, global int2* ranges) {
+    int i = get_global_id(0);
+    if (i >= N) return;
+    global int2* out = ranges + 9 * (size_t)i;
+    if (!ACTIVE_SLOT(i)) {
+        for (int k = 0; k < 9; ++k) out[k] = (int2)(0, 0);
+        return;
+    }
+    LOAD_XI(i);
+    int3 c = cell_coord(xi);
+    FOR_ROW_SLOTS(c, y, z, k) {
+        int2 r = row_range(cell_start, c, y, z);
+        int lo = r.x, hi = r.y;
+        float w = row_chord(xi, y, z);
+        if (w < 0.0f) {
+            out[k] = (int2)(0, 0);
+            continue;
+        }
+        float xl = xi.x - w, xh = xi.x + w;
+        intV cnt = (intV)(0);  // low 16 bits: slots left of the chord; high: left of its end
+        for (int j = lo; j < hi; j += VW) {
+            floatV px = VLOAD(0, sx + j);
+            intV valid = LANES < (float)(hi - j);
+            cnt += (((px < xl) & valid) & 1) + (((px < xh) & valid) & 0x10000);
+        }
+        int s = hsum_int(cnt);
+        out[k] = hi - lo < 0x8000 ? (int2)(lo + (s & 0xffff), lo + (s >> 16)) : r;
+    } else {
+        out[k] = (int2)(0, 0);
+    }
+}
+
+// Density ratio, the DFSPH factor alpha = 1 / (|sum_j V grad W|^2 + sum_j |V grad W|^2) and
+// the neighbour count; copies the velocities into the working set w and gathers the last
+// substep's pressures (warm start) from the particle-ordered kappa_p.
+kernel void df_density(global const float* sx, global const float* sy, global const float* sz,
+                       global const float* svx, global const float* svy,
+                       global const float* svz, GRID_ARGS, global const float* hf,
+                       global const float2* wt, global const int2* ranges,
+                       global const int* order, global const float2* kappa_p,
+                       global float* srat, global float* salpha, global int* snn,
+                       global float* wvx, global float* wvy, global float* wvz,
+                       global float2* skw, global float* ksv, global float* ksp,
+                       global const float2* wq, global float4* swall) {
+    int i = get_global_id(0);
+    if (i >= N) return;
+    wvx[i] = svx[i];
+    wvy[i] = svy[i];
+    wvz[i] = svz[i];
+    ksv[i] = 0.0f;
+    ksp[i] = 0.0f;
+    if (!ACTIVE_SLOT(i)) {
+        srat[i] = 1.0f;
+        salpha[i] = 0.0f;
+        snn[i] = 0;
+        skw[i] = (float2)(0.0f);
+        return;
+    }
+    float2 kw = kappa_p[order[i]];
+    skw[i] = FINITE1(kw.x) && FINITE1(kw.y) ? kw : (float2)(0.0f);
+    LOAD_XI(i);
+    global const int2* rows = ranges + 9 * (size_t)i;
+    floatV ws = 0.0f, gx = 0.0f, gy = 0.0f, gz = 0.0f, gg = 0.0f;
+    intV nn = (intV)(0);
+    FOR_CUT_ROWS(j) {
+        CUBIC_PAIR(j);
+        ws += CUBIC_W_OF_Q();
+        gx += g * dx;
+        gy += g * dy;
+        gz += g * dz;
+        gg += g * g * r2;
+        nn += (inr & (r2 > 0.0f)) & 1;
+    }
+    float4 wall = solid_volume(xi, hf, wt, wq);
+    swall[i] = wall;
+    float rho = CUBIC_W * hsum(ws) + wall.w;
+    float3 grad = CUBIC_G * (float3)(hsum(gx), hsum(gy), hsum(gz)) + wall.xyz;
+    float sq = CUBIC_G * CUBIC_G * hsum(gg);
+    float den = DOT3(grad, grad) + sq;
+    srat[i] = rho;
+    salpha[i] = den > 1.0e-4f / (H * H) ? 1.0f / den : 0.0f;
+    snn[i] = hsum_int(nn);
+}
+
+// Density change of each particle under the velocities v: div = sum_j V (v_i - v_j) . grad W.
+// Divergence mode (density = 0): error max(div, 0), zero near a free surface (fewer than
+// NN_MIN neighbours), kappa = error alpha / dt. Density mode: predicted ratio
+// rho + dt div, error max(. - 1, 0), kappa = error alpha / dt^2. red = (error, |v|^2).
+kernel void df_predict(int density, float dt, global const float* sx, global const float* sy,
+                       global const float* sz, global const float* vx, global const float* vy,
+                       global const float* vz, GRID_ARGS, global const float4* swall,
+                       global const int2* ranges,
+                       global const float* srat, global const float* salpha,
+                       global const int* snn, global float* skap, global float2* red) {
+    int i = get_global_id(0);
+    if (i >= N) return;
+    if (!ACTIVE_SLOT(i)) {
+        skap[i] = 0.0f;
+        red[i] = (float2)(0.0f);
+        return;
+    }
+    LOAD_XI(i);
+    float3 vi = (float3)(vx[i], vy[i], vz[i]);
+    global const int2* rows = ranges + 9 * (size_t)i;
+    floatV s = 0.0f;
+    FOR_CUT_ROWS(j) {
+        CUBIC_PAIR(j);
+        s += g * (dx * (vi.x - VLOAD(0, vx + j)) + dy * (vi.y - VLOAD(0, vy + j))
+                  + dz * (vi.z - VLOAD(0, vz + j)));
+    }
+    float4 wall = swall[i];
+    float div = CUBIC_G * hsum(s) + DOT3(vi, wall);  // the solid is at rest
+    float e, kap;
+    if (density) {
+        float adv = srat[i] + dt * div - 1.0f;
+        e = MAX0(adv);
+        kap = e * salpha[i] / (dt * dt);
+    } else {
+        e = snn[i] >= NN_MIN ? MAX0(div) : 0.0f;
+        kap = e * salpha[i] / dt;
+    }
+    skap[i] = kap;
+    red[i] = (float2)(e, DOT3(vi, vi));
+}
+
+// Pressure impulse: v_i -= dt (sum_j V (kappa_i + kappa_j) grad W_ij + kappa_i * solid term),
+// the solid mirroring the particle's own kappa (Akinci et al. 2012); ksum accumulates kappa.
+kernel void df_apply(float dt, global const float* sx, global const float* sy,
+                     global const float* sz, global float* vx, global float* vy,
+                     global float* vz, GRID_ARGS, global const float4* swall,
+                     global const int2* ranges, global const float* skap,
+                     global float* ksum) {
+    int i = get_global_id(0);
+    if (i >= N || !ACTIVE_SLOT(i)) return;
+    LOAD_XI(i);
+    float ki = skap[i];
+    global const int2* rows = ranges + 9 * (size_t)i;
+    floatV ax = 0.0f, ay = 0.0f, az = 0.0f;
+    FOR_CUT_ROWS(j) {
+        CUBIC_PAIR(j);
+        floatV kk = g * (ki + VLOAD(0, skap + j));
+        ax += kk * dx;
+        ay += kk * dy;
+        az += kk * dz;
+    }
+    float4 wall = swall[i];
+    float3 a = CUBIC_G * (float3)(hsum(ax), hsum(ay), hsum(az)) + ki * wall.xyz;
+    vx[i] -= dt * a.x;
+    vy[i] -= dt * a.y;
+    vz[i] -= dt * a.z;
+    ksum[i] += ki;
+}
+
+// Warm start: kappa = scale * the stored value (x: pressure * dt^2, y: divergence * dt).
+kernel void df_warm(float scale, int which, global const float2* skw, global float* skap) {
+    int i = get_global_id(0);
+    if (i >= N) return;
+    float2 w = skw[i];
+    skap[i] = scale * (which ? w.y : w.x);
+}
+
+// Non-pressure accelerations and the predicted velocity o = v + dt (g + a_visc) + XSPH:
+// explicit viscosity a = 10 nu sum_j V (v_ij . x_ij) / (r^2 + 0.01 H^2) grad W_ij
+// (Monaghan 2005) and XSPH smoothing XSPH sum_j V (v_j - v_i) W_ij.
+kernel void df_nonpressure(float dt, global const float* sx, global const float* sy,
+                           global const float* sz, global const float* vx,
+                           global const float* vy, global const float* vz, GRID_ARGS,
+                           global const int2* ranges, global float* ox, global float* oy,
+                           global float* oz) {
+    int i = get_global_id(0);
+    if (i >= N) return;
+    float3 vi = (float3)(vx[i], vy[i], vz[i]);
+    if (!ACTIVE_SLOT(i)) {
+        ox[i] = vi.x;
+        oy[i] = vi.y;
+        oz[i] = vi.z;
+        return;
+    }
+    LOAD_XI(i);
+    global const int2* rows = ranges + 9 * (size_t)i;
+    floatV fx = 0.0f, fy = 0.0f, fz = 0.0f, sxv = 0.0f, syv = 0.0f, szv = 0.0f;
+    FOR_CUT_ROWS(j) {
+        CUBIC_PAIR(j);
+        floatV w = CUBIC_W_OF_Q();
+        floatV dvx = VLOAD(0, vx + j) - vi.x, dvy = VLOAD(0, vy + j) - vi.y,
+               dvz = VLOAD(0, vz + j) - vi.z;
+        sxv += w * dvx;
+        syv += w * dvy;
+        szv += w * dvz;
+        floatV m = -g * (dx * dvx + dy * dvy + dz * dvz) / (r2 + 0.01f * H2);
+        fx += m * dx;
+        fy += m * dy;
+        fz += m * dz;
+    }
+    float3 a = (VISC10 * CUBIC_G) * (float3)(hsum(fx), hsum(fy), hsum(fz))
+               + (float3)(GRAV_X, GRAV_Y, GRAV_Z);
+    float3 o = vi + dt * a + (XSPH * CUBIC_W) * (float3)(hsum(sxv), hsum(syv), hsum(szv));
+    ox[i] = o.x;
+    oy[i] = o.y;
+    oz[i] = o.z;
+}
+
+// End of the substep: the velocity change as an acceleration for the integrate kernel, the
+// density and pressure (p = kappa rho^2 / rho0) for read-back, and the warm-start values
+// back in particle order.
+kernel void df_finish(float dt, float dt_div, global const int* order, GRID_ARGS,
+                      global const float* svx, global const float* svy,
+                      global const float* svz, global const float* ox, global const float* oy,
+                      global const float* oz, global const float* srat,
+                      global const float* ksp, global const float* ksv, global float* srho,
+                      global float* sp, global float4* acc, global float2* kappa_p) {
+    int i = get_global_id(0);
+    if (i >= N || !ACTIVE_SLOT(i)) return;
+    float3 dv = (float3)(ox[i] - svx[i], oy[i] - svy[i], oz[i] - svz[i]);
+    acc[i] = (float4)(dv * (1.0f / dt), 0.0f);
+    float rho = RHO0 * srat[i];
+    srho[i] = rho;
+    sp[i] = ksp[i] * rho * rho * (1.0f / RHO0);
+    kappa_p[order[i]] = (float2)(ksp[i] * dt * dt, ksv[i] * dt_div);
+}
+
+// Fixed-order partial sums of red over blocks of RB slots: (sum error, max |v|^2, count).
+kernel void df_reduce(global const float2* red, GRID_ARGS, global float4* out) {
+    int b = get_global_id(0);
+    if (b >= RBLOCKS) return;
+    int n = cell_start[NCELLS];
+    int lo = b * RB, hi = lo + RB < n ? lo + RB : n;
+    float s = 0.0f, m = 0.0f;
+    for (int k = lo; k < hi; ++k) {
+        float2 r = red[k];
+        s += r.x;
+        m = r.y > m ? r.y : m;
+    }
+    out[b] = (float4)(s, m, (float)(hi > lo ? hi - lo : 0), 0.0f);
+}
