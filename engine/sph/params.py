@@ -90,6 +90,7 @@ class SphParams:
     dt_max: float = 0.005  # dfsph: longest substep [s]
     nu: float = 1.0e-6  # dfsph: kinematic viscosity [m^2/s] (water), explicit
     xsph: float = 0.02  # dfsph: XSPH velocity smoothing coefficient
+    contact_dfsph: float = 0.25  # dfsph: contact radius against solids, in dx
 
     @classmethod
     def for_scene(cls, dx: float, height: float, **kw: object) -> SphParams:
@@ -184,5 +185,9 @@ class SphParams:
 
     @property
     def radius(self) -> float:
-        """Collision radius of a particle against walls and terrain [m]."""
-        return 0.5 * self.dx
+        """Collision radius of a particle against walls and terrain [m].
+
+        dfsph keeps particles off the solids with the boundary volume map; its contact is a
+        last resort closer in, so that it does not fight the pressure solve.
+        """
+        return (self.contact_dfsph if self.solver == "dfsph" else 0.5) * self.dx

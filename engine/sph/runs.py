@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -10,6 +11,7 @@ import numpy as np
 
 from engine.gpu.cl import ClDevice
 from engine.sph.scenes import (
+    KOSHIZUKA_OKA,
     MARTIN_MOYCE,
     Scene,
     front_position,
@@ -24,9 +26,11 @@ __all__ = ["build_solver", "run_scene", "dambreak_error", "default_ticks"]
 Frame = Callable[[SphSolver, int], None]
 
 
-def build_solver(dev: ClDevice, scene: Scene, grid: str = "sorted") -> SphSolver:
-    """A solver for `scene`."""
-    return SphSolver(dev, scene.params, scene.positions, scene.domain, walls=scene.walls,
+def build_solver(dev: ClDevice, scene: Scene, grid: str = "sorted",
+                 solver: str | None = None) -> SphSolver:
+    """A solver for `scene`; `solver` ("wcsph" | "dfsph") overrides the scene's params."""
+    params = scene.params if solver is None else scene.params.with_(solver=solver)
+    return SphSolver(dev, params, scene.positions, scene.domain, walls=scene.walls,
                      terrain=scene.terrain, emitters=scene.emitters, grid=grid)
 
 
@@ -48,15 +52,22 @@ def _summary(scene: Scene, solver: SphSolver) -> dict[str, Any]:
     mass = p.mass * max(1, int(act.sum()))
     ke = 0.5 * p.mass * float((vel[act, :3].astype(np.float64) ** 2).sum())
     height = float(scene.meta.get("height", scene.meta.get("H", scene.meta.get("depth", 0.1))))
+    st = solver.stats
     out: dict[str, Any] = {
-        "scene": scene.name, "particles": int(act.sum()), "steps": solver.stats.steps,
-        "time_s": solver.stats.steps * p.dt, "dt": p.dt, "rho0": p.rho0,
+        "scene": scene.name, "solver": solver.params.solver, "particles": int(act.sum()),
+        "steps": st.steps, "time_s": st.sim_time, "dt": st.sim_time / max(1, st.steps),
+        "rho0": p.rho0,
         "mean_density": float(rho[act].mean()) if act.any() else 0.0,
         "kinetic_energy": ke, "ke_over_mgh": ke / (mass * 9.81 * height),
         "max_speed": float(np.linalg.norm(vel[act, :3], axis=1).max()) if act.any() else 0.0,
         "nonfinite": solver.stats.nonfinite, "killed": solver.stats.killed,
         "overflow": solver.stats.overflow,
     }
+    if solver.dfsph is not None:
+        c = solver.dfsph.counters
+        out.update(pressure_iterations=c.pressure_iterations / max(1, st.steps),
+                   divergence_iterations=c.divergence_iterations / max(1, st.steps),
+                   density_error=c.density_error, max_density_error=c.max_density_error)
     if scene.name == "basin":
         # the free surface away from the shore: columns at least 2 dx deep
         tops, y = surface_heights(pos, 2.0 * p.dx)
@@ -69,27 +80,33 @@ def _summary(scene: Scene, solver: SphSolver) -> dict[str, Any]:
 
 
 def run_scene(dev: ClDevice, name: str, ticks: int | None = None, grid: str = "sorted",
-              frame: Frame | None = None, **scene_kw: Any) -> dict[str, Any]:
+              frame: Frame | None = None, solver: str | None = None,
+              **scene_kw: Any) -> dict[str, Any]:
     """Run scene `name` for `ticks` engine ticks; return its measurements.
 
     The dam break also returns the report's series: t [s] and front [m] from the wall the
     column stood against, sampled every tick. `frame(solver, tick)` is called after each tick.
+    `wall_s` is the wall-clock time of the ticks (read-backs for the series included) and
+    `sim_seconds_per_s` the simulated seconds per wall-clock second.
     """
     scene = make_scene(name, **scene_kw)
-    solver = build_solver(dev, scene, grid)
+    sph = build_solver(dev, scene, grid, solver)
     ticks = default_ticks(scene) if ticks is None else ticks
     times: list[float] = []
     fronts: list[float] = []
+    wall = 0.0
     for tick in range(ticks):
-        solver.step()
+        t0 = time.perf_counter()
+        sph.step()
         if name == "dambreak":
-            pos, _ = solver.read()
-            times.append(solver.stats.steps * scene.params.dt)
+            pos, _ = sph.read()
+            times.append(sph.stats.sim_time)
             fronts.append(front_position(pos, scene.params.dx))
+        wall += time.perf_counter() - t0
         if frame is not None:
-            frame(solver, tick)
-    out = _summary(scene, solver)
-    out["grid"] = grid
+            frame(sph, tick)
+    out = _summary(scene, sph)
+    out.update(grid=grid, wall_s=wall, sim_seconds_per_s=sph.stats.sim_time / max(wall, 1e-9))
     if name == "dambreak":
         out.update(L=scene.meta["L"], H=scene.meta["H"], g=9.81, t=times, front=fronts)
     return out
@@ -100,7 +117,9 @@ def dambreak_error(result: dict[str, Any]) -> dict[str, float]:
 
     Returns the RMS and largest |Z_sim - Z_exp| at the experiment's points inside the run,
     the RMS relative error, and the same RMS after the best constant shift in T (the
-    experiment's gate needs time to open, which the literature discusses as a time offset).
+    experiment's gate needs time to open, which the literature discusses as a time offset);
+    and, without any shift, the mean relative error for T in [0.8, 3] against Martin &
+    Moyce (mean_rel_mm) and Koshizuka & Oka (mean_rel_ko).
     """
     L, g = result["L"], result["g"]
     T = np.asarray(result["t"]) * math.sqrt(2.0 * g / L)
@@ -115,7 +134,15 @@ def dambreak_error(result: dict[str, Any]) -> dict[str, float]:
         for s in np.linspace(-0.6, 0.6, 121)
         if (pts[:, 0] + s).max() <= T[-1]
     ) if len(pts) else (math.nan, 0.0)
-    return {"rms": float(np.sqrt(np.mean(diff**2))), "max": float(np.abs(diff).max()),
+    out = {"rms": float(np.sqrt(np.mean(diff**2))), "max": float(np.abs(diff).max()),
             "rel_rms": float(np.sqrt(np.mean((diff / pts[:, 1]) ** 2))),
             "points": int(len(pts)), "shift_T": best[1], "rms_shifted": best[0],
             "Z_at_T2": float(np.interp(2.0, T, Z)), "Z_exp_at_T2": float(martin_moyce_front(2.0))}
+    # the acceptance measure: mean |Z_sim / Z_exp - 1| over the points with T in [0.8, 3],
+    # no time shift, for each experiment
+    for key, data in (("mm", MARTIN_MOYCE), ("ko", KOSHIZUKA_OKA)):
+        sel = data[(data[:, 0] >= 0.8) & (data[:, 0] <= min(3.0, T[-1]))]
+        rel = np.interp(sel[:, 0], T, Z) / sel[:, 1] - 1.0
+        out[f"mean_rel_{key}"] = float(np.abs(rel).mean()) if len(sel) else math.nan
+        out[f"points_{key}"] = int(len(sel))
+    return out

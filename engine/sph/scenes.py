@@ -3,7 +3,8 @@
 Each scene returns a `Scene` (params, particles, domain, walls, terrain, emitters) and
 knows how to measure itself. Experimental reference for the dam break: Martin & Moyce
 (1952), Phil. Trans. R. Soc. A 244, 312-324, figure 3, column of height 2a on base a
-(n^2 = 2), a = 2.25 in; front position Z = z/a against T = t sqrt(2 g / a).
+(n^2 = 2), a = 2.25 in; front position Z = z/a against T = t sqrt(2 g / a); and the
+experiment of Koshizuka & Oka (1996) in the same form.
 """
 
 from __future__ import annotations
@@ -18,12 +19,19 @@ from engine.sph.params import SphParams
 from engine.sph.setup import Box, EmitterSpec, HeightField
 
 __all__ = ["Scene", "SCENES", "make_scene", "lattice", "front_position", "MARTIN_MOYCE",
-           "martin_moyce_front", "surface_heights"]
+           "KOSHIZUKA_OKA", "martin_moyce_front", "surface_heights"]
 
 # Martin & Moyce (1952) fig. 3, n^2 = 2, a = 2.25 in: (T, Z), as digitised for PySPH.
 MARTIN_MOYCE = np.array([
     (0.832, 1.217), (1.219, 1.474), (1.997, 2.292), (2.547, 2.995), (3.345, 4.134),
     (4.034, 4.944), (4.418, 5.881), (5.091, 6.980),
+])
+
+# Koshizuka & Oka (1996), Nucl. Sci. Eng. 123, 421-434, their experiment (L = 0.146 m,
+# H = 2L), as digitised for PySPH: (T = t sqrt(2 g / L), Z = z / L).
+KOSHIZUKA_OKA = np.array([
+    (0.381, 1.111), (0.769, 1.252), (1.153, 1.505), (1.537, 1.892), (1.935, 2.241),
+    (2.323, 2.615), (2.719, 3.003), (3.096, 3.624),
 ])
 
 
