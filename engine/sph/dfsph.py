@@ -95,6 +95,7 @@ class DfsphPasses:
         self.counters = DfsphCounters()
         self.dt_prev = p.dt_max
         self.warm = False
+        self.warm_div = False  # the last divergence solve iterated: its pressures are worth reusing
         prg = solver._prg
         soa, start, hf = solver.soa, solver.start, solver.hf
         xyz = soa[:3]
@@ -163,8 +164,8 @@ class DfsphPasses:
         self._run(self.k_ranges, n)
         self._run(self.k_density, n)
         dt_v = self.dt_prev
-        if self.warm:
-            self._warm_start(1, 0.5 / dt_v, self.k_apply_v, dt_v)
+        if self.warm_div:
+            self._warm_start(1, p.warm_start / dt_v, self.k_apply_v, dt_v)
         err, vmax = self._predict(self.k_predict_v, dt_v)
         it = 0
         while err * dt_v > p.divergence_tol and it < p.max_iterations:
@@ -172,12 +173,13 @@ class DfsphPasses:
             err, vmax = self._predict(self.k_predict_v, dt_v)
             it += 1
         c.divergence_iterations += it
+        self.warm_div = it > 0
         c.divergence_error = err * dt_v
         dt = p.dfsph_dt(vmax, remaining)
         self.k_nonp.set_arg(0, np.float32(dt))
         self._run(self.k_nonp, n)
         if self.warm:
-            self._warm_start(0, 0.5 / (dt * dt), self.k_apply_p, dt)
+            self._warm_start(0, p.warm_start / (dt * dt), self.k_apply_p, dt)
         err, _ = self._predict(self.k_predict_p, dt)
         it = 0
         while (err > p.density_tol or it < p.min_iterations) and it < p.max_iterations:

@@ -84,8 +84,9 @@ class SphParams:
     solver: str = "wcsph"
     density_tol: float = 0.001  # dfsph: average density error to reach, relative to rho0
     divergence_tol: float = 0.01  # dfsph: average |d(rho/rho0)/dt| * dt to reach
-    min_iterations: int = 2  # dfsph: pressure iterations at least (per substep)
+    min_iterations: int = 0  # dfsph: pressure iterations at least (per substep)
     max_iterations: int = 100  # dfsph: pressure (and divergence) iterations at most
+    warm_start: float = 0.5  # dfsph: share of the last substep's pressures to start from
     cfl_dfsph: float = 0.5  # dfsph: travel per substep at the fastest particle, in dx
     dt_max: float = 0.005  # dfsph: longest substep [s]
     nu: float = 1.0e-6  # dfsph: kinematic viscosity [m^2/s] (water), explicit

@@ -142,7 +142,7 @@ def _solid(p: SphParams, x: np.ndarray, walls: Box | None) -> tuple[np.ndarray, 
 
 def reference_dfsph(
     p: SphParams, pos: np.ndarray, vel: np.ndarray, walls: Box | None = None, *,
-    dt_div: float, remaining: float, warm: np.ndarray | None = None,
+    dt_div: float, remaining: float, warm: np.ndarray | None = None, warm_div: bool = False,
 ) -> dict[str, object]:
     """One dfsph substep in float64 with brute-force neighbours (all particles active).
 
@@ -150,8 +150,10 @@ def reference_dfsph(
     density ratio and factor, the divergence solve with step `dt_div`, the CFL step
     (`SphParams.dfsph_dt`), viscosity and XSPH, the constant-density solve. `warm` is the
     solver's stored (pressure kappa dt^2, divergence kappa dt) per particle, or None for no
-    warm start. Returns density [kg/m^3], pressure [Pa], acceleration (the velocity change
-    over dt) [m/s^2], dt [s], the iteration counts and the final average errors.
+    warm start; the divergence part is used only with `warm_div` (the solver reuses it only
+    after a divergence solve that iterated). Returns density [kg/m^3], pressure [Pa],
+    acceleration (the velocity change over dt) [m/s^2], dt [s], the iteration counts and
+    the final average errors.
     """
     x = np.asarray(pos, np.float64)[:, :3]
     v0 = np.asarray(vel, np.float64)[:, :3]
@@ -193,8 +195,8 @@ def reference_dfsph(
     warm_k = np.zeros((n, 2)) if warm is None else np.asarray(warm, np.float64)
     v = v0.copy()
     ksv, ksp = np.zeros(n), np.zeros(n)
-    if warm is not None:
-        k = 0.5 * warm_k[:, 1] / dt_div
+    if warm is not None and warm_div:
+        k = p.warm_start * warm_k[:, 1] / dt_div
         v, ksv = apply(v, k, dt_div), ksv + k
     err, kap = predict(v, dt_div, False)
     it_v = 0
@@ -210,7 +212,7 @@ def reference_dfsph(
     xsph = p.xsph * p.volume * kc * np.einsum("ij,ijk->ik", w, dv)
     v = v + dt * (visc + np.asarray(p.gravity)) + xsph
     if warm is not None:
-        k = 0.5 * warm_k[:, 0] / (dt * dt)
+        k = p.warm_start * warm_k[:, 0] / (dt * dt)
         v, ksp = apply(v, k, dt), ksp + k
     err, kap = predict(v, dt, True)
     it_p = 0
