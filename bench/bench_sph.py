@@ -1,8 +1,21 @@
-"""SPH throughput on this machine's OpenCL device: particle-steps per second.
+"""SPH throughput on this machine's OpenCL device.
 
-A block of water breaks in a box (bench_block in engine/sph/bench.py); each figure is the
-median (and best) of five batches of substeps after a warm-up batch. Run:
+Three measurements (each prints one line per case and a JSON summary):
+
+* ``block`` (default): a block of water breaking in a box (bench_block in
+  engine/sph/bench.py); each figure is the median (and best) of five batches of
+  substeps after a warm-up batch.
+* ``dambreak``: the validation dam break (L = 0.1 m, 2,048 particles at the default
+  resolution 16) to T = 3 with each solver after a warm-up run, runs alternated A, B, A, B; wall-clock time, sim_seconds_per_s, the
+  unshifted front errors against Martin & Moyce and Koshizuka & Oka, and the ratio of the
+  medians.
+* ``demo``: the demo river's water (DEMO_WATER), tick by tick.
+
+Run:
     python bench/bench_sph.py [--sizes 16384,65536,262144] [--grids atomic,sorted]
+        [--solvers wcsph,dfsph]
+    python bench/bench_sph.py --case dambreak [--repeats 3]
+    python bench/bench_sph.py --case demo
 """
 
 from __future__ import annotations
@@ -10,33 +23,96 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 
 from engine.gpu.cl import create_cl_context
-from engine.sph.bench import measure
+from engine.sph.bench import measure, measure_demo
+
+
+def _block(dev, args) -> list[dict]:  # type: ignore[no-untyped-def]
+    rows = []
+    for n in (int(s) for s in args.sizes.split(",")):
+        for solver in args.solvers.split(","):
+            for grid in args.grids.split(","):
+                if solver == "dfsph" and grid != "sorted":
+                    continue
+                r = measure(dev, n, grid, args.substeps, args.repeats, solver=solver)
+                rows.append(r)
+                print(f"{n:>8} particles  {solver:>5} {grid:>6}  median "
+                      f"{r['particle_steps_per_s'] / 1e6:6.3f} M particle-steps/s (best "
+                      f"{r['best'] / 1e6:6.3f} M)  {r['substep_ms']:8.2f} ms/substep  "
+                      f"dt {r['dt'] * 1e3:6.3f} ms  {r['sim_seconds_per_s']:7.4f} sim s/s  "
+                      f"overflow {r['overflow']}", flush=True)
+    return [{k: r[k] for k in ("particles", "solver", "grid", "particle_steps_per_s", "dt",
+                               "sim_seconds_per_s")} for r in rows]
+
+
+def _dambreak(dev, args) -> dict:  # type: ignore[no-untyped-def]
+    from engine.sph.runs import dambreak_error, run_scene
+
+    solvers = args.solvers.split(",")
+    runs: dict[str, list[dict]] = {s: [] for s in solvers}
+    kw = {"resolution": args.resolution}
+    for solver in solvers:  # compile (PoCL builds a kernel at its first launch)
+        run_scene(dev, "dambreak", ticks=2, solver=solver, **kw)
+    for rep in range(args.repeats):
+        for solver in solvers:  # alternated: A, B, A, B ...
+            r = run_scene(dev, "dambreak", solver=solver, **kw)
+            e = dambreak_error(r)
+            runs[solver].append({"wall_s": r["wall_s"], "sim_seconds_per_s": r["sim_seconds_per_s"],
+                                 "steps": r["steps"], "dt": r["dt"], "mean_rel_mm": e["mean_rel_mm"],
+                                 "mean_rel_ko": e["mean_rel_ko"], "rel_rms": e["rel_rms"]})
+            x = runs[solver][-1]
+            print(f"run {rep}  {solver:>5}  wall {x['wall_s']:6.2f} s  {x['sim_seconds_per_s']:7.4f} "
+                  f"sim s/s  {x['steps']:5d} substeps (dt {x['dt'] * 1e3:.3f} ms)  front error "
+                  f"MM {x['mean_rel_mm']:.3f} KO {x['mean_rel_ko']:.3f}", flush=True)
+    med = {s: {k: statistics.median(r[k] for r in runs[s]) for k in runs[s][0]} for s in solvers}
+    for s in solvers:
+        m = med[s]
+        print(f"median {s:>5}: wall {m['wall_s']:.2f} s, {m['sim_seconds_per_s']:.4f} sim s/s, "
+              f"dt {m['dt'] * 1e3:.3f} ms, front error MM {m['mean_rel_mm']:.3f} "
+              f"KO {m['mean_rel_ko']:.3f}")
+    out: dict = {"case": "dambreak", "resolution": args.resolution, "median": med}
+    if len(solvers) == 2:
+        a, b = solvers
+        ratio = med[b]["sim_seconds_per_s"] / med[a]["sim_seconds_per_s"]
+        out["ratio"] = ratio
+        print(f"{b} / {a}: {ratio:.2f}x simulated seconds per second")
+    return out
+
+
+def _demo(dev, args) -> dict:  # type: ignore[no-untyped-def]
+    rows = []
+    for rep in range(args.repeats):
+        r = measure_demo(dev)
+        rows.append(r)
+        print(f"demo run {rep}: {r['particles']} particles, {r['solver']}, dx {r['spacing']} m: "
+              f"{r['sim_seconds_per_s']:.3f} sim s/s, dt {r['dt'] * 1e3:.2f} ms, "
+              f"{r['particle_steps_per_s'] / 1e6:.3f} M particle-steps/s", flush=True)
+    med = statistics.median(r["sim_seconds_per_s"] for r in rows)
+    print(f"demo median: {med:.3f} simulated seconds per second")
+    return {"case": "demo", "particles": rows[0]["particles"], "solver": rows[0]["solver"],
+            "sim_seconds_per_s": med}
 
 
 def main() -> None:
-    """Print one line per (size, grid) and a JSON summary."""
+    """Print the chosen measurement and a JSON summary."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--case", choices=("block", "dambreak", "demo"), default="block")
     ap.add_argument("--sizes", default="16384,65536,262144")
     ap.add_argument("--grids", default="atomic,sorted")
+    ap.add_argument("--solvers", default="wcsph,dfsph")
     ap.add_argument("--substeps", type=int, default=3)
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--resolution", type=int, default=16,
+                    help="dambreak: particles across the column (16: the validation scene)")
     args = ap.parse_args()
     dev = create_cl_context()
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"device: {dev.name} ({dev.device.max_compute_units} compute units), "
           f"load average {load:.2f}")
-    rows = []
-    for n in (int(s) for s in args.sizes.split(",")):
-        for grid in args.grids.split(","):
-            r = measure(dev, n, grid, args.substeps, args.repeats)
-            rows.append(r)
-            print(f"{n:>8} particles  {grid:>6}  median {r['particle_steps_per_s'] / 1e6:6.3f} M "
-                  f"particle-steps/s (best {r['best'] / 1e6:6.3f} M)  "
-                  f"{r['substep_ms']:8.2f} ms/substep  overflow {r['overflow']}", flush=True)
-    print(json.dumps([{k: r[k] for k in ("particles", "grid", "particle_steps_per_s")}
-                      for r in rows]))
+    result = {"block": _block, "dambreak": _dambreak, "demo": _demo}[args.case](dev, args)
+    print(json.dumps(result))
 
 
 if __name__ == "__main__":

@@ -209,10 +209,10 @@ kernel void df_predict(int density, float dt, global const float* sx, global con
     if (density) {
         float adv = srat[i] + dt * div - 1.0f;
         e = MAX0(adv);
-        kap = e * salpha[i] / (dt * dt);
+        kap = RELAX * e * salpha[i] / (dt * dt);
     } else {
         e = snn[i] >= NN_MIN ? MAX0(div) : 0.0f;
-        kap = e * salpha[i] / dt;
+        kap = RELAX * e * salpha[i] / dt;
     }
     skap[i] = kap;
     red[i] = (float2)(e, DOT3(vi, vi));
@@ -311,7 +311,7 @@ kernel void df_finish(float dt, float dt_div, global const int* order, GRID_ARGS
     float rho = RHO0 * srat[i];
     srho[i] = rho;
     sp[i] = ksp[i] * rho * rho * (1.0f / RHO0);
-    kappa_p[order[i]] = (float2)(ksp[i] * dt * dt, ksv[i] * dt_div);
+    kappa_p[order[i]] = (float2)(ksp[i] * WARM_DT2(dt), ksv[i] * WARM_DT(dt_div));
 }
 
 // Fixed-order partial sums of red over blocks of RB slots: (sum error, max |v|^2, count).

@@ -59,3 +59,69 @@ def test_time_step_obeys_every_criterion():
     assert p.dt * p.substeps == pytest.approx(p.tick)
     # density error of a column at rest ~ g H / c^2 stays near one percent
     assert 9.81 * 0.2 / p.c**2 <= 0.006
+
+
+# dfsph: float32 kernels vs the float64 reference over two substeps with fixed iteration
+# counts (the second warm-started); these bounds are the stated tolerance.
+DF_RHO_TOL = 1e-4  # relative to the largest density
+DF_TOL = 1e-3  # pressure and acceleration, relative to their largest magnitude
+
+
+def test_dfsph_matches_numpy_reference(cl_device):
+    """Two dfsph substeps of a dense random scene with walls agree with the NumPy solver."""
+    import pyopencl as cl
+
+    from engine.sph.reference import reference_dfsph
+
+    p = SphParams.for_scene(0.01, 0.1, solver="dfsph", divergence_tol=0.0, min_iterations=3,
+                            max_iterations=3)
+    x, v = _random_scene(3)
+    walls = Box((0.0, 0.0, 0.0), (0.08, 0.08, 0.08))
+    s = SphSolver(cl_device, p, x, Box((0, 0, 0), (0.1, 0.1, 0.1)), velocities=v, walls=walls)
+    pos, vel = np.c_[x, np.zeros(len(x))], np.c_[v, np.zeros(len(x))]
+    warm, warm_div, dt_div, remaining = None, False, p.dt_max, p.tick
+    for _ in range(2):
+        dt = s.substep(0, remaining)
+        rho, pr, acc = s.fields()
+        ref = reference_dfsph(p, pos, vel, walls, dt_div=dt_div, remaining=remaining, warm=warm,
+                              warm_div=warm_div)
+        assert dt == pytest.approx(ref["dt"], rel=1e-5)
+        assert ref["pressure_iterations"] == ref["divergence_iterations"] == 3
+        assert np.abs(rho - ref["rho"]).max() <= DF_RHO_TOL * ref["rho"].max()
+        assert np.abs(pr - ref["pressure"]).max() <= DF_TOL * np.abs(ref["pressure"]).max()
+        assert np.abs(acc - ref["acc"]).max() <= DF_TOL * np.abs(ref["acc"]).max()
+        assert np.abs(ref["acc"]).max() > 10 * 9.81  # the solve does real work here
+        pos, vel = s.read()
+        warm = np.empty((s.n, 2), np.float32)
+        cl.enqueue_copy(cl_device.queue, warm, s.dfsph.kappa_p).wait()
+        assert np.abs(warm).max() > 0  # the second substep really starts warm
+        warm_div, dt_div, remaining = s.dfsph.warm_div, dt, remaining - dt
+
+
+def test_boundary_volume_map_gives_rest_density_next_to_walls():
+    """A lattice filling a box corner reads rho0 at the faces and edges (the corner: 0.5 %)."""
+    from engine.sph.reference import reference_dfsph
+    from engine.sph.scenes import lattice
+
+    p = SphParams(dx=0.01, solver="dfsph")
+    x = lattice((0.0, 0.0, 0.0), (8, 8, 8), p.dx)
+    walls = Box((0.0, 0.0, 0.0), (1.0, 1.0, 1.0))  # faces at x, y, z = 0 only are near
+    ref = reference_dfsph(p, x, np.zeros_like(x), walls, dt_div=p.dt_max, remaining=p.tick)
+    ratio = ref["ratio"]
+    near = (x < 2 * p.dx).sum(axis=1)  # how many of the 3 faces a particle is close to
+    inside = (x < 0.06).all(axis=1)  # away from the block's free faces
+    assert np.abs(ratio[inside & (near <= 2)] - 1.0).max() < 1e-4
+    assert np.abs(ratio[inside & (near == 3)] - 1.0).max() < 5e-3
+    assert (near[inside] == 1).any() and (near[inside] == 2).any()
+
+
+def test_dfsph_step_is_cfl_on_the_speed_and_ends_on_the_tick():
+    """(v + g dt) dt stays under cfl dx; substeps split the remaining time evenly."""
+    p = SphParams(dx=0.01, solver="dfsph")
+    for v in (0.0, 0.3, 2.0, 1e6):
+        dt = p.dfsph_dt(v, 0.0)
+        vc = min(v, p.v_max)
+        assert (vc + 9.81 * dt) * dt <= p.cfl_dfsph * p.dx * (1 + 1e-9) and dt <= p.dt_max
+        split = p.dfsph_dt(v, p.tick)
+        assert split <= dt * (1 + 1e-9)
+        assert p.tick / split == pytest.approx(round(p.tick / split))

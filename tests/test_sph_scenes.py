@@ -7,17 +7,30 @@ import math
 import numpy as np
 import pytest
 
-from engine.sph.runs import dambreak_error, run_scene
+from engine.sph.runs import dambreak_error, hydrostatic_profile, run_scene
 
 pytestmark = [pytest.mark.opencl, pytest.mark.slow]
 
 
-def test_hydrostatic_column_settles_at_rest_density(cl_device):
+@pytest.mark.parametrize("solver", ["wcsph", "dfsph"])
+def test_hydrostatic_column_settles_at_rest_density(cl_device, solver):
     """After 0.4 s the column is within 3 % of rho0 and nearly still."""
-    r = run_scene(cl_device, "hydrostatic")
+    r = run_scene(cl_device, "hydrostatic", solver=solver)
     assert abs(r["mean_density"] - r["rho0"]) <= 0.03 * r["rho0"]
     assert r["ke_over_mgh"] < 2e-3  # kinetic energy against the column's potential scale
     assert r["max_speed"] < 0.2 * math.sqrt(2 * 9.81 * 0.2)
+    assert r["nonfinite"] == 0 and r["killed"] == 0
+
+
+def test_dfsph_hydrostatic_pressure_is_linear_in_depth(cl_device):
+    """dfsph: p grows as rho0 g depth within 5 %, zero at the surface; density within tolerance."""
+    r = hydrostatic_profile(cl_device, "dfsph")
+    assert abs(r["slope_ratio"] - 1.0) <= 0.05
+    assert abs(r["surface"] - r["top"]) <= 0.01  # the fit's zero: the free surface, within dx
+    # single 1 cm layers scatter about the line (measured: 5.5 % RMS, 8 % at most)
+    assert r["rms_layer_error"] <= 0.08 and r["layers"] >= 10
+    assert r["solver_density_error"] <= r["density_tol"] * (1 + 1e-6)
+    assert r["density_error"] <= 2.0 * r["density_tol"]  # measured, not predicted, density
     assert r["nonfinite"] == 0 and r["killed"] == 0
 
 
@@ -33,9 +46,21 @@ def test_dambreak_front_follows_martin_moyce(cl_device):
     assert Z[-1] > 3.0
 
 
-def test_basin_on_terrain_fills_to_a_level_surface(cl_device):
+def test_dfsph_dambreak_is_closer_to_experiment_than_wcsph(cl_device):
+    """dfsph's unshifted front error against both experiments is below WCSPH's and 16 %."""
+    errs = {s: dambreak_error(run_scene(cl_device, "dambreak", solver=s))
+            for s in ("wcsph", "dfsph")}
+    for key in ("mean_rel_mm", "mean_rel_ko"):
+        assert errs["dfsph"][key] < 0.16
+        assert errs["dfsph"][key] < errs["wcsph"][key] - 0.03
+    assert errs["dfsph"]["points_mm"] == 4 and errs["dfsph"]["points_ko"] == 5
+    assert errs["dfsph"]["rms_shifted"] < 0.05
+
+
+@pytest.mark.parametrize("solver", ["wcsph", "dfsph"])
+def test_basin_on_terrain_fills_to_a_level_surface(cl_device, solver):
     """An emitter fills a bowl on a height field; the water surface ends up level."""
-    r = run_scene(cl_device, "basin", count=1500)
+    r = run_scene(cl_device, "basin", count=1500, solver=solver)
     dx = 0.01
     assert r["particles"] >= 1400  # a few splash over the rim and are killed
     assert r["surface_std"] < 0.3 * dx

@@ -47,6 +47,11 @@ class DfsphCounters:
     max_density_error: float = 0.0  # largest density_error over all substeps
 
 
+def _scale(p: SphParams, dt: float) -> float:
+    """The step the warm-start values are stored for: dt (impulse kept) or 1 (pressure kept)."""
+    return dt if p.warm_impulse else 1.0
+
+
 def _f(v: float) -> str:
     return f"{float(v)!r}f"
 
@@ -58,7 +63,9 @@ def dfsph_defines(p: SphParams, n: int) -> dict[str, object]:
     return {"VOL": _f(p.volume), "CUBIC_W": _f(p.volume * kc), "CUBIC_G": _f(p.volume * kc / h**2),
             "WALL_N": WALL_SAMPLES, "EDGE_N": EDGE_SAMPLES, "NN_MIN": NN_MIN, "XSPH": _f(p.xsph),
             "VISC10": _f(10.0 * p.nu), "RB": REDUCE_BLOCK,
-            "RBLOCKS": max(1, -(-n // REDUCE_BLOCK))}
+            "RBLOCKS": max(1, -(-n // REDUCE_BLOCK)), "RELAX": _f(p.relaxation),
+            "WARM_DT(t)": "(t)" if p.warm_impulse else "1.0f",
+            "WARM_DT2(t)": "((t) * (t))" if p.warm_impulse else "1.0f"}
 
 
 class DfsphPasses:
@@ -165,7 +172,7 @@ class DfsphPasses:
         self._run(self.k_density, n)
         dt_v = self.dt_prev
         if self.warm_div:
-            self._warm_start(1, p.warm_start / dt_v, self.k_apply_v, dt_v)
+            self._warm_start(1, p.warm_start / _scale(p, dt_v), self.k_apply_v, dt_v)
         err, vmax = self._predict(self.k_predict_v, dt_v)
         it = 0
         while err * dt_v > p.divergence_tol and it < p.max_iterations:
@@ -179,7 +186,7 @@ class DfsphPasses:
         self.k_nonp.set_arg(0, np.float32(dt))
         self._run(self.k_nonp, n)
         if self.warm:
-            self._warm_start(0, p.warm_start / (dt * dt), self.k_apply_p, dt)
+            self._warm_start(0, p.warm_start / _scale(p, dt) ** 2, self.k_apply_p, dt)
         err, _ = self._predict(self.k_predict_p, dt)
         it = 0
         while (err > p.density_tol or it < p.min_iterations) and it < p.max_iterations:

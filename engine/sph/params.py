@@ -86,7 +86,11 @@ class SphParams:
     divergence_tol: float = 0.01  # dfsph: average |d(rho/rho0)/dt| * dt to reach
     min_iterations: int = 0  # dfsph: pressure iterations at least (per substep)
     max_iterations: int = 100  # dfsph: pressure (and divergence) iterations at most
+    relaxation: float = 1.0  # dfsph: factor on each Jacobi update of the pressures
     warm_start: float = 0.5  # dfsph: share of the last substep's pressures to start from
+    # dfsph: warm start from the last impulses (kappa dt^2, as SPlisHSPlasH) instead of the
+    # last pressures (kappa): with a shrinking step the impulses overshoot
+    warm_impulse: bool = False
     cfl_dfsph: float = 0.5  # dfsph: travel per substep at the fastest particle, in dx
     dt_max: float = 0.005  # dfsph: longest substep [s]
     nu: float = 1.0e-6  # dfsph: kinematic viscosity [m^2/s] (water), explicit

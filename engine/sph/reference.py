@@ -188,15 +188,15 @@ def reference_dfsph(
         s = div_of(v)
         if density:
             e = np.maximum(rat + dt * s - 1.0, 0.0)
-            return float(e.mean()), e * alpha / (dt * dt)
+            return float(e.mean()), p.relaxation * e * alpha / (dt * dt)
         e = np.where(nn >= 20, np.maximum(s, 0.0), 0.0)
-        return float(e.mean()), e * alpha / dt
+        return float(e.mean()), p.relaxation * e * alpha / dt
 
     warm_k = np.zeros((n, 2)) if warm is None else np.asarray(warm, np.float64)
     v = v0.copy()
     ksv, ksp = np.zeros(n), np.zeros(n)
     if warm is not None and warm_div:
-        k = p.warm_start * warm_k[:, 1] / dt_div
+        k = p.warm_start * warm_k[:, 1] / (dt_div if p.warm_impulse else 1.0)
         v, ksv = apply(v, k, dt_div), ksv + k
     err, kap = predict(v, dt_div, False)
     it_v = 0
@@ -212,7 +212,7 @@ def reference_dfsph(
     xsph = p.xsph * p.volume * kc * np.einsum("ij,ijk->ik", w, dv)
     v = v + dt * (visc + np.asarray(p.gravity)) + xsph
     if warm is not None:
-        k = p.warm_start * warm_k[:, 0] / (dt * dt)
+        k = p.warm_start * warm_k[:, 0] / (dt * dt if p.warm_impulse else 1.0)
         v, ksp = apply(v, k, dt), ksp + k
     err, kap = predict(v, dt, True)
     it_p = 0

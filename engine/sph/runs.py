@@ -21,7 +21,7 @@ from engine.sph.scenes import (
 )
 from engine.sph.solver import SphSolver
 
-__all__ = ["build_solver", "run_scene", "dambreak_error", "default_ticks"]
+__all__ = ["build_solver", "run_scene", "dambreak_error", "default_ticks", "hydrostatic_profile"]
 
 Frame = Callable[[SphSolver, int], None]
 
@@ -145,4 +145,58 @@ def dambreak_error(result: dict[str, Any]) -> dict[str, float]:
         rel = np.interp(sel[:, 0], T, Z) / sel[:, 1] - 1.0
         out[f"mean_rel_{key}"] = float(np.abs(rel).mean()) if len(sel) else math.nan
         out[f"points_{key}"] = int(len(sel))
+    return out
+
+
+def hydrostatic_profile(dev: ClDevice, solver: str = "dfsph", ticks: int = 24,
+                        average: int = 6, **param_kw: Any) -> dict[str, Any]:
+    """Pressure against depth in the settled hydrostatic column.
+
+    Runs `ticks` ticks and averages each particle's pressure and height over the last
+    `average`. Away from the walls (2 dx), the floor (3 dx) and the free surface (5 dx), the
+    pressure is fitted linearly in height: `slope_ratio` is -dp/dy / (rho0 g), `surface`
+    the height where the fit is zero and `top` the mean height of the top layer's
+    particles plus dx/2. `max_layer_error` is the largest |p / (rho0 g (top - y)) - 1| of
+    the 1 cm layers in that region (`rms_layer_error` their RMS); `density_error` the mean
+    |rho / rho0 - 1| there.
+    """
+    scene = make_scene("hydrostatic")
+    p = scene.params.with_(solver=solver, **param_kw)
+    sph = SphSolver(dev, p, scene.positions, scene.domain, walls=scene.walls)
+    prs, ys, rhos = [], [], []
+    for tick in range(ticks):
+        sph.step()
+        if tick >= ticks - average:
+            rho, pr, _ = sph.fields()
+            pos, _ = sph.read()
+            prs.append(pr)
+            rhos.append(rho)
+            ys.append(pos[:, 1])
+    pos, _ = sph.read()
+    pr, y, rho = np.mean(prs, 0), np.mean(ys, 0), np.mean(rhos, 0)
+    w, dx = scene.meta["width"], p.dx
+    x = pos[:, :3]
+    inner = ((x[:, 0] > 2 * dx) & (x[:, 0] < w - 2 * dx) & (x[:, 2] > 2 * dx)
+             & (x[:, 2] < w - 2 * dx))
+    per_layer = round(w / dx) ** 2
+    top = float(np.sort(y)[-per_layer:].mean() + 0.5 * dx)
+    sel = inner & (y > 3 * dx) & (y < top - 5 * dx)
+    slope, icpt = np.polyfit(y[sel], pr[sel], 1)
+    g = 9.81 * p.rho0
+    errs = []
+    for lo in np.arange(3 * dx, top - 5 * dx, dx):
+        m = sel & (y >= lo) & (y < lo + dx)
+        if m.sum() >= 8:
+            errs.append(abs(pr[m].mean() / (g * (top - y[m].mean())) - 1.0))
+    out: dict[str, Any] = {
+        "solver": solver, "slope_ratio": float(-slope / g), "surface": float(-icpt / slope),
+        "top": top, "max_layer_error": float(max(errs)), "layers": len(errs),
+        "rms_layer_error": float(np.sqrt(np.mean(np.square(errs)))),
+        "density_error": float(np.abs(rho[sel] / p.rho0 - 1.0).mean()),
+        "nonfinite": sph.stats.nonfinite, "killed": sph.stats.killed,
+    }
+    if sph.dfsph is not None:
+        c = sph.dfsph.counters
+        out.update(solver_density_error=c.max_density_error, density_tol=p.density_tol,
+                   pressure_iterations=c.pressure_iterations / max(1, sph.stats.steps))
     return out
