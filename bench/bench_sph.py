@@ -6,9 +6,9 @@ Three measurements (each prints one line per case and a JSON summary):
   engine/sph/bench.py); each figure is the median (and best) of five batches of
   substeps after a warm-up batch.
 * ``dambreak``: the validation dam break (L = 0.1 m, 2,048 particles at the default
-  resolution 16) to T = 3 with each solver after a warm-up run, runs alternated A, B, A, B; wall-clock time, sim_seconds_per_s, the
-  unshifted front errors against Martin & Moyce and Koshizuka & Oka, and the ratio of the
-  medians.
+  resolution 16) to T = 3 with each solver after a warm-up run, runs alternated A, B,
+  A, B; wall-clock time, sim_seconds_per_s, the unshifted front errors against Martin &
+  Moyce and Koshizuka & Oka, and the ratio of the medians.
 * ``demo``: the demo river's water (DEMO_WATER), tick by tick.
 
 Run:

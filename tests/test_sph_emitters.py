@@ -67,11 +67,12 @@ def test_emitter_that_would_overlap_is_refused():
         emitter_slots(EmitterSpec((0, 0, 0), speed=0.5, rate=5000.0, side=2), 0.01, 0)
 
 
-def test_particles_leaving_the_domain_are_killed_and_respawn(cl_device):
+@pytest.mark.parametrize("solver", ["wcsph", "dfsph"])
+def test_particles_leaving_the_domain_are_killed_and_respawn(cl_device, solver):
     """A jet aimed out of the domain: its particles are killed at the edge and come back."""
     em = EmitterSpec(position=(0.05, 0.1, 0.0), direction=(1.0, 0.0, 0.0), speed=2.0,
                      rate=400.0, lifetime=1.0, side=2)
-    p = SphParams.for_scene(0.01, 0.2, gravity=(0.0, 0.0, 0.0))
+    p = SphParams.for_scene(0.01, 0.2, gravity=(0.0, 0.0, 0.0), solver=solver)
     s = SphSolver(cl_device, p, np.zeros((0, 3)), DOMAIN, emitters=[em])
     for _ in range(6):  # 0.1 s: the first particles cross the 5 cm to the edge in 25 ms
         s.step()

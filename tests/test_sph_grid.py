@@ -8,32 +8,36 @@ import pytest
 from engine.sph.params import SphParams
 from engine.sph.scenes import lattice
 from engine.sph.setup import Box, EmitterSpec
-from engine.sph.solver import SphSolver
+from engine.sph.solver import SOLVERS, SphSolver
 
 pytestmark = pytest.mark.opencl
 
 BOX = Box((0.0, 0.0, 0.0), (0.12, 0.12, 0.12))
 
 
-def _splash(dev, grid: str, cap: int = 48) -> SphSolver:
+def _splash(dev, grid: str, cap: int = 48, solver: str = "wcsph") -> SphSolver:
     """A block with random velocities plus an emitter stream: a busy, irregular scene."""
     rng = np.random.default_rng(7)
     x = lattice((0.01, 0.0, 0.01), (8, 6, 8), 0.01)
     v = rng.normal(0.0, 0.5, x.shape).astype(np.float32)
     em = EmitterSpec(position=(0.06, 0.1, 0.06), direction=(0.3, -1.0, 0.0), speed=1.0,
                      rate=300.0, lifetime=0.3, side=2)
-    p = SphParams.for_scene(0.01, 0.12)
+    p = SphParams.for_scene(0.01, 0.12, solver=solver)
     return SphSolver(dev, p, x, BOX, velocities=v, walls=BOX, emitters=[em], grid=grid, cap=cap)
 
 
-def test_sorted_grid_is_bit_identical_across_runs(cl_device):
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_sorted_grid_is_bit_identical_across_runs(cl_device, solver):
     """Two runs from the same state give the same particle bytes, tick after tick."""
-    a, b = _splash(cl_device, "sorted"), _splash(cl_device, "sorted")
+    a, b = _splash(cl_device, "sorted", solver=solver), _splash(cl_device, "sorted", solver=solver)
     for _ in range(4):
         a.step()
         b.step()
         assert a.state_bytes() == b.state_bytes()
+        assert a.stats.steps == b.stats.steps  # dfsph: the same CFL steps and iterations
     assert a.state_hash() == b.state_hash()
+    if solver == "dfsph":
+        assert a.dfsph.counters.pressure_iterations == b.dfsph.counters.pressure_iterations
     pos, _ = a.read()
     assert np.count_nonzero(pos[:, 3] >= 0) > 384  # the emitter has added particles
 
@@ -62,8 +66,9 @@ def test_atomic_grid_overflow_is_counted(cl_device):
     assert roomy.stats.overflow == 0
 
 
-@pytest.mark.parametrize("grid", ["sorted", "atomic"])
-def test_randomized_stress_never_leaves_domain_or_goes_nan(cl_device, grid):
+@pytest.mark.parametrize("grid,solver", [("sorted", "wcsph"), ("atomic", "wcsph"),
+                                         ("sorted", "dfsph")])
+def test_randomized_stress_never_leaves_domain_or_goes_nan(cl_device, grid, solver):
     """Overlapping spawns, huge velocities, points outside: all finite, all inside, damped."""
     rng = np.random.default_rng(11)
     n = 1500
@@ -72,7 +77,7 @@ def test_randomized_stress_never_leaves_domain_or_goes_nan(cl_device, grid):
     v = rng.normal(0.0, 200.0, (n, 3)).astype(np.float32)  # far past v_max
     domain = Box((0.0, 0.0, 0.0), (0.12, 0.12, 0.12))
     walls = Box((0.0, 0.0, 0.0), (0.12, 0.2, 0.06))  # open on the +z side and above
-    p = SphParams.for_scene(0.01, 0.12)
+    p = SphParams.for_scene(0.01, 0.12, solver=solver)
     s = SphSolver(cl_device, p, x, domain, velocities=v, walls=walls, grid=grid)
     energies = []
     for _ in range(3):
@@ -88,11 +93,13 @@ def test_randomized_stress_never_leaves_domain_or_goes_nan(cl_device, grid):
     assert s.stats.nonfinite == 0
 
 
-def test_nan_input_is_detected_reported_and_cleaned(cl_device):
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_nan_input_is_detected_reported_and_cleaned(cl_device, solver):
     """A NaN written into the state is caught: counted, named, and gone from the buffers."""
     x = lattice((0.02, 0.0, 0.02), (6, 6, 6), 0.01)
-    s = SphSolver(cl_device, SphParams(dx=0.01), x, BOX, walls=BOX)
+    s = SphSolver(cl_device, SphParams(dx=0.01, solver=solver), x, BOX, walls=BOX)
     s.step()
+    first_tick = s.stats.steps
     pos, vel = s.read()
     vel[17, 0] = np.nan
     pos[40, 1] = np.inf
@@ -102,7 +109,7 @@ def test_nan_input_is_detected_reported_and_cleaned(cl_device):
     assert np.isfinite(pos).all() and np.isfinite(vel).all()
     assert s.stats.nonfinite >= 2
     step, particle, kind = s.stats.events[0]
-    assert (particle, kind) == (17, "state") and step == s.params.substeps
+    assert (particle, kind) == (17, "state") and step == first_tick
 
 
 def test_sorted_rows_cut_to_the_chord_keep_every_neighbour(cl_device):

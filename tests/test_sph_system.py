@@ -19,13 +19,13 @@ pytestmark = pytest.mark.opencl
 BOX = Box((-0.1, 0.0, -0.1), (0.1, 0.2, 0.1))
 
 
-def _app(cl_device, seed: int = 0, gl=None) -> App:
+def _app(cl_device, seed: int = 0, gl=None, solver: str = "wcsph") -> App:
     app = App(seed=seed, gl=gl)
     app.resources[ClDevice] = cl_device
     app.resources[HeightField] = HeightField(
         np.full((3, 3), 0.01, np.float32), (-0.1, -0.1), 0.1)
     jitter = app.rng("sph").normal(0.0, 1e-3, (216, 3)).astype(np.float32)
-    esper.create_entity(FluidState(domain=BOX, params=SphParams(dx=0.01), walls=BOX,
+    esper.create_entity(FluidState(domain=BOX, params=SphParams(dx=0.01, solver=solver), walls=BOX,
                                    positions=lattice((-0.03, 0.02, -0.03), (6, 6, 6), 0.01)
                                    + jitter))
     esper.create_entity(WaterEmitter(position=(0.0, 0.15, 0.0), speed=1.0, rate=200.0,
@@ -35,15 +35,16 @@ def _app(cl_device, seed: int = 0, gl=None) -> App:
     return app
 
 
-def test_sph_step_advances_and_hashes_deterministically(cl_device):
+@pytest.mark.parametrize("solver", ["wcsph", "dfsph"])
+def test_sph_step_advances_and_hashes_deterministically(cl_device, solver):
     """Two apps with one seed hash alike tick by tick; the hash changes as water moves."""
-    a = _app(cl_device)
+    a = _app(cl_device, solver=solver)
     a.run_ticks(2)
     ha = a.state_hashes()["sph"]
     fluid_a = esper.get_component(FluidState)[0][1]
     pos_a, _ = fluid_a.solver.read()
     a.close()
-    b = _app(cl_device)
+    b = _app(cl_device, solver=solver)
     b.run_ticks(1)
     h1 = b.state_hashes()["sph"]
     b.run_ticks(1)

@@ -26,10 +26,11 @@ def test_bilinear_sampling_matches_the_grid():
     assert hf.sample(np.array([0.055]), np.array([0.013]))[0] == pytest.approx(0.055, abs=1e-6)
 
 
-def test_no_tunnelling_through_a_slope_at_maximum_speed(cl_device):
+@pytest.mark.parametrize("solver", ["wcsph", "dfsph"])
+def test_no_tunnelling_through_a_slope_at_maximum_speed(cl_device, solver):
     """Single particles thrown at v_max into a 45-degree slope never end up below it."""
     hf = _ridge()
-    p = SphParams.for_scene(0.01, 0.1, gravity=(0.0, -9.81, 0.0))
+    p = SphParams.for_scene(0.01, 0.1, gravity=(0.0, -9.81, 0.0), solver=solver)
     n = 64
     rng = np.random.default_rng(5)
     # far apart (no SPH forces between them): a line along z, at x in front of the slope
@@ -38,14 +39,15 @@ def test_no_tunnelling_through_a_slope_at_maximum_speed(cl_device):
     v = np.c_[np.full(n, p.v_max), rng.uniform(-1.0, 0.0, n), np.zeros(n)]
     domain = Box((-0.2, -0.1, -0.2), (0.2, 0.4, 0.2))
     s = SphSolver(cl_device, p.with_(mu=0.0), x[::2], domain, velocities=v[::2], terrain=hf)
-    for _ in range(3):
-        for _ in range(s.params.substeps):
-            s.substep()
-            pos, _ = s.read()
-            ground = hf.sample(pos[:, 0], pos[:, 2])
-            act = pos[:, 3] >= 0
-            assert (pos[act, 1] >= ground[act] + p.radius - 1e-5).all()
-    assert s.params.dt * s.params.v_max <= 0.5 * hf.spacing + 1e-9
+    for _ in range(3 * (s.params.substeps if solver == "wcsph" else 10)):
+        dt = s.substep()
+        pos, vel = s.read()
+        ground = hf.sample(pos[:, 0], pos[:, 2])
+        act = pos[:, 3] >= 0
+        assert (pos[act, 1] >= ground[act] + p.radius - 1e-5).all()
+        # the speed cap keeps a substep's travel under half the terrain spacing
+        assert np.linalg.norm(vel[act, :3], axis=1).max() * dt <= 0.5 * hf.spacing + 1e-6
+    assert act.sum() == len(x[::2])
 
 
 @pytest.mark.parametrize("restitution,friction", [(0.5, 0.0), (0.3, 0.2)])

@@ -27,10 +27,13 @@ Frame = Callable[[SphSolver, int], None]
 
 
 def build_solver(dev: ClDevice, scene: Scene, grid: str = "sorted",
-                 solver: str | None = None) -> SphSolver:
-    """A solver for `scene`; `solver` ("wcsph" | "dfsph") overrides the scene's params."""
-    params = scene.params if solver is None else scene.params.with_(solver=solver)
-    return SphSolver(dev, params, scene.positions, scene.domain, walls=scene.walls,
+                 solver: str | None = None, params: dict[str, Any] | None = None) -> SphSolver:
+    """A solver for `scene`; `solver` ("wcsph" | "dfsph") and `params` override its params."""
+    kw = dict(params or {})
+    if solver is not None:
+        kw["solver"] = solver
+    params_ = scene.params.with_(**kw) if kw else scene.params
+    return SphSolver(dev, params_, scene.positions, scene.domain, walls=scene.walls,
                      terrain=scene.terrain, emitters=scene.emitters, grid=grid)
 
 
@@ -74,23 +77,27 @@ def _summary(scene: Scene, solver: SphSolver) -> dict[str, Any]:
         assert scene.terrain is not None
         deep = y - scene.terrain.sample(tops[:, 0], tops[:, 2]) >= 2.0 * p.dx
         y = y[deep] if deep.any() else y
+        act_pos = pos[act, :3]
+        below = act_pos[:, 1] < scene.terrain.sample(act_pos[:, 0], act_pos[:, 2])
         out.update(surface_mean=float(y.mean()), surface_std=float(y.std()),
-                   surface_range=float(np.ptp(y)), surface_columns=int(deep.sum()))
+                   surface_range=float(np.ptp(y)), surface_columns=int(deep.sum()),
+                   below_terrain=int(below.sum()))
     return out
 
 
 def run_scene(dev: ClDevice, name: str, ticks: int | None = None, grid: str = "sorted",
               frame: Frame | None = None, solver: str | None = None,
-              **scene_kw: Any) -> dict[str, Any]:
+              params: dict[str, Any] | None = None, **scene_kw: Any) -> dict[str, Any]:
     """Run scene `name` for `ticks` engine ticks; return its measurements.
 
     The dam break also returns the report's series: t [s] and front [m] from the wall the
     column stood against, sampled every tick. `frame(solver, tick)` is called after each tick.
     `wall_s` is the wall-clock time of the ticks (read-backs for the series included) and
-    `sim_seconds_per_s` the simulated seconds per wall-clock second.
+    `sim_seconds_per_s` the simulated seconds per wall-clock second. `params` overrides
+    fields of the scene's `SphParams`.
     """
     scene = make_scene(name, **scene_kw)
-    sph = build_solver(dev, scene, grid, solver)
+    sph = build_solver(dev, scene, grid, solver, params)
     ticks = default_ticks(scene) if ticks is None else ticks
     times: list[float] = []
     fronts: list[float] = []
