@@ -14,7 +14,7 @@ Three measurements (each prints one line per case and a JSON summary):
 Run:
     python bench/bench_sph.py [--sizes 16384,65536,262144] [--grids atomic,sorted]
         [--solvers wcsph,dfsph]
-    python bench/bench_sph.py --case dambreak [--repeats 3]
+    python bench/bench_sph.py --case dambreak [--repeats 3] [--plot docs/sph_dambreak.png]
     python bench/bench_sph.py --case demo
 """
 
@@ -52,6 +52,7 @@ def _dambreak(dev, args) -> dict:  # type: ignore[no-untyped-def]
 
     solvers = args.solvers.split(",")
     runs: dict[str, list[dict]] = {s: [] for s in solvers}
+    series: dict[str, tuple] = {}
     kw = {"resolution": args.resolution}
     for solver in solvers:  # compile (PoCL builds a kernel at its first launch)
         run_scene(dev, "dambreak", ticks=2, solver=solver, **kw)
@@ -59,6 +60,7 @@ def _dambreak(dev, args) -> dict:  # type: ignore[no-untyped-def]
         for solver in solvers:  # alternated: A, B, A, B ...
             r = run_scene(dev, "dambreak", solver=solver, **kw)
             e = dambreak_error(r)
+            series[solver] = (r, e)
             runs[solver].append({"wall_s": r["wall_s"], "sim_seconds_per_s": r["sim_seconds_per_s"],
                                  "steps": r["steps"], "dt": r["dt"], "mean_rel_mm": e["mean_rel_mm"],
                                  "mean_rel_ko": e["mean_rel_ko"], "rel_rms": e["rel_rms"]})
@@ -73,6 +75,18 @@ def _dambreak(dev, args) -> dict:  # type: ignore[no-untyped-def]
               f"dt {m['dt'] * 1e3:.3f} ms, front error MM {m['mean_rel_mm']:.3f} "
               f"KO {m['mean_rel_ko']:.3f}")
     out: dict = {"case": "dambreak", "resolution": args.resolution, "median": med}
+    if args.plot:
+        import math
+
+        from engine.sph.plot import front_plot
+
+        lines = []
+        for s, (r, e) in series.items():
+            scale = math.sqrt(2.0 * r["g"] / r["L"])
+            lines.append((f"{s}: mean error MM {e['mean_rel_mm']:.1%}, KO {e['mean_rel_ko']:.1%}",
+                          [t * scale for t in r["t"]], [f / r["L"] for f in r["front"]]))
+        front_plot(lines, args.plot)
+        print(f"wrote {args.plot}")
     if len(solvers) == 2:
         a, b = solvers
         ratio = med[b]["sim_seconds_per_s"] / med[a]["sim_seconds_per_s"]
@@ -104,6 +118,8 @@ def main() -> None:
     ap.add_argument("--solvers", default="wcsph,dfsph")
     ap.add_argument("--substeps", type=int, default=3)
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--plot", default=None, metavar="FILE.png",
+                    help="dambreak: also draw the fronts and the experiments to this PNG")
     ap.add_argument("--resolution", type=int, default=16,
                     help="dambreak: particles across the column (16: the validation scene)")
     args = ap.parse_args()
