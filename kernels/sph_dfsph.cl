@@ -246,12 +246,15 @@ kernel void df_apply(float dt, global const float* sx, global const float* sy,
     ksum[i] += ki;
 }
 
-// Warm start: kappa = scale * the stored value (x: pressure * dt^2, y: divergence * dt).
-kernel void df_warm(float scale, int which, global const float2* skw, global float* skap) {
+// Warm start: kappa = scale * the stored value (x: pressure, y: divergence pressure) where
+// the prediction under the current velocities (red.x, just computed) still has an error,
+// else 0 (as SPlisHSPlasH: a pressure left where the fluid no longer compresses is a kick).
+kernel void df_warm(float scale, int which, global const float2* skw,
+                    global const float2* red, global float* skap) {
     int i = get_global_id(0);
     if (i >= N) return;
     float2 w = skw[i];
-    skap[i] = scale * (which ? w.y : w.x);
+    skap[i] = red[i].x > 0.0f ? scale * (which ? w.y : w.x) : 0.0f;
 }
 
 // Non-pressure accelerations and the predicted velocity o = v + dt (g + a_visc) + XSPH:

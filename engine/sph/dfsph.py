@@ -6,11 +6,11 @@ One substep, after the sort and gather that `SphSolver` shares with WCSPH:
    every later pass reads only those.
 2. ``df_density``: density ratio, the DFSPH factor alpha, neighbour counts.
 3. Divergence solve with the previous step length: warm start with half of the last
-   substep's divergence pressure, then ``df_predict`` / ``df_apply`` until the average
+   substep's divergence pressure where the velocities still compress, then ``df_predict`` / ``df_apply`` until the average
    density change rate times dt is below ``divergence_tol``.
 4. The step: CFL on the fastest particle after that solve (`SphParams.dfsph_dt`).
 5. ``df_nonpressure``: gravity, explicit viscosity, XSPH, into the predicted velocities.
-6. Constant-density solve: warm start, then iterate until the average predicted density
+6. Constant-density solve: warm start (the same rule), then iterate until the average predicted density
    error is below ``density_tol`` (at least ``min_iterations`` times).
 7. ``df_finish`` and the shared integrate kernel (collisions, emitters, NaN guard).
 
@@ -125,7 +125,7 @@ class DfsphPasses:
             ka.set_args(np.float32(0), *xyz, *vel, start, self.swall, solver.ranges,
                         self.skap, ksum)
         self.k_warm = kernel("df_warm")
-        self.k_warm.set_args(np.float32(0), np.int32(0), self.skw, self.skap)
+        self.k_warm.set_args(np.float32(0), np.int32(0), self.skw, self.red, self.skap)
         self.k_nonp = kernel("df_nonpressure")
         self.k_nonp.set_args(np.float32(0), *xyz, *self.wv, start, solver.ranges, *self.ov)
         self.k_finish = kernel("df_finish")
@@ -157,7 +157,11 @@ class DfsphPasses:
         k.set_arg(0, np.float32(dt))
         self._run(k, self.s.n)
 
-    def _warm_start(self, which: int, scale: float, apply: Any, dt: float) -> None:
+    def _warm_start(self, which: int, scale: float, predict: Any, apply: Any,
+                    dt: float) -> None:
+        """Apply `scale` times the stored pressures where the current prediction compresses."""
+        predict.set_arg(1, np.float32(dt))
+        self._run(predict, self.s.n)
         self.k_warm.set_arg(0, np.float32(scale))
         self.k_warm.set_arg(1, np.int32(which))
         self._run(self.k_warm, self.s.n)
@@ -172,7 +176,8 @@ class DfsphPasses:
         self._run(self.k_density, n)
         dt_v = self.dt_prev
         if self.warm_div:
-            self._warm_start(1, p.warm_start / _scale(p, dt_v), self.k_apply_v, dt_v)
+            self._warm_start(1, p.warm_start / _scale(p, dt_v), self.k_predict_v,
+                             self.k_apply_v, dt_v)
         err, vmax = self._predict(self.k_predict_v, dt_v)
         it = 0
         while err * dt_v > p.divergence_tol and it < p.max_iterations:
@@ -186,7 +191,8 @@ class DfsphPasses:
         self.k_nonp.set_arg(0, np.float32(dt))
         self._run(self.k_nonp, n)
         if self.warm:
-            self._warm_start(0, p.warm_start / _scale(p, dt) ** 2, self.k_apply_p, dt)
+            self._warm_start(0, p.warm_start / _scale(p, dt) ** 2, self.k_predict_p,
+                             self.k_apply_p, dt)
         err, _ = self._predict(self.k_predict_p, dt)
         it = 0
         while (err > p.density_tol or it < p.min_iterations) and it < p.max_iterations:

@@ -87,7 +87,7 @@ class SphParams:
     min_iterations: int = 0  # dfsph: pressure iterations at least (per substep)
     max_iterations: int = 100  # dfsph: pressure (and divergence) iterations at most
     relaxation: float = 0.7  # dfsph: factor on each Jacobi update of the pressures
-    warm_start: float = 0.5  # dfsph: share of the last substep's pressures to start from
+    warm_start: float = 0.8  # dfsph: share of the last substep's pressures to start from
     # dfsph: warm start from the last impulses (kappa dt^2, as SPlisHSPlasH) instead of the
     # last pressures (kappa): with a shrinking step the impulses overshoot
     warm_impulse: bool = False

@@ -197,6 +197,7 @@ def reference_dfsph(
     ksv, ksp = np.zeros(n), np.zeros(n)
     if warm is not None and warm_div:
         k = p.warm_start * warm_k[:, 1] / (dt_div if p.warm_impulse else 1.0)
+        k = np.where(predict(v, dt_div, False)[1] > 0, k, 0.0)  # only where it compresses
         v, ksv = apply(v, k, dt_div), ksv + k
     err, kap = predict(v, dt_div, False)
     it_v = 0
@@ -213,6 +214,7 @@ def reference_dfsph(
     v = v + dt * (visc + np.asarray(p.gravity)) + xsph
     if warm is not None:
         k = p.warm_start * warm_k[:, 0] / (dt * dt if p.warm_impulse else 1.0)
+        k = np.where(predict(v, dt, True)[1] > 0, k, 0.0)
         v, ksp = apply(v, k, dt), ksp + k
     err, kap = predict(v, dt, True)
     it_p = 0
