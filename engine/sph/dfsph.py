@@ -5,9 +5,10 @@ One substep, after the sort and gather that `SphSolver` shares with WCSPH:
 1. ``row_ranges``: the 9 rows around each particle cut to the smoothing sphere's chord;
    every later pass reads only those.
 2. ``df_density``: density ratio, the DFSPH factor alpha, neighbour counts.
-3. Divergence solve with the previous step length: warm start with half of the last
-   substep's divergence pressure where the velocities still compress, then ``df_predict`` / ``df_apply`` until the average
-   density change rate times dt is below ``divergence_tol``.
+3. Divergence solve with the previous step length: warm start with `warm_start` times
+   the last substep's divergence pressure where the velocities still compress, then
+   ``df_predict`` / ``df_apply`` until the average density change rate times dt is below
+   ``divergence_tol``.
 4. The step: CFL on the fastest particle after that solve (`SphParams.dfsph_dt`).
 5. ``df_nonpressure``: gravity, explicit viscosity, XSPH, into the predicted velocities.
 6. Constant-density solve: warm start (the same rule), then iterate until the average predicted density
