@@ -263,8 +263,8 @@ kernel void df_warm(float scale, int which, global const float2* skw,
 kernel void df_nonpressure(float dt, global const float* sx, global const float* sy,
                            global const float* sz, global const float* vx,
                            global const float* vy, global const float* vz, GRID_ARGS,
-                           global const int2* ranges, global float* ox, global float* oy,
-                           global float* oz) {
+                           global const float* hf, global const int2* ranges,
+                           global float* ox, global float* oy, global float* oz) {
     int i = get_global_id(0);
     if (i >= N) return;
     float3 vi = (float3)(vx[i], vy[i], vz[i]);
@@ -293,6 +293,16 @@ kernel void df_nonpressure(float dt, global const float* sx, global const float*
     float3 a = (VISC10 * CUBIC_G) * (float3)(hsum(fx), hsum(fy), hsum(fz))
                + (float3)(GRAV_X, GRAV_Y, GRAV_Z);
     float3 o = vi + dt * a + (XSPH * CUBIC_W) * (float3)(hsum(sxv), hsum(syv), hsum(szv));
+#if CONTACT_PROJECT
+    // At contact distance, no velocity into the solid: the contact step would remove it after
+    // the solve, which then would not have seen it (the layer next to the solid compresses).
+#define NO_PENETRATION(NRM, DIST)                                      \
+    if ((DIST) <= 1.0001f * RADIUS) { /* the contact step leaves them at RADIUS */ \
+        float vn_ = DOT3(o, NRM);                                      \
+        if (vn_ < 0.0f) o -= vn_ * (NRM);                              \
+    }
+    FOR_WALLS(xi, NO_PENETRATION)
+#endif
     ox[i] = o.x;
     oy[i] = o.y;
     oz[i] = o.z;

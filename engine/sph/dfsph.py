@@ -65,6 +65,7 @@ def dfsph_defines(p: SphParams, n: int) -> dict[str, object]:
             "WALL_N": WALL_SAMPLES, "EDGE_N": EDGE_SAMPLES, "NN_MIN": NN_MIN, "XSPH": _f(p.xsph),
             "VISC10": _f(10.0 * p.nu), "RB": REDUCE_BLOCK,
             "RBLOCKS": max(1, -(-n // REDUCE_BLOCK)), "RELAX": _f(p.relaxation),
+            "CONTACT_PROJECT": int(p.contact_project),
             "WARM_DT(t)": "(t)" if p.warm_impulse else "1.0f",
             "WARM_DT2(t)": "((t) * (t))" if p.warm_impulse else "1.0f"}
 
@@ -128,7 +129,7 @@ class DfsphPasses:
         self.k_warm = kernel("df_warm")
         self.k_warm.set_args(np.float32(0), np.int32(0), self.skw, self.red, self.skap)
         self.k_nonp = kernel("df_nonpressure")
-        self.k_nonp.set_args(np.float32(0), *xyz, *self.wv, start, solver.ranges, *self.ov)
+        self.k_nonp.set_args(np.float32(0), *xyz, *self.wv, start, hf, solver.ranges, *self.ov)
         self.k_finish = kernel("df_finish")
         self.k_finish.set_args(np.float32(0), np.float32(0), solver.order, start, *soa[3:6],
                                *self.ov, self.srat, self.ksp, self.ksv, soa[6], soa[7],

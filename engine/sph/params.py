@@ -95,7 +95,8 @@ class SphParams:
     dt_max: float = 0.005  # dfsph: longest substep [s]
     nu: float = 1.0e-6  # dfsph: kinematic viscosity [m^2/s] (water), explicit
     xsph: float = 0.02  # dfsph: XSPH velocity smoothing coefficient
-    contact_dfsph: float = 0.25  # dfsph: contact radius against solids, in dx
+    contact_dfsph: float = 0.4  # dfsph: contact radius against solids, in dx
+    contact_project: bool = True  # dfsph: remove velocity into a solid at contact distance
 
     @classmethod
     def for_scene(cls, dx: float, height: float, **kw: object) -> SphParams:

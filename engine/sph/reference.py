@@ -212,6 +212,12 @@ def reference_dfsph(
     visc = 10.0 * p.nu * np.einsum("ij,ijk->ik", m, gw)
     xsph = p.xsph * p.volume * kc * np.einsum("ij,ijk->ik", w, dv)
     v = v + dt * (visc + np.asarray(p.gravity)) + xsph
+    if p.contact_project and walls is not None:  # no velocity into a face at contact distance
+        for axis in range(3):
+            for sign, plane in ((1.0, walls.lo[axis]), (-1.0, walls.hi[axis])):
+                touch = sign * (x[:, axis] - plane) <= 1.0001 * p.radius
+                into = sign * v[:, axis] < 0
+                v[touch & into, axis] = 0.0
     if warm is not None:
         k = p.warm_start * warm_k[:, 0] / (dt * dt if p.warm_impulse else 1.0)
         k = np.where(predict(v, dt, True)[1] > 0, k, 0.0)
