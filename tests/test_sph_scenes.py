@@ -72,7 +72,7 @@ def test_dfsph_basin_on_terrain_fills_to_a_level_surface(cl_device):
 
     With water's own viscosity (1e-6 m^2/s) the jet's impact spreads as a sheet at about
     2 m/s, which climbs over the 6 cm rim (v^2 / 2g = 0.2 m) and leaves the domain: only
-    about 75 particles stay. Müller's 3.5 Pa s damps the sheet as in the WCSPH scene.
+    about 100 particles stay. Müller's 3.5 Pa s damps the sheet as in the WCSPH scene.
     """
     from engine.sph.params import SphParams
 
@@ -80,7 +80,7 @@ def test_dfsph_basin_on_terrain_fills_to_a_level_surface(cl_device):
     r = run_scene(cl_device, "basin", count=1500, solver="dfsph",
                   params={"nu": p.mu / p.rho0})
     dx = 0.01
-    assert r["particles"] >= 700
+    assert r["particles"] >= 1200  # measured: 1,339 of 1,500
     assert r["surface_std"] < 0.3 * dx
     assert r["surface_range"] < 2.0 * dx
     assert r["nonfinite"] == 0 and r["below_terrain"] == 0

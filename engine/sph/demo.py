@@ -2,7 +2,8 @@
 
 A reach of river: a straight channel with a trapezoid cross-section cut into a height
 field that falls along +x, filled with water at rest that starts to flow down the slope.
-The configuration names what decides the cost: particle count, spacing, solver.
+The configuration names what decides the cost: particle count, spacing, solver, and the
+solver's density tolerance.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ class DemoWater:
     depth: float = 0.2  # water depth at rest [m]
     slope: float = 0.03  # fall of the bed per metre along x
     dt_max: float = 1.0 / 120.0  # longest substep [s]: two per 60 Hz tick at most
+    density_tol: float = 0.005  # dfsph: 0.5 % average density error (the tests use 0.1 %)
 
     def with_solver(self, solver: str) -> DemoWater:
         """The same water with another pressure solver."""
@@ -63,7 +65,8 @@ def demo_scene(cfg: DemoWater = DEMO_WATER) -> Scene:
     ground = terrain.sample(pts[:, 0], pts[:, 2])
     keep = (pts[:, 1] > ground + 0.5 * dx) & (pts[:, 1] < cfg.depth - cfg.slope * pts[:, 0])
     pts = pts[keep][: cfg.particles].astype(np.float32)
-    params = SphParams.for_scene(dx, cfg.depth, solver=cfg.solver, dt_max=cfg.dt_max)
+    params = SphParams.for_scene(dx, cfg.depth, solver=cfg.solver, dt_max=cfg.dt_max,
+                                 density_tol=cfg.density_tol)
     lo = (0.0, float(heights.min()) - 2.0 * dx, -half)
     hi = (cfg.length, float(heights.max()) + 4.0 * cfg.depth, half)
     domain = Box(lo, hi)
