@@ -24,12 +24,13 @@ import argparse
 import json
 import os
 import statistics
+from typing import Any
 
-from engine.gpu.cl import create_cl_context
+from engine.gpu.cl import ClDevice, create_cl_context
 from engine.sph.bench import measure, measure_demo
 
 
-def _block(dev, args) -> list[dict]:  # type: ignore[no-untyped-def]
+def _block(dev: ClDevice, args: argparse.Namespace) -> list[dict[str, Any]]:
     rows = []
     for n in (int(s) for s in args.sizes.split(",")):
         for solver in args.solvers.split(","):
@@ -47,12 +48,12 @@ def _block(dev, args) -> list[dict]:  # type: ignore[no-untyped-def]
                                "sim_seconds_per_s")} for r in rows]
 
 
-def _dambreak(dev, args) -> dict:  # type: ignore[no-untyped-def]
+def _dambreak(dev: ClDevice, args: argparse.Namespace) -> dict[str, Any]:
     from engine.sph.runs import dambreak_error, run_scene
 
     solvers = args.solvers.split(",")
-    runs: dict[str, list[dict]] = {s: [] for s in solvers}
-    series: dict[str, tuple] = {}
+    runs: dict[str, list[dict[str, Any]]] = {s: [] for s in solvers}
+    series: dict[str, tuple[dict[str, Any], dict[str, float]]] = {}
     kw = {"resolution": args.resolution}
     for solver in solvers:  # compile (PoCL builds a kernel at its first launch)
         run_scene(dev, "dambreak", ticks=2, solver=solver, **kw)
@@ -74,7 +75,7 @@ def _dambreak(dev, args) -> dict:  # type: ignore[no-untyped-def]
         print(f"median {s:>5}: wall {m['wall_s']:.2f} s, {m['sim_seconds_per_s']:.4f} sim s/s, "
               f"dt {m['dt'] * 1e3:.3f} ms, front error MM {m['mean_rel_mm']:.3f} "
               f"KO {m['mean_rel_ko']:.3f}")
-    out: dict = {"case": "dambreak", "resolution": args.resolution, "median": med}
+    out: dict[str, Any] = {"case": "dambreak", "resolution": args.resolution, "median": med}
     if args.plot:
         import math
 
@@ -95,7 +96,7 @@ def _dambreak(dev, args) -> dict:  # type: ignore[no-untyped-def]
     return out
 
 
-def _demo(dev, args) -> dict:  # type: ignore[no-untyped-def]
+def _demo(dev: ClDevice, args: argparse.Namespace) -> dict[str, Any]:
     rows = []
     for rep in range(args.repeats):
         r = measure_demo(dev)
