@@ -91,7 +91,7 @@ class DfsphPasses:
         self.wt = cl.Buffer(ctx, ro, hostbuf=wall_table(p.dx, p.h, p.volume))
         self.wq = cl.Buffer(ctx, ro, hostbuf=edge_table(p.dx, p.h, p.volume))
         self.swall = zeros(pad, width=4)  # per slot: the solids' gradient term, density ratio
-        self.kappa_p = zeros(n, width=2)  # per particle: (pressure kappa dt^2, divergence kappa dt)
+        self.kappa_p = zeros(n, width=2)  # per particle: last (pressure, divergence) kappa
         self.srat, self.salpha, self.skap = zeros(pad), zeros(pad), zeros(pad)
         self.snn = zeros(pad, np.int32)
         self.wv = [zeros(pad) for _ in range(3)]  # velocities through the divergence solve

@@ -149,7 +149,7 @@ def reference_dfsph(
     The same algorithm as engine/sph/dfsph.py and kernels/sph_dfsph.cl: cubic spline
     density ratio and factor, the divergence solve with step `dt_div`, the CFL step
     (`SphParams.dfsph_dt`), viscosity and XSPH, the constant-density solve. `warm` is the
-    solver's stored (pressure kappa dt^2, divergence kappa dt) per particle, or None for no
+    solver's stored (pressure, divergence) kappa per particle (`kappa_p`), or None for no
     warm start; the divergence part is used only with `warm_div` (the solver reuses it only
     after a divergence solve that iterated). Returns density [kg/m^3], pressure [Pa],
     acceleration (the velocity change over dt) [m/s^2], dt [s], the iteration counts and
