@@ -80,3 +80,25 @@ def test_bad_inputs_are_clear_errors(cl_device):
         SphSolver(cl_device, SphParams(), x, Box((0, 0, 0), (1, 1, 1)), grid="octree")
     with pytest.raises(TerraError, match="positive size"):
         SphSolver(cl_device, SphParams(), x, Box((0, 0, 0), (1, 0, 1)))
+
+
+def test_demo_water_starts_on_its_channel_and_flows(cl_device):
+    """DEMO_WATER's river: particles on the bed inside the domain; it flows, nothing leaks."""
+    from engine.sph.demo import DEMO_WATER, demo_scene
+
+    sc = demo_scene()
+    x = sc.positions
+    assert len(x) == DEMO_WATER.particles and sc.params.solver == DEMO_WATER.solver
+    assert sc.params.dx == DEMO_WATER.dx
+    assert sc.terrain is not None
+    assert (x[:, 1] > sc.terrain.sample(x[:, 0], x[:, 2])).all()
+    assert (x >= np.asarray(sc.domain.lo)).all() and (x < np.asarray(sc.domain.hi)).all()
+    s = SphSolver(cl_device, sc.params, x, sc.domain, walls=sc.walls, terrain=sc.terrain,
+                  emitters=sc.emitters)
+    s.run(6)
+    pos, vel = s.read()
+    act = s.active_mask()
+    assert s.stats.nonfinite == 0 and act.all()
+    assert (pos[:, 1] >= sc.terrain.sample(pos[:, 0], pos[:, 2]) + s.params.radius - 1e-5).all()
+    assert vel[:, 0].mean() > 0.05  # downhill, along +x
+    assert s.stats.sim_time == pytest.approx(6 / 60)
