@@ -104,7 +104,9 @@ def main(argv: list[str] | None = None) -> int:
     if argv is None:  # the real process, not a test calling main([...])
         for sig in (signal.SIGTERM, signal.SIGHUP):
             previous[sig] = signal.signal(sig, _terminate)
-    name = f"terra {args.command}"
+    # "terra sph bench", like argparse's own messages for the same subcommand
+    nested = [getattr(args, k, None) for k in ("sph_command", "obj_command", "assets_command")]
+    name = " ".join(["terra", args.command, *[str(v) for v in nested if v]])
     try:
         status = args.func(args)
     except UsageError as exc:

@@ -7,12 +7,15 @@ import json
 
 __all__ = ["register", "MAX_PARTICLES"]
 
+_SOLVER_HELP = "pressure solver: wcsph (Müller 2003) or dfsph (Bender & Koschier 2015)"
+
 MAX_PARTICLES = 1 << 24
 BYTES_PER_PARTICLE = 256  # positions, velocities, densities, grid keys, on host and device
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add `sph bench` and `sph scene`."""
+    from engine.sph.params import SOLVERS
     from engine.sph.scenes import SCENES
 
     from ._checks import int_in
@@ -20,14 +23,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("sph", help="SPH water: benchmark and validation scenes",
                        description="Run the OpenCL SPH water solver.")
     sph = p.add_subparsers(dest="sph_command", metavar="SPH_COMMAND")
-    b = sph.add_parser("bench", help="particle-steps per second of a breaking block",
-                       description="Time the solver on a breaking block of water.")
+    b = sph.add_parser("bench", help="throughput of a breaking block or the demo's water",
+                       description="Time the solver on a breaking block of water, or on the "
+                                   "demo river's water configuration (--scene demo): "
+                                   "particle-steps/s and simulated seconds per second.")
     b.add_argument("--particles", type=int_in(1, MAX_PARTICLES), default=65536,
-                   help="particle count (default 65536)")
+                   help="particle count of the block (default 65536)")
     b.add_argument("--grid", choices=("atomic", "sorted"), default="sorted",
                    help="neighbour grid")
+    b.add_argument("--solver", choices=SOLVERS, default=None,
+                   help=_SOLVER_HELP + " (default wcsph; the demo scene: its own)")
     b.add_argument("--substeps", type=int_in(1, 1000), default=5,
-                   help="substeps per timed batch (default 5)")
+                   help="substeps per timed batch of the block (default 5)")
+    b.add_argument("--scene", choices=("block", "demo"), default="block",
+                   help="block: a breaking block of --particles; demo: the demo river's water "
+                        "(its particle count, spacing and solver)")
     b.add_argument("--json", action="store_true", help="print one JSON object")
     b.set_defaults(func=run_bench)
     s = sph.add_parser("scene", help="run a validation scene: hydrostatic, dambreak, basin",
@@ -38,6 +48,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="engine ticks of 1/60 s (default: the scene's own length)")
     s.add_argument("--grid", choices=("atomic", "sorted"), default="sorted",
                    help="neighbour grid")
+    s.add_argument("--solver", choices=SOLVERS, default="wcsph",
+                   help=_SOLVER_HELP + " (default wcsph)")
     s.add_argument("--json", action="store_true", help="print the measurements as JSON")
     s.add_argument("--video", metavar="FILE.mp4", help="also write a headless side-view video")
     s.set_defaults(func=run_scene_cmd)
@@ -50,21 +62,35 @@ def _missing() -> int:
     raise TerraError("give a subcommand: bench, scene")
 
 
+def _check_grid(solver: str | None, grid: str) -> None:
+    from engine.errors import TerraError
+
+    if solver == "dfsph" and grid != "sorted":
+        raise TerraError("--solver dfsph runs on the sorted grid only")
+
+
 def run_bench(args: argparse.Namespace) -> int:
     """Measure and print throughput."""
     from engine.gpu.cl import create_cl_context
-    from engine.sph.bench import measure
+    from engine.sph.bench import measure, measure_demo
 
     from ._checks import require_memory
 
-    require_memory(args.particles * BYTES_PER_PARTICLE, f"{args.particles} particles")
-    r = measure(create_cl_context(), args.particles, args.grid, args.substeps)
-    if args.json:
-        print(json.dumps({k: r[k] for k in ("particles", "grid", "device",
-                                            "particle_steps_per_s")}))
+    _check_grid(args.solver, args.grid)
+    if args.scene == "demo":
+        r = measure_demo(create_cl_context(), args.solver, args.grid)
     else:
-        print(f"{r['particles']} particles, {r['grid']} grid on {r['device']}: "
-              f"{r['particle_steps_per_s']:.3g} particle-steps/s ({r['substep_ms']:.2f} ms/substep)")
+        require_memory(args.particles * BYTES_PER_PARTICLE, f"{args.particles} particles")
+        r = measure(create_cl_context(), args.particles, args.grid, args.substeps,
+                    solver=args.solver or "wcsph")
+    keys = ("particles", "grid", "solver", "device", "particle_steps_per_s", "dt",
+            "sim_seconds_per_s")
+    if args.json:
+        print(json.dumps({k: r[k] for k in keys + (("scene",) if args.scene == "demo" else ())}))
+    else:
+        print(f"{r['particles']} particles, {r['solver']} on the {r['grid']} grid, {r['device']}: "
+              f"{r['particle_steps_per_s']:.3g} particle-steps/s ({r['substep_ms']:.2f} ms/substep), "
+              f"dt {r['dt'] * 1e3:.3g} ms, {r['sim_seconds_per_s']:.3g} simulated s per s")
     return 0
 
 
@@ -78,6 +104,7 @@ def run_scene_cmd(args: argparse.Namespace) -> int:
 
     from ._checks import output_file
 
+    _check_grid(args.solver, args.grid)
     scene = make_scene(args.name)
     ticks = args.steps or default_ticks(scene)
     if args.video:
@@ -92,19 +119,21 @@ def run_scene_cmd(args: argparse.Namespace) -> int:
                     bar.update()
 
                 try:
-                    r = run_scene(create_cl_context(), args.name, ticks, args.grid, frame=frame)
+                    r = run_scene(create_cl_context(), args.name, ticks, args.grid, frame=frame,
+                                  solver=args.solver)
                 finally:
                     writer.close()
         else:
             r = run_scene(create_cl_context(), args.name, ticks, args.grid,
-                          frame=lambda solver, tick: bar.update())
+                          frame=lambda solver, tick: bar.update(), solver=args.solver)
     r["ticks"] = ticks
     r["substeps"] = r.pop("steps")  # the solver's steps: several per 1/60 s tick
     if args.name == "dambreak":
         r["martin_moyce"] = dambreak_error(r)
     if args.json:
         if args.name == "dambreak":  # the series and the comparison with the experiment
-            keys = ("L", "H", "g", "t", "front", "ticks", "martin_moyce")
+            keys = ("L", "H", "g", "t", "front", "ticks", "martin_moyce", "solver", "dt",
+                    "sim_seconds_per_s")
             print(json.dumps({k: r[k] for k in keys}))
         else:
             print(json.dumps(r))
