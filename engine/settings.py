@@ -116,9 +116,13 @@ class Settings:
                                     f"({type(existing).__name__} and {cls.__name__})")
             return existing  # type: ignore[no-any-return]
         self.groups[group] = cls()
+        inst = self.groups[group]
+        if getattr(inst, "enabled", True) is False:  # off by default: tell the listeners
+            for listener in self.listeners:
+                listener(f"{group}.enabled", False)
         for key in [k for k in self.pending if k.split(".", 1)[0] == group]:
             self.set(key, self.pending.pop(key))
-        return self.groups[group]  # type: ignore[no-any-return]
+        return inst  # type: ignore[no-any-return]
 
     def get(self, cls: type[T]) -> T:
         """The registered instance of settings class `cls`."""

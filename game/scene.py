@@ -20,11 +20,14 @@ from engine.mods import load_mods
 from systems.camera import CameraSystem, GroundClamp
 from systems.gbuffer import gbuffer
 from systems.input import InputSystem
+from systems.bloom import bloom
+from systems.god_rays import god_rays
 from systems.lighting import lighting
 from systems.post import tonemap
 from systems.present import present
 from systems.sea import Sea, sea
 from systems.shadow import shadows
+from systems.ssao import ssao
 from systems.sun import SunSystem
 from systems.terrain_mesh import TerrainMesh, terrain_mesh
 from systems.ui import BufferView, buffer_view
@@ -44,7 +47,8 @@ DEFAULT_CONFIG: dict[str, Any] = {
 
 # The render features of the demo; each declares its passes into stages, so this list's
 # order does not matter to the frame (a test renders it reversed).
-RENDER_FEATURES = (shadows, gbuffer, sea, lighting, tonemap, buffer_view, present)
+RENDER_FEATURES = (shadows, gbuffer, sea, ssao, lighting, god_rays, bloom, tonemap, buffer_view,
+                   present)
 
 
 def core(app: App) -> None:

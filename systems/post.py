@@ -8,16 +8,18 @@ sampling the input as `t_source`, so effects chain without naming their neighbou
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 from engine.app import App
 from engine.gpu.fullscreen import FullscreenProgram
-from engine.gpu.resources import Read, Stage, Target
+from engine.gpu.resources import PassState, Read, Relative, Stage, Target
 from engine.settings import SettingsGroup, setting
 
-__all__ = ["fullscreen_effect", "tonemap", "TonemapSettings"]
+__all__ = ["fullscreen_effect", "tonemap", "TonemapSettings", "ExposureSettings", "OPERATORS",
+           "read_exposure"]
 
 
 def fullscreen_effect(app: App, name: str, fragment: str, *,
@@ -25,10 +27,13 @@ def fullscreen_effect(app: App, name: str, fragment: str, *,
                       stage: Stage = Stage.HDR_POST, source: str = "hdr",
                       reads: Sequence[str | Read] = (), after: Sequence[str] = (),
                       before: Sequence[str] = (), feature: str | None = None,
-                      defines: dict[str, object] | None = None) -> None:
+                      defines: dict[str, object] | None = None,
+                      frame_uniforms: Callable[[Any], dict[str, Any]] | None = None) -> None:
     """Declare a full-screen effect pass `name`: `source` in (as `t_source`), its next
-    version out. `uniforms()` is called every frame for the shader's uniforms; `reads`
-    are further inputs (sampled as `t_<name>`). The pass belongs to the mod registering now.
+    version out. `uniforms()` is called every frame for the shader's uniforms, and
+    `frame_uniforms(ctx)` for those computed from the pass context (its `ctx.frame`);
+    `reads` are further inputs (sampled as `t_<name>`). The pass belongs to the mod
+    registering now.
     """
     programs: list[FullscreenProgram] = []
 
@@ -37,31 +42,126 @@ def fullscreen_effect(app: App, name: str, fragment: str, *,
         app.on_close(programs[0].release)
 
     def draw(ctx: Any) -> None:
-        programs[0].draw(ctx, aliases={source: "t_source"}, **(uniforms() if uniforms else {}))
+        values = dict(uniforms() if uniforms else {})
+        if frame_uniforms is not None:
+            values.update(frame_uniforms(ctx))
+        programs[0].draw(ctx, aliases={source: "t_source"}, **values)
 
     app.graph.add_pass(name, draw, stage=stage, reads=(source, *reads), writes=(source,),
                        after=after, before=before, feature=feature, prepare=prepare)
 
 
+OPERATORS = ("aces", "report", "reinhard")
+LUMINANCE_MIPS = 9
+
+
 @dataclass(slots=True)
 class TonemapSettings(SettingsGroup):
-    """Exposure of the global tone-mapping curve."""
+    """Exposure and the tone-mapping operator."""
 
     group = "tonemap"
-    exposure: float = setting(1.0, "exposure multiplier before the ACES curve", range=(0.01, 64.0))
+    exposure: float = setting(1.0, "exposure multiplier before the curve (times the auto "
+                                   "exposure when that is on)", range=(0.01, 64.0))
+    operator: str = setting("aces", "aces: global ACES curve; report: the report's local "
+                                    "exposure from a 5x5 neighbourhood; reinhard: Reinhard "
+                                    "2002 dodging-and-burning", choices=OPERATORS)
+    local: float = setting(0.6, "report: how strongly the 5x5 neighbourhood sets a pixel's "
+                                "exposure (0: global)", range=(0.0, 1.0))
+    key: float = setting(0.18, "the middle grey the average luminance maps to",
+                         range=(0.01, 1.0))
+
+
+@dataclass(slots=True)
+class ExposureSettings(SettingsGroup):
+    """Auto exposure from the log-average luminance, adapting over time."""
+
+    group = "exposure"
+    enabled: bool = setting(False, "adapt the exposure to the scene's log-average luminance")
+    speed: float = setting(3.0, "eye adaptation rate, 1/s (the error falls as exp(-speed t))",
+                           range=(0.05, 50.0))
+    min_ev: float = setting(-12.0, "darkest average luminance adapted to, log2",
+                            range=(-20.0, 20.0))
+    max_ev: float = setting(12.0, "brightest average luminance adapted to, log2",
+                            range=(-20.0, 20.0))
 
 
 def tonemap(app: App) -> None:
-    """Feature: the report's variable exposure with an ACES-style curve, `hdr` -> `ldr`."""
+    """Feature: `hdr` -> `ldr` by the chosen operator (`tonemap.operator`), after the auto
+    exposure when that is on.
+
+    * `luminance`: log2 and linear luminance of `hdr` at half size with its mip chain
+      (culled when neither the auto exposure nor the Reinhard operator reads it)
+    * `exposure` (feature `exposure`): the log-average luminance adapted over time, in a
+      persistent 1x1 target blended towards this frame's value by 1 - exp(-speed dt)
+    * `tonemap` (ACES), `tonemap.report`, `tonemap.reinhard`: one of them lives
+    """
+    from systems.bloom import method_features
+
     settings = app.settings.add(TonemapSettings)
-    programs: list[FullscreenProgram] = []
+    auto = app.settings.add(ExposureSettings)
+    method_features(app, "tonemap", "tonemap.operator", OPERATORS)
+    programs: dict[str, FullscreenProgram] = {}
 
     def prepare(gl: Any) -> None:
-        programs.append(FullscreenProgram(gl, "post/tonemap.frag"))
-        app.on_close(programs[0].release)
+        if programs:
+            return
+        programs["aces"] = FullscreenProgram(gl, "post/tonemap.frag")
+        for i, op in enumerate(OPERATORS[1:], start=1):
+            programs[op] = FullscreenProgram(gl, "post/tonemap_local.frag", {"OPERATOR": i})
+        programs["luminance"] = FullscreenProgram(gl, "post/luminance.frag")
+        programs["exposure"] = FullscreenProgram(gl, "post/exposure.frag")
+        for p in programs.values():
+            app.on_close(p.release)
 
-    def draw(ctx: Any) -> None:
-        programs[0].draw(ctx, aliases={"hdr": "t_source"}, u_exposure=settings.exposure)
+    def draw(op: str) -> Callable[[Any], None]:
+        def run(ctx: Any) -> None:
+            programs[op].draw(ctx, aliases={"hdr": "t_source"}, u_exposure=settings.exposure,
+                              u_auto=int(ctx.has("exposure")), u_key=settings.key,
+                              u_local=settings.local, u_levels=LUMINANCE_MIPS)
+        return run
 
-    app.graph.add_pass("tonemap", draw, stage=Stage.TONEMAP, reads=("hdr",), prepare=prepare,
+    exposure_read = Read("exposure", optional=True, default=(0.0, 0.0, 0.0, 0.0))
+    app.graph.add_pass("tonemap", draw("aces"), stage=Stage.TONEMAP, prepare=prepare,
+                       reads=("hdr", exposure_read), feature="tonemap:aces",
                        writes=(Target("ldr", "rgba8", clear=None),))
+    app.graph.add_pass("tonemap.report", draw("report"), stage=Stage.TONEMAP, prepare=prepare,
+                       reads=("hdr", exposure_read), feature="tonemap:report",
+                       writes=(Target("ldr", "rgba8", clear=None),))
+    app.graph.add_pass("tonemap.reinhard", draw("reinhard"), stage=Stage.TONEMAP,
+                       prepare=prepare, reads=("hdr", exposure_read, "luminance"),
+                       feature="tonemap:reinhard", writes=(Target("ldr", "rgba8", clear=None),))
+
+    def draw_luminance(ctx: Any) -> None:
+        programs["luminance"].draw(ctx, aliases={"hdr": "t_source"})
+        ctx.build_mips("luminance")
+
+    app.graph.add_pass("luminance", draw_luminance, stage=Stage.TONEMAP, prepare=prepare,
+                       reads=("hdr",),
+                       writes=(Target("luminance", "rg32f", Relative(0.5, of="hdr"), clear=None,
+                                      mips=LUMINANCE_MIPS),))
+    state = {"tick": None, "texture": None}
+
+    def draw_exposure(ctx: Any) -> None:
+        tex = ctx.target("exposure")
+        first = state["texture"] is not tex
+        tick = app.clock.tick
+        dt = 0.0 if state["tick"] is None else (tick - state["tick"]) * app.clock.dt
+        state["tick"], state["texture"] = tick, tex
+        rate = 1.0 if first else 1.0 - math.exp(-auto.speed * dt)
+        programs["exposure"].draw(ctx, u_rate=rate, u_min_ev=auto.min_ev, u_max_ev=auto.max_ev,
+                                  u_lod=float(LUMINANCE_MIPS - 1))
+
+    app.graph.add_pass("exposure", draw_exposure, stage=Stage.TONEMAP, prepare=prepare,
+                       feature="exposure", reads=("luminance",), after=("luminance",),
+                       state=PassState(blend="alpha"),
+                       writes=(Target("exposure", "r32f", (1, 1), clear=None, persistent=True),))
+
+
+def read_exposure(app: App) -> float | None:
+    """The adapted log2 average luminance (None without auto exposure)."""
+    import numpy as np
+
+    if app.runtime is None or app.compiled is None or "exposure" not in app.compiled.resources:
+        return None
+    data = app.runtime.texture("exposure").read()
+    return float(np.frombuffer(data, np.float32)[0])

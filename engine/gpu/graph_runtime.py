@@ -81,6 +81,16 @@ class PassContext:
         """The GPU buffer behind buffer resource `name`."""
         return self.runtime.buffer(name)
 
+    def build_mips(self, name: str) -> None:
+        """Fill the mip chain of `name` (a `Target(mips=N)` this pass wrote) from level 0.
+
+        A pass draws only level 0 of a mip-chained target (its framebuffer attaches whole
+        textures); this box-filters the levels below it, e.g. for a log-average (the last
+        level) or for blurs at several scales (`textureLod`).
+        """
+        res = self.runtime.compiled.resources[name]
+        self.target(name).build_mipmaps(0, res.mips - 1)
+
     def has(self, name: str) -> bool:
         """False when optional input `name` has no producer this frame (a default is bound)."""
         return name not in self.runtime.compiled.io[self.pass_decl.name].missing
@@ -170,7 +180,7 @@ class GraphRuntime:
     def _framebuffers(self, p: PassDecl) -> tuple[Any, list[tuple[Any, Any]]]:
         """The pass's framebuffer over the plain textures it writes, and clear framebuffers."""
         res = self.compiled.resources
-        names = [n for n in p.written() if res[n].shape == "texture" and res[n].mips == 1]
+        names = [n for n in p.written() if res[n].shape == "texture"]  # a mip chain: level 0
         if not names:
             return None, []
         textures = [self.texture(n, p.name, written=True) for n in names]
@@ -179,7 +189,7 @@ class GraphRuntime:
         fbo = self.gl.framebuffer(color_attachments=colour, depth_attachment=depth[0] if depth else None)
         clears = []
         for t in p.creates:
-            if isinstance(t, Buffer) or t.clear is None or t.kind != "texture" or t.mips != 1:
+            if isinstance(t, Buffer) or t.clear is None or t.kind != "texture":
                 continue
             tex = self.texture(t.name, p.name, written=True)
             if FORMATS[t.format].depth:

@@ -65,5 +65,6 @@ def mod(app: App) -> None:
     esper.create_entity(haze)
     app.add_system(HeatHazeSystem(haze))
     fullscreen_effect(app, "heat_haze", "mods/heat_haze.frag", feature="heat_haze",
+                      after=("god_rays", "bloom.apply", "bloom.apply_report"),
                       uniforms=lambda: {"u_strength": haze.strength * 0.004 * settings.strength,
                                         "u_time": haze.phase})

@@ -1,7 +1,10 @@
 // Exposure tone mapping (the report's variable exposure) with an ACES-style curve, then sRGB.
 in vec2 v_uv;
 uniform sampler2D t_source;
+uniform sampler2D t_exposure;   // adapted log2 average luminance (auto exposure)
 uniform float u_exposure;
+uniform int u_auto;             // 0: no auto exposure this frame
+uniform float u_key;
 
 out vec4 o_colour;
 
@@ -10,7 +13,10 @@ vec3 aces(vec3 x) {
 }
 
 void main() {
-    vec3 hdr = texture(t_source, v_uv).rgb * u_exposure;
+    float exposure = u_exposure;
+    if (u_auto != 0)
+        exposure *= u_key / exp2(texelFetch(t_exposure, ivec2(0), 0).r);
+    vec3 hdr = texture(t_source, v_uv).rgb * exposure;
     vec3 ldr = pow(aces(hdr), vec3(1.0 / 2.2));
     o_colour = vec4(ldr, 1.0);
 }

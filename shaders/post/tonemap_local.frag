@@ -1,0 +1,52 @@
+// Local tone mapping. OPERATOR 1: the report's variable exposure adapted per pixel from
+// its 24 neighbours (5x5 mean luminance), through 1 - exp(-x). OPERATOR 2: Reinhard et al.
+// 2002 dodging-and-burning: the largest centre-surround scale without strong contrast
+// (the mips of the linear luminance as blurs) sets the pixel's adaptation, L / (1 + V1).
+in vec2 v_uv;
+uniform sampler2D t_source;
+uniform sampler2D t_exposure;   // adapted log2 average luminance (auto exposure)
+#if OPERATOR == 2
+uniform sampler2D t_luminance;  // g: linear luminance at half size, with mips
+uniform int u_levels;
+#endif
+uniform float u_exposure;
+uniform int u_auto;
+uniform float u_key;
+uniform float u_local;          // report: weight of the neighbourhood in the exposure
+out vec4 o_colour;
+
+float luminance(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
+
+void main() {
+    float exposure = u_exposure;
+    if (u_auto != 0)
+        exposure *= u_key / exp2(texelFetch(t_exposure, ivec2(0), 0).r);
+    vec3 c = texture(t_source, v_uv).rgb * exposure;
+    float l = max(luminance(c), 1e-6);
+#if OPERATOR == 1
+    ivec2 size = textureSize(t_source, 0);
+    ivec2 p = ivec2(gl_FragCoord.xy);
+    float sum = 0.0;
+    for (int j = -2; j <= 2; ++j)
+        for (int i = -2; i <= 2; ++i)
+            sum += luminance(texelFetch(t_source, clamp(p + ivec2(i, j), ivec2(0), size - 1), 0).rgb);
+    float local = max(sum / 25.0 * exposure, 1e-6);
+    // the neighbourhood's mean is brought towards the key, by u_local
+    float e = pow(u_key / local, u_local);
+    vec3 mapped = 1.0 - exp(-c * e * 2.0);
+#else
+    const float phi = 8.0, eps = 0.05;
+    float v1 = l;
+    for (int i = 0; i < u_levels - 1; ++i) {
+        float s = exp2(float(i + 1));  // the scale in full-size pixels
+        float a = textureLod(t_luminance, v_uv, float(i)).g * exposure;
+        float b = textureLod(t_luminance, v_uv, float(i + 1)).g * exposure;
+        float activity = (a - b) / (exp2(phi) * u_key / (s * s) + a);
+        if (abs(activity) > eps)
+            break;
+        v1 = a;
+    }
+    vec3 mapped = c / (1.0 + v1);
+#endif
+    o_colour = vec4(pow(clamp(mapped, 0.0, 1.0), vec3(1.0 / 2.2)), 1.0);
+}
