@@ -17,11 +17,11 @@ from engine.components import Camera, InputState, Sun
 from engine.errors import TerraError
 from engine.input import InputSource, ScriptedInput
 from engine.mods import load_mods
+from systems.bloom import bloom
 from systems.camera import CameraSystem, GroundClamp
 from systems.gbuffer import gbuffer
-from systems.input import InputSystem
-from systems.bloom import bloom
 from systems.god_rays import god_rays
+from systems.input import InputSystem
 from systems.lighting import lighting
 from systems.post import tonemap
 from systems.present import present

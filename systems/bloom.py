@@ -101,28 +101,28 @@ def bloom(app: App) -> None:
         prepare=program("apply_report", "post/bloom_report.frag"))
     # --- the pyramid ------------------------------------------------------------------
     feat = ("bloom", "bloom:pyramid")
-    previous, prev_pass = "hdr", None
+    previous = "hdr"
     for i in range(1, PYRAMID_LEVELS + 1):
         name = f"bloom_down{i}"
         first = i == 1
         add(f"bloom.down{i}", draw("down_first" if first else "down", previous,
                                    u_threshold=threshold, u_knee=lambda: s.knee),
             stage=Stage.HDR_POST, feature=feat, reads=(previous,),
-            after=(prev_pass,) if prev_pass else ("god_rays",),
+            after=(f"bloom.down{i - 1}",) if i > 1 else ("god_rays",),
             prepare=program("down_first" if first else "down", "post/bloom_down.frag",
                             {"PREFILTER": int(first)}),
             writes=(Target(name, "rgba16f", Relative(0.5, of=previous), clear=None),))
-        previous, prev_pass = name, f"bloom.down{i}"
-    coarser = f"bloom_down{PYRAMID_LEVELS}"
+        previous = name
+    coarser, last = f"bloom_down{PYRAMID_LEVELS}", f"bloom.down{PYRAMID_LEVELS}"
     for i in range(PYRAMID_LEVELS - 1, 0, -1):
         name = f"bloom_up{i}"
         add(f"bloom.up{i}", draw(f"up{i}", coarser, u_scatter=lambda: s.scatter),
             stage=Stage.HDR_POST, feature=feat, reads=(coarser, f"bloom_down{i}"),
-            after=(prev_pass,), prepare=program(f"up{i}", "post/bloom_up.frag",
+            after=(last,), prepare=program(f"up{i}", "post/bloom_up.frag",
                                                 {"LEVEL": f"t_bloom_down{i}"}),
             writes=(Target(name, "rgba16f", Relative(1.0, of=f"bloom_down{i}"), clear=None),))
-        coarser, prev_pass = name, f"bloom.up{i}"
+        coarser, last = name, f"bloom.up{i}"
     add("bloom.apply", draw("apply", "hdr", u_threshold=threshold, u_knee=lambda: s.knee,
                             u_intensity=lambda: s.intensity),
-        stage=Stage.HDR_POST, feature=feat, after=(prev_pass,), reads=("hdr", "bloom_up1"),
+        stage=Stage.HDR_POST, feature=feat, after=(last,), reads=("hdr", "bloom_up1"),
         writes=("hdr",), prepare=program("apply", "post/bloom_apply.frag"))

@@ -43,7 +43,7 @@ def sun_screen(frame: Any, margin: float = 0.25) -> tuple[float, float, float]:
     `margin` UV beyond the edge, behind the camera or below the horizon."""
     sun = glm.normalize(glm.vec3(frame.sun_dir))
     far = glm.vec3(frame.camera_pos) + sun * 1.0e4
-    clip = frame.view_proj * glm.vec4(far, 1.0)
+    clip = frame.view_proj * glm.vec4(far.x, far.y, far.z, 1.0)
     if clip.w <= 1e-6:
         return 0.0, 0.0, 0.0
     u, v = clip.x / clip.w * 0.5 + 0.5, clip.y / clip.w * 0.5 + 0.5
@@ -51,7 +51,6 @@ def sun_screen(frame: Any, margin: float = 0.25) -> tuple[float, float, float]:
     fade = max(0.0, 1.0 - outside / margin)
     elevation = sun.y
     fade *= min(1.0, max(0.0, (elevation + 0.02) / 0.1))  # sets: gone below the horizon
-    fade *= min(1.0, max(0.0, clip.w / (clip.w + 1.0)))
     return float(u), float(v), float(fade if math.isfinite(fade) else 0.0)
 
 

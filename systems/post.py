@@ -51,7 +51,7 @@ def fullscreen_effect(app: App, name: str, fragment: str, *,
                        after=after, before=before, feature=feature, prepare=prepare)
 
 
-OPERATORS = ("aces", "report", "reinhard")
+OPERATORS = ("aces", "report", "reinhard", "fusion")
 LUMINANCE_MIPS = 9
 
 
@@ -64,7 +64,8 @@ class TonemapSettings(SettingsGroup):
                                    "exposure when that is on)", range=(0.01, 64.0))
     operator: str = setting("aces", "aces: global ACES curve; report: the report's local "
                                     "exposure from a 5x5 neighbourhood; reinhard: Reinhard "
-                                    "2002 dodging-and-burning", choices=OPERATORS)
+                                    "2002 dodging-and-burning; fusion: exposure fusion (Mertens "
+                                    "et al. 2007 as in Wronski 2022)", choices=OPERATORS)
     local: float = setting(0.6, "report: how strongly the 5x5 neighbourhood sets a pixel's "
                                 "exposure (0: global)", range=(0.0, 1.0))
     key: float = setting(0.18, "the middle grey the average luminance maps to",
@@ -93,7 +94,8 @@ def tonemap(app: App) -> None:
       (culled when neither the auto exposure nor the Reinhard operator reads it)
     * `exposure` (feature `exposure`): the log-average luminance adapted over time, in a
       persistent 1x1 target blended towards this frame's value by 1 - exp(-speed dt)
-    * `tonemap` (ACES), `tonemap.report`, `tonemap.reinhard`: one of them lives
+    * `tonemap` (ACES), `tonemap.report`, `tonemap.reinhard`, `tonemap.fusion`: one of
+      them lives
     """
     from systems.bloom import method_features
 
@@ -130,6 +132,9 @@ def tonemap(app: App) -> None:
     app.graph.add_pass("tonemap.reinhard", draw("reinhard"), stage=Stage.TONEMAP,
                        prepare=prepare, reads=("hdr", exposure_read, "luminance"),
                        feature="tonemap:reinhard", writes=(Target("ldr", "rgba8", clear=None),))
+    app.graph.add_pass("tonemap.fusion", draw("fusion"), stage=Stage.TONEMAP,
+                       prepare=prepare, reads=("hdr", exposure_read, "luminance"),
+                       feature="tonemap:fusion", writes=(Target("ldr", "rgba8", clear=None),))
 
     def draw_luminance(ctx: Any) -> None:
         programs["luminance"].draw(ctx, aliases={"hdr": "t_source"})
@@ -139,7 +144,7 @@ def tonemap(app: App) -> None:
                        reads=("hdr",),
                        writes=(Target("luminance", "rg32f", Relative(0.5, of="hdr"), clear=None,
                                       mips=LUMINANCE_MIPS),))
-    state = {"tick": None, "texture": None}
+    state: dict[str, Any] = {"tick": None, "texture": None}
 
     def draw_exposure(ctx: Any) -> None:
         tex = ctx.target("exposure")

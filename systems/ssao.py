@@ -50,12 +50,12 @@ class SsaoSettings(SettingsGroup):
 
 
 def hemisphere_kernel(n: int, rng: np.random.Generator) -> np.ndarray:
-    """`n` random vectors in the unit hemisphere around +z, denser near the centre."""
+    """`n` random directions in the unit hemisphere around +z with random lengths in
+    [0.5, 1]; the shader scales sample i of N by 0.1 + 0.9 (i / N)^2, denser near the centre."""
     v = rng.normal(size=(n, 3))
     v[:, 2] = np.abs(v[:, 2]) + 0.05
     v /= np.linalg.norm(v, axis=1, keepdims=True)
-    scale = 0.1 + 0.9 * (np.arange(n) / n) ** 2
-    return (v * (rng.random((n, 1)) * 0.5 + 0.5) * scale[:, None]).astype(np.float32)
+    return (v * (rng.random((n, 1)) * 0.5 + 0.5)).astype(np.float32)
 
 
 def ssao(app: App) -> None:

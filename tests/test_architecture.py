@@ -160,9 +160,9 @@ def test_settings_parse_validate_and_name_the_choices():
 def test_unknown_override_is_reported_at_start():
     from game.scene import build_app
 
-    app = build_app(0, {"scene": "mesh", "mesh_size": 33, "settings": {"bloom.enabled": "0"}},
+    app = build_app(0, {"scene": "mesh", "mesh_size": 33, "settings": {"nosuch.enabled": "0"}},
                     gl=None, script=None, use_entry_points=False)
-    with app, pytest.raises(SettingsError, match=r"unknown setting 'bloom.enabled' \(known: .*"
+    with app, pytest.raises(SettingsError, match=r"unknown setting 'nosuch.enabled' \(known: .*"
                                                   r"shadow.enabled"):
         app.start()
 

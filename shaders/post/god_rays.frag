@@ -14,7 +14,7 @@ uniform vec3 u_sun_color;
 out vec4 o_colour;
 
 void main() {
-    vec4 base = texture(t_source, v_uv);
+    vec4 base = texelFetch(t_source, ivec2(gl_FragCoord.xy), 0);  // same size: exact copy
     if (u_fade <= 0.0) {
         o_colour = base;
         return;

@@ -30,14 +30,36 @@ vec3 view_pos(vec2 uv, float d) {
     return c.xyz / c.w;
 }
 
+// The depth at uv interpolated between the four nearest texels (depth targets are
+// sampled nearest: at grazing angles the half-texel error would exceed any bias and band
+// open planes with false occlusion). 1 where any of them is sky.
+float depth_at(vec2 uv) {
+    ivec2 size = textureSize(t_depth, 0);
+    vec2 f = uv * vec2(size) - 0.5;
+    ivec2 i = ivec2(floor(f));
+    vec2 t = f - vec2(i);
+    ivec2 hi = size - 1;
+    float a = texelFetch(t_depth, clamp(i, ivec2(0), hi), 0).r;
+    float b = texelFetch(t_depth, clamp(i + ivec2(1, 0), ivec2(0), hi), 0).r;
+    float c = texelFetch(t_depth, clamp(i + ivec2(0, 1), ivec2(0), hi), 0).r;
+    float e = texelFetch(t_depth, clamp(i + ivec2(1, 1), ivec2(0), hi), 0).r;
+    if (max(max(a, b), max(c, e)) >= 1.0)
+        return 1.0;
+    return mix(mix(a, b, t.x), mix(c, e, t.x), t.y);
+}
+
 void main() {
-    float d = texture(t_depth, v_uv).r;
-    vec4 n4 = texture(t_normal, v_uv);
+    // this pixel: the full-size texel under it, at that texel's own centre
+    ivec2 full = textureSize(t_depth, 0);
+    ivec2 texel = min(ivec2(v_uv * vec2(full)), full - 1);
+    vec2 uv = (vec2(texel) + 0.5) / vec2(full);
+    float d = texelFetch(t_depth, texel, 0).r;
+    vec4 n4 = texelFetch(t_normal, texel, 0);
     if (d >= 1.0 || n4.w < 0.5) {
         o_ao = vec4(1.0);
         return;
     }
-    vec3 P = view_pos(v_uv, d);
+    vec3 P = view_pos(uv, d);
     vec3 N = normalize(mat3(u_view) * n4.xyz);
     vec4 rnd = texelFetch(u_noise, ivec2(gl_FragCoord.xy) & 3, 0);
 #if METHOD == 0
@@ -46,12 +68,13 @@ void main() {
     mat3 tbn = mat3(T, cross(N, T), N);
     float occlusion = 0.0;
     for (int i = 0; i < u_samples; ++i) {
-        vec3 S = P + tbn * u_kernel[i].xyz * u_radius;
+        float scale = 0.1 + 0.9 * pow(float(i) / float(u_samples), 2.0);
+        vec3 S = P + tbn * u_kernel[i].xyz * (scale * u_radius);
         vec4 o = u_proj * vec4(S, 1.0);
         vec2 suv = o.xy / o.w * 0.5 + 0.5;
         if (any(lessThan(suv, vec2(0.0))) || any(greaterThan(suv, vec2(1.0))))
             continue;
-        float sd = texture(t_depth, suv).r;
+        float sd = depth_at(suv);
         if (sd >= 1.0)
             continue;  // the sky occludes nothing
         float scene_z = view_pos(suv, sd).z;
@@ -86,10 +109,10 @@ void main() {
             float t = (float(j) + 0.5 + 0.5 * rnd.z) / float(u_steps);
             vec2 off = omega * max(t * radius_px, 1.0 + float(j)) / u_size;
             for (int side = 0; side < 2; ++side) {
-                vec2 suv = side == 0 ? v_uv + off : v_uv - off;
+                vec2 suv = side == 0 ? uv + off : uv - off;
                 if (any(lessThan(suv, vec2(0.0))) || any(greaterThan(suv, vec2(1.0))))
                     continue;
-                float sd = texture(t_depth, suv).r;
+                float sd = depth_at(suv);
                 if (sd >= 1.0)
                     continue;
                 vec3 delta = view_pos(suv, sd) - P;

@@ -2,11 +2,16 @@
 // its 24 neighbours (5x5 mean luminance), through 1 - exp(-x). OPERATOR 2: Reinhard et al.
 // 2002 dodging-and-burning: the largest centre-surround scale without strong contrast
 // (the mips of the linear luminance as blurs) sets the pixel's adaptation, L / (1 + V1).
+// OPERATOR 3: exposure fusion (Mertens et al. 2007, for games Wronski 2022): the pixel at
+// nine exposures 2^-8..2^8 through the ACES curve, blended with weights for how well
+// exposed each is in the pixel's neighbourhood (the geometric mean luminance of a coarse
+// mip), so the chosen exposure varies smoothly and the detail inside a region keeps its
+// contrast.
 in vec2 v_uv;
 uniform sampler2D t_source;
 uniform sampler2D t_exposure;   // adapted log2 average luminance (auto exposure)
-#if OPERATOR == 2
-uniform sampler2D t_luminance;  // g: linear luminance at half size, with mips
+#if OPERATOR >= 2
+uniform sampler2D t_luminance;  // r log2, g linear luminance at half size, with mips
 uniform int u_levels;
 #endif
 uniform float u_exposure;
@@ -16,6 +21,10 @@ uniform float u_local;          // report: weight of the neighbourhood in the ex
 out vec4 o_colour;
 
 float luminance(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
+
+vec3 aces(vec3 x) {
+    return clamp((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14), 0.0, 1.0);
+}
 
 void main() {
     float exposure = u_exposure;
@@ -34,6 +43,18 @@ void main() {
     // the neighbourhood's mean is brought towards the key, by u_local
     float e = pow(u_key / local, u_local);
     vec3 mapped = 1.0 - exp(-c * e * 2.0);
+#elif OPERATOR == 3
+    float around = exp2(textureLod(t_luminance, v_uv, 3.0).r) * exposure;
+    vec3 sum = vec3(0.0);
+    float weights = 0.0;
+    for (int k = -4; k <= 4; ++k) {
+        float e = exp2(2.0 * float(k));
+        float m = pow(aces(vec3(around * e)).r, 1.0 / 2.2);  // its display value, 0..1
+        float w = exp(-(m - 0.5) * (m - 0.5) / (2.0 * 0.2 * 0.2)) + 1e-5;
+        sum += w * aces(c * e);
+        weights += w;
+    }
+    vec3 mapped = sum / weights;
 #else
     const float phi = 8.0, eps = 0.05;
     float v1 = l;
