@@ -88,6 +88,10 @@ class App:
             self.graph.set_feature_enabled(group, bool(value))
         self._graph_dirty = True
 
+    def invalidate_graph(self) -> None:
+        """Recompile the frame graph before the next frame (a pass was declared or removed)."""
+        self._graph_dirty = True
+
     def on_close(self, release: Callable[[], None]) -> None:
         """Call `release` when the app closes (features free their GL objects there)."""
         self.closers.append(release)

@@ -60,9 +60,24 @@ class Profiler:
         if self.enabled:
             self.spans.append(Span(self.frame, category, name, start_ns, duration_ns))
 
+    keep_frames: int = 0  # > 0: drop spans older than that many frames (a live HUD)
+
     def next_frame(self) -> None:
-        """Start the next frame's spans."""
+        """Start the next frame's spans (and forget old ones when `keep_frames` is set)."""
         self.frame += 1
+        if self.keep_frames and self.spans and self.spans[0].frame < self.frame - 2 * self.keep_frames:
+            oldest = self.frame - self.keep_frames
+            self.spans = [s for s in self.spans if s.frame >= oldest]
+
+    def last_frame(self, category: str) -> dict[str, float]:
+        """Milliseconds per span name of `category` in the last completed frame."""
+        out: dict[str, float] = {}
+        for s in reversed(self.spans):
+            if s.frame < self.frame - 1:
+                break
+            if s.frame == self.frame - 1 and s.category == category:
+                out[s.name] = out.get(s.name, 0.0) + s.duration_ns / 1e6
+        return out
 
     # --- reports ---------------------------------------------------------
 

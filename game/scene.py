@@ -23,6 +23,7 @@ from systems.gbuffer import gbuffer
 from systems.god_rays import god_rays
 from systems.input import InputSystem
 from systems.lighting import lighting
+from systems.menu import menu
 from systems.post import tonemap
 from systems.present import present
 from systems.sea import Sea, sea
@@ -48,7 +49,7 @@ DEFAULT_CONFIG: dict[str, Any] = {
 # The render features of the demo; each declares its passes into stages, so this list's
 # order does not matter to the frame (a test renders it reversed).
 RENDER_FEATURES = (shadows, gbuffer, sea, ssao, lighting, god_rays, bloom, tonemap, buffer_view,
-                   present)
+                   menu, present)
 
 
 def core(app: App) -> None:

@@ -14,11 +14,11 @@ from typing import Any
 
 from engine.app import App
 from engine.gpu.fullscreen import FullscreenProgram
-from engine.gpu.resources import FORMATS, Stage
+from engine.gpu.resources import FORMATS, Read, Stage
 
-__all__ = ["BufferView", "buffer_view"]
+__all__ = ["BufferView", "buffer_view", "show_buffers", "view_tiles"]
 
-_MODES = {"colour": 0, "depth": 1, "normal": 2, "light_depth": 3}
+_MODES = {"colour": 0, "depth": 1, "normal": 2, "light_depth": 3, "mono": 4}
 
 
 @dataclass(slots=True)
@@ -31,9 +31,34 @@ class BufferView:
 def buffer_view(app: App) -> None:
     """Feature: declare the `ui.buffer_view` pass when a BufferView asks for resources."""
     view = app.resources.get(BufferView)
-    names = list(view.resources) if view else []
+    if view is None:
+        view = app.resources[BufferView] = BufferView()
+    if view.resources:
+        show_buffers(app, view, view.resources)
+
+
+def view_tiles(count: int, size: tuple[int, int]) -> list[tuple[int, int, int, int]]:
+    """The tiles (x, y, w, h, GL origin bottom-left) of `count` resources, row by row from
+    the top left."""
+    if count <= 0:
+        return []
+    cols = math.ceil(math.sqrt(count))
+    rows = math.ceil(count / cols)
+    w, h = size[0] // cols, size[1] // rows
+    return [((i % cols) * w, (rows - 1 - i // cols) * h, w, h) for i in range(count)]
+
+
+def show_buffers(app: App, view: BufferView, names: list[str]) -> None:
+    """(Re)declare the buffer-view pass for `names` (none: remove it); the graph recompiles
+    before the next frame. Inputs are optional, so a tile of a resource whose feature was
+    switched off shows that input's default instead of failing the graph."""
+    view.resources = list(names)
+    if any(p.name == "ui.buffer_view" for p in app.graph.passes):
+        app.graph.remove_pass("ui.buffer_view")
+    app.invalidate_graph()
     if not names:
         return
+    names = list(names)
     shaders: dict[str, FullscreenProgram] = {}
 
     def prepare(gl: Any) -> None:
@@ -43,24 +68,23 @@ def buffer_view(app: App) -> None:
             app.on_close(s.release)
 
     def draw(ctx: Any) -> None:
+        import moderngl
+
         ctx.fbo.clear(0.0, 0.0, 0.0, 1.0)  # tiles may leave a margin
-        cols = math.ceil(math.sqrt(len(names)))
-        rows = math.ceil(len(names) / cols)
-        w, h = ctx.size[0] // cols, ctx.size[1] // rows
         resources = ctx.runtime.compiled.resources
-        for i, name in enumerate(names):
-            col, row = i % cols, rows - 1 - i // cols
-            ctx.fbo.viewport = (col * w, row * h, w, h)
-            res = resources[name]
-            if res.format in FORMATS and FORMATS[res.format].depth:
+        for name, tile in zip(names, view_tiles(len(names), ctx.size), strict=True):
+            ctx.fbo.viewport = tile
+            res = resources.get(name)
+            if res is not None and res.format in FORMATS and FORMATS[res.format].depth:
                 mode = "depth" if name == "depth" else "light_depth"
+            elif res is not None and res.format in FORMATS and FORMATS[res.format].components == 1:
+                mode = "mono"  # one channel (AO, masks, luminance): grey, not red
             else:
                 mode = "normal" if name == "normal" else "colour"
-            import moderngl
-
             layered = isinstance(ctx.texture(name), moderngl.TextureArray)
             shader = shaders["array"] if layered else shaders["plain"]
             shader.draw(ctx, aliases={name: "t_source"}, u_mode=_MODES[mode])
 
-    app.graph.add_pass("ui.buffer_view", draw, stage=Stage.UI, reads=tuple(dict.fromkeys(
-        [*names, "ldr"])), writes=("ldr",), prepare=prepare, feature="buffer_view")
+    reads = [Read(n, optional=True, default=(0.0, 0.0, 0.0, 1.0)) for n in names if n != "ldr"]
+    app.graph.add_pass("ui.buffer_view", draw, stage=Stage.UI, reads=(*reads, "ldr"),
+                       writes=("ldr",), prepare=prepare, feature="buffer_view")

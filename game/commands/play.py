@@ -51,24 +51,36 @@ def run_play(args: argparse.Namespace) -> int:
                     use_entry_points=not args.no_entry_point_mods)
     app.resources[InputSource] = events
     app.resources[Window] = window
+    app.profiler.enabled = True  # per-pass times for the HUD (F2), the last frames only
+    app.profiler.keep_frames = 4
     recorder = None
+    frame_times: list[float] = []
     try:
         app.start()
         report_mods(app)
+        print(start_line(app, window.gl, tuple(window.size), config), flush=True)
         if args.record:
             from engine.replay import Recorder
 
             recorder = Recorder(app, events)
         last = time.perf_counter()
+        title_at = last
         frames = 0
         while not window.should_close():
             size = window.poll()
             if size[0] > 0 and size[1] > 0:
                 app.resize(tuple(size))
+            _menu_input(app, window)
             now = time.perf_counter()
             app.frame(now - last)
+            frame_times.append(now - last)
             last = now
             frames += 1
+            if now - title_at > 0.5:
+                recent = frame_times[-30:]
+                ms = 1e3 * sum(recent) / len(recent)
+                window.set_title(f"terra  {1e3 / ms:5.1f} fps  {ms:6.2f} ms")
+                title_at = now
             if args.frames and frames >= args.frames:
                 break
         if getattr(args, "screenshot", None):
@@ -78,9 +90,50 @@ def run_play(args: argparse.Namespace) -> int:
             rec.save(args.record)
             print(f"recorded {rec.ticks} ticks -> {args.record}")
     finally:
+        print(exit_summary(frame_times[1:]), flush=True)  # the first includes the start
         app.close()
         window.close()
     return 0
+
+
+def start_line(app, gl, size, config) -> str:  # type: ignore[no-untyped-def]
+    """One line: window size, GL renderer, OpenCL device, world."""
+    try:
+        from engine.gpu.cl import create_cl_context
+
+        cl = create_cl_context().name
+    except Exception as exc:  # no OpenCL: say so, the demo runs without it
+        cl = f"none ({type(exc).__name__})"
+    world = config.get("world") or f"generated demo world (seed {app.seed})" \
+        if config.get("scene", "world") == "world" else f"{config.get('scene')} scene"
+    return (f"terra play: {size[0]}x{size[1]}, GL {gl.info['GL_RENDERER']}, OpenCL {cl}, "
+            f"world {world}")
+
+
+def exit_summary(frame_times: list[float]) -> str:
+    """Frames, mean and p99 frame time."""
+    import numpy as np
+
+    if not frame_times:
+        return "terra play: 0 frames"
+    ms = np.asarray(frame_times) * 1e3
+    return (f"terra play: {len(ms) + 1} frames, mean {ms.mean():.2f} ms "
+            f"({1e3 / ms.mean():.1f} fps), p99 {np.percentile(ms, 99):.2f} ms")
+
+
+def _menu_input(app, window) -> None:  # type: ignore[no-untyped-def]
+    """Free the cursor while the menu shows and hand the mouse to it."""
+    from systems.menu import UiInput
+
+    ui = app.resources.get(UiInput)
+    shown = bool(app.settings.value("menu.enabled")) if ui is not None else False
+    window.set_ui_mode(shown)
+    if ui is not None:
+        if shown:
+            ui.pos, ui.down = window.mouse()
+            ui.wheel, window.wheel = window.wheel, 0.0
+        else:
+            ui.pos, ui.down = (-1.0, -1.0), (False, False, False)
 
 
 def _screenshot(window, path: Path) -> None:  # type: ignore[no-untyped-def]

@@ -26,6 +26,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--view", default=None, metavar="NAMES",
                    help="split-screen buffer view of comma-separated graph resources, "
                         "e.g. ldr,albedo,normal,depth,shadow_map")
+    p.add_argument("--menu", action="store_true",
+                   help="draw the graphics menu over the frames (same as --set menu.enabled=true)")
+    p.add_argument("--hud", action="store_true",
+                   help="draw the HUD: fps, frame time, per-pass times (profiler on)")
     p.add_argument("--debug", choices=("clipmap-levels", "wireframe"), default=None,
                    help="clipmap debug view: colour by level, or wireframe")
     p.set_defaults(func=run)
@@ -39,6 +43,12 @@ def run(args: argparse.Namespace) -> int:
         config["time_of_day"] = args.time_of_day
     if args.view:
         config["buffer_view"] = [n.strip() for n in args.view.split(",") if n.strip()]
+    overlays = {"menu.enabled": "true"} if args.menu else {}
+    if args.hud:
+        overlays["hud.enabled"] = "true"
+        config["profile"] = True
+    if overlays:
+        config["settings"] = {**dict(config.get("settings") or {}), **overlays}
     return render_headless(args, config, args.ticks_per_frame, args.script, args.debug)
 
 
@@ -50,7 +60,8 @@ def render_headless(args: argparse.Namespace, config: dict[str, object], ticks_p
     from game.scene import build_app
 
     app = build_app(args.seed, config, create_headless_context(), args.size, mods=args.mod,
-                    script=script, use_entry_points=not args.no_entry_point_mods)
+                    script=script, use_entry_points=not args.no_entry_point_mods,
+                    profile=bool(config.get("profile")))
     try:
         if debug:
             from systems.clipmap import set_debug_view

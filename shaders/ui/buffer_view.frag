@@ -1,5 +1,5 @@
 // One tile of the split-screen buffer view: colour, depth (camera or light), a normal map,
-// or layer 0 of a texture array (ARRAY).
+// a single channel as grey, or layer 0 of a texture array (ARRAY).
 in vec2 v_uv;
 #if ARRAY
 uniform sampler2DArray t_source;
@@ -19,6 +19,8 @@ void main() {
         o_colour = vec4(vec3(1.0 - pow(v.r, 64.0)), 1.0);
     } else if (u_mode == 3) {  // orthographic depth (shadow map): linear, stretched
         o_colour = vec4(vec3(v.r >= 1.0 ? 1.0 : smoothstep(0.3, 0.7, v.r)), 1.0);
+    } else if (u_mode == 4) {  // one channel: grey
+        o_colour = vec4(vec3(v.r), 1.0);
     } else if (u_mode == 2) {
         o_colour = vec4(v.xyz * 0.5 + 0.5, 1.0);
     } else {
