@@ -35,7 +35,7 @@ class GodRaySettings(SettingsGroup):
     density: float = setting(0.9, "fraction of the way to the sun the ray covers", range=(0.05, 1.0))
     weight: float = setting(0.5, "intensity of each sample", range=(0.0, 4.0))
     decay: float = setting(0.96, "per-sample falloff away from the sun", range=(0.5, 1.0))
-    exposure: float = setting(0.35, "intensity of the whole effect", range=(0.0, 4.0))
+    exposure: float = setting(1.0, "intensity of the whole effect", range=(0.0, 4.0))
 
 
 def sun_screen(frame: Any, margin: float = 0.25) -> tuple[float, float, float]:

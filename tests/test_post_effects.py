@@ -325,3 +325,22 @@ def test_god_rays_add_light_from_a_partly_occluded_sun_and_none_off_screen(gl_ct
     off_back, sun_back = render_rays(gl_ctx, math.pi, False)
     on_back, _ = render_rays(gl_ctx, math.pi, True)
     assert sun_back[2] == 0.0 and np.array_equal(on_back, off_back)
+
+
+def test_god_rays_fade_as_the_sun_leaves_the_screen_or_sets():
+    from engine.frame_data import frame_data
+    from systems.god_rays import sun_screen
+
+    def fade(time_of_day, yaw):
+        cam = Camera(position=(0.0, 10.0, 0.0), yaw=yaw, pitch=0.05)
+        sun = Sun(time_of_day=time_of_day, azimuth=-math.pi / 2, day_length_s=0.0)
+        return sun_screen(frame_data(cam, sun, (160, 90), 0.0))
+
+    u, v, f = fade(0.27, 0.0)
+    assert f == 1.0 and abs(u - 0.5) < 0.01
+    assert fade(0.27, math.pi)[2] == 0.0  # behind the camera
+    partly = [fade(0.27, yaw)[2] for yaw in (0.0, -0.8, -0.9, -1.0)]  # turning away
+    assert partly[0] == 1.0 and 0.0 < partly[2] < 1.0 and partly[3] == 0.0
+    assert partly == sorted(partly, reverse=True)
+    assert fade(0.245, 0.0)[2] == 0.0  # set: 1.8 degrees below the horizon
+    assert 0.0 < fade(0.2505, 0.0)[2] < fade(0.26, 0.0)[2] < 1.0  # setting
