@@ -84,7 +84,7 @@ def bloom(app: App) -> None:
     add = app.graph.add_pass
     add("bloom.bright", draw("bright", "hdr", u_threshold=threshold, u_knee=0.0),
         stage=Stage.HDR_POST, feature=feat, reads=("hdr",), after=("god_rays",),
-        prepare=program("bright", "post/bloom_prefilter.frag", {"SOFT": 0}),
+        prepare=program("bright", "post/bloom_prefilter.frag"),
         writes=(Target("bloom_bright", "rgba16f", Relative(0.5, of="hdr"), clear=None),))
     previous = "bloom_bright"
     for i in range(1, REPORT_BLURS + 1):

@@ -2,6 +2,9 @@
 // the centre box, weighted 0.5 and 4 x 0.125; the weights sum to 1, so the level keeps
 // its mean (its light). PREFILTER: the first level applies the soft-knee threshold.
 #include "post/bloom_threshold.glsl"
+#ifndef PREFILTER
+#define PREFILTER 0
+#endif
 in vec2 v_uv;
 uniform sampler2D t_source;
 uniform float u_threshold;

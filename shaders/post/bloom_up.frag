@@ -1,5 +1,8 @@
 // Upsample with a 3x3 tent (weights 1 2 1 / 2 4 2 / 1 2 1, / 16) of the coarser level,
 // blended with this level's downsample: mix(down, up, scatter) keeps the light.
+#ifndef LEVEL
+#define LEVEL t_bloom_down1
+#endif
 in vec2 v_uv;
 uniform sampler2D t_source;      // the coarser level (upsampled)
 uniform sampler2D LEVEL;         // this level's downsample, t_bloom_down<i>

@@ -2,6 +2,9 @@
 // vectors around the normal, rotated by a 4x4 noise texture, depth compare with a range
 // check and a 1/x^2 falloff). METHOD 1: ground-truth AO (Jimenez et al. 2016): horizon
 // angles in screen-space slices, visible arc integrated with the cosine weight.
+#ifndef METHOD
+#define METHOD 1
+#endif
 in vec2 v_uv;
 uniform sampler2D t_depth;
 uniform sampler2D t_normal;

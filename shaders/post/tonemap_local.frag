@@ -7,6 +7,9 @@
 // exposed each is in the pixel's neighbourhood (the geometric mean luminance of a coarse
 // mip), so the chosen exposure varies smoothly and the detail inside a region keeps its
 // contrast.
+#ifndef OPERATOR
+#define OPERATOR 1
+#endif
 in vec2 v_uv;
 uniform sampler2D t_source;
 uniform sampler2D t_exposure;   // adapted log2 average luminance (auto exposure)
