@@ -28,9 +28,12 @@ EFFECTS = {
               "bloom.down6", "bloom.up5", "bloom.up4", "bloom.up3", "bloom.up2", "bloom.up1",
               "bloom.apply"},
     "exposure": {"exposure", "luminance"},
+    "menu": {"ui.menu"},
+    "hud": {"ui.hud"},
 }
 ALL_ON = ["--set", "ssao.enabled=true", "--set", "god_rays.enabled=true", "--set",
-          "bloom.enabled=true", "--set", "exposure.enabled=true"]
+          "bloom.enabled=true", "--set", "exposure.enabled=true", "--set", "menu.enabled=true",
+          "--set", "hud.enabled=true"]
 
 
 def graph_passes(capsys, *extra):
