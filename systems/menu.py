@@ -184,7 +184,8 @@ class MenuSystem(System):
     phase = Phase.SIM
     reads = (InputState,)
     writes = (Sun, Camera)
-    before = ("sun",)
+    after = ("input",)
+    before = ("camera",)  # and so before the sun, streaming and the clipmap
 
     def __init__(self, scene: SceneControls) -> None:
         self.scene = scene
