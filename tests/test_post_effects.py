@@ -347,3 +347,44 @@ def test_god_rays_fade_as_the_sun_leaves_the_screen_or_sets():
     assert partly == sorted(partly, reverse=True)
     assert fade(0.245, 0.0)[2] == 0.0  # set: 1.8 degrees below the horizon
     assert 0.0 < fade(0.2505, 0.0)[2] < fade(0.26, 0.0)[2] < 1.0  # setting
+
+
+# --- on the demo frame ------------------------------------------------------------------
+
+def demo_frame(gl_ctx, settings):
+    from game.scene import build_app
+
+    app = build_app(0, {"scene": "mesh", "mesh_size": 65, "settings": settings}, gl=gl_ctx,
+                    size=(128, 72), script=None, use_entry_points=False)
+    try:
+        app.start()
+        app.run_ticks(1)
+        app.frame(0.0)
+        god = None
+        if "god_rays" in {f for p in app.compiled.passes for f in p.features}:
+            from systems.god_rays import sun_screen
+
+            god = sun_screen(app.resources[FrameData])
+        return app.runtime.read_output()[..., :3].astype(np.float32), god
+    finally:
+        app.close()
+
+
+@pytest.mark.gl
+def test_effects_on_the_demo_frame(gl_ctx):
+    off, _ = demo_frame(gl_ctx, {})
+    ssao, _ = demo_frame(gl_ctx, {"ssao.enabled": "true"})
+    # AO only takes ambient light away: nothing brighter (8-bit rounding aside), some darker
+    # (subtle in this frame: ambient is a small part of sunlit terrain; 3.4 % of the
+    # channels are at least one level darker)
+    assert (ssao <= off + 1.0).all() and (ssao < off - 0.5).mean() > 0.01
+    # the demo camera looks away from the sun: god rays add nothing at all
+    rays, sun = demo_frame(gl_ctx, {"god_rays.enabled": "true"})
+    assert sun[2] == 0.0 and np.array_equal(rays, off)
+    for method in ("report", "pyramid"):
+        bloomed, _ = demo_frame(gl_ctx, {"bloom.enabled": "true", "bloom.method": method,
+                                         "bloom.threshold": "0.3"})
+        assert np.abs(bloomed - off).mean() > 0.5, method
+    for op in ("report", "reinhard", "fusion"):
+        mapped, _ = demo_frame(gl_ctx, {"tonemap.operator": op, "exposure.enabled": "true"})
+        assert np.abs(mapped - off).mean() > 1.0 and mapped.std() > 10.0, op
