@@ -77,6 +77,9 @@ def main() -> None:
     strip([frame(gl, size, {}, **rays), frame(gl, size, {"god_rays.enabled": on}, **rays),
            frame(gl, size, {"god_rays.enabled": on, "god_rays.exposure": "2.5"}, **rays)],
           ["god rays off", "god rays on", "exposure 2.5"], args.out / "god_rays.png")
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the tests' scenes
     from tests.test_post_effects import render_rays  # the test's ridge half across the sun
 
     off_r, _ = render_rays(gl, 0.0, False)

@@ -273,6 +273,7 @@ def _build_menu(model: MenuModel, imgui: Any, size: tuple[int, int]) -> None:
     imgui.set_next_window_pos((8, 8), first)
     imgui.set_next_window_size((min(340.0, max(200.0, 0.45 * size[0])), size[1] - 16), first)
     imgui.begin("Graphics (F1)")
+    imgui.push_item_width(-100.0)  # leave room for the labels
     if imgui.begin_tab_bar("tabs"):
         if imgui.begin_tab_item("Settings")[0]:
             scene = model.scene
@@ -296,6 +297,7 @@ def _build_menu(model: MenuModel, imgui: Any, size: tuple[int, int]) -> None:
                     model.toggle_buffer(name)
             imgui.end_tab_item()
         imgui.end_tab_bar()
+    imgui.pop_item_width()
     imgui.end()
 
 
