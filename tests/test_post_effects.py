@@ -128,8 +128,8 @@ def test_pyramid_bloom_conserves_energy(gl_ctx, knee):
     finally:
         app.close()
     before, after = hdr.astype(np.float16).astype(np.float32).sum(), result.sum()
-    # tolerance: 4 % of the light over the threshold (measured 0.2-3.2 % by position: the
-    # 13-tap and tent filters are not an exact partition of unity at every phase)
+    # tolerance: 4 % of the light over the threshold (measured: 0.6-3.1 % lost, by the
+    # block's position, here; 0.7-2.6 % at 256x192..640x360; see docs/post.md)
     bright = (hdr16 := hdr.astype(np.float16).astype(np.float32))[hdr16.mean(-1) > 1.0].sum()
     assert abs(after - before) < 0.04 * bright, (before, after, bright)
     # and the light really moved: the bright block lost, its surroundings gained
