@@ -123,7 +123,9 @@ class TerrainView:
 
     def ring_ids(self, center: BlockId | None = None) -> list[BlockId]:
         """Block ids of the ring around `center` (default: the current centre), row by row."""
-        cx, cz = self.center if center is None else center
+        at = self.center if center is None else center
+        assert at is not None, "ring_ids before the view was centred"
+        cx, cz = at
         r = self.radius
         return [(cx + i, cz + j) for j in range(-r, r + 1) for i in range(-r, r + 1)]
 
@@ -199,7 +201,8 @@ class TerrainView:
                 self.errors[bid] = err
                 log.error("terrain view: %s (served as the dummy block)", err)
                 if bid in self._ring:
-                    if self._ring[bid] is not None and not self._ring[bid].dummy:
+                    old = self._ring[bid]
+                    if old is not None and not old.dummy:
                         changes.dropped.append(bid)
                     self._ring[bid] = self.dummy
                 continue
@@ -326,7 +329,8 @@ class TerrainView:
             self._spare.pop(bid, None)
             self.errors.pop(bid, None)
             if bid in self._ring and self.in_world(bid):
-                if self._ring[bid] is not None and not self._ring[bid].dummy:
+                old = self._ring[bid]
+                if old is not None and not old.dummy:
                     self._changed(bid, self._events.dropped)
                 self._ring[bid] = None
         if self.center is not None:

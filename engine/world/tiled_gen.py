@@ -107,8 +107,8 @@ def _open_or_create(out: Path, size: int, bs: int, seed: int, recipe: dict, code
     if out.exists() and not overwrite:
         store = WorldStore.open(out)
         h = store.header
-        want = (size, bs, seed, recipe, codec)
-        have = (h.size, h.block_size, h.seed, h.recipe, h.codec)
+        want: tuple[Any, ...] = (size, bs, seed, recipe, codec)
+        have: tuple[Any, ...] = (h.size, h.block_size, h.seed, h.recipe, h.codec)
         if want != have:
             store.close()
             names = ("size", "block size", "seed", "recipe", "codec")
