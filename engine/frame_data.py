@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from pyglm import glm
@@ -26,7 +26,14 @@ class FrameData:
     sun_color: Any
     size: tuple[int, int]
     time: float
-    light_view_proj: Any = None  # orthographic sun camera around the viewer (shadow map)
+    forward: Any = None  # unit view direction
+    fov_deg: float = 60.0
+    near: float = 0.5
+    far: float = 4000.0
+    cascades: list[Any] = field(default_factory=list)  # shadow cascades (engine.shadow_cascades)
+    light_dir: Any = None  # towards the light that casts shadows: the sun by day, the moon at night
+    light_color: Any = None  # its colour and strength at the ground (the sky's transmittance)
+    sky: Any = None  # the sky's per-frame state (systems.sky)
 
     def apply(self, program: Any) -> None:
         """Set the standard `u_*` uniforms that `program` declares."""
@@ -35,7 +42,8 @@ class FrameData:
             "u_inv_view_proj": self.inv_view_proj, "u_camera_pos": self.camera_pos,
             "u_sun_dir": self.sun_dir, "u_sun_color": self.sun_color,
             "u_resolution": glm.vec2(*self.size), "u_time": self.time,
-            "u_light_view_proj": self.light_view_proj,
+            "u_light_dir": self.light_dir if self.light_dir is not None else self.sun_dir,
+            "u_light_color": self.light_color if self.light_color is not None else self.sun_color,
         }
         for name, value in values.items():
             uniform = program.get(name, None)
@@ -49,14 +57,8 @@ class FrameData:
                 uniform.write(value)
 
 
-def frame_data(camera: Camera, sun: Sun | None, size: tuple[int, int], time: float,
-               shadow_radius: float = 0.0, shadow_texels: int = 2048) -> FrameData:
-    """Compute the frame's matrices from a camera and a sun.
-
-    With `shadow_radius` > 0 the frame also gets an orthographic sun camera
-    covering a sphere of that radius centred ahead of the viewer, snapped to
-    whole shadow-map texels so shadows do not shimmer as the camera moves.
-    """
+def frame_data(camera: Camera, sun: Sun | None, size: tuple[int, int], time: float) -> FrameData:
+    """Compute the frame's matrices from a camera and a sun (the sky fills in the light)."""
     pos = glm.vec3(*camera.position)
     fwd = glm.vec3(*camera.forward())
     view = glm.lookAt(pos, pos + fwd, glm.vec3(0, 1, 0))
@@ -68,18 +70,5 @@ def frame_data(camera: Camera, sun: Sun | None, size: tuple[int, int], time: flo
         colour = glm.vec3(*sun.color) * sun.intensity
     else:
         sun_dir, colour = glm.vec3(0, 1, 0), glm.vec3(1)
-    light = light_matrix(pos + fwd * shadow_radius * 0.5, sun_dir, shadow_radius, shadow_texels) \
-        if shadow_radius > 0 else None
-    return FrameData(view, proj, vp, glm.inverse(vp), pos, sun_dir, colour, size, time, light)
-
-
-def light_matrix(centre: Any, sun_dir: Any, radius: float, texels: int = 2048) -> Any:
-    """Orthographic view-projection of the sun looking at `centre`, covering `radius` metres."""
-    up = glm.vec3(0, 1, 0) if abs(sun_dir.y) < 0.99 else glm.vec3(1, 0, 0)
-    view = glm.lookAt(glm.vec3(0), -sun_dir, up)
-    texel = 2.0 * radius / texels
-    c = view * glm.vec4(centre, 1.0)  # type: ignore[call-overload]
-    snapped = glm.vec3(math.floor(c.x / texel) * texel, math.floor(c.y / texel) * texel, c.z)
-    proj = glm.ortho(snapped.x - radius, snapped.x + radius, snapped.y - radius,
-                     snapped.y + radius, -snapped.z - 4 * radius, -snapped.z + 4 * radius)
-    return proj * view
+    return FrameData(view, proj, vp, glm.inverse(vp), pos, sun_dir, colour, size, time,
+                     forward=fwd, fov_deg=camera.fov_deg, near=camera.near, far=camera.far)

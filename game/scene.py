@@ -25,6 +25,7 @@ from systems.post import tonemap
 from systems.present import present
 from systems.sea import Sea, sea
 from systems.shadow import shadows
+from systems.sky import SkySettings, sky
 from systems.sun import SunSystem
 from systems.terrain_mesh import TerrainMesh, terrain_mesh
 from systems.ui import BufferView, buffer_view
@@ -44,7 +45,7 @@ DEFAULT_CONFIG: dict[str, Any] = {
 
 # The render features of the demo; each declares its passes into stages, so this list's
 # order does not matter to the frame (a test renders it reversed).
-RENDER_FEATURES = (shadows, gbuffer, sea, lighting, tonemap, buffer_view, present)
+RENDER_FEATURES = (shadows, sky, gbuffer, sea, lighting, tonemap, buffer_view, present)
 
 
 def core(app: App) -> None:
@@ -90,7 +91,8 @@ def world_scene(app: App) -> None:
     ground = max(view.height_at(start[0], start[2]), sea_level)
     esper.create_entity(Camera(position=(start[0], ground + 90.0, start[2]), yaw=0.0, pitch=-0.3))
     app.resources[GroundClamp] = GroundClamp(view.height_at, clearance=6.0)
-    esper.create_entity(Sun(time_of_day=float(cfg.get("time_of_day", 0.33))))
+    esper.create_entity(Sun(time_of_day=float(cfg.get("time_of_day", 0.33)),
+                            day_length_s=app.settings.get(SkySettings).day_length))
 
 
 def mesh_scene(app: App) -> None:
@@ -109,7 +111,8 @@ def mesh_scene(app: App) -> None:
     esper.create_entity(Sea(level=recipe.sea_level))
     app.resources[GroundClamp] = GroundClamp(mesh.height_at, clearance=6.0)
     esper.create_entity(Camera(position=(0.0, 90.0, half * 0.9), yaw=0.0, pitch=-0.3))
-    esper.create_entity(Sun(time_of_day=float(app.config.get("time_of_day", 0.33))))
+    esper.create_entity(Sun(time_of_day=float(app.config.get("time_of_day", 0.33)),
+                            day_length_s=app.settings.get(SkySettings).day_length))
 
 
 def build_app(seed: int = 0, config: dict[str, Any] | None = None, gl: Any = None,

@@ -25,7 +25,7 @@ from engine.terrain.clipmap.geometry import build_patches, level_draws
 from engine.terrain.clipmap.splat import material_uniforms, splat_textures
 from systems.clipmap import Clipmap, update_clipmap
 from systems.gbuffer import GBUFFER_WRITES
-from systems.shadow import add_caster
+from systems.shadow import add_caster, each_cascade
 
 __all__ = ["ClipmapDrawSystem", "TEXTURES", "BYTES_PER_TEXEL", "encode_normals"]
 
@@ -66,7 +66,7 @@ class ClipmapDrawSystem(System):
         self.depth_program: Any = None
         self.textures: dict[str, Any] = {}
         self.draws: list[tuple[int, Any, tuple[int, int]]] = []
-        self.light_draws: list[tuple[int, Any, tuple[int, int]]] = []
+        self.light_draws: dict[int, list[tuple[int, Any, tuple[int, int]]]] = {}
 
     def declare(self, app: App) -> None:
         """Import the level and splat textures into the graph; declare the two passes."""
@@ -79,7 +79,8 @@ class ClipmapDrawSystem(System):
                                      lambda n=name: self.textures.get(n), kind="array")
         app.graph.add_pass("gbuffer.clipmap", self.draw, stage=Stage.GEOMETRY, reads=TEXTURES,
                            writes=GBUFFER_WRITES, state=OPAQUE, prepare=self.prepare)
-        add_caster(app, "clipmap", self.draw_depth, reads=TEXTURES[:2], prepare=self.prepare)
+        add_caster(app, "clipmap", self.draw_depth, reads=TEXTURES[:2], prepare=self.prepare,
+                   terrain=True)
 
     def prepare(self, gl: Any) -> None:
         """Create textures, buffers and programs once."""
@@ -143,8 +144,8 @@ class ClipmapDrawSystem(System):
         self._upload()
         frame = app.resources.get(FrameData)
         self.draws = self.visible_draws(frame)
-        self.light_draws = [] if frame is None or frame.light_view_proj is None else \
-            self.visible_draws(frame, frame.light_view_proj)
+        self.light_draws = {} if frame is None else \
+            {c.index: self.visible_draws(frame, c.matrix) for c in frame.cascades if c.redraw}
         cfg = clip.config
         total = sum(len(level_draws(cfg, lvl)) for lvl in range(cfg.levels))
         clip.stats.draws, clip.stats.culled = len(self.draws), total - len(self.draws)
@@ -238,15 +239,15 @@ class ClipmapDrawSystem(System):
         self._draw_patches(self.program, self.vaos, self.draws)
 
     def draw_depth(self, ctx: Any) -> None:
-        """Shadow caster: the patches inside the sun's frustum, depth only."""
+        """Shadow caster: into each cascade redrawn now, the patches inside its frustum."""
         frame = ctx.frame
-        if self.depth_program is None or self.clip.placement is None or frame is None \
-                or frame.light_view_proj is None:
+        if self.depth_program is None or self.clip.placement is None or frame is None:
             return
         prog = self.depth_program
         self._prepare(ctx, prog, frame)
-        prog["u_view_proj"].write(frame.light_view_proj)
-        self._draw_patches(prog, self.depth_vaos, self.light_draws)
+        for cas in each_cascade(ctx):
+            prog["u_view_proj"].write(cas.matrix)
+            self._draw_patches(prog, self.depth_vaos, self.light_draws.get(cas.index, []))
 
     def teardown(self, app: App) -> None:
         """Free GL objects."""

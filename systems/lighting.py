@@ -1,27 +1,47 @@
-"""The lighting feature: deferred Blinn-Phong from the sun, sky and fog, into `hdr`.
+"""The lighting feature: deferred lighting from the sun or moon, the sky and the atmosphere,
+into `hdr`.
 
-Optional inputs: `shadow_map` (the shadow feature) and `ao` (ambient occlusion, r channel,
-at any size; it multiplies only ambient light, never the sun). Without them the pass
-samples 1x1 defaults: fully lit, unoccluded.
+Inputs: the G-buffer, the sky's LUTs and SH irradiance (`systems.sky`), and the optional
+`shadow_map` (the cascade atlas of the shadow feature) and `ao` (ambient occlusion, r
+channel, at any size; it multiplies only the sky's diffuse light, never the sun or moon).
+Without the optional ones the pass samples 1x1 defaults: fully lit, unoccluded.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from engine.app import App
 from engine.gpu.fullscreen import FullscreenProgram
 from engine.gpu.resources import Read, Stage, Target
 from systems.gbuffer import GBUFFER_TARGETS
-from systems.shadow import SHADOW_MAP, ShadowSettings
+from systems.shadow import MAX_CASCADES, SHADOW_MAP, ShadowSettings
+from systems.sky import SKY_INPUTS, lighting_uniforms
 
-__all__ = ["lighting"]
+__all__ = ["lighting", "cascade_uniforms"]
+
+SHADOW_BIAS_TEXELS = 1.5  # normal offset of the shadow lookup, in cascade texels
+
+
+def cascade_uniforms(cascades: list[Any]) -> dict[str, Any]:
+    """The shadow uniforms for a list of `Cascade`s (arrays padded to MAX_CASCADES)."""
+    n = len(cascades)
+    mats = [np.array(c.matrix.to_list(), np.float32) for c in cascades]
+    mats += [np.eye(4, dtype=np.float32)] * (MAX_CASCADES - n)
+    far = [c.far for c in cascades] + [0.0] * (MAX_CASCADES - n)
+    texel = [c.texel for c in cascades] + [0.0] * (MAX_CASCADES - n)
+    return {"u_cascade_count": n, "u_cascade_matrix": np.stack(mats).tobytes(),
+            "u_cascade_far": np.array(far, np.float32).tobytes(),
+            "u_cascade_texel": np.array(texel, np.float32).tobytes(),
+            "u_shadow_bias": SHADOW_BIAS_TEXELS}
 
 
 def lighting(app: App) -> None:
-    """Feature: the `lighting` pass, G-buffer and (optional) shadow map in, HDR colour out."""
+    """Feature: the `lighting` pass, G-buffer, sky and (optional) shadows in, HDR colour out."""
     shader: list[FullscreenProgram] = []
-    shadow = app.settings.add(ShadowSettings)
+    app.settings.add(ShadowSettings)
 
     def prepare(gl: Any) -> None:
         shader.append(FullscreenProgram(gl, "lighting/deferred.frag"))
@@ -29,10 +49,21 @@ def lighting(app: App) -> None:
 
     def draw(ctx: Any) -> None:
         frame = ctx.frame
-        shadowed = ctx.has(SHADOW_MAP) and frame is not None and frame.light_view_proj is not None
-        shader[0].draw(ctx, u_shadows=int(shadowed), u_shadow_texel=1.0 / shadow.resolution)
+        if frame is None or frame.sky is None:
+            return
+        prog = shader[0].program
+        shadowed = ctx.has(SHADOW_MAP) and bool(frame.cascades)
+        uniforms = {"u_shadows": int(shadowed), **lighting_uniforms(frame)}
+        if shadowed:
+            uniforms.update(cascade_uniforms(frame.cascades))
+        raw = {k: v for k, v in uniforms.items() if isinstance(v, bytes)}
+        for k, v in raw.items():
+            if prog.get(k, None) is not None:
+                prog[k].write(v)
+        shader[0].draw(ctx, **{k: v for k, v in uniforms.items() if k not in raw})
 
     app.graph.add_pass("lighting", draw, stage=Stage.LIGHTING, prepare=prepare,
-                       reads=(*GBUFFER_TARGETS, Read(SHADOW_MAP, optional=True, default=1.0),
+                       reads=(*GBUFFER_TARGETS, *SKY_INPUTS,
+                              Read(SHADOW_MAP, optional=True, default=1.0),
                               Read("ao", optional=True, default=(1.0, 1.0, 1.0, 1.0))),
                        writes=(Target("hdr", "rgba16f", clear=None),))

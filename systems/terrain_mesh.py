@@ -21,7 +21,7 @@ from engine.schedule import Phase, System
 from engine.terrain.clipmap.source import slope_materials
 from engine.terrain.materials import MATERIAL_COLORS, Material
 from systems.gbuffer import GBUFFER_WRITES
-from systems.shadow import add_caster
+from systems.shadow import add_caster, each_cascade
 
 __all__ = ["TerrainMesh", "TerrainMeshSystem", "terrain_mesh", "grid_mesh", "rolling_hills"]
 
@@ -131,14 +131,16 @@ class TerrainMeshSystem(System):
                 mesh.gpu["vao"].render()
 
     def draw_depth(self, ctx: Any) -> None:
-        """Draw the meshes' depth from the sun (shadow caster)."""
+        """Draw the meshes' depth into each cascade redrawn now (shadow caster)."""
         frame = ctx.frame
-        if frame is None or self.depth_program is None or frame.light_view_proj is None:
+        if frame is None or self.depth_program is None:
             return
         frame.apply(self.depth_program)
-        for mesh in self.meshes:
-            if "depth_vao" in mesh.gpu:
-                mesh.gpu["depth_vao"].render()
+        for cas in each_cascade(ctx):
+            self.depth_program["u_light_view_proj"].write(cas.matrix)
+            for mesh in self.meshes:
+                if "depth_vao" in mesh.gpu:
+                    mesh.gpu["depth_vao"].render()
 
     def _upload(self, gl: Any, mesh: TerrainMesh) -> Any:
         """Create the mesh's vertex and index buffers once."""
@@ -173,4 +175,4 @@ def terrain_mesh(app: App) -> None:
     assert isinstance(system, TerrainMeshSystem)
     app.graph.add_pass("gbuffer.terrain", system.draw, stage=Stage.GEOMETRY,
                        writes=GBUFFER_WRITES, state=OPAQUE, prepare=system.prepare)
-    add_caster(app, "terrain", system.draw_depth, prepare=system.prepare)
+    add_caster(app, "terrain", system.draw_depth, prepare=system.prepare, terrain=True)

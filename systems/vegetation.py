@@ -22,7 +22,7 @@ from engine.gpu.resources import OPAQUE, Stage
 from engine.schedule import Phase, System
 from systems.gbuffer import GBUFFER_WRITES
 from systems.scatter import VegetationBatch
-from systems.shadow import add_caster
+from systems.shadow import ShadowSettings, add_caster, each_cascade
 
 __all__ = ["VegetationSystem", "CULL_DISTANCE"]
 
@@ -59,8 +59,13 @@ class VegetationSystem(System):
         app.graph.add_pass("gbuffer.vegetation", self.draw, stage=Stage.GEOMETRY,
                            reads=(TEXTURES,), writes=GBUFFER_WRITES, state=OPAQUE,
                            feature="vegetation", prepare=self.prepare)
+        self.shadow = app.settings.add(ShadowSettings)
         add_caster(app, "vegetation", self.draw_shadow, reads=(TEXTURES,), feature="vegetation",
-                   prepare=self.prepare)
+                   prepare=self.prepare, version=self.version)
+
+    def version(self) -> int:
+        """Changes whenever the set of plants changes (a chunk scattered or dropped)."""
+        return self.renderer.cache.generation if self.renderer is not None else 0
 
     def prepare(self, gl: Any) -> None:
         """Load the models and make the GPU objects once."""
@@ -92,12 +97,21 @@ class VegetationSystem(System):
         self.drawn = self.renderer.draw(ctx.frame.view_proj, "gbuffer")
 
     def draw_shadow(self, ctx: Any) -> None:
-        """Shadow caster: the same instances, depth only, alpha-tested, from the sun."""
+        """Shadow caster: depth only, alpha-tested, into each cascade redrawn now that starts
+        within `shadow.plant_distance`; only the plants inside the cascade are drawn."""
         frame = ctx.frame
-        if self.renderer is None or frame is None or frame.light_view_proj is None:
+        if self.renderer is None or frame is None:
             return
         ctx.bind(self.renderer.depth_program)
-        self.renderer.draw(frame.light_view_proj, "depth")
+        camera = np.array(frame.camera_pos, np.float32)
+        for cas in each_cascade(ctx):
+            if cas.near > self.shadow.plant_distance:
+                continue
+            per_model = self.renderer.cache.visible(camera, self.renderer.cull,
+                                                    np.array(cas.centre, np.float32),
+                                                    cas.radius + 15.0)
+            self.renderer.write_instances(per_model, "depth")
+            self.renderer.draw(cas.matrix, "depth")
 
     def teardown(self, app: App) -> None:
         """Free the GPU objects."""

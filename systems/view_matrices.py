@@ -1,4 +1,5 @@
-"""The view system: the frame's matrices (camera, sun, shadow light) in `FrameData`."""
+"""The view system: the frame's matrices, its light (sun or moon) and the shadow cascades
+in `FrameData`."""
 
 from __future__ import annotations
 
@@ -9,30 +10,59 @@ import esper
 from engine.components import Camera, Sun
 from engine.frame_data import FrameData, frame_data
 from engine.schedule import Phase, System
-from systems.shadow import ShadowSettings
+from engine.shadow_cascades import CascadeCache
+from systems.shadow import SHADOW_MAP, ShadowCasters, ShadowSettings
+from systems.sky import SkySettings, sky_light
 
 __all__ = ["ViewSystem"]
 
 
 class ViewSystem(System):
-    """Computes `FrameData` from the first camera and sun once per frame."""
+    """Computes `FrameData` from the first camera and sun once per frame: matrices, the
+    light through the atmosphere, and which shadow cascades to redraw."""
 
     name = "view"
     phase = Phase.RENDER
-    reads = (Camera, Sun, ShadowSettings)
+    reads = (Camera, Sun, ShadowSettings, ShadowCasters, SkySettings)
     writes = (FrameData,)
     before = ("present",)
+
+    def __init__(self) -> None:
+        self.cascades = CascadeCache()
+        self._atlas: Any = None
+        self._shadow_key: Any = None
 
     def run(self, app: Any, dt: float) -> None:
         """Store this frame's FrameData in app.resources."""
         cams = esper.get_component(Camera)
         if not cams:
             return
+        camera = cams[0][1]
         suns = esper.get_component(Sun)
+        sun = suns[0][1] if suns else None
+        frame = frame_data(camera, sun, app.output_size, app.clock.time)
+        sky = app.resources.get(SkySettings)
+        if sun is not None and sky is not None:
+            frame.light_dir, frame.light_color, frame.sky = sky_light(sun, sky, camera.position[1])
         shadow = app.resources.get(ShadowSettings)
-        if shadow is not None and not shadow.enabled:
-            shadow = None
-        app.resources[FrameData] = frame_data(cams[0][1], suns[0][1] if suns else None,
-                                              app.output_size, app.clock.time,
-                                              shadow.radius if shadow else 0.0,
-                                              shadow.resolution if shadow else 2048)
+        if shadow is not None and shadow.enabled:
+            self._check_atlas(app, shadow)
+            casters = app.resources.get(ShadowCasters)
+            light = frame.light_dir if frame.light_dir is not None else frame.sun_dir
+            frame.cascades = self.cascades.update(
+                frame.camera_pos, frame.forward, camera.fov_deg,
+                frame.size[0] / max(1, frame.size[1]), camera.near, light, shadow.cascades,
+                shadow.resolution, min(shadow.distance, camera.far), shadow.split_lambda,
+                shadow.sun_step_deg, casters.version() if casters else 0)
+        app.resources[FrameData] = frame
+
+    def _check_atlas(self, app: Any, shadow: ShadowSettings) -> None:
+        """Forget the kept tiles when the atlas was (re)allocated or its layout changed."""
+        runtime = getattr(app, "runtime", None)
+        atlas = None
+        if runtime is not None and SHADOW_MAP in runtime.compiled.resources:
+            atlas = runtime.texture(SHADOW_MAP)
+        key = (shadow.cascades, shadow.resolution, shadow.distance, shadow.split_lambda)
+        if atlas is not self._atlas or key != self._shadow_key:
+            self.cascades.invalidate()
+            self._atlas, self._shadow_key = atlas, key

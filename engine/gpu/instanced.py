@@ -34,6 +34,7 @@ class InstanceCache:
     def __init__(self, n_models: int) -> None:
         self.n_models = n_models
         self.key: tuple[tuple[Any, ...], ...] | None = None
+        self.generation = 0  # counts the repacks: a change of the instance set
         self.packed = np.empty((0, 5), np.float32)
         self.bounds = np.zeros(n_models + 1, np.int64)
 
@@ -44,6 +45,7 @@ class InstanceCache:
         if key == self.key:
             return
         self.key = key
+        self.generation += 1
         if not parts:
             self.packed = np.empty((0, 5), np.float32)
             self.bounds = np.zeros(self.n_models + 1, np.int64)
@@ -58,13 +60,22 @@ class InstanceCache:
         self.packed = np.ascontiguousarray(packed[order], np.float32)
         self.bounds = np.searchsorted(model[order], np.arange(self.n_models + 1))
 
-    def visible(self, camera: np.ndarray, cull: np.ndarray) -> list[np.ndarray]:
-        """Per model id: float32 [n, 5] (x, y, z, yaw, scale) within its cull distance."""
+    def visible(self, camera: np.ndarray, cull: np.ndarray, centre: Any = None,
+                radius: float = 0.0) -> list[np.ndarray]:
+        """Per model id: float32 [n, 5] (x, y, z, yaw, scale) within its cull distance, and,
+        given a `centre`, within `radius` of it on the ground plane (a shadow cascade)."""
         d2 = ((self.packed[:, :3] - np.asarray(camera, np.float32)) ** 2).sum(axis=1)
+        keep_c = None
+        if centre is not None:
+            c = np.asarray(centre, np.float32)
+            keep_c = ((self.packed[:, [0, 2]] - c[[0, 2]]) ** 2).sum(axis=1) <= radius * radius
         out = []
         for m in range(self.n_models):
             lo, hi = self.bounds[m], self.bounds[m + 1]
-            out.append(self.packed[lo:hi][d2[lo:hi] <= float(cull[m]) ** 2])
+            keep = d2[lo:hi] <= float(cull[m]) ** 2
+            if keep_c is not None:
+                keep &= keep_c[lo:hi]
+            out.append(self.packed[lo:hi][keep])
         return out
 
 
@@ -96,9 +107,13 @@ class InstancedRenderer:
         self.texture = gl.texture_array((size, size, layers.shape[0]), 4, layers.tobytes())
         self.texture.build_mipmaps()
         self.texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
-        self.instances = [gl.buffer(reserve=5 * 4 * 64, dynamic=True) for _ in range(n)]
-        self.capacity = [64] * n
-        self.counts = [0] * n
+        # one instance buffer per model for each kind: the G-buffer's set (culled around the
+        # camera) and the depth set (culled around the shadow cascade being drawn)
+        self.instances = {k: [gl.buffer(reserve=5 * 4 * 64, dynamic=True) for _ in range(n)]
+                          for k in ("gbuffer", "depth")}
+        self.capacity = {k: [64] * n for k in ("gbuffer", "depth")}
+        self.counts_by_kind = {k: [0] * n for k in ("gbuffer", "depth")}
+        self.counts = self.counts_by_kind["gbuffer"]
         self.cache = InstanceCache(n)
         self.buffers = [(gl.buffer(p.vertices.tobytes()), gl.buffer(p.indices.tobytes()))
                         for p in library.parts]
@@ -113,35 +128,40 @@ class InstancedRenderer:
             for vao in self.vaos[i].values():
                 vao.release()
             vbo, ibo = self.buffers[i]
-            inst = self.instances[part.model]
             self.vaos[i] = {
                 "gbuffer": self.gl.vertex_array(
                     self.program, [(vbo, "3f 2f 3f", "in_position", "in_uv", "in_normal"),
-                                   (inst, *_INSTANCE)], index_buffer=ibo, index_element_size=4),
+                                   (self.instances["gbuffer"][part.model], *_INSTANCE)],
+                    index_buffer=ibo, index_element_size=4),
                 "depth": self.gl.vertex_array(
                     self.depth_program, [(vbo, "3f 2f 3x4", "in_position", "in_uv"),
-                                         (inst, *_INSTANCE)], index_buffer=ibo,
-                    index_element_size=4),
+                                         (self.instances["depth"][part.model], *_INSTANCE)],
+                    index_buffer=ibo, index_element_size=4),
             }
 
     def upload(self, batches: Iterable[Any], camera: np.ndarray) -> list[int]:
         """Cull and upload this frame's instances; return the count per model."""
         self.cache.update(batches)
-        per_model = self.cache.visible(camera, self.cull)
+        return self.write_instances(self.cache.visible(camera, self.cull), "gbuffer")
+
+    def write_instances(self, per_model: list[np.ndarray], kind: str) -> list[int]:
+        """Upload per-model instance arrays as the `kind` set; return the count per model."""
         grown = []
+        buffers, capacity, counts = self.instances[kind], self.capacity[kind], \
+            self.counts_by_kind[kind]
         for m, data in enumerate(per_model):
             n = len(data)
-            if n > self.capacity[m]:
-                self.capacity[m] = max(n, 2 * self.capacity[m])
-                self.instances[m].release()
-                self.instances[m] = self.gl.buffer(reserve=self.capacity[m] * 20, dynamic=True)
+            if n > capacity[m]:
+                capacity[m] = max(n, 2 * capacity[m])
+                buffers[m].release()
+                buffers[m] = self.gl.buffer(reserve=capacity[m] * 20, dynamic=True)
                 grown.append(m)
             if n:
-                self.instances[m].write(data.tobytes())
-            self.counts[m] = n
+                buffers[m].write(data.tobytes())
+            counts[m] = n
         if grown:
             self._build_vaos(grown)
-        return list(self.counts)
+        return list(counts)
 
     def draw(self, view_proj: Any, kind: str = "gbuffer") -> int:
         """Draw every part with its model's uploaded instances; return the instances drawn.
@@ -154,8 +174,9 @@ class InstancedRenderer:
         matrix = "u_view_proj" if kind == "gbuffer" else "u_light_view_proj"
         prog[matrix].write(view_proj)
         drawn = set()
+        counts = self.counts_by_kind[kind]
         for i, part in enumerate(self.library.parts):
-            n = self.counts[part.model]
+            n = counts[part.model]
             if n == 0:
                 continue
             _set(prog, "u_layer", part.layer)
@@ -166,7 +187,7 @@ class InstancedRenderer:
                 _set(prog, "u_shininess", part.shininess)
             self.vaos[i][kind].render(instances=n)
             drawn.add(part.model)
-        return sum(self.counts[m] for m in drawn)
+        return sum(counts[m] for m in drawn)
 
     def release(self) -> None:
         """Free every GPU object."""
@@ -176,8 +197,9 @@ class InstancedRenderer:
         for vbo, ibo in self.buffers:
             vbo.release()
             ibo.release()
-        for b in self.instances:
-            b.release()
+        for bufs in self.instances.values():
+            for b in bufs:
+                b.release()
         self.texture.release()
         self.program.release()
         self.depth_program.release()

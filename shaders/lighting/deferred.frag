@@ -1,6 +1,14 @@
-// Deferred Blinn-Phong lighting from the sun plus ambient, sky where nothing was drawn,
-// and distance fog towards the horizon colour.
-#include "common/sky.glsl"
+// Deferred lighting: the sun (or the moon at night) with cascaded shadows and cloud shadows,
+// diffuse sky light from spherical harmonics (times ambient occlusion), aerial perspective
+// after Hillaire 2020; where nothing was drawn, the sky: LUT, sun disc, moon, stars, clouds.
+#define SAMPLES_TRANSMITTANCE
+#define SAMPLES_MULTISCATTER
+#define SAMPLES_IRRADIANCE
+#include "sky/atmosphere.glsl"
+#include "sky/sh.glsl"
+#include "sky/clouds.glsl"
+#include "sky/night.glsl"
+#include "common/shadow.glsl"
 
 in vec2 v_uv;
 uniform sampler2D t_albedo;
@@ -8,30 +16,18 @@ uniform sampler2D t_normal;
 uniform sampler2D t_material;
 uniform sampler2D t_depth;
 uniform sampler2D t_ao;         // ambient occlusion (r), 1 where there is none
-uniform sampler2D t_shadow_map;
-uniform mat4 u_light_view_proj;
-uniform int u_shadows;          // 0: no shadow map this frame (shadows off)
-uniform float u_shadow_texel;   // 1 / shadow-map resolution
-
-// Fraction of sunlight reaching p: 5x5 comparisons around its shadow-map texel.
-float sunlight(vec3 p, vec3 n, vec3 l) {
-    if (u_shadows == 0)
-        return 1.0;
-    vec3 offset = n * (0.3 + 1.2 * (1.0 - max(dot(n, l), 0.0)));  // normal-offset bias, metres
-    vec4 s = u_light_view_proj * vec4(p + offset, 1.0);
-    vec3 c = s.xyz / s.w * 0.5 + 0.5;
-    if (any(lessThan(c.xy, vec2(0.0))) || any(greaterThan(c.xy, vec2(1.0))) || c.z > 1.0)
-        return 1.0;
-    float lit = 0.0;
-    for (int i = -2; i <= 2; ++i)
-        for (int j = -2; j <= 2; ++j)
-            lit += step(c.z - 0.0005, texture(t_shadow_map, c.xy + vec2(i, j) * u_shadow_texel).r);
-    return lit / 25.0;
-}
+uniform sampler2D t_sky_view;
 uniform mat4 u_inv_view_proj;
 uniform vec3 u_camera_pos;
+uniform vec2 u_resolution;
 uniform vec3 u_sun_dir;
-uniform vec3 u_sun_color;
+uniform vec3 u_light_dir;       // the shadow-casting light: the sun by day, the moon at night
+uniform vec3 u_light_color;     // its colour at the ground (through the atmosphere)
+uniform float u_sun_illuminance;
+uniform float u_night;          // 0 by day, 1 at night
+uniform vec3 u_night_ambient;   // the report's night ambient level
+uniform float u_sun_size;       // angular radius, radians
+uniform float u_fov_y;
 
 out vec4 o_colour;
 
@@ -41,31 +37,59 @@ vec3 world_position(vec2 uv, float depth) {
     return world.xyz / world.w;
 }
 
+float camera_radius() { return BOTTOM + max(u_camera_pos.y, 0.0) * 1e-3 + 0.01; }
+
+// sky radiance without clouds along dir (the LUT, the sun's disc, the night)
+vec3 sky_radiance(vec3 dir, bool discs) {
+    float r = camera_radius();
+    vec3 sky = texture(t_sky_view, skyview_uv(dir, u_sun_dir, r)).rgb * (PI * u_sun_illuminance);
+    sky += u_night * vec3(0.0025, 0.0035, 0.008) * (0.4 + 0.6 * clamp(dir.y + 0.2, 0.0, 1.0));
+    if (!discs || dir.y < -0.02)
+        return sky;
+    vec3 toward = transmittance_to_top(r, dir.y);
+    float c = dot(dir, u_sun_dir);
+    float ang = acos(clamp(c, -1.0, 1.0));
+    if (ang < u_sun_size) {  // limb darkening (Neckel and Labs, a 0.6 linear coefficient)
+        float mu = sqrt(max(0.0, 1.0 - (ang / u_sun_size) * (ang / u_sun_size)));
+        sky += vec3(60.0) * u_sun_illuminance * toward * (1.0 - 0.6 * (1.0 - mu));
+    }
+    float pixel = 2.0 * u_fov_y / u_resolution.y;
+    sky += (stars(dir, pixel) * 0.06 * u_night + moon(dir, u_sun_dir) * 0.35 * (0.3 + 0.7 * u_night))
+         * toward;
+    return sky;
+}
+
 void main() {
     float depth = texture(t_depth, v_uv).r;
     vec3 far_point = world_position(v_uv, 1.0);
     vec3 view_dir = normalize(far_point - u_camera_pos);
     vec4 n4 = texture(t_normal, v_uv);
+    vec3 l = normalize(u_light_dir);
+    vec3 zenith = texture(t_sky_view, skyview_uv(vec3(0.0, 1.0, 0.0), u_sun_dir, camera_radius())).rgb
+                * (PI * u_sun_illuminance) + u_night * vec3(0.004, 0.006, 0.012);
     if (depth >= 1.0 || n4.w < 0.5) {
-        o_colour = vec4(sky_colour(view_dir, u_sun_dir), 1.0);
+        vec3 sky = sky_radiance(view_dir, true);
+        vec4 cloud = cloud_layer(u_camera_pos, view_dir, l, u_light_color, zenith * 1.5);
+        o_colour = vec4(sky * (1.0 - cloud.a) + cloud.rgb, 1.0);
         return;
     }
     vec3 p = world_position(v_uv, depth);
     vec3 n = normalize(n4.xyz);
     vec3 albedo = pow(texture(t_albedo, v_uv).rgb, vec3(2.2));  // stored as sRGB
     vec4 mat = texture(t_material, v_uv);
-    vec3 l = normalize(u_sun_dir);
     vec3 v = normalize(u_camera_pos - p);
     vec3 h = normalize(l + v);
-    float day = smoothstep(-0.1, 0.1, l.y);
-    float shadow = sunlight(p, n, l);
-    float ndl = max(dot(n, l), 0.0) * day * shadow;
-    float spec = pow(max(dot(n, h), 0.0), mat.g * 256.0) * mat.r * step(0.0, dot(n, l)) * day * shadow;
-    vec3 ambient = albedo * mix(vec3(0.03, 0.04, 0.07), vec3(0.18, 0.22, 0.3), day)
-                 * (0.6 + 0.4 * n.y) * texture(t_ao, v_uv).r;
-    vec3 colour = ambient + albedo * u_sun_color * ndl + u_sun_color * spec;
     float dist = length(p - u_camera_pos);
-    float fog = 1.0 - exp(-dist * 0.00035);
-    vec3 haze = sky_colour(normalize(vec3(view_dir.x, 0.02, view_dir.z)), u_sun_dir);
-    o_colour = vec4(mix(colour, haze, fog), 1.0);
+    float shadow = sunlight(p, n, l, dist) * cloud_shadow(p, l);
+    float ndl = max(dot(n, l), 0.0) * shadow;
+    float spec = pow(max(dot(n, h), 0.0), mat.g * 256.0) * mat.r * step(0.0, dot(n, l)) * shadow;
+    vec3 sky_light = sh_irradiance(n) * u_sun_illuminance + u_night_ambient * u_night * (0.6 + 0.4 * n.y);
+    vec3 ambient = albedo * sky_light * texture(t_ao, v_uv).r;
+    vec3 colour = ambient + albedo * u_light_color * ndl + u_light_color * spec;
+    // aerial perspective: the atmosphere between the camera and p, in km
+    float r = camera_radius();
+    vec3 trans;
+    vec3 inscatter = integrate(vec3(0.0, r, 0.0), view_dir, dist * 1e-3, u_sun_dir, 6, trans);
+    vec3 night_haze = u_night * vec3(0.0025, 0.0035, 0.008) * (1.0 - trans);
+    o_colour = vec4(colour * trans + inscatter * (PI * u_sun_illuminance) + night_haze, 1.0);
 }

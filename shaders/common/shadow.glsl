@@ -1,0 +1,48 @@
+// Cascaded shadows from one depth atlas: cascade i is tile i of SHADOW_CASCADES_MAX side by
+// side; the report's 5x5 filter inside the tile, and a blend of two cascades across a split.
+#define SHADOW_CASCADES_MAX 4
+uniform sampler2D t_shadow_map;
+uniform int u_shadows;                       // 0: no shadows this frame
+uniform int u_cascade_count;
+uniform mat4 u_cascade_matrix[SHADOW_CASCADES_MAX];
+uniform float u_cascade_far[SHADOW_CASCADES_MAX];   // view distance where cascade i ends
+uniform float u_cascade_texel[SHADOW_CASCADES_MAX]; // metres per texel
+uniform float u_shadow_bias;                 // normal offset, in texels
+
+float cascade_lit(int i, vec3 p, vec3 n, vec3 l) {
+    float slope = 1.0 - max(dot(n, l), 0.0);
+    vec3 offset = n * u_cascade_texel[i] * u_shadow_bias * (0.5 + 1.5 * slope);
+    vec4 s = u_cascade_matrix[i] * vec4(p + offset, 1.0);
+    vec3 c = s.xyz / s.w * 0.5 + 0.5;
+    if (c.z > 1.0)
+        return 1.0;
+    float tiles = float(u_cascade_count);
+    float texel = 1.0 / float(textureSize(t_shadow_map, 0).y);
+    vec2 lo = vec2(2.5 * texel), hi = vec2(1.0 - 2.5 * texel);
+    vec2 uv = clamp(c.xy, lo, hi);
+    float lit = 0.0;
+    for (int a = -2; a <= 2; ++a)
+        for (int b = -2; b <= 2; ++b) {
+            vec2 q = uv + vec2(a, b) * texel;
+            lit += step(c.z - 0.00002, texture(t_shadow_map, vec2((q.x + float(i)) / tiles, q.y)).r);
+        }
+    return lit / 25.0;
+}
+
+// fraction of the light reaching p (normal n, light direction l) at view distance `dist`
+float sunlight(vec3 p, vec3 n, vec3 l, float dist) {
+    if (u_shadows == 0 || l.y <= 0.0)
+        return 1.0;
+    for (int i = 0; i < u_cascade_count; ++i) {
+        float far = u_cascade_far[i];
+        if (dist > far)
+            continue;
+        float lit = cascade_lit(i, p, n, l);
+        float near = i == 0 ? 0.0 : u_cascade_far[i - 1];
+        float band = 0.12 * (far - near);
+        if (i + 1 < u_cascade_count && dist > far - band)
+            lit = mix(lit, cascade_lit(i + 1, p, n, l), (dist - (far - band)) / band);
+        return lit;
+    }
+    return 1.0;
+}

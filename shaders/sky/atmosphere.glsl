@@ -1,0 +1,118 @@
+// Hillaire 2020 atmosphere: Rayleigh, Mie and ozone over a spherical planet (km units),
+// the LUT parametrisations and the lookups. The constants match engine/sky_model.py;
+// u_rayleigh / u_mie / u_ozone scale the three densities (the sky settings).
+#define PI 3.14159265
+#define BOTTOM 6360.0
+#define TOP 6460.0
+uniform float u_rayleigh;
+uniform float u_mie;
+uniform float u_ozone;
+
+const vec3 RAYLEIGH_SCATTERING = vec3(5.802e-3, 13.558e-3, 33.1e-3);
+const float MIE_SCATTERING = 3.996e-3;
+const float MIE_EXTINCTION = 4.440e-3;
+const vec3 OZONE_ABSORPTION = vec3(0.650e-3, 1.881e-3, 0.085e-3);
+const vec3 GROUND_ALBEDO = vec3(0.3);
+
+struct Medium { vec3 rayleigh; float mie; vec3 extinction; };
+
+Medium medium(float h) {
+    Medium m;
+    m.rayleigh = RAYLEIGH_SCATTERING * u_rayleigh * exp(-h / 8.0);
+    float md = exp(-h / 1.2) * u_mie;
+    m.mie = MIE_SCATTERING * md;
+    float ozone = max(0.0, 1.0 - abs(h - 25.0) / 15.0) * u_ozone;
+    m.extinction = m.rayleigh + MIE_EXTINCTION * md + OZONE_ABSORPTION * ozone;
+    return m;
+}
+
+float rayleigh_phase(float c) { return 3.0 / (16.0 * PI) * (1.0 + c * c); }
+float mie_phase(float c) {  // Cornette-Shanks, g = 0.8
+    const float g = 0.8;
+    float k = 3.0 / (8.0 * PI) * (1.0 - g * g) / (2.0 + g * g);
+    return k * (1.0 + c * c) / pow(1.0 + g * g - 2.0 * g * c, 1.5);
+}
+
+// distance from radius r along cos-zenith mu to the sphere of `radius`; -1 when missed
+float ray_sphere(float r, float mu, float radius) {
+    float d = r * r * (mu * mu - 1.0) + radius * radius;
+    return d < 0.0 ? -1.0 : -r * mu + sqrt(d);
+}
+
+// length of a ray inside the atmosphere, up to the ground when it hits it
+float ray_length(float r, float mu, out bool ground) {
+    float d = r * r * (mu * mu - 1.0) + BOTTOM * BOTTOM;
+    ground = mu < 0.0 && d >= 0.0;
+    return ground ? max(-r * mu - sqrt(d), 0.0) : max(ray_sphere(r, mu, TOP), 0.0);
+}
+
+const float H_TOP = 1113.4;  // sqrt(TOP^2 - BOTTOM^2)
+vec2 transmittance_uv(float r, float mu) {
+    float rho = sqrt(max(r * r - BOTTOM * BOTTOM, 0.0));
+    float d = max(ray_sphere(r, mu, TOP), 0.0);
+    float dmin = TOP - r, dmax = rho + H_TOP;
+    return vec2((d - dmin) / (dmax - dmin), rho / H_TOP);
+}
+void transmittance_r_mu(vec2 uv, out float r, out float mu) {
+    float rho = H_TOP * uv.y;
+    r = sqrt(rho * rho + BOTTOM * BOTTOM);
+    float dmin = TOP - r, dmax = rho + H_TOP;
+    float d = dmin + uv.x * (dmax - dmin);
+    mu = d == 0.0 ? 1.0 : clamp((H_TOP * H_TOP - rho * rho - d * d) / (2.0 * r * d), -1.0, 1.0);
+}
+
+#ifdef SAMPLES_TRANSMITTANCE
+uniform sampler2D t_sky_transmittance;
+vec3 transmittance_to_top(float r, float mu) {
+    return texture(t_sky_transmittance, transmittance_uv(r, mu)).rgb;
+}
+// light reaching radius r from direction cos-zenith mu, faded smoothly to 0 below the horizon
+vec3 sun_transmittance(float r, float mu) {
+    float mu_h = -sqrt(max(0.0, 1.0 - (BOTTOM / r) * (BOTTOM / r)));
+    return transmittance_to_top(r, max(mu, mu_h + 1e-4)) * clamp(1.0 - (mu_h - mu) / 0.02, 0.0, 1.0);
+}
+#endif
+
+#ifdef SAMPLES_MULTISCATTER
+uniform sampler2D t_sky_multiscatter;
+vec3 multiscatter(float r, float mu_s) {
+    return texture(t_sky_multiscatter, vec2(mu_s * 0.5 + 0.5, (r - BOTTOM) / (TOP - BOTTOM))).rgb;
+}
+
+// Single scattering of the sun plus the multiple-scattering term along a ray of `len` km
+// from radius r (position pos, direction dir); returns inscattered light per unit sun
+// illuminance, and the ray's transmittance in `trans`.
+vec3 integrate(vec3 pos, vec3 dir, float len, vec3 sun, int steps, out vec3 trans) {
+    vec3 lum = vec3(0.0);
+    trans = vec3(1.0);
+    float c = dot(dir, sun);
+    float pr = rayleigh_phase(c), pm = mie_phase(c);
+    float dt = len / float(steps);
+    for (int i = 0; i < steps; ++i) {
+        vec3 p = pos + dir * ((float(i) + 0.5) * dt);
+        float r = length(p);
+        vec3 up = p / r;
+        Medium m = medium(r - BOTTOM);
+        float mu_s = dot(up, sun);
+        vec3 ts = sun_transmittance(r, mu_s);
+        vec3 scatter = m.rayleigh * pr + m.mie * pm;
+        vec3 ms = multiscatter(r, mu_s) * (m.rayleigh + m.mie);
+        vec3 s = ts * scatter + ms;
+        vec3 step_t = exp(-m.extinction * dt);
+        lum += trans * (s - s * step_t) / max(m.extinction, vec3(1e-7));
+        trans *= step_t;
+    }
+    return lum;
+}
+#endif
+
+// sky-view LUT: x = azimuth from the sun (0..pi, mirrored), y = latitude, denser at the horizon
+vec2 skyview_uv(vec3 dir, vec3 sun, float r) {
+    float horizon = -acos(clamp(sqrt(r * r - BOTTOM * BOTTOM) / r, -1.0, 1.0));  // below 0
+    float lat = asin(clamp(dir.y, -1.0, 1.0)) - horizon;
+    float v = lat >= 0.0 ? 0.5 + 0.5 * sqrt(lat / (0.5 * PI - horizon))
+                         : 0.5 - 0.5 * sqrt(-lat / (0.5 * PI + horizon));
+    vec2 a = normalize(dir.xz + vec2(1e-6, 0.0)), s = normalize(sun.xz + vec2(1e-6, 0.0));
+    float az = acos(clamp(dot(a, s), -1.0, 1.0));
+    return vec2(az / PI, v);
+}

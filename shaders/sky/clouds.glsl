@@ -1,0 +1,79 @@
+// A 2.5D cloud layer: a sheet of fBm value noise and Worley billows at u_cloud_height
+// metres, moved by the wind; lit by the light (silhouettes bright, thick bases dark) and
+// casting soft shadows along the light direction.
+uniform float u_cloud_coverage;  // 0 clear .. 1 overcast; < 0: no clouds
+uniform vec2 u_cloud_wind;       // metres per second
+uniform float u_cloud_height;    // metres above sea level
+uniform float u_time;
+
+float hash12(vec2 p) {
+    vec3 p3 = fract(vec3(p.xyx) * 0.1031);
+    p3 += dot(p3, p3.yzx + 33.33);
+    return fract((p3.x + p3.y) * p3.z);
+}
+vec2 hash22(vec2 p) {
+    vec3 p3 = fract(vec3(p.xyx) * vec3(0.1031, 0.1030, 0.0973));
+    p3 += dot(p3, p3.yzx + 33.33);
+    return fract((p3.xx + p3.yz) * p3.zy);
+}
+float value_noise(vec2 p) {
+    vec2 i = floor(p), f = fract(p);
+    vec2 u = f * f * (3.0 - 2.0 * f);
+    return mix(mix(hash12(i), hash12(i + vec2(1, 0)), u.x),
+               mix(hash12(i + vec2(0, 1)), hash12(i + vec2(1, 1)), u.x), u.y);
+}
+float worley(vec2 p) {  // distance to the nearest feature point, about 0..1
+    vec2 i = floor(p), f = fract(p);
+    float d = 1.0;
+    for (int y = -1; y <= 1; ++y)
+        for (int x = -1; x <= 1; ++x) {
+            vec2 o = vec2(x, y);
+            d = min(d, length(o + hash22(i + o) - f));
+        }
+    return d;
+}
+// cloud density 0..1 at a point of the layer (world x, z in metres); `octaves` of detail
+float cloud_density(vec2 xz, int octaves) {
+    if (u_cloud_coverage < 0.0)
+        return 0.0;
+    vec2 q = (xz - u_cloud_wind * u_time) / 2600.0;
+    float n = 0.0, a = 0.5;
+    vec2 w = q;
+    for (int i = 0; i < octaves; ++i) {
+        n += a * value_noise(w);
+        w = mat2(1.6, 1.2, -1.2, 1.6) * w + 7.3;
+        a *= 0.5;
+    }
+    float billow = 1.0 - worley(q * 1.7 + 3.1);
+    float d = 0.65 * n + 0.35 * billow;
+    float c = u_cloud_coverage;
+    return smoothstep(1.0 - 0.75 * c, 1.15 - 0.75 * c, d + 0.15 * c);
+}
+// soft shadow of the layer on a point p lit from direction l: 1 lit, lower under clouds
+float cloud_shadow(vec3 p, vec3 l) {
+    if (u_cloud_coverage < 0.0 || l.y <= 0.02)
+        return 1.0;
+    float t = (u_cloud_height - p.y) / l.y;
+    return 1.0 - 0.8 * cloud_density(p.xz + l.xz * t, 3);
+}
+// the layer seen along dir from the camera: premultiplied colour (rgb) and coverage (a)
+vec4 cloud_layer(vec3 cam, vec3 dir, vec3 l, vec3 light, vec3 ambient) {
+    if (u_cloud_coverage < 0.0 || dir.y <= 0.01)
+        return vec4(0.0);
+    float t = (u_cloud_height - cam.y) / dir.y;
+    vec2 xz = cam.xz + dir.xz * t;
+    float d = cloud_density(xz, 5);
+    if (d <= 0.0)
+        return vec4(0.0);
+    // density towards the light: thin edges facing it are bright, thick bases dark
+    vec2 toward = normalize(l.xz + vec2(1e-4)) * 350.0;
+    float d_l = cloud_density(xz + toward, 3);
+    float thick = 0.5 * (d + d_l);
+    float lit = exp(-2.2 * thick) * (0.55 + 0.45 * smoothstep(0.0, 0.2, l.y));
+    float c = dot(dir, l);
+    float forward = 0.08 * (1.0 - 0.36) / pow(1.0 + 0.36 - 1.2 * c, 1.5) + 0.5;  // silver lining
+    vec3 colour = light * lit * forward * 1.2 + ambient * (0.9 - 0.5 * thick);
+    float fade = exp(-t / 40000.0);  // far clouds thin into the haze
+    float a = d * fade;
+    return vec4(colour * a, a);
+}

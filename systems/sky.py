@@ -1,0 +1,220 @@
+"""The sky feature: Hillaire 2020 atmosphere LUTs, diffuse sky light, sun, moon and clouds.
+
+`sky(app)` registers `SkySettings` and declares four LIGHT_INPUTS passes into persistent
+targets the lighting pass samples:
+
+| pass | target | size | redrawn when |
+| --- | --- | --- | --- |
+| `sky.transmittance` | `sky.transmittance` | 256x64 | the atmosphere settings change |
+| `sky.multiscatter` | `sky.multiscatter` | 32x32 | the same |
+| `sky.view` | `sky.view` (sky radiance by azimuth from the sun, latitude) | 128x64 | the sun turns more than `sky.sun_step_deg`, the camera's height changes by 100 m, or the above |
+| `sky.irradiance` | `sky.irradiance` (9 SH coefficients of the sky's light) | 9x1 | with `sky.view` |
+
+Each pass keeps the key of what it drew and skips the draw while the key and its target are
+unchanged (a reallocated target draws again). The view system computes the frame's light
+(`sky_light`): the sun's colour is its transmittance through the same atmosphere, so a low
+sun reddens the terrain; at night the moon (its direction from the time of day and
+`sky.moon_phase`) is the light. Clouds, stars, the sun and moon discs and aerial
+perspective are evaluated per pixel in the lighting pass (`shaders/sky/`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from pyglm import glm
+
+from engine.app import App
+from engine.components import Sun
+from engine.gpu.fullscreen import FullscreenProgram
+from engine.gpu.resources import Stage, Target
+from engine.settings import SettingsGroup, setting
+from engine.sky_model import EARTH, moon_direction, moon_illumination, transmittance
+
+__all__ = ["sky", "SkySettings", "SkyFrame", "sky_light", "SKY_INPUTS"]
+
+SKY_INPUTS = ("sky.transmittance", "sky.multiscatter", "sky.view", "sky.irradiance")
+SUN_RADIUS = 0.00465  # radians
+MOON_RADIUS = 0.0045
+
+
+@dataclass(slots=True)
+class SkySettings(SettingsGroup):
+    """Atmosphere densities, clouds, the moon and the length of a day."""
+
+    group = "sky"
+    day_length: float = setting(240.0, "seconds of one full day (0: the time of day stands)",
+                                range=(0.0, 86400.0))
+    clouds: bool = setting(True, "draw the cloud layer and its shadows")
+    cloud_coverage: float = setting(0.5, "fraction of the sky the clouds cover", range=(0.0, 1.0))
+    cloud_height: float = setting(2200.0, "height of the cloud layer, metres",
+                                  range=(200.0, 12000.0))
+    wind_speed: float = setting(15.0, "speed the clouds drift at, m/s", range=(0.0, 200.0))
+    wind_direction: float = setting(40.0, "direction the wind blows towards, degrees from +x",
+                                    range=(-360.0, 360.0))
+    rayleigh: float = setting(1.0, "scale of the air's (Rayleigh) density", range=(0.0, 10.0))
+    mie: float = setting(1.0, "scale of the haze's (Mie) density", range=(0.0, 50.0))
+    ozone: float = setting(1.0, "scale of the ozone's density", range=(0.0, 10.0))
+    moon_phase: float = setting(0.42, "the moon's age: 0 new, 0.5 full", range=(0.0, 1.0))
+    moon_size: float = setting(2.5, "the moon's disc, times its real size", range=(0.5, 20.0))
+    sun_size: float = setting(2.0, "the sun's disc, times its real size", range=(0.5, 20.0))
+    night_ambient: float = setting(0.05, "light level of the night's ambient (the report's "
+                                   "night ambient)", range=(0.0, 1.0))
+    moon_light: float = setting(0.15, "strength of the moonlight relative to the sun",
+                                range=(0.0, 1.0))
+    sun_step_deg: float = setting(0.1, "degrees the sun turns before the sky-view LUT and "
+                                  "the sky light are recomputed", range=(0.0, 10.0))
+
+
+@dataclass(slots=True)
+class SkyFrame:
+    """The sky's per-frame state, handed to the sky and lighting passes in `FrameData.sky`."""
+
+    sun_dir: Any
+    moon_dir: Any
+    moon_lit: float  # lit fraction of the moon's disc
+    night: float  # 0 by day, 1 at night
+    sun_illuminance: float
+    camera_radius_km: float
+    time_of_day: float
+    settings: SkySettings
+
+
+def sky_light(sun: Sun, settings: SkySettings, camera_y: float) -> tuple[Any, Any, SkyFrame]:
+    """(light direction, light colour at the ground, SkyFrame) for this frame.
+
+    By day the light is the sun, coloured by its transmittance relative to the zenith's;
+    once the sun is 2 degrees under the horizon (its light then is 0) the moon takes over,
+    fading in as the sun sinks and as the moon rises, so the switch has no pop.
+    """
+    atm = EARTH.scaled(settings.rayleigh, settings.mie, settings.ozone)
+    alt = max(camera_y, 0.0) * 1e-3 + 0.01
+    sun_dir = glm.normalize(glm.vec3(*sun.direction()))
+    zenith = transmittance(atm, alt, 1.0)
+    t_sun = transmittance(atm, alt, float(sun_dir.y))
+    base = glm.vec3(*sun.color) * sun.intensity
+    sun_col = glm.vec3(*(base[i] * t_sun[i] / max(zenith[i], 1e-6) for i in range(3)))
+    moon = glm.vec3(*moon_direction(sun.time_of_day, sun.azimuth, settings.moon_phase))
+    lit = moon_illumination(tuple(sun_dir), tuple(moon))  # type: ignore[arg-type]
+    night = _smoothstep(0.02, -0.2, float(sun_dir.y))
+    frame = SkyFrame(sun_dir, moon, lit, night, sun.intensity, 6360.0 + alt,
+                     sun.time_of_day, settings)
+    if sun_dir.y > -0.035:
+        return sun_dir, sun_col, frame
+    t_moon = transmittance(atm, alt, float(moon.y))
+    fade = _smoothstep(-0.035, -0.15, float(sun_dir.y)) * _smoothstep(-0.02, 0.08, float(moon.y))
+    strength = settings.moon_light * sun.intensity * lit * fade
+    tint = (0.62, 0.68, 0.85)
+    moon_col = glm.vec3(*(tint[i] * strength * t_moon[i] / max(zenith[i], 1e-6) for i in range(3)))
+    return moon, moon_col, frame
+
+
+def _smoothstep(e0: float, e1: float, x: float) -> float:
+    t = min(1.0, max(0.0, (x - e0) / (e1 - e0)))
+    return t * t * (3.0 - 2.0 * t)
+
+
+def _atmosphere_uniforms(s: SkySettings) -> dict[str, float]:
+    return {"u_rayleigh": s.rayleigh, "u_mie": s.mie, "u_ozone": s.ozone}
+
+
+def lighting_uniforms(frame: Any) -> dict[str, Any]:
+    """The sky uniforms of the lighting pass for `frame` (a FrameData with `sky` set)."""
+    st: SkyFrame = frame.sky
+    s = st.settings
+    wind = math.radians(s.wind_direction)
+    return {
+        **_atmosphere_uniforms(s),
+        "u_sun_illuminance": st.sun_illuminance,
+        "u_night": st.night,
+        "u_night_ambient": (s.night_ambient * 0.6, s.night_ambient * 0.75, s.night_ambient),
+        "u_sun_size": SUN_RADIUS * s.sun_size,
+        "u_moon_size": MOON_RADIUS * s.moon_size,
+        "u_moon_dir": tuple(st.moon_dir),
+        "u_time_of_day": st.time_of_day,
+        "u_cloud_coverage": s.cloud_coverage if s.clouds else -1.0,
+        "u_cloud_wind": (s.wind_speed * math.cos(wind), s.wind_speed * math.sin(wind)),
+        "u_cloud_height": s.cloud_height,
+        "u_fov_y": math.radians(frame.fov_deg) * 0.5,
+    }
+
+
+def sky(app: App) -> None:
+    """Feature: the sky settings and the four LUT passes (see the module's table)."""
+    settings = app.settings.add(SkySettings)
+    app.resources[SkySettings] = settings
+    programs: dict[str, FullscreenProgram] = {}
+    drawn: dict[str, tuple[Any, Any]] = {}
+
+    def prepare(name: str, fragment: str) -> Callable[[Any], None]:
+        def make(gl: Any) -> None:
+            if name not in programs:
+                programs[name] = FullscreenProgram(gl, fragment)
+                app.on_close(programs[name].release)
+        return make
+
+    def atmosphere_key() -> tuple[float, ...]:
+        return (settings.rayleigh, settings.mie, settings.ozone)
+
+    def view_key(ctx: Any, kept: Any) -> Any:
+        st: SkyFrame = ctx.frame.sky
+        step = math.cos(math.radians(settings.sun_step_deg))
+        key = (atmosphere_key(), tuple(st.sun_dir), round(st.camera_radius_km * 10.0))
+        if kept is not None and kept[0] == key[0] and kept[2] == key[2] \
+                and glm.dot(glm.vec3(kept[1]), st.sun_dir) >= step:
+            return kept
+        return key
+
+    def lut_pass(name: str, key: Callable[[Any, Any], Any],
+                 uniforms: Callable[[Any], dict[str, Any]]) -> Callable[[Any], None]:
+        def draw(ctx: Any) -> None:
+            if ctx.frame is None or ctx.frame.sky is None:
+                return
+            tex = ctx.target(name)
+            last = drawn.get(name)
+            k = key(ctx, last[0] if last and last[1] is tex else None)
+            if last is not None and last[1] is tex and last[0] == k:
+                return
+            drawn[name] = (k, tex)
+            programs[name].draw(ctx, **uniforms(ctx))
+        return draw
+
+    def sun_uniforms(ctx: Any) -> dict[str, Any]:
+        st: SkyFrame = ctx.frame.sky
+        return {**_atmosphere_uniforms(settings), "u_sky_sun": tuple(st.sun_dir),
+                "u_sky_radius": st.camera_radius_km}
+
+    def atm_key(ctx: Any, kept: Any) -> Any:
+        return atmosphere_key()
+
+    def irradiance_key(ctx: Any, kept: Any) -> Any:
+        return drawn.get("sky.view", (None, None))[0]
+
+    app.graph.add_pass("sky.transmittance",
+                       lut_pass("sky.transmittance", atm_key,
+                                lambda ctx: _atmosphere_uniforms(settings)),
+                       stage=Stage.LIGHT_INPUTS, prepare=prepare("sky.transmittance",
+                                                                 "sky/transmittance.frag"),
+                       writes=(Target("sky.transmittance", "rgba16f", (256, 64), clear=None,
+                                      persistent=True),))
+    app.graph.add_pass("sky.multiscatter",
+                       lut_pass("sky.multiscatter", atm_key,
+                                lambda ctx: _atmosphere_uniforms(settings)),
+                       stage=Stage.LIGHT_INPUTS, reads=("sky.transmittance",),
+                       prepare=prepare("sky.multiscatter", "sky/multiscatter.frag"),
+                       writes=(Target("sky.multiscatter", "rgba16f", (32, 32), clear=None,
+                                      persistent=True),))
+    app.graph.add_pass("sky.view", lut_pass("sky.view", view_key, sun_uniforms),
+                       stage=Stage.LIGHT_INPUTS,
+                       reads=("sky.transmittance", "sky.multiscatter"),
+                       prepare=prepare("sky.view", "sky/skyview.frag"),
+                       writes=(Target("sky.view", "rgba16f", (128, 64), clear=None,
+                                      persistent=True),))
+    app.graph.add_pass("sky.irradiance", lut_pass("sky.irradiance", irradiance_key, sun_uniforms),
+                       stage=Stage.LIGHT_INPUTS, reads=("sky.transmittance", "sky.view"),
+                       prepare=prepare("sky.irradiance", "sky/irradiance.frag"),
+                       writes=(Target("sky.irradiance", "rgba16f", (9, 1), clear=None,
+                                      filter="nearest", persistent=True),))
