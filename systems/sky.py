@@ -7,10 +7,12 @@ targets the lighting pass samples:
 | --- | --- | --- | --- |
 | `sky.transmittance` | `sky.transmittance` | 256x64 | the atmosphere settings change |
 | `sky.multiscatter` | `sky.multiscatter` | 32x32 | the same |
-| `sky.view` | `sky.view` (sky radiance by azimuth from the sun, latitude) | 128x64 | the sun turns more than `sky.sun_step_deg`, the camera's height changes by 100 m, or the above |
+| `sky.view` | `sky.view` (radiance by azimuth from the sun, latitude) | 128x64 | see below |
 | `sky.irradiance` | `sky.irradiance` (9 SH coefficients of the sky's light) | 9x1 | with `sky.view` |
 
-Each pass keeps the key of what it drew and skips the draw while the key and its target are
+`sky.view` is redrawn when the sun turns more than `sky.sun_step_deg`, the camera's height
+changes by 100 m, or the atmosphere changes. Each pass keeps the key of what it drew and
+skips the draw while the key and its target are
 unchanged (a reallocated target draws again). The view system computes the frame's light
 (`sky_light`): the sun's colour is its transmittance through the same atmosphere, so a low
 sun reddens the terrain; at night the moon (its direction from the time of day and

@@ -15,6 +15,8 @@ from engine.gpu.framegraph import FrameGraph
 from engine.gpu.graph_runtime import GraphRuntime
 from engine.gpu.instanced import VEGETATION_MATERIAL, gather_instances
 from engine.gpu.resources import Stage, Target
+from engine.settings import Settings
+from engine.shadow_cascades import Cascade
 from systems.gbuffer import GBUFFER
 from systems.scatter import VegetationBatch
 from systems.vegetation import VegetationSystem
@@ -50,12 +52,14 @@ def render(gl_ctx, tmp_path, instances, d=0.5, cull=100.0, shadow=False):
     graph.add_pass("gbuffer", lambda ctx: None, stage=Stage.GEOMETRY, writes=GBUFFER)
     graph.add_pass("shadow", lambda ctx: None, stage=Stage.SHADOW,
                    writes=(Target("shadow_map", "depth24", SIZE, clear=1.0, filter="nearest"),))
-    app = SimpleNamespace(gl=gl_ctx, graph=graph, resources={})
+    app = SimpleNamespace(gl=gl_ctx, graph=graph, resources={}, settings=Settings())
     veg = VegetationSystem(names, folder=tmp_path, cull={"alpha": cull, "solid": cull})
     veg.declare(app)
     cam = Camera(position=(0.0, 1.0, 4.0), yaw=0.0, pitch=0.0, near=0.1, far=200.0)
     frame = frame_data(cam, None, SIZE, 0.0)
-    frame.light_view_proj = frame.view_proj  # the shadow caster draws from the camera here
+    # one cascade over the whole target that draws from the camera here
+    frame.cascades = [Cascade(0, 0.0, 100.0, frame.view_proj, (0, 0, *SIZE), 0.01,
+                              frame.camera_pos, 1000.0, redraw=True)]
     app.resources[FrameData] = frame
     graph.output = "shadow_map" if shadow else "albedo"
     for model, x, y, z in instances:

@@ -24,7 +24,7 @@ def test_settings_lists_every_key_with_type_default_range_help(capsys):
     assert {"shadow.enabled", "shadow.resolution", "sea.enabled", "tonemap.exposure",
             "vegetation.enabled", "heat_haze.strength"} <= set(rows)
     res = rows["shadow.resolution"]
-    assert res["type"] == "int" and res["default"] == 2048 and res["range"] == [256, 8192]
+    assert res["type"] == "int" and res["default"] == 1024 and res["range"] == [128, 4096]
     assert all(r["help"] for r in rows.values())
     assert main(["settings"]) == 0 and "tonemap.exposure" in capsys.readouterr().out
 
@@ -60,14 +60,14 @@ def test_graph_json_follows_the_settings(capsys):
 def test_settings_are_recorded_in_replays(tmp_path, capsys):
     out = tmp_path / "s.replay"
     assert main(["record", "--ticks", "3", "--scene", "mesh", "--out", str(out),
-                 "--set", "shadow.radius=120"]) == 0
+                 "--set", "shadow.distance=120"]) == 0
     config = next(json.loads(line.split(" ", 1)[1]) for line in out.read_text().splitlines()
                   if line.startswith("config "))
-    assert config["settings"] == {"shadow.radius": "120"}
+    assert config["settings"] == {"shadow.distance": "120"}
     from engine.replay import Recording
     from game.commands.replay import _make_app
 
     app = _make_app(Recording.load(out))
     with app:
         app.start()
-        assert app.settings.value("shadow.radius") == 120.0
+        assert app.settings.value("shadow.distance") == 120.0
