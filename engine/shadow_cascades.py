@@ -57,6 +57,7 @@ class Cascade:
     centre: Any  # world-space centre of the tile's light camera
     radius: float  # half the tile's width, metres
     redraw: bool = False
+    depth: float = 1.0  # metres of light depth the tile's 0..1 depth range spans
 
 
 @dataclass(slots=True)
@@ -101,10 +102,9 @@ class CascadeCache:
         for i in range(count):
             c, r = slice_sphere(splits[i], splits[i + 1], tan_y * aspect, tan_y)
             centre = glm.vec3(camera_pos) + glm.vec3(forward) * c
-            texel = 2.0 * r * 1.25 / texels
-            step = texel * max(1, math.floor(0.25 * r / texel))
-            radius = r + step  # the kept tile covers the slice while it moved < step
+            radius = 1.25 * r  # the kept tile covers the slice while it moved < 0.25 r
             texel = 2.0 * radius / texels
+            step = texel * max(1, math.floor(0.25 * r / texel))  # whole texels, <= the margin
             kept = self.kept[i]
             sun = kept.sun if kept is not None else sun_dir
             ls = _light_view(sun) * glm.vec4(centre, 1.0)  # type: ignore[call-overload]
@@ -117,7 +117,7 @@ class CascadeCache:
             if kept is not None:
                 kept.age += 1
             out.append(Cascade(i, splits[i], splits[i + 1], None, (i * texels, 0, texels, texels),
-                               texel, centre, radius))
+                               texel, centre, radius, depth=2.0 * radius + self.depth_reach + 200.0))
             if want:
                 wanted.append((must, kept.age if kept else 1 << 30, i, step, centre))
         wanted.sort(key=lambda w: (not w[0], -w[1], w[2]))

@@ -32,9 +32,11 @@ def cascade_uniforms(cascades: list[Any]) -> dict[str, Any]:
     mats += [np.eye(4, dtype=np.float32)] * (MAX_CASCADES - n)
     far = [c.far for c in cascades] + [0.0] * (MAX_CASCADES - n)
     texel = [c.texel for c in cascades] + [0.0] * (MAX_CASCADES - n)
+    depth = [c.depth for c in cascades] + [1.0] * (MAX_CASCADES - n)
     return {"u_cascade_count": n, "u_cascade_matrix": np.stack(mats).tobytes(),
             "u_cascade_far": np.array(far, np.float32).tobytes(),
             "u_cascade_texel": np.array(texel, np.float32).tobytes(),
+            "u_cascade_depth": np.array(depth, np.float32).tobytes(),
             "u_shadow_bias": SHADOW_BIAS_TEXELS}
 
 

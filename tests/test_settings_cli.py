@@ -35,6 +35,12 @@ def test_settings_lists_every_key_with_type_default_range_help(capsys):
     ("shadow.enabled=perhaps", "expected true or false"),
     ("nosuch.key=1", "unknown setting 'nosuch.key' (known: "),
     ("shadow", "expected KEY=VALUE"),
+    ("sky.day_length=nan", "sky.day_length: "),
+    ("sky.day_length=-5", "out of range"),
+    ("sky.cloud_coverage=2", "out of range"),
+    ("sky.clouds=maybe", "expected true or false"),
+    ("shadow.cascades=9", "out of range"),
+    ("shadow.cull=back", "shadow.cull: "),
 ])
 def test_bad_settings_are_one_error_line(item, message, capsys):
     assert main(["graph", "--scene", "mesh", "--set", item]) == 2

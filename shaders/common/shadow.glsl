@@ -7,13 +7,20 @@ uniform int u_cascade_count;
 uniform mat4 u_cascade_matrix[SHADOW_CASCADES_MAX];
 uniform float u_cascade_far[SHADOW_CASCADES_MAX];   // view distance where cascade i ends
 uniform float u_cascade_texel[SHADOW_CASCADES_MAX]; // metres per texel
+uniform float u_cascade_depth[SHADOW_CASCADES_MAX]; // metres of light depth over 0..1
 uniform float u_shadow_bias;                 // normal offset, in texels
 
 float cascade_lit(int i, vec3 p, vec3 n, vec3 l) {
-    float slope = 1.0 - max(dot(n, l), 0.0);
-    vec3 offset = n * u_cascade_texel[i] * u_shadow_bias * (0.5 + 1.5 * slope);
+    float ndl = max(dot(n, l), 0.05);
+    float slope = 1.0 - ndl;
+    float texel_m = u_cascade_texel[i];
+    vec3 offset = n * texel_m * u_shadow_bias * (0.5 + 1.5 * slope);
     vec4 s = u_cascade_matrix[i] * vec4(p + offset, 1.0);
     vec3 c = s.xyz / s.w * 0.5 + 0.5;
+    // slope-scaled depth bias: the filter reaches 2 texels, over which a tilted receiver's
+    // depth changes by 2 texels times tan(angle to the light)
+    float tan_l = min(sqrt(1.0 - ndl * ndl) / ndl, 8.0);
+    float bias = texel_m * (0.5 + 2.5 * tan_l) / u_cascade_depth[i];
     if (c.z > 1.0)
         return 1.0;
     float tiles = float(u_cascade_count);
@@ -24,7 +31,7 @@ float cascade_lit(int i, vec3 p, vec3 n, vec3 l) {
     for (int a = -2; a <= 2; ++a)
         for (int b = -2; b <= 2; ++b) {
             vec2 q = uv + vec2(a, b) * texel;
-            lit += step(c.z - 0.00002, texture(t_shadow_map, vec2((q.x + float(i)) / tiles, q.y)).r);
+            lit += step(c.z - bias, texture(t_shadow_map, vec2((q.x + float(i)) / tiles, q.y)).r);
         }
     return lit / 25.0;
 }

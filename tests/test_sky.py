@@ -1,0 +1,212 @@
+"""Rendered frames of the sky, the day cycle and the cascaded shadows (tiny, headless)."""
+
+import math
+
+import esper
+import numpy as np
+import pytest
+
+from engine.app import App
+from engine.components import Camera, Sun
+from engine.sky_model import moon_direction
+from game.scene import core
+from systems.terrain_mesh import TerrainMesh, terrain_mesh
+
+pytestmark = pytest.mark.gl
+
+
+def read_texture(tex):
+    dtype = {"f1": np.uint8, "f2": np.float16, "f4": np.float32}[tex.dtype]
+    data = np.frombuffer(tex.read(), dtype=dtype)
+    return data.reshape(tex.height, tex.width, -1)[::-1].astype(np.float32)
+
+
+def hills(size=129, spacing=4.0, amp=12.0):
+    z, x = np.mgrid[0:size, 0:size].astype(np.float32)
+    return (amp * np.sin(x / 9.0) * np.cos(z / 11.0)).astype(np.float32), spacing
+
+
+def scene(heights, spacing, camera, tod, azimuth=0.0):
+    """A plugin: one grey terrain mesh centred on the origin, a camera, a standing sun."""
+    def plugin(app):
+        terrain_mesh(app)
+        n = heights.shape[0]
+        half = (n - 1) * spacing / 2
+        esper.create_entity(TerrainMesh(heights, spacing, (-half, -half),
+                                         uniform_albedo=(0.5, 0.5, 0.5)))
+        esper.create_entity(camera)
+        esper.create_entity(Sun(time_of_day=tod, azimuth=azimuth, day_length_s=0.0))
+    return plugin
+
+
+def render(gl_ctx, plugin, size=(96, 54), settings=None, frames=1, each=None, hdr_check=True):
+    """Render frames; return (ldr, hdr, geometry mask) of the last, or each frame's via `each`."""
+    def configure(app):
+        core(app)
+        for k, v in (settings or {}).items():
+            app.settings.set(k, v)
+
+    app = App(gl=gl_ctx, output_size=size)
+    app.use(configure, plugin)
+    out = []
+    try:
+        app.start()
+        for i in range(frames):
+            if each:
+                each(i)
+            app.frame(1 / 60)
+            ldr = app.runtime.read_output()[..., :3].astype(np.float32)
+            hdr = read_texture(app.runtime.texture("hdr"))
+            if hdr_check:
+                assert np.isfinite(hdr).all(), f"frame {i}: NaN or inf in hdr"
+            geometry = read_texture(app.runtime.texture("normal"))[..., 3] > 0.5
+            out.append((ldr, hdr, geometry))
+    finally:
+        app.close()
+    return out if each else out[-1]
+
+
+def sky_structure(ldr, geometry):
+    """Mean absolute deviation of sky pixels from their row's mean (clouds; not the gradient)."""
+    lum = ldr.mean(axis=-1)
+    rows = [r for r in range(lum.shape[0]) if not geometry[r].any()]
+    assert len(rows) > 10
+    sky = lum[rows]
+    return float(np.abs(sky - sky.mean(axis=1, keepdims=True)).mean())
+
+
+def horizon_camera():
+    return Camera(position=(0.0, 40.0, 200.0), yaw=0.0, pitch=0.12)
+
+
+def test_noon_sky_has_clouds_that_the_setting_removes(gl_ctx):
+    h, s = hills()
+    on = render(gl_ctx, scene(h, s, horizon_camera(), 0.5))
+    off = render(gl_ctx, scene(h, s, horizon_camera(), 0.5), settings={"sky.clouds": False})
+    s_on, s_off = sky_structure(on[0], on[2]), sky_structure(off[0], off[2])
+    print(f"sky structure: clouds {s_on:.2f}, no clouds {s_off:.2f} (of 255)")
+    assert s_on > 4.0 * s_off and s_on > 3.0, (s_on, s_off)
+    sky = off[0][~off[2]]
+    assert (sky[:, 2] > sky[:, 0]).mean() > 0.95  # a clear noon sky is blue
+
+
+def test_midnight_shows_stars_and_the_moon_and_a_dim_terrain(gl_ctx):
+    moon = moon_direction(0.0, 0.0, 0.42)
+    yaw = math.atan2(-moon[0], -moon[2])
+    pitch = math.asin(moon[1])
+    up = Camera(position=(0.0, 40.0, 0.0), yaw=yaw, pitch=pitch)
+    ldr, hdr, geo = render(gl_ctx, scene(*hills(), up, 0.0), size=(160, 90),
+                           settings={"sky.clouds": False})
+    lum = ldr.mean(axis=-1)
+    cy, cx = 45, 80  # the moon is in the middle of the view
+    moon_lum = lum[cy - 2:cy + 3, cx - 2:cx + 3].max()
+    sky = lum[~geo]
+    background = np.median(sky)
+    away = lum.copy()
+    away[cy - 8:cy + 9, cx - 8:cx + 9] = 0
+    stars = int(((away > background + 25) & ~geo).sum())
+    print(f"midnight: moon {moon_lum:.0f}, sky median {background:.0f}, star pixels {stars}")
+    assert moon_lum > background + 80
+    assert stars >= 5
+    night = render(gl_ctx, scene(*hills(), horizon_camera(), 0.0))
+    noon = render(gl_ctx, scene(*hills(), horizon_camera(), 0.5))
+    t_night = night[0][night[2]].mean()
+    t_noon = noon[0][noon[2]].mean()
+    print(f"terrain mean: midnight {t_night:.1f}, noon {t_noon:.1f} (of 255)")
+    assert 3.0 < t_night < 0.35 * t_noon
+
+
+def test_low_sun_reddens_the_terrain(gl_ctx):
+    h, s = hills()
+    ratios = {}
+    for name, tod in (("noon", 0.5), ("sunset", 0.735)):
+        ldr, hdr, geo = render(gl_ctx, scene(h, s, horizon_camera(), tod, azimuth=-math.pi / 2),
+                               settings={"sky.clouds": False})
+        terrain = hdr[geo][:, :3]
+        ratios[name] = float(terrain[:, 0].mean() / terrain[:, 2].mean())
+    print(f"terrain red/blue (HDR): noon {ratios['noon']:.2f}, sunset {ratios['sunset']:.2f}")
+    assert ratios["sunset"] > 1.5 * ratios["noon"], ratios
+
+
+def day_frames(gl_ctx, times):
+    h, s = hills()
+
+    def advance(i):
+        esper.get_component(Sun)[0][1].time_of_day = times[i]
+
+    return [f[0] for f in render(gl_ctx, scene(h, s, horizon_camera(), times[0]), size=(64, 36),
+                                 frames=len(times), each=advance, hdr_check=True)]
+
+
+def mean_change(a, b):
+    return float(np.abs(a - b).mean())
+
+
+@pytest.mark.slow
+def test_a_day_of_48_frames_has_no_nan_black_or_jump(gl_ctx):
+    times = [i / 48 for i in range(48)]
+    frames = day_frames(gl_ctx, times)  # render() asserts every HDR frame is finite
+    means = [f.mean() for f in frames]
+    jumps = [mean_change(frames[i], frames[i - 1]) for i in range(1, 48)]
+    worst = int(np.argmax(jumps))
+    print(f"day: darkest frame {min(means):.1f}, brightest {max(means):.1f} (mean of 255); "
+          f"largest 30-minute step {jumps[worst]:.1f} at {times[worst]:.3f}..{times[worst + 1]:.3f}")
+    assert min(means) > 4.0  # never black
+    assert max(jumps) < 60.0  # a 30-minute step changes the mean pixel by < 60/255
+    # a pop does not shrink when the step is cut: the largest step, cut into 6, must spread
+    sub = day_frames(gl_ctx, list(np.linspace(times[worst], times[worst + 1], 7)))
+    parts = [mean_change(sub[i], sub[i - 1]) for i in range(1, 7)]
+    print(f"largest step cut in 6: {[round(p, 1) for p in parts]}")
+    assert max(parts) < 0.5 * jumps[worst]
+
+
+def flat_wall(distance):
+    """Flat ground with a 60 m high, 200 m wide wall `distance` m ahead of the camera."""
+    n, spacing = 301, 8.0
+    z, x = np.mgrid[0:n, 0:n].astype(np.float32) * spacing - (n - 1) * spacing / 2
+    wall = (np.abs(z + distance) < 8) & (np.abs(x) < 100)
+    return np.where(wall, 60.0, 0.0).astype(np.float32), spacing
+
+
+def shadow_ratio(gl_ctx, heights, spacing, camera, tod=0.25 + 25 / 360, size=(160, 90),
+                 settings=None):
+    """Per pixel: luminance with shadows over without, and the flat-ground mask."""
+    base = {"sky.clouds": False, **(settings or {})}
+    on = render(gl_ctx, scene(heights, spacing, camera, tod, azimuth=math.pi / 2), size, base)
+    off = render(gl_ctx, scene(heights, spacing, camera, tod, azimuth=math.pi / 2), size,
+                 {**base, "shadow.enabled": False})
+    lum_on, lum_off = on[1][..., :3].mean(axis=-1), off[1][..., :3].mean(axis=-1)
+    return lum_on / np.maximum(lum_off, 1e-6), on[2]
+
+
+def test_a_wall_a_kilometre_away_casts_a_shadow(gl_ctx):
+    # the sun is low behind the wall (azimuth +z towards the camera: no, from the far side)
+    heights, spacing = flat_wall(1000.0)
+    cam = Camera(position=(0.0, 60.0, 0.0), yaw=0.0, pitch=-0.03, fov_deg=12.0)
+    ratio, geo = shadow_ratio(gl_ctx, heights, spacing, cam, tod=0.75 - 20 / 360)
+    ground = geo & (ratio < 2.0)
+    dark = int((ground & (ratio < 0.6)).sum())
+    print(f"wall at 1 km: {dark} ground pixels in shadow of {int(ground.sum())}")
+    assert dark > 40
+
+
+def test_no_cascade_seam_on_a_flat_plane(gl_ctx):
+    flat = np.zeros((301, 301), np.float32)
+    cam = Camera(position=(0.0, 30.0, 0.0), yaw=0.0, pitch=-0.08)
+    ratio, geo = shadow_ratio(gl_ctx, flat, 8.0, cam, tod=0.25 + 40 / 360)
+    worst = float(np.abs(ratio[geo] - 1.0).max())
+    print(f"flat plane across the cascades: largest change by shadows {worst:.4f}")
+    assert worst < 0.02  # no acne, no seam: the open plane is lit everywhere
+
+
+def test_subtexel_camera_moves_keep_shadow_edges(gl_ctx):
+    heights, spacing = flat_wall(120.0)
+    masks = []
+    for dx in (0.0, 0.05, 0.1):  # cascade 0's texel here is about 0.2 m
+        cam = Camera(position=(dx, 60.0, 0.0), yaw=0.0, pitch=-0.35)
+        ratio, geo = shadow_ratio(gl_ctx, heights, spacing, cam, tod=0.75 - 25 / 360)
+        masks.append((ratio < 0.6) & geo)
+    assert masks[0].sum() > 200
+    changed = [float((m ^ masks[0]).sum() / masks[0].sum()) for m in masks[1:]]
+    print(f"shadowed pixels changed by sub-texel moves: {changed}")
+    assert max(changed) < 0.02
