@@ -75,7 +75,10 @@ def main() -> int:
     for name, m in med.items():
         print(f"{name}: median {m:.1f} ms per frame over {len(allt[name])} frames")
     if "base" in med:
-        print(f"ratio new/base: {med['new'] / med['base']:.3f}")
+        print(f"ratio new/base (medians): {med['new'] / med['base']:.3f}")
+        mean = {name: statistics.fmean(t) for name, t in allt.items()}
+        print(f"means: base {mean['base']:.1f} ms, new {mean['new']:.1f} ms, ratio "
+              f"{mean['new'] / mean['base']:.3f}")
     return 0
 
 

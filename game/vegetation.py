@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 from engine.app import App
 from engine.scatter import ScatterRule, ScatterTable
-from engine.settings import SettingsGroup, setting
 from engine.terrain.materials import Material
+from systems.vegetation import VegetationSettings
 
 __all__ = ["MODEL_NAMES", "model_id", "default_table", "vegetation", "VegetationSettings"]
 
@@ -76,11 +74,3 @@ def vegetation(app: App) -> None:
     draw = VegetationSystem(MODEL_NAMES)
     app.add_system(draw)
     draw.declare(app)
-
-
-@dataclass(slots=True)
-class VegetationSettings(SettingsGroup):
-    """The plants' drawing."""
-
-    group = "vegetation"
-    enabled: bool = setting(True, "draw the scattered plants (and their shadows)")

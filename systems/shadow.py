@@ -48,7 +48,7 @@ class ShadowSettings(SettingsGroup):
     split_lambda: float = setting(0.9, "split scheme: 1 logarithmic, 0 linear", range=(0.0, 1.0))
     sun_step_deg: float = setting(0.5, "degrees the sun turns before cached tiles redraw",
                                   range=(0.0, 30.0))
-    plant_distance: float = setting(250.0, "cascades starting beyond this view distance get no "
+    plant_distance: float = setting(600.0, "cascades starting beyond this view distance get no "
                                     "plants, metres", range=(0.0, 5000.0))
     cull: str = setting("none", "faces culled when terrain draws into the cascades (front: the "
                         "report's front-face culling; none: normal-offset bias only)",

@@ -96,7 +96,9 @@ def test_dissolve_rule_discards_transparent_half(gl_ctx, tmp_path):
     assert cols.min() >= centre - 1
     assert (a[covered][:, 0] > 150).all()  # red texel colour
     assert (out["material"][covered][:, 2] == VEGETATION_MATERIAL).all()
-    assert out["units"]["gbuffer.vegetation"] == {"vegetation.textures": 0}
+    assert out["units"]["gbuffer.vegetation"] == {"vegetation.textures": 0,
+                                                  "vegetation.impostor_albedo": 1,
+                                                  "vegetation.impostor_normal": 2}
 
 
 def test_d_equal_one_draws_the_whole_card(gl_ctx, tmp_path):
@@ -167,3 +169,29 @@ def test_instance_cache_repacks_only_when_batches_change():
     cache.update([a])
     vis = cache.visible(np.zeros(3), np.array([10.0, 10.0]))
     assert len(vis[0]) == 1 and len(vis[1]) == 0
+
+
+def test_far_plants_become_impostor_cards(gl_ctx, tmp_path):
+    """Beyond the impostor distance a plant is drawn as its two cards: the same place, the
+    same colour, a similar silhouette."""
+    import dataclasses
+
+    def drawn(impostor_distance):
+        orig = VegetationSystem.declare
+
+        def declare(self, app):
+            orig(self, app)
+            self.settings = dataclasses.replace(self.settings, impostor_distance=impostor_distance)
+
+        VegetationSystem.declare = declare
+        try:
+            return render(gl_ctx, tmp_path / f"i{impostor_distance}", [(1, 0.0, 0.0, -4.0)])
+        finally:
+            VegetationSystem.declare = orig
+
+    mesh, card = drawn(0.0), drawn(5.0)
+    m, c = mesh["albedo"][..., 3] > 0, card["albedo"][..., 3] > 0
+    assert m.sum() > 20 and c.sum() > 20
+    overlap = (m & c).sum() / (m | c).sum()
+    assert overlap > 0.7, overlap
+    assert abs(float(card["albedo"][c][:, 0].mean()) - float(mesh["albedo"][m][:, 0].mean())) < 20

@@ -109,10 +109,13 @@ class InstancedRenderer:
         self.texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
         # one instance buffer per model for each kind: the G-buffer's set (culled around the
         # camera) and the depth set (culled around the shadow cascade being drawn)
+        # (and the impostor set: the G-buffer's plants beyond the impostor distance)
+        kinds = ("gbuffer", "depth", "impostor")
         self.instances = {k: [gl.buffer(reserve=5 * 4 * 64, dynamic=True) for _ in range(n)]
-                          for k in ("gbuffer", "depth")}
-        self.capacity = {k: [64] * n for k in ("gbuffer", "depth")}
-        self.counts_by_kind = {k: [0] * n for k in ("gbuffer", "depth")}
+                          for k in kinds}
+        self.capacity = {k: [64] * n for k in kinds}
+        self.counts_by_kind = {k: [0] * n for k in kinds}
+        self.impostors: Any = None  # an ImpostorSet once `enable_impostors` ran
         self.counts = self.counts_by_kind["gbuffer"]
         self.cache = InstanceCache(n)
         self.buffers = [(gl.buffer(p.vertices.tobytes()), gl.buffer(p.indices.tobytes()))
@@ -139,10 +142,32 @@ class InstancedRenderer:
                     index_buffer=ibo, index_element_size=4),
             }
 
-    def upload(self, batches: Iterable[Any], camera: np.ndarray) -> list[int]:
-        """Cull and upload this frame's instances; return the count per model."""
+    def enable_impostors(self) -> None:
+        """Capture every model's impostor cards (once)."""
+        from engine.gpu.impostors import ImpostorSet
+
+        if self.impostors is None:
+            self.impostors = ImpostorSet(self.gl, self)
+            self.impostors.build_vaos(self.instances)
+
+    def upload(self, batches: Iterable[Any], camera: np.ndarray,
+               impostor_distance: float = 0.0) -> list[int]:
+        """Cull and upload this frame's instances; return the count per model drawn as
+        meshes. With impostors enabled and `impostor_distance` > 0, plants beyond it go to
+        the impostor set instead."""
         self.cache.update(batches)
-        return self.write_instances(self.cache.visible(camera, self.cull), "gbuffer")
+        visible = self.cache.visible(camera, self.cull)
+        if self.impostors is None or impostor_distance <= 0.0:
+            self.write_instances([v[:0] for v in visible], "impostor")
+            return self.write_instances(visible, "gbuffer")
+        cam = np.asarray(camera, np.float32)
+        near, far = [], []
+        for v in visible:
+            close = ((v[:, :3] - cam) ** 2).sum(axis=1) <= impostor_distance ** 2
+            near.append(v[close])
+            far.append(v[~close])
+        self.write_instances(far, "impostor")
+        return self.write_instances(near, "gbuffer")
 
     def write_instances(self, per_model: list[np.ndarray], kind: str) -> list[int]:
         """Upload per-model instance arrays as the `kind` set; return the count per model."""
@@ -161,6 +186,8 @@ class InstancedRenderer:
             counts[m] = n
         if grown:
             self._build_vaos(grown)
+            if self.impostors is not None:
+                self.impostors.build_vaos(self.instances)
         return list(counts)
 
     def draw(self, view_proj: Any, kind: str = "gbuffer") -> int:
@@ -197,6 +224,9 @@ class InstancedRenderer:
         for vbo, ibo in self.buffers:
             vbo.release()
             ibo.release()
+        if self.impostors is not None:
+            self.impostors.release()
+            self.impostors = None
         for bufs in self.instances.values():
             for b in bufs:
                 b.release()
