@@ -54,7 +54,7 @@ vec3 sky_radiance(vec3 dir, bool discs) {
         sky += vec3(60.0) * u_sun_illuminance * toward * (1.0 - 0.6 * (1.0 - mu));
     }
     float pixel = 2.0 * u_fov_y / u_resolution.y;
-    sky += (stars(dir, pixel) * 0.06 * u_night + moon(dir, u_sun_dir) * 0.35 * (0.3 + 0.7 * u_night))
+    sky += (stars(dir, pixel) * 0.12 * u_night + moon(dir, u_sun_dir) * 1.0 * (0.3 + 0.7 * u_night))
          * toward;
     return sky;
 }

@@ -18,7 +18,7 @@ void main() {
     if (u_mode == 1) {         // perspective depth: linearise towards the near plane
         o_colour = vec4(vec3(1.0 - pow(v.r, 64.0)), 1.0);
     } else if (u_mode == 3) {  // orthographic depth (shadow map): linear, stretched
-        o_colour = vec4(vec3(v.r >= 1.0 ? 1.0 : smoothstep(0.75, 1.0, v.r)), 1.0);
+        o_colour = vec4(vec3(v.r >= 1.0 ? 1.0 : smoothstep(0.45, 1.0, v.r)), 1.0);
     } else if (u_mode == 2) {
         o_colour = vec4(v.xyz * 0.5 + 0.5, 1.0);
     } else {
