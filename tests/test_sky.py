@@ -180,14 +180,17 @@ def shadow_ratio(gl_ctx, heights, spacing, camera, tod=0.25 + 25 / 360, size=(16
 
 
 def test_a_wall_a_kilometre_away_casts_a_shadow(gl_ctx):
-    # the sun is low behind the wall (azimuth +z towards the camera: no, from the far side)
+    # the sun stands 20 degrees up beyond the wall, so its shadow falls towards the camera
     heights, spacing = flat_wall(1000.0)
     cam = Camera(position=(0.0, 60.0, 0.0), yaw=0.0, pitch=-0.03, fov_deg=12.0)
-    ratio, geo = shadow_ratio(gl_ctx, heights, spacing, cam, tod=0.75 - 20 / 360)
-    ground = geo & (ratio < 2.0)
-    dark = int((ground & (ratio < 0.6)).sum())
-    print(f"wall at 1 km: {dark} ground pixels in shadow of {int(ground.sum())}")
-    assert dark > 40
+    dark = {}
+    for reach in (2000.0, 350.0):  # 350 m: the reach of the single shadow map before
+        ratio, geo = shadow_ratio(gl_ctx, heights, spacing, cam, tod=0.75 - 20 / 360,
+                                  settings={"shadow.distance": reach})
+        dark[reach] = int((geo & (ratio < 0.6)).sum())
+    print(f"wall at 1 km: ground pixels in its shadow {dark[2000.0]} (cascades to 2 km), "
+          f"{dark[350.0]} (shadows to 350 m)")
+    assert dark[2000.0] > 40 and dark[350.0] == 0
 
 
 def test_no_cascade_seam_on_a_flat_plane(gl_ctx):

@@ -17,7 +17,7 @@ vec3 stars(vec3 dir, float pixel) {
     vec3 g = d * SCALE;
     vec3 cell = floor(g);
     vec3 h = hash33(cell);
-    if (h.x < 0.9)
+    if (h.x < 0.96)
         return vec3(0.0);
     vec3 centre = cell + 0.25 + 0.5 * hash33(cell + 17.0);
     float dist = length(g - centre) / SCALE;  // radians, roughly
