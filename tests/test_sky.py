@@ -213,3 +213,33 @@ def test_subtexel_camera_moves_keep_shadow_edges(gl_ctx):
     changed = [float((m ^ masks[0]).sum() / masks[0].sum()) for m in masks[1:]]
     print(f"shadowed pixels changed by sub-texel moves: {changed}")
     assert max(changed) < 0.02
+
+
+def test_sky_luts_are_redrawn_only_when_the_sun_moves(gl_ctx):
+    h, s = hills()
+
+    def configure(app):
+        core(app)
+
+    app = App(gl=gl_ctx, output_size=(64, 36))
+    app.use(configure, scene(h, s, horizon_camera(), 0.4))
+    try:
+        app.start()
+        app.frame(1 / 60)
+        view = app.runtime.texture("sky.view")
+        trans = app.runtime.texture("sky.transmittance")
+        assert read_texture(view).max() > 0
+        zeros = np.zeros(view.width * view.height * 4, np.float16).tobytes()
+        view.write(zeros)
+        trans.write(np.zeros(trans.width * trans.height * 4, np.float16).tobytes())
+        app.frame(1 / 60)  # nothing changed: the kept LUTs are not drawn again
+        assert read_texture(view).max() == 0 and read_texture(trans).max() == 0
+        esper.get_component(Sun)[0][1].time_of_day = 0.41  # 3.6 degrees on
+        app.frame(1 / 60)
+        assert read_texture(view).max() > 0  # the sky-view LUT follows the sun
+        assert read_texture(trans).max() == 0  # the atmosphere did not change
+        app.settings.set("sky.mie", 2.0)
+        app.frame(1 / 60)
+        assert read_texture(app.runtime.texture("sky.transmittance")).max() > 0
+    finally:
+        app.close()
