@@ -54,7 +54,8 @@ def main() -> int:
         cam.yaw = math.atan2(-m[0], -m[2])
         cam.pitch = math.asin(m[1]) - 0.32
 
-    shot(gl, args.out / "sky_night.png", 0.9, turn=to_moon)
+    shot(gl, args.out / "sky_night.png", 0.9, {"settings": {"sky.cloud_coverage": "0.3"}},
+         turn=to_moon)
     shot(gl, args.out / "sky_cascades.png", 0.4,
          {"buffer_view": ["ldr", "shadow_map"]})
     return 0
