@@ -22,6 +22,7 @@ def render_gallery(out: Path, size: tuple[int, int] = (1200, 400), folder: Path 
     from engine.gpu.framegraph import FrameGraph
     from engine.gpu.graph_runtime import GraphRuntime
     from engine.gpu.resources import Stage, Target
+    from engine.settings import Settings
     from game.vegetation import MODEL_NAMES
     from systems.gbuffer import GBUFFER
     from systems.scatter import VegetationBatch
@@ -35,7 +36,7 @@ def render_gallery(out: Path, size: tuple[int, int] = (1200, 400), folder: Path 
     graph.add_pass("gbuffer", lambda ctx: None, stage=Stage.GEOMETRY, writes=GBUFFER)
     graph.add_pass("shadow", lambda ctx: None, stage=Stage.SHADOW,
                    writes=(Target("shadow_map", "depth24", (16, 16)),))
-    app = SimpleNamespace(gl=gl, graph=graph, resources={})
+    app = SimpleNamespace(gl=gl, graph=graph, resources={}, settings=Settings())
     veg = VegetationSystem(tuple(names), folder=folder)
     veg.declare(app)
     graph.output = "albedo"

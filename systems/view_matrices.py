@@ -42,8 +42,9 @@ class ViewSystem(System):
         sun = suns[0][1] if suns else None
         frame = frame_data(camera, sun, app.output_size, app.clock.time)
         sky = app.resources.get(SkySettings)
-        if sun is not None and sky is not None:
-            frame.light_dir, frame.light_color, frame.sky = sky_light(sun, sky, camera.position[1])
+        if sky is not None:  # without a sun entity: a default one standing still
+            frame.light_dir, frame.light_color, frame.sky = sky_light(
+                sun if sun is not None else Sun(day_length_s=0.0), sky, camera.position[1])
         shadow = app.resources.get(ShadowSettings)
         if shadow is not None and shadow.enabled:
             self._check_atlas(app, shadow)

@@ -195,3 +195,11 @@ def test_far_plants_become_impostor_cards(gl_ctx, tmp_path):
     overlap = (m & c).sum() / (m | c).sum()
     assert overlap > 0.7, overlap
     assert abs(float(card["albedo"][c][:, 0].mean()) - float(mesh["albedo"][m][:, 0].mean())) < 20
+
+
+def test_plant_gallery_renders(tmp_path):
+    from game.plant_preview import render_gallery
+
+    img = np.asarray(Image.open(render_gallery(tmp_path / "g.png", (180, 60))))
+    sky = np.array([0.62, 0.74, 0.86]) * 255
+    assert (np.abs(img[..., :3] - sky).max(axis=-1) > 30).mean() > 0.02  # plants were drawn

@@ -65,9 +65,10 @@ void main() {
     vec3 view_dir = normalize(far_point - u_camera_pos);
     vec4 n4 = texture(t_normal, v_uv);
     vec3 l = normalize(u_light_dir);
-    vec3 zenith = texture(t_sky_view, skyview_uv(vec3(0.0, 1.0, 0.0), u_sun_dir, camera_radius())).rgb
-                * (PI * u_sun_illuminance) + u_night * vec3(0.004, 0.006, 0.012);
     if (depth >= 1.0 || n4.w < 0.5) {
+        vec3 zenith = texture(t_sky_view, skyview_uv(vec3(0.0, 1.0, 0.0), u_sun_dir,
+                                                     camera_radius())).rgb
+                    * (PI * u_sun_illuminance) + u_night * vec3(0.004, 0.006, 0.012);
         vec3 sky = sky_radiance(view_dir, true);
         vec4 cloud = cloud_layer(u_camera_pos, view_dir, l, u_light_color, zenith * 1.5);
         o_colour = vec4(sky * (1.0 - cloud.a) + cloud.rgb, 1.0);
