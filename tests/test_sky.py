@@ -243,3 +243,26 @@ def test_sky_luts_are_redrawn_only_when_the_sun_moves(gl_ctx):
         assert read_texture(app.runtime.texture("sky.transmittance")).max() > 0
     finally:
         app.close()
+
+
+@pytest.mark.slow
+def test_impostors_leave_the_near_picture(gl_ctx):
+    """The demo frame with distant plants as cards against all plants as meshes: the lower
+    half of the image (the near ground) stays the same."""
+    from game.scene import build_app
+
+    def frame(distance):
+        app = build_app(gl=gl_ctx, size=(160, 90), use_entry_points=False, script=None,
+                        config={"settings": {"vegetation.impostor_distance": distance}})
+        try:
+            app.start()
+            app.frame(1 / 60)
+            return app.runtime.read_output()[..., :3].astype(np.float32)
+        finally:
+            app.close()
+
+    cards, meshes = frame(220.0), frame(0.0)
+    near = float(np.abs(cards[45:] - meshes[45:]).mean())
+    whole = float(np.abs(cards - meshes).mean())
+    print(f"impostors vs meshes, mean |difference| of 255: near half {near:.2f}, whole {whole:.2f}")
+    assert near < 2.0 and whole > 0.0
