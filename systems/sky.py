@@ -39,6 +39,8 @@ from engine.sky_model import EARTH, moon_direction, moon_illumination, transmitt
 __all__ = ["sky", "SkySettings", "SkyFrame", "sky_light", "SKY_INPUTS"]
 
 SKY_INPUTS = ("sky.transmittance", "sky.multiscatter", "sky.view", "sky.irradiance")
+ENVIRONMENT = "sky.environment"
+ENVIRONMENT_SIZE = 32
 SUN_RADIUS = 0.00465  # radians
 MOON_RADIUS = 0.0045
 
@@ -192,8 +194,47 @@ def sky(app: App) -> None:
     def atm_key(ctx: Any, kept: Any) -> Any:
         return atmosphere_key()
 
+    def environment_key(ctx: Any, kept: Any) -> Any:
+        frame = ctx.frame
+        clouds = (settings.clouds, settings.cloud_coverage, settings.cloud_height,
+                  settings.wind_speed, settings.wind_direction)
+        # the clouds drift: follow them every 2 s of game time
+        return (drawn.get("sky.view", (None, None))[0], clouds, int(frame.time // 2.0),
+                tuple(round(c, 3) for c in frame.light_color), tuple(frame.light_dir))
+
     def irradiance_key(ctx: Any, kept: Any) -> Any:
-        return drawn.get("sky.view", (None, None))[0]
+        return drawn.get(ENVIRONMENT, (None, None))[0]
+
+    scratch: dict[str, Any] = {}
+
+    def prepare_environment(gl: Any) -> None:
+        prepare(ENVIRONMENT, "sky/environment.frag")(gl)
+        if "fbo" not in scratch:
+            size = (ENVIRONMENT_SIZE, ENVIRONMENT_SIZE)
+            scratch["tex"] = gl.texture(size, 4, dtype="f2")
+            scratch["fbo"] = gl.framebuffer(color_attachments=[scratch["tex"]])
+            app.on_close(lambda: (scratch["fbo"].release(), scratch["tex"].release()))
+
+    def draw_environment(ctx: Any) -> None:
+        """The six faces, each drawn into a scratch texture and copied into its cube face
+        (moderngl attaches whole textures only, not cube faces)."""
+        if ctx.frame is None or ctx.frame.sky is None:
+            return
+        cube = ctx.target(ENVIRONMENT)
+        last = drawn.get(ENVIRONMENT)
+        k = environment_key(ctx, None)
+        if last is not None and last[1] is cube and last[0] == k:
+            return
+        drawn[ENVIRONMENT] = (k, cube)
+        fbo = scratch["fbo"]
+        fbo.use()
+        fbo.viewport = (0, 0, ENVIRONMENT_SIZE, ENVIRONMENT_SIZE)
+        st: SkyFrame = ctx.frame.sky
+        for face in range(6):
+            uniforms = {**lighting_uniforms(ctx.frame), **sun_uniforms(ctx), "u_face": face,
+                        "u_size": float(ENVIRONMENT_SIZE), "u_night": st.night}
+            programs[ENVIRONMENT].draw(ctx, **uniforms)
+            cube.write(face, scratch["tex"].read())
 
     app.graph.add_pass("sky.transmittance",
                        lut_pass("sky.transmittance", atm_key,
@@ -215,8 +256,17 @@ def sky(app: App) -> None:
                        prepare=prepare("sky.view", "sky/skyview.frag"),
                        writes=(Target("sky.view", "rgba16f", (128, 64), clear=None,
                                       persistent=True),))
-    app.graph.add_pass("sky.irradiance", lut_pass("sky.irradiance", irradiance_key, sun_uniforms),
-                       stage=Stage.LIGHT_INPUTS, reads=("sky.transmittance", "sky.view"),
+    app.graph.add_pass(ENVIRONMENT, draw_environment, stage=Stage.LIGHT_INPUTS,
+                       reads=("sky.view",), prepare=prepare_environment,
+                       writes=(Target(ENVIRONMENT, "rgba16f", (ENVIRONMENT_SIZE, ENVIRONMENT_SIZE),
+                                      clear=None, cube=True, persistent=True),))
+
+    def irradiance_uniforms(ctx: Any) -> dict[str, Any]:
+        return {**sun_uniforms(ctx), "u_sun_illuminance": ctx.frame.sky.sun_illuminance}
+
+    app.graph.add_pass("sky.irradiance",
+                       lut_pass("sky.irradiance", irradiance_key, irradiance_uniforms),
+                       stage=Stage.LIGHT_INPUTS, reads=("sky.transmittance", ENVIRONMENT),
                        prepare=prepare("sky.irradiance", "sky/irradiance.frag"),
                        writes=(Target("sky.irradiance", "rgba16f", (9, 1), clear=None,
                                       filter="nearest", persistent=True),))

@@ -266,3 +266,30 @@ def test_impostors_leave_the_near_picture(gl_ctx):
     whole = float(np.abs(cards - meshes).mean())
     print(f"impostors vs meshes, mean |difference| of 255: near half {near:.2f}, whole {whole:.2f}")
     assert near < 2.0 and whole > 0.0
+
+
+def test_environment_cubemap_faces_follow_the_sky(gl_ctx):
+    """The cube's face towards a low sun in the east (+x) is brighter than the west face;
+    the top face is bluer than red; the diffuse SH light follows from it."""
+    h, s = hills()
+    app = App(gl=gl_ctx, output_size=(64, 36))
+    app.use(lambda a: (core(a), a.settings.set("sky.clouds", False)),
+            scene(h, s, horizon_camera(), 0.30))
+    try:
+        app.start()
+        app.frame(1 / 60)
+        cube = app.runtime.texture("sky.environment")
+        faces = [np.frombuffer(cube.read(i), np.float16).astype(np.float32).reshape(32, 32, 4)
+                 for i in range(6)]
+        sh = read_texture(app.runtime.texture("sky.irradiance"))
+    finally:
+        app.close()
+    # GL's face layout: row 0 of the +x and -x faces looks up (t = -1 maps to y = +1)
+    east, west = faces[0][:16, ..., :3].mean(-1).max(), faces[1][:16, ..., :3].mean(-1).max()
+    east_low = faces[0][16:, ..., :3].mean()
+    top, bottom = faces[2][..., :3].mean(), faces[3][..., :3].mean()
+    print(f"environment: brightest east {east:.3f}, west {west:.3f}; east below the horizon "
+          f"{east_low:.3f}, top {top:.3f}, bottom {bottom:.3f}")
+    assert east > 1.5 * west and east > 1.5 * east_low and top > 1.5 * bottom
+    assert faces[2][..., 2].mean() > faces[2][..., 0].mean()
+    assert np.isfinite(sh).all() and sh[0, 0, :3].min() > 0  # the constant SH term is lit
