@@ -1,17 +1,19 @@
 """The sky feature: Hillaire 2020 atmosphere LUTs, diffuse sky light, sun, moon and clouds.
 
-`sky(app)` registers `SkySettings` and declares four LIGHT_INPUTS passes into persistent
-targets the lighting pass samples:
+`sky(app)` registers `SkySettings` and declares five LIGHT_INPUTS passes into persistent
+targets (the lighting pass samples all but the cube, which the SH integration reads):
 
 | pass | target | size | redrawn when |
 | --- | --- | --- | --- |
 | `sky.transmittance` | `sky.transmittance` | 256x64 | the atmosphere settings change |
 | `sky.multiscatter` | `sky.multiscatter` | 32x32 | the same |
 | `sky.view` | `sky.view` (radiance by azimuth from the sun, latitude) | 128x64 | see below |
-| `sky.irradiance` | `sky.irradiance` (9 SH coefficients of the sky's light) | 9x1 | with `sky.view` |
+| `sky.environment` | `sky.environment` (sky and clouds, a cubemap) | 32x32 | see below |
+| `sky.irradiance` | `sky.irradiance` (9 SH coefficients of the sky's light) | 9x1 | with the cube |
 
 `sky.view` is redrawn when the sun turns more than `sky.sun_step_deg`, the camera's height
-changes by 100 m, or the atmosphere changes. Each pass keeps the key of what it drew and
+changes by 100 m, or the atmosphere changes; the cube with it, when the light changes, and
+every 2 s of game time (the clouds drift). Each pass keeps the key of what it drew and
 skips the draw while the key and its target are
 unchanged (a reallocated target draws again). The view system computes the frame's light
 (`sky_light`): the sun's colour is its transmittance through the same atmosphere, so a low
@@ -213,7 +215,8 @@ def sky(app: App) -> None:
             size = (ENVIRONMENT_SIZE, ENVIRONMENT_SIZE)
             scratch["tex"] = gl.texture(size, 4, dtype="f2")
             scratch["fbo"] = gl.framebuffer(color_attachments=[scratch["tex"]])
-            app.on_close(lambda: (scratch["fbo"].release(), scratch["tex"].release()))
+            app.on_close(scratch["fbo"].release)
+            app.on_close(scratch["tex"].release)
 
     def draw_environment(ctx: Any) -> None:
         """The six faces, each drawn into a scratch texture and copied into its cube face
