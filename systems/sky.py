@@ -12,14 +12,14 @@ targets (the lighting pass samples all but the cube, which the SH integration re
 | `sky.irradiance` | `sky.irradiance` (9 SH coefficients of the sky's light) | 9x1 | with the cube |
 
 `sky.view` is redrawn when the sun turns more than `sky.sun_step_deg`, the camera's height
-changes by 100 m, or the atmosphere changes; the cube with it, when the light changes, and
-every 2 s of game time (the clouds drift). Each pass keeps the key of what it drew and
-skips the draw while the key and its target are
-unchanged (a reallocated target draws again). The view system computes the frame's light
-(`sky_light`): the sun's colour is its transmittance through the same atmosphere, so a low
-sun reddens the terrain; at night the moon (its direction from the time of day and
-`sky.moon_phase`) is the light. Clouds, stars, the sun and moon discs and aerial
-perspective are evaluated per pixel in the lighting pass (`shaders/sky/`).
+changes by 100 m, or the atmosphere changes; the cube with it and every 2 s of game time
+(the clouds drift). Each pass keeps the key of what it drew and skips the draw while the
+key and its target are unchanged (a reallocated target draws again). The view system
+computes the frame's light (`sky_light`): the sun's colour is its transmittance through
+the same atmosphere, so a low sun reddens the terrain; at night the moon (its direction
+from the time of day and `sky.moon_phase`) is the light. Clouds, stars, the sun and moon
+discs and aerial perspective are evaluated per pixel in the lighting pass
+(`shaders/sky/`).
 """
 
 from __future__ import annotations
@@ -200,9 +200,8 @@ def sky(app: App) -> None:
         frame = ctx.frame
         clouds = (settings.clouds, settings.cloud_coverage, settings.cloud_height,
                   settings.wind_speed, settings.wind_direction)
-        # the clouds drift: follow them every 2 s of game time
-        return (drawn.get("sky.view", (None, None))[0], clouds, int(frame.time // 2.0),
-                tuple(round(c, 3) for c in frame.light_color), tuple(frame.light_dir))
+        # the sky view's key follows the sun in steps; the clouds drift: every 2 s of game time
+        return (drawn.get("sky.view", (None, None))[0], clouds, int(frame.time // 2.0))
 
     def irradiance_key(ctx: Any, kept: Any) -> Any:
         return drawn.get(ENVIRONMENT, (None, None))[0]
