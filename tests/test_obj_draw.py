@@ -15,6 +15,8 @@ from engine.gpu.framegraph import FrameGraph
 from engine.gpu.graph_runtime import GraphRuntime
 from engine.gpu.instanced import VEGETATION_MATERIAL, gather_instances
 from engine.gpu.resources import Stage, Target
+from engine.settings import Settings
+from engine.shadow_cascades import Cascade
 from systems.gbuffer import GBUFFER
 from systems.scatter import VegetationBatch
 from systems.vegetation import VegetationSystem
@@ -50,12 +52,14 @@ def render(gl_ctx, tmp_path, instances, d=0.5, cull=100.0, shadow=False):
     graph.add_pass("gbuffer", lambda ctx: None, stage=Stage.GEOMETRY, writes=GBUFFER)
     graph.add_pass("shadow", lambda ctx: None, stage=Stage.SHADOW,
                    writes=(Target("shadow_map", "depth24", SIZE, clear=1.0, filter="nearest"),))
-    app = SimpleNamespace(gl=gl_ctx, graph=graph, resources={})
+    app = SimpleNamespace(gl=gl_ctx, graph=graph, resources={}, settings=Settings())
     veg = VegetationSystem(names, folder=tmp_path, cull={"alpha": cull, "solid": cull})
     veg.declare(app)
     cam = Camera(position=(0.0, 1.0, 4.0), yaw=0.0, pitch=0.0, near=0.1, far=200.0)
     frame = frame_data(cam, None, SIZE, 0.0)
-    frame.light_view_proj = frame.view_proj  # the shadow caster draws from the camera here
+    # one cascade over the whole target that draws from the camera here
+    frame.cascades = [Cascade(0, 0.0, 100.0, frame.view_proj, (0, 0, *SIZE), 0.01,
+                              frame.camera_pos, 1000.0, redraw=True)]
     app.resources[FrameData] = frame
     graph.output = "shadow_map" if shadow else "albedo"
     for model, x, y, z in instances:
@@ -92,7 +96,9 @@ def test_dissolve_rule_discards_transparent_half(gl_ctx, tmp_path):
     assert cols.min() >= centre - 1
     assert (a[covered][:, 0] > 150).all()  # red texel colour
     assert (out["material"][covered][:, 2] == VEGETATION_MATERIAL).all()
-    assert out["units"]["gbuffer.vegetation"] == {"vegetation.textures": 0}
+    assert out["units"]["gbuffer.vegetation"] == {"vegetation.textures": 0,
+                                                  "vegetation.impostor_albedo": 1,
+                                                  "vegetation.impostor_normal": 2}
 
 
 def test_d_equal_one_draws_the_whole_card(gl_ctx, tmp_path):
@@ -163,3 +169,37 @@ def test_instance_cache_repacks_only_when_batches_change():
     cache.update([a])
     vis = cache.visible(np.zeros(3), np.array([10.0, 10.0]))
     assert len(vis[0]) == 1 and len(vis[1]) == 0
+
+
+def test_far_plants_become_impostor_cards(gl_ctx, tmp_path):
+    """Beyond the impostor distance a plant is drawn as its two cards: the same place, the
+    same colour, a similar silhouette."""
+    import dataclasses
+
+    def drawn(impostor_distance):
+        orig = VegetationSystem.declare
+
+        def declare(self, app):
+            orig(self, app)
+            self.settings = dataclasses.replace(self.settings, impostor_distance=impostor_distance)
+
+        VegetationSystem.declare = declare
+        try:
+            return render(gl_ctx, tmp_path / f"i{impostor_distance}", [(1, 0.0, 0.0, -4.0)])
+        finally:
+            VegetationSystem.declare = orig
+
+    mesh, card = drawn(0.0), drawn(5.0)
+    m, c = mesh["albedo"][..., 3] > 0, card["albedo"][..., 3] > 0
+    assert m.sum() > 20 and c.sum() > 20
+    overlap = (m & c).sum() / (m | c).sum()
+    assert overlap > 0.7, overlap
+    assert abs(float(card["albedo"][c][:, 0].mean()) - float(mesh["albedo"][m][:, 0].mean())) < 20
+
+
+def test_plant_gallery_renders(tmp_path):
+    from game.plant_preview import render_gallery
+
+    img = np.asarray(Image.open(render_gallery(tmp_path / "g.png", (180, 60))))
+    sky = np.array([0.62, 0.74, 0.86]) * 255
+    assert (np.abs(img[..., :3] - sky).max(axis=-1) > 30).mean() > 0.02  # plants were drawn

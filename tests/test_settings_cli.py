@@ -24,7 +24,7 @@ def test_settings_lists_every_key_with_type_default_range_help(capsys):
     assert {"shadow.enabled", "shadow.resolution", "sea.enabled", "tonemap.exposure",
             "vegetation.enabled", "heat_haze.strength"} <= set(rows)
     res = rows["shadow.resolution"]
-    assert res["type"] == "int" and res["default"] == 2048 and res["range"] == [256, 8192]
+    assert res["type"] == "int" and res["default"] == 1024 and res["range"] == [128, 4096]
     assert all(r["help"] for r in rows.values())
     assert main(["settings"]) == 0 and "tonemap.exposure" in capsys.readouterr().out
 
@@ -35,6 +35,12 @@ def test_settings_lists_every_key_with_type_default_range_help(capsys):
     ("shadow.enabled=perhaps", "expected true or false"),
     ("nosuch.key=1", "unknown setting 'nosuch.key' (known: "),
     ("shadow", "expected KEY=VALUE"),
+    ("sky.day_length=nan", "sky.day_length: "),
+    ("sky.day_length=-5", "out of range"),
+    ("sky.cloud_coverage=2", "out of range"),
+    ("sky.clouds=maybe", "expected true or false"),
+    ("shadow.cascades=9", "out of range"),
+    ("shadow.cull=back", "shadow.cull: "),
 ])
 def test_bad_settings_are_one_error_line(item, message, capsys):
     assert main(["graph", "--scene", "mesh", "--set", item]) == 2
@@ -60,14 +66,14 @@ def test_graph_json_follows_the_settings(capsys):
 def test_settings_are_recorded_in_replays(tmp_path, capsys):
     out = tmp_path / "s.replay"
     assert main(["record", "--ticks", "3", "--scene", "mesh", "--out", str(out),
-                 "--set", "shadow.radius=120"]) == 0
+                 "--set", "shadow.distance=120"]) == 0
     config = next(json.loads(line.split(" ", 1)[1]) for line in out.read_text().splitlines()
                   if line.startswith("config "))
-    assert config["settings"] == {"shadow.radius": "120"}
+    assert config["settings"] == {"shadow.distance": "120"}
     from engine.replay import Recording
     from game.commands.replay import _app_factory
 
     app = _app_factory([])(Recording.load(out))
     with app:
         app.start()
-        assert app.settings.value("shadow.radius") == 120.0
+        assert app.settings.value("shadow.distance") == 120.0
