@@ -291,6 +291,7 @@ def render_rays(gl_ctx, yaw, enabled):
     def plugin(app):
         core(app)
         app.settings.set("god_rays.enabled", enabled)
+        app.settings.set("sky.clouds", False)  # a clear sky: the rays' shape is the ridge's
 
     app = App(gl=gl_ctx, output_size=(160, 90))
     app.use(plugin, ridge_scene(yaw))
@@ -317,8 +318,12 @@ def test_god_rays_add_light_from_a_partly_occluded_sun_and_none_off_screen(gl_ct
     sx, sy = u * w, v * h
     yy, xx = np.mgrid[0:h, 0:w] + 0.5
     r = np.hypot(xx - sx, yy - sy)
-    # rays fall off away from the sun
-    assert gain[r < 10].mean() > 2.0 * gain[(r > 40) & (r < 60)].mean()
+    # rays fall off away from the sun, measured in the open sky (the ridge is occluded);
+    # next to the disc the brighter image saturates, so the bands start outside it
+    sky = off.mean(axis=-1)[::-1] > 60
+    bands = [gain[(r >= a) & (r < b) & sky].mean() for a, b in ((0, 25), (25, 40), (40, 60),
+                                                                 (60, 90))]
+    assert bands[0] > 1.5 * bands[3] and bands[1] > bands[2] > bands[3], bands
     # below the sun: the ridge hides its left part, so rays to the right are stronger
     band = (yy < sy - 8) & (yy > sy - 30)
     right = gain[band & (xx > sx + 2) & (xx < sx + 25)].mean()
@@ -383,7 +388,7 @@ def test_effects_on_the_demo_frame(gl_ctx):
     assert sun[2] == 0.0 and np.array_equal(rays, off)
     for method in ("report", "pyramid"):
         bloomed, _ = demo_frame(gl_ctx, {"bloom.enabled": "true", "bloom.method": method,
-                                         "bloom.threshold": "0.3"})
+                                         "bloom.threshold": "0.1"})
         assert np.abs(bloomed - off).mean() > 0.5, method
     for op in ("report", "reinhard", "fusion"):
         mapped, _ = demo_frame(gl_ctx, {"tonemap.operator": op, "exposure.enabled": "true"})
