@@ -4,34 +4,48 @@ Mods are found through the entry-point group `terra.mods` and through files
 given on the command line (`--mod path/to/file.py`, which must define
 `mod(app)`). A mod that fails to import, raises while registering, breaks the
 schedule, raises in one of its systems, its state hash or its teardown, or runs
-past its time budget (config `mods.budget_ms` per system or pass call, ten times that
+past its time budget (setting `mods.budget_ms` per system or pass call, ten times that
 for import and registration) is dropped with a report naming it; the engine
 keeps running without it.
 """
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 import sys
 from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any
 
-__all__ = ["ENTRY_POINT_GROUP", "load_mods", "apply_mod", "mod_budget", "DEFAULT_BUDGET_MS"]
+from engine.settings import SettingsGroup, setting
+
+__all__ = ["ENTRY_POINT_GROUP", "load_mods", "apply_mod", "mod_budget", "DEFAULT_BUDGET_MS",
+           "ModSettings"]
 
 ENTRY_POINT_GROUP = "terra.mods"
 DEFAULT_BUDGET_MS = 500.0  # per call of a mod's system; headless CPU rendering is slow
 LOAD_BUDGET_FACTOR = 10  # import and registration may take ten calls' worth
 
 
+@dataclass(slots=True)
+class ModSettings(SettingsGroup):
+    """The watchdog over mods."""
+
+    group = "mods"
+    budget_ms: float = setting(DEFAULT_BUDGET_MS, "milliseconds a mod's system or pass may take "
+                               "per call (import and mod(app): ten times that); 0: no limit",
+                               range=(0.0, 600_000.0))
+
+
 def mod_budget(app: Any) -> float:
-    """Seconds a mod's system may take per call: config `mods.budget_ms` (<= 0: unlimited)."""
-    try:
-        ms = float(app.config.get("mods.budget_ms", DEFAULT_BUDGET_MS))
-    except (TypeError, ValueError, AttributeError):
-        ms = DEFAULT_BUDGET_MS
-    return ms / 1000.0 if ms == ms else DEFAULT_BUDGET_MS / 1000.0
+    """Seconds a mod's system or pass may take per call: setting `mods.budget_ms` (0: none)."""
+    settings = getattr(app, "settings", None)
+    if settings is None:
+        return DEFAULT_BUDGET_MS / 1000.0
+    return float(settings.add(ModSettings).budget_ms) / 1000.0
 
 
 def apply_mod(app: Any, name: str, fn: Callable[[Any], None]) -> bool:
@@ -52,6 +66,7 @@ def apply_mod(app: Any, name: str, fn: Callable[[Any], None]) -> bool:
 
 def load_mods(app: Any, paths: Iterable[str | Path] = (), use_entry_points: bool = True) -> list[str]:
     """Load and apply mods from entry points and files; return the names that loaded."""
+    mod_budget(app)  # registers the `mods` settings, so --set mods.budget_ms applies
     loaded = []
     candidates: list[tuple[str, Callable[[], Callable[[Any], None]]]] = []
     if use_entry_points:
@@ -59,7 +74,7 @@ def load_mods(app: Any, paths: Iterable[str | Path] = (), use_entry_points: bool
             candidates.append((ep.name, ep.load))
     for path in paths:
         p = Path(path)
-        candidates.append((p.stem, lambda p=p: _load_file(p)))
+        candidates.append((p.stem, functools.partial(_load_file, p)))
     from engine.watchdog import TimeBudget
 
     for name, load in candidates:

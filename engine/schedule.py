@@ -14,17 +14,13 @@ from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING, ClassVar
 
 from engine.errors import TerraError
-from engine.toposort import CycleError, toposort
+from engine.toposort import CycleError, Reachability, toposort
 
 if TYPE_CHECKING:
     from engine.app import App
 
-__all__ = ["Phase", "System", "ScheduleError", "resolve", "ambiguities", "DEFAULT_ORDER"]
+__all__ = ["Phase", "System", "ScheduleError", "resolve", "ambiguities"]
 
-DEFAULT_ORDER = (
-    "input", "camera", "streaming", "clipmap", "scatter", "sph",
-    "shadow", "gbuffer", "lighting", "post", "ui", "present",
-)
 
 
 class Phase(enum.IntEnum):
@@ -56,10 +52,11 @@ class System:
 
     name: ClassVar[str] = ""
     phase: ClassVar[Phase] = Phase.SIM
-    reads: ClassVar[tuple[type, ...]] = ()
-    writes: ClassVar[tuple[type, ...]] = ()
-    after: ClassVar[tuple[str, ...]] = ()
-    before: ClassVar[tuple[str, ...]] = ()
+    # class attributes a system may also set per instance (a plugin's placement, sources)
+    reads: tuple[type, ...] = ()
+    writes: tuple[type, ...] = ()
+    after: tuple[str, ...] = ()
+    before: tuple[str, ...] = ()
     owner: str | None = None  # the mod that added this system (set on registration)
 
     def setup(self, app: App) -> None:
@@ -147,14 +144,7 @@ def ambiguities(systems: Sequence[System]) -> list[tuple[str, str, str]]:
         for _other, first, second in _constraints(s):
             if first in succ and second in succ:
                 succ[first].add(second)
-    reach: dict[str, set[str]] = {}
-
-    def reachable(n: str) -> set[str]:
-        if n not in reach:
-            reach[n] = set()
-            for m in succ[n]:
-                reach[n] |= {m} | reachable(m)
-        return reach[n]
+    reach = Reachability(succ)
 
     out = []
     for i, a in enumerate(systems):
@@ -162,7 +152,7 @@ def ambiguities(systems: Sequence[System]) -> list[tuple[str, str, str]]:
             if a.phase != b.phase:
                 continue
             shared = (set(a.writes) & (set(b.writes) | set(b.reads))) | (set(b.writes) & set(a.reads))
-            if shared and b.name not in reachable(a.name) and a.name not in reachable(b.name):
+            if shared and not reach.ordered(a.name, b.name):
                 for comp in sorted(c.__name__ for c in shared):
                     out.append(tuple(sorted((a.name, b.name))) + (comp,))
     return sorted(set(out))  # type: ignore[arg-type]

@@ -135,7 +135,7 @@ class ClipmapSystem(System):
     phase = Phase.SIM
     reads = (Camera,)
     writes = (Clipmap,)
-    after = ("camera",)
+    after: tuple[str, ...] = ("camera",)
 
     def run(self, app: Any, dt: float) -> None:
         """Update placement and planned uploads of every clipmap."""
@@ -173,6 +173,9 @@ def set_debug_view(app: Any, mode: str | None) -> None:
         raise TerraError(f"debug view {mode!r}: this scene has no clipmap terrain")
     for _, clip in clips:
         clip.debug = mode
+    for system in app.systems:
+        if system.name == "clipmap_draw":
+            system.set_debug(app, mode)  # type: ignore[attr-defined]
 
 
 def clipmap(app: Any, source: HeightSource, config: ClipmapConfig | None = None,
@@ -182,6 +185,12 @@ def clipmap(app: Any, source: HeightSource, config: ClipmapConfig | None = None,
 
     clip = Clipmap(source, config or ClipmapConfig(), **options)
     esper.create_entity(clip)
-    app.add_system(ClipmapSystem())
-    app.add_system(ClipmapDrawSystem())
+    placement = ClipmapSystem()
+    if any(s.name == "streaming" for s in app.systems):  # place levels over this tick's blocks
+        placement.after = ("camera", "streaming")
+    app.add_system(placement)
+    # the splat textures' noise, like every random draw, comes from the world seed
+    draw = ClipmapDrawSystem(clip, seed=int(app.rng("splat").integers(0, 2**31)))
+    app.add_system(draw)
+    draw.declare(app)
     return clip

@@ -1,10 +1,15 @@
-"""A full-screen triangle program: the building block of lighting and post passes."""
+"""A full-screen triangle program: the building block of lighting and post passes.
+
+The pass's declared state (no depth test, no culling for `FULLSCREEN`) is set by the graph.
+"""
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 from engine.gpu.shaders import load_program
+from engine.paths import SHADERS
 
 __all__ = ["FullscreenProgram"]
 
@@ -12,9 +17,10 @@ __all__ = ["FullscreenProgram"]
 class FullscreenProgram:
     """A fragment shader drawn over the whole target with `common/fullscreen.vert`."""
 
-    def __init__(self, gl: Any, fragment: str, defines: dict[str, object] | None = None) -> None:
+    def __init__(self, gl: Any, fragment: str, defines: dict[str, object] | None = None,
+                 root: Path = SHADERS) -> None:
         self.gl = gl
-        self.program = load_program(gl, "common/fullscreen.vert", fragment, defines)
+        self.program = load_program(gl, "common/fullscreen.vert", fragment, defines, root=root)
         self.vao = gl.vertex_array(self.program, [])
 
     def draw(self, ctx: Any, aliases: dict[str, str] | None = None, **uniforms: Any) -> None:
@@ -25,7 +31,6 @@ class FullscreenProgram:
         for name, value in uniforms.items():
             if self.program.get(name, None) is not None:
                 self.program[name].value = value
-        self.gl.disable(self.gl.DEPTH_TEST | self.gl.CULL_FACE)
         self.vao.render(vertices=3)
 
     def draw_source(self, ctx: Any, **uniforms: Any) -> None:

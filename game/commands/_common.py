@@ -40,13 +40,21 @@ def add_app_arguments(p: argparse.ArgumentParser, size: str = "640x360") -> None
     p.add_argument("--allow-partial", action="store_true",
                    help="stream a --world store that is not completely generated (missing "
                         "blocks read as flat sea)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="settings",
+                   help="change a feature setting, e.g. --set shadow.enabled=false; repeatable "
+                        "(`terra settings` lists them)")
 
 
 def scene_config(args: argparse.Namespace) -> dict[str, object]:
-    """The scene part of the config from --world and --scene."""
+    """The scene part of the config from --world, --scene and --set."""
+    from engine.settings import parse_assignments
+
     for mod in args.mod:
         input_file(mod, "--mod")
     config: dict[str, object] = {"scene": args.scene}
+    settings = parse_assignments(getattr(args, "settings", []) or [])
+    if settings:
+        config["settings"] = settings
     if args.world is not None and args.scene != "world":
         raise TerraError(f"--world streams a store into the world scene; it does nothing with "
                          f"--scene {args.scene}")
