@@ -110,7 +110,8 @@ def check_config(config: dict[str, Any]) -> None:
         v = config[key]
         if not isinstance(v, typ) or (typ is not bool and isinstance(v, bool)):
             raise TerraError(f"config {key!r}: unexpected value {v!r}")
-        if lo is not None and (not math.isfinite(v) or not lo <= v <= hi):
+        num = float(v) if isinstance(v, int | float) else math.nan
+        if lo is not None and hi is not None and (not math.isfinite(num) or not lo <= num <= hi):
             raise TerraError(f"config {key!r}: {v!r} is out of range ({lo}..{hi})")
     bv = config.get("buffer_view")
     if bv is not None and (not isinstance(bv, list) or not all(isinstance(n, str) for n in bv)):

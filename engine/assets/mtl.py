@@ -124,7 +124,7 @@ def read_mtl(path: Path, root: Path, warnings: Warnings, max_texture: int) -> di
                 current.d = 1.0 - value
             elif kw == "illum":
                 if value != int(value) or not 0 <= value <= 10:
-                    raise ObjError(f"{where}: illum must be an integer 0..10, got {vals[0][:40]}")
+                    raise ObjError(f"{where}: illum must be an integer 0..10, got {str(vals[0])[:40]}")
                 current.illum = int(value)
             else:
                 setattr(current, _SCALARS[kw], value)

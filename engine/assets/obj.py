@@ -128,8 +128,8 @@ def parse_obj(data: bytes, label: str, base: Path, root: Path,
     grp_idx = _state(grp_lines, tri.line)
 
     first_named: dict[object, int] = {}
-    for i, n in enumerate(use_names):
-        first_named.setdefault(n, i)
+    for i, used in enumerate(use_names):
+        first_named.setdefault(used, i)
     part_mats: list[Material] = []
     names: list[str] = []
     for m, mname in enumerate(part_names):

@@ -238,8 +238,8 @@ class WorldRecipe:
                 raise bad(f"rivers[{i}].wiggle", f"must be 0..2, got {rv.wiggle}")
             point(f"rivers[{i}].start", rv.start)
             point(f"rivers[{i}].end", rv.end)
-            for j, m in enumerate(rv.midpoints or ()):
-                point(f"rivers[{i}].midpoints[{j}]", m)
+            for j, mid in enumerate(rv.midpoints or ()):
+                point(f"rivers[{i}].midpoints[{j}]", mid)
             if len(rv.midpoints or ()) > 64:
                 raise bad(f"rivers[{i}].midpoints", "at most 64 points")
 
