@@ -124,6 +124,14 @@ BAD: list[tuple[str, ...]] = [
     ("sph", "scene", "dambreak", "--video", "/proc/x.mp4"),
     ("sph", "scene", "dambreak", "--video", "{tmp}/x.gif"),
     ("sph", "scene", "dambreak", "--video", "{tmp}/x.avi"),
+    # settings, and --set on the engine commands
+    ("settings", "--mod", "{tmp}/missing.py"),
+    ("settings", "--json", "extra"),
+    ("render", "--set", "nonsense"),
+    ("render", "--set", "=3"),
+    ("graph", "--set", "shadow.enabled"),
+    ("graph", "--set", "no_such.key=1"),
+    ("graph", "--set", "shadow.enabled=maybe"),
     # verify
     ("verify",),
     ("verify", "{tmp}/missing.terra"),
@@ -151,7 +159,7 @@ def files(tmp_path_factory):
 def test_matrix_has_every_subcommand_and_enough_cases():
     commands = {case[0] for case in BAD}
     assert {"play", "demo", "render", "record", "replay", "profile", "graph", "worldgen",
-            "assets", "obj", "sph", "verify"} <= commands
+            "assets", "obj", "sph", "verify", "settings"} <= commands
     assert len(BAD) >= 60
 
 

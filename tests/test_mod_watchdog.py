@@ -73,10 +73,10 @@ def test_record_prints_mod_failures(tmp_path, capsys):
 
 
 PASS = """
-    from engine.gpu.resources import Target
+    from engine.gpu.resources import Stage, Target
 
     def mod(app):
-        app.graph.add_pass("mod.reader", lambda ctx: None, reads=("no_such_target",),
+        app.graph.add_pass("mod.reader", lambda ctx: None, stage=Stage.UI, reads=("no_such_target",),
                            writes=(Target("mod_out", "rgba8"),), side_effect=True)
 """
 
@@ -96,15 +96,15 @@ def test_pass_with_unknown_input_drops_the_mod_not_the_render(tmp_path, gl_ctx):
 
 
 SLOW_PASS = """
-    from engine.gpu.resources import Target
+    from engine.gpu.resources import Stage, Target
 
     def spin(ctx):
         while True:
             pass
 
     def mod(app):
-        app.graph.add_pass("mod.spin", spin, reads=("ldr",), writes=(Target("spun", "rgba8"),),
-                           side_effect=True)
+        app.graph.add_pass("mod.spin", spin, stage=Stage.UI, reads=("ldr",),
+                           writes=(Target("spun", "rgba8"),), side_effect=True)
 """
 
 

@@ -23,9 +23,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Build the demo without a GPU (a small mesh scene) and list its settings."""
+    from game.commands._checks import input_file
     from game.commands._common import report_mods
     from game.scene import build_app
 
+    for mod in args.mod:
+        input_file(mod, "--mod")
     app = build_app(0, {"scene": "mesh", "mesh_size": 33}, gl=None, script=None, mods=args.mod,
                     use_entry_points=False)
     try:
