@@ -221,8 +221,8 @@ def generate_into_store(
 def _run_pool(workers: int, args: tuple, todo: list, store_tile: Callable[[Blobs], None]) -> None:
     """Run tile tasks on a local process pool, at most 2 x workers in flight."""
     ctx = mp.get_context("spawn")  # no fork of a process that may hold threads and sqlite
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
-                             initializer=_die_with_parent) as pool:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_die_with_parent,
+                             initargs=(os.getpid(),)) as pool:
         pending: set = set()
         it = iter(todo)
         try:
@@ -238,16 +238,16 @@ def _run_pool(workers: int, args: tuple, todo: list, store_tile: Callable[[Blobs
                 for f in finished:
                     store_tile(f.result())
         except BaseException:
-            for f in pending:
-                f.cancel()
-            # Ctrl-C/SIGTERM or a failed write: stop the running tiles now instead of
-            # waiting for them (the executor has no public way to kill its workers)
+            # Ctrl-C/SIGTERM or a failed write: stop the running tiles now instead of waiting
+            # for them (the executor has no public way to kill its workers). The futures are
+            # left alone: the executor fails them itself, and cancelling them first makes its
+            # manager thread raise InvalidStateError (CPython 3.11).
             for proc in list((getattr(pool, "_processes", None) or {}).values()):
                 proc.terminate()
             raise
 
 
-def _die_with_parent() -> None:
+def _die_with_parent(parent: int) -> None:
     """Worker initializer: on Linux, have the kernel send SIGTERM when the parent dies."""
     try:
         import ctypes
@@ -257,6 +257,8 @@ def _die_with_parent() -> None:
         libc.prctl(1, int(signal.SIGTERM))  # PR_SET_PDEATHSIG
     except (OSError, AttributeError):
         pass  # not Linux: workers end when they find the parent's pipe closed
+    if os.getppid() != parent:  # the parent died before the line above took effect
+        os._exit(1)
 
 
 def _dask_client(address: str, timeout: float) -> Any:

@@ -40,15 +40,22 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run_replay)
 
 
-def _app_factory(mods: list[Path]):  # type: ignore[no-untyped-def]
-    """A factory of sim-only demo apps for a recording's seed and config, with `mods`."""
+def _make_app(rec, mods: list[Path] | tuple[Path, ...] = ()):  # type: ignore[no-untyped-def]
+    """A sim-only demo app for a recording's seed and config, with `mods` (already checked:
+    the recording's own mod list is never loaded from here)."""
     from game.scene import build_app
 
+    # where the demo world is cached is this machine's choice, not the recording's
+    config = {k: v for k, v in rec.config.items() if k not in ("mods", "world_cache")}
+    return build_app(rec.seed, config, gl=None, script=None, mods=list(mods),
+                     use_entry_points=False)
+
+
+def _app_factory(mods: list[Path]):  # type: ignore[no-untyped-def]
+    """A factory of `_make_app` apps with `mods` that remembers them (to print mod reports)."""
+
     def make(rec):  # type: ignore[no-untyped-def]
-        # mods were resolved above; where the demo world is cached is this machine's choice
-        config = {k: v for k, v in rec.config.items() if k not in ("mods", "world_cache")}
-        app = build_app(rec.seed, config, gl=None, script=None, mods=mods,
-                        use_entry_points=False)
+        app = _make_app(rec, mods)
         make.apps.append(app)  # type: ignore[attr-defined]
         return app
 
