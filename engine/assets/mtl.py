@@ -114,17 +114,17 @@ def read_mtl(path: Path, root: Path, warnings: Warnings, max_texture: int) -> di
             rgb = vals * 3 if len(vals) == 1 else (vals + [vals[-1]] * 2)[:3]
             setattr(current, _COLOURS[kw], (float(rgb[0]), float(rgb[1]), float(rgb[2])))
         elif kw in _SCALARS or kw in ("d", "tr", "illum"):
-            vals = [a for a in args if a != "-halo"]
-            if not vals:
+            words = [a for a in args if a != "-halo"]
+            if not words:
                 raise ObjError(f"{where}: {keyword} needs a number")
-            value = _number(vals[0], where)
+            value = _number(words[0], where)
             if kw == "d":
                 current.d = value
             elif kw == "tr":
                 current.d = 1.0 - value
             elif kw == "illum":
                 if value != int(value) or not 0 <= value <= 10:
-                    raise ObjError(f"{where}: illum must be an integer 0..10, got {str(vals[0])[:40]}")
+                    raise ObjError(f"{where}: illum must be an integer 0..10, got {words[0][:40]}")
                 current.illum = int(value)
             else:
                 setattr(current, _SCALARS[kw], value)

@@ -124,7 +124,7 @@ def parse_obj(data: bytes, label: str, base: Path, root: Path,
     part_index = {n: i for i, n in enumerate(part_names)}
     part_of_use = np.array([part_index.get(n, -1) for n in name_of_use])
     material_of = part_of_use[use_idx + 1]
-    sm = np.array([0] + [int(v) for v in sm_vals], dtype=np.int64)[_state(sm_lines, tri.line) + 1]
+    sm = np.array([0, *sm_vals], dtype=np.int64)[_state(sm_lines, tri.line) + 1]
     grp_idx = _state(grp_lines, tri.line)
 
     first_named: dict[object, int] = {}
@@ -133,15 +133,15 @@ def parse_obj(data: bytes, label: str, base: Path, root: Path,
     part_mats: list[Material] = []
     names: list[str] = []
     for m, mname in enumerate(part_names):
-        mat = materials.get(mname)
-        if mat is None:
+        defined = materials.get(mname)
+        if defined is None:
             if mname != "default" or uses:
                 k = first_named.get(mname)
                 line = int(use_lines[k]) if k is not None else 0
                 warnings.add(f"{label}:{line}", f"material '{mname}' not defined; default used")
-            mat = default_material(mname)
-            materials.setdefault(mname, mat)
-        part_mats.append(mat)
+            defined = default_material(mname)
+            materials.setdefault(mname, defined)
+        part_mats.append(defined)
         first = int(np.argmax(material_of == m))
         g = int(grp_idx[first])
         names.append(str(grp_names[g]) if g >= 0 else mname)

@@ -179,6 +179,8 @@ def decode_block(blob: bytes, expect: tuple[int, int] | None = None,
     if not (math.isfinite(hmin) and math.isfinite(hstep)):
         raise BlobError(f"non-finite quantization (hmin {hmin}, hstep {hstep})")
     nn = n * n
+    hdt: type[np.unsignedinteger]
+    ndt: type[np.unsignedinteger]
     if cid == CODECS["q16"]:
         hdt, ndt, bits = np.uint16, np.uint8, 8
     elif cid == CODECS["f32"]:

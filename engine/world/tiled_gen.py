@@ -114,7 +114,7 @@ def _open_or_create(out: Path, size: int, bs: int, seed: int, recipe: dict, code
             names = ("size", "block size", "seed", "recipe", "codec")
             diff = []
             for name, a, b in zip(names, have, want, strict=True):
-                if name == "recipe" and a != b:
+                if name == "recipe" and isinstance(a, dict) and isinstance(b, dict) and a != b:
                     keys = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
                     diff.append(f"recipe differs in {', '.join(keys)}")
                 elif a != b:
