@@ -51,11 +51,14 @@ def _make_app(rec, mods: list[Path] | tuple[Path, ...] = ()):  # type: ignore[no
                      use_entry_points=False)
 
 
-def _app_factory(mods: list[Path]):  # type: ignore[no-untyped-def]
-    """A factory of `_make_app` apps with `mods` that remembers them (to print mod reports)."""
+def _app_factory(mods: list[Path], bar=None):  # type: ignore[no-untyped-def]
+    """A factory of `_make_app` apps with `mods` that remembers them (to print mod reports)
+    and advances `bar` (a progress bar) once per tick."""
 
     def make(rec):  # type: ignore[no-untyped-def]
         app = _make_app(rec, mods)
+        if bar is not None:
+            app.tick_hooks.append(lambda _app: bar.update())
         make.apps.append(app)  # type: ignore[attr-defined]
         return app
 
@@ -99,6 +102,7 @@ def run_record(args: argparse.Namespace) -> int:
 
 def run_replay(args: argparse.Namespace) -> int:
     """Replay (and verify) a file."""
+    from engine.progress import progress_bar
     from engine.replay import Recording, verify
     from engine.replay_checks import resolve_mods
 
@@ -107,12 +111,13 @@ def run_replay(args: argparse.Namespace) -> int:
         input_file(mod, "--mod")
     rec = Recording.load(args.file)
     mods = resolve_mods(rec.config.get("mods", []), args.allow_mods, args.mod)
-    factory = _app_factory(mods)
-    try:
-        divergence, checks = verify(rec, factory)
-    finally:
-        for app in factory.apps:
-            report_mods(app)
+    with progress_bar(rec.ticks, "replay", "tick") as bar:
+        factory = _app_factory(mods, bar)
+        try:
+            divergence, checks = verify(rec, factory)
+        finally:
+            for app in factory.apps:
+                report_mods(app)
     if not args.verify:
         print(f"replayed {rec.ticks} ticks")
         return 0
