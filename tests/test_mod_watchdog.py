@@ -51,7 +51,7 @@ CASES = [
 @pytest.mark.parametrize("body, stage, message", CASES, ids=[c[1] for c in CASES])
 def test_mod_failure_is_reported_and_the_run_goes_on(tmp_path, body, stage, message):
     app = build_app(gl=None, script="idle", mods=[_mod(tmp_path, "bad", body)],
-                    use_entry_points=False, config={"scene": "mesh", "mods.budget_ms": 50})
+                    use_entry_points=False, config={"scene": "mesh", "settings": {"mods.budget_ms": "50"}})
     try:
         app.run_ticks(3)
         app.state_hashes()
@@ -111,7 +111,7 @@ SLOW_PASS = """
 @pytest.mark.gl
 def test_pass_past_its_budget_is_dropped(tmp_path, gl_ctx):
     app = build_app(gl=gl_ctx, size=(64, 40), mods=[_mod(tmp_path, "spinner", SLOW_PASS)],
-                    use_entry_points=False, config={"scene": "mesh", "mods.budget_ms": 50})
+                    use_entry_points=False, config={"scene": "mesh", "settings": {"mods.budget_ms": "50"}})
     try:
         app.start()
         app.frame(1 / 60)
