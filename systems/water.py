@@ -52,7 +52,7 @@ class WaterSettings(SettingsGroup):
                                      range=(0.01, 10.0))
     filter_radius: float = setting(2.0, "smoothing radius in particle radii",
                                    range=(0.0, 16.0))
-    filter_range: float = setting(2.0, "depth range of the narrow-range and bilateral "
+    filter_range: float = setting(4.0, "depth range of the narrow-range and bilateral "
                                   "filters, in particle radii", range=(0.1, 64.0))
     max_filter_px: float = setting(24.0, "largest smoothing radius on screen, texels",
                                    range=(1.0, 64.0))
@@ -175,7 +175,7 @@ class FluidRenderer:
         """Normals and eye depth of the smoothed surface."""
         assert self.normals is not None
         r = self.s.particle_radius
-        self.normals.draw(ctx, u_interpolate=int(self.s.filter == "gaussian"),
+        self.normals.draw(ctx, u_interpolate=int(self.s.filter == "gaussian" and self.s.filter_radius > 0),
                           u_blend=(20.0 * r, 80.0 * r))
 
     def draw_composite(self, ctx: Any) -> None:

@@ -65,9 +65,9 @@ def render(gl, points, camera, settings=None, size=(96, 72), wall=None, sun=0.3)
         app.frame(1 / 60)
         rt = app.runtime
         out = {name: read_texture(rt.texture(name)) for name in
-               ("fluid_depth", "fluid_smooth", "fluid_normal", "fluid_thickness", "hdr")}
+               ("fluid_depth", "fluid_smooth", "fluid_normal", "fluid_thickness", "hdr")
+               if name in app.compiled.resources}
         out["ldr"] = rt.read_output()[..., :3].astype(np.float32)
-        out["view"] = np.array(app.resources[__import__("engine.frame_data", fromlist=["FrameData"]).FrameData].view.to_list())
     finally:
         app.close()
     return out

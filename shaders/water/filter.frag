@@ -3,7 +3,8 @@
 //   mode 0  Gaussian (the report's blur)
 //   mode 1  narrow-range filter (Truong & Yuksel 2018): samples more than u_range behind
 //           the centre are skipped, samples more than u_range in front are clamped to it
-//   mode 2  bilateral: Gaussian in space times Gaussian in depth difference (u_range)
+//   mode 2  bilateral: Gaussian in space times Gaussian in depth difference (sigma: half
+//           of u_range)
 uniform sampler2D t_source;
 uniform ivec2 u_dir;
 uniform int u_mode;
@@ -17,8 +18,8 @@ void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
     ivec2 size = textureSize(t_source, 0);
     float zc = texelFetch(t_source, p, 0).r;
-    if (zc <= 0.0) {
-        o_depth = vec4(0.0);
+    if (zc <= 0.0 || u_world_radius <= 0.0) {
+        o_depth = vec4(max(zc, 0.0), 0.0, 0.0, 1.0);  // no fluid, or no smoothing
         return;
     }
     float radius = clamp(u_world_radius * u_focal / zc, 1.0, u_max_px);
@@ -37,7 +38,7 @@ void main() {
                 continue;
             z = max(z, zc - u_range);
         } else if (u_mode == 2) {
-            float dz = (z - zc) / u_range;
+            float dz = (z - zc) / (0.5 * u_range);  // sigma: half the range
             w *= exp(-0.5 * dz * dz);
         }
         sum += w * z;

@@ -9,11 +9,31 @@ uniform int u_interpolate;  // 1: blend the low-resolution depth in near the cam
 uniform vec2 u_blend;       // eye depths: all low-resolution below x, all full above y
 out vec4 o_normal;
 
+// Bilinear over the low-resolution texels that hold fluid (empty ones do not pull it in).
+float low_depth(ivec2 p, ivec2 size) {
+    ivec2 lsize = textureSize(t_fluid_low, 0);
+    vec2 f = (vec2(p) + 0.5) / vec2(size) * vec2(lsize) - 0.5;
+    ivec2 b = ivec2(floor(f));
+    vec2 t = f - vec2(b);
+    float sum = 0.0;
+    float wsum = 0.0;
+    for (int j = 0; j <= 1; ++j)
+        for (int i = 0; i <= 1; ++i) {
+            float z = texelFetch(t_fluid_low, clamp(b + ivec2(i, j), ivec2(0), lsize - 1), 0).r;
+            float w = (i == 1 ? t.x : 1.0 - t.x) * (j == 1 ? t.y : 1.0 - t.y);
+            if (z > 0.0) {
+                sum += w * z;
+                wsum += w;
+            }
+        }
+    return wsum > 1e-4 ? sum / wsum : 0.0;
+}
+
 float depth_at(ivec2 p, ivec2 size) {
     p = clamp(p, ivec2(0), size - 1);
     float z = texelFetch(t_fluid_smooth, p, 0).r;
     if (u_interpolate == 1 && z > 0.0) {
-        float low = texture(t_fluid_low, (vec2(p) + 0.5) / vec2(size)).r;
+        float low = low_depth(p, size);
         if (low > 0.0)
             z = mix(low, z, smoothstep(u_blend.x, u_blend.y, z));
     }
