@@ -17,7 +17,10 @@ def demo_world_path(size: int, seed: int, spacing: float, cache_dir: str | Path)
     from engine.world.store import WorldStore
     from engine.world.tiled_gen import generate_into_store
 
-    path = Path(cache_dir) / f"demo-{size}-{seed}-{spacing:g}.terra"
+    from engine.terrain import GENERATOR_REVISION
+
+    # the revision in the name: a world cached by an older generator is not reused
+    path = Path(cache_dir) / f"demo-{size}-{seed}-{spacing:g}-r{GENERATOR_REVISION}.terra"
     if path.exists():
         with WorldStore.open(path, readonly=True) as store:
             if store.get_meta("worldgen_complete") == "1":

@@ -9,7 +9,12 @@ from .pipeline import TILE_EXACT, TerrainArrays, generate_tile, generate_world
 from .recipe import DesertSpec, LakeSpec, MountainSpec, RiverSpec, WorldRecipe
 from .smoothing import smooth_by_material
 
+# Bumped whenever the same recipe generates a different world (cached worlds carry it):
+# 2: lakes are basins holding water at their level
+GENERATOR_REVISION = 2
+
 __all__ = [
+    "GENERATOR_REVISION",
     "Material",
     "MATERIAL_NAMES",
     "MATERIAL_COLORS",

@@ -183,7 +183,7 @@ class Lake(Stamp):
     banks instead of lake bed and shore.
     """
 
-    __slots__ = ("bottom", "cos", "sin", "ax", "az", "gauss", "shore", "carve")
+    __slots__ = ("bottom", "cos", "sin", "ax", "az", "gauss", "shore", "carve", "level")
 
     def __init__(
         self,
@@ -196,6 +196,7 @@ class Lake(Stamp):
         gauss: np.ndarray,
         shore: bool = True,
         carve: bool = False,
+        level: float | None = None,
     ) -> None:
         ax, az = float(radius), float(radius) * float(stretch)
         ext = float(np.hypot(ax, az))
@@ -203,6 +204,9 @@ class Lake(Stamp):
         t = np.deg2rad(rotation_deg)
         self.cos, self.sin, self.ax, self.az = float(np.cos(t)), float(np.sin(t)), ax, az
         self.bottom, self.gauss, self.shore, self.carve = float(bottom), gauss, shore, carve
+        # the water level: a lake with one is shaped into a basin that holds water up to it
+        # (bed below, rim above, however the ground slopes); a river stamp's is its surface
+        self.level = None if level is None else float(level)
 
     def weights(self, zs: np.ndarray, xs: np.ndarray) -> np.ndarray:
         """Lake weight (1 in the centre, 0 at and beyond the rim) on the grid zs x xs, float32."""
@@ -227,10 +231,33 @@ class Lake(Stamp):
             bio[bed] = Material.RIVER_BED
             band.bank[rows, cols] |= w > BANK_W
         else:
+            if self.level is not None:
+                basin(new, w, self.level)
             h[...] = new
             if self.shore:
                 bio[(w >= SHORE_W) & (w < LAKE_BED_W) & (bio != Material.LAKE_BED)] = Material.SAND
             bio[w >= LAKE_BED_W] = Material.LAKE_BED
+
+
+LAKE_BED_DEPTH = 1.2  # metres the lake bed lies at least below the water level
+LAKE_RIM_HEIGHT = 1.2  # metres the rim of a lake's basin stands at least above it
+LAKE_RIM_W = 0.2  # weight from which the shore is the basin's rim, at the rim's height
+
+
+def basin(h: np.ndarray, w: np.ndarray, level: float) -> None:
+    """Shape heights `h` (in place) under lake weights `w` into a basin holding water at
+    `level`: the bed (w >= LAKE_BED_W) lies LAKE_BED_DEPTH below it or deeper, the shore
+    ring stands LAKE_RIM_HEIGHT above it (a dam where the ground falls away), ramping
+    back to the ground towards the lake's outer edge (w = 0)."""
+    bed = w >= LAKE_BED_W
+    np.minimum(h, np.float32(level - LAKE_BED_DEPTH), out=h, where=bed)
+    rim = np.float32(level + LAKE_RIM_HEIGHT)
+    # the ring next to the bed stands exactly at the rim, so that smoothing the bed with its
+    # neighbours cannot lift it over the water, however steep the ground beyond
+    h[(w >= LAKE_RIM_W) & ~bed] = rim
+    ramp = np.clip(w / np.float32(SHORE_W), 0.0, 1.0).astype(np.float32)
+    raised = h + ramp * (rim - h)
+    np.maximum(h, raised, out=h, where=~bed & (w > 0) & (h < rim))
 
 
 def bezier(controls: np.ndarray, t: np.ndarray) -> np.ndarray:

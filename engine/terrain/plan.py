@@ -38,7 +38,11 @@ from .noise import (
 )
 from .recipe import WorldRecipe
 
-__all__ = ["Plan", "make_plan", "base_heights", "raw_band", "heights_at"]
+__all__ = ["Plan", "make_plan", "base_heights", "raw_band", "heights_at", "LAKE_FILL",
+           "RIVER_FILL"]
+
+LAKE_FILL = 0.6  # a lake's water stands this fraction of its depth above its bottom
+RIVER_FILL = 0.6  # a river's water stands this fraction of its depth above its bed line
 
 # The report's `terraform` macro structures: model map name, (frequency, amplitude) passes.
 _MACRO = {
@@ -161,6 +165,7 @@ def _add_stamps(plan: Plan) -> None:
                 here - lk.depth,
                 maps["gauss17"],
                 shore=lk.shore,
+                level=here - (1.0 - LAKE_FILL) * lk.depth,
             )
         )
     river_lakes: list[Stamp] = []
@@ -173,7 +178,8 @@ def _add_stamps(plan: Plan) -> None:
         ground = heights_at(plan, pts[:, 1], pts[:, 0])
         bottom = np.minimum.accumulate(ground - rv.depth)  # water only runs downhill
         for (px, pz), b in zip(pts, bottom, strict=True):
-            river_lakes.append(Lake(px, pz, rv.width, 1.0, 0.0, float(b), maps["gauss17"], carve=True))
+            river_lakes.append(Lake(px, pz, rv.width, 1.0, 0.0, float(b), maps["gauss17"], carve=True,
+                                    level=float(b) + RIVER_FILL * rv.depth))
     plan.stamps.extend(river_lakes)
 
 
