@@ -17,6 +17,7 @@ from engine.components import Camera, InputState, Sun
 from engine.errors import TerraError
 from engine.input import InputSource, ScriptedInput
 from engine.mods import load_mods
+from game.cameras import NamedCameras, named_cameras
 from systems.camera import CameraSystem, GroundClamp
 from systems.gbuffer import gbuffer
 from systems.input import InputSystem
@@ -25,10 +26,12 @@ from systems.post import tonemap
 from systems.present import present
 from systems.sea import Sea, sea
 from systems.shadow import shadows
+from systems.still_water import StillWater, still_water, still_water_mesh
 from systems.sun import SunSystem
 from systems.terrain_mesh import TerrainMesh, terrain_mesh
 from systems.ui import BufferView, buffer_view
 from systems.view_matrices import ViewSystem
+from systems.water import fluid
 
 __all__ = ["core", "world_scene", "mesh_scene", "build_app", "DEFAULT_CONFIG", "RENDER_FEATURES"]
 
@@ -44,7 +47,8 @@ DEFAULT_CONFIG: dict[str, Any] = {
 
 # The render features of the demo; each declares its passes into stages, so this list's
 # order does not matter to the frame (a test renders it reversed).
-RENDER_FEATURES = (shadows, gbuffer, sea, lighting, tonemap, buffer_view, present)
+RENDER_FEATURES = (shadows, gbuffer, sea, still_water, fluid, lighting, tonemap, buffer_view,
+                   present)
 
 
 def core(app: App) -> None:
@@ -74,6 +78,11 @@ def world_scene(app: App) -> None:
     with WorldStore.open(path, readonly=True) as store:
         sea_level = float(store.header.recipe.get("sea_level", 0.0))
         block = store.header.block_size
+        water, cameras = store_water_and_cameras(store)
+    if water is not None:
+        esper.create_entity(water)
+    if cameras is not None:
+        app.resources[NamedCameras] = cameras
     # The ring must hold the coarsest level (n cells of 2^(L-1)) plus the recentring slack;
     # off the world the view serves a dummy block well under the sea.
     reach = clip_cfg.n * (1 << (clip_cfg.levels - 1)) / 2
@@ -93,8 +102,64 @@ def world_scene(app: App) -> None:
     esper.create_entity(Sun(time_of_day=float(cfg.get("time_of_day", 0.33))))
 
 
+def store_water_and_cameras(store: Any) -> tuple[StillWater | None, NamedCameras | None]:
+    """The lakes' and the river's surfaces and the named viewpoints of a generated world
+    store (None, None: a store without a recipe of lakes or rivers)."""
+    import numpy as np
+
+    from engine.terrain import WorldRecipe
+    from engine.terrain.plan import make_plan
+    from engine.terrain.water import still_water as still_water_levels
+
+    header = store.header
+    if not header.recipe or not (header.recipe.get("lakes") or header.recipe.get("rivers")):
+        return None, None
+    recipe = WorldRecipe.from_dict(dict(header.recipe))
+    n, bs = header.size, header.block_size
+    material = np.zeros((n, n), np.uint8)
+    height = np.zeros((n, n), np.float32)
+    for bz in range(header.blocks_per_side):
+        for bx in range(header.blocks_per_side):
+            block = store.read_block(bx, bz)
+            if block is None:
+                continue
+            z0, x0 = bz * bs, bx * bs
+            material[z0:z0 + bs, x0:x0 + bs] = block.material[:n - z0, :n - x0]
+            height[z0:z0 + bs, x0:x0 + bs] = block.height[:n - z0, :n - x0]
+    plan = make_plan(recipe)
+    level = still_water_levels(plan, np.arange(n), np.arange(n), material)
+    water = still_water_mesh(level, float(recipe.spacing))
+    return water, plan_cameras(plan, height, float(recipe.spacing), float(recipe.sea_level))
+
+
+def plan_cameras(plan: Any, height: Any, spacing: float, sea_level: float) -> NamedCameras | None:
+    """Named viewpoints from a plan's first river and the lake nearest its mouth."""
+    import numpy as np
+
+    from engine.terrain.biomes import Lake
+
+    river = [s for s in plan.stamps if isinstance(s, Lake) and s.carve]
+    lakes = [s for s in plan.stamps if isinstance(s, Lake) and not s.carve]
+    if len(river) < 2 or not lakes:
+        return None
+    course = np.array([(s.cx, s.cz) for s in river]) * spacing
+    mouth = course[-1] / spacing
+    lake = min(lakes, key=lambda s: (s.cx - mouth[0]) ** 2 + (s.cz - mouth[1]) ** 2)
+    n = height.shape[0]
+
+    def height_at(x: float, z: float) -> float:
+        i = int(np.clip(round(z / spacing), 0, n - 1))
+        j = int(np.clip(round(x / spacing), 0, n - 1))
+        return float(height[i, j])
+
+    return named_cameras(course, (lake.cx * spacing, lake.cz * spacing, lake.ax * spacing),
+                         height_at, sea_level)
+
+
 def mesh_scene(app: App) -> None:
     """A small world drawn as one static mesh (no streaming): the sea, the camera, the sun."""
+    import numpy as np
+
     from engine.terrain import WorldRecipe, generate_world
 
     terrain_mesh(app)
@@ -106,6 +171,11 @@ def mesh_scene(app: App) -> None:
     mesh = TerrainMesh(world.height, recipe.spacing, (-half, -half),
                        normals=world.normal, materials=world.material)
     esper.create_entity(mesh)
+    from engine.terrain.plan import make_plan
+    from engine.terrain.water import still_water as still_water_levels
+
+    level = still_water_levels(make_plan(recipe), np.arange(size), np.arange(size), world.material)
+    esper.create_entity(still_water_mesh(level, recipe.spacing, (-half, -half)))
     esper.create_entity(Sea(level=recipe.sea_level))
     app.resources[GroundClamp] = GroundClamp(mesh.height_at, clearance=6.0)
     esper.create_entity(Camera(position=(0.0, 90.0, half * 0.9), yaw=0.0, pitch=-0.3))
@@ -131,6 +201,14 @@ def build_app(seed: int = 0, config: dict[str, Any] | None = None, gl: Any = Non
     if cfg["scene"] not in scenes:
         raise TerraError(f"unknown scene {cfg['scene']!r} (known: {', '.join(scenes)})")
     app.use(core, scenes[cfg["scene"]], vegetation)
+    if cfg.get("camera"):
+        cameras = app.resources.get(NamedCameras)
+        if cameras is None:
+            raise TerraError(f"--camera {cfg['camera']}: the {cfg['scene']} scene has no named "
+                             "cameras")
+        pose = cameras.get(str(cfg["camera"]))
+        app.activate()
+        pose.apply(esper.get_component(Camera)[0][1])
     load_mods(app, mods, use_entry_points=use_entry_points)
     if script is not None:
         app.resources[InputSource] = ScriptedInput(get_script(script), script)

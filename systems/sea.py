@@ -1,9 +1,10 @@
-"""The sea feature: a flat water surface at sea level drawn into the G-buffer.
+"""The sea feature: a flat water surface at sea level, drawn over the lit scene.
 
-The terrain below sea level shows through nowhere: the sea is opaque, lit
-by the lighting pass like any surface, with wave normals and a strong
-specular highlight. (Particle water is the SPH system's.) `SeaSystem.run` hands the
-`Sea` entity's level and colour to the `gbuffer.sea` pass once per frame.
+The `water.sea` pass (TRANSLUCENT) draws a grid at sea level around the camera with the
+water material the lakes and the river share (`systems/still_water.py`): the sea bed
+shows through shallow water and fades into the shore, deep water is dark, the sky is
+reflected by Fresnel. `SeaSystem.run` hands the `Sea` entity's level to the pass once per
+frame. (Particle water is the SPH system's.)
 """
 
 from __future__ import annotations
@@ -15,19 +16,19 @@ import esper
 import numpy as np
 
 from engine.app import App
-from engine.gpu.resources import OPAQUE, Stage
-from engine.gpu.shaders import load_program
+from engine.gpu.resources import Stage
 from engine.layouts import WATER_MATERIAL_ID
 from engine.schedule import Phase, System
 from engine.settings import SettingsGroup, setting
-from systems.gbuffer import GBUFFER_WRITES
+from systems.water import WaterSettings
 
 __all__ = ["Sea", "SeaSystem", "SeaSettings", "sea", "WATER_MATERIAL_ID"]
 
 
 @dataclass(slots=True)
 class Sea:
-    """The sea surface: its height in metres and its colour (sRGB)."""
+    """The sea surface: its height in metres and its colour (sRGB; the water material's
+    colour is the `water.colour_*` setting)."""
 
     level: float = 0.0
     colour: tuple[float, float, float] = (0.08, 0.22, 0.32)
@@ -50,10 +51,11 @@ class SeaSystem(System):
     reads = (Sea,)
     before = ("present",)
 
-    def __init__(self, settings: SeaSettings) -> None:
+    def __init__(self, settings: SeaSettings, water: WaterSettings) -> None:
         self.settings = settings
+        self.water = water
         self.surface: Sea | None = None
-        self.program: Any = None
+        self.material: Any = None
         self.vao: Any = None
         self.buffers: list[Any] = []
 
@@ -64,7 +66,9 @@ class SeaSystem(System):
 
     def prepare(self, gl: Any) -> None:
         """The grid, denser near the centre so depth stays accurate close by, and its program."""
-        self.program = load_program(gl, "sea/sea.vert", "sea/sea.frag")
+        from systems.still_water import WaterMaterial
+
+        self.material = WaterMaterial(gl, "water/sea.vert", self.water)
         n = 64  # cells per side
         u = np.linspace(-1.0, 1.0, n + 1, dtype=np.float32)
         u = np.sign(u) * u * u
@@ -74,32 +78,36 @@ class SeaSystem(System):
         a, b, c, d = i[:-1, :-1], i[:-1, 1:], i[1:, :-1], i[1:, 1:]
         idx = np.stack([a, c, b, b, c, d], axis=-1).reshape(-1)
         self.buffers = [gl.buffer(verts.tobytes()), gl.buffer(idx.tobytes())]
-        self.vao = gl.vertex_array(self.program, [(self.buffers[0], "2f", "in_xz")],
+        self.vao = gl.vertex_array(self.material.program, [(self.buffers[0], "2f", "in_xz")],
                                    index_buffer=self.buffers[1], index_element_size=4)
 
     def draw(self, ctx: Any) -> None:
-        """Draw the sea (depth-tested, by the pass's declared state)."""
-        frame, surface = ctx.frame, self.surface
-        if frame is None or self.vao is None or surface is None:
+        """Copy the scene, then draw the sea over it (depth-tested per texel in the shader)."""
+        surface = self.surface
+        if ctx.frame is None or self.vao is None:
             return
-        frame.apply(self.program)
-        self.program["u_sea_level"].value = surface.level
-        self.program["u_radius"].value = self.settings.radius
-        self.program["u_colour"].value = surface.colour
+        self.material.begin(ctx)
+        if surface is None:
+            return
+        program = self.material.program
+        program["u_sea_level"].value = surface.level
+        program["u_radius"].value = self.settings.radius
         self.vao.render()
 
     def teardown(self, app: App) -> None:
         """Free the grid and program."""
-        for obj in (self.vao, *self.buffers, self.program):
+        for obj in (self.vao, *self.buffers, self.material):
             if obj is not None:
                 obj.release()
-        self.vao = self.program = None
+        self.vao = self.material = None
         self.buffers = []
 
 
 def sea(app: App) -> None:
-    """Feature: the sea system and its `gbuffer.sea` pass."""
-    system = app.add_system(SeaSystem(app.settings.add(SeaSettings)))
+    """Feature: the sea system and its `water.sea` pass."""
+    system = app.add_system(SeaSystem(app.settings.add(SeaSettings),
+                                      app.settings.add(WaterSettings)))
     assert isinstance(system, SeaSystem)
-    app.graph.add_pass("gbuffer.sea", system.draw, stage=Stage.GEOMETRY, writes=GBUFFER_WRITES,
-                       state=OPAQUE, feature="sea", prepare=system.prepare)
+    app.graph.add_pass("water.sea", system.draw, stage=Stage.TRANSLUCENT, reads=("hdr", "depth"),
+                       writes=("hdr",), feature="sea", prepare=system.prepare,
+                       before=("water.still", "water.composite"))

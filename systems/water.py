@@ -66,6 +66,9 @@ class WaterSettings(SettingsGroup):
                                 range=(0.0, 0.2))
     foam: float = setting(0.0, "fluid thinner than this (metres) shows as foam; 0: none",
                           range=(0.0, 10.0))
+    shore: float = setting(0.4, "metres of water over which still water fades into the shore",
+                           range=(0.0, 20.0))
+    waves: float = setting(0.04, "wave slope of still water", range=(0.0, 0.5))
     debug: str = setting("none", "composite output: shaded water, or the Fresnel reflectance",
                          choices=("none", "fresnel"))
 

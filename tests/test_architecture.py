@@ -71,7 +71,7 @@ def test_gbuffer_writers_use_the_shared_locations(gl_ctx):
     """Every G-buffer fragment shader compiles with the injected defines (no literals left)."""
     from engine.gpu.shaders import load_program
 
-    for vert, frag in (("terrain/mesh.vert", "terrain/mesh.frag"), ("sea/sea.vert", "sea/sea.frag"),
+    for vert, frag in (("terrain/mesh.vert", "terrain/mesh.frag"),
                        ("vegetation/gbuffer.vert", "vegetation/gbuffer.frag"),
                        ("terrain/clipmap.vert", "terrain/clipmap.frag")):
         load_program(gl_ctx, vert, frag).release()
@@ -204,7 +204,10 @@ def test_disabling_a_demo_feature_culls_exactly_its_passes():
                                                            "shadow.vegetation"}
     assert every - passes({"vegetation.enabled": "false"}) == {"gbuffer.vegetation",
                                                                "shadow.vegetation"}
-    assert every - passes({"sea.enabled": "false"}) == {"gbuffer.sea"}
+    assert every - passes({"sea.enabled": "false"}) == {"water.sea"}
+    assert every - passes({"water.enabled": "false"}) == {
+        "water.still", "fluid.depth", "fluid.thickness", "fluid.filter_x", "fluid.filter_y",
+        "fluid.low", "fluid.normals", "water.composite"}
 
 
 def test_splat_textures_follow_the_world_seed():

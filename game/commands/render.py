@@ -21,7 +21,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="simulation ticks between frames (default 10 = 1/6 s)")
     p.add_argument("--out", type=Path, default=Path("out/render"),
                    help="a directory (PNG per frame), a .png file or an .mp4 file")
-    p.add_argument("--script", default="flyover", help="input script for the camera path")
+    p.add_argument("--script", default=None,
+                   help="input script for the camera path (default: flyover; with --camera: idle)")
+    p.add_argument("--camera", default=None, metavar="NAME",
+                   help="start at a named camera (`terra cameras` lists them)")
     p.add_argument("--time-of-day", type=float, default=None, help="sun time 0..1 (0.5 noon)")
     p.add_argument("--view", default=None, metavar="NAMES",
                    help="split-screen buffer view of comma-separated graph resources, "
@@ -39,7 +42,10 @@ def run(args: argparse.Namespace) -> int:
         config["time_of_day"] = args.time_of_day
     if args.view:
         config["buffer_view"] = [n.strip() for n in args.view.split(",") if n.strip()]
-    return render_headless(args, config, args.ticks_per_frame, args.script, args.debug)
+    if args.camera:
+        config["camera"] = args.camera
+    script = args.script or ("idle" if args.camera else "flyover")
+    return render_headless(args, config, args.ticks_per_frame, script, args.debug)
 
 
 def render_headless(args: argparse.Namespace, config: dict[str, object], ticks_per_frame: int,

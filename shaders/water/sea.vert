@@ -1,4 +1,4 @@
-// A flat grid at sea level, centred under the camera, out to the far plane.
+// The sea: a flat grid at sea level, centred under the camera, out to `u_radius`.
 in vec2 in_xz;
 uniform mat4 u_view_proj;
 uniform vec3 u_camera_pos;

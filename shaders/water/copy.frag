@@ -1,0 +1,10 @@
+// The scene as it was, copied into the pass's fresh HDR texture (every texel), at the far
+// end of the pass's depth range so that the water surfaces drawn next pass the depth test.
+in vec2 v_uv;
+uniform sampler2D t_hdr;
+out vec4 o_colour;
+
+void main() {
+    o_colour = texture(t_hdr, v_uv);
+    gl_FragDepth = 0.99999;
+}
