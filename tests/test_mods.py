@@ -116,7 +116,11 @@ def test_example_mod_adds_system_and_pass(gl_ctx):
     assert order.index("sun") < order.index("heat_haze")
     passes = [p.name for p in app.compiled.passes]
     assert passes.index("lighting") < passes.index("heat_haze") < passes.index("tonemap")
-    assert app.compiled.io["heat_haze"].writes["hdr"] == "hdr#2" and not app.mod_reports
+    # the effect reads the HDR image the water passes (TRANSLUCENT) left and writes the next
+    io = app.compiled.io
+    assert io["heat_haze"].reads["hdr"] == io["water.composite"].writes["hdr"]
+    assert io["heat_haze"].writes["hdr"] == f"hdr#{int(io['heat_haze'].reads['hdr'][4:]) + 1}"
+    assert not app.mod_reports
     assert app.settings.value("heat_haze.strength") == 1.0
     _, clear = render([])
     lower, upper = slice(40, 64), slice(0, 16)

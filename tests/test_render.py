@@ -30,9 +30,16 @@ def ridge_scene(app):
     esper.create_entity(Sun(time_of_day=0.30, azimuth=0.0, day_length_s=0.0))
 
 
+def no_water(app):
+    """The G-buffer is read back after the frame: switch off the water passes (TRANSLUCENT),
+    whose fresh HDR versions may reuse the G-buffer's textures once lighting is done."""
+    app.settings.set("sea.enabled", False)
+    app.settings.set("water.enabled", False)
+
+
 def test_sky_above_terrain_and_sun_facing_slopes_brighter(gl_ctx):
     app = App(gl=gl_ctx, output_size=(160, 96))
-    app.use(core, ridge_scene)
+    app.use(core, ridge_scene, no_water)
     try:
         app.start()
         app.frame(1 / 60)
@@ -111,7 +118,7 @@ def flat_ground_luminance(gl_ctx, with_shadows):
         app.settings.set("shadow.enabled", with_shadows)
 
     app = App(gl=gl_ctx, output_size=(160, 120))
-    app.use(plugin, wall_scene)
+    app.use(plugin, wall_scene, no_water)
     try:
         app.start()
         app.frame(1 / 60)

@@ -177,9 +177,13 @@ def _add_stamps(plan: Plan) -> None:
         pts = bezier_chain(controls, max(0.5, rv.width * 0.5))
         ground = heights_at(plan, pts[:, 1], pts[:, 0])
         bottom = np.minimum.accumulate(ground - rv.depth)  # water only runs downhill
+        # the water never stands lower than the lake the river runs into
+        floor = max((s.level for s in plan.stamps if isinstance(s, Lake) and s.level is not None
+                     and np.hypot(s.cx - rv.end[0], s.cz - rv.end[1]) <= max(s.ax, s.az)),
+                    default=-np.inf)
         for (px, pz), b in zip(pts, bottom, strict=True):
             river_lakes.append(Lake(px, pz, rv.width, 1.0, 0.0, float(b), maps["gauss17"], carve=True,
-                                    level=float(b) + RIVER_FILL * rv.depth))
+                                    level=max(float(b) + RIVER_FILL * rv.depth, float(floor))))
     plan.stamps.extend(river_lakes)
 
 

@@ -5,7 +5,9 @@ the bottom), and the generator shapes each lake into a basin that holds water up
 every lake-bed vertex lies below its lake's level. The river's stamps carry the level of
 the water along the bed (RIVER_FILL of the river's depth above its bed line). `still_water`
 assigns each lake-bed vertex its lake's level and each river-bed vertex the level of the
-river stamp that weighs most there; every other vertex gets NaN (no still water).
+river stamp that weighs most there, and the vertices up to SHORE_CELLS beyond the beds the
+highest level next to them (the surface runs under the shore; where the ground stands above
+it, the depth test hides it); every other vertex gets NaN (no still water).
 """
 
 from __future__ import annotations
@@ -52,4 +54,23 @@ def still_water(plan: Plan, zs: np.ndarray, xs: np.ndarray, material: np.ndarray
         lv[take] = s.level
         bw[take] = w[take]
         level[sub], best[sub] = lv, bw
-    return level
+    return spread(level, SHORE_CELLS)
+
+
+SHORE_CELLS = 3  # vertices beyond the bed the surface reaches (the terrain's depth clips it)
+
+
+def spread(level: np.ndarray, cells: int) -> np.ndarray:
+    """Give dry vertices within `cells` steps of water the highest neighbouring level, so the
+    surface runs under the shore instead of stopping at the edge of the bed."""
+    out = level.copy()
+    for _ in range(cells):
+        padded = np.pad(out, 1, constant_values=np.nan)
+        h, w = out.shape
+        near = np.stack([padded[1 + dz:1 + dz + h, 1 + dx:1 + dx + w]
+                         for dz in (-1, 0, 1) for dx in (-1, 0, 1)])
+        finite = np.isfinite(near)
+        best = np.where(finite, near, -np.inf).max(axis=0)
+        fill = ~np.isfinite(out) & finite.any(axis=0)
+        out[fill] = best[fill]
+    return out
