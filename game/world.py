@@ -13,11 +13,9 @@ def demo_world_path(size: int, seed: int, spacing: float, cache_dir: str | Path)
 
     An interrupted generation resumes on the next call (finished tiles are kept).
     """
-    from engine.terrain import WorldRecipe
+    from engine.terrain import GENERATOR_REVISION, WorldRecipe
     from engine.world.store import WorldStore
     from engine.world.tiled_gen import generate_into_store
-
-    from engine.terrain import GENERATOR_REVISION
 
     # the revision in the name: a world cached by an older generator is not reused
     path = Path(cache_dir) / f"demo-{size}-{seed}-{spacing:g}-r{GENERATOR_REVISION}.terra"
