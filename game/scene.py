@@ -18,6 +18,7 @@ from engine.errors import TerraError
 from engine.input import InputSource, ScriptedInput
 from engine.mods import load_mods
 from game.cameras import NamedCameras, named_cameras
+from game.river_water import RiverCourse, add_river_water
 from systems.camera import CameraSystem, GroundClamp
 from systems.gbuffer import gbuffer
 from systems.input import InputSystem
@@ -78,7 +79,9 @@ def world_scene(app: App) -> None:
     with WorldStore.open(path, readonly=True) as store:
         sea_level = float(store.header.recipe.get("sea_level", 0.0))
         block = store.header.block_size
-        water, cameras = store_water_and_cameras(store)
+        water, cameras, course = store_water_and_cameras(store)
+    if course is not None:
+        app.resources[RiverCourse] = course
     if water is not None:
         esper.create_entity(water)
     if cameras is not None:
@@ -102,9 +105,9 @@ def world_scene(app: App) -> None:
     esper.create_entity(Sun(time_of_day=float(cfg.get("time_of_day", 0.33))))
 
 
-def store_water_and_cameras(store: Any) -> tuple[StillWater | None, NamedCameras | None]:
+def store_water_and_cameras(store: Any) -> tuple[StillWater | None, NamedCameras | None, Any]:
     """The lakes' and the river's surfaces and the named viewpoints of a generated world
-    store (None, None: a store without a recipe of lakes or rivers)."""
+    store, and the river's course (None each: a store without a recipe of lakes or rivers)."""
     import numpy as np
 
     from engine.terrain import WorldRecipe
@@ -113,7 +116,7 @@ def store_water_and_cameras(store: Any) -> tuple[StillWater | None, NamedCameras
 
     header = store.header
     if not header.recipe or not (header.recipe.get("lakes") or header.recipe.get("rivers")):
-        return None, None
+        return None, None, None
     recipe = WorldRecipe.from_dict(dict(header.recipe))
     n, bs = header.size, header.block_size
     material = np.zeros((n, n), np.uint8)
@@ -129,7 +132,24 @@ def store_water_and_cameras(store: Any) -> tuple[StillWater | None, NamedCameras
     plan = make_plan(recipe)
     level = still_water_levels(plan, np.arange(n), np.arange(n), material)
     water = still_water_mesh(level, float(recipe.spacing))
-    return water, plan_cameras(plan, height, float(recipe.spacing), float(recipe.sea_level))
+    course = plan_course(plan, height, float(recipe.spacing))
+    cameras = plan_cameras(plan, height, float(recipe.spacing), float(recipe.sea_level))
+    return water, cameras, course
+
+
+def plan_course(plan: Any, height: Any, spacing: float) -> Any:
+    """The first river's course (game.river_water.RiverCourse), None without a river."""
+    import numpy as np
+
+    from engine.terrain.biomes import Lake
+    from game.river_water import RiverCourse
+
+    river = [s for s in plan.stamps if isinstance(s, Lake) and s.carve]
+    if len(river) < 2:
+        return None
+    cells = np.array([(s.cx, s.cz) for s in river])
+    levels = np.array([s.level for s in river], np.float32)
+    return RiverCourse(cells * spacing, levels, height, spacing)
 
 
 def plan_cameras(plan: Any, height: Any, spacing: float, sea_level: float) -> NamedCameras | None:
@@ -209,6 +229,13 @@ def build_app(seed: int = 0, config: dict[str, Any] | None = None, gl: Any = Non
         pose = cameras.get(str(cfg["camera"]))
         app.activate()
         pose.apply(esper.get_component(Camera)[0][1])
+    course = app.resources.get(RiverCourse)
+    if course is not None and cfg.get("river_water", True) and app.settings.value("sph.enabled"):
+        app.activate()
+        cam = esper.get_component(Camera)[0][1]
+        fwd = cam.forward()
+        focus = (cam.position[0] + 60.0 * fwd[0], cam.position[2] + 60.0 * fwd[2])
+        add_river_water(app, course, focus, int(app.settings.value("sph.particles")))
     load_mods(app, mods, use_entry_points=use_entry_points)
     if script is not None:
         app.resources[InputSource] = ScriptedInput(get_script(script), script)

@@ -54,6 +54,7 @@ class FluidState:
     solver: Any = None  # engine.sph.solver.SphSolver, owns the CL buffers
     gl_buffer: Any = None  # moderngl.Buffer of n float4 positions, filled by SphHandoff
     handoff: Any = None
+    warmup: float = 0.0  # simulated seconds run when the solver is built (water already flowing)
 
 
 def _fluid() -> FluidState:
@@ -86,6 +87,7 @@ class SphStep(System):
         fluid.solver = SphSolver(dev, params, fluid.positions, fluid.domain, walls=fluid.walls,
                                  terrain=app.resources.get(HeightField), emitters=emitters,
                                  grid=fluid.grid)
+        fluid.solver.run(int(round(fluid.warmup / app.clock.dt)))
 
     def run(self, app: Any, dt: float) -> None:
         """One engine tick of water."""
@@ -103,6 +105,7 @@ class SphHandoff(System):
     name = "sph_handoff"
     phase = Phase.RENDER
     writes = (FluidState,)  # fills its GL buffer and hand-off
+    before = ("present",)  # the frame's water passes draw this frame's positions
 
     def setup(self, app: Any) -> None:
         """Make the particle buffer a graph resource (`sph.particles`) for water passes."""

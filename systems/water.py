@@ -87,7 +87,8 @@ class SphSettings(SettingsGroup):
 
     group = "sph"
     enabled: bool = setting(True, "simulate and draw the SPH water")
-    particles: int = setting(16384, "SPH particles in the demo's river", range=(64, 4_000_000))
+    particles: int = setting(2048, "SPH particle slots of the demo's river (the emitter's "
+                             "lifetime follows)", range=(64, 4_000_000))
 
 
 class FluidRenderer:

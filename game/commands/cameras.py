@@ -35,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
                                          float(DEFAULT_CONFIG["spacing"]),
                                          DEFAULT_CONFIG["world_cache"])
     with WorldStore.open(path, readonly=True) as store:
-        _, cameras = store_water_and_cameras(store)
+        _, cameras, _ = store_water_and_cameras(store)
     if cameras is None:
         raise TerraError(f"{path}: the world has no river and lake, so no named cameras")
     if args.json:
