@@ -10,13 +10,17 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from engine.components import Camera
 from engine.errors import TerraError
+from engine.schedule import Phase, System
+from systems.camera import GroundClamp
 
-__all__ = ["CameraPose", "NamedCameras", "CAMERA_NAMES", "named_cameras", "look_at"]
+__all__ = ["CameraPose", "NamedCameras", "CAMERA_NAMES", "named_cameras", "look_at", "tour_pose",
+           "CameraTour", "TOUR_ORDER"]
 
 CAMERA_NAMES = ("spring", "river", "lake", "overview")
 
@@ -98,3 +102,47 @@ def named_cameras(course: np.ndarray, lake: tuple[float, float, float],
                 "high above, the river from its spring to the lake"),
     ]
     return NamedCameras({p.name: p for p in poses})
+
+
+TOUR_ORDER = ("overview", "spring", "river", "lake", "overview")
+TOUR_LEG_S = 6.0  # seconds from one viewpoint to the next
+
+
+def tour_pose(cameras: NamedCameras, t: float, order: tuple[str, ...] = TOUR_ORDER,
+              leg: float = TOUR_LEG_S) -> tuple[tuple[float, float, float], float, float]:
+    """Position, yaw and pitch `t` seconds into the tour through `order` (eased legs; the
+    last pose is held at the end)."""
+    poses = [cameras.get(n) for n in order]
+    k = min(int(t // leg), len(poses) - 2)
+    u = min(max(t / leg - k, 0.0), 1.0)
+    u = u * u * (3.0 - 2.0 * u)
+    a, b = poses[k], poses[k + 1]
+    pos = tuple(pa + (pb - pa) * u for pa, pb in zip(a.position, b.position, strict=True))
+    dyaw = (b.yaw - a.yaw + math.pi) % (2.0 * math.pi) - math.pi
+    return pos, a.yaw + dyaw * u, a.pitch + (b.pitch - a.pitch) * u  # type: ignore[return-value]
+
+
+class CameraTour(System):
+    """Flies the camera through the named viewpoints (the `tour` script), by the sim clock."""
+
+    name = "tour"
+    phase = Phase.SIM
+    reads = (NamedCameras, GroundClamp)
+    writes = (Camera,)
+    after = ("camera",)
+
+    def run(self, app: Any, dt: float) -> None:
+        """Put the camera where the tour is now."""
+        import esper
+
+        cameras = app.resources.get(NamedCameras)
+        cams = esper.get_component(Camera)
+        if cameras is None or not cams:
+            return
+        pos, yaw, pitch = tour_pose(cameras, app.clock.time)
+        clamp = app.resources.get(GroundClamp)
+        if clamp is not None:  # between viewpoints the straight line may cut through a hill
+            floor = float(clamp.height_at(pos[0], pos[2])) + 3.0 * clamp.clearance
+            pos = (pos[0], max(pos[1], floor), pos[2])
+        cam = cams[0][1]
+        cam.position, cam.yaw, cam.pitch = pos, yaw, pitch

@@ -237,6 +237,13 @@ def build_app(seed: int = 0, config: dict[str, Any] | None = None, gl: Any = Non
         focus = (cam.position[0] + 60.0 * fwd[0], cam.position[2] + 60.0 * fwd[2])
         add_river_water(app, course, focus, int(app.settings.value("sph.particles")))
     load_mods(app, mods, use_entry_points=use_entry_points)
-    if script is not None:
+    if script == "tour":  # no input: the camera flies through the named viewpoints
+        if app.resources.get(NamedCameras) is None:
+            raise TerraError(f"the tour needs named cameras; the {cfg['scene']} scene has none")
+        from game.cameras import CameraTour
+
+        app.add_system(CameraTour())
+        app.resources[InputSource] = ScriptedInput(get_script("idle"), script)
+    elif script is not None:
         app.resources[InputSource] = ScriptedInput(get_script(script), script)
     return app
