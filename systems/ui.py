@@ -2,7 +2,8 @@
 
 `BufferView(["ldr", "albedo", "normal", "depth"])` in `app.resources` shows any named
 resources of the graph side by side in a grid, drawn as the next version of `ldr`.
-Depth is shown linearised, normals mapped from [-1, 1] to colours. Formats and shapes
+Depth is shown linearised, normals mapped from [-1, 1] to colours, the fluid's eye depth
+(metres, 0: none) near-bright and far-dark, its thickness as 1 - exp(-t / 4 m). Formats and shapes
 are looked up in the compiled graph when drawing, so any feature's targets can be shown.
 """
 
@@ -18,7 +19,12 @@ from engine.gpu.resources import FORMATS, Stage
 
 __all__ = ["BufferView", "buffer_view"]
 
-_MODES = {"colour": 0, "depth": 1, "normal": 2, "light_depth": 3}
+_MODES = {"colour": 0, "depth": 1, "normal": 2, "light_depth": 3, "eye_depth": 4,
+          "thickness": 5}
+# resources shown other than by their format: normals, eye depths (metres), thicknesses
+_NAMED = {"normal": "normal", "fluid_normal": "normal", "fluid_depth": "eye_depth",
+          "fluid_smooth": "eye_depth", "fluid_blur_x": "eye_depth", "fluid_low": "eye_depth",
+          "fluid_thickness": "thickness"}
 
 
 @dataclass(slots=True)
@@ -55,7 +61,7 @@ def buffer_view(app: App) -> None:
             if res.format in FORMATS and FORMATS[res.format].depth:
                 mode = "depth" if name == "depth" else "light_depth"
             else:
-                mode = "normal" if name == "normal" else "colour"
+                mode = _NAMED.get(name, "colour")
             import moderngl
 
             layered = isinstance(ctx.texture(name), moderngl.TextureArray)

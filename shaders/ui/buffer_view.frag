@@ -19,6 +19,10 @@ void main() {
         o_colour = vec4(vec3(1.0 - pow(v.r, 64.0)), 1.0);
     } else if (u_mode == 3) {  // orthographic depth (shadow map): linear, stretched
         o_colour = vec4(vec3(v.r >= 1.0 ? 1.0 : smoothstep(0.3, 0.7, v.r)), 1.0);
+    } else if (u_mode == 4) {  // eye depth in metres (0: nothing): bright near, dark far
+        o_colour = vec4(vec3(v.r > 0.0 ? 0.15 + 0.85 * exp(-v.r / 80.0) : 0.0), 1.0);
+    } else if (u_mode == 5) {  // thickness in metres
+        o_colour = vec4(vec3(1.0 - exp(-v.r / 4.0)), 1.0);
     } else if (u_mode == 2) {
         o_colour = vec4(v.xyz * 0.5 + 0.5, 1.0);
     } else {
