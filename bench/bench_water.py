@@ -24,7 +24,7 @@ import numpy as np
 from engine.app import App
 from engine.components import Camera, Sun
 from game.scene import core
-from systems.water import FILTER_MODES, fluid
+from systems.water import FILTER_MODES
 
 
 def block(n: int, rng: np.random.Generator) -> np.ndarray:
@@ -43,7 +43,7 @@ def block(n: int, rng: np.random.Generator) -> np.ndarray:
 def make_app(gl, particles: np.ndarray, settings: dict[str, object]) -> App:
     def scene(app):
         core(app)
-        fluid(app)
+
         for k, v in settings.items():
             app.settings.set(k, v)
         app.graph.import_buffer("sph.particles", gl.buffer(particles.tobytes()))

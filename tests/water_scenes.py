@@ -9,7 +9,6 @@ from engine.app import App
 from engine.components import Camera, Sun
 from game.scene import core
 from systems.terrain_mesh import TerrainMesh, terrain_mesh
-from systems.water import fluid
 
 
 def read_texture(tex):
@@ -48,7 +47,7 @@ def render(gl, points, camera, settings=None, size=(96, 72), wall=None, sun=0.3)
 
     def scene(app):
         core(app)
-        fluid(app)
+
         for k, v in settings.items():
             app.settings.set(k, v)
         app.graph.import_buffer("sph.particles", gl.buffer(as_float4(points).tobytes()))

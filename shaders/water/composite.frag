@@ -26,7 +26,7 @@ float eye_depth(float window_z) {
 }
 
 void main() {
-    vec4 scene = texture(t_hdr, v_uv);
+    vec4 scene = texelFetch(t_hdr, ivec2(gl_FragCoord.xy), 0);  // passed on exactly
     vec4 fluid = texture(t_fluid_normal, v_uv);
     float scene_z = eye_depth(texture(t_depth, v_uv).r);
     if (fluid.w <= 0.0 || fluid.w >= scene_z) {

@@ -5,6 +5,6 @@ uniform sampler2D t_hdr;
 out vec4 o_colour;
 
 void main() {
-    o_colour = texture(t_hdr, v_uv);
+    o_colour = texelFetch(t_hdr, ivec2(gl_FragCoord.xy), 0);  // exact, texel for texel
     gl_FragDepth = 0.99999;
 }

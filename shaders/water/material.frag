@@ -65,5 +65,5 @@ void main() {
     colour = mix(colour, haze, fog);
     // shoreline: where the water path to the bed is short, the water fades into the scene
     float shore = u_shore > 0.0 ? smoothstep(0.0, u_shore, path) : 1.0;
-    o_colour = vec4(mix(texture(t_hdr, uv).rgb, colour, shore), 1.0);
+    o_colour = vec4(mix(texelFetch(t_hdr, ivec2(gl_FragCoord.xy), 0).rgb, colour, shore), 1.0);
 }
