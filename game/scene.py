@@ -43,6 +43,7 @@ DEFAULT_CONFIG: dict[str, Any] = {
     "stream_sync": False,  # True: wait for streamed blocks each tick (deterministic replays)
     "clipmap_n": 127, "clipmap_levels": 5,
     "ring": None,  # blocks per side of the streamed ring; None: enough for the clipmap
+    "river_water": True,  # SPH water on the river reach in view (with sph.enabled)
 }
 
 
@@ -230,7 +231,7 @@ def build_app(seed: int = 0, config: dict[str, Any] | None = None, gl: Any = Non
         app.activate()
         pose.apply(esper.get_component(Camera)[0][1])
     course = app.resources.get(RiverCourse)
-    if course is not None and cfg.get("river_water", True) and app.settings.value("sph.enabled"):
+    if course is not None and cfg["river_water"] and app.settings.value("sph.enabled"):
         app.activate()
         cam = esper.get_component(Camera)[0][1]
         fwd = cam.forward()

@@ -11,6 +11,17 @@ from engine.access import enable_checks
 enable_checks()
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _demo_without_river_water():
+    """The demo's SPH river costs a warm-up of about 2 s and some ms per tick on a shared CPU;
+    tests of other things run the demo without it (tests/test_river_water.py turns it on)."""
+    from game.scene import DEFAULT_CONFIG
+
+    DEFAULT_CONFIG["river_water"] = False
+    yield
+    DEFAULT_CONFIG["river_water"] = True
+
+
 @pytest.fixture(scope="session")
 def cl_device():
     """The session's OpenCL device (GPU if present, else PoCL CPU)."""

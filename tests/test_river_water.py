@@ -14,7 +14,7 @@ pytestmark = [pytest.mark.gl, pytest.mark.slow]
 
 def river_frame(gl, sph: bool):
     app = build_app(gl=gl, size=(96, 54), script="idle", use_entry_points=False,
-                    config={"camera": "river",
+                    config={"camera": "river", "river_water": True,
                             "settings": {"sph.enabled": str(sph).lower()}})
     try:
         app.start()
