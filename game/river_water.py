@@ -8,7 +8,9 @@ simulation domain is the box around the reach: particles that leave it are kille
 every particle respawns at the nozzle when its lifetime ends (the report's lifetimes), so
 the reach keeps flowing. Particles collide with the terrain's height field over the box.
 The water is warmed up before the first frame (`warmup` simulated seconds), so the demo
-starts with the river already flowing.
+starts with the river already flowing. When the camera's focus leaves the reach,
+`FollowRiver` moves the water to the reach in view (a new solver, `rewarm` seconds of
+warm-up).
 """
 
 from __future__ import annotations
@@ -19,10 +21,15 @@ from typing import Any
 import esper
 import numpy as np
 
+from engine.components import Camera
+from engine.gpu.cl import ClDevice
+from engine.schedule import Phase, System
 from engine.sph.params import SphParams
 from engine.sph.setup import Box, HeightField
+from systems.sph import FluidState, WaterEmitter
 
-__all__ = ["RiverCourse", "RiverWater", "river_reach", "add_river_water"]
+__all__ = ["RiverCourse", "RiverWater", "Reach", "river_reach", "place_reach", "focus_of",
+           "FollowRiver", "add_river_water"]
 
 
 @dataclass(slots=True)
@@ -48,6 +55,8 @@ class RiverWater:
     rate: float = 140.0  # particles per second
     lifetime: float = 14.0  # [s] until a particle respawns at the nozzle
     warmup: float = 8.0  # simulated seconds before the first frame
+    rewarm: float = 3.0  # simulated seconds of warm-up when the water moves to another reach
+    min_stay: float = 4.0  # simulated seconds the water stays on a reach at least
 
 
 def river_reach(course: RiverCourse, focus: tuple[float, float], length: float) -> tuple[int, int]:
@@ -65,12 +74,19 @@ def river_reach(course: RiverCourse, focus: tuple[float, float], length: float) 
     return i0, max(i1, min(i0 + 1, len(p) - 1))
 
 
-def add_river_water(app: Any, course: RiverCourse, focus: tuple[float, float],
-                    particles: int | None = None, cfg: RiverWater = RiverWater()) -> None:
-    """Create the emitter and the fluid entity of the reach near `focus`, and the SPH systems."""
-    from engine.gpu.cl import ClDevice, create_cl_context
-    from systems.sph import FluidState, SphHandoff, SphStep, WaterEmitter
+@dataclass(slots=True)
+class Reach:
+    """One placement of the river water: course indices, emitter, domain, collision field."""
 
+    span: tuple[int, int]
+    emitter: Any  # systems.sph.WaterEmitter
+    domain: Box
+    terrain: HeightField
+
+
+def place_reach(course: RiverCourse, focus: tuple[float, float], particles: int | None,
+                cfg: RiverWater) -> Reach:
+    """The emitter, domain and height field of the reach near `focus`."""
     i0, i1 = river_reach(course, focus, cfg.length)
     pts, lv = course.points[i0:i1 + 1], course.levels[i0:i1 + 1]
     lo_xz = pts.min(axis=0) - cfg.margin
@@ -86,19 +102,94 @@ def add_river_water(app: Any, course: RiverCourse, focus: tuple[float, float],
                   float(c1[1] * sp)))
     d = pts[min(2, len(pts) - 1)] - pts[0]
     d = d / max(float(np.linalg.norm(d)), 1e-6)
-    rate = cfg.rate
     lifetime = cfg.lifetime
     if particles is not None:  # `sph.particles`: as many slots as asked, same flow rate
-        lifetime = max(1.0, particles / rate)
+        lifetime = max(1.0, particles / cfg.rate)
     emitter = WaterEmitter(position=(float(pts[0, 0]), float(lv[0]) + 0.5 * cfg.dx * cfg.side,
                                      float(pts[0, 1])),
                            direction=(float(d[0]), -0.3, float(d[1])), speed=cfg.speed,
-                           rate=rate, lifetime=lifetime, side=cfg.side)
+                           rate=cfg.rate, lifetime=lifetime, side=cfg.side)
+    return Reach((i0, i1), emitter, domain, terrain)
+
+
+def focus_of(camera: Any, ahead: float = 60.0) -> tuple[float, float]:
+    """The point (x, z) `ahead` metres in front of the camera."""
+    f = camera.forward()
+    return (camera.position[0] + ahead * f[0], camera.position[2] + ahead * f[2])
+
+
+class FollowRiver(System):
+    """Moves the river water to the reach in view when the camera's focus has left the
+    current one: a new solver for the new box (the emitter, domain and height field of the
+    reach there), warmed up for `RiverWater.rewarm` simulated seconds."""
+
+    name = "follow_river"
+    phase = Phase.SIM
+    reads = (Camera, RiverCourse)
+    writes = (WaterEmitter, FluidState, HeightField, ClDevice)
+    before = ("sph",)
+
+    def __init__(self, particles: int | None, cfg: RiverWater) -> None:
+        self.particles, self.cfg = particles, cfg
+        self.span: tuple[int, int] | None = None
+        self.moves = 0
+        self.last = 0.0
+
+    def run(self, app: Any, dt: float) -> None:
+        """Re-place the water when the reach nearest the camera's focus lies elsewhere."""
+        if app.clock.tick % 30:
+            return  # twice a second is soon enough
+        from engine.sph.solver import SphSolver
+
+        course = app.resources.get(RiverCourse)
+        cams = esper.get_component(Camera)
+        fluids = esper.get_component(FluidState)
+        emitters = esper.get_component(WaterEmitter)
+        if course is None or not cams or not fluids or not emitters:
+            return
+        focus = focus_of(cams[0][1])
+        if self.span is None:
+            self.span = river_reach(course, focus, self.cfg.length)
+        k = int(np.argmin(np.linalg.norm(course.points - np.asarray(focus), axis=1)))
+        if self.span[0] - 3 <= k <= self.span[1] + 3:
+            return  # the focus is still on the current reach
+        if app.clock.time - self.last < self.cfg.min_stay:
+            return  # a new solver (kernels built for its box) costs seconds: not too often
+        self.last = app.clock.time
+        reach = place_reach(course, focus, self.particles, self.cfg)
+        ent, emitter = emitters[0]
+        esper.add_component(ent, reach.emitter)
+        fluid = fluids[0][1]
+        fluid.domain = reach.domain
+        app.resources[HeightField] = reach.terrain
+        dev = app.resources[ClDevice]
+        fluid.solver = SphSolver(dev, fluid.params.with_(tick=app.clock.dt), fluid.positions,
+                                 fluid.domain, walls=fluid.walls, terrain=reach.terrain,
+                                 emitters=[reach.emitter.spec()], grid=fluid.grid)
+        fluid.solver.run(int(round(self.cfg.rewarm / app.clock.dt)))
+        fluid.handoff = None  # bind the GL buffer to the new solver
+        self.span = reach.span
+        self.moves += 1
+
+
+def add_river_water(app: Any, course: RiverCourse, focus: tuple[float, float],
+                    particles: int | None = None, cfg: RiverWater = RiverWater()) -> None:
+    """Create the emitter and the fluid entity of the reach near `focus`, the SPH systems and
+    the system that moves the water along as the camera flies."""
+    from engine.gpu.cl import create_cl_context
+    from systems.sph import SphHandoff, SphStep
+
+    reach = place_reach(course, focus, particles, cfg)
     params = SphParams.for_scene(cfg.dx, 2.0, friction=0.2)
-    esper.create_entity(emitter)
-    esper.create_entity(FluidState(domain=domain, params=params, warmup=cfg.warmup))
-    app.resources[HeightField] = terrain
+    esper.create_entity(reach.emitter)
+    esper.create_entity(FluidState(domain=reach.domain, params=params, warmup=cfg.warmup))
+    app.resources[HeightField] = reach.terrain
     if app.resources.get(ClDevice) is None:
         app.resources[ClDevice] = create_cl_context()
     app.add_system(SphStep())
-    app.add_system(SphHandoff())
+    handoff = SphHandoff()
+    handoff.before = ("present",)  # the frame's water passes draw this frame's positions
+    app.add_system(handoff)
+    follow = FollowRiver(particles, cfg)
+    follow.span = reach.span
+    app.add_system(follow)

@@ -18,7 +18,7 @@ from engine.errors import TerraError
 from engine.input import InputSource, ScriptedInput
 from engine.mods import load_mods
 from game.cameras import NamedCameras, named_cameras
-from game.river_water import RiverCourse, add_river_water
+from game.river_water import RiverCourse, add_river_water, focus_of
 from systems.camera import CameraSystem, GroundClamp
 from systems.gbuffer import gbuffer
 from systems.input import InputSystem
@@ -233,10 +233,8 @@ def build_app(seed: int = 0, config: dict[str, Any] | None = None, gl: Any = Non
     course = app.resources.get(RiverCourse)
     if course is not None and cfg["river_water"] and app.settings.value("sph.enabled"):
         app.activate()
-        cam = esper.get_component(Camera)[0][1]
-        fwd = cam.forward()
-        focus = (cam.position[0] + 60.0 * fwd[0], cam.position[2] + 60.0 * fwd[2])
-        add_river_water(app, course, focus, int(app.settings.value("sph.particles")))
+        add_river_water(app, course, focus_of(esper.get_component(Camera)[0][1]),
+                        int(app.settings.value("sph.particles")))
     load_mods(app, mods, use_entry_points=use_entry_points)
     if script == "tour":  # no input: the camera flies through the named viewpoints
         if app.resources.get(NamedCameras) is None:

@@ -105,7 +105,6 @@ class SphHandoff(System):
     name = "sph_handoff"
     phase = Phase.RENDER
     writes = (FluidState,)  # fills its GL buffer and hand-off
-    before = ("present",)  # the frame's water passes draw this frame's positions
 
     def setup(self, app: Any) -> None:
         """Make the particle buffer a graph resource (`sph.particles`) for water passes."""

@@ -50,3 +50,33 @@ def test_river_camera_shows_flowing_sph_water_after_warm_up(gl_ctx):
     print("fluid texels", int(px.sum()), "texels changed", int((diff > 10).sum()))
     assert px.sum() > 30
     assert (diff > 10).sum() > 30
+
+
+def test_the_water_follows_the_camera_to_another_reach():
+    from engine.components import Camera
+    from game.cameras import NamedCameras
+    from game.river_water import FollowRiver
+
+    app = build_app(gl=None, script="idle", use_entry_points=False,
+                    config={"camera": "spring", "river_water": True})
+    try:
+        app.start()
+        app.activate()
+        follow = next(s for s in app.order if isinstance(s, FollowRiver))
+        first = esper.get_component(WaterEmitter)[0][1].position
+        start_span = follow.span
+        app.run_ticks(60)
+        assert follow.moves == 0  # the camera still looks at the spring
+        app.resources[NamedCameras].get("lake").apply(esper.get_component(Camera)[0][1])
+        app.run_ticks(240)  # at least RiverWater.min_stay after the start
+        app.activate()
+        assert follow.moves == 1 and follow.span[0] > start_span[1]
+        moved = esper.get_component(WaterEmitter)[0][1].position
+        assert np.hypot(moved[0] - first[0], moved[2] - first[2]) > 50.0
+        pos, _ = esper.get_component(FluidState)[0][1].solver.read()
+        alive = pos[:, 3] >= 0
+        assert alive.sum() > 200  # re-warmed on the new reach
+        dom = esper.get_component(FluidState)[0][1].domain
+        assert (pos[alive, 0] >= dom.lo[0]).all() and (pos[alive, 0] <= dom.hi[0]).all()
+    finally:
+        app.close()
