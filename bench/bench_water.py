@@ -97,11 +97,12 @@ def bench_passes(counts: list[int], frames: int) -> list[dict[str, object]]:
     return rows
 
 
-def bench_river(batches: int) -> dict[str, object]:
+def bench_river(batches: int, solver: str = "wcsph") -> dict[str, object]:
     from game.scene import build_app
     from systems.sph import FluidState
 
-    app = build_app(0, {"camera": "river"}, gl=None, script="idle", use_entry_points=False)
+    app = build_app(0, {"camera": "river", "settings": {"sph.solver": solver}}, gl=None,
+                    script="idle", use_entry_points=False)
     try:
         t = time.perf_counter()
         app.start()  # builds the solver and runs its warm-up
@@ -111,22 +112,24 @@ def bench_river(batches: int) -> dict[str, object]:
         solver = fluid_state.solver
         ticks = int(round(1.0 / app.clock.dt))
         walls = []
+        steps0 = solver.stats.steps
         for _ in range(batches):
             t = time.perf_counter()
             solver.run(ticks)
             solver.dev.queue.finish()
             walls.append(time.perf_counter() - t)
+        substeps = (solver.stats.steps - steps0) / (batches * ticks)
         pos, _ = solver.read()
         wall = statistics.median(walls)
-        out = {"device": solver.dev.name, "particles": int(solver.n),
+        out = {"solver": fluid_state.params.solver, "device": solver.dev.name, "particles": int(solver.n),
                "alive": int((pos[:, 3] >= 0).sum()), "dx": fluid_state.params.dx,
-               "substeps_per_tick": int(solver.params.substeps),
+               "substeps_per_tick": substeps,
                "startup_with_warmup_s": startup, "warmup_sim_s": fluid_state.warmup,
                "wall_per_sim_s": wall, "real_time_factor": 1.0 / wall}
     finally:
         app.close()
-    print(f"river water: {out['particles']} slots ({out['alive']} alive), dx {out['dx']} m, "
-          f"{out['substeps_per_tick']} substeps per tick on {out['device']}: "
+    print(f"river water ({out['solver']}): {out['particles']} slots ({out['alive']} alive), "
+          f"dx {out['dx']} m, {out['substeps_per_tick']:.1f} substeps per tick on {out['device']}: "
           f"{out['wall_per_sim_s'] * 1e3:.0f} ms per simulated second, real-time factor "
           f"{out['real_time_factor']:.2f} (start-up with {out['warmup_sim_s']} s warm-up "
           f"{out['startup_with_warmup_s']:.1f} s)", flush=True)
@@ -139,12 +142,13 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=9)
     ap.add_argument("--sph-batches", type=int, default=5)
     ap.add_argument("--skip-passes", action="store_true")
+    ap.add_argument("--solvers", default="wcsph,dfsph")
     args = ap.parse_args()
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"load average {load:.2f}")
     rows = [] if args.skip_passes else bench_passes([int(c) for c in args.counts.split(",")],
                                                     args.frames)
-    river = bench_river(args.sph_batches)
+    river = [bench_river(args.sph_batches, s) for s in args.solvers.split(",")]
     print(json.dumps({"passes": rows, "river": river}))
 
 

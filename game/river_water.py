@@ -57,6 +57,13 @@ class RiverWater:
     warmup: float = 8.0  # simulated seconds before the first frame
     rewarm: float = 3.0  # simulated seconds of warm-up when the water moves to another reach
     min_stay: float = 4.0  # simulated seconds the water stays on a reach at least
+    solver: str = "wcsph"  # pressure solver: "wcsph" (Müller 2003) or "dfsph" (Bender 2015)
+    dt_max: float = 1.0 / 120.0  # dfsph: longest substep [s]
+
+    def params(self) -> SphParams:
+        """The solver parameters of this water."""
+        return SphParams.for_scene(self.dx, 2.0, friction=0.2, solver=self.solver,
+                                   dt_max=self.dt_max)
 
 
 def river_reach(course: RiverCourse, focus: tuple[float, float], length: float) -> tuple[int, int]:
@@ -180,7 +187,7 @@ def add_river_water(app: Any, course: RiverCourse, focus: tuple[float, float],
     from systems.sph import SphHandoff, SphStep
 
     reach = place_reach(course, focus, particles, cfg)
-    params = SphParams.for_scene(cfg.dx, 2.0, friction=0.2)
+    params = cfg.params()
     esper.create_entity(reach.emitter)
     esper.create_entity(FluidState(domain=reach.domain, params=params, warmup=cfg.warmup))
     app.resources[HeightField] = reach.terrain

@@ -89,6 +89,9 @@ class SphSettings(SettingsGroup):
     enabled: bool = setting(True, "simulate and draw the SPH water")
     particles: int = setting(2048, "SPH particle slots of the demo's river (the emitter's "
                              "lifetime follows)", range=(64, 4_000_000))
+    solver: str = setting("wcsph", "pressure solver of the demo's river: weakly compressible "
+                          "(Müller 2003) or divergence-free (Bender & Koschier 2015)",
+                          choices=("wcsph", "dfsph"))
 
 
 class FluidRenderer:

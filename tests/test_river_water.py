@@ -12,10 +12,10 @@ from tests.water_scenes import read_texture
 pytestmark = [pytest.mark.gl, pytest.mark.slow]
 
 
-def river_frame(gl, sph: bool):
+def river_frame(gl, sph: bool, solver: str = "wcsph"):
     app = build_app(gl=gl, size=(96, 54), script="idle", use_entry_points=False,
                     config={"camera": "river", "river_water": True,
-                            "settings": {"sph.enabled": str(sph).lower()}})
+                            "settings": {"sph.enabled": str(sph).lower(), "sph.solver": solver}})
     try:
         app.start()
         app.frame(1 / 60)
@@ -33,8 +33,10 @@ def river_frame(gl, sph: bool):
     return out
 
 
-def test_river_camera_shows_flowing_sph_water_after_warm_up(gl_ctx):
-    on = river_frame(gl_ctx, True)
+@pytest.mark.parametrize("solver", ("wcsph", "dfsph"))
+def test_river_camera_shows_flowing_sph_water_after_warm_up(gl_ctx, solver):
+    on = river_frame(gl_ctx, True, solver)
+    assert on["fluid"].params.solver == solver
     off = river_frame(gl_ctx, False)
     assert on["emitters"] == 1 and off["emitters"] == 0 and off["fluid"] is None
     pos, vel = on["pos"], on["vel"]
