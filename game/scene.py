@@ -17,6 +17,8 @@ from engine.components import Camera, InputState, Sun
 from engine.errors import TerraError
 from engine.input import InputSource, ScriptedInput
 from engine.mods import load_mods
+from game.cameras import NamedCameras, named_cameras
+from game.river_water import RiverCourse, add_river_water, focus_of
 from systems.bloom import bloom
 from systems.camera import CameraSystem, GroundClamp
 from systems.gbuffer import gbuffer
@@ -30,10 +32,12 @@ from systems.sea import Sea, sea
 from systems.shadow import shadows
 from systems.sky import SkySettings, sky
 from systems.ssao import ssao
+from systems.still_water import StillWater, still_water, still_water_mesh
 from systems.sun import SunSystem
 from systems.terrain_mesh import TerrainMesh, terrain_mesh
 from systems.ui import BufferView, buffer_view
 from systems.view_matrices import ViewSystem
+from systems.water import fluid
 
 __all__ = ["core", "world_scene", "mesh_scene", "build_app", "DEFAULT_CONFIG", "RENDER_FEATURES"]
 
@@ -44,13 +48,14 @@ DEFAULT_CONFIG: dict[str, Any] = {
     "stream_sync": False,  # True: wait for streamed blocks each tick (deterministic replays)
     "clipmap_n": 127, "clipmap_levels": 5,
     "ring": None,  # blocks per side of the streamed ring; None: enough for the clipmap
+    "river_water": True,  # SPH water on the river reach in view (with sph.enabled)
 }
 
 
 # The render features of the demo; each declares its passes into stages, so this list's
 # order does not matter to the frame (a test renders it reversed).
-RENDER_FEATURES = (shadows, sky, gbuffer, sea, ssao, lighting, god_rays, bloom, tonemap,
-                   buffer_view, menu, present)
+RENDER_FEATURES = (shadows, sky, gbuffer, sea, still_water, fluid, ssao, lighting, god_rays,
+                   bloom, tonemap, buffer_view, menu, present)
 
 
 def core(app: App) -> None:
@@ -80,6 +85,13 @@ def world_scene(app: App) -> None:
     with WorldStore.open(path, readonly=True) as store:
         sea_level = float(store.header.recipe.get("sea_level", 0.0))
         block = store.header.block_size
+        water, cameras, course = store_water_and_cameras(store)
+    if course is not None:
+        app.resources[RiverCourse] = course
+    if water is not None:
+        esper.create_entity(water)
+    if cameras is not None:
+        app.resources[NamedCameras] = cameras
     # The ring must hold the coarsest level (n cells of 2^(L-1)) plus the recentring slack;
     # off the world the view serves a dummy block well under the sea.
     reach = clip_cfg.n * (1 << (clip_cfg.levels - 1)) / 2
@@ -100,8 +112,81 @@ def world_scene(app: App) -> None:
                             day_length_s=app.settings.get(SkySettings).day_length))
 
 
+def store_water_and_cameras(store: Any) -> tuple[StillWater | None, NamedCameras | None, Any]:
+    """The lakes' and the river's surfaces and the named viewpoints of a generated world
+    store, and the river's course (None each: a store without a recipe of lakes or rivers)."""
+    import numpy as np
+
+    from engine.terrain import WorldRecipe
+    from engine.terrain.plan import make_plan
+    from engine.terrain.water import still_water as still_water_levels
+
+    header = store.header
+    if not header.recipe or not (header.recipe.get("lakes") or header.recipe.get("rivers")):
+        return None, None, None
+    recipe = WorldRecipe.from_dict(dict(header.recipe))
+    n, bs = header.size, header.block_size
+    material = np.zeros((n, n), np.uint8)
+    height = np.zeros((n, n), np.float32)
+    for bz in range(header.blocks_per_side):
+        for bx in range(header.blocks_per_side):
+            block = store.read_block(bx, bz)
+            if block is None:
+                continue
+            z0, x0 = bz * bs, bx * bs
+            material[z0:z0 + bs, x0:x0 + bs] = block.material[:n - z0, :n - x0]
+            height[z0:z0 + bs, x0:x0 + bs] = block.height[:n - z0, :n - x0]
+    plan = make_plan(recipe)
+    level = still_water_levels(plan, np.arange(n), np.arange(n), material)
+    water = still_water_mesh(level, float(recipe.spacing))
+    course = plan_course(plan, height, float(recipe.spacing))
+    cameras = plan_cameras(plan, height, float(recipe.spacing), float(recipe.sea_level))
+    return water, cameras, course
+
+
+def plan_course(plan: Any, height: Any, spacing: float) -> Any:
+    """The first river's course (game.river_water.RiverCourse), None without a river."""
+    import numpy as np
+
+    from engine.terrain.biomes import Lake
+    from game.river_water import RiverCourse
+
+    river = [s for s in plan.stamps if isinstance(s, Lake) and s.carve]
+    if len(river) < 2:
+        return None
+    cells = np.array([(s.cx, s.cz) for s in river])
+    levels = np.array([s.level for s in river], np.float32)
+    return RiverCourse(cells * spacing, levels, height, spacing)
+
+
+def plan_cameras(plan: Any, height: Any, spacing: float, sea_level: float) -> NamedCameras | None:
+    """Named viewpoints from a plan's first river and the lake nearest its mouth."""
+    import numpy as np
+
+    from engine.terrain.biomes import Lake
+
+    river = [s for s in plan.stamps if isinstance(s, Lake) and s.carve]
+    lakes = [s for s in plan.stamps if isinstance(s, Lake) and not s.carve]
+    if len(river) < 2 or not lakes:
+        return None
+    course = np.array([(s.cx, s.cz) for s in river]) * spacing
+    mouth = course[-1] / spacing
+    lake = min(lakes, key=lambda s: (s.cx - mouth[0]) ** 2 + (s.cz - mouth[1]) ** 2)
+    n = height.shape[0]
+
+    def height_at(x: float, z: float) -> float:
+        i = int(np.clip(round(z / spacing), 0, n - 1))
+        j = int(np.clip(round(x / spacing), 0, n - 1))
+        return float(height[i, j])
+
+    return named_cameras(course, (lake.cx * spacing, lake.cz * spacing, lake.ax * spacing),
+                         height_at, sea_level)
+
+
 def mesh_scene(app: App) -> None:
     """A small world drawn as one static mesh (no streaming): the sea, the camera, the sun."""
+    import numpy as np
+
     from engine.terrain import WorldRecipe, generate_world
 
     terrain_mesh(app)
@@ -113,6 +198,11 @@ def mesh_scene(app: App) -> None:
     mesh = TerrainMesh(world.height, recipe.spacing, (-half, -half),
                        normals=world.normal, materials=world.material)
     esper.create_entity(mesh)
+    from engine.terrain.plan import make_plan
+    from engine.terrain.water import still_water as still_water_levels
+
+    level = still_water_levels(make_plan(recipe), np.arange(size), np.arange(size), world.material)
+    esper.create_entity(still_water_mesh(level, recipe.spacing, (-half, -half)))
     esper.create_entity(Sea(level=recipe.sea_level))
     app.resources[GroundClamp] = GroundClamp(mesh.height_at, clearance=6.0)
     esper.create_entity(Camera(position=(0.0, 90.0, half * 0.9), yaw=0.0, pitch=-0.3))
@@ -139,7 +229,30 @@ def build_app(seed: int = 0, config: dict[str, Any] | None = None, gl: Any = Non
     if cfg["scene"] not in scenes:
         raise TerraError(f"unknown scene {cfg['scene']!r} (known: {', '.join(scenes)})")
     app.use(core, scenes[cfg["scene"]], vegetation)
+    if cfg.get("camera"):
+        cameras = app.resources.get(NamedCameras)
+        if cameras is None:
+            raise TerraError(f"--camera {cfg['camera']}: the {cfg['scene']} scene has no named "
+                             "cameras")
+        pose = cameras.get(str(cfg["camera"]))
+        app.activate()
+        pose.apply(esper.get_component(Camera)[0][1])
+    course = app.resources.get(RiverCourse)
+    if course is not None and cfg["river_water"] and app.settings.value("sph.enabled"):
+        app.activate()
+        from game.river_water import RiverWater
+
+        add_river_water(app, course, focus_of(esper.get_component(Camera)[0][1]),
+                        int(app.settings.value("sph.particles")),
+                        RiverWater(solver=str(app.settings.value("sph.solver"))))
     load_mods(app, mods, use_entry_points=use_entry_points)
-    if script is not None:
+    if script == "tour":  # no input: the camera flies through the named viewpoints
+        if app.resources.get(NamedCameras) is None:
+            raise TerraError(f"the tour needs named cameras; the {cfg['scene']} scene has none")
+        from game.cameras import CameraTour
+
+        app.add_system(CameraTour())
+        app.resources[InputSource] = ScriptedInput(get_script("idle"), script)
+    elif script is not None:
         app.resources[InputSource] = ScriptedInput(get_script(script), script)
     return app

@@ -29,12 +29,13 @@ def demo_world_path(size: int, seed: int, spacing: float,
     """
     if cache_dir is None:
         cache_dir = default_cache_dir()
-    from engine.terrain import WorldRecipe
+    from engine.terrain import GENERATOR_REVISION, WorldRecipe
     from engine.world.lock import StoreLockedError, WriterLock
     from engine.world.store import WorldStore
     from engine.world.tiled_gen import generate_into_store
 
-    path = Path(cache_dir) / f"demo-{size}-{seed}-{spacing:g}.terra"
+    # the revision in the name: a world cached by an older generator is not reused
+    path = Path(cache_dir) / f"demo-{size}-{seed}-{spacing:g}-r{GENERATOR_REVISION}.terra"
     while True:
         if path.exists():
             with WorldStore.open(path, readonly=True) as store:

@@ -29,7 +29,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="simulation ticks between frames, 0..3600 (default 10 = 1/6 s)")
     p.add_argument("--out", type=Path, default=Path("out/render"),
                    help="a directory (PNG per frame), a .png file or an .mp4 file")
-    p.add_argument("--script", default="flyover", help="input script for the camera path")
+    p.add_argument("--script", default=None,
+                   help="input script for the camera path (default: flyover; with --camera: idle)")
+    p.add_argument("--camera", default=None, metavar="NAME",
+                   help="start at a named camera (`terra cameras` lists them)")
     p.add_argument("--time-of-day", type=float_in(0.0, 1.0), default=None,
                    help="sun time 0..1 (0.5 noon)")
     p.add_argument("--view", default=None, metavar="NAMES",
@@ -58,7 +61,10 @@ def run(args: argparse.Namespace) -> int:
         config["profile"] = True
     if overlays:
         config["settings"] = {**dict(config.get("settings") or {}), **overlays}
-    return render_headless(args, config, args.ticks_per_frame, args.script, args.debug)
+    if args.camera:
+        config["camera"] = args.camera
+    script = args.script or ("idle" if args.camera else "flyover")
+    return render_headless(args, config, args.ticks_per_frame, script, args.debug)
 
 
 def check_render_out(out: Path, frames: int, size: tuple[int, int]) -> None:
