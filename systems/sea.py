@@ -20,6 +20,7 @@ from engine.gpu.resources import Stage
 from engine.layouts import WATER_MATERIAL_ID
 from engine.schedule import Phase, System
 from engine.settings import SettingsGroup, setting
+from systems.sky import ENVIRONMENT
 from systems.water import WaterSettings
 
 __all__ = ["Sea", "SeaSystem", "SeaSettings", "sea", "WATER_MATERIAL_ID"]
@@ -108,6 +109,7 @@ def sea(app: App) -> None:
     system = app.add_system(SeaSystem(app.settings.add(SeaSettings),
                                       app.settings.add(WaterSettings)))
     assert isinstance(system, SeaSystem)
-    app.graph.add_pass("water.sea", system.draw, stage=Stage.TRANSLUCENT, reads=("hdr", "depth"),
+    app.graph.add_pass("water.sea", system.draw, stage=Stage.TRANSLUCENT,
+                       reads=("hdr", "depth", ENVIRONMENT),
                        writes=("hdr",), feature="sea", prepare=system.prepare,
                        before=("water.still", "water.composite"))

@@ -22,6 +22,7 @@ from engine.gpu.fullscreen import FullscreenProgram
 from engine.gpu.resources import OPAQUE, Stage, Target
 from engine.gpu.shaders import load_program
 from engine.schedule import Phase, System
+from systems.sky import ENVIRONMENT
 from systems.water import WaterSettings
 
 __all__ = ["StillWater", "still_water_mesh", "StillWaterSystem", "WaterMaterial", "still_water"]
@@ -146,5 +147,5 @@ def still_water(app: App) -> None:
     assert isinstance(system, StillWaterSystem)
     app.graph.add_pass("water.still", system.draw, stage=Stage.TRANSLUCENT, feature="water",
                        prepare=system.prepare, state=OPAQUE, after=("water.sea",),
-                       before=("water.composite",), reads=("hdr", "depth"),
+                       before=("water.composite",), reads=("hdr", "depth", ENVIRONMENT),
                        writes=("hdr", Target("still_zbuf", "depth24", clear=1.0)))

@@ -30,6 +30,7 @@ from engine.gpu.fullscreen import FullscreenProgram
 from engine.gpu.resources import OPAQUE, FrameGraphError, PassState, Relative, Stage, Target
 from engine.gpu.shaders import load_program
 from engine.settings import SettingsGroup, setting
+from systems.sky import ENVIRONMENT
 
 __all__ = ["WaterSettings", "SphSettings", "fluid", "FILTER_MODES", "PARTICLES"]
 
@@ -242,7 +243,7 @@ def fluid(app: App) -> None:
         writes=(Target("fluid_normal", "rgba32f", Relative(1.0, of="fluid_depth"),
                        filter="nearest"),))
     add("water.composite", r.draw_composite, stage=Stage.TRANSLUCENT, feature=FEATURE,
-        reads=("hdr", "depth", "fluid_normal", "fluid_thickness"), writes=("hdr",))
+        reads=("hdr", "depth", "fluid_normal", "fluid_thickness", ENVIRONMENT), writes=("hdr",))
 
 
 def _fluid_size(app: App, s: WaterSettings) -> Any:

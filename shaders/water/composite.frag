@@ -2,7 +2,7 @@
 // Schlick Fresnel between the reflected sky and the refracted scene (offset by the normal),
 // Beer-Lambert absorption by thickness towards the water's scattering colour, the sun's
 // specular highlight and foam where the water is thin. Covers every texel.
-#include "common/sky.glsl"
+uniform samplerCube t_sky_environment;  // the sky feature's environment cubemap
 in vec2 v_uv;
 uniform sampler2D t_hdr;
 uniform sampler2D t_depth;
@@ -45,7 +45,7 @@ void main() {
     float thickness = texture(t_fluid_thickness, v_uv).r;
     vec3 r = reflect(dir, n);
     r.y = abs(r.y);  // what reflects below the horizon is the sky's mirror (no terrain here)
-    vec3 reflection = sky_colour(normalize(r), u_sun_dir);
+    vec3 reflection = texture(t_sky_environment, normalize(r)).rgb;
     vec3 n_view = mat3(u_view) * n;
     vec2 offset = n_view.xy * u_refraction * min(thickness, 2.0);
     vec2 ruv = clamp(v_uv - offset, vec2(0.0), vec2(1.0));

@@ -3,7 +3,7 @@
 // wave normals, Schlick Fresnel between the reflected sky and the refracted scene (offset
 // by the normal), Beer-Lambert absorption along the real water path down to the bed from
 // the depth buffer, a shoreline fade where that path is short, the sun's highlight, fog.
-#include "common/sky.glsl"
+uniform samplerCube t_sky_environment;  // the sky feature's environment cubemap
 in vec3 v_world;
 uniform sampler2D t_hdr;
 uniform sampler2D t_depth;
@@ -55,13 +55,13 @@ void main() {
     float fresnel = 0.02 + 0.98 * pow(1.0 - cos_v, 5.0);
     vec3 r = reflect(dir, n);
     r.y = abs(r.y);
-    vec3 reflection = sky_colour(normalize(r), u_sun_dir);
+    vec3 reflection = texture(t_sky_environment, normalize(r)).rgb;
     vec3 h = normalize(u_sun_dir - dir);
     vec3 spec = u_sun_color * pow(max(dot(n, h), 0.0), 300.0) * 3.0 * day
               * step(0.0, u_sun_dir.y);
     vec3 colour = mix(refraction, reflection, fresnel) + spec;
     float fog = 1.0 - exp(-dist * 0.00035);
-    vec3 haze = sky_colour(normalize(vec3(dir.x, 0.02, dir.z)), u_sun_dir);
+    vec3 haze = texture(t_sky_environment, normalize(vec3(dir.x, 0.02, dir.z))).rgb;
     colour = mix(colour, haze, fog);
     // shoreline: where the water path to the bed is short, the water fades into the scene
     float shore = u_shore > 0.0 ? smoothstep(0.0, u_shore, path) : 1.0;
