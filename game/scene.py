@@ -128,9 +128,15 @@ def store_water_and_cameras(store: Any) -> tuple[StillWater | None, NamedCameras
     n, bs = header.size, header.block_size
     material = np.zeros((n, n), np.uint8)
     height = np.zeros((n, n), np.float32)
+    from engine.world.block import CorruptBlockError
+
     for bz in range(header.blocks_per_side):
         for bx in range(header.blocks_per_side):
-            block = store.read_block(bx, bz)
+            try:
+                block = store.read_block(bx, bz)
+            except CorruptBlockError as exc:  # the same words as a block met while streaming
+                raise TerraError(f"damaged world store: {exc}; `terra verify` lists them all") \
+                    from None
             if block is None:
                 continue
             z0, x0 = bz * bs, bx * bs

@@ -213,3 +213,19 @@ def test_json_lists_passes_resources_and_units():
     assert data["texture_units"]["available"] == 16 and data["texture_units"]["max_per_pass"] == 2
     text = g.compile((64, 32)).describe()
     assert "stage HDR_POST:" in text and "hdr#2" in text
+
+
+def test_aliasing_can_be_switched_off_for_read_back():
+    g = base()
+    g.add_pass("a", noop, stage=Stage.HDR_POST, reads=("hdr",),
+               writes=(Target("t0", "rgba16f"),))
+    g.add_pass("b", noop, stage=Stage.HDR_POST, reads=("t0",), after=("a",),
+               writes=(Target("t1", "rgba16f"),))
+    g.add_pass("c", noop, stage=Stage.HDR_POST, reads=("hdr", "t1"), after=("b",),
+               writes=("hdr",))
+    shared = g.compile((16, 16))
+    assert shared.bytes_saved > 0
+    g.aliasing = False
+    own = g.compile((16, 16))
+    assert own.bytes_saved == 0
+    assert all(len({lbl.split("#")[0] for lbl in p.resources}) == 1 for p in own.physical)

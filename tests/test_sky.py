@@ -47,6 +47,7 @@ def render(gl_ctx, plugin, size=(96, 54), settings=None, frames=1, each=None, hd
             app.settings.set(k, v)
 
     app = App(gl=gl_ctx, output_size=size)
+    app.graph.aliasing = False  # the G-buffer is read back after the frame
     app.use(configure, plugin)
     out = []
     try:

@@ -93,17 +93,17 @@ def test_the_mesh_puts_every_lake_vertex_at_its_level(default_world):
     assert np.array_equal(heights, level[bed])
 
 
-def test_unknown_camera_and_bad_water_settings_are_one_error_line(capsys):
-    assert main(["render", "--camera", "nosuch", "--size", "64x48", "--out", "/dev/null"]) == 2
+def test_unknown_camera_and_bad_water_settings_are_one_error_line(capsys, tmp_path):
+    assert main(["render", "--camera", "nosuch", "--size", "64x48", "--out", str(tmp_path / "x.png")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["terra render: error: unknown camera 'nosuch' (known: spring, river, lake, "
                    "overview)"]
     assert main(["render", "--set", "water.particle_radius=-1", "--scene", "mesh",
-                 "--size", "64x48", "--out", "/dev/null"]) == 2
+                 "--size", "64x48", "--out", str(tmp_path / "x.png")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("terra render: error: water.particle_radius")
     assert main(["render", "--set", "water.filter=box", "--scene", "mesh",
-                 "--size", "64x48", "--out", "/dev/null"]) == 2
+                 "--size", "64x48", "--out", str(tmp_path / "x.png")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "narrow-range" in err[0]
 

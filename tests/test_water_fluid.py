@@ -118,12 +118,14 @@ def test_a_blob_behind_a_wall_is_invisible(gl_ctx):
 
 
 def test_thickness_darkens_monotonically(gl_ctx):
+    """Seen from above over sunlit ground: the deeper the water, the less of the bright bed
+    comes through (Beer-Lambert), so the image darkens with the thickness."""
+    ground = (np.full((33, 33), -9.0, np.float32), 1.0, (-16.0, -16.0))
     lum, thick = [], []
     for layers in (1, 2, 4, 8, 16):
-        sheet = slab((0.0, 0.0, 0.0), 3.0, 0.5, layers)
-        pts = sheet[:, [0, 2, 1]]  # layers now go away from the camera along -z
-        out = render(gl_ctx, pts, look_at_camera((0.0, 0.0, 14.0), (0.0, 0.0, 0.0)),
-                     {"water.filter": "bilateral"})
+        pts = slab((0.0, 0.0, 0.0), 3.0, 0.5, layers)  # layers go down, away from the camera
+        out = render(gl_ctx, pts, look_at_camera((0.0, 14.0, 0.01), (0.0, 0.0, 0.0)),
+                     {"water.filter": "bilateral"}, wall=ground, sun=0.5)
         lum.append(float(out["hdr"][30:42, 42:54, :3].mean()))
         thick.append(float(out["fluid_thickness"][30:42, 42:54, 0].mean()))
     print("thickness", [round(t, 2) for t in thick], "hdr luminance", [round(v, 3) for v in lum])

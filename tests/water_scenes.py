@@ -58,6 +58,7 @@ def render(gl, points, camera, settings=None, size=(96, 72), wall=None, sun=0.3)
         esper.create_entity(Sun(time_of_day=sun, azimuth=0.0, day_length_s=0.0))
 
     app = App(gl=gl, output_size=size)
+    app.graph.aliasing = False  # the fluid's targets are read back after the frame
     app.use(scene)
     try:
         app.start()

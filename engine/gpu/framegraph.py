@@ -279,6 +279,9 @@ class FrameGraph:
         self.output = "ldr"
         self.registering: str | None = None  # mod whose registration is running
         self.disabled_features: set[str] = set()
+        # False: every texture version keeps its own allocation, so any of them can be read
+        # back after the frame (tests, debugging); True lets disjoint lifetimes share one
+        self.aliasing = True
 
     def add_pass(
         self,

@@ -41,7 +41,7 @@ def compile_graph(graph: FrameGraph, output_size: tuple[int, int], max_units: in
     res = {n: r for n, r in res.items()
            if any(u in names for u in [r.creator, *_users(n, live)])}
     io, segments = _versions(live, res, missing)
-    physical = _alias(segments, res)
+    physical = _alias(segments, res, graph.aliasing)
     for seg in segments:
         for pass_name, name in seg.read_by:
             io[pass_name].read_physical[name] = seg.physical
@@ -361,8 +361,9 @@ def _versions(live: list[PassDecl], res: dict[str, ResourceInfo],
     return io, segments
 
 
-def _alias(segments: list[_Segment], res: dict[str, ResourceInfo]) -> list:
-    """Give transient segments with disjoint lifetimes and equal shape one shared texture."""
+def _alias(segments: list[_Segment], res: dict[str, ResourceInfo], enabled: bool = True) -> list:
+    """Give transient segments with disjoint lifetimes and equal shape one shared texture
+    (with `enabled` False, every segment its own)."""
     from engine.gpu.framegraph import Physical
 
     physical: list[Physical] = []
@@ -374,7 +375,7 @@ def _alias(segments: list[_Segment], res: dict[str, ResourceInfo]) -> list:
         filt = target.filter if isinstance(target, Target) else "linear"
         key = (r.format, r.size, filt, r.shape, r.layers, r.mips)
         slot = -1
-        transient = not seg.persistent and not seg.output
+        transient = enabled and not seg.persistent and not seg.output
         if transient:
             for p in physical:
                 if (p.format, p.size, p.filter, p.shape, p.layers, p.mips) == key \
