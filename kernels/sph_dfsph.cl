@@ -7,6 +7,7 @@
 // (table wq); see engine/sph/boundary.py.
 // Uses floatV, VLOAD, MASKF, RSQRTV, LANES, hsum from sph_forces_sorted.cl.
 
+#define SOLVED(ctrl) (ctrl[0].x != 0.0f)
 #define SELV(m, a, b) asfloatV((asintV(a) & (m)) | (asintV(b) & ~(m)))
 
 // Candidates J..J+VW-1 against xi: offsets d = xi - xj, lanes inside H (inr), q = r / H,
@@ -186,9 +187,10 @@ kernel void df_predict(int density, float dt, global const float* sx, global con
                        global const float* vz, GRID_ARGS, global const float4* swall,
                        global const int2* ranges,
                        global const float* srat, global const float* salpha,
-                       global const int* snn, global float* skap, global float2* red) {
+                       global const int* snn, global float* skap, global float2* red,
+                       global const float4* ctrl) {
     int i = get_global_id(0);
-    if (i >= N) return;
+    if (i >= N || SOLVED(ctrl)) return;
     if (!ACTIVE_SLOT(i)) {
         skap[i] = 0.0f;
         red[i] = (float2)(0.0f);
@@ -224,9 +226,9 @@ kernel void df_apply(float dt, global const float* sx, global const float* sy,
                      global const float* sz, global float* vx, global float* vy,
                      global float* vz, GRID_ARGS, global const float4* swall,
                      global const int2* ranges, global const float* skap,
-                     global float* ksum) {
+                     global float* ksum, global const float4* ctrl) {
     int i = get_global_id(0);
-    if (i >= N || !ACTIVE_SLOT(i)) return;
+    if (i >= N || !ACTIVE_SLOT(i) || SOLVED(ctrl)) return;
     LOAD_XI(i);
     float ki = skap[i];
     global const int2* rows = ranges + 9 * (size_t)i;
@@ -257,6 +259,29 @@ kernel void df_warm(float scale, int which, global const float2* skw,
     skap[i] = red[i].x > 0.0f ? scale * (which ? w.y : w.x) : 0.0f;
 }
 
+// Friction velocity u* of a tangential speed u at distance y from a wall: the viscous
+// sublayer u+ = y+ (u* = sqrt(nu u / y)) below y+ = YPLUS_LAM, else the log law
+// u+ = ln(E y+) / KAPPA_W, solved by fixed-point iteration from the sublayer value.
+INLINE float friction_velocity(float u, float y) {
+    float us = __builtin_sqrtf(NU_W * u / y);
+    if (us * y < YPLUS_LAM * NU_W) return us;
+    for (int k = 0; k < 6; ++k) us = KAPPA_W * u / log(E_W * y * us / NU_W);
+    return us;
+}
+
+// The solids that take a wall shear: box faces in the bit mask ROUGH (bit 2 axis + side,
+// side 0 the low face) and the terrain (bit 6).
+#define FOR_ROUGH_WALLS(P_, BODY)                                                                   \
+    {                                                                                               \
+        if ((ROUGH & 1) && (P_).x - WALL_MIN_X < H) BODY(((float3)(1, 0, 0)), MAX0((P_).x - WALL_MIN_X));  \
+        if ((ROUGH & 2) && WALL_MAX_X - (P_).x < H) BODY(((float3)(-1, 0, 0)), MAX0(WALL_MAX_X - (P_).x)); \
+        if ((ROUGH & 4) && (P_).y - WALL_MIN_Y < H) BODY(((float3)(0, 1, 0)), MAX0((P_).y - WALL_MIN_Y));  \
+        if ((ROUGH & 8) && WALL_MAX_Y - (P_).y < H) BODY(((float3)(0, -1, 0)), MAX0(WALL_MAX_Y - (P_).y)); \
+        if ((ROUGH & 16) && (P_).z - WALL_MIN_Z < H) BODY(((float3)(0, 0, 1)), MAX0((P_).z - WALL_MIN_Z)); \
+        if ((ROUGH & 32) && WALL_MAX_Z - (P_).z < H) BODY(((float3)(0, 0, -1)), MAX0(WALL_MAX_Z - (P_).z)); \
+        if (ROUGH & 64) { TERRAIN_PLANE(P_, BODY) }                                                 \
+    }
+
 // Non-pressure accelerations and the predicted velocity o = v + dt (g + a_visc) + XSPH:
 // explicit viscosity a = 10 nu sum_j V (v_ij . x_ij) / (r^2 + 0.01 H^2) grad W_ij
 // (Monaghan 2005) and XSPH smoothing XSPH sum_j V (v_j - v_i) W_ij.
@@ -264,7 +289,8 @@ kernel void df_nonpressure(float dt, global const float* sx, global const float*
                            global const float* sz, global const float* vx,
                            global const float* vy, global const float* vz, GRID_ARGS,
                            global const float* hf, global const int2* ranges,
-                           global float* ox, global float* oy, global float* oz) {
+                           global float* ox, global float* oy, global float* oz,
+                           global const float2* wt) {
     int i = get_global_id(0);
     if (i >= N) return;
     float3 vi = (float3)(vx[i], vy[i], vz[i]);
@@ -293,6 +319,26 @@ kernel void df_nonpressure(float dt, global const float* sx, global const float*
     float3 a = (VISC10 * CUBIC_G) * (float3)(hsum(fx), hsum(fy), hsum(fz))
                + (float3)(GRAV_X, GRAV_Y, GRAV_Z);
     float3 o = vi + dt * a + (XSPH * CUBIC_W) * (float3)(hsum(sxv), hsum(syv), hsum(szv));
+#if WALL_SHEAR_ON
+    // Wall shear stress of a rough (no-slip) solid: tau = rho u*^2 against the tangential
+    // velocity, u* from the wall law at the particle's distance, spread into the fluid with
+    // the weight P(y) / B(0) (it integrates to 1 across the layer next to the wall). The
+    // velocity change is capped at the tangential speed: it never reverses the flow.
+    float3 shear = (float3)(0.0f);
+#define WALL_SHEAR(NRM, DIST)                                                  \
+    {                                                                          \
+        float3 vt_ = vi - DOT3(vi, NRM) * (NRM);                               \
+        float ut_ = __builtin_sqrtf(DOT3(vt_, vt_));                           \
+        if (ut_ > 0.0f) {                                                      \
+            float us_ = friction_velocity(ut_, (DIST) > YW_MIN ? (DIST) : YW_MIN); \
+            float dv_ = dt * us_ * us_ * wall_map(wt, DIST).y * INV_B0;        \
+            dv_ = dv_ < ut_ ? dv_ : ut_;                                       \
+            shear -= (dv_ / ut_) * vt_;                                        \
+        }                                                                      \
+    }
+    FOR_ROUGH_WALLS(xi, WALL_SHEAR)
+    o += shear;
+#endif
 #if CONTACT_PROJECT
     // At contact distance, no velocity into the solid: the contact step would remove it after
     // the solve, which then would not have seen it (the layer next to the solid compresses).
@@ -328,9 +374,10 @@ kernel void df_finish(float dt, float dt_div, global const int* order, GRID_ARGS
 }
 
 // Fixed-order partial sums of red over blocks of RB slots: (sum error, max |v|^2, count).
-kernel void df_reduce(global const float2* red, GRID_ARGS, global float4* out) {
+kernel void df_reduce(global const float2* red, GRID_ARGS, global float4* out,
+                      global const float4* ctrl) {
     int b = get_global_id(0);
-    if (b >= RBLOCKS) return;
+    if (b >= RBLOCKS || SOLVED(ctrl)) return;
     int n = cell_start[NCELLS];
     int lo = b * RB, hi = lo + RB < n ? lo + RB : n;
     float s = 0.0f, m = 0.0f;
@@ -340,4 +387,28 @@ kernel void df_reduce(global const float2* red, GRID_ARGS, global float4* out) {
         m = r.y > m ? r.y : m;
     }
     out[b] = (float4)(s, m, (float)(hi > lo ? hi - lo : 0), 0.0f);
+}
+
+// The solve's convergence test on the device, so that the host can enqueue several
+// iterations without waiting: one work-item adds the block sums in block order (the
+// average error err) and keeps ctrl = (solved, err, iterations, max |v|^2). `first`: the
+// prediction before any iteration; otherwise one more iteration was done. The solve goes
+// on while (err > limit or iterations < min_it) and iterations < MAX_IT; once solved,
+// df_predict, df_apply, df_reduce and df_check return at once.
+kernel void df_check(int first, float limit, int min_it, global const float4* blocks,
+                     global float4* ctrl) {
+    if (get_global_id(0) != 0) return;
+    float4 c = ctrl[0];
+    if (!first && c.x != 0.0f) return;
+    float s = 0.0f, m = 0.0f, n = 0.0f;
+    for (int b = 0; b < RBLOCKS; ++b) {
+        float4 v = blocks[b];
+        s += v.x;
+        m = v.y > m ? v.y : m;
+        n += v.z;
+    }
+    float it = first ? 0.0f : c.z + 1.0f;
+    float err = n > 0.0f ? s / n : 0.0f;
+    int more = (err > limit || it < (float)min_it) && it < (float)MAX_IT;
+    ctrl[0] = (float4)(more ? 0.0f : 1.0f, err, it, m);
 }

@@ -12,7 +12,8 @@ One substep, after the sort and gather that `SphSolver` shares with WCSPH:
 4. The step: CFL on the fastest particle after that solve (`SphParams.dfsph_dt`).
 5. ``df_nonpressure``: gravity, explicit viscosity, XSPH, into the predicted velocities.
 6. Constant-density solve: warm start (the same rule), then iterate until the average predicted density
-   error is below ``density_tol`` (at least ``min_iterations`` times).
+   error is below ``density_tol`` (at least ``min_iterations`` times), the error read back
+   every ``check_every`` iterations.
 7. ``df_finish`` and the shared integrate kernel (collisions, emitters, NaN guard).
 
 The averages come from ``df_reduce``: partial sums over fixed blocks of slots, added on the
@@ -28,13 +29,14 @@ from typing import Any
 
 import numpy as np
 
-from engine.sph.boundary import EDGE_SAMPLES, WALL_SAMPLES, edge_table, wall_table
-from engine.sph.params import SphParams
+from engine.sph.boundary import EDGE_SAMPLES, WALL_SAMPLES, edge_table, wall_table, wall_terms
+from engine.sph.params import E_WALL, KAPPA_WALL, YPLUS_LAMINAR, SphParams
 
 __all__ = ["DfsphPasses", "DfsphCounters", "dfsph_defines", "REDUCE_BLOCK", "NN_MIN"]
 
 REDUCE_BLOCK = 256  # slots per partial sum
 NN_MIN = 20  # fewer neighbours: at a free surface, where the divergence solve leaves it
+YW_MIN = 0.1  # the wall law's distance is at least this many dx (a particle on the solid)
 
 
 @dataclass(slots=True)
@@ -57,7 +59,13 @@ def _f(v: float) -> str:
     return f"{float(v)!r}f"
 
 
-def dfsph_defines(p: SphParams, n: int) -> dict[str, object]:
+def rough_mask(p: SphParams, terrain: bool) -> int:
+    """Bit mask of the solids with wall shear: box faces 0..5 unless in slip_faces, terrain 64."""
+    faces = sum(1 << k for k in range(6) if k not in p.slip_faces)
+    return faces | (64 if terrain else 0)
+
+
+def dfsph_defines(p: SphParams, n: int, terrain: bool = False) -> dict[str, object]:
     """The dfsph kernels' constants (cubic spline with support h, volumes, blocks)."""
     h = p.h
     kc = 8.0 / (math.pi * h**3)
@@ -65,7 +73,12 @@ def dfsph_defines(p: SphParams, n: int) -> dict[str, object]:
             "WALL_N": WALL_SAMPLES, "EDGE_N": EDGE_SAMPLES, "NN_MIN": NN_MIN, "XSPH": _f(p.xsph),
             "VISC10": _f(10.0 * p.nu), "RB": REDUCE_BLOCK,
             "RBLOCKS": max(1, -(-n // REDUCE_BLOCK)), "RELAX": _f(p.relaxation),
+            "MAX_IT": p.max_iterations,
             "CONTACT_PROJECT": int(p.contact_project),
+            "WALL_SHEAR_ON": int(p.wall_shear), "ROUGH": rough_mask(p, terrain),
+            "NU_W": _f(p.nu), "KAPPA_W": _f(KAPPA_WALL), "E_W": _f(E_WALL),
+            "YPLUS_LAM": _f(YPLUS_LAMINAR), "YW_MIN": _f(YW_MIN * p.dx),
+            "INV_B0": _f(1.0 / float(wall_terms(p.dx, p.h, p.volume, np.zeros(1))[0][0])),
             "WARM_DT(t)": "(t)" if p.warm_impulse else "1.0f",
             "WARM_DT2(t)": "((t) * (t))" if p.warm_impulse else "1.0f"}
 
@@ -105,6 +118,7 @@ class DfsphPasses:
         self.dt_prev = p.dt_max
         self.warm = False
         self.warm_div = False  # the last divergence solve iterated: its pressures are worth reusing
+        self._last_it = [0, 0]  # iterations of the last substep's solves (the chunk sizes)
         prg = solver._prg
         soa, start, hf = solver.soa, solver.start, solver.hf
         xyz = soa[:3]
@@ -118,42 +132,82 @@ class DfsphPasses:
         self.k_density.set_args(*xyz, *soa[3:6], start, hf, self.wt, solver.ranges,
                                 solver.order, self.kappa_p, self.srat, self.salpha, self.snn,
                                 *self.wv, self.skw, self.ksv, self.ksp, self.wq, self.swall)
+        # per solve (0 divergence, 1 density): ctrl = (solved, error, iterations, max |v|^2)
+        self.ctrl = [zeros(1, width=4), zeros(1, width=4)]
+        self._ctrl_host = np.zeros(4, np.float32)
         self.k_predict_v, self.k_predict_p = kernel("df_predict"), kernel("df_predict")
         self.k_apply_v, self.k_apply_p = kernel("df_apply"), kernel("df_apply")
-        for kp, ka, vel, ksum, mode in ((self.k_predict_v, self.k_apply_v, self.wv, self.ksv, 0),
-                                        (self.k_predict_p, self.k_apply_p, self.ov, self.ksp, 1)):
+        self.k_reduce_v, self.k_reduce_p = kernel("df_reduce"), kernel("df_reduce")
+        self.k_check_v, self.k_check_p = kernel("df_check"), kernel("df_check")
+        for kp, ka, kr, kc, vel, ksum, mode in (
+                (self.k_predict_v, self.k_apply_v, self.k_reduce_v, self.k_check_v, self.wv,
+                 self.ksv, 0),
+                (self.k_predict_p, self.k_apply_p, self.k_reduce_p, self.k_check_p, self.ov,
+                 self.ksp, 1)):
+            ctrl = self.ctrl[mode]
             kp.set_args(np.int32(mode), np.float32(0), *xyz, *vel, start, self.swall,
-                        solver.ranges, self.srat, self.salpha, self.snn, self.skap, self.red)
+                        solver.ranges, self.srat, self.salpha, self.snn, self.skap, self.red,
+                        ctrl)
             ka.set_args(np.float32(0), *xyz, *vel, start, self.swall, solver.ranges,
-                        self.skap, ksum)
+                        self.skap, ksum, ctrl)
+            kr.set_args(self.red, start, self.blocks, ctrl)
+            kc.set_args(np.int32(1), np.float32(0), np.int32(0), self.blocks, ctrl)
         self.k_warm = kernel("df_warm")
         self.k_warm.set_args(np.float32(0), np.int32(0), self.skw, self.red, self.skap)
         self.k_nonp = kernel("df_nonpressure")
-        self.k_nonp.set_args(np.float32(0), *xyz, *self.wv, start, hf, solver.ranges, *self.ov)
+        self.k_nonp.set_args(np.float32(0), *xyz, *self.wv, start, hf, solver.ranges, *self.ov,
+                             self.wt)
         self.k_finish = kernel("df_finish")
         self.k_finish.set_args(np.float32(0), np.float32(0), solver.order, start, *soa[3:6],
                                *self.ov, self.srat, self.ksp, self.ksv, soa[6], soa[7],
                                solver.acc, self.kappa_p)
-        self.k_reduce = kernel("df_reduce")
-        self.k_reduce.set_args(self.red, start, self.blocks)
 
     def _run(self, k: Any, size: int) -> None:
         import pyopencl as cl
 
         cl.enqueue_nd_range_kernel(self.s.dev.queue, k, (max(1, size),), None)
 
-    def _predict(self, k: Any, dt: float) -> tuple[float, float]:
-        """Enqueue a prediction and its reduction; return (average error, largest speed)."""
+    def _solve(self, mode: int, dt: float, limit: float, min_it: int) -> tuple[float, int, float]:
+        """Iterate one solve (0 divergence, 1 density) until its test on the device passes.
+
+        The prediction, reduction and test are enqueued together, then iterations in chunks
+        (the last substep's count of this solve, plus one) with one read-back of ctrl per
+        chunk; once the test has passed the rest of a chunk returns at once. The iteration
+        count is the same as testing after every iteration. Returns (average error,
+        iterations, largest speed).
+        """
         import pyopencl as cl
 
-        k.set_arg(1, np.float32(dt))
-        self._run(k, self.s.n)
-        self._run(self.k_reduce, self.nblocks)
-        cl.enqueue_copy(self.s.dev.queue, self._host, self.blocks).wait()
-        b = self._host.astype(np.float64)
-        count = float(b[:, 2].sum())
-        err = float(b[:, 0].sum()) / count if count > 0 else 0.0
-        return err, math.sqrt(float(b[:, 1].max()))
+        p: SphParams = self.s.params
+        n = self.s.n
+        kp, ka, kr, kc = ((self.k_predict_v, self.k_apply_v, self.k_reduce_v, self.k_check_v)
+                          if mode == 0 else
+                          (self.k_predict_p, self.k_apply_p, self.k_reduce_p, self.k_check_p))
+        kp.set_arg(1, np.float32(dt))
+        ka.set_arg(0, np.float32(dt))
+        kc.set_arg(1, np.float32(limit))
+        kc.set_arg(2, np.int32(min_it))
+
+        def test(first: int) -> None:
+            self._run(kp, n)
+            self._run(kr, self.nblocks)
+            kc.set_arg(0, np.int32(first))
+            self._run(kc, 1)
+
+        test(1)
+        done = 0
+        chunk = min(max(1, self._last_it[mode] + 1), p.max_iterations)
+        while True:
+            for _ in range(min(chunk, max(0, p.max_iterations - done))):
+                self._run(ka, n)
+                test(0)
+            cl.enqueue_copy(self.s.dev.queue, self._ctrl_host, self.ctrl[mode]).wait()
+            solved, err, it, v2 = (float(x) for x in self._ctrl_host)
+            done += chunk
+            if solved != 0.0 or done >= p.max_iterations:
+                break
+        self._last_it[mode] = int(it)
+        return err, int(it), math.sqrt(max(v2, 0.0))
 
     def _apply(self, k: Any, dt: float) -> None:
         k.set_arg(0, np.float32(dt))
@@ -174,18 +228,17 @@ class DfsphPasses:
         p: SphParams = self.s.params
         c = self.counters
         n = self.s.n
+        import pyopencl as cl
+
+        for ctrl in self.ctrl:  # both solves unsolved: their kernels run
+            cl.enqueue_fill_buffer(self.s.dev.queue, ctrl, np.float32(0), 0, 16)
         self._run(self.k_ranges, n)
         self._run(self.k_density, n)
         dt_v = self.dt_prev
         if self.warm_div:
             self._warm_start(1, p.warm_start / _scale(p, dt_v), self.k_predict_v,
                              self.k_apply_v, dt_v)
-        err, vmax = self._predict(self.k_predict_v, dt_v)
-        it = 0
-        while err * dt_v > p.divergence_tol and it < p.max_iterations:
-            self._apply(self.k_apply_v, dt_v)
-            err, vmax = self._predict(self.k_predict_v, dt_v)
-            it += 1
+        err, it, vmax = self._solve(0, dt_v, p.divergence_tol / dt_v, 0)
         c.divergence_iterations += it
         self.warm_div = it > 0
         c.divergence_error = err * dt_v
@@ -195,12 +248,7 @@ class DfsphPasses:
         if self.warm:
             self._warm_start(0, p.warm_start / _scale(p, dt) ** 2, self.k_predict_p,
                              self.k_apply_p, dt)
-        err, _ = self._predict(self.k_predict_p, dt)
-        it = 0
-        while (err > p.density_tol or it < p.min_iterations) and it < p.max_iterations:
-            self._apply(self.k_apply_p, dt)
-            err, _ = self._predict(self.k_predict_p, dt)
-            it += 1
+        err, it, _ = self._solve(1, dt, p.density_tol, p.min_iterations)
         c.pressure_iterations += it
         c.density_error = err
         c.max_density_error = max(c.max_density_error, err)

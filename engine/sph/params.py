@@ -24,7 +24,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-__all__ = ["SphParams", "SOLVERS", "poly6_lattice_sum", "cubic_lattice_sum", "cubic_w"]
+__all__ = ["SphParams", "SOLVERS", "KAPPA_WALL", "E_WALL", "YPLUS_LAMINAR", "friction_velocity", "poly6_lattice_sum", "cubic_lattice_sum", "cubic_w"]
 
 SOLVERS = ("wcsph", "dfsph")
 
@@ -55,6 +55,29 @@ def cubic_lattice_sum(dx: float, h: float) -> float:
     r = np.arange(-n, n + 1) * dx
     x, y, z = np.meshgrid(r, r, r, indexing="ij")
     return float(cubic_w(np.sqrt(x * x + y * y + z * z), h).sum())
+
+
+# The wall law of a turbulent boundary layer over a smooth wall: u+ = ln(E y+) / kappa with
+# von Karman's kappa = 0.41 and E = exp(kappa B), B = 5.2; below y+ = 11.06, where the two
+# branches meet, the viscous sublayer u+ = y+.
+KAPPA_WALL = 0.41
+E_WALL = math.exp(0.41 * 5.2)
+YPLUS_LAMINAR = 11.06
+
+
+def friction_velocity(u: np.ndarray, y: np.ndarray, nu: float) -> np.ndarray:
+    """Friction velocity u* [m/s] of tangential speed u at distance y from a smooth wall.
+
+    The same fixed-point iteration (6 steps from the sublayer value) as the dfsph kernel.
+    """
+    u = np.asarray(u, np.float64)
+    y = np.asarray(y, np.float64)
+    us = np.sqrt(nu * u / y)
+    turb = us * y >= YPLUS_LAMINAR * nu
+    ut = us.copy()
+    for _ in range(6):
+        ut = KAPPA_WALL * u / np.log(E_WALL * y * np.where(ut > 0, ut, 1.0) / nu)
+    return np.where(turb, ut, us)
 
 
 @dataclass(slots=True, frozen=True)
@@ -97,6 +120,12 @@ class SphParams:
     xsph: float = 0.02  # dfsph: XSPH velocity smoothing coefficient
     contact_dfsph: float = 0.4  # dfsph: contact radius against solids, in dx
     contact_project: bool = True  # dfsph: remove velocity into a solid at contact distance
+    # dfsph: wall shear stress of no-slip solids from the wall law (viscous sublayer, then
+    # the log law u+ = ln(E y+) / kappa) at the particle's distance; off: free-slip solids
+    wall_shear: bool = True
+    # dfsph: box faces that are symmetry planes (free-slip, no shear), by index
+    # 0 -x, 1 +x, 2 -y, 3 +y, 4 -z, 5 +z (a slab cut from a wider flow: its z faces)
+    slip_faces: tuple[int, ...] = ()
 
     @classmethod
     def for_scene(cls, dx: float, height: float, **kw: object) -> SphParams:

@@ -77,7 +77,9 @@ def dambreak(L: float = 0.1, resolution: int = 16, depth_particles: int = 4) -> 
     depth = depth_particles * dx
     box = Box((0.0, 0.0, 0.0), (5.0 * L, 3.0 * L, depth))
     pos = lattice((0, 0, 0), (resolution, 2 * resolution, depth_particles), dx)
-    return Scene("dambreak", SphParams.for_scene(dx, 2.0 * L), pos, box, box,
+    # the slab is a cut of a wide flow: its z faces are symmetry planes, not glass walls
+    params = SphParams.for_scene(dx, 2.0 * L, slip_faces=(4, 5))
+    return Scene("dambreak", params, pos, box, box,
                  meta={"L": L, "H": 2.0 * L})
 
 

@@ -151,7 +151,7 @@ class SphSolver:
         if params.solver == "dfsph":
             from engine.sph.dfsph import dfsph_defines
 
-            defines.update(dfsph_defines(params, self.n))
+            defines.update(dfsph_defines(params, self.n, terrain is not None))
             sources.append("sph_dfsph.cl")
         src = "\n".join((KERNELS / name.format(grid=grid)).read_text() for name in sources)
         self._prg = build_program(dev, src, defines)
