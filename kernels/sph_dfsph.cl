@@ -265,7 +265,7 @@ kernel void df_warm(float scale, int which, global const float2* skw,
 INLINE float friction_velocity(float u, float y) {
     float us = __builtin_sqrtf(NU_W * u / y);
     if (us * y < YPLUS_LAM * NU_W) return us;
-    for (int k = 0; k < 6; ++k) us = KAPPA_W * u / log(E_W * y * us / NU_W);
+    for (int k = 0; k < 10; ++k) us = KAPPA_W * u / log(E_W * y * us / NU_W);
     return us;
 }
 

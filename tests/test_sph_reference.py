@@ -125,3 +125,50 @@ def test_dfsph_step_is_cfl_on_the_speed_and_ends_on_the_tick():
         split = p.dfsph_dt(v, p.tick)
         assert split <= dt * (1 + 1e-9)
         assert p.tick / split == pytest.approx(round(p.tick / split))
+
+
+def test_wall_law_friction_velocity_solves_the_log_law():
+    """u* satisfies u / u* = ln(E y u* / nu) / kappa above the sublayer, u / u* = y u* / nu in it."""
+    from engine.sph.params import E_WALL, KAPPA_WALL, YPLUS_LAMINAR, friction_velocity
+
+    nu = 1.0e-6
+    u, y = np.array([0.5, 2.0, 1e-3]), np.array([3e-3, 3e-3, 1e-3])
+    us = friction_velocity(u, y, nu)
+    yplus = y * us / nu
+    log = yplus >= YPLUS_LAMINAR
+    assert log[:2].all() and not log[2]
+    assert np.allclose(u[log] / us[log], np.log(E_WALL * yplus[log]) / KAPPA_WALL, rtol=1e-6)
+    assert np.allclose(u[~log] / us[~log], yplus[~log], rtol=1e-9)
+
+
+@pytest.mark.parametrize("slip", [False, True])
+def test_dfsph_floor_shear_matches_the_wall_law(cl_device, slip):
+    """A slab sliding on a rough floor loses u*^2 P(y) / B(0) dt; on a slip floor nothing."""
+    from engine.sph.boundary import wall_terms
+    from engine.sph.params import friction_velocity
+    from engine.sph.reference import reference_dfsph
+    from engine.sph.scenes import lattice
+
+    p = SphParams(dx=0.01, solver="dfsph", gravity=(0.0, 0.0, 0.0), xsph=0.0,
+                  slip_faces=(2,) if slip else ())
+    x = lattice((0.0, 0.0, 0.0), (10, 4, 10), p.dx)
+    v = np.tile(np.float32([1.0, 0.0, 0.0]), (len(x), 1))
+    walls = Box((-1.0, 0.0, -1.0), (1.0, 1.0, 1.0))  # only the floor is near
+    s = SphSolver(cl_device, p, x, Box((-1.0, -0.1, -1.0), (1.0, 1.0, 1.0)), velocities=v,
+                  walls=walls)
+    dt = s.substep(0, p.tick)
+    _, _, acc = s.fields()
+    ref = reference_dfsph(p, x, v, walls, dt_div=p.dt_max, remaining=p.tick)
+    assert dt == pytest.approx(ref["dt"], rel=1e-5)
+    y = x[:, 1].astype(np.float64)
+    inner = (np.abs(x[:, 0] - 0.05) < 0.02) & (np.abs(x[:, 2] - 0.05) < 0.02)  # away from the sides
+    b0 = wall_terms(p.dx, p.h, p.volume, np.zeros(1))[0][0]
+    want = (np.zeros_like(y) if slip else
+            -friction_velocity(np.ones_like(y), y, p.nu) ** 2
+            * wall_terms(p.dx, p.h, p.volume, y)[1] / b0)
+    floor = inner & (y < p.h)
+    assert floor.sum() >= 8
+    assert np.abs(acc[floor, 0] - want[floor]).max() <= 1e-3 * max(np.abs(want).max(), 1.0)
+    assert np.abs(acc[:, 0] - ref["acc"][:, 0]).max() <= DF_TOL * max(np.abs(ref["acc"]).max(), 1.0)
+    if not slip:
+        assert want[floor].min() < -0.05  # the wall law really acts on the first layer

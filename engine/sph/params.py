@@ -68,14 +68,14 @@ YPLUS_LAMINAR = 11.06
 def friction_velocity(u: np.ndarray, y: np.ndarray, nu: float) -> np.ndarray:
     """Friction velocity u* [m/s] of tangential speed u at distance y from a smooth wall.
 
-    The same fixed-point iteration (6 steps from the sublayer value) as the dfsph kernel.
+    The same fixed-point iteration (10 steps from the sublayer value, converged to ~1e-8) as the dfsph kernel.
     """
     u = np.asarray(u, np.float64)
     y = np.asarray(y, np.float64)
     us = np.sqrt(nu * u / y)
     turb = us * y >= YPLUS_LAMINAR * nu
     ut = us.copy()
-    for _ in range(6):
+    for _ in range(10):
         ut = KAPPA_WALL * u / np.log(E_WALL * y * np.where(ut > 0, ut, 1.0) / nu)
     return np.where(turb, ut, us)
 

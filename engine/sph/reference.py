@@ -148,7 +148,8 @@ def reference_dfsph(
 
     The same algorithm as engine/sph/dfsph.py and kernels/sph_dfsph.cl: cubic spline
     density ratio and factor, the divergence solve with step `dt_div`, the CFL step
-    (`SphParams.dfsph_dt`), viscosity and XSPH, the constant-density solve. `warm` is the
+    (`SphParams.dfsph_dt`), viscosity and XSPH, the wall-law shear of the rough faces, the
+    constant-density solve. `warm` is the
     solver's stored (pressure, divergence) kappa per particle (`kappa_p`), or None for no
     warm start; the divergence part is used only with `warm_div` (the solver reuses it only
     after a divergence solve that iterated). Returns density [kg/m^3], pressure [Pa],
@@ -211,7 +212,27 @@ def reference_dfsph(
     m = -np.einsum("ijk,ijk->ij", d, dv) / (r2 + 0.01 * h * h)
     visc = 10.0 * p.nu * np.einsum("ij,ijk->ik", m, gw)
     xsph = p.xsph * p.volume * kc * np.einsum("ij,ijk->ik", w, dv)
+    vi = v
     v = v + dt * (visc + np.asarray(p.gravity)) + xsph
+    if p.wall_shear and walls is not None:  # wall-law shear stress of the rough faces
+        from engine.sph.boundary import wall_terms
+        from engine.sph.params import friction_velocity
+
+        b0 = float(wall_terms(p.dx, h, p.volume, np.zeros(1))[0][0])
+        for axis in range(3):
+            for side, (sign, plane) in enumerate(((1.0, walls.lo[axis]), (-1.0, walls.hi[axis]))):
+                if 2 * axis + side in p.slip_faces:
+                    continue
+                dist = np.maximum(sign * (x[:, axis] - plane), 0.0)
+                nrm = np.zeros(3)
+                nrm[axis] = sign
+                vt = vi - (vi @ nrm)[:, None] * nrm
+                ut = np.sqrt((vt**2).sum(axis=1))
+                act = (dist < h) & (ut > 0)
+                us = friction_velocity(np.where(act, ut, 1.0),
+                                       np.maximum(dist, 0.1 * p.dx), p.nu)
+                dv = np.minimum(dt * us**2 * wall_terms(p.dx, h, p.volume, dist)[1] / b0, ut)
+                v = v - np.where(act, dv / np.where(act, ut, 1.0), 0.0)[:, None] * vt
     if p.contact_project and walls is not None:  # no velocity into a face at contact distance
         for axis in range(3):
             for sign, plane in ((1.0, walls.lo[axis]), (-1.0, walls.hi[axis])):
