@@ -80,18 +80,26 @@ def test_dfsph_matches_numpy_reference(cl_device):
     s = SphSolver(cl_device, p, x, Box((0, 0, 0), (0.1, 0.1, 0.1)), velocities=v, walls=walls)
     pos, vel = np.c_[x, np.zeros(len(x))], np.c_[v, np.zeros(len(x))]
     warm, warm_div, dt_div, remaining = None, False, p.dt_max, p.tick
+    v_cfl = None
     for _ in range(2):
+        assert s.dfsph.v_cfl == v_cfl
         dt = s.substep(0, remaining)
         rho, pr, acc = s.fields()
         ref = reference_dfsph(p, pos, vel, walls, dt_div=dt_div, remaining=remaining, warm=warm,
-                              warm_div=warm_div)
+                              warm_div=warm_div, v_cfl=v_cfl)
         assert dt == pytest.approx(ref["dt"], rel=1e-5)
         assert ref["pressure_iterations"] == ref["divergence_iterations"] == 3
         assert np.abs(rho - ref["rho"]).max() <= DF_RHO_TOL * ref["rho"].max()
         assert np.abs(pr - ref["pressure"]).max() <= DF_TOL * np.abs(ref["pressure"]).max()
         assert np.abs(acc - ref["acc"]).max() <= DF_TOL * np.abs(ref["acc"]).max()
         assert np.abs(ref["acc"]).max() > 10 * 9.81  # the solve does real work here
+        # the next step's speed, no read-back: the fastest at the end of the solve (before
+        # the contact step and the caps, so never below the state's)
+        v_end = np.sqrt(((vel[:, :3] + dt * ref["acc"]) ** 2).sum(axis=1)).max()
         pos, vel = s.read()
+        v_cfl = s.dfsph.v_cfl
+        assert v_cfl == pytest.approx(float(v_end), rel=1e-3)
+        assert v_cfl >= np.sqrt((vel[:, :3] ** 2).sum(axis=1)).max() * (1 - 1e-6)
         warm = np.empty((s.n, 2), np.float32)
         cl.enqueue_copy(cl_device.queue, warm, s.dfsph.kappa_p).wait()
         assert np.abs(warm).max() > 0  # the second substep really starts warm

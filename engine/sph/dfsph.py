@@ -48,6 +48,7 @@ class DfsphCounters:
     density_error: float = 0.0  # average relative density error after the last solve
     divergence_error: float = 0.0  # average |d(rho/rho0)/dt| * dt after the last solve
     max_density_error: float = 0.0  # largest density_error over all substeps
+    divergence_unsolved: int = 0  # substeps whose divergence solve stopped before its tolerance
 
 
 def _scale(p: SphParams, dt: float) -> float:
@@ -119,6 +120,12 @@ class DfsphPasses:
         self.warm = False
         self.warm_div = False  # the last divergence solve iterated: its pressures are worth reusing
         self._last_it = [0, 0]  # iterations of the last substep's solves (the chunk sizes)
+        self._ctrl_div = np.zeros(4, np.float32)
+        # speed the next step is chosen from; None: read it after the divergence solve
+        self.v_cfl: float | None = None
+        self.v_used = 0.0  # the speed the last step was chosen from
+        emit = np.asarray(solver._emit, np.float32).reshape(-1, 4, 4)  # row 1: direction, speed
+        self.emit_speed = float(np.abs(emit[:, 1, 3]).max()) if len(emit) else 0.0
         prg = solver._prg
         soa, start, hf = solver.soa, solver.start, solver.hf
         xyz = soa[:3]
@@ -167,7 +174,8 @@ class DfsphPasses:
 
         cl.enqueue_nd_range_kernel(self.s.dev.queue, k, (max(1, size),), None)
 
-    def _solve(self, mode: int, dt: float, limit: float, min_it: int) -> tuple[float, int, float]:
+    def _solve(self, mode: int, dt: float, limit: float, min_it: int,
+               read: bool = True) -> tuple[float, int, float]:
         """Iterate one solve (0 divergence, 1 density) until its test on the device passes.
 
         The prediction, reduction and test are enqueued together, then iterations in chunks
@@ -197,6 +205,12 @@ class DfsphPasses:
         test(1)
         done = 0
         chunk = min(max(1, self._last_it[mode] + 1), p.max_iterations)
+        if not read:  # one generous chunk, read back later with the density solve's
+            for _ in range(min(2 * self._last_it[mode] + 2, p.max_iterations)):
+                self._run(ka, n)
+                test(0)
+            cl.enqueue_copy(self.s.dev.queue, self._ctrl_div, self.ctrl[mode], is_blocking=False)
+            return 0.0, 0, 0.0
         while True:
             for _ in range(min(chunk, max(0, p.max_iterations - done))):
                 self._run(ka, n)
@@ -238,17 +252,30 @@ class DfsphPasses:
         if self.warm_div:
             self._warm_start(1, p.warm_start / _scale(p, dt_v), self.k_predict_v,
                              self.k_apply_v, dt_v)
-        err, it, vmax = self._solve(0, dt_v, p.divergence_tol / dt_v, 0)
-        c.divergence_iterations += it
-        self.warm_div = it > 0
-        c.divergence_error = err * dt_v
-        dt = p.dfsph_dt(vmax, remaining)
+        synced = self.v_cfl is None
+        err_d, it_d, vmax = self._solve(0, dt_v, p.divergence_tol / dt_v, 0, read=synced)
+        # the first substep (or after a write): the speed after this solve; else the
+        # fastest at the end of the last substep (its last density prediction) or an
+        # emitter's, so that the step is known without waiting for the device
+        self.v_used = vmax if self.v_cfl is None else self.v_cfl
+        dt = p.dfsph_dt(self.v_used, remaining)
         self.k_nonp.set_arg(0, np.float32(dt))
         self._run(self.k_nonp, n)
         if self.warm:
             self._warm_start(0, p.warm_start / _scale(p, dt) ** 2, self.k_predict_p,
                              self.k_apply_p, dt)
-        err, it, _ = self._solve(1, dt, p.density_tol, p.min_iterations)
+        err, it, vfin = self._solve(1, dt, p.density_tol, p.min_iterations)
+        self.v_cfl = max(vfin, self.emit_speed)
+        if synced:
+            err_v, it_v = err_d, it_d
+        else:  # copied with the density solve's read-back
+            solved_v, err_v, itf, _ = (float(x) for x in self._ctrl_div)
+            it_v = int(itf)
+            self._last_it[0] = it_v
+            c.divergence_unsolved += int(solved_v == 0.0)
+        c.divergence_iterations += it_v
+        self.warm_div = it_v > 0
+        c.divergence_error = err_v * dt_v
         c.pressure_iterations += it
         c.density_error = err
         c.max_density_error = max(c.max_density_error, err)

@@ -105,7 +105,7 @@ class SphParams:
     # pressure solver: "wcsph" (Müller 2003, stiff equation of state, fixed substeps) or
     # "dfsph" (Bender & Koschier 2015, divergence-free and constant-density solves, CFL step)
     solver: str = "wcsph"
-    density_tol: float = 0.001  # dfsph: average density error to reach, relative to rho0
+    density_tol: float = 0.005  # dfsph: average density error to reach, relative to rho0
     divergence_tol: float = 0.01  # dfsph: average |d(rho/rho0)/dt| * dt to reach
     min_iterations: int = 0  # dfsph: pressure iterations at least (per substep)
     max_iterations: int = 100  # dfsph: pressure (and divergence) iterations at most
@@ -114,7 +114,7 @@ class SphParams:
     # dfsph: warm start from the last impulses (kappa dt^2, as SPlisHSPlasH) instead of the
     # last pressures (kappa): with a shrinking step the impulses overshoot
     warm_impulse: bool = False
-    cfl_dfsph: float = 0.5  # dfsph: travel per substep at the fastest particle, in dx
+    cfl_dfsph: float = 1.0  # dfsph: travel per substep at the fastest particle, in dx
     dt_max: float = 0.005  # dfsph: longest substep [s]
     nu: float = 1.0e-6  # dfsph: kinematic viscosity [m^2/s] (water), explicit
     xsph: float = 0.02  # dfsph: XSPH velocity smoothing coefficient

@@ -143,6 +143,7 @@ def _solid(p: SphParams, x: np.ndarray, walls: Box | None) -> tuple[np.ndarray, 
 def reference_dfsph(
     p: SphParams, pos: np.ndarray, vel: np.ndarray, walls: Box | None = None, *,
     dt_div: float, remaining: float, warm: np.ndarray | None = None, warm_div: bool = False,
+    v_cfl: float | None = None,
 ) -> dict[str, object]:
     """One dfsph substep in float64 with brute-force neighbours (all particles active).
 
@@ -152,7 +153,9 @@ def reference_dfsph(
     constant-density solve. `warm` is the
     solver's stored (pressure, divergence) kappa per particle (`kappa_p`), or None for no
     warm start; the divergence part is used only with `warm_div` (the solver reuses it only
-    after a divergence solve that iterated). Returns density [kg/m^3], pressure [Pa],
+    after a divergence solve that iterated). `v_cfl` is the speed the step is chosen from:
+    the solver's later substeps take the fastest speed at the end of the last one; None
+    (its first substep) the fastest after the divergence solve. Returns density [kg/m^3], pressure [Pa],
     acceleration (the velocity change over dt) [m/s^2], dt [s], the iteration counts and
     the final average errors.
     """
@@ -207,7 +210,9 @@ def reference_dfsph(
         err, kap = predict(v, dt_div, False)
         it_v += 1
     div_err = err * dt_div
-    dt = p.dfsph_dt(float(np.sqrt((v**2).sum(axis=1)).max()), remaining)
+    if v_cfl is None:  # the solver's first substep: the speed after the divergence solve
+        v_cfl = float(np.sqrt((v**2).sum(axis=1)).max())
+    dt = p.dfsph_dt(v_cfl, remaining)
     dv = v[None, :, :] - v[:, None, :]  # v_j - v_i
     m = -np.einsum("ijk,ijk->ij", d, dv) / (r2 + 0.01 * h * h)
     visc = 10.0 * p.nu * np.einsum("ij,ijk->ik", m, gw)

@@ -358,6 +358,8 @@ class SphSolver:
 
         cl.enqueue_copy(self.dev.queue, self.pos, np.ascontiguousarray(pos, np.float32))
         cl.enqueue_copy(self.dev.queue, self.vel, np.ascontiguousarray(vel, np.float32)).wait()
+        if self._df is not None:
+            self._df.v_cfl = None  # new velocities: the next step reads its speed afresh
 
     def fields(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Density, pressure (n,) and acceleration (n, 3) of the last substep, in particle order.
