@@ -259,14 +259,16 @@ kernel void df_warm(float scale, int which, global const float2* skw,
     skap[i] = red[i].x > 0.0f ? scale * (which ? w.y : w.x) : 0.0f;
 }
 
-// Friction velocity u* of a tangential speed u at distance y from a wall: the viscous
-// sublayer u+ = y+ (u* = sqrt(nu u / y)) below y+ = YPLUS_LAM, else the log law
-// u+ = ln(E y+) / KAPPA_W, solved by fixed-point iteration from the sublayer value.
+// Friction velocity u* of a tangential speed u at distance y from a wall. With R = u y / nu:
+// the viscous sublayer u+ = y+ (u* = u / sqrt(R)) while R < YPLUS_LAM^2, else the log law
+// u+ = ln(E y+) / KAPPA_W, i.e. KAPPA_W u+ + ln u+ = ln(E R), solved for u+ = u / u* by 4
+// Newton steps from ln(E R) / KAPPA_W (a relative error below 1e-7).
 INLINE float friction_velocity(float u, float y) {
-    float us = __builtin_sqrtf(NU_W * u / y);
-    if (us * y < YPLUS_LAM * NU_W) return us;
-    for (int k = 0; k < 10; ++k) us = KAPPA_W * u / log(E_W * y * us / NU_W);
-    return us;
+    float r = u * y * (1.0f / NU_W);
+    if (r < YPLUS_LAM * YPLUS_LAM) return u / __builtin_sqrtf(r);
+    float l = log(E_W * r), a = l * (1.0f / KAPPA_W);
+    for (int k = 0; k < 4; ++k) a -= (KAPPA_W * a + log(a) - l) / (KAPPA_W + 1.0f / a);
+    return u / a;
 }
 
 // The solids that take a wall shear: box faces in the bit mask ROUGH (bit 2 axis + side,

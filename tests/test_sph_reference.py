@@ -140,11 +140,12 @@ def test_wall_law_friction_velocity_solves_the_log_law():
     from engine.sph.params import E_WALL, KAPPA_WALL, YPLUS_LAMINAR, friction_velocity
 
     nu = 1.0e-6
-    u, y = np.array([0.5, 2.0, 1e-3]), np.array([3e-3, 3e-3, 1e-3])
+    u = np.array([1e-3, 0.05, 0.5, 2.0, 10.0, 40.0])
+    y = np.array([1e-3, 3e-3, 3e-3, 3e-3, 0.02, 0.05])
     us = friction_velocity(u, y, nu)
     yplus = y * us / nu
     log = yplus >= YPLUS_LAMINAR
-    assert log[:2].all() and not log[2]
+    assert log[1:].all() and not log[0]
     assert np.allclose(u[log] / us[log], np.log(E_WALL * yplus[log]) / KAPPA_WALL, rtol=1e-6)
     assert np.allclose(u[~log] / us[~log], yplus[~log], rtol=1e-9)
 

@@ -68,16 +68,18 @@ YPLUS_LAMINAR = 11.06
 def friction_velocity(u: np.ndarray, y: np.ndarray, nu: float) -> np.ndarray:
     """Friction velocity u* [m/s] of tangential speed u at distance y from a smooth wall.
 
-    The same fixed-point iteration (10 steps from the sublayer value, converged to ~1e-8) as the dfsph kernel.
+    With R = u y / nu: the sublayer (u* = u / sqrt(R)) while R < YPLUS_LAMINAR^2, else the
+    log law kappa u+ + ln u+ = ln(E R) for u+ = u / u*, by the dfsph kernel's 4 Newton steps.
     """
     u = np.asarray(u, np.float64)
-    y = np.asarray(y, np.float64)
-    us = np.sqrt(nu * u / y)
-    turb = us * y >= YPLUS_LAMINAR * nu
-    ut = us.copy()
-    for _ in range(10):
-        ut = KAPPA_WALL * u / np.log(E_WALL * y * np.where(ut > 0, ut, 1.0) / nu)
-    return np.where(turb, ut, us)
+    r = u * np.asarray(y, np.float64) / nu
+    lam = r < YPLUS_LAMINAR**2
+    rr = np.where(lam, YPLUS_LAMINAR**2, r)
+    ln = np.log(E_WALL * rr)
+    a = ln / KAPPA_WALL
+    for _ in range(4):
+        a = a - (KAPPA_WALL * a + np.log(a) - ln) / (KAPPA_WALL + 1.0 / a)
+    return np.where(lam, u / np.sqrt(np.where(lam, r, 1.0)), u / a)
 
 
 @dataclass(slots=True, frozen=True)
