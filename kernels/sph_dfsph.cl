@@ -375,42 +375,32 @@ kernel void df_finish(float dt, float dt_div, global const int* order, GRID_ARGS
     kappa_p[order[i]] = (float2)(ksp[i] * WARM_DT2(dt), ksv[i] * WARM_DT(dt_div));
 }
 
-// Fixed-order partial sums of red over blocks of RB slots: (sum error, max |v|^2, count).
-kernel void df_reduce(global const float2* red, GRID_ARGS, global float4* out,
-                      global const float4* ctrl) {
-    int b = get_global_id(0);
-    if (b >= RBLOCKS || SOLVED(ctrl)) return;
-    int n = cell_start[NCELLS];
-    int lo = b * RB, hi = lo + RB < n ? lo + RB : n;
-    float s = 0.0f, m = 0.0f;
-    for (int k = lo; k < hi; ++k) {
-        float2 r = red[k];
-        s += r.x;
-        m = r.y > m ? r.y : m;
-    }
-    out[b] = (float4)(s, m, (float)(hi > lo ? hi - lo : 0), 0.0f);
-}
-
 // The solve's convergence test on the device, so that the host can enqueue several
-// iterations without waiting: one work-item adds the block sums in block order (the
-// average error err) and keeps ctrl = (solved, err, iterations, max |v|^2). `first`: the
+// iterations without waiting: one work-item adds each slot's error and squared speed (red)
+// in slot order, in partial sums over blocks of RB slots added in block order (the average
+// error err), and keeps ctrl = (solved, err, iterations, max |v|^2). `first`: the
 // prediction before any iteration; otherwise one more iteration was done. The solve goes
 // on while (err > limit or iterations < min_it) and iterations < MAX_IT; once solved,
-// df_predict, df_apply, df_reduce and df_check return at once.
-kernel void df_check(int first, float limit, int min_it, global const float4* blocks,
+// df_predict, df_apply and df_check return at once.
+kernel void df_check(int first, float limit, int min_it, global const float2* red, GRID_ARGS,
                      global float4* ctrl) {
     if (get_global_id(0) != 0) return;
     float4 c = ctrl[0];
     if (!first && c.x != 0.0f) return;
-    float s = 0.0f, m = 0.0f, n = 0.0f;
-    for (int b = 0; b < RBLOCKS; ++b) {
-        float4 v = blocks[b];
-        s += v.x;
-        m = v.y > m ? v.y : m;
-        n += v.z;
+    int n = cell_start[NCELLS];
+    float s = 0.0f, m = 0.0f;
+    for (int lo = 0; lo < n; lo += RB) {
+        int hi = lo + RB < n ? lo + RB : n;
+        float b = 0.0f;
+        for (int k = lo; k < hi; ++k) {
+            float2 r = red[k];
+            b += r.x;
+            m = r.y > m ? r.y : m;
+        }
+        s += b;
     }
     float it = first ? 0.0f : c.z + 1.0f;
-    float err = n > 0.0f ? s / n : 0.0f;
+    float err = n > 0 ? s / (float)n : 0.0f;
     int more = (err > limit || it < (float)min_it) && it < (float)MAX_IT;
     ctrl[0] = (float4)(more ? 0.0f : 1.0f, err, it, m);
 }

@@ -9,16 +9,23 @@ One substep, after the sort and gather that `SphSolver` shares with WCSPH:
    the last substep's divergence pressure where the velocities still compress, then
    ``df_predict`` / ``df_apply`` until the average density change rate times dt is below
    ``divergence_tol``.
-4. The step: CFL on the fastest particle after that solve (`SphParams.dfsph_dt`).
-5. ``df_nonpressure``: gravity, explicit viscosity, XSPH, into the predicted velocities.
-6. Constant-density solve: warm start (the same rule), then iterate until the average predicted density
-   error is below ``density_tol`` (at least ``min_iterations`` times), the error read back
-   every ``check_every`` iterations.
+4. The step: CFL (`SphParams.dfsph_dt`) on the fastest particle at the end of the last
+   substep (or an emitter's speed); on the first substep, and after `SphSolver.write`, on
+   the fastest after the divergence solve, read back.
+5. ``df_nonpressure``: gravity, explicit viscosity, XSPH and the wall-law shear of rough
+   solids, into the predicted velocities.
+6. Constant-density solve: warm start (the same rule), then iterate until the average
+   predicted density error is below ``density_tol`` (at least ``min_iterations`` times).
 7. ``df_finish`` and the shared integrate kernel (collisions, emitters, NaN guard).
 
-The averages come from ``df_reduce``: partial sums over fixed blocks of slots, added on the
-host in block order in float64, so the iteration counts, like the state, are a
-deterministic function of the state on one device.
+The convergence test runs on the device (``df_check``): one work-item adds the slots'
+errors in slot order (partial sums over fixed blocks), so the iteration counts, like the
+state, are a deterministic function of the state on one device. Once a solve has passed
+its test, its kernels return at once, so the host enqueues iterations in chunks (the last
+substep's count plus one) and reads back 16 bytes per chunk: one read-back per substep in
+the usual case. The divergence solve is enqueued as one chunk (twice its last count, plus
+one) and read back with the density solve; a substep where that was too few is counted
+(``DfsphCounters.divergence_unsolved``).
 """
 
 from __future__ import annotations
@@ -32,7 +39,7 @@ import numpy as np
 from engine.sph.boundary import EDGE_SAMPLES, WALL_SAMPLES, edge_table, wall_table, wall_terms
 from engine.sph.params import E_WALL, KAPPA_WALL, YPLUS_LAMINAR, SphParams
 
-__all__ = ["DfsphPasses", "DfsphCounters", "dfsph_defines", "REDUCE_BLOCK", "NN_MIN"]
+__all__ = ["DfsphPasses", "DfsphCounters", "dfsph_defines", "rough_mask", "REDUCE_BLOCK", "NN_MIN"]
 
 REDUCE_BLOCK = 256  # slots per partial sum
 NN_MIN = 20  # fewer neighbours: at a free surface, where the divergence solve leaves it
@@ -73,7 +80,7 @@ def dfsph_defines(p: SphParams, n: int, terrain: bool = False) -> dict[str, obje
     return {"VOL": _f(p.volume), "CUBIC_W": _f(p.volume * kc), "CUBIC_G": _f(p.volume * kc / h**2),
             "WALL_N": WALL_SAMPLES, "EDGE_N": EDGE_SAMPLES, "NN_MIN": NN_MIN, "XSPH": _f(p.xsph),
             "VISC10": _f(10.0 * p.nu), "RB": REDUCE_BLOCK,
-            "RBLOCKS": max(1, -(-n // REDUCE_BLOCK)), "RELAX": _f(p.relaxation),
+            "RELAX": _f(p.relaxation),
             "MAX_IT": p.max_iterations,
             "CONTACT_PROJECT": int(p.contact_project),
             "WALL_SHEAR_ON": int(p.wall_shear), "ROUGH": rough_mask(p, terrain),
@@ -112,9 +119,6 @@ class DfsphPasses:
         self.ov = [zeros(pad) for _ in range(3)]  # predicted velocities, then the result
         self.ksv, self.ksp = zeros(pad), zeros(pad)
         self.skw, self.red = zeros(pad, width=2), zeros(pad, width=2)
-        self.nblocks = max(1, -(-n // REDUCE_BLOCK))
-        self.blocks = zeros(self.nblocks, width=4)
-        self._host = np.empty((self.nblocks, 4), np.float32)
         self.counters = DfsphCounters()
         self.dt_prev = p.dt_max
         self.warm = False
@@ -144,21 +148,17 @@ class DfsphPasses:
         self._ctrl_host = np.zeros(4, np.float32)
         self.k_predict_v, self.k_predict_p = kernel("df_predict"), kernel("df_predict")
         self.k_apply_v, self.k_apply_p = kernel("df_apply"), kernel("df_apply")
-        self.k_reduce_v, self.k_reduce_p = kernel("df_reduce"), kernel("df_reduce")
         self.k_check_v, self.k_check_p = kernel("df_check"), kernel("df_check")
-        for kp, ka, kr, kc, vel, ksum, mode in (
-                (self.k_predict_v, self.k_apply_v, self.k_reduce_v, self.k_check_v, self.wv,
-                 self.ksv, 0),
-                (self.k_predict_p, self.k_apply_p, self.k_reduce_p, self.k_check_p, self.ov,
-                 self.ksp, 1)):
+        for kp, ka, kc, vel, ksum, mode in (
+                (self.k_predict_v, self.k_apply_v, self.k_check_v, self.wv, self.ksv, 0),
+                (self.k_predict_p, self.k_apply_p, self.k_check_p, self.ov, self.ksp, 1)):
             ctrl = self.ctrl[mode]
             kp.set_args(np.int32(mode), np.float32(0), *xyz, *vel, start, self.swall,
                         solver.ranges, self.srat, self.salpha, self.snn, self.skap, self.red,
                         ctrl)
             ka.set_args(np.float32(0), *xyz, *vel, start, self.swall, solver.ranges,
                         self.skap, ksum, ctrl)
-            kr.set_args(self.red, start, self.blocks, ctrl)
-            kc.set_args(np.int32(1), np.float32(0), np.int32(0), self.blocks, ctrl)
+            kc.set_args(np.int32(1), np.float32(0), np.int32(0), self.red, start, ctrl)
         self.k_warm = kernel("df_warm")
         self.k_warm.set_args(np.float32(0), np.int32(0), self.skw, self.red, self.skap)
         self.k_nonp = kernel("df_nonpressure")
@@ -188,9 +188,8 @@ class DfsphPasses:
 
         p: SphParams = self.s.params
         n = self.s.n
-        kp, ka, kr, kc = ((self.k_predict_v, self.k_apply_v, self.k_reduce_v, self.k_check_v)
-                          if mode == 0 else
-                          (self.k_predict_p, self.k_apply_p, self.k_reduce_p, self.k_check_p))
+        kp, ka, kc = ((self.k_predict_v, self.k_apply_v, self.k_check_v) if mode == 0 else
+                      (self.k_predict_p, self.k_apply_p, self.k_check_p))
         kp.set_arg(1, np.float32(dt))
         ka.set_arg(0, np.float32(dt))
         kc.set_arg(1, np.float32(limit))
@@ -198,7 +197,6 @@ class DfsphPasses:
 
         def test(first: int) -> None:
             self._run(kp, n)
-            self._run(kr, self.nblocks)
             kc.set_arg(0, np.int32(first))
             self._run(kc, 1)
 
@@ -206,7 +204,7 @@ class DfsphPasses:
         done = 0
         chunk = min(max(1, self._last_it[mode] + 1), p.max_iterations)
         if not read:  # one generous chunk, read back later with the density solve's
-            for _ in range(min(2 * self._last_it[mode] + 2, p.max_iterations)):
+            for _ in range(min(2 * self._last_it[mode] + 1, p.max_iterations)):
                 self._run(ka, n)
                 test(0)
             cl.enqueue_copy(self.s.dev.queue, self._ctrl_div, self.ctrl[mode], is_blocking=False)

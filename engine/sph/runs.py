@@ -70,7 +70,8 @@ def _summary(scene: Scene, solver: SphSolver) -> dict[str, Any]:
         c = solver.dfsph.counters
         out.update(pressure_iterations=c.pressure_iterations / max(1, st.steps),
                    divergence_iterations=c.divergence_iterations / max(1, st.steps),
-                   density_error=c.density_error, max_density_error=c.max_density_error)
+                   density_error=c.density_error, max_density_error=c.max_density_error,
+                   divergence_unsolved=c.divergence_unsolved)
     if scene.name == "basin":
         # the free surface away from the shore: columns at least 2 dx deep
         tops, y = surface_heights(pos, 2.0 * p.dx)
