@@ -137,9 +137,14 @@ kernel void df_density(global const float* sx, global const float* sy, global co
                        global float* srat, global float* salpha, global int* snn,
                        global float* wvx, global float* wvy, global float* wvz,
                        global float2* skw, global float* ksv, global float* ksp,
-                       global const float2* wq, global float4* swall) {
+                       global const float2* wq, global float4* swall,
+                       global float4* ctrl_v, global float4* ctrl_p) {
     int i = get_global_id(0);
     if (i >= N) return;
+    if (i == 0) {  // both solves of the substep start unsolved
+        ctrl_v[0] = (float4)(0.0f);
+        ctrl_p[0] = (float4)(0.0f);
+    }
     wvx[i] = svx[i];
     wvy[i] = svy[i];
     wvz[i] = svz[i];
@@ -182,15 +187,17 @@ kernel void df_density(global const float* sx, global const float* sy, global co
 // Divergence mode (density = 0): error max(div, 0), zero near a free surface (fewer than
 // NN_MIN neighbours), kappa = error alpha / dt. Density mode: predicted ratio
 // rho + dt div, error max(. - 1, 0), kappa = error alpha / dt^2. red = (error, |v|^2).
-kernel void df_predict(int density, float dt, global const float* sx, global const float* sy,
+kernel void df_predict(int mode, float dt, global const float* sx, global const float* sy,
                        global const float* sz, global const float* vx, global const float* vy,
                        global const float* vz, GRID_ARGS, global const float4* swall,
                        global const int2* ranges,
                        global const float* srat, global const float* salpha,
                        global const int* snn, global float* skap, global float2* red,
-                       global const float4* ctrl) {
+                       global const float4* ctrl, float warm_scale,
+                       global const float2* skw) {
     int i = get_global_id(0);
     if (i >= N || SOLVED(ctrl)) return;
+    int density = mode & 1;
     if (!ACTIVE_SLOT(i)) {
         skap[i] = 0.0f;
         red[i] = (float2)(0.0f);
@@ -215,6 +222,11 @@ kernel void df_predict(int density, float dt, global const float* sx, global con
     } else {
         e = snn[i] >= NN_MIN ? MAX0(div) : 0.0f;
         kap = RELAX * e * salpha[i] / dt;
+    }
+    if (mode & 2) {  // warm start: warm_scale times the stored value where e > 0, else 0
+        // (as SPlisHSPlasH: a pressure left where the fluid no longer compresses is a kick)
+        float2 w = skw[i];
+        kap = e > 0.0f ? warm_scale * (density ? w.x : w.y) : 0.0f;
     }
     skap[i] = kap;
     red[i] = (float2)(e, DOT3(vi, vi));
@@ -246,17 +258,6 @@ kernel void df_apply(float dt, global const float* sx, global const float* sy,
     vy[i] -= dt * a.y;
     vz[i] -= dt * a.z;
     ksum[i] += ki;
-}
-
-// Warm start: kappa = scale * the stored value (x: pressure, y: divergence pressure) where
-// the prediction under the current velocities (red.x, just computed) still has an error,
-// else 0 (as SPlisHSPlasH: a pressure left where the fluid no longer compresses is a kick).
-kernel void df_warm(float scale, int which, global const float2* skw,
-                    global const float2* red, global float* skap) {
-    int i = get_global_id(0);
-    if (i >= N) return;
-    float2 w = skw[i];
-    skap[i] = red[i].x > 0.0f ? scale * (which ? w.y : w.x) : 0.0f;
 }
 
 // Friction velocity u* of a tangential speed u at distance y from a wall. With R = u y / nu:

@@ -125,6 +125,7 @@ class DfsphPasses:
         self.warm_div = False  # the last divergence solve iterated: its pressures are worth reusing
         self._last_it = [0, 0]  # iterations of the last substep's solves (the chunk sizes)
         self._ctrl_div = np.zeros(4, np.float32)
+        self._div_short = False  # the last divergence chunk stopped before the tolerance
         # speed the next step is chosen from; None: read it after the divergence solve
         self.v_cfl: float | None = None
         self.v_used = 0.0  # the speed the last step was chosen from
@@ -137,15 +138,16 @@ class DfsphPasses:
         def kernel(name: str) -> Any:
             return cl.Kernel(prg, name)
 
+        # per solve (0 divergence, 1 density): ctrl = (solved, error, iterations, max |v|^2)
+        self.ctrl = [zeros(1, width=4), zeros(1, width=4)]
+        self._ctrl_host = np.zeros(4, np.float32)
         self.k_ranges = kernel("row_ranges")
         self.k_ranges.set_args(*xyz, start, solver.ranges)
         self.k_density = kernel("df_density")
         self.k_density.set_args(*xyz, *soa[3:6], start, hf, self.wt, solver.ranges,
                                 solver.order, self.kappa_p, self.srat, self.salpha, self.snn,
-                                *self.wv, self.skw, self.ksv, self.ksp, self.wq, self.swall)
-        # per solve (0 divergence, 1 density): ctrl = (solved, error, iterations, max |v|^2)
-        self.ctrl = [zeros(1, width=4), zeros(1, width=4)]
-        self._ctrl_host = np.zeros(4, np.float32)
+                                *self.wv, self.skw, self.ksv, self.ksp, self.wq, self.swall,
+                                *self.ctrl)
         self.k_predict_v, self.k_predict_p = kernel("df_predict"), kernel("df_predict")
         self.k_apply_v, self.k_apply_p = kernel("df_apply"), kernel("df_apply")
         self.k_check_v, self.k_check_p = kernel("df_check"), kernel("df_check")
@@ -155,12 +157,10 @@ class DfsphPasses:
             ctrl = self.ctrl[mode]
             kp.set_args(np.int32(mode), np.float32(0), *xyz, *vel, start, self.swall,
                         solver.ranges, self.srat, self.salpha, self.snn, self.skap, self.red,
-                        ctrl)
+                        ctrl, np.float32(0), self.skw)
             ka.set_args(np.float32(0), *xyz, *vel, start, self.swall, solver.ranges,
                         self.skap, ksum, ctrl)
             kc.set_args(np.int32(1), np.float32(0), np.int32(0), self.red, start, ctrl)
-        self.k_warm = kernel("df_warm")
-        self.k_warm.set_args(np.float32(0), np.int32(0), self.skw, self.red, self.skap)
         self.k_nonp = kernel("df_nonpressure")
         self.k_nonp.set_args(np.float32(0), *xyz, *self.wv, start, hf, solver.ranges, *self.ov,
                              self.wt)
@@ -204,7 +204,11 @@ class DfsphPasses:
         done = 0
         chunk = min(max(1, self._last_it[mode] + 1), p.max_iterations)
         if not read:  # one generous chunk, read back later with the density solve's
-            for _ in range(min(2 * self._last_it[mode] + 1, p.max_iterations)):
+            # none after a solve that passed at once (then a shortfall is counted, and the
+            # next chunk is 2)
+            last = self._last_it[mode]
+            chunk_v = 0 if last == 0 and not self._div_short else 2 * last + 2
+            for _ in range(min(chunk_v, p.max_iterations)):
                 self._run(ka, n)
                 test(0)
             cl.enqueue_copy(self.s.dev.queue, self._ctrl_div, self.ctrl[mode], is_blocking=False)
@@ -225,14 +229,14 @@ class DfsphPasses:
         k.set_arg(0, np.float32(dt))
         self._run(k, self.s.n)
 
-    def _warm_start(self, which: int, scale: float, predict: Any, apply: Any,
+    def _warm_start(self, mode: int, scale: float, predict: Any, apply: Any,
                     dt: float) -> None:
         """Apply `scale` times the stored pressures where the current prediction compresses."""
+        predict.set_arg(0, np.int32(mode | 2))
         predict.set_arg(1, np.float32(dt))
+        predict.set_arg(predict.num_args - 2, np.float32(scale))  # warm_scale
         self._run(predict, self.s.n)
-        self.k_warm.set_arg(0, np.float32(scale))
-        self.k_warm.set_arg(1, np.int32(which))
-        self._run(self.k_warm, self.s.n)
+        predict.set_arg(0, np.int32(mode))
         self._apply(apply, dt)
 
     def substep(self, remaining: float) -> float:
@@ -240,15 +244,11 @@ class DfsphPasses:
         p: SphParams = self.s.params
         c = self.counters
         n = self.s.n
-        import pyopencl as cl
-
-        for ctrl in self.ctrl:  # both solves unsolved: their kernels run
-            cl.enqueue_fill_buffer(self.s.dev.queue, ctrl, np.float32(0), 0, 16)
         self._run(self.k_ranges, n)
         self._run(self.k_density, n)
         dt_v = self.dt_prev
         if self.warm_div:
-            self._warm_start(1, p.warm_start / _scale(p, dt_v), self.k_predict_v,
+            self._warm_start(0, p.warm_start / _scale(p, dt_v), self.k_predict_v,
                              self.k_apply_v, dt_v)
         synced = self.v_cfl is None
         err_d, it_d, vmax = self._solve(0, dt_v, p.divergence_tol / dt_v, 0, read=synced)
@@ -260,7 +260,7 @@ class DfsphPasses:
         self.k_nonp.set_arg(0, np.float32(dt))
         self._run(self.k_nonp, n)
         if self.warm:
-            self._warm_start(0, p.warm_start / _scale(p, dt) ** 2, self.k_predict_p,
+            self._warm_start(1, p.warm_start / _scale(p, dt) ** 2, self.k_predict_p,
                              self.k_apply_p, dt)
         err, it, vfin = self._solve(1, dt, p.density_tol, p.min_iterations)
         self.v_cfl = max(vfin, self.emit_speed)
@@ -270,7 +270,8 @@ class DfsphPasses:
             solved_v, err_v, itf, _ = (float(x) for x in self._ctrl_div)
             it_v = int(itf)
             self._last_it[0] = it_v
-            c.divergence_unsolved += int(solved_v == 0.0)
+            self._div_short = solved_v == 0.0
+            c.divergence_unsolved += int(self._div_short)
         c.divergence_iterations += it_v
         self.warm_div = it_v > 0
         c.divergence_error = err_v * dt_v
