@@ -192,15 +192,16 @@ kernel void df_predict(int mode, float dt, global const float* sx, global const 
                        global const float* vz, GRID_ARGS, global const float4* swall,
                        global const int2* ranges,
                        global const float* srat, global const float* salpha,
-                       global const int* snn, global float* skap, global float2* red,
-                       global const float4* ctrl, float warm_scale,
+                       global const int* snn, global float* skap, global float* rerr,
+                       global float* rv2, global const float4* ctrl, float warm_scale,
                        global const float2* skw) {
     int i = get_global_id(0);
     if (i >= N || SOLVED(ctrl)) return;
     int density = mode & 1;
     if (!ACTIVE_SLOT(i)) {
         skap[i] = 0.0f;
-        red[i] = (float2)(0.0f);
+        rerr[i] = 0.0f;
+        rv2[i] = 0.0f;
         return;
     }
     LOAD_XI(i);
@@ -229,7 +230,8 @@ kernel void df_predict(int mode, float dt, global const float* sx, global const 
         kap = e > 0.0f ? warm_scale * (density ? w.x : w.y) : 0.0f;
     }
     skap[i] = kap;
-    red[i] = (float2)(e, DOT3(vi, vi));
+    rerr[i] = e;
+    rv2[i] = DOT3(vi, vi);
 }
 
 // Pressure impulse: v_i -= dt (sum_j V (kappa_i + kappa_j) grad W_ij + kappa_i * solid term),
@@ -377,31 +379,31 @@ kernel void df_finish(float dt, float dt_div, global const int* order, GRID_ARGS
 }
 
 // The solve's convergence test on the device, so that the host can enqueue several
-// iterations without waiting: one work-item adds each slot's error and squared speed (red)
-// in slot order, in partial sums over blocks of RB slots added in block order (the average
-// error err), and keeps ctrl = (solved, err, iterations, max |v|^2). `first`: the
-// prediction before any iteration; otherwise one more iteration was done. The solve goes
-// on while (err > limit or iterations < min_it) and iterations < MAX_IT; once solved,
-// df_predict, df_apply and df_check return at once.
-kernel void df_check(int first, float limit, int min_it, global const float2* red, GRID_ARGS,
-                     global float4* ctrl) {
+// iterations without waiting: one work-item adds each slot's error (rerr) and takes the
+// largest squared speed (rv2), VW slots at a time in slot order, the lanes added in a fixed
+// order at the end (the average error err), and keeps ctrl = (solved, err, iterations,
+// max |v|^2). `first`: the prediction before any iteration; otherwise one more iteration
+// was done. The solve goes on while (err > limit or iterations < min_it) and
+// iterations < MAX_IT; once solved, df_predict, df_apply and df_check return at once.
+kernel void df_check(int first, float limit, int min_it, global const float* rerr,
+                     global const float* rv2, GRID_ARGS, global float4* ctrl) {
     if (get_global_id(0) != 0) return;
     float4 c = ctrl[0];
     if (!first && c.x != 0.0f) return;
     int n = cell_start[NCELLS];
-    float s = 0.0f, m = 0.0f;
-    for (int lo = 0; lo < n; lo += RB) {
-        int hi = lo + RB < n ? lo + RB : n;
-        float b = 0.0f;
-        for (int k = lo; k < hi; ++k) {
-            float2 r = red[k];
-            b += r.x;
-            m = r.y > m ? r.y : m;
-        }
-        s += b;
+    floatV sv = 0.0f, mv = 0.0f;
+    for (int j = 0; j < n; j += VW) {
+        intV ok = LANES < (float)(n - j);
+        sv += MASKF(ok, VLOAD(0, rerr + j));
+        floatV v = MASKF(ok, VLOAD(0, rv2 + j));
+        mv = SELV(v > mv, v, mv);
     }
+    union { floatV v; float f[VW]; } u;
+    u.v = mv;
+    float m = 0.0f;
+    for (int k = 0; k < VW; ++k) m = u.f[k] > m ? u.f[k] : m;
     float it = first ? 0.0f : c.z + 1.0f;
-    float err = n > 0 ? s / (float)n : 0.0f;
+    float err = n > 0 ? hsum(sv) / (float)n : 0.0f;
     int more = (err > limit || it < (float)min_it) && it < (float)MAX_IT;
     ctrl[0] = (float4)(more ? 0.0f : 1.0f, err, it, m);
 }

@@ -19,7 +19,7 @@ One substep, after the sort and gather that `SphSolver` shares with WCSPH:
 7. ``df_finish`` and the shared integrate kernel (collisions, emitters, NaN guard).
 
 The convergence test runs on the device (``df_check``): one work-item adds the slots'
-errors in slot order (partial sums over fixed blocks), so the iteration counts, like the
+errors in slot order (VW lanes, added in a fixed order at the end), so the iteration counts, like the
 state, are a deterministic function of the state on one device. Once a solve has passed
 its test, its kernels return at once, so the host enqueues iterations in chunks (the last
 substep's count plus one) and reads back 16 bytes per chunk: one read-back per substep in
@@ -39,9 +39,8 @@ import numpy as np
 from engine.sph.boundary import EDGE_SAMPLES, WALL_SAMPLES, edge_table, wall_table, wall_terms
 from engine.sph.params import E_WALL, KAPPA_WALL, YPLUS_LAMINAR, SphParams
 
-__all__ = ["DfsphPasses", "DfsphCounters", "dfsph_defines", "rough_mask", "REDUCE_BLOCK", "NN_MIN"]
+__all__ = ["DfsphPasses", "DfsphCounters", "dfsph_defines", "rough_mask", "NN_MIN"]
 
-REDUCE_BLOCK = 256  # slots per partial sum
 NN_MIN = 20  # fewer neighbours: at a free surface, where the divergence solve leaves it
 YW_MIN = 0.1  # the wall law's distance is at least this many dx (a particle on the solid)
 
@@ -79,7 +78,7 @@ def dfsph_defines(p: SphParams, n: int, terrain: bool = False) -> dict[str, obje
     kc = 8.0 / (math.pi * h**3)
     return {"VOL": _f(p.volume), "CUBIC_W": _f(p.volume * kc), "CUBIC_G": _f(p.volume * kc / h**2),
             "WALL_N": WALL_SAMPLES, "EDGE_N": EDGE_SAMPLES, "NN_MIN": NN_MIN, "XSPH": _f(p.xsph),
-            "VISC10": _f(10.0 * p.nu), "RB": REDUCE_BLOCK,
+            "VISC10": _f(10.0 * p.nu),
             "RELAX": _f(p.relaxation),
             "MAX_IT": p.max_iterations,
             "CONTACT_PROJECT": int(p.contact_project),
@@ -118,7 +117,8 @@ class DfsphPasses:
         self.wv = [zeros(pad) for _ in range(3)]  # velocities through the divergence solve
         self.ov = [zeros(pad) for _ in range(3)]  # predicted velocities, then the result
         self.ksv, self.ksp = zeros(pad), zeros(pad)
-        self.skw, self.red = zeros(pad, width=2), zeros(pad, width=2)
+        self.skw = zeros(pad, width=2)
+        self.rerr, self.rv2 = zeros(pad), zeros(pad)  # per slot: the error, squared speed
         self.counters = DfsphCounters()
         self.dt_prev = p.dt_max
         self.warm = False
@@ -156,11 +156,12 @@ class DfsphPasses:
                 (self.k_predict_p, self.k_apply_p, self.k_check_p, self.ov, self.ksp, 1)):
             ctrl = self.ctrl[mode]
             kp.set_args(np.int32(mode), np.float32(0), *xyz, *vel, start, self.swall,
-                        solver.ranges, self.srat, self.salpha, self.snn, self.skap, self.red,
-                        ctrl, np.float32(0), self.skw)
+                        solver.ranges, self.srat, self.salpha, self.snn, self.skap, self.rerr,
+                        self.rv2, ctrl, np.float32(0), self.skw)
             ka.set_args(np.float32(0), *xyz, *vel, start, self.swall, solver.ranges,
                         self.skap, ksum, ctrl)
-            kc.set_args(np.int32(1), np.float32(0), np.int32(0), self.red, start, ctrl)
+            kc.set_args(np.int32(1), np.float32(0), np.int32(0), self.rerr, self.rv2, start,
+                        ctrl)
         self.k_nonp = kernel("df_nonpressure")
         self.k_nonp.set_args(np.float32(0), *xyz, *self.wv, start, hf, solver.ranges, *self.ov,
                              self.wt)
