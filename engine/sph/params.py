@@ -24,7 +24,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-__all__ = ["SphParams", "SOLVERS", "KAPPA_WALL", "E_WALL", "YPLUS_LAMINAR", "friction_velocity", "poly6_lattice_sum", "cubic_lattice_sum", "cubic_w"]
+__all__ = ["SphParams", "SOLVERS", "KAPPA_WALL", "E_WALL", "YPLUS_LAMINAR", "friction_velocity",
+           "poly6_lattice_sum", "cubic_lattice_sum", "cubic_w"]
 
 SOLVERS = ("wcsph", "dfsph")
 
