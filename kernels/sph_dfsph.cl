@@ -266,11 +266,27 @@ kernel void df_apply(float dt, global const float* sx, global const float* sy,
 // the viscous sublayer u+ = y+ (u* = u / sqrt(R)) while R < YPLUS_LAM^2, else the log law
 // u+ = ln(E y+) / KAPPA_W, i.e. KAPPA_W u+ + ln u+ = ln(E R), solved for u+ = u / u* by 4
 // Newton steps from ln(E R) / KAPPA_W (a relative error below 1e-7).
+// ln x of a positive normal float without a library call (this PoCL does not inline its
+// builtins): x = 2^e m with m in [sqrt(1/2), sqrt(2)), ln m = 2 atanh(t), t = (m - 1) / (m + 1),
+// by its series to t^9 (|t| < 0.172: truncation below 1e-9 relative).
+INLINE float ln_pos(float x) {
+    int ix = as_int(x);
+    int e = ((ix >> 23) & 0xff) - 127;
+    float m = as_float((ix & 0x007fffff) | 0x3f800000);
+    if (m > 1.41421356f) {
+        m *= 0.5f;
+        e += 1;
+    }
+    float t = (m - 1.0f) / (m + 1.0f), t2 = t * t;
+    float s = 1.0f + t2 * (1.0f / 3.0f + t2 * (0.2f + t2 * (1.0f / 7.0f + t2 * (1.0f / 9.0f))));
+    return (float)e * 0.69314718f + 2.0f * t * s;
+}
+
 INLINE float friction_velocity(float u, float y) {
     float r = u * y * (1.0f / NU_W);
     if (r < YPLUS_LAM * YPLUS_LAM) return u / __builtin_sqrtf(r);
-    float l = log(E_W * r), a = l * (1.0f / KAPPA_W);
-    for (int k = 0; k < 4; ++k) a -= (KAPPA_W * a + log(a) - l) / (KAPPA_W + 1.0f / a);
+    float l = ln_pos(E_W * r), a = l * (1.0f / KAPPA_W);
+    for (int k = 0; k < 4; ++k) a -= (KAPPA_W * a + ln_pos(a) - l) / (KAPPA_W + 1.0f / a);
     return u / a;
 }
 
@@ -341,7 +357,18 @@ kernel void df_nonpressure(float dt, global const float* sx, global const float*
             shear -= (dv_ / ut_) * vt_;                                        \
         }                                                                      \
     }
-    FOR_ROUGH_WALLS(xi, WALL_SHEAR)
+    // the rough solids within H first, then one copy of the shear code for all of them
+    float3 wn_[7];
+    float wd_[7];
+    int nw_ = 0;
+#define COLLECT_WALL(NRM, DIST) \
+    {                           \
+        wn_[nw_] = (NRM);       \
+        wd_[nw_] = (DIST);      \
+        ++nw_;                  \
+    }
+    FOR_ROUGH_WALLS(xi, COLLECT_WALL)
+    for (int k = 0; k < nw_; ++k) WALL_SHEAR(wn_[k], wd_[k])
     o += shear;
 #endif
 #if CONTACT_PROJECT

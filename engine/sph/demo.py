@@ -31,7 +31,7 @@ class DemoWater:
     depth: float = 0.2  # water depth at rest [m]
     slope: float = 0.03  # fall of the bed per metre along x
     dt_max: float = 1.0 / 120.0  # longest substep [s]: two per 60 Hz tick at most
-    density_tol: float = 0.005  # dfsph: 0.5 % average density error (the tests use 0.1 %)
+    density_tol: float = 0.005  # dfsph: 0.5 % average density error (SphParams default)
 
     def with_solver(self, solver: str) -> DemoWater:
         """The same water with another pressure solver."""
