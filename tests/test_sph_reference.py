@@ -133,6 +133,13 @@ def test_dfsph_step_is_cfl_on_the_speed_and_ends_on_the_tick():
         split = p.dfsph_dt(v, p.tick)
         assert split <= dt * (1 + 1e-9)
         assert p.tick / split == pytest.approx(round(p.tick / split))
+    # with terrain the travel stays within the speed cap of half its spacing
+    pt = p.with_(terrain_spacing=0.01)
+    for v in (0.3, 2.0, 10.0):
+        dt = pt.dfsph_dt(v, 0.0)
+        assert (v + 9.81 * dt) * dt <= 0.5 * 0.01 * (1 + 1e-9)
+        assert v * dt < pt.cfl_dfsph * pt.dx * 0.5 * (1 + 1e-9)
+    assert (2.0 + 9.81 * pt.dfsph_dt(2.0, 0.0)) * pt.dfsph_dt(2.0, 0.0) == pytest.approx(0.005)
 
 
 def test_wall_law_friction_velocity_solves_the_log_law():

@@ -162,12 +162,14 @@ class SphParams:
     def dfsph_dt(self, v_max: float, remaining: float) -> float:
         """The next dfsph substep [s]: CFL on the fastest particle, split to end on the tick.
 
-        ``(v + g dt) dt <= cfl_dfsph * dx`` with v the largest speed (capped at v_max),
+        ``(v + g dt) dt <= min(cfl_dfsph * dx, 0.5 min(h, terrain spacing))`` with v the
+        largest speed (capped at v_max),
         at most dt_max, then ``remaining`` is divided into whole substeps of that length.
         """
         g = math.sqrt(sum(c * c for c in self.gravity))
         v = min(max(v_max, 0.0), self.v_max)
-        travel = self.cfl_dfsph * self.dx
+        # never beyond the integrate kernel's speed cap: half a cell or terrain spacing
+        travel = min(self.cfl_dfsph * self.dx, 0.5 * min(self.h, self.terrain_spacing))
         dt = (2.0 * travel / (v + math.sqrt(v * v + 4.0 * g * travel)) if v > 0 or g > 0
               else self.dt_max)
         dt = min(dt, self.dt_max)
