@@ -63,13 +63,22 @@ INLINE float4 solid_volume(float3 x, global const float* hf, global const float2
                            global const float2* wq) {
     float rho = 0.0f;
     float3 grad = (float3)(0.0f);
-#define ADD_WALL_VOLUME(NRM, DIST)      \
-    {                                   \
-        float2 t_ = wall_map(wt, DIST); \
-        rho += t_.x;                    \
-        grad -= t_.y * (NRM);           \
+    // the solids within H first, then one copy of the table lookup for all of them
+    float3 wn_[7];
+    float wd_[7];
+    int nw_ = 0;
+#define ADD_WALL_VOLUME(NRM, DIST) \
+    {                              \
+        wn_[nw_] = (NRM);          \
+        wd_[nw_] = (DIST);         \
+        ++nw_;                     \
     }
     FOR_WALLS(x, ADD_WALL_VOLUME)
+    for (int k = 0; k < nw_; ++k) {
+        float2 t = wall_map(wt, wd_[k]);
+        rho += t.x;
+        grad -= t.y * wn_[k];
+    }
     float3 lo = x - (float3)(WALL_MIN_X, WALL_MIN_Y, WALL_MIN_Z);
     float3 hi = (float3)(WALL_MAX_X, WALL_MAX_Y, WALL_MAX_Z) - x;
     float3 d = (float3)(lo.x < hi.x ? lo.x : hi.x, lo.y < hi.y ? lo.y : hi.y,
@@ -290,7 +299,8 @@ INLINE float friction_velocity(float u, float y) {
     return u / a;
 }
 
-// Every solid within H into COLLECT_WALL(normal, distance, R), in FOR_WALLS' order, with R: whether it takes a wall
+// Every solid within H into COLLECT_WALL(normal, distance, R), in FOR_WALLS' order, with R:
+// whether it takes a wall
 // shear (box faces in the bit mask ROUGH, bit 2 axis + side, side 0 the low face; the
 // terrain: bit 6).
 #define COLLECT_WALLS(P_)                                                                          \
