@@ -300,8 +300,7 @@ INLINE float friction_velocity(float u, float y) {
 }
 
 // Every solid within H into COLLECT_WALL(normal, distance, R), in FOR_WALLS' order, with R:
-// whether it takes a wall
-// shear (box faces in the bit mask ROUGH, bit 2 axis + side, side 0 the low face; the
+// whether it takes a wall shear (box faces in the bit mask ROUGH, bit 2 axis + side, side 0 the low face; the
 // terrain: bit 6).
 #define COLLECT_WALLS(P_)                                                                          \
     {                                                                                              \
