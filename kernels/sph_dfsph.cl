@@ -63,22 +63,13 @@ INLINE float4 solid_volume(float3 x, global const float* hf, global const float2
                            global const float2* wq) {
     float rho = 0.0f;
     float3 grad = (float3)(0.0f);
-    // the solids within H first, then one copy of the table lookup for all of them
-    float3 wn_[7];
-    float wd_[7];
-    int nw_ = 0;
-#define ADD_WALL_VOLUME(NRM, DIST) \
-    {                              \
-        wn_[nw_] = (NRM);          \
-        wd_[nw_] = (DIST);         \
-        ++nw_;                     \
+#define ADD_WALL_VOLUME(NRM, DIST)      \
+    {                                   \
+        float2 t_ = wall_map(wt, DIST); \
+        rho += t_.x;                    \
+        grad -= t_.y * (NRM);           \
     }
     FOR_WALLS(x, ADD_WALL_VOLUME)
-    for (int k = 0; k < nw_; ++k) {
-        float2 t = wall_map(wt, wd_[k]);
-        rho += t.x;
-        grad -= t.y * wn_[k];
-    }
     float3 lo = x - (float3)(WALL_MIN_X, WALL_MIN_Y, WALL_MIN_Z);
     float3 hi = (float3)(WALL_MAX_X, WALL_MAX_Y, WALL_MAX_Z) - x;
     float3 d = (float3)(lo.x < hi.x ? lo.x : hi.x, lo.y < hi.y ? lo.y : hi.y,
@@ -299,20 +290,18 @@ INLINE float friction_velocity(float u, float y) {
     return u / a;
 }
 
-// Every solid within H into COLLECT_WALL(normal, distance, R), in FOR_WALLS' order, with R:
-// whether it takes a wall shear (box faces in the bit mask ROUGH, bit 2 axis + side, side 0 the low face; the
-// terrain: bit 6).
-#define COLLECT_WALLS(P_)                                                                          \
-    {                                                                                              \
-        if ((P_).x - WALL_MIN_X < H) COLLECT_WALL(((float3)(1, 0, 0)), MAX0((P_).x - WALL_MIN_X), ROUGH & 1);   \
-        if (WALL_MAX_X - (P_).x < H) COLLECT_WALL(((float3)(-1, 0, 0)), MAX0(WALL_MAX_X - (P_).x), ROUGH & 2);  \
-        if ((P_).y - WALL_MIN_Y < H) COLLECT_WALL(((float3)(0, 1, 0)), MAX0((P_).y - WALL_MIN_Y), ROUGH & 4);   \
-        if (WALL_MAX_Y - (P_).y < H) COLLECT_WALL(((float3)(0, -1, 0)), MAX0(WALL_MAX_Y - (P_).y), ROUGH & 8);  \
-        if ((P_).z - WALL_MIN_Z < H) COLLECT_WALL(((float3)(0, 0, 1)), MAX0((P_).z - WALL_MIN_Z), ROUGH & 16);  \
-        if (WALL_MAX_Z - (P_).z < H) COLLECT_WALL(((float3)(0, 0, -1)), MAX0(WALL_MAX_Z - (P_).z), ROUGH & 32); \
-        TERRAIN_PLANE(P_, TERRAIN_R_)                                                              \
+// The solids that take a wall shear: box faces in the bit mask ROUGH (bit 2 axis + side,
+// side 0 the low face) and the terrain (bit 6).
+#define FOR_ROUGH_WALLS(P_, BODY)                                                                   \
+    {                                                                                               \
+        if ((ROUGH & 1) && (P_).x - WALL_MIN_X < H) BODY(((float3)(1, 0, 0)), MAX0((P_).x - WALL_MIN_X));  \
+        if ((ROUGH & 2) && WALL_MAX_X - (P_).x < H) BODY(((float3)(-1, 0, 0)), MAX0(WALL_MAX_X - (P_).x)); \
+        if ((ROUGH & 4) && (P_).y - WALL_MIN_Y < H) BODY(((float3)(0, 1, 0)), MAX0((P_).y - WALL_MIN_Y));  \
+        if ((ROUGH & 8) && WALL_MAX_Y - (P_).y < H) BODY(((float3)(0, -1, 0)), MAX0(WALL_MAX_Y - (P_).y)); \
+        if ((ROUGH & 16) && (P_).z - WALL_MIN_Z < H) BODY(((float3)(0, 0, 1)), MAX0((P_).z - WALL_MIN_Z)); \
+        if ((ROUGH & 32) && WALL_MAX_Z - (P_).z < H) BODY(((float3)(0, 0, -1)), MAX0(WALL_MAX_Z - (P_).z)); \
+        if (ROUGH & 64) { TERRAIN_PLANE(P_, BODY) }                                                 \
     }
-#define TERRAIN_R_(NRM, DIST) COLLECT_WALL(NRM, DIST, ROUGH & 64)
 
 // Non-pressure accelerations and the predicted velocity o = v + dt (g + a_visc) + XSPH:
 // explicit viscosity a = 10 nu sum_j V (v_ij . x_ij) / (r^2 + 0.01 H^2) grad W_ij
@@ -343,9 +332,7 @@ kernel void df_nonpressure(float dt, global const float* sx, global const float*
         sxv += w * dvx;
         syv += w * dvy;
         szv += w * dvz;
-        floatV den = r2 + 0.01f * H2, y1_;
-        floatV rd = RSQRTV(den, y1_);  // 1 / den as rsqrt^2: no vector division
-        floatV m = -g * (dx * dvx + dy * dvy + dz * dvz) * (rd * rd);
+        floatV m = -g * (dx * dvx + dy * dvy + dz * dvz) / (r2 + 0.01f * H2);
         fx += m * dx;
         fy += m * dy;
         fz += m * dz;
@@ -353,49 +340,46 @@ kernel void df_nonpressure(float dt, global const float* sx, global const float*
     float3 a = (VISC10 * CUBIC_G) * (float3)(hsum(fx), hsum(fy), hsum(fz))
                + (float3)(GRAV_X, GRAV_Y, GRAV_Z);
     float3 o = vi + dt * a + (XSPH * CUBIC_W) * (float3)(hsum(sxv), hsum(syv), hsum(szv));
-    // the solids within H first (one terrain sample), then one copy of each solid term
-    float3 wn_[7];
-    float wd_[7];
-    int wr_[7];
-    int nw_ = 0;
-#define COLLECT_WALL(NRM, DIST, R) \
-    {                              \
-        wn_[nw_] = (NRM);          \
-        wd_[nw_] = (DIST);         \
-        wr_[nw_] = (R);            \
-        ++nw_;                     \
-    }
-    COLLECT_WALLS(xi)
 #if WALL_SHEAR_ON
     // Wall shear stress of a rough (no-slip) solid: tau = rho u*^2 against the tangential
     // velocity, u* from the wall law at the particle's distance, spread into the fluid with
     // the weight P(y) / B(0) (it integrates to 1 across the layer next to the wall). The
     // velocity change is capped at the tangential speed: it never reverses the flow.
     float3 shear = (float3)(0.0f);
-    for (int k = 0; k < nw_; ++k) {
-        if (!wr_[k]) continue;
-        float3 nrm = wn_[k];
-        float dist = wd_[k];
-        float3 vt = vi - DOT3(vi, nrm) * nrm;
-        float ut = __builtin_sqrtf(DOT3(vt, vt));
-        if (ut > 0.0f) {
-            float us = friction_velocity(ut, dist > YW_MIN ? dist : YW_MIN);
-            float dv = dt * us * us * wall_map(wt, dist).y * INV_B0;
-            dv = dv < ut ? dv : ut;
-            shear -= (dv / ut) * vt;
-        }
+#define WALL_SHEAR(NRM, DIST)                                                  \
+    {                                                                          \
+        float3 vt_ = vi - DOT3(vi, NRM) * (NRM);                               \
+        float ut_ = __builtin_sqrtf(DOT3(vt_, vt_));                           \
+        if (ut_ > 0.0f) {                                                      \
+            float us_ = friction_velocity(ut_, (DIST) > YW_MIN ? (DIST) : YW_MIN); \
+            float dv_ = dt * us_ * us_ * wall_map(wt, DIST).y * INV_B0;        \
+            dv_ = dv_ < ut_ ? dv_ : ut_;                                       \
+            shear -= (dv_ / ut_) * vt_;                                        \
+        }                                                                      \
     }
+    // the rough solids within H first, then one copy of the shear code for all of them
+    float3 wn_[7];
+    float wd_[7];
+    int nw_ = 0;
+#define COLLECT_WALL(NRM, DIST) \
+    {                           \
+        wn_[nw_] = (NRM);       \
+        wd_[nw_] = (DIST);      \
+        ++nw_;                  \
+    }
+    FOR_ROUGH_WALLS(xi, COLLECT_WALL)
+    for (int k = 0; k < nw_; ++k) WALL_SHEAR(wn_[k], wd_[k])
     o += shear;
 #endif
 #if CONTACT_PROJECT
     // At contact distance, no velocity into the solid: the contact step would remove it after
     // the solve, which then would not have seen it (the layer next to the solid compresses).
-    for (int k = 0; k < nw_; ++k) {
-        if (wd_[k] <= 1.0001f * RADIUS) {  // the contact step leaves them at RADIUS
-            float vn = DOT3(o, wn_[k]);
-            if (vn < 0.0f) o -= vn * wn_[k];
-        }
+#define NO_PENETRATION(NRM, DIST)                                      \
+    if ((DIST) <= 1.0001f * RADIUS) { /* the contact step leaves them at RADIUS */ \
+        float vn_ = DOT3(o, NRM);                                      \
+        if (vn_ < 0.0f) o -= vn_ * (NRM);                              \
     }
+    FOR_WALLS(xi, NO_PENETRATION)
 #endif
     ox[i] = o.x;
     oy[i] = o.y;
