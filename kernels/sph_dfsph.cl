@@ -7,6 +7,7 @@
 // (table wq); see engine/sph/boundary.py.
 // Uses floatV, VLOAD, MASKF, RSQRTV, LANES, hsum from sph_forces_sorted.cl.
 
+#define SOLVED(ctrl) (ctrl[0].x != 0.0f)
 #define SELV(m, a, b) asfloatV((asintV(a) & (m)) | (asintV(b) & ~(m)))
 
 // Candidates J..J+VW-1 against xi: offsets d = xi - xj, lanes inside H (inr), q = r / H,
@@ -136,9 +137,14 @@ kernel void df_density(global const float* sx, global const float* sy, global co
                        global float* srat, global float* salpha, global int* snn,
                        global float* wvx, global float* wvy, global float* wvz,
                        global float2* skw, global float* ksv, global float* ksp,
-                       global const float2* wq, global float4* swall) {
+                       global const float2* wq, global float4* swall,
+                       global float4* ctrl_v, global float4* ctrl_p) {
     int i = get_global_id(0);
     if (i >= N) return;
+    if (i == 0) {  // both solves of the substep start unsolved
+        ctrl_v[0] = (float4)(0.0f);
+        ctrl_p[0] = (float4)(0.0f);
+    }
     wvx[i] = svx[i];
     wvy[i] = svy[i];
     wvz[i] = svz[i];
@@ -181,17 +187,21 @@ kernel void df_density(global const float* sx, global const float* sy, global co
 // Divergence mode (density = 0): error max(div, 0), zero near a free surface (fewer than
 // NN_MIN neighbours), kappa = error alpha / dt. Density mode: predicted ratio
 // rho + dt div, error max(. - 1, 0), kappa = error alpha / dt^2. red = (error, |v|^2).
-kernel void df_predict(int density, float dt, global const float* sx, global const float* sy,
+kernel void df_predict(int mode, float dt, global const float* sx, global const float* sy,
                        global const float* sz, global const float* vx, global const float* vy,
                        global const float* vz, GRID_ARGS, global const float4* swall,
                        global const int2* ranges,
                        global const float* srat, global const float* salpha,
-                       global const int* snn, global float* skap, global float2* red) {
+                       global const int* snn, global float* skap, global float* rerr,
+                       global float* rv2, global const float4* ctrl, float warm_scale,
+                       global const float2* skw) {
     int i = get_global_id(0);
-    if (i >= N) return;
+    if (i >= N || SOLVED(ctrl)) return;
+    int density = mode & 1;
     if (!ACTIVE_SLOT(i)) {
         skap[i] = 0.0f;
-        red[i] = (float2)(0.0f);
+        rerr[i] = 0.0f;
+        rv2[i] = 0.0f;
         return;
     }
     LOAD_XI(i);
@@ -214,8 +224,14 @@ kernel void df_predict(int density, float dt, global const float* sx, global con
         e = snn[i] >= NN_MIN ? MAX0(div) : 0.0f;
         kap = RELAX * e * salpha[i] / dt;
     }
+    if (mode & 2) {  // warm start: warm_scale times the stored value where e > 0, else 0
+        // (as SPlisHSPlasH: a pressure left where the fluid no longer compresses is a kick)
+        float2 w = skw[i];
+        kap = e > 0.0f ? warm_scale * (density ? w.x : w.y) : 0.0f;
+    }
     skap[i] = kap;
-    red[i] = (float2)(e, DOT3(vi, vi));
+    rerr[i] = e;
+    rv2[i] = DOT3(vi, vi);
 }
 
 // Pressure impulse: v_i -= dt (sum_j V (kappa_i + kappa_j) grad W_ij + kappa_i * solid term),
@@ -224,9 +240,9 @@ kernel void df_apply(float dt, global const float* sx, global const float* sy,
                      global const float* sz, global float* vx, global float* vy,
                      global float* vz, GRID_ARGS, global const float4* swall,
                      global const int2* ranges, global const float* skap,
-                     global float* ksum) {
+                     global float* ksum, global const float4* ctrl) {
     int i = get_global_id(0);
-    if (i >= N || !ACTIVE_SLOT(i)) return;
+    if (i >= N || !ACTIVE_SLOT(i) || SOLVED(ctrl)) return;
     LOAD_XI(i);
     float ki = skap[i];
     global const int2* rows = ranges + 9 * (size_t)i;
@@ -246,16 +262,46 @@ kernel void df_apply(float dt, global const float* sx, global const float* sy,
     ksum[i] += ki;
 }
 
-// Warm start: kappa = scale * the stored value (x: pressure, y: divergence pressure) where
-// the prediction under the current velocities (red.x, just computed) still has an error,
-// else 0 (as SPlisHSPlasH: a pressure left where the fluid no longer compresses is a kick).
-kernel void df_warm(float scale, int which, global const float2* skw,
-                    global const float2* red, global float* skap) {
-    int i = get_global_id(0);
-    if (i >= N) return;
-    float2 w = skw[i];
-    skap[i] = red[i].x > 0.0f ? scale * (which ? w.y : w.x) : 0.0f;
+// Friction velocity u* of a tangential speed u at distance y from a wall. With R = u y / nu:
+// the viscous sublayer u+ = y+ (u* = u / sqrt(R)) while R < YPLUS_LAM^2, else the log law
+// u+ = ln(E y+) / KAPPA_W, i.e. KAPPA_W u+ + ln u+ = ln(E R), solved for u+ = u / u* by 4
+// Newton steps from ln(E R) / KAPPA_W (a relative error below 1e-7).
+// ln x of a positive normal float without a library call (this PoCL does not inline its
+// builtins): x = 2^e m with m in [sqrt(1/2), sqrt(2)), ln m = 2 atanh(t), t = (m - 1) / (m + 1),
+// by its series to t^9 (|t| < 0.172: truncation below 1e-9 relative).
+INLINE float ln_pos(float x) {
+    int ix = as_int(x);
+    int e = ((ix >> 23) & 0xff) - 127;
+    float m = as_float((ix & 0x007fffff) | 0x3f800000);
+    if (m > 1.41421356f) {
+        m *= 0.5f;
+        e += 1;
+    }
+    float t = (m - 1.0f) / (m + 1.0f), t2 = t * t;
+    float s = 1.0f + t2 * (1.0f / 3.0f + t2 * (0.2f + t2 * (1.0f / 7.0f + t2 * (1.0f / 9.0f))));
+    return (float)e * 0.69314718f + 2.0f * t * s;
 }
+
+INLINE float friction_velocity(float u, float y) {
+    float r = u * y * (1.0f / NU_W);
+    if (r < YPLUS_LAM * YPLUS_LAM) return u / __builtin_sqrtf(r);
+    float l = ln_pos(E_W * r), a = l * (1.0f / KAPPA_W);
+    for (int k = 0; k < 4; ++k) a -= (KAPPA_W * a + ln_pos(a) - l) / (KAPPA_W + 1.0f / a);
+    return u / a;
+}
+
+// The solids that take a wall shear: box faces in the bit mask ROUGH (bit 2 axis + side,
+// side 0 the low face) and the terrain (bit 6).
+#define FOR_ROUGH_WALLS(P_, BODY)                                                                   \
+    {                                                                                               \
+        if ((ROUGH & 1) && (P_).x - WALL_MIN_X < H) BODY(((float3)(1, 0, 0)), MAX0((P_).x - WALL_MIN_X));  \
+        if ((ROUGH & 2) && WALL_MAX_X - (P_).x < H) BODY(((float3)(-1, 0, 0)), MAX0(WALL_MAX_X - (P_).x)); \
+        if ((ROUGH & 4) && (P_).y - WALL_MIN_Y < H) BODY(((float3)(0, 1, 0)), MAX0((P_).y - WALL_MIN_Y));  \
+        if ((ROUGH & 8) && WALL_MAX_Y - (P_).y < H) BODY(((float3)(0, -1, 0)), MAX0(WALL_MAX_Y - (P_).y)); \
+        if ((ROUGH & 16) && (P_).z - WALL_MIN_Z < H) BODY(((float3)(0, 0, 1)), MAX0((P_).z - WALL_MIN_Z)); \
+        if ((ROUGH & 32) && WALL_MAX_Z - (P_).z < H) BODY(((float3)(0, 0, -1)), MAX0(WALL_MAX_Z - (P_).z)); \
+        if (ROUGH & 64) { TERRAIN_PLANE(P_, BODY) }                                                 \
+    }
 
 // Non-pressure accelerations and the predicted velocity o = v + dt (g + a_visc) + XSPH:
 // explicit viscosity a = 10 nu sum_j V (v_ij . x_ij) / (r^2 + 0.01 H^2) grad W_ij
@@ -264,7 +310,8 @@ kernel void df_nonpressure(float dt, global const float* sx, global const float*
                            global const float* sz, global const float* vx,
                            global const float* vy, global const float* vz, GRID_ARGS,
                            global const float* hf, global const int2* ranges,
-                           global float* ox, global float* oy, global float* oz) {
+                           global float* ox, global float* oy, global float* oz,
+                           global const float2* wt) {
     int i = get_global_id(0);
     if (i >= N) return;
     float3 vi = (float3)(vx[i], vy[i], vz[i]);
@@ -293,6 +340,37 @@ kernel void df_nonpressure(float dt, global const float* sx, global const float*
     float3 a = (VISC10 * CUBIC_G) * (float3)(hsum(fx), hsum(fy), hsum(fz))
                + (float3)(GRAV_X, GRAV_Y, GRAV_Z);
     float3 o = vi + dt * a + (XSPH * CUBIC_W) * (float3)(hsum(sxv), hsum(syv), hsum(szv));
+#if WALL_SHEAR_ON
+    // Wall shear stress of a rough (no-slip) solid: tau = rho u*^2 against the tangential
+    // velocity, u* from the wall law at the particle's distance, spread into the fluid with
+    // the weight P(y) / B(0) (it integrates to 1 across the layer next to the wall). The
+    // velocity change is capped at the tangential speed: it never reverses the flow.
+    float3 shear = (float3)(0.0f);
+#define WALL_SHEAR(NRM, DIST)                                                  \
+    {                                                                          \
+        float3 vt_ = vi - DOT3(vi, NRM) * (NRM);                               \
+        float ut_ = __builtin_sqrtf(DOT3(vt_, vt_));                           \
+        if (ut_ > 0.0f) {                                                      \
+            float us_ = friction_velocity(ut_, (DIST) > YW_MIN ? (DIST) : YW_MIN); \
+            float dv_ = dt * us_ * us_ * wall_map(wt, DIST).y * INV_B0;        \
+            dv_ = dv_ < ut_ ? dv_ : ut_;                                       \
+            shear -= (dv_ / ut_) * vt_;                                        \
+        }                                                                      \
+    }
+    // the rough solids within H first, then one copy of the shear code for all of them
+    float3 wn_[7];
+    float wd_[7];
+    int nw_ = 0;
+#define COLLECT_WALL(NRM, DIST) \
+    {                           \
+        wn_[nw_] = (NRM);       \
+        wd_[nw_] = (DIST);      \
+        ++nw_;                  \
+    }
+    FOR_ROUGH_WALLS(xi, COLLECT_WALL)
+    for (int k = 0; k < nw_; ++k) WALL_SHEAR(wn_[k], wd_[k])
+    o += shear;
+#endif
 #if CONTACT_PROJECT
     // At contact distance, no velocity into the solid: the contact step would remove it after
     // the solve, which then would not have seen it (the layer next to the solid compresses).
@@ -327,17 +405,32 @@ kernel void df_finish(float dt, float dt_div, global const int* order, GRID_ARGS
     kappa_p[order[i]] = (float2)(ksp[i] * WARM_DT2(dt), ksv[i] * WARM_DT(dt_div));
 }
 
-// Fixed-order partial sums of red over blocks of RB slots: (sum error, max |v|^2, count).
-kernel void df_reduce(global const float2* red, GRID_ARGS, global float4* out) {
-    int b = get_global_id(0);
-    if (b >= RBLOCKS) return;
+// The solve's convergence test on the device, so that the host can enqueue several
+// iterations without waiting: one work-item adds each slot's error (rerr) and takes the
+// largest squared speed (rv2), VW slots at a time in slot order, the lanes added in a fixed
+// order at the end (the average error err), and keeps ctrl = (solved, err, iterations,
+// max |v|^2). `first`: the prediction before any iteration; otherwise one more iteration
+// was done. The solve goes on while (err > limit or iterations < min_it) and
+// iterations < MAX_IT; once solved, df_predict, df_apply and df_check return at once.
+kernel void df_check(int first, float limit, int min_it, global const float* rerr,
+                     global const float* rv2, GRID_ARGS, global float4* ctrl) {
+    if (get_global_id(0) != 0) return;
+    float4 c = ctrl[0];
+    if (!first && c.x != 0.0f) return;
     int n = cell_start[NCELLS];
-    int lo = b * RB, hi = lo + RB < n ? lo + RB : n;
-    float s = 0.0f, m = 0.0f;
-    for (int k = lo; k < hi; ++k) {
-        float2 r = red[k];
-        s += r.x;
-        m = r.y > m ? r.y : m;
+    floatV sv = 0.0f, mv = 0.0f;
+    for (int j = 0; j < n; j += VW) {
+        intV ok = LANES < (float)(n - j);
+        sv += MASKF(ok, VLOAD(0, rerr + j));
+        floatV v = MASKF(ok, VLOAD(0, rv2 + j));
+        mv = SELV(v > mv, v, mv);
     }
-    out[b] = (float4)(s, m, (float)(hi > lo ? hi - lo : 0), 0.0f);
+    union { floatV v; float f[VW]; } u;
+    u.v = mv;
+    float m = 0.0f;
+    for (int k = 0; k < VW; ++k) m = u.f[k] > m ? u.f[k] : m;
+    float it = first ? 0.0f : c.z + 1.0f;
+    float err = n > 0 ? hsum(sv) / (float)n : 0.0f;
+    int more = (err > limit || it < (float)min_it) && it < (float)MAX_IT;
+    ctrl[0] = (float4)(more ? 0.0f : 1.0f, err, it, m);
 }

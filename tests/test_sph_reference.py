@@ -80,18 +80,26 @@ def test_dfsph_matches_numpy_reference(cl_device):
     s = SphSolver(cl_device, p, x, Box((0, 0, 0), (0.1, 0.1, 0.1)), velocities=v, walls=walls)
     pos, vel = np.c_[x, np.zeros(len(x))], np.c_[v, np.zeros(len(x))]
     warm, warm_div, dt_div, remaining = None, False, p.dt_max, p.tick
+    v_cfl = None
     for _ in range(2):
+        assert s.dfsph.v_cfl == v_cfl
         dt = s.substep(0, remaining)
         rho, pr, acc = s.fields()
         ref = reference_dfsph(p, pos, vel, walls, dt_div=dt_div, remaining=remaining, warm=warm,
-                              warm_div=warm_div)
+                              warm_div=warm_div, v_cfl=v_cfl)
         assert dt == pytest.approx(ref["dt"], rel=1e-5)
         assert ref["pressure_iterations"] == ref["divergence_iterations"] == 3
         assert np.abs(rho - ref["rho"]).max() <= DF_RHO_TOL * ref["rho"].max()
         assert np.abs(pr - ref["pressure"]).max() <= DF_TOL * np.abs(ref["pressure"]).max()
         assert np.abs(acc - ref["acc"]).max() <= DF_TOL * np.abs(ref["acc"]).max()
         assert np.abs(ref["acc"]).max() > 10 * 9.81  # the solve does real work here
+        # the next step's speed, no read-back: the fastest at the end of the solve (before
+        # the contact step and the caps, so never below the state's)
+        v_end = np.sqrt(((vel[:, :3] + dt * ref["acc"]) ** 2).sum(axis=1)).max()
         pos, vel = s.read()
+        v_cfl = s.dfsph.v_cfl
+        assert v_cfl == pytest.approx(float(v_end), rel=1e-3)
+        assert v_cfl >= np.sqrt((vel[:, :3] ** 2).sum(axis=1)).max() * (1 - 1e-6)
         warm = np.empty((s.n, 2), np.float32)
         cl.enqueue_copy(cl_device.queue, warm, s.dfsph.kappa_p).wait()
         assert np.abs(warm).max() > 0  # the second substep really starts warm
@@ -125,3 +133,58 @@ def test_dfsph_step_is_cfl_on_the_speed_and_ends_on_the_tick():
         split = p.dfsph_dt(v, p.tick)
         assert split <= dt * (1 + 1e-9)
         assert p.tick / split == pytest.approx(round(p.tick / split))
+    # with terrain the travel stays within the speed cap of half its spacing
+    pt = p.with_(terrain_spacing=0.01)
+    for v in (0.3, 2.0, 10.0):
+        dt = pt.dfsph_dt(v, 0.0)
+        assert (v + 9.81 * dt) * dt <= 0.5 * 0.01 * (1 + 1e-9)
+        assert v * dt < pt.cfl_dfsph * pt.dx * 0.5 * (1 + 1e-9)
+    assert (2.0 + 9.81 * pt.dfsph_dt(2.0, 0.0)) * pt.dfsph_dt(2.0, 0.0) == pytest.approx(0.005)
+
+
+def test_wall_law_friction_velocity_solves_the_log_law():
+    """u* satisfies u / u* = ln(E y u* / nu) / kappa above the sublayer, u / u* = y u* / nu in it."""
+    from engine.sph.params import E_WALL, KAPPA_WALL, YPLUS_LAMINAR, friction_velocity
+
+    nu = 1.0e-6
+    u = np.array([1e-3, 0.05, 0.5, 2.0, 10.0, 40.0])
+    y = np.array([1e-3, 3e-3, 3e-3, 3e-3, 0.02, 0.05])
+    us = friction_velocity(u, y, nu)
+    yplus = y * us / nu
+    log = yplus >= YPLUS_LAMINAR
+    assert log[1:].all() and not log[0]
+    assert np.allclose(u[log] / us[log], np.log(E_WALL * yplus[log]) / KAPPA_WALL, rtol=1e-6)
+    assert np.allclose(u[~log] / us[~log], yplus[~log], rtol=1e-9)
+
+
+@pytest.mark.parametrize("slip", [False, True])
+def test_dfsph_floor_shear_matches_the_wall_law(cl_device, slip):
+    """A slab sliding on a rough floor loses u*^2 P(y) / B(0) dt; on a slip floor nothing."""
+    from engine.sph.boundary import wall_terms
+    from engine.sph.params import friction_velocity
+    from engine.sph.reference import reference_dfsph
+    from engine.sph.scenes import lattice
+
+    p = SphParams(dx=0.01, solver="dfsph", gravity=(0.0, 0.0, 0.0), xsph=0.0,
+                  slip_faces=(2,) if slip else ())
+    x = lattice((0.0, 0.0, 0.0), (10, 4, 10), p.dx)
+    v = np.tile(np.float32([1.0, 0.0, 0.0]), (len(x), 1))
+    walls = Box((-1.0, 0.0, -1.0), (1.0, 1.0, 1.0))  # only the floor is near
+    s = SphSolver(cl_device, p, x, Box((-1.0, -0.1, -1.0), (1.0, 1.0, 1.0)), velocities=v,
+                  walls=walls)
+    dt = s.substep(0, p.tick)
+    _, _, acc = s.fields()
+    ref = reference_dfsph(p, x, v, walls, dt_div=p.dt_max, remaining=p.tick)
+    assert dt == pytest.approx(ref["dt"], rel=1e-5)
+    y = x[:, 1].astype(np.float64)
+    inner = (np.abs(x[:, 0] - 0.05) < 0.02) & (np.abs(x[:, 2] - 0.05) < 0.02)  # away from the sides
+    b0 = wall_terms(p.dx, p.h, p.volume, np.zeros(1))[0][0]
+    want = (np.zeros_like(y) if slip else
+            -friction_velocity(np.ones_like(y), y, p.nu) ** 2
+            * wall_terms(p.dx, p.h, p.volume, y)[1] / b0)
+    floor = inner & (y < p.h)
+    assert floor.sum() >= 8
+    assert np.abs(acc[floor, 0] - want[floor]).max() <= 1e-3 * max(np.abs(want).max(), 1.0)
+    assert np.abs(acc[:, 0] - ref["acc"][:, 0]).max() <= DF_TOL * max(np.abs(ref["acc"]).max(), 1.0)
+    if not slip:
+        assert want[floor].min() < -0.05  # the wall law really acts on the first layer

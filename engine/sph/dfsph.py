@@ -9,15 +9,23 @@ One substep, after the sort and gather that `SphSolver` shares with WCSPH:
    the last substep's divergence pressure where the velocities still compress, then
    ``df_predict`` / ``df_apply`` until the average density change rate times dt is below
    ``divergence_tol``.
-4. The step: CFL on the fastest particle after that solve (`SphParams.dfsph_dt`).
-5. ``df_nonpressure``: gravity, explicit viscosity, XSPH, into the predicted velocities.
-6. Constant-density solve: warm start (the same rule), then iterate until the average predicted density
-   error is below ``density_tol`` (at least ``min_iterations`` times).
+4. The step: CFL (`SphParams.dfsph_dt`) on the fastest particle at the end of the last
+   substep (or an emitter's speed); on the first substep, and after `SphSolver.write`, on
+   the fastest after the divergence solve, read back.
+5. ``df_nonpressure``: gravity, explicit viscosity, XSPH and the wall-law shear of rough
+   solids, into the predicted velocities.
+6. Constant-density solve: warm start (the same rule), then iterate until the average
+   predicted density error is below ``density_tol`` (at least ``min_iterations`` times).
 7. ``df_finish`` and the shared integrate kernel (collisions, emitters, NaN guard).
 
-The averages come from ``df_reduce``: partial sums over fixed blocks of slots, added on the
-host in block order in float64, so the iteration counts, like the state, are a
-deterministic function of the state on one device.
+The convergence test runs on the device (``df_check``): one work-item adds the slots'
+errors in slot order (VW lanes, added in a fixed order at the end), so the iteration counts, like the
+state, are a deterministic function of the state on one device. Once a solve has passed
+its test, its kernels return at once, so the host enqueues iterations in chunks (the last
+substep's count plus one) and reads back 16 bytes per chunk: one read-back per substep in
+the usual case. The divergence solve is enqueued as one chunk (twice its last count, plus
+one) and read back with the density solve; a substep where that was too few is counted
+(``DfsphCounters.divergence_unsolved``).
 """
 
 from __future__ import annotations
@@ -28,13 +36,13 @@ from typing import Any
 
 import numpy as np
 
-from engine.sph.boundary import EDGE_SAMPLES, WALL_SAMPLES, edge_table, wall_table
-from engine.sph.params import SphParams
+from engine.sph.boundary import EDGE_SAMPLES, WALL_SAMPLES, edge_table, wall_table, wall_terms
+from engine.sph.params import E_WALL, KAPPA_WALL, YPLUS_LAMINAR, SphParams
 
-__all__ = ["DfsphPasses", "DfsphCounters", "dfsph_defines", "REDUCE_BLOCK", "NN_MIN"]
+__all__ = ["DfsphPasses", "DfsphCounters", "dfsph_defines", "rough_mask", "NN_MIN"]
 
-REDUCE_BLOCK = 256  # slots per partial sum
 NN_MIN = 20  # fewer neighbours: at a free surface, where the divergence solve leaves it
+YW_MIN = 0.1  # the wall law's distance is at least this many dx (a particle on the solid)
 
 
 @dataclass(slots=True)
@@ -46,6 +54,7 @@ class DfsphCounters:
     density_error: float = 0.0  # average relative density error after the last solve
     divergence_error: float = 0.0  # average |d(rho/rho0)/dt| * dt after the last solve
     max_density_error: float = 0.0  # largest density_error over all substeps
+    divergence_unsolved: int = 0  # substeps whose divergence solve stopped before its tolerance
 
 
 def _scale(p: SphParams, dt: float) -> float:
@@ -57,15 +66,26 @@ def _f(v: float) -> str:
     return f"{float(v)!r}f"
 
 
-def dfsph_defines(p: SphParams, n: int) -> dict[str, object]:
+def rough_mask(p: SphParams, terrain: bool) -> int:
+    """Bit mask of the solids with wall shear: box faces 0..5 unless in slip_faces, terrain 64."""
+    faces = sum(1 << k for k in range(6) if k not in p.slip_faces)
+    return faces | (64 if terrain else 0)
+
+
+def dfsph_defines(p: SphParams, n: int, terrain: bool = False) -> dict[str, object]:
     """The dfsph kernels' constants (cubic spline with support h, volumes, blocks)."""
     h = p.h
     kc = 8.0 / (math.pi * h**3)
     return {"VOL": _f(p.volume), "CUBIC_W": _f(p.volume * kc), "CUBIC_G": _f(p.volume * kc / h**2),
             "WALL_N": WALL_SAMPLES, "EDGE_N": EDGE_SAMPLES, "NN_MIN": NN_MIN, "XSPH": _f(p.xsph),
-            "VISC10": _f(10.0 * p.nu), "RB": REDUCE_BLOCK,
-            "RBLOCKS": max(1, -(-n // REDUCE_BLOCK)), "RELAX": _f(p.relaxation),
+            "VISC10": _f(10.0 * p.nu),
+            "RELAX": _f(p.relaxation),
+            "MAX_IT": p.max_iterations,
             "CONTACT_PROJECT": int(p.contact_project),
+            "WALL_SHEAR_ON": int(p.wall_shear), "ROUGH": rough_mask(p, terrain),
+            "NU_W": _f(p.nu), "KAPPA_W": _f(KAPPA_WALL), "E_W": _f(E_WALL),
+            "YPLUS_LAM": _f(YPLUS_LAMINAR), "YW_MIN": _f(YW_MIN * p.dx),
+            "INV_B0": _f(1.0 / float(wall_terms(p.dx, p.h, p.volume, np.zeros(1))[0][0])),
             "WARM_DT(t)": "(t)" if p.warm_impulse else "1.0f",
             "WARM_DT2(t)": "((t) * (t))" if p.warm_impulse else "1.0f"}
 
@@ -97,14 +117,20 @@ class DfsphPasses:
         self.wv = [zeros(pad) for _ in range(3)]  # velocities through the divergence solve
         self.ov = [zeros(pad) for _ in range(3)]  # predicted velocities, then the result
         self.ksv, self.ksp = zeros(pad), zeros(pad)
-        self.skw, self.red = zeros(pad, width=2), zeros(pad, width=2)
-        self.nblocks = max(1, -(-n // REDUCE_BLOCK))
-        self.blocks = zeros(self.nblocks, width=4)
-        self._host = np.empty((self.nblocks, 4), np.float32)
+        self.skw = zeros(pad, width=2)
+        self.rerr, self.rv2 = zeros(pad), zeros(pad)  # per slot: the error, squared speed
         self.counters = DfsphCounters()
         self.dt_prev = p.dt_max
         self.warm = False
         self.warm_div = False  # the last divergence solve iterated: its pressures are worth reusing
+        self._last_it = [0, 0]  # iterations of the last substep's solves (the chunk sizes)
+        self._ctrl_div = np.zeros(4, np.float32)
+        self._div_short = False  # the last divergence chunk stopped before the tolerance
+        # speed the next step is chosen from; None: read it after the divergence solve
+        self.v_cfl: float | None = None
+        self.v_used = 0.0  # the speed the last step was chosen from
+        emit = np.asarray(solver._emit, np.float32).reshape(-1, 4, 4)  # row 1: direction, speed
+        self.emit_speed = float(np.abs(emit[:, 1, 3]).max()) if len(emit) else 0.0
         prg = solver._prg
         soa, start, hf = solver.soa, solver.start, solver.hf
         xyz = soa[:3]
@@ -112,61 +138,106 @@ class DfsphPasses:
         def kernel(name: str) -> Any:
             return cl.Kernel(prg, name)
 
+        # per solve (0 divergence, 1 density): ctrl = (solved, error, iterations, max |v|^2)
+        self.ctrl = [zeros(1, width=4), zeros(1, width=4)]
+        self._ctrl_host = np.zeros(4, np.float32)
         self.k_ranges = kernel("row_ranges")
         self.k_ranges.set_args(*xyz, start, solver.ranges)
         self.k_density = kernel("df_density")
         self.k_density.set_args(*xyz, *soa[3:6], start, hf, self.wt, solver.ranges,
                                 solver.order, self.kappa_p, self.srat, self.salpha, self.snn,
-                                *self.wv, self.skw, self.ksv, self.ksp, self.wq, self.swall)
+                                *self.wv, self.skw, self.ksv, self.ksp, self.wq, self.swall,
+                                *self.ctrl)
         self.k_predict_v, self.k_predict_p = kernel("df_predict"), kernel("df_predict")
         self.k_apply_v, self.k_apply_p = kernel("df_apply"), kernel("df_apply")
-        for kp, ka, vel, ksum, mode in ((self.k_predict_v, self.k_apply_v, self.wv, self.ksv, 0),
-                                        (self.k_predict_p, self.k_apply_p, self.ov, self.ksp, 1)):
+        self.k_check_v, self.k_check_p = kernel("df_check"), kernel("df_check")
+        for kp, ka, kc, vel, ksum, mode in (
+                (self.k_predict_v, self.k_apply_v, self.k_check_v, self.wv, self.ksv, 0),
+                (self.k_predict_p, self.k_apply_p, self.k_check_p, self.ov, self.ksp, 1)):
+            ctrl = self.ctrl[mode]
             kp.set_args(np.int32(mode), np.float32(0), *xyz, *vel, start, self.swall,
-                        solver.ranges, self.srat, self.salpha, self.snn, self.skap, self.red)
+                        solver.ranges, self.srat, self.salpha, self.snn, self.skap, self.rerr,
+                        self.rv2, ctrl, np.float32(0), self.skw)
             ka.set_args(np.float32(0), *xyz, *vel, start, self.swall, solver.ranges,
-                        self.skap, ksum)
-        self.k_warm = kernel("df_warm")
-        self.k_warm.set_args(np.float32(0), np.int32(0), self.skw, self.red, self.skap)
+                        self.skap, ksum, ctrl)
+            kc.set_args(np.int32(1), np.float32(0), np.int32(0), self.rerr, self.rv2, start,
+                        ctrl)
         self.k_nonp = kernel("df_nonpressure")
-        self.k_nonp.set_args(np.float32(0), *xyz, *self.wv, start, hf, solver.ranges, *self.ov)
+        self.k_nonp.set_args(np.float32(0), *xyz, *self.wv, start, hf, solver.ranges, *self.ov,
+                             self.wt)
         self.k_finish = kernel("df_finish")
         self.k_finish.set_args(np.float32(0), np.float32(0), solver.order, start, *soa[3:6],
                                *self.ov, self.srat, self.ksp, self.ksv, soa[6], soa[7],
                                solver.acc, self.kappa_p)
-        self.k_reduce = kernel("df_reduce")
-        self.k_reduce.set_args(self.red, start, self.blocks)
 
     def _run(self, k: Any, size: int) -> None:
         import pyopencl as cl
 
         cl.enqueue_nd_range_kernel(self.s.dev.queue, k, (max(1, size),), None)
 
-    def _predict(self, k: Any, dt: float) -> tuple[float, float]:
-        """Enqueue a prediction and its reduction; return (average error, largest speed)."""
+    def _solve(self, mode: int, dt: float, limit: float, min_it: int,
+               read: bool = True) -> tuple[float, int, float]:
+        """Iterate one solve (0 divergence, 1 density) until its test on the device passes.
+
+        The prediction, reduction and test are enqueued together, then iterations in chunks
+        (the last substep's count of this solve, plus one) with one read-back of ctrl per
+        chunk; once the test has passed the rest of a chunk returns at once. The iteration
+        count is the same as testing after every iteration. Returns (average error,
+        iterations, largest speed).
+        """
         import pyopencl as cl
 
-        k.set_arg(1, np.float32(dt))
-        self._run(k, self.s.n)
-        self._run(self.k_reduce, self.nblocks)
-        cl.enqueue_copy(self.s.dev.queue, self._host, self.blocks).wait()
-        b = self._host.astype(np.float64)
-        count = float(b[:, 2].sum())
-        err = float(b[:, 0].sum()) / count if count > 0 else 0.0
-        return err, math.sqrt(float(b[:, 1].max()))
+        p: SphParams = self.s.params
+        n = self.s.n
+        kp, ka, kc = ((self.k_predict_v, self.k_apply_v, self.k_check_v) if mode == 0 else
+                      (self.k_predict_p, self.k_apply_p, self.k_check_p))
+        kp.set_arg(1, np.float32(dt))
+        ka.set_arg(0, np.float32(dt))
+        kc.set_arg(1, np.float32(limit))
+        kc.set_arg(2, np.int32(min_it))
+
+        def test(first: int) -> None:
+            self._run(kp, n)
+            kc.set_arg(0, np.int32(first))
+            self._run(kc, 1)
+
+        test(1)
+        done = 0
+        chunk = min(max(1, self._last_it[mode] + 1), p.max_iterations)
+        if not read:  # one generous chunk, read back later with the density solve's
+            # none after a solve that passed at once (then a shortfall is counted, and the
+            # next chunk is 2)
+            last = self._last_it[mode]
+            chunk_v = 0 if last == 0 and not self._div_short else 2 * last + 2
+            for _ in range(min(chunk_v, p.max_iterations)):
+                self._run(ka, n)
+                test(0)
+            cl.enqueue_copy(self.s.dev.queue, self._ctrl_div, self.ctrl[mode], is_blocking=False)
+            return 0.0, 0, 0.0
+        while True:
+            for _ in range(min(chunk, max(0, p.max_iterations - done))):
+                self._run(ka, n)
+                test(0)
+            cl.enqueue_copy(self.s.dev.queue, self._ctrl_host, self.ctrl[mode]).wait()
+            solved, err, it, v2 = (float(x) for x in self._ctrl_host)
+            done += chunk
+            if solved != 0.0 or done >= p.max_iterations:
+                break
+        self._last_it[mode] = int(it)
+        return err, int(it), math.sqrt(max(v2, 0.0))
 
     def _apply(self, k: Any, dt: float) -> None:
         k.set_arg(0, np.float32(dt))
         self._run(k, self.s.n)
 
-    def _warm_start(self, which: int, scale: float, predict: Any, apply: Any,
+    def _warm_start(self, mode: int, scale: float, predict: Any, apply: Any,
                     dt: float) -> None:
         """Apply `scale` times the stored pressures where the current prediction compresses."""
+        predict.set_arg(0, np.int32(mode | 2))
         predict.set_arg(1, np.float32(dt))
+        predict.set_arg(predict.num_args - 2, np.float32(scale))  # warm_scale
         self._run(predict, self.s.n)
-        self.k_warm.set_arg(0, np.float32(scale))
-        self.k_warm.set_arg(1, np.int32(which))
-        self._run(self.k_warm, self.s.n)
+        predict.set_arg(0, np.int32(mode))
         self._apply(apply, dt)
 
     def substep(self, remaining: float) -> float:
@@ -178,29 +249,33 @@ class DfsphPasses:
         self._run(self.k_density, n)
         dt_v = self.dt_prev
         if self.warm_div:
-            self._warm_start(1, p.warm_start / _scale(p, dt_v), self.k_predict_v,
+            self._warm_start(0, p.warm_start / _scale(p, dt_v), self.k_predict_v,
                              self.k_apply_v, dt_v)
-        err, vmax = self._predict(self.k_predict_v, dt_v)
-        it = 0
-        while err * dt_v > p.divergence_tol and it < p.max_iterations:
-            self._apply(self.k_apply_v, dt_v)
-            err, vmax = self._predict(self.k_predict_v, dt_v)
-            it += 1
-        c.divergence_iterations += it
-        self.warm_div = it > 0
-        c.divergence_error = err * dt_v
-        dt = p.dfsph_dt(vmax, remaining)
+        synced = self.v_cfl is None
+        err_d, it_d, vmax = self._solve(0, dt_v, p.divergence_tol / dt_v, 0, read=synced)
+        # the first substep (or after a write): the speed after this solve; else the
+        # fastest at the end of the last substep (its last density prediction) or an
+        # emitter's, so that the step is known without waiting for the device
+        self.v_used = vmax if self.v_cfl is None else self.v_cfl
+        dt = p.dfsph_dt(self.v_used, remaining)
         self.k_nonp.set_arg(0, np.float32(dt))
         self._run(self.k_nonp, n)
         if self.warm:
-            self._warm_start(0, p.warm_start / _scale(p, dt) ** 2, self.k_predict_p,
+            self._warm_start(1, p.warm_start / _scale(p, dt) ** 2, self.k_predict_p,
                              self.k_apply_p, dt)
-        err, _ = self._predict(self.k_predict_p, dt)
-        it = 0
-        while (err > p.density_tol or it < p.min_iterations) and it < p.max_iterations:
-            self._apply(self.k_apply_p, dt)
-            err, _ = self._predict(self.k_predict_p, dt)
-            it += 1
+        err, it, vfin = self._solve(1, dt, p.density_tol, p.min_iterations)
+        self.v_cfl = max(vfin, self.emit_speed)
+        if synced:
+            err_v, it_v = err_d, it_d
+        else:  # copied with the density solve's read-back
+            solved_v, err_v, itf, _ = (float(x) for x in self._ctrl_div)
+            it_v = int(itf)
+            self._last_it[0] = it_v
+            self._div_short = solved_v == 0.0
+            c.divergence_unsolved += int(self._div_short)
+        c.divergence_iterations += it_v
+        self.warm_div = it_v > 0
+        c.divergence_error = err_v * dt_v
         c.pressure_iterations += it
         c.density_error = err
         c.max_density_error = max(c.max_density_error, err)

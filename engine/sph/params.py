@@ -24,7 +24,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-__all__ = ["SphParams", "SOLVERS", "poly6_lattice_sum", "cubic_lattice_sum", "cubic_w"]
+__all__ = ["SphParams", "SOLVERS", "KAPPA_WALL", "E_WALL", "YPLUS_LAMINAR", "friction_velocity",
+           "poly6_lattice_sum", "cubic_lattice_sum", "cubic_w"]
 
 SOLVERS = ("wcsph", "dfsph")
 
@@ -57,6 +58,31 @@ def cubic_lattice_sum(dx: float, h: float) -> float:
     return float(cubic_w(np.sqrt(x * x + y * y + z * z), h).sum())
 
 
+# The wall law of a turbulent boundary layer over a smooth wall: u+ = ln(E y+) / kappa with
+# von Karman's kappa = 0.41 and E = exp(kappa B), B = 5.2; below y+ = 11.06, where the two
+# branches meet, the viscous sublayer u+ = y+.
+KAPPA_WALL = 0.41
+E_WALL = math.exp(0.41 * 5.2)
+YPLUS_LAMINAR = 11.06
+
+
+def friction_velocity(u: np.ndarray, y: np.ndarray, nu: float) -> np.ndarray:
+    """Friction velocity u* [m/s] of tangential speed u at distance y from a smooth wall.
+
+    With R = u y / nu: the sublayer (u* = u / sqrt(R)) while R < YPLUS_LAMINAR^2, else the
+    log law kappa u+ + ln u+ = ln(E R) for u+ = u / u*, by the dfsph kernel's 4 Newton steps.
+    """
+    u = np.asarray(u, np.float64)
+    r = u * np.asarray(y, np.float64) / nu
+    lam = r < YPLUS_LAMINAR**2
+    rr = np.where(lam, YPLUS_LAMINAR**2, r)
+    ln = np.log(E_WALL * rr)
+    a = ln / KAPPA_WALL
+    for _ in range(4):
+        a = a - (KAPPA_WALL * a + np.log(a) - ln) / (KAPPA_WALL + 1.0 / a)
+    return np.where(lam, u / np.sqrt(np.where(lam, r, 1.0)), u / a)
+
+
 @dataclass(slots=True, frozen=True)
 class SphParams:
     """Physical and numerical SPH parameters (SI units); see module doc for the criteria."""
@@ -82,7 +108,7 @@ class SphParams:
     # pressure solver: "wcsph" (Müller 2003, stiff equation of state, fixed substeps) or
     # "dfsph" (Bender & Koschier 2015, divergence-free and constant-density solves, CFL step)
     solver: str = "wcsph"
-    density_tol: float = 0.001  # dfsph: average density error to reach, relative to rho0
+    density_tol: float = 0.005  # dfsph: average density error to reach, relative to rho0
     divergence_tol: float = 0.01  # dfsph: average |d(rho/rho0)/dt| * dt to reach
     min_iterations: int = 0  # dfsph: pressure iterations at least (per substep)
     max_iterations: int = 100  # dfsph: pressure (and divergence) iterations at most
@@ -91,12 +117,18 @@ class SphParams:
     # dfsph: warm start from the last impulses (kappa dt^2, as SPlisHSPlasH) instead of the
     # last pressures (kappa): with a shrinking step the impulses overshoot
     warm_impulse: bool = False
-    cfl_dfsph: float = 0.5  # dfsph: travel per substep at the fastest particle, in dx
+    cfl_dfsph: float = 1.0  # dfsph: travel per substep at the fastest particle, in dx
     dt_max: float = 0.005  # dfsph: longest substep [s]
     nu: float = 1.0e-6  # dfsph: kinematic viscosity [m^2/s] (water), explicit
     xsph: float = 0.02  # dfsph: XSPH velocity smoothing coefficient
     contact_dfsph: float = 0.4  # dfsph: contact radius against solids, in dx
     contact_project: bool = True  # dfsph: remove velocity into a solid at contact distance
+    # dfsph: wall shear stress of no-slip solids from the wall law (viscous sublayer, then
+    # the log law u+ = ln(E y+) / kappa) at the particle's distance; off: free-slip solids
+    wall_shear: bool = True
+    # dfsph: box faces that are symmetry planes (free-slip, no shear), by index
+    # 0 -x, 1 +x, 2 -y, 3 +y, 4 -z, 5 +z (a slab cut from a wider flow: its z faces)
+    slip_faces: tuple[int, ...] = ()
 
     @classmethod
     def for_scene(cls, dx: float, height: float, **kw: object) -> SphParams:
@@ -130,12 +162,14 @@ class SphParams:
     def dfsph_dt(self, v_max: float, remaining: float) -> float:
         """The next dfsph substep [s]: CFL on the fastest particle, split to end on the tick.
 
-        ``(v + g dt) dt <= cfl_dfsph * dx`` with v the largest speed (capped at v_max),
+        ``(v + g dt) dt <= min(cfl_dfsph * dx, 0.5 min(h, terrain spacing))`` with v the
+        largest speed (capped at v_max),
         at most dt_max, then ``remaining`` is divided into whole substeps of that length.
         """
         g = math.sqrt(sum(c * c for c in self.gravity))
         v = min(max(v_max, 0.0), self.v_max)
-        travel = self.cfl_dfsph * self.dx
+        # never beyond the integrate kernel's speed cap: half a cell or terrain spacing
+        travel = min(self.cfl_dfsph * self.dx, 0.5 * min(self.h, self.terrain_spacing))
         dt = (2.0 * travel / (v + math.sqrt(v * v + 4.0 * g * travel)) if v > 0 or g > 0
               else self.dt_max)
         dt = min(dt, self.dt_max)

@@ -151,7 +151,7 @@ class SphSolver:
         if params.solver == "dfsph":
             from engine.sph.dfsph import dfsph_defines
 
-            defines.update(dfsph_defines(params, self.n))
+            defines.update(dfsph_defines(params, self.n, terrain is not None))
             sources.append("sph_dfsph.cl")
         src = "\n".join((KERNELS / name.format(grid=grid)).read_text() for name in sources)
         self._prg = build_program(dev, src, defines)
@@ -358,6 +358,8 @@ class SphSolver:
 
         cl.enqueue_copy(self.dev.queue, self.pos, np.ascontiguousarray(pos, np.float32))
         cl.enqueue_copy(self.dev.queue, self.vel, np.ascontiguousarray(vel, np.float32)).wait()
+        if self._df is not None:
+            self._df.v_cfl = None  # new velocities: the next step reads its speed afresh
 
     def fields(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Density, pressure (n,) and acceleration (n, 3) of the last substep, in particle order.
