@@ -33,7 +33,7 @@ def wall_integrals(p: SphParams, y: np.ndarray, samples: int = 2001) -> np.ndarr
     a = np.sqrt(np.maximum(h * h - zt * zt, 0.0))[:, None]
     s = a * t[None, :]  # radial samples in each plane
     f = c6 * (h * h - zt[:, None] ** 2 - s * s) ** 3 * 2.0 * math.pi * s
-    plane = np.trapezoid(f, s, axis=1)  # poly6 over the plane at distance z
+    plane = np.asarray(np.trapezoid(f, s, axis=1))  # poly6 over the plane at distance z
     seg = 0.5 * (plane[1:] + plane[:-1]) * np.diff(zt)
     beyond = np.concatenate([np.cumsum(seg[::-1])[::-1], [0.0]])  # integral from z to h
     r = zt
@@ -131,12 +131,12 @@ def _solid(p: SphParams, x: np.ndarray, walls: Box | None) -> tuple[np.ndarray, 
     dl, dh = x - lo, hi - x
     d = np.minimum(dl, dh)
     sg = np.where(dl < dh, 1.0, -1.0)
-    for a, b in ((0, 1), (0, 2), (1, 2)):
-        both = (d[:, a] < h) & (d[:, b] < h)
-        q, qa, qb = edge_terms(p.dx, h, p.volume, np.maximum(d[:, a], 0), np.maximum(d[:, b], 0))
+    for i, j in ((0, 1), (0, 2), (1, 2)):
+        both = (d[:, i] < h) & (d[:, j] < h)
+        q, qa, qb = edge_terms(p.dx, h, p.volume, np.maximum(d[:, i], 0), np.maximum(d[:, j], 0))
         rho -= np.where(both, q, 0.0)
-        grad[:, a] -= np.where(both, qa * sg[:, a], 0.0)
-        grad[:, b] -= np.where(both, qb * sg[:, b], 0.0)
+        grad[:, i] -= np.where(both, qa * sg[:, i], 0.0)
+        grad[:, j] -= np.where(both, qb * sg[:, j], 0.0)
     return rho, grad
 
 

@@ -145,7 +145,7 @@ def dambreak_error(result: dict[str, Any]) -> dict[str, float]:
     out = {"rms": float(np.sqrt(np.mean(diff**2))), "max": float(np.abs(diff).max()),
             "rel_rms": float(np.sqrt(np.mean((diff / pts[:, 1]) ** 2))),
             "points": int(len(pts)), "shift_T": best[1], "rms_shifted": best[0],
-            "Z_at_T2": float(np.interp(2.0, T, Z)), "Z_exp_at_T2": float(martin_moyce_front(2.0))}
+            "Z_at_T2": float(np.interp(2.0, T, Z)), "Z_exp_at_T2": float(martin_moyce_front(np.array(2.0)))}
     # the acceptance measure: mean |Z_sim / Z_exp - 1| over the points with T in [0.8, 3],
     # no time shift, for each experiment
     for key, data in (("mm", MARTIN_MOYCE), ("ko", KOSHIZUKA_OKA)):

@@ -184,7 +184,7 @@ class SphSolver:
             # x y z vx vy vz rho p 1/rho p/rho in cell order, padded by one SIMD width
             self.soa = [buf(pad) for _ in range(10)]
             self.ranges = empty(9 * 8 * n)  # per particle: 9 rows cut to the chord (int2)
-            grid_args = (self.start,)
+            grid_args: tuple[Any, ...] = (self.start,)
             k["grid_reset"].set_args(self.counts, np.int32(nc1))
             k["sort_count"].set_args(self.pos, self.pcell, self.rank, self.counts)
             k["scan_block_sums"].set_args(self.counts, self.sums)
