@@ -8,7 +8,7 @@ from collections.abc import Callable
 from engine.errors import TerraError
 from engine.input import InputEvent, key, move
 
-__all__ = ["SCRIPTS", "get_script", "flyover", "idle"]
+__all__ = ["SCRIPTS", "get_script", "flyover", "idle", "tour"]
 
 
 def flyover(tick: int) -> list[InputEvent]:
@@ -35,7 +35,14 @@ def idle(tick: int) -> list[InputEvent]:
     return []
 
 
-SCRIPTS: dict[str, Callable[[int], list[InputEvent]]] = {"flyover": flyover, "idle": idle}
+def tour(tick: int) -> list[InputEvent]:
+    """No input: the demo's tour system (`game.cameras.CameraTour`) flies the camera through
+    the named viewpoints instead (`terra render --script tour`)."""
+    return []
+
+
+SCRIPTS: dict[str, Callable[[int], list[InputEvent]]] = {"flyover": flyover, "idle": idle,
+                                                          "tour": tour}
 
 
 def get_script(name: str) -> Callable[[int], list[InputEvent]]:

@@ -258,7 +258,7 @@ def build_app(seed: int = 0, config: dict[str, Any] | None = None, gl: Any = Non
         from game.cameras import CameraTour
 
         app.add_system(CameraTour())
-        app.resources[InputSource] = ScriptedInput(get_script("idle"), script)
+        app.resources[InputSource] = ScriptedInput(get_script("tour"), script)
     elif script is not None:
         app.resources[InputSource] = ScriptedInput(get_script(script), script)
     return app

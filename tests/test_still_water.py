@@ -113,3 +113,14 @@ def test_cameras_lists_the_four_viewpoints(capsys):
     poses = json.loads(capsys.readouterr().out)
     assert [p["name"] for p in poses] == ["spring", "river", "lake", "overview"]
     assert poses[3]["position"][1] > poses[0]["position"][1] + 100  # overview from high up
+
+
+def test_render_takes_the_tour_script(capsys, tmp_path):
+    """`--script tour` reaches the tour (the mesh scene has no named cameras to fly through)."""
+    from game.input_scripts import get_script
+
+    assert get_script("tour")(0) == []
+    assert main(["render", "--script", "tour", "--scene", "mesh", "--size", "64x48",
+                 "--out", str(tmp_path / "t.png")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["terra render: error: the tour needs named cameras; the mesh scene has none"]
