@@ -242,8 +242,18 @@ def _run_pool(workers: int, args: tuple, todo: list, store_tile: Callable[[Blobs
             # for them (the executor has no public way to kill its workers). The futures are
             # left alone: the executor fails them itself, and cancelling them first makes its
             # manager thread raise InvalidStateError (CPython 3.11).
-            for proc in list((getattr(pool, "_processes", None) or {}).values()):
+            procs = list((getattr(pool, "_processes", None) or {}).values())
+            for proc in procs:
                 proc.terminate()
+            for proc in procs:
+                proc.join(timeout=10)
+            # A worker killed while sending its result leaves the executor's manager thread
+            # waiting for the rest of that message, and this process holds the pipe's write
+            # end too, so the read would never end and shutting the pool down would hang.
+            # Closing our write end ends the read: the executor sees a broken pool and stops.
+            writer = getattr(getattr(pool, "_result_queue", None), "_writer", None)
+            if writer is not None:
+                writer.close()
             raise
 
 
