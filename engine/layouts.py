@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from engine.terrain.materials import Material
 
-__all__ = ["GBUFFER_LAYOUT", "WATER_MATERIAL_ID", "VEGETATION_MATERIAL_ID", "TERRAIN_MATERIALS",
+__all__ = ["GBUFFER_LAYOUT", "VEGETATION_MATERIAL_ID", "TERRAIN_MATERIALS",
            "CLIPMAP_MATERIAL_SLOTS", "shader_defines"]
 
 # (name, format, clear): colour attachments in location order, then the depth target
@@ -20,7 +20,6 @@ GBUFFER_LAYOUT: tuple[tuple[str, str], ...] = (
 )
 TERRAIN_MATERIALS = len(Material)  # terrain material ids are 0 .. TERRAIN_MATERIALS - 1
 CLIPMAP_MATERIAL_SLOTS = 8  # material weights the clipmap vertex carries (two vec4)
-WATER_MATERIAL_ID = 16  # G-buffer material id of water surfaces
 VEGETATION_MATERIAL_ID = 17  # G-buffer material id of plants
 
 
@@ -29,6 +28,5 @@ def shader_defines() -> dict[str, object]:
     out: dict[str, object] = {f"GBUFFER_{name.upper()}": i
                               for i, (name, fmt) in enumerate(GBUFFER_LAYOUT) if fmt != "depth24"}
     out.update(TERRAIN_MATERIALS=TERRAIN_MATERIALS, CLIPMAP_MATERIAL_SLOTS=CLIPMAP_MATERIAL_SLOTS,
-               WATER_MATERIAL_ID=float(WATER_MATERIAL_ID),
                VEGETATION_MATERIAL_ID=float(VEGETATION_MATERIAL_ID))
     return out

@@ -17,13 +17,12 @@ import numpy as np
 
 from engine.app import App
 from engine.gpu.resources import Stage
-from engine.layouts import WATER_MATERIAL_ID
 from engine.schedule import Phase, System
 from engine.settings import SettingsGroup, setting
 from systems.sky import ENVIRONMENT
 from systems.water import WaterSettings
 
-__all__ = ["Sea", "SeaSystem", "SeaSettings", "sea", "WATER_MATERIAL_ID"]
+__all__ = ["Sea", "SeaSystem", "SeaSettings", "sea"]
 
 
 @dataclass(slots=True)
