@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
 from engine.assets.images import load_image
 from engine.assets.obj import load_obj
 from engine.paths import ASSETS
-from game.plants import PLANTS, PROP_BUDGET, TREE_BUDGET, budget, build_plant
+from game.plants import PLANTS, PROP_BUDGET, TREE_BUDGET, budget
 
 MODELS = ASSETS / "models"
 
@@ -44,14 +48,81 @@ def test_every_model_has_trunk_or_foliage_parts():
     assert {"palm", "broadleaf", "birch", "fir", "bush", "flower"} <= foliage
 
 
-@pytest.mark.parametrize("name", ["palm", "stone"])
-def test_generation_is_deterministic_and_committed(tmp_path, name):
-    build_plant(name, tmp_path)
-    committed = sorted(f.name for f in (MODELS / name).iterdir())
-    assert committed == sorted(f.name for f in (tmp_path / name).iterdir())
-    for fname in committed:
-        new, old = tmp_path / name / fname, MODELS / name / fname
-        if fname.endswith(".png"):  # compare pixels: encoders may differ between machines
-            np.testing.assert_array_equal(load_image(new), load_image(old))
-        else:
-            assert new.read_text() == old.read_text(), fname
+# Numeric back-ends whose last bit may differ: numpy's SIMD dispatch (its AVX2/FMA kernels
+# off with X86_V3 disabled) and OpenBLAS's kernels for the matrix products and inverses.
+CPU_VARIANTS = {
+    "default": {},
+    "numpy without x86-64-v3 kernels": {"NPY_DISABLE_CPU_FEATURES": "X86_V3"},
+    "OpenBLAS Prescott kernels": {"OPENBLAS_CORETYPE": "Prescott"},
+    "OpenBLAS Sandybridge kernels": {"OPENBLAS_CORETYPE": "Sandybridge"},
+}
+
+
+def first_difference(old: bytes, new: bytes, fname: str) -> str:
+    """Where two generated files differ, and the likely reason, for the failure message."""
+    if fname.endswith(".png"):
+        a, b = load_image_bytes(old), load_image_bytes(new)
+        if a.shape != b.shape:
+            return f"{fname}: image size {a.shape} committed, {b.shape} regenerated"
+        where = np.argwhere(a != b)
+        if not len(where):
+            return f"{fname}: same pixels, different PNG encoding (a different Pillow/zlib)"
+        y, x, c = where[0]
+        return (f"{fname}: {len(where)} channel values differ, first at pixel ({x}, {y}) channel {c}: "
+                f"{a[y, x, c]} committed, {b[y, x, c]} regenerated")
+    for n, (a, b) in enumerate(zip(old.decode().splitlines(), new.decode().splitlines(),
+                                   strict=False), start=1):
+        if a == b:
+            continue
+        why = "a number differs in its last written digit: the generator's arithmetic " \
+              "differs in the last bit on this CPU and crossed a rounding boundary"
+        if a.replace("-0.0000", "0.0000") == b.replace("-0.0000", "0.0000"):
+            why = "a negative zero: a value that is 0 in exact arithmetic came out as -1e-17 " \
+                  "on one CPU (see engine.assets.vegetation.mesh.written)"
+        return f"{fname}:{n}: committed {a!r}, regenerated {b!r} ({why})"
+    return f"{fname}: different line count"
+
+
+def load_image_bytes(data: bytes) -> np.ndarray:
+    """Pixels of a PNG held in memory."""
+    import io
+
+    from PIL import Image
+
+    return np.asarray(Image.open(io.BytesIO(data)).convert("RGBA"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("variant", list(CPU_VARIANTS))
+def test_every_committed_asset_regenerates_byte_identical(tmp_path, variant):
+    """`terra assets build` under each numeric back-end writes exactly the committed files."""
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("NPY_DISABLE_CPU_FEATURES", "OPENBLAS_CORETYPE")}
+    env.update(CPU_VARIANTS[variant])
+    out = tmp_path / "models"
+    subprocess.run([sys.executable, "-m", "game", "assets", "build", "--out", str(out)],
+                   env=env, check=True, capture_output=True, timeout=300)
+    committed = sorted(p.relative_to(MODELS) for p in MODELS.rglob("*") if p.is_file())
+    assert committed == sorted(p.relative_to(out) for p in out.rglob("*") if p.is_file())
+    for rel in committed:
+        old, new = (MODELS / rel).read_bytes(), (out / rel).read_bytes()
+        assert old == new, f"[{variant}] " + first_difference(old, new, str(rel))
+
+
+def test_written_numbers_have_no_negative_zero_and_absorb_last_bit_noise():
+    """The OBJ writer's rounding: -1e-17 prints as 0.0000, and one ulp either side of a
+    rounding boundary prints the same."""
+    from engine.assets.vegetation.mesh import written
+
+    tiny = np.array([-1e-17, 1e-17, -0.0, -0.00004])
+    assert [f"{v:.4f}" for v in written(tiny)] == ["0.0000"] * 4
+    edge = np.array([0.18095])
+    pair = np.array([np.nextafter(edge[0], 0.0), np.nextafter(edge[0], 1.0)])
+    assert len({f"{v:.4f}" for v in written(pair)}) == 1
+    assert [f"{v:.4f}" for v in written(np.array([-0.00005, 0.2634]))] == ["-0.0001", "0.2634"]
+
+
+def test_first_difference_names_the_line_and_the_reason():
+    msg = first_difference(b"v 1\nv -0.0000 2\n", b"v 1\nv 0.0000 2\n", "palm.obj")
+    assert msg.startswith("palm.obj:2: committed 'v -0.0000 2'") and "negative zero" in msg
+    assert "last written digit" in first_difference(b"v 0.1809\n", b"v 0.1810\n", "a.obj")

@@ -7,7 +7,25 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Geometry", "MaterialSpec", "MeshBuilder"]
+__all__ = ["Geometry", "MaterialSpec", "MeshBuilder", "written"]
+
+DECIMALS = 4  # what the OBJ and MTL files keep of every number (`%.4f`)
+CANONICAL = 10  # decimals that absorb the last-bit noise before formatting
+
+
+def written(values: np.ndarray) -> np.ndarray:
+    """`values` made safe to print with `%.4f` identically on every x86-64 CPU.
+
+    The generators use sin, cos and matrix inverses, whose last bit differs between
+    CPUs (numpy's SIMD kernels, libm, BLAS). Two things then print differently: a
+    coordinate that is 0 in exact arithmetic comes out as +-1e-17 (`0.0000` on one
+    machine, `-0.0000` on another), and a value that sits on a rounding boundary by
+    construction (0.18095) comes out one ulp either side of it. Rounding to `CANONICAL`
+    decimals snaps both to one double, and whatever would print as zero is written as
+    +0.0.
+    """
+    snapped = np.round(np.asarray(values, dtype=np.float64), CANONICAL)
+    return np.where(np.abs(snapped) < 0.00005, 0.0, snapped)  # prints as +-0.0000
 
 
 @dataclass(slots=True)
@@ -74,9 +92,9 @@ class MeshBuilder:
                     f.write(f"g {group}\n")
                     current = group
                 f.write(f"usemtl {material}\n")
-                np.savetxt(f, geo.pos, fmt="v %.4f %.4f %.4f")
-                np.savetxt(f, geo.uv, fmt="vt %.4f %.4f")
-                np.savetxt(f, geo.nrm, fmt="vn %.4f %.4f %.4f")
+                np.savetxt(f, written(geo.pos), fmt="v %.4f %.4f %.4f")
+                np.savetxt(f, written(geo.uv), fmt="vt %.4f %.4f")
+                np.savetxt(f, written(geo.nrm), fmt="vn %.4f %.4f %.4f")
                 idx = geo.faces + base + 1
                 k = idx.shape[1]
                 np.savetxt(f, np.repeat(idx, 3, axis=1), fmt="f" + " %d/%d/%d" * k)
@@ -87,8 +105,8 @@ class MeshBuilder:
                 spec = materials[name]
                 f.write(f"newmtl {name}\n")
                 f.write("Ka 0.0000 0.0000 0.0000\n")
-                f.write("Kd {:.4f} {:.4f} {:.4f}\n".format(*spec.kd))
-                f.write("Ks {:.4f} {:.4f} {:.4f}\n".format(*spec.ks))
+                f.write("Kd {:.4f} {:.4f} {:.4f}\n".format(*written(np.array(spec.kd))))
+                f.write("Ks {:.4f} {:.4f} {:.4f}\n".format(*written(np.array(spec.ks))))
                 f.write(f"Ns {spec.ns:.1f}\nd {spec.d:.3f}\nillum 2\n")
                 if spec.texture:
                     f.write(f"map_Kd {spec.texture}\n")
