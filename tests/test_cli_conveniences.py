@@ -35,8 +35,9 @@ def test_version(capsys):
     assert capsys.readouterr().out.startswith("terra ")
 
 
-def test_python_m_game():
-    res = subprocess.run([sys.executable, "-m", "game", "--version"], capture_output=True,
+@pytest.mark.parametrize("package", ["game", "terra"])
+def test_python_m_package(package):
+    res = subprocess.run([sys.executable, "-m", package, "--version"], capture_output=True,
                          text=True, timeout=60)
     assert res.returncode == 0 and res.stdout.startswith("terra ")
 
