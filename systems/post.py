@@ -1,8 +1,9 @@
 """Full-screen effects and tone mapping.
 
-`fullscreen_effect(app, name, fragment, ...)` is the one-call way to add an effect: a
-pass that reads a resource (default `hdr`) and writes its next version, its shader
-sampling the input as `t_source`, so effects chain without naming their neighbours.
+`fullscreen_effect(app, name, fragment, slot=...)` is the one-call way to add an effect: a
+pass that reads a resource (default `HDR`) and writes its next version, its shader
+sampling the input as `t_source`, placed in its stage by its slot, so effects chain
+without naming their neighbours.
 `tonemap(app)` is the TONEMAP feature turning the last `hdr` version into `ldr`.
 """
 
@@ -11,11 +12,25 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from engine.app import App
+from engine.gpu.framegraph import PassDecl
 from engine.gpu.fullscreen import FullscreenProgram
-from engine.gpu.resources import PassState, Read, Relative, Stage, Target
+from engine.gpu.handles import HDR, LDR
+from engine.gpu.pass_context import PassContext
+from engine.gpu.resources import (
+    Handle,
+    HdrSlot,
+    PassState,
+    Read,
+    Relative,
+    Stage,
+    Target,
+    TextureHandle,
+    resource_name,
+)
 from engine.settings import SettingsGroup, setting
 
 __all__ = ["fullscreen_effect", "tonemap", "TonemapSettings", "ExposureSettings", "OPERATORS",
@@ -23,36 +38,42 @@ __all__ = ["fullscreen_effect", "tonemap", "TonemapSettings", "ExposureSettings"
 
 
 def fullscreen_effect(app: App, name: str, fragment: str, *,
+                      slot: int = HdrSlot.LENS, priority: int = 0,
                       uniforms: Callable[[], dict[str, Any]] | None = None,
-                      stage: Stage = Stage.HDR_POST, source: str = "hdr",
-                      reads: Sequence[str | Read] = (), after: Sequence[str] = (),
+                      stage: Stage = Stage.HDR_POST, source: TextureHandle = HDR,
+                      reads: Sequence[Read | Handle] = (), after: Sequence[str] = (),
                       before: Sequence[str] = (), feature: str | None = None,
                       defines: dict[str, object] | None = None,
-                      frame_uniforms: Callable[[Any], dict[str, Any]] | None = None) -> None:
-    """Declare a full-screen effect pass `name`: `source` in (as `t_source`), its next
-    version out. `uniforms()` is called every frame for the shader's uniforms, and
-    `frame_uniforms(ctx)` for those computed from the pass context (its `ctx.frame`);
-    `reads` are further inputs (sampled as `t_<name>`). The pass belongs to the mod
-    registering now.
+                      frame_uniforms: Callable[[PassContext], dict[str, Any]] | None = None,
+                      root: Path | None = None) -> PassDecl:
+    """Declare a full-screen effect pass `name` at `slot` of `stage`: `source` in (as
+    `t_source`), its next version out. `uniforms()` is called every frame for the shader's
+    uniforms, and `frame_uniforms(ctx)` for those computed from the pass context (its
+    `ctx.frame`); `reads` are further inputs (sampled as `t_<name>`). `fragment` is found
+    under `root` first (a mod's folder: its shader beside its file), then in `shaders/`.
+    The pass belongs to the mod registering now.
     """
     programs: list[FullscreenProgram] = []
+    source_name = resource_name(source)
 
     def prepare(gl: Any) -> None:
-        programs.append(FullscreenProgram(gl, fragment, defines))
+        programs.append(FullscreenProgram(gl, fragment, defines, root=root))
         app.on_close(programs[0].release)
 
-    def draw(ctx: Any) -> None:
+    def draw(ctx: PassContext) -> None:
         values = dict(uniforms() if uniforms else {})
         if frame_uniforms is not None:
             values.update(frame_uniforms(ctx))
-        programs[0].draw(ctx, aliases={source: "t_source"}, **values)
+        programs[0].draw(ctx, aliases={source_name: "t_source"}, **values)
 
-    app.graph.add_pass(name, draw, stage=stage, reads=(source, *reads), writes=(source,),
-                       after=after, before=before, feature=feature, prepare=prepare)
+    return app.graph.add_pass(name, draw, stage=stage, slot=slot, priority=priority,
+                              reads=(source, *reads), writes=(source,), after=after,
+                              before=before, feature=feature, prepare=prepare)
 
 
 OPERATORS = ("aces", "report", "reinhard", "fusion")
 LUMINANCE_MIPS = 9
+LUMINANCE = TextureHandle("luminance")  # log2 and linear luminance of hdr, with its mips
 
 
 @dataclass(slots=True)
@@ -115,38 +136,39 @@ def tonemap(app: App) -> None:
         for p in programs.values():
             app.on_close(p.release)
 
-    def draw(op: str) -> Callable[[Any], None]:
-        def run(ctx: Any) -> None:
-            programs[op].draw(ctx, aliases={"hdr": "t_source"}, u_exposure=settings.exposure,
+    def draw(op: str) -> Callable[[PassContext], None]:
+        def run(ctx: PassContext) -> None:
+            programs[op].draw(ctx, aliases={HDR.name: "t_source"}, u_exposure=settings.exposure,
                               u_auto=int(ctx.has("exposure")), u_key=settings.key,
                               u_local=settings.local, u_levels=LUMINANCE_MIPS)
         return run
 
     exposure_read = Read("exposure", optional=True, default=(0.0, 0.0, 0.0, 0.0))
+    ldr = Target(LDR.name, "rgba8", clear=None)
     app.graph.add_pass("tonemap", draw("aces"), stage=Stage.TONEMAP, prepare=prepare,
-                       reads=("hdr", exposure_read), feature="tonemap:aces",
-                       writes=(Target("ldr", "rgba8", clear=None),))
+                       reads=(HDR, exposure_read), feature="tonemap:aces",
+                       writes=(ldr,))
     app.graph.add_pass("tonemap.report", draw("report"), stage=Stage.TONEMAP, prepare=prepare,
-                       reads=("hdr", exposure_read), feature="tonemap:report",
-                       writes=(Target("ldr", "rgba8", clear=None),))
+                       reads=(HDR, exposure_read), feature="tonemap:report",
+                       writes=(ldr,))
     app.graph.add_pass("tonemap.reinhard", draw("reinhard"), stage=Stage.TONEMAP,
-                       prepare=prepare, reads=("hdr", exposure_read, "luminance"),
-                       feature="tonemap:reinhard", writes=(Target("ldr", "rgba8", clear=None),))
+                       prepare=prepare, reads=(HDR, exposure_read, LUMINANCE),
+                       feature="tonemap:reinhard", writes=(ldr,))
     app.graph.add_pass("tonemap.fusion", draw("fusion"), stage=Stage.TONEMAP,
-                       prepare=prepare, reads=("hdr", exposure_read, "luminance"),
-                       feature="tonemap:fusion", writes=(Target("ldr", "rgba8", clear=None),))
+                       prepare=prepare, reads=(HDR, exposure_read, LUMINANCE),
+                       feature="tonemap:fusion", writes=(ldr,))
 
-    def draw_luminance(ctx: Any) -> None:
-        programs["luminance"].draw(ctx, aliases={"hdr": "t_source"})
-        ctx.build_mips("luminance")
+    def draw_luminance(ctx: PassContext) -> None:
+        programs["luminance"].draw(ctx, aliases={HDR.name: "t_source"})
+        ctx.build_mips(LUMINANCE)
 
     app.graph.add_pass("luminance", draw_luminance, stage=Stage.TONEMAP, prepare=prepare,
-                       reads=("hdr",),
-                       writes=(Target("luminance", "rg32f", Relative(0.5, of="hdr"), clear=None,
-                                      mips=LUMINANCE_MIPS),))
+                       reads=(HDR,),
+                       writes=(Target(LUMINANCE.name, "rg32f", Relative(0.5, of=HDR.name),
+                                      clear=None, mips=LUMINANCE_MIPS),))
     state: dict[str, Any] = {"tick": None, "texture": None}
 
-    def draw_exposure(ctx: Any) -> None:
+    def draw_exposure(ctx: PassContext) -> None:
         tex = ctx.target("exposure")
         first = state["texture"] is not tex
         tick = app.clock.tick
@@ -157,7 +179,7 @@ def tonemap(app: App) -> None:
                                   u_lod=float(LUMINANCE_MIPS - 1))
 
     app.graph.add_pass("exposure", draw_exposure, stage=Stage.TONEMAP, prepare=prepare,
-                       feature="exposure", reads=("luminance",), after=("luminance",),
+                       feature="exposure", reads=(LUMINANCE,),
                        state=PassState(blend="alpha"),
                        writes=(Target("exposure", "r32f", (1, 1), clear=None, persistent=True),))
 

@@ -19,7 +19,8 @@ def test_include_and_defines(tmp_path):
     write(tmp_path, "main.frag", '#include "lib/a.glsl"\nout vec4 c;\nvoid main() { c = vec4(a()); }\n')
     src = preprocess("main.frag", {"A_VALUE": 2.0}, root=tmp_path)
     assert src.text.startswith("#version 330 core\n#define A_VALUE 2.0")
-    assert "float a()" in src.text and src.files == ["shaders/main.frag", "shaders/lib/a.glsl"]
+    assert "float a()" in src.text
+    assert src.files == [f"{tmp_path.resolve()}/main.frag", f"{tmp_path.resolve()}/lib/a.glsl"]
 
 
 def test_include_cycle_and_missing(tmp_path):
@@ -28,7 +29,7 @@ def test_include_cycle_and_missing(tmp_path):
     with pytest.raises(ShaderError, match="cycle"):
         preprocess("a.glsl", root=tmp_path)
     write(tmp_path, "c.glsl", '\n#include "nope.glsl"\n')
-    with pytest.raises(ShaderError, match=r"shaders/c.glsl: cannot find shaders/nope.glsl"):
+    with pytest.raises(ShaderError, match=r"/c.glsl: cannot find nope.glsl in .* or shaders/"):
         preprocess("c.glsl", root=tmp_path)
 
 
@@ -40,7 +41,7 @@ def test_compile_error_names_included_file_and_line(gl_ctx, tmp_path):
     write(tmp_path, "x.vert", "void main() { gl_Position = vec4(0.0); }\n")
     with pytest.raises(ShaderError) as err:
         load_program(gl_ctx, "x.vert", "x.frag", root=tmp_path)
-    assert "shaders/lib/broken.glsl:2:" in str(err.value)
+    assert f"{tmp_path.resolve()}/lib/broken.glsl:2:" in str(err.value)
 
 
 @pytest.mark.gl
@@ -70,4 +71,13 @@ def test_error_in_fragment_mentioning_vertex_names_the_fragment_file(gl_ctx, tmp
     write(tmp_path, "f.frag", "out vec4 c;\n\nvoid main() { c = vec4(vertex_colour); }\n")
     with pytest.raises(ShaderError) as err:
         load_program(gl_ctx, "v.vert", "f.frag", root=tmp_path)
-    assert "shaders/f.frag:3:" in str(err.value) and "v.vert:" not in str(err.value)
+    assert f"{tmp_path.resolve()}/f.frag:3:" in str(err.value) and "v.vert:" not in str(err.value)
+
+
+def test_a_shader_beside_a_mod_includes_the_engines_common_code(tmp_path):
+    write(tmp_path, "my_effect.frag", '#include "common/gbuffer.glsl"\nvoid main() {}\n')
+    src = preprocess("my_effect.frag", root=tmp_path)
+    assert src.files[0] == f"{tmp_path.resolve()}/my_effect.frag"
+    assert src.files[1] == "shaders/common/gbuffer.glsl"
+    assert preprocess("common/gbuffer.glsl", root=tmp_path).files == [
+        "shaders/common/gbuffer.glsl"]

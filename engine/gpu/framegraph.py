@@ -8,11 +8,18 @@ version (`hdr` -> `hdr#2`); a pass that reads a resource and writes it reads the
 previous version and writes the next one into a fresh texture (ping-pong), so effects
 chain through one name without knowing their neighbours.
 
-Passes run stage by stage (`Stage`); inside a stage, by their `after`/`before`
-constraints and the creator-first rule, ties broken by pass name, so nothing depends on
-the order in which features were declared. Two writers of one resource in one stage with
-no order between them are an error (unless both are `commutative`), and so is a reader
-in a writer's stage with no order to it.
+Passes run stage by stage (`Stage`); inside a stage, passes of different features that
+touch one resource (one of them writing it) run in the order of their `slot`, `priority`
+and feature name (`Slot`), so effects compose without naming each other. `after`/`before`
+order passes of one feature (naming another feature's pass is an error); a resource's
+creator runs before its other users; remaining ties are broken by pass name, so nothing
+depends on the order in which features were declared. Two writers of one resource in one
+feature and stage with no order between them are an error (unless both are
+`commutative`), and so is a reader in a writer's stage with no order to it.
+
+Declaring a pass returns its `PassDecl`, whose `outputs` are typed handles of what it
+creates and draws onto; the callback gets a `PassContext` that reaches only declared
+resources.
 
 Compiling needs no GPU; `engine.gpu.graph_runtime` allocates and executes.
 """
@@ -22,19 +29,26 @@ from __future__ import annotations
 import json
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from engine.gpu.resources import (
     FORMATS,
     FULLSCREEN,
     Buffer,
+    BufferHandle,
     FrameGraphError,
+    Handle,
     PassState,
     Read,
+    Slot,
     Stage,
     Target,
+    TextureHandle,
     Write,
 )
+
+if TYPE_CHECKING:
+    from engine.gpu.pass_context import PassContext
 
 __all__ = ["FrameGraph", "PassDecl", "Imported", "CompiledGraph", "ResourceInfo", "Physical",
            "PassIO"]
@@ -45,7 +59,7 @@ class PassDecl:
     """One declared pass: stage, what it samples, creates and draws onto, state, callback."""
 
     name: str
-    execute: Callable[[Any], None]
+    execute: Callable[[PassContext], None]
     stage: Stage
     reads: tuple[Read, ...]
     creates: tuple[Target | Buffer, ...]
@@ -59,11 +73,44 @@ class PassDecl:
     features: tuple[str, ...] = ()  # settings groups whose `enabled` switches it (all must be on)
     prepare: Callable[[Any], None] | None = None  # builds GL objects once, before it first runs
     prepared: bool = False
+    slot: int = Slot.DEFAULT  # place in the stage among other features (a per-stage Slot enum)
+    priority: int = 0  # offset inside the slot
 
     @property
     def feature(self) -> str | None:
         """The feature the pass belongs to first (its settings group)."""
         return self.features[0] if self.features else None
+
+    @property
+    def group(self) -> str:
+        """What the pass is ordered with: its first feature without a method suffix
+        ('bloom:report' -> 'bloom'), else the mod that declared it, else '' (the engine's
+        own passes). `after`/`before` may name only passes of the same group."""
+        if self.features:
+            return self.features[0].split(":")[0]
+        return self.owner or ""
+
+    @property
+    def outputs(self) -> tuple[Handle, ...]:
+        """Handles of what the pass creates and draws onto, in declaration order."""
+        made: list[Handle] = [t.handle for t in self.creates]
+        names = {t.name for t in self.creates}
+        for w in self.writes:
+            if w.name not in names:
+                kind = self.handle_kinds.get(w.name, TextureHandle)
+                made.append(kind(w.name))
+        return tuple(made)
+
+    @property
+    def output(self) -> Handle:
+        """The handle of the one resource the pass creates or draws onto."""
+        outs = self.outputs
+        if len(outs) != 1:
+            raise FrameGraphError(f"pass {self.name!r} has {len(outs)} outputs, not one: "
+                                  + ", ".join(h.name for h in outs))
+        return outs[0]
+
+    handle_kinds: dict[str, type[Handle]] = field(default_factory=dict)
 
     def written(self) -> list[str]:
         """Every resource name this pass creates or draws onto."""
@@ -286,11 +333,13 @@ class FrameGraph:
     def add_pass(
         self,
         name: str,
-        execute: Callable[[Any], None],
+        execute: Callable[[PassContext], None],
         *,
         stage: Stage,
-        reads: Sequence[str | Read] = (),
-        writes: Sequence[str | Target | Buffer | Write] = (),
+        slot: int = Slot.DEFAULT,
+        priority: int = 0,
+        reads: Sequence[str | Read | Handle] = (),
+        writes: Sequence[str | Target | Buffer | Write | Handle] = (),
         after: Sequence[str] = (),
         before: Sequence[str] = (),
         state: PassState = FULLSCREEN,
@@ -299,28 +348,47 @@ class FrameGraph:
         feature: str | tuple[str, ...] | None = None,
         prepare: Callable[[Any], None] | None = None,
     ) -> PassDecl:
-        """Declare a pass in `stage`; `writes` mixes created `Target`/`Buffer`s and `Write`s
-        (or names) of resources it draws onto.
+        """Declare a pass in `stage` at `slot` (+ `priority`); `reads` holds handles (or
+        `Read`s) of what it samples, `writes` created `Target`/`Buffer`s and handles (or
+        `Write`s) of resources it draws onto. The returned declaration's `outputs` are the
+        handles of what it writes.
 
-        `owner` names the mod the pass belongs to (default: the mod registering now);
-        `feature` the settings group (or groups) whose `enabled` switch culls it;
-        `prepare(gl)` builds its GL objects once before it first runs.
+        `after`/`before` name passes of the same feature only; `owner` names the mod the
+        pass belongs to (default: the mod registering now); `feature` the settings group
+        (or groups) whose `enabled` switch culls it; `prepare(gl)` builds its GL objects
+        once before it first runs.
         """
         if any(p.name == name for p in self.passes):
             raise FrameGraphError(f"pass {name!r} is declared twice")
         if not isinstance(stage, Stage):
             raise FrameGraphError(f"pass {name!r}: stage must be a Stage, got {stage!r}")
-        unique = {(r.name if isinstance(r, Read) else r): r for r in reads}
+        kinds: dict[str, type[Handle]] = {}
+        read_decls: dict[str, Read] = {}
+        for r in reads:
+            if isinstance(r, TextureHandle | BufferHandle):
+                kinds[r.name] = type(r)
+                r = Read(r.name)
+            elif isinstance(r, str):
+                r = Read(r)
+            read_decls[r.name] = r  # a later declaration of one input wins, in its first place
+        write_decls: list[Write] = []
+        for w in writes:
+            if isinstance(w, TextureHandle | BufferHandle):
+                kinds[w.name] = type(w)
+                write_decls.append(Write(w.name))
+            elif isinstance(w, str):
+                write_decls.append(Write(w))
+            elif isinstance(w, Write):
+                write_decls.append(w)
         decl = PassDecl(
             name=name, execute=execute, stage=stage,
-            reads=tuple(r if isinstance(r, Read) else Read(r) for r in unique.values()),
+            reads=tuple(read_decls.values()),
             creates=tuple(w for w in writes if isinstance(w, Target | Buffer)),
-            writes=tuple(w if isinstance(w, Write) else Write(w) for w in writes
-                         if isinstance(w, str | Write)),
+            writes=tuple(write_decls),
             after=tuple(after), before=tuple(before), state=state, side_effect=side_effect,
             owner=owner or self.registering,
             features=(feature,) if isinstance(feature, str) else tuple(feature or ()),
-            prepare=prepare,
+            prepare=prepare, slot=int(slot), priority=int(priority), handle_kinds=kinds,
         )
         self.passes.append(decl)
         return decl

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -34,7 +35,7 @@ def compile_graph(graph: FrameGraph, output_size: tuple[int, int], max_units: in
     if out is None or out.creator is None:
         raise FrameGraphError(f"the graph's output {graph.output!r} is created by no enabled pass")
     out.kind = "output"
-    order = _order(passes, res)
+    order = _order(passes, res, graph.passes)
     live = _cull(graph, order, res, missing)
     names = {p.name for p in live}
     culled = [p.name for p in graph.passes if p.name not in names]
@@ -172,8 +173,10 @@ def _check_pass_sizes(passes: list[PassDecl], res: dict[str, ResourceInfo]) -> N
                                   + ", ".join(f"{n} {w}x{h}" for n, (w, h) in sizes.items()))
 
 
-def _order(passes: list[PassDecl], res: dict[str, ResourceInfo]) -> list[PassDecl]:
-    """Stage by stage; inside a stage by after/before and creator-first, ties by name."""
+def _order(passes: list[PassDecl], res: dict[str, ResourceInfo],
+           declared: list[PassDecl]) -> list[PassDecl]:
+    """Stage by stage; inside a stage by slot across features, after/before inside one
+    feature and creator-first; ties by name."""
     by_name = {p.name: p for p in passes}
     edges: dict[str, set[str]] = {n: set() for n in by_name}
     via: dict[tuple[str, str], str] = {}
@@ -182,6 +185,7 @@ def _order(passes: list[PassDecl], res: dict[str, ResourceInfo]) -> list[PassDec
         edges[a].add(b)
         via.setdefault((a, b), why)
 
+    _check_same_feature(declared)
     for p in passes:
         for a, b, word in [(a, p.name, "after") for a in p.after] + \
                           [(p.name, b, "before") for b in p.before]:
@@ -207,6 +211,7 @@ def _order(passes: list[PassDecl], res: dict[str, ResourceInfo]) -> list[PassDec
                     f"{r.name!r}, which pass {r.creator!r} creates only in {creator.stage.name}")
             if by_name[user].stage == creator.stage:
                 edge(r.creator, user, r.name)
+    _slot_edges(passes, res, edge)
     order: list[str] = []
     stages = sorted({p.stage for p in passes})
     for stage in stages:
@@ -221,6 +226,53 @@ def _order(passes: list[PassDecl], res: dict[str, ResourceInfo]) -> list[PassDec
     ordered = [by_name[n] for n in order]
     _check_unordered(ordered, res, edges)
     return ordered
+
+
+def _check_same_feature(declared: list[PassDecl]) -> None:
+    """`after`/`before` may name only passes of the pass's own feature (slots order the
+    rest); an absent name is ignored."""
+    by_name = {p.name: p for p in declared}
+    for p in declared:
+        for word, names in (("after", p.after), ("before", p.before)):
+            for other in names:
+                o = by_name.get(other)
+                if o is not None and o.group != p.group:
+                    raise FrameGraphError(
+                        f"pass {p.name!r} (feature {p.group or 'core'!r}) names pass "
+                        f"{other!r} of feature {o.group or 'core'!r} in {word}=; "
+                        "passes of different features are ordered by their slot, never by "
+                        "name")
+
+
+def _slot_key(p: PassDecl) -> tuple[int, int, str]:
+    """Where a pass sits among the other features' passes of its stage."""
+    return (p.slot, p.priority, p.group)
+
+
+def _slot_edges(passes: list[PassDecl], res: dict[str, ResourceInfo],
+                edge: Callable[[str, str, str], None]) -> None:
+    """Order passes of different slots or features that share a resource in one stage,
+    one of them writing it, by (slot, priority, feature): an effect chain in slot order.
+
+    The resource's creator is left to the creator-first rule, and two commutative writers
+    need no order."""
+    for r in res.values():
+        users = [p for p in passes if p.name != r.creator
+                 and (r.name in p.written() or any(x.name == r.name for x in p.reads))]
+        for i, a in enumerate(users):
+            for b in users[i + 1:]:
+                if a.stage != b.stage or _slot_key(a) == _slot_key(b):
+                    continue
+                wa, wb = r.name in a.written(), r.name in b.written()
+                if not (wa or wb) or (_commutes(a, r.name) and _commutes(b, r.name)):
+                    continue
+                first, second = (a, b) if _slot_key(a) < _slot_key(b) else (b, a)
+                edge(first.name, second.name, f"slot on {r.name}")
+
+
+def _commutes(p: PassDecl, name: str) -> bool:
+    """Whether `p` draws onto `name` as a commutative writer."""
+    return any(w.name == name and w.commutative for w in p.writes)
 
 
 def _check_unordered(order: list[PassDecl], res: dict[str, ResourceInfo],

@@ -3,19 +3,20 @@
 `GraphRuntime` allocates one texture per physical slot, the graph's buffers and one
 framebuffer per pass (again on resize), then executes the passes in order: clear the
 targets a pass creates, bind its framebuffer, apply its declared `PassState`, and call
-its `execute(PassContext)`. The context binds each sampled input to the unit the
-compiler assigned and sets the matching sampler uniform `t_<name>` — shaders never
-choose units, and passes never toggle GL state themselves.
+its `execute(PassContext)` (`engine.gpu.pass_context`). The context binds each sampled
+input to the unit the compiler assigned and sets the matching sampler uniform `t_<name>` — shaders never
+choose units, and passes toggle no GL state themselves (a pass drawing into tiles of its
+target sets them with `ctx.viewport`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from contextlib import nullcontext
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from engine.access import checking
+from engine.gpu.pass_context import PassContext, sampler_uniform
 from engine.gpu.resources import FORMATS, Buffer, FrameGraphError, PassState, Read
 
 if TYPE_CHECKING:
@@ -24,11 +25,6 @@ if TYPE_CHECKING:
     from engine.profiler import Profiler
 
 __all__ = ["GraphRuntime", "PassContext", "sampler_uniform", "apply_state"]
-
-
-def sampler_uniform(resource: str) -> str:
-    """The sampler uniform name a shader uses for `resource` ('gbuffer.albedo' -> 't_gbuffer_albedo')."""
-    return "t_" + resource.replace(".", "_").replace("-", "_")
 
 
 def apply_state(gl: Any, fbo: Any, state: PassState, size: tuple[int, int]) -> None:
@@ -54,67 +50,6 @@ def apply_state(gl: Any, fbo: Any, state: PassState, size: tuple[int, int]) -> N
     if fbo is not None:
         fbo.depth_mask = state.depth_write
         fbo.viewport = state.viewport or (0, 0, *size)
-
-
-@dataclass
-class PassContext:
-    """What a pass's execute callback gets: GL context, its framebuffer, units, frame data."""
-
-    gl: Any
-    pass_decl: PassDecl
-    fbo: Any
-    size: tuple[int, int]
-    units: dict[str, int]
-    runtime: GraphRuntime
-    frame: Any = None
-
-    def texture(self, name: str) -> Any:
-        """The texture behind resource `name` as this pass sees it (the version it reads,
-        else the one it writes)."""
-        return self.runtime.texture(name, self.pass_decl.name)
-
-    def target(self, name: str) -> Any:
-        """The texture this pass writes for resource `name`."""
-        return self.runtime.texture(name, self.pass_decl.name, written=True)
-
-    def buffer(self, name: str) -> Any:
-        """The GPU buffer behind buffer resource `name`."""
-        return self.runtime.buffer(name)
-
-    def build_mips(self, name: str) -> None:
-        """Fill the mip chain of `name` (a `Target(mips=N)` this pass wrote) from level 0.
-
-        A pass draws only level 0 of a mip-chained target (its framebuffer attaches whole
-        textures); this box-filters the levels below it, e.g. for a log-average (the last
-        level) or for blurs at several scales (`textureLod`).
-        """
-        res = self.runtime.compiled.resources[name]
-        self.target(name).build_mipmaps(0, res.mips - 1)
-
-    def has(self, name: str) -> bool:
-        """False when optional input `name` has no producer this frame (a default is bound)."""
-        return name not in self.runtime.compiled.io[self.pass_decl.name].missing
-
-    def bind(self, program: Any, aliases: dict[str, str] | None = None) -> None:
-        """Bind every sampled input to its unit and set the program's sampler uniforms.
-
-        Input `name` is sampled as `t_<name>`, or under `aliases[name]` (a post
-        effect sees its input as `t_source`). Raises FrameGraphError when the
-        program samples a `t_*` texture the pass did not declare.
-        """
-        aliases = aliases or {}
-        declared = set()
-        for name, unit in self.units.items():
-            self.texture(name).use(location=unit)
-            uniform = aliases.get(name, sampler_uniform(name))
-            declared.add(uniform)
-            if program.get(uniform, None) is not None:
-                program[uniform].value = unit
-        for key in program:
-            if key.startswith("t_") and key not in declared:
-                raise FrameGraphError(
-                    f"pass {self.pass_decl.name!r}: shader samples {key!r} but the pass does not "
-                    "declare that input")
 
 
 class GraphRuntime:

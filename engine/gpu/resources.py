@@ -17,6 +17,8 @@ from engine.errors import TerraError
 __all__ = [
     "FORMATS", "Format", "Stage", "Relative", "Target", "Buffer", "Read", "Write", "PassState",
     "FrameGraphError", "Size", "BLENDS", "CULLS", "FULLSCREEN", "OPAQUE", "version_label",
+    "TextureHandle", "BufferHandle", "Handle", "resource_name",
+    "Slot", "TranslucentSlot", "HdrSlot", "LdrSlot", "UiSlot",
 ]
 
 
@@ -26,7 +28,7 @@ class FrameGraphError(TerraError):
 
 class Stage(enum.IntEnum):
     """Where a pass runs in the frame; stages run in this order, passes inside a stage by
-    their `after`/`before` constraints (ties broken by name, never by declaration order).
+    their slot and the data they share (see `Slot`), never by declaration order.
 
     * SHADOW: depth from the lights (shadow maps, cascades)
     * GEOMETRY: the G-buffer (terrain, plants, impostors, still water surfaces)
@@ -50,6 +52,79 @@ class Stage(enum.IntEnum):
     LDR_POST = 7
     UI = 8
     PRESENT = 9
+
+
+class Slot(enum.IntEnum):
+    """A pass's place inside its stage; the base of the per-stage slot enums.
+
+    Passes of different features that touch one resource of their stage (one of them
+    writing it) run in the order of (slot, priority, feature); two features in one slot at
+    one priority run in the order of their names, so any set of effects composes without
+    naming each other (Unreal's blendable location + priority, URP's pass event + offset).
+    Passes of one feature are ordered by their data and their own `after`/`before`.
+    """
+
+    DEFAULT = 0
+
+
+class TranslucentSlot(enum.IntEnum):
+    """Slots of TRANSLUCENT: far surfaces first, particle fluids last."""
+
+    SEA = 100  # the open sea, under everything else
+    SURFACE = 200  # lakes' and rivers' surfaces
+    FLUID = 300  # screen-space particle fluids, composited over the surfaces
+
+
+class HdrSlot(enum.IntEnum):
+    """Slots of HDR_POST, in the order light travels through a camera."""
+
+    LIGHT = 100  # adds light to the scene (god rays)
+    BLOOM = 200  # spreads bright light (bloom)
+    DISTORT = 300  # moves pixels (heat haze, refraction)
+    LENS = 400  # the lens: vignette, sharpening
+    FILM = 500  # the sensor: film grain, noise
+
+
+class LdrSlot(enum.IntEnum):
+    """Slots of LDR_POST."""
+
+    GRADE = 100  # colour grading (LUTs, curves)
+    FILTER = 200  # filters on the graded image (anti-aliasing, dithering)
+
+
+class UiSlot(enum.IntEnum):
+    """Slots of UI: what replaces the picture first, then what is drawn over it."""
+
+    VIEW = 100  # views that replace the picture (the buffer view)
+    WINDOWS = 200  # windows over it (the graphics menu)
+    HUD = 300  # the HUD, over everything
+
+
+@dataclass(frozen=True, slots=True)
+class TextureHandle:
+    """A typed reference to a texture resource of the graph (a target, an imported texture).
+
+    Passes declare what they sample and draw onto with handles (`reads=(HDR,)`), and pass
+    contexts take them (`ctx.texture(HDR)`); the name is what `terra graph`, `--view` and
+    the menu show.
+    """
+
+    name: str
+
+
+@dataclass(frozen=True, slots=True)
+class BufferHandle:
+    """A typed reference to a GPU buffer resource of the graph."""
+
+    name: str
+
+
+Handle = TextureHandle | BufferHandle
+
+
+def resource_name(ref: str | TextureHandle | BufferHandle) -> str:
+    """The resource name behind a handle (or a name)."""
+    return ref if isinstance(ref, str) else ref.name
 
 
 @dataclass(frozen=True, slots=True)
@@ -161,6 +236,11 @@ class Target:
         """'texture', 'array', 'cube' (a mip chain is noted separately)."""
         return "cube" if self.cube else "array" if self.layers > 1 else "texture"
 
+    @property
+    def handle(self) -> TextureHandle:
+        """The handle other passes read this target through."""
+        return TextureHandle(self.name)
+
 
 @dataclass(frozen=True, slots=True)
 class Buffer:
@@ -180,6 +260,11 @@ class Buffer:
         if not isinstance(n, int) or n <= 0:
             raise FrameGraphError(f"buffer {self.name!r}: size must be a positive int, got {n!r}")
         return n
+
+    @property
+    def handle(self) -> BufferHandle:
+        """The handle other passes read this buffer through."""
+        return BufferHandle(self.name)
 
 
 @dataclass(frozen=True, slots=True)

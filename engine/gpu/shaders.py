@@ -4,6 +4,10 @@ Files hold no `#version` line; the loader adds `#version 330 core`, the
 defines, and `#line` markers around every included file. Each file gets a
 source-string number, so a compile error `0:12(3): ...` is reported as
 `shaders/terrain/basic.frag:12: ...` with the original file and line.
+
+A file (and each file it includes) is looked up under the caller's `root` first, then
+under `shaders/`: a mod passes its own folder, so its shader sits beside its `.py` and
+still includes `common/...` from the engine.
 """
 
 from __future__ import annotations
@@ -14,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from engine.errors import TerraError
-from engine.paths import SHADERS
+from engine.paths import ROOT, SHADERS
 
 __all__ = ["ShaderError", "ShaderSource", "preprocess", "load_program"]
 
@@ -50,7 +54,8 @@ class ShaderSource:
 
 def preprocess(path: str | Path, defines: dict[str, object] | None = None,
                root: Path = SHADERS, version: str = "330 core") -> ShaderSource:
-    """Expand #include directives of `path` (relative to `root`) and inject `defines`."""
+    """Expand #include directives of `path` (relative to `root`, else to `shaders/`) and
+    inject `defines`."""
     src = ShaderSource("")
     header = [f"#version {version}"]
     header += [f"#define {k} {_glsl_value(v)}" for k, v in (defines or {}).items()]
@@ -68,17 +73,34 @@ def _glsl_value(v: object) -> str:
     return str(v)
 
 
+def _display(file: Path) -> str:
+    """How errors name a shader file: relative to the project when inside it."""
+    try:
+        return file.resolve().relative_to(ROOT).as_posix()
+    except ValueError:
+        return file.as_posix()
+
+
+def _find(root: Path, rel: Path) -> Path | None:
+    """`rel` under `root`, else under `shaders/`."""
+    for base in dict.fromkeys((root, SHADERS)):
+        if (base / rel).is_file():
+            return base / rel
+    return None
+
+
 def _expand(root: Path, rel: Path, src: ShaderSource, stack: tuple[str, ...]) -> str:
     """Return `rel` with includes expanded; each file gets its own source-string number."""
-    name = rel.as_posix()
+    file = _find(root, rel)
+    if file is None:
+        where = stack[-1] if stack else "shader loader"
+        looked = "shaders/" if root == SHADERS else f"{_display(root)}/ or shaders/"
+        raise ShaderError(f"{where}: cannot find {rel.as_posix()} in {looked}")
+    name = _display(file)
     if name in stack:
-        raise ShaderError(f"shaders/{name}: #include cycle: {' -> '.join((*stack, name))}")
-    file = root / rel
-    if not file.is_file():
-        where = f"shaders/{stack[-1]}" if stack else "shader loader"
-        raise ShaderError(f"{where}: cannot find shaders/{name}")
+        raise ShaderError(f"{name}: #include cycle: {' -> '.join((*stack, name))}")
     index = len(src.files)
-    src.files.append(f"shaders/{name}")
+    src.files.append(name)
     lines = [f"#line 1 {index}"]
     for number, line in enumerate(file.read_text().splitlines(), start=1):
         m = _INCLUDE.match(line)
@@ -86,7 +108,7 @@ def _expand(root: Path, rel: Path, src: ShaderSource, stack: tuple[str, ...]) ->
             lines.append(_expand(root, Path(m.group(1)), src, (*stack, name)))
             lines.append(f"#line {number + 1} {index}")
         elif line.lstrip().startswith("#version"):
-            raise ShaderError(f"shaders/{name}:{number}: remove #version; the loader adds it")
+            raise ShaderError(f"{name}:{number}: remove #version; the loader adds it")
         else:
             lines.append(line)
     return "\n".join(lines)
@@ -94,7 +116,8 @@ def _expand(root: Path, rel: Path, src: ShaderSource, stack: tuple[str, ...]) ->
 
 def load_program(gl: Any, vertex: str, fragment: str, defines: dict[str, object] | None = None,
                  geometry: str | None = None, root: Path = SHADERS) -> Any:
-    """Compile and link a program from shader files; errors name the original file and line."""
+    """Compile and link a program from shader files (found under `root`, else `shaders/`);
+    errors name the original file and line."""
     stages = {"vertex_shader": vertex, "fragment_shader": fragment}
     if geometry:
         stages["geometry_shader"] = geometry
@@ -114,5 +137,6 @@ def load_program(gl: Any, vertex: str, fragment: str, defines: dict[str, object]
             located, failing = log, " + ".join(stages.values())
             for src in sources.values():
                 located = src.locate(located)
-        lines = [ln for ln in located.splitlines() if ln.startswith("shaders/")] or [located.strip()]
+        files = tuple(f"{f}:" for s in sources.values() for f in s.files)
+        lines = [ln for ln in located.splitlines() if ln.startswith(files)] or [located.strip()]
         raise ShaderError(f"{failing}: " + "\n".join(lines[:8])) from exc
