@@ -17,12 +17,16 @@ a plain render target the graph allocates and can alias, and the buffer view can
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 from engine.app import App
 from engine.gpu.fullscreen import FullscreenProgram
-from engine.gpu.resources import Relative, Stage, Target
+from engine.gpu.handles import HDR
+from engine.gpu.pass_context import PassContext
+from engine.gpu.resources import HdrSlot, Relative, Stage, Target
 from engine.settings import SettingsGroup, setting
 
 __all__ = ["BloomSettings", "bloom", "PYRAMID_LEVELS", "REPORT_BLURS", "method_features"]
@@ -65,15 +69,16 @@ def bloom(app: App) -> None:
     method_features(app, "bloom", "bloom.method", METHODS)
     progs: dict[str, FullscreenProgram] = {}
 
-    def program(key: str, fragment: str, defines: dict[str, object] | None = None) -> Any:
+    def program(key: str, fragment: str,
+                defines: dict[str, object] | None = None) -> Callable[[Any], None]:
         def prepare(gl: Any) -> None:
             if key not in progs:
                 progs[key] = FullscreenProgram(gl, fragment, defines)
                 app.on_close(progs[key].release)
         return prepare
 
-    def draw(key: str, source: str, **extra: Any) -> Any:
-        def run(ctx: Any) -> None:
+    def draw(key: str, source: str, **extra: Any) -> Callable[[PassContext], None]:
+        def run(ctx: PassContext) -> None:
             values = {k: (v() if callable(v) else v) for k, v in extra.items()}
             progs[key].draw(ctx, aliases={source: "t_source"}, **values)
         return run
@@ -81,48 +86,44 @@ def bloom(app: App) -> None:
     threshold = lambda: s.threshold  # noqa: E731
     # --- the report's ---------------------------------------------------------------
     feat = ("bloom", "bloom:report")
-    add = app.graph.add_pass
-    add("bloom.bright", draw("bright", "hdr", u_threshold=threshold, u_knee=0.0),
-        stage=Stage.HDR_POST, feature=feat, reads=("hdr",), after=("god_rays",),
-        prepare=program("bright", "post/bloom_prefilter.frag"),
-        writes=(Target("bloom_bright", "rgba16f", Relative(0.5, of="hdr"), clear=None),))
+    # every pass in the BLOOM slot; inside it each pass follows the targets it samples
+    add = partial(app.graph.add_pass, stage=Stage.HDR_POST, slot=HdrSlot.BLOOM)
+    add("bloom.bright", draw("bright", HDR.name, u_threshold=threshold, u_knee=0.0),
+        feature=feat, reads=(HDR,), prepare=program("bright", "post/bloom_prefilter.frag"),
+        writes=(Target("bloom_bright", "rgba16f", Relative(0.5, of=HDR.name), clear=None),))
     previous = "bloom_bright"
     for i in range(1, REPORT_BLURS + 1):
         name = f"bloom_blur{i}"
-        add(f"bloom.blur{i}", draw("blur273", previous), stage=Stage.HDR_POST, feature=feat,
-            reads=(previous,), after=(f"bloom.blur{i - 1}" if i > 1 else "bloom.bright",),
+        add(f"bloom.blur{i}", draw("blur273", previous), feature=feat, reads=(previous,),
             prepare=program("blur273", "post/blur273.frag"),
             writes=(Target(name, "rgba16f", Relative(1.0, of="bloom_bright"), clear=None),))
         previous = name
     blurs = tuple(f"bloom_blur{i}" for i in range(1, REPORT_BLURS + 1))
-    add("bloom.apply_report", draw("apply_report", "hdr", u_level=lambda: s.intensity),
-        stage=Stage.HDR_POST, feature=feat, after=(f"bloom.blur{REPORT_BLURS}",),
-        reads=("hdr", "bloom_bright", *blurs), writes=("hdr",),
+    add("bloom.apply_report", draw("apply_report", HDR.name, u_level=lambda: s.intensity),
+        feature=feat, reads=(HDR, "bloom_bright", *blurs), writes=(HDR,),
         prepare=program("apply_report", "post/bloom_report.frag"))
     # --- the pyramid ------------------------------------------------------------------
     feat = ("bloom", "bloom:pyramid")
-    previous = "hdr"
+    previous = HDR.name
     for i in range(1, PYRAMID_LEVELS + 1):
         name = f"bloom_down{i}"
         first = i == 1
         add(f"bloom.down{i}", draw("down_first" if first else "down", previous,
                                    u_threshold=threshold, u_knee=lambda: s.knee),
-            stage=Stage.HDR_POST, feature=feat, reads=(previous,),
-            after=(f"bloom.down{i - 1}",) if i > 1 else ("god_rays",),
+            feature=feat, reads=(previous,),
             prepare=program("down_first" if first else "down", "post/bloom_down.frag",
                             {"PREFILTER": int(first)}),
             writes=(Target(name, "rgba16f", Relative(0.5, of=previous), clear=None),))
         previous = name
-    coarser, last = f"bloom_down{PYRAMID_LEVELS}", f"bloom.down{PYRAMID_LEVELS}"
+    coarser = f"bloom_down{PYRAMID_LEVELS}"
     for i in range(PYRAMID_LEVELS - 1, 0, -1):
         name = f"bloom_up{i}"
         add(f"bloom.up{i}", draw(f"up{i}", coarser, u_scatter=lambda: s.scatter),
-            stage=Stage.HDR_POST, feature=feat, reads=(coarser, f"bloom_down{i}"),
-            after=(last,), prepare=program(f"up{i}", "post/bloom_up.frag",
-                                                {"LEVEL": f"t_bloom_down{i}"}),
+            feature=feat, reads=(coarser, f"bloom_down{i}"),
+            prepare=program(f"up{i}", "post/bloom_up.frag", {"LEVEL": f"t_bloom_down{i}"}),
             writes=(Target(name, "rgba16f", Relative(1.0, of=f"bloom_down{i}"), clear=None),))
-        coarser, last = name, f"bloom.up{i}"
-    add("bloom.apply", draw("apply", "hdr", u_threshold=threshold, u_knee=lambda: s.knee,
+        coarser = name
+    add("bloom.apply", draw("apply", HDR.name, u_threshold=threshold, u_knee=lambda: s.knee,
                             u_intensity=lambda: s.intensity),
-        stage=Stage.HDR_POST, feature=feat, after=(last,), reads=("hdr", "bloom_up1"),
-        writes=("hdr",), prepare=program("apply", "post/bloom_apply.frag"))
+        feature=feat, reads=(HDR, "bloom_up1"), writes=(HDR,),
+        prepare=program("apply", "post/bloom_apply.frag"))

@@ -17,6 +17,7 @@ import numpy as np
 from engine.app import App
 from engine.components import Camera
 from engine.frame_data import FrameData
+from engine.gpu.pass_context import PassContext
 from engine.gpu.resources import OPAQUE, PassState, Stage
 from engine.gpu.shaders import load_program
 from engine.schedule import Phase, System
@@ -203,7 +204,7 @@ class ClipmapDrawSystem(System):
         keep = boxes_visible(planes, np.array(lo), np.array(hi))
         return [item for item, k in zip(out, keep, strict=True) if k]
 
-    def _prepare(self, ctx: Any, prog: Any, frame: FrameData) -> None:
+    def _prepare(self, ctx: PassContext, prog: Any, frame: FrameData) -> None:
         """Bind the pass's textures and set the per-frame uniforms of `prog`."""
         clip = self.clip
         ctx.bind(prog)
@@ -230,7 +231,7 @@ class ClipmapDrawSystem(System):
             tris += len(self.patches[d.kind].indices)
         return tris
 
-    def draw(self, ctx: Any) -> None:
+    def draw(self, ctx: PassContext) -> None:
         """Draw the patches picked this frame into the G-buffer."""
         frame = ctx.frame
         if self.program is None or frame is None or self.clip.placement is None:
@@ -238,7 +239,7 @@ class ClipmapDrawSystem(System):
         self._prepare(ctx, self.program, frame)
         self._draw_patches(self.program, self.vaos, self.draws)
 
-    def draw_depth(self, ctx: Any) -> None:
+    def draw_depth(self, ctx: PassContext) -> None:
         """Shadow caster: into each cascade redrawn now, the patches inside its frustum."""
         frame = ctx.frame
         if self.depth_program is None or self.clip.placement is None or frame is None:

@@ -17,8 +17,11 @@ from typing import Any
 from pyglm import glm
 
 from engine.app import App
+from engine.frame_data import FrameData
 from engine.gpu.fullscreen import FullscreenProgram
-from engine.gpu.resources import Relative, Stage, Target
+from engine.gpu.handles import DEPTH, HDR, NORMAL
+from engine.gpu.pass_context import PassContext
+from engine.gpu.resources import HdrSlot, Relative, Stage, Target
 from engine.settings import SettingsGroup, setting
 from systems.post import fullscreen_effect
 
@@ -38,7 +41,7 @@ class GodRaySettings(SettingsGroup):
     exposure: float = setting(1.0, "intensity of the whole effect", range=(0.0, 4.0))
 
 
-def sun_screen(frame: Any, margin: float = 0.25) -> tuple[float, float, float]:
+def sun_screen(frame: FrameData, margin: float = 0.25) -> tuple[float, float, float]:
     """The sun's position in UV coordinates and a fade 0..1: 1 on screen, 0 once it is
     `margin` UV beyond the edge, behind the camera or below the horizon."""
     sun = glm.normalize(glm.vec3(frame.sun_dir))
@@ -63,22 +66,23 @@ def god_rays(app: App) -> None:
         mask.append(FullscreenProgram(gl, "post/god_rays_mask.frag"))
         app.on_close(mask[0].release)
 
-    def draw_mask(ctx: Any) -> None:
+    def draw_mask(ctx: PassContext) -> None:
         mask[0].draw(ctx)
 
-    app.graph.add_pass("god_rays.mask", draw_mask, stage=Stage.HDR_POST, feature="god_rays",
-                       reads=("depth", "normal"), prepare=prepare_mask,
-                       writes=(Target("rays_mask", "r8", Relative(0.5, of="hdr"), clear=None),))
+    rays_mask = app.graph.add_pass(
+        "god_rays.mask", draw_mask, stage=Stage.HDR_POST, slot=HdrSlot.LIGHT,
+        feature="god_rays", reads=(DEPTH, NORMAL), prepare=prepare_mask,
+        writes=(Target("rays_mask", "r8", Relative(0.5, of=HDR.name), clear=None),)).output
 
     def uniforms() -> dict[str, Any]:
         return {"u_samples": settings.samples, "u_density": settings.density,
                 "u_weight": settings.weight, "u_decay": settings.decay,
                 "u_exposure": settings.exposure}
 
-    def frame_uniforms(ctx: Any) -> dict[str, Any]:
+    def frame_uniforms(ctx: PassContext) -> dict[str, Any]:
         u, v, fade = sun_screen(ctx.frame) if ctx.frame is not None else (0.0, 0.0, 0.0)
         return {"u_sun_uv": (u, v), "u_fade": fade}
 
-    fullscreen_effect(app, "god_rays", "post/god_rays.frag", feature="god_rays",
-                      reads=("rays_mask",), after=("god_rays.mask",), uniforms=uniforms,
+    fullscreen_effect(app, "god_rays", "post/god_rays.frag", slot=HdrSlot.LIGHT,
+                      feature="god_rays", reads=(rays_mask,), uniforms=uniforms,
                       frame_uniforms=frame_uniforms)

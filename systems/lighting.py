@@ -15,6 +15,8 @@ import numpy as np
 
 from engine.app import App
 from engine.gpu.fullscreen import FullscreenProgram
+from engine.gpu.handles import HDR
+from engine.gpu.pass_context import PassContext
 from engine.gpu.resources import Read, Stage, Target
 from systems.gbuffer import GBUFFER_TARGETS
 from systems.shadow import MAX_CASCADES, SHADOW_MAP, ShadowSettings
@@ -49,7 +51,7 @@ def lighting(app: App) -> None:
         shader.append(FullscreenProgram(gl, "lighting/deferred.frag"))
         app.on_close(shader[0].release)
 
-    def draw(ctx: Any) -> None:
+    def draw(ctx: PassContext) -> None:
         frame = ctx.frame
         if frame is None or frame.sky is None:
             return
@@ -68,4 +70,4 @@ def lighting(app: App) -> None:
                        reads=(*GBUFFER_TARGETS, *SKY_INPUTS,
                               Read(SHADOW_MAP, optional=True, default=1.0),
                               Read("ao", optional=True, default=(1.0, 1.0, 1.0, 1.0))),
-                       writes=(Target("hdr", "rgba16f", clear=None),))
+                       writes=(Target(HDR.name, "rgba16f", clear=None),))

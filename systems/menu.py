@@ -24,7 +24,9 @@ import esper
 
 from engine.app import App
 from engine.components import Camera, InputState, Sun
-from engine.gpu.resources import PassState, Stage, Write
+from engine.gpu.handles import LDR
+from engine.gpu.pass_context import PassContext
+from engine.gpu.resources import PassState, Stage, UiSlot, Write
 from engine.schedule import Phase, System
 from engine.settings import SettingsGroup, setting
 from systems.ui import BufferView, show_buffers, view_tiles
@@ -241,7 +243,7 @@ class _Overlay:
             imgui.destroy_context(self.context)
             self.context = None
 
-    def draw(self, ctx: Any, ui: UiInput, build: Any) -> None:
+    def draw(self, ctx: PassContext, ui: UiInput, build: Any) -> None:
         """One ImGui frame of `build()`; the very first frame of a context is laid out
         twice, as ImGui sizes auto-fitting windows on their first frame and shows them on
         the second."""
@@ -368,20 +370,19 @@ def menu(app: App) -> None:
     for o in overlays.values():
         app.on_close(o.release)
 
-    def draw_menu(ctx: Any) -> None:
+    def draw_menu(ctx: PassContext) -> None:
         def build(imgui: Any) -> None:
             _build_menu(model, imgui, ctx.size)
             _label_tiles(view, imgui, ctx.size)
         overlays["menu"].draw(ctx, ui, build)
 
-    def draw_hud(ctx: Any) -> None:
+    def draw_hud(ctx: PassContext) -> None:
         stats.tick(time.perf_counter())
         overlays["hud"].draw(ctx, UiInput(), lambda imgui: _build_hud(app, stats, imgui, ctx.size))
 
     state = PassState(blend="alpha")
-    app.graph.add_pass("ui.menu", draw_menu, stage=Stage.UI, feature="menu", state=state,
-                       writes=(Write("ldr"),), after=("ui.buffer_view",),
+    app.graph.add_pass("ui.menu", draw_menu, stage=Stage.UI, slot=UiSlot.WINDOWS,
+                       feature="menu", state=state, writes=(Write(LDR.name),),
                        prepare=overlays["menu"].prepare)
-    app.graph.add_pass("ui.hud", draw_hud, stage=Stage.UI, feature="hud", state=state,
-                       writes=(Write("ldr"),), after=("ui.buffer_view", "ui.menu"),
-                       prepare=overlays["hud"].prepare)
+    app.graph.add_pass("ui.hud", draw_hud, stage=Stage.UI, slot=UiSlot.HUD, feature="hud",
+                       state=state, writes=(Write(LDR.name),), prepare=overlays["hud"].prepare)

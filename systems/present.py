@@ -12,6 +12,7 @@ from typing import Any
 from engine.app import App
 from engine.frame_data import FrameData
 from engine.gpu.fullscreen import FullscreenProgram
+from engine.gpu.pass_context import PassContext
 from engine.gpu.resources import Stage
 from engine.schedule import Phase, System
 
@@ -49,7 +50,7 @@ class PresentSystem(System):
         if self.window is not None:
             self.blit = FullscreenProgram(gl, "common/blit.frag")
 
-    def draw(self, ctx: Any) -> None:
+    def draw(self, ctx: PassContext) -> None:
         """Draw the output texture to the window's framebuffer."""
         if self.blit is None or self.window is None:
             return

@@ -16,7 +16,9 @@ import esper
 import numpy as np
 
 from engine.app import App
-from engine.gpu.resources import Stage
+from engine.gpu.handles import DEPTH, HDR
+from engine.gpu.pass_context import PassContext
+from engine.gpu.resources import Stage, TranslucentSlot
 from engine.schedule import Phase, System
 from engine.settings import SettingsGroup, setting
 from systems.sky import ENVIRONMENT
@@ -81,7 +83,7 @@ class SeaSystem(System):
         self.vao = gl.vertex_array(self.material.program, [(self.buffers[0], "2f", "in_xz")],
                                    index_buffer=self.buffers[1], index_element_size=4)
 
-    def draw(self, ctx: Any) -> None:
+    def draw(self, ctx: PassContext) -> None:
         """Copy the scene, then draw the sea over it (depth-tested per texel in the shader)."""
         surface = self.surface
         if ctx.frame is None or self.vao is None:
@@ -109,6 +111,5 @@ def sea(app: App) -> None:
                                       app.settings.add(WaterSettings)))
     assert isinstance(system, SeaSystem)
     app.graph.add_pass("water.sea", system.draw, stage=Stage.TRANSLUCENT,
-                       reads=("hdr", "depth", ENVIRONMENT),
-                       writes=("hdr",), feature="sea", prepare=system.prepare,
-                       before=("water.still", "water.composite"))
+                       slot=TranslucentSlot.SEA, reads=(HDR, DEPTH, ENVIRONMENT),
+                       writes=(HDR,), feature="sea", prepare=system.prepare)

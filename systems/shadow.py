@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from engine.app import App
+from engine.gpu.pass_context import PassContext
 from engine.gpu.resources import OPAQUE, PassState, Read, Stage, Target, Write
 from engine.settings import SettingsGroup, setting
 from engine.shadow_cascades import Cascade
@@ -72,7 +73,7 @@ def shadows(app: App) -> None:
     app.resources[ShadowSettings] = settings
     app.resources.setdefault(ShadowCasters, ShadowCasters())
 
-    def draw(ctx: Any) -> None:
+    def draw(ctx: PassContext) -> None:
         frame = ctx.frame
         if frame is None or ctx.fbo is None:
             return
@@ -87,14 +88,14 @@ def shadows(app: App) -> None:
                                       clear=None, filter="nearest", persistent=True),))
 
 
-def each_cascade(ctx: Any) -> Iterator[Cascade]:
+def each_cascade(ctx: PassContext) -> Iterator[Cascade]:
     """The cascades to redraw this frame, with the pass's viewport set to each one's tile."""
     frame = ctx.frame
     if frame is None or ctx.fbo is None:
         return
     for cas in frame.cascades:
         if cas.redraw:
-            ctx.fbo.viewport = cas.viewport
+            ctx.viewport(cas.viewport)
             yield cas
 
 

@@ -34,6 +34,7 @@ from pyglm import glm
 from engine.app import App
 from engine.components import Sun
 from engine.gpu.fullscreen import FullscreenProgram
+from engine.gpu.pass_context import PassContext
 from engine.gpu.resources import Stage, Target
 from engine.settings import SettingsGroup, setting
 from engine.sky_model import EARTH, moon_direction, moon_illumination, transmittance
@@ -165,7 +166,7 @@ def sky(app: App) -> None:
     def atmosphere_key() -> tuple[float, ...]:
         return (settings.rayleigh, settings.mie, settings.ozone)
 
-    def view_key(ctx: Any, kept: Any) -> Any:
+    def view_key(ctx: PassContext, kept: Any) -> Any:
         st: SkyFrame = ctx.frame.sky
         step = math.cos(math.radians(settings.sun_step_deg))
         key = (atmosphere_key(), tuple(st.sun_dir), round(st.camera_radius_km * 10.0))
@@ -176,7 +177,7 @@ def sky(app: App) -> None:
 
     def lut_pass(name: str, key: Callable[[Any, Any], Any],
                  uniforms: Callable[[Any], dict[str, Any]]) -> Callable[[Any], None]:
-        def draw(ctx: Any) -> None:
+        def draw(ctx: PassContext) -> None:
             if ctx.frame is None or ctx.frame.sky is None:
                 return
             tex = ctx.target(name)
@@ -188,22 +189,22 @@ def sky(app: App) -> None:
             programs[name].draw(ctx, **uniforms(ctx))
         return draw
 
-    def sun_uniforms(ctx: Any) -> dict[str, Any]:
+    def sun_uniforms(ctx: PassContext) -> dict[str, Any]:
         st: SkyFrame = ctx.frame.sky
         return {**_atmosphere_uniforms(settings), "u_sky_sun": tuple(st.sun_dir),
                 "u_sky_radius": st.camera_radius_km}
 
-    def atm_key(ctx: Any, kept: Any) -> Any:
+    def atm_key(ctx: PassContext, kept: Any) -> Any:
         return atmosphere_key()
 
-    def environment_key(ctx: Any, kept: Any) -> Any:
+    def environment_key(ctx: PassContext, kept: Any) -> Any:
         frame = ctx.frame
         clouds = (settings.clouds, settings.cloud_coverage, settings.cloud_height,
                   settings.wind_speed, settings.wind_direction)
         # the sky view's key follows the sun in steps; the clouds drift: every 2 s of game time
         return (drawn.get("sky.view", (None, None))[0], clouds, int(frame.time // 2.0))
 
-    def irradiance_key(ctx: Any, kept: Any) -> Any:
+    def irradiance_key(ctx: PassContext, kept: Any) -> Any:
         return drawn.get(ENVIRONMENT, (None, None))[0]
 
     scratch: dict[str, Any] = {}
@@ -217,7 +218,7 @@ def sky(app: App) -> None:
             app.on_close(scratch["fbo"].release)
             app.on_close(scratch["tex"].release)
 
-    def draw_environment(ctx: Any) -> None:
+    def draw_environment(ctx: PassContext) -> None:
         """The six faces, each drawn into a scratch texture and copied into its cube face
         (moderngl attaches whole textures only, not cube faces)."""
         if ctx.frame is None or ctx.frame.sky is None:
@@ -263,7 +264,7 @@ def sky(app: App) -> None:
                        writes=(Target(ENVIRONMENT, "rgba16f", (ENVIRONMENT_SIZE, ENVIRONMENT_SIZE),
                                       clear=None, cube=True, persistent=True),))
 
-    def irradiance_uniforms(ctx: Any) -> dict[str, Any]:
+    def irradiance_uniforms(ctx: PassContext) -> dict[str, Any]:
         return {**sun_uniforms(ctx), "u_sun_illuminance": ctx.frame.sky.sun_illuminance}
 
     app.graph.add_pass("sky.irradiance",

@@ -22,6 +22,8 @@ from pyglm import glm
 
 from engine.app import App
 from engine.gpu.fullscreen import FullscreenProgram
+from engine.gpu.handles import DEPTH, NORMAL
+from engine.gpu.pass_context import PassContext
 from engine.gpu.resources import Relative, Stage, Target
 from engine.settings import SettingsGroup, setting
 
@@ -79,7 +81,7 @@ def ssao(app: App) -> None:
         gl_objects["noise"] = tex
         app.on_close(tex.release)
 
-    def draw_ao(ctx: Any) -> None:
+    def draw_ao(ctx: PassContext) -> None:
         program = gl_objects[settings.method]
         unit = max(ctx.units.values(), default=-1) + 1
         gl_objects["noise"].use(location=unit)
@@ -100,15 +102,15 @@ def ssao(app: App) -> None:
         blur.append(FullscreenProgram(gl, "post/ssao_blur.frag"))
         app.on_close(blur[0].release)
 
-    def draw_blur(ctx: Any) -> None:
+    def draw_blur(ctx: PassContext) -> None:
         if ctx.frame is not None:
             blur[0].program["u_inv_proj"].write(glm.inverse(ctx.frame.proj))
         blur[0].draw(ctx)
 
     app.graph.add_pass("ssao", draw_ao, stage=Stage.LIGHT_INPUTS, feature="ssao",
-                       reads=("depth", "normal"), prepare=prepare_ao,
-                       writes=(Target("ao_raw", "r16f", Relative(0.5, of="depth"), clear=None,
+                       reads=(DEPTH, NORMAL), prepare=prepare_ao,
+                       writes=(Target("ao_raw", "r16f", Relative(0.5, of=DEPTH.name), clear=None,
                                       filter="nearest"),))
     app.graph.add_pass("ssao.blur", draw_blur, stage=Stage.LIGHT_INPUTS, feature="ssao",
-                       after=("ssao",), reads=("ao_raw", "depth"), prepare=prepare_blur,
-                       writes=(Target("ao", "r8", Relative(1.0, of="depth"), clear=None),))
+                       after=("ssao",), reads=("ao_raw", DEPTH), prepare=prepare_blur,
+                       writes=(Target("ao", "r8", Relative(1.0, of=DEPTH.name), clear=None),))

@@ -19,7 +19,9 @@ import numpy as np
 
 from engine.app import App
 from engine.gpu.fullscreen import FullscreenProgram
-from engine.gpu.resources import OPAQUE, Stage, Target
+from engine.gpu.handles import DEPTH, HDR
+from engine.gpu.pass_context import PassContext
+from engine.gpu.resources import OPAQUE, Stage, Target, TranslucentSlot
 from engine.gpu.shaders import load_program
 from engine.schedule import Phase, System
 from systems.sky import ENVIRONMENT
@@ -72,7 +74,7 @@ class WaterMaterial:
         self.copy = FullscreenProgram(gl, "water/copy.frag")
         self.settings = settings
 
-    def begin(self, ctx: Any) -> None:
+    def begin(self, ctx: PassContext) -> None:
         """Copy the scene into the pass's fresh HDR texture, bind the program's inputs."""
         self.copy.draw(ctx)
         s = self.settings
@@ -112,7 +114,7 @@ class StillWaterSystem(System):
         """The material's programs."""
         self.material = WaterMaterial(gl, "water/surface.vert", self.settings)
 
-    def draw(self, ctx: Any) -> None:
+    def draw(self, ctx: PassContext) -> None:
         """The scene, then every still-water surface over it."""
         assert self.material is not None
         if ctx.frame is None:
@@ -146,6 +148,6 @@ def still_water(app: App) -> None:
     system = app.add_system(StillWaterSystem(settings))
     assert isinstance(system, StillWaterSystem)
     app.graph.add_pass("water.still", system.draw, stage=Stage.TRANSLUCENT, feature="water",
-                       prepare=system.prepare, state=OPAQUE, after=("water.sea",),
-                       before=("water.composite",), reads=("hdr", "depth", ENVIRONMENT),
-                       writes=("hdr", Target("still_zbuf", "depth24", clear=1.0)))
+                       prepare=system.prepare, state=OPAQUE, slot=TranslucentSlot.SURFACE,
+                       reads=(HDR, DEPTH, ENVIRONMENT),
+                       writes=(HDR, Target("still_zbuf", "depth24", clear=1.0)))

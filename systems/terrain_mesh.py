@@ -15,6 +15,7 @@ import esper
 import numpy as np
 
 from engine.app import App
+from engine.gpu.pass_context import PassContext
 from engine.gpu.resources import OPAQUE, Stage
 from engine.gpu.shaders import load_program
 from engine.schedule import Phase, System
@@ -120,7 +121,7 @@ class TerrainMeshSystem(System):
             if "vao" not in mesh.gpu:
                 self._upload(app.gl, mesh)
 
-    def draw(self, ctx: Any) -> None:
+    def draw(self, ctx: PassContext) -> None:
         """Draw the meshes into the G-buffer."""
         frame = ctx.frame
         if frame is None or self.program is None:
@@ -130,7 +131,7 @@ class TerrainMeshSystem(System):
             if "vao" in mesh.gpu:
                 mesh.gpu["vao"].render()
 
-    def draw_depth(self, ctx: Any) -> None:
+    def draw_depth(self, ctx: PassContext) -> None:
         """Draw the meshes' depth into each cascade redrawn now (shadow caster)."""
         frame = ctx.frame
         if frame is None or self.depth_program is None:

@@ -15,7 +15,9 @@ from typing import Any
 
 from engine.app import App
 from engine.gpu.fullscreen import FullscreenProgram
-from engine.gpu.resources import FORMATS, Read, Stage
+from engine.gpu.handles import LDR
+from engine.gpu.pass_context import PassContext
+from engine.gpu.resources import FORMATS, Read, Stage, UiSlot
 
 __all__ = ["BufferView", "buffer_view", "show_buffers", "view_tiles"]
 
@@ -73,14 +75,13 @@ def show_buffers(app: App, view: BufferView, names: list[str]) -> None:
         for s in shaders.values():
             app.on_close(s.release)
 
-    def draw(ctx: Any) -> None:
+    def draw(ctx: PassContext) -> None:
         import moderngl
 
         ctx.fbo.clear(0.0, 0.0, 0.0, 1.0)  # tiles may leave a margin
-        resources = ctx.runtime.compiled.resources
         for name, tile in zip(names, view_tiles(len(names), ctx.size), strict=True):
-            ctx.fbo.viewport = tile
-            res = resources.get(name)
+            ctx.viewport(tile)
+            res = ctx.info(name)
             if res is not None and res.format in FORMATS and FORMATS[res.format].depth:
                 mode = "depth" if name == "depth" else "light_depth"
             elif name in _NAMED:
@@ -93,6 +94,7 @@ def show_buffers(app: App, view: BufferView, names: list[str]) -> None:
             shader = shaders["array"] if layered else shaders["plain"]
             shader.draw(ctx, aliases={name: "t_source"}, u_mode=_MODES[mode])
 
-    reads = [Read(n, optional=True, default=(0.0, 0.0, 0.0, 1.0)) for n in names if n != "ldr"]
-    app.graph.add_pass("ui.buffer_view", draw, stage=Stage.UI, reads=(*reads, "ldr"),
-                       writes=("ldr",), prepare=prepare, feature="buffer_view")
+    reads = [Read(n, optional=True, default=(0.0, 0.0, 0.0, 1.0)) for n in names
+             if n != LDR.name]
+    app.graph.add_pass("ui.buffer_view", draw, stage=Stage.UI, slot=UiSlot.VIEW,
+                       reads=(*reads, LDR), writes=(LDR,), prepare=prepare, feature="buffer_view")

@@ -19,6 +19,7 @@ import numpy as np
 from engine.app import App
 from engine.frame_data import FrameData
 from engine.gpu.instanced import TEXTURES, InstancedRenderer
+from engine.gpu.pass_context import PassContext
 from engine.gpu.resources import OPAQUE, Stage
 from engine.schedule import Phase, System
 from engine.settings import SettingsGroup, setting
@@ -117,7 +118,7 @@ class VegetationSystem(System):
         self.renderer.upload((b for _, b in esper.get_component(VegetationBatch)), camera,
                              self.settings.impostor_distance if self.settings else 0.0)
 
-    def draw(self, ctx: Any) -> None:
+    def draw(self, ctx: PassContext) -> None:
         """The G-buffer pass: every uploaded instance."""
         if self.renderer is None or ctx.frame is None:
             return
@@ -129,7 +130,7 @@ class VegetationSystem(System):
             self.drawn += imp.draw(ctx.frame.view_proj, "gbuffer",
                                    self.renderer.counts_by_kind["impostor"])
 
-    def draw_shadow(self, ctx: Any) -> None:
+    def draw_shadow(self, ctx: PassContext) -> None:
         """Shadow caster: depth only, alpha-tested, into each cascade redrawn now that starts
         within `shadow.plant_distance`; only the plants inside the cascade are drawn, as full
         meshes into the first cascade and as impostor cards into the others."""

@@ -27,7 +27,17 @@ import numpy as np
 
 from engine.app import App
 from engine.gpu.fullscreen import FullscreenProgram
-from engine.gpu.resources import OPAQUE, FrameGraphError, PassState, Relative, Stage, Target
+from engine.gpu.handles import DEPTH, HDR
+from engine.gpu.pass_context import PassContext
+from engine.gpu.resources import (
+    OPAQUE,
+    FrameGraphError,
+    PassState,
+    Relative,
+    Stage,
+    Target,
+    TranslucentSlot,
+)
 from engine.gpu.shaders import load_program
 from engine.settings import SettingsGroup, setting
 from engine.sph.demo import DEMO_WATER
@@ -123,7 +133,7 @@ class FluidRenderer:
         corners = np.array([-1, -1, 1, -1, -1, 1, 1, 1], np.float32)
         self.corners = gl.buffer(corners.tobytes())
 
-    def _particles(self, ctx: Any) -> tuple[Any, int]:
+    def _particles(self, ctx: PassContext) -> tuple[Any, int]:
         """The particle buffer and its count; (None, 0) when no simulation fills it."""
         try:
             buf = ctx.buffer(PARTICLES)
@@ -142,7 +152,7 @@ class FluidRenderer:
             self.vaos[key] = vao
         return vao
 
-    def _spheres(self, ctx: Any, which: str, program: Any) -> None:
+    def _spheres(self, ctx: PassContext, which: str, program: Any) -> None:
         buf, n = self._particles(ctx)
         if ctx.frame is None or n == 0:
             return
@@ -155,19 +165,19 @@ class FluidRenderer:
         self._vao(ctx.gl, which, program, buf).render(moderngl.TRIANGLE_STRIP, vertices=4,
                                                       instances=n)
 
-    def draw_depth(self, ctx: Any) -> None:
+    def draw_depth(self, ctx: PassContext) -> None:
         """Nearest sphere surface per texel."""
         self._spheres(ctx, "depth", self.sphere_depth)
 
-    def draw_thickness(self, ctx: Any) -> None:
+    def draw_thickness(self, ctx: PassContext) -> None:
         """Summed ray lengths inside the spheres."""
         self._spheres(ctx, "thickness", self.sphere_thickness)
 
-    def _focal(self, ctx: Any) -> float:
+    def _focal(self, ctx: PassContext) -> float:
         """Texels per metre at unit eye depth in this pass's target."""
         return float(ctx.frame.proj[1][1]) * ctx.size[1] / 2.0 if ctx.frame is not None else 1.0
 
-    def draw_filter(self, ctx: Any, direction: tuple[int, int]) -> None:
+    def draw_filter(self, ctx: PassContext, direction: tuple[int, int]) -> None:
         """One direction of the separable filter."""
         assert self.filter is not None
         r = self.s.particle_radius
@@ -175,19 +185,19 @@ class FluidRenderer:
                                 u_world_radius=self.s.filter_radius * r, u_focal=self._focal(ctx),
                                 u_max_px=self.s.max_filter_px, u_range=self.s.filter_range * r)
 
-    def draw_low(self, ctx: Any) -> None:
+    def draw_low(self, ctx: PassContext) -> None:
         """Quarter-resolution mean of the smoothed depth."""
         assert self.low is not None
         self.low.draw(ctx, u_factor=4)
 
-    def draw_normals(self, ctx: Any) -> None:
+    def draw_normals(self, ctx: PassContext) -> None:
         """Normals and eye depth of the smoothed surface."""
         assert self.normals is not None
         r = self.s.particle_radius
         self.normals.draw(ctx, u_interpolate=int(self.s.filter == "gaussian" and self.s.filter_radius > 0),
                           u_blend=(20.0 * r, 80.0 * r))
 
-    def draw_composite(self, ctx: Any) -> None:
+    def draw_composite(self, ctx: PassContext) -> None:
         """Shade the fluid over the scene."""
         assert self.composite is not None
         self.composite.draw(ctx, u_absorption=self.s.absorption(), u_scatter=self.s.colour(),
@@ -220,11 +230,11 @@ def fluid(app: App) -> None:
     size = _fluid_size(app, s)
     add = app.graph.add_pass
     add("fluid.depth", r.draw_depth, stage=Stage.TRANSLUCENT, feature=FEATURE, prepare=r.prepare,
-        reads=(PARTICLES, "depth"), state=OPAQUE,
+        reads=(PARTICLES, DEPTH), state=OPAQUE,
         writes=(Target("fluid_depth", "r32f", size, filter="nearest"),
                 Target("fluid_zbuf", "depth24", Relative(1.0, of="fluid_depth"), clear=1.0)))
     add("fluid.thickness", r.draw_thickness, stage=Stage.TRANSLUCENT, feature=FEATURE,
-        prepare=r.prepare, reads=(PARTICLES, "depth"),
+        prepare=r.prepare, reads=(PARTICLES, DEPTH),
         state=PassState(blend="additive", depth_write=False),
         writes=(Target("fluid_thickness", "r16f", Relative(1.0, of="fluid_depth")),))
     add("fluid.filter_x", lambda ctx: r.draw_filter(ctx, (1, 0)), stage=Stage.TRANSLUCENT,
@@ -244,7 +254,8 @@ def fluid(app: App) -> None:
         writes=(Target("fluid_normal", "rgba32f", Relative(1.0, of="fluid_depth"),
                        filter="nearest"),))
     add("water.composite", r.draw_composite, stage=Stage.TRANSLUCENT, feature=FEATURE,
-        reads=("hdr", "depth", "fluid_normal", "fluid_thickness", ENVIRONMENT), writes=("hdr",))
+        slot=TranslucentSlot.FLUID,
+        reads=(HDR, DEPTH, "fluid_normal", "fluid_thickness", ENVIRONMENT), writes=(HDR,))
 
 
 def _fluid_size(app: App, s: WaterSettings) -> Any:

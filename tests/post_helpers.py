@@ -28,12 +28,13 @@ def hdr_source(image: dict):
     return feature
 
 
-def probe(name: str, stage: Stage, after: tuple[str, ...], out: dict):
-    """A feature whose side-effect pass copies resource `name` into out[name] each frame."""
+def probe(name: str, stage: Stage, out: dict, slot: int = 0):
+    """A feature whose side-effect pass copies resource `name` into out[name] each frame
+    (after the pass creating it when that runs in `stage`, else at `slot`)."""
     def feature(app):
         def draw(ctx):
             out[name] = read_tex(ctx.texture(name))
 
-        app.graph.add_pass(f"test.probe.{name}", draw, stage=stage, reads=(name,), after=after,
+        app.graph.add_pass(f"test.probe.{name}", draw, stage=stage, reads=(name,), slot=slot,
                            side_effect=True)
     return feature

@@ -5,6 +5,7 @@ from engine.gpu.framegraph import FrameGraph
 from engine.gpu.resources import (
     OPAQUE,
     Buffer,
+    HdrSlot,
     PassState,
     Read,
     Relative,
@@ -81,15 +82,15 @@ def full_chain() -> FrameGraph:
         reads=("hdr", "depth", "fluid_smooth", "fluid_normal", "fluid_thickness", "env_cube"),
         writes=("hdr",))
     # HDR_POST: god rays, then a 6-level bloom pyramid sized from hdr
-    add("god_rays.mask", noop, stage=Stage.HDR_POST, feature="god_rays", reads=("depth",),
-        writes=(Target("rays_mask", "r8", Relative(0.5, of="hdr")),))
-    add("god_rays", noop, stage=Stage.HDR_POST, feature="god_rays", after=("god_rays.mask",),
-        reads=("hdr", "rays_mask"), writes=("hdr",))
-    add("bloom.down", noop, stage=Stage.HDR_POST, feature="bloom", after=("god_rays",),
+    add("god_rays.mask", noop, stage=Stage.HDR_POST, slot=HdrSlot.LIGHT, feature="god_rays",
+        reads=("depth",), writes=(Target("rays_mask", "r8", Relative(0.5, of="hdr")),))
+    add("god_rays", noop, stage=Stage.HDR_POST, slot=HdrSlot.LIGHT, feature="god_rays",
+        after=("god_rays.mask",), reads=("hdr", "rays_mask"), writes=("hdr",))
+    add("bloom.down", noop, stage=Stage.HDR_POST, slot=HdrSlot.BLOOM, feature="bloom",
         reads=("hdr",), writes=(Target("bloom_pyramid", "rgba16f", Relative(0.5, of="hdr"),
                                        mips=6),))
-    add("bloom.apply", noop, stage=Stage.HDR_POST, feature="bloom", after=("bloom.down",),
-        reads=("hdr", "bloom_pyramid"), writes=("hdr",))
+    add("bloom.apply", noop, stage=Stage.HDR_POST, slot=HdrSlot.BLOOM, feature="bloom",
+        after=("bloom.down",), reads=("hdr", "bloom_pyramid"), writes=("hdr",))
     # TONEMAP: auto exposure (persistent history), local tone mapping
     add("exposure", noop, stage=Stage.TONEMAP, feature="tonemap", reads=("hdr",),
         writes=(Target("exposure", "r32f", (1, 1), persistent=True),))

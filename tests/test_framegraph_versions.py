@@ -9,6 +9,7 @@ from engine.gpu.resources import (
     OPAQUE,
     Buffer,
     FrameGraphError,
+    HdrSlot,
     PassState,
     Read,
     Relative,
@@ -189,12 +190,13 @@ def test_optional_read_without_producer_gets_a_default_unit():
 
 def test_disabling_a_feature_culls_exactly_its_passes():
     g = base()
-    g.add_pass("bloom.bright", noop, stage=Stage.HDR_POST, reads=("hdr",),
+    g.add_pass("bloom.bright", noop, stage=Stage.HDR_POST, slot=HdrSlot.BLOOM, reads=("hdr",),
                writes=(Target("bloom_bright", "rgba16f", Relative(0.5)),), feature="bloom")
-    g.add_pass("bloom.apply", noop, stage=Stage.HDR_POST, reads=("hdr", "bloom_bright"),
-               writes=("hdr",), after=("bloom.bright",), feature="bloom")
-    g.add_pass("rays", noop, stage=Stage.HDR_POST, reads=("hdr",), writes=("hdr",),
-               before=("bloom.bright",), feature="god_rays")
+    g.add_pass("bloom.apply", noop, stage=Stage.HDR_POST, slot=HdrSlot.BLOOM,
+               reads=("hdr", "bloom_bright"), writes=("hdr",), after=("bloom.bright",),
+               feature="bloom")
+    g.add_pass("rays", noop, stage=Stage.HDR_POST, slot=HdrSlot.LIGHT, reads=("hdr",),
+               writes=("hdr",), feature="god_rays")
     on = {p.name for p in g.compile((8, 8)).passes}
     g.set_feature_enabled("bloom", False)
     off = g.compile((8, 8))

@@ -94,8 +94,7 @@ def test_report_blur_reproduces_its_5x5_kernel_on_one_bright_texel(gl_ctx):
     hdr = np.zeros((h, w, 3), np.float32)
     hdr[20:22, 30:32] = 4.0  # one half-size texel (15, 10) is 4 where the rest is 0
     out: dict = {}
-    app = run_synthetic(gl_ctx, {"hdr": hdr}, (bloom, probe("bloom_blur1", Stage.HDR_POST,
-                                                            ("bloom.blur1",), out)),
+    app = run_synthetic(gl_ctx, {"hdr": hdr}, (bloom, probe("bloom_blur1", Stage.HDR_POST, out)),
                         {"bloom.enabled": True, "bloom.method": "report",
                          "bloom.threshold": 1.0}, (w, h))
     try:
@@ -237,8 +236,8 @@ def test_ssao_darkens_the_crease_not_the_plane_and_makes_no_halo(gl_ctx, method)
         app.settings.set("ssao.method", method)
         app.settings.set("ssao.radius", 6.0)
         app.settings.set("shadow.enabled", False)
-        probe("ao", Stage.LIGHTING, ("lighting",), out)(app)
-        probe("depth", Stage.LIGHTING, ("lighting",), out)(app)
+        probe("ao", Stage.LIGHTING, out)(app)
+        probe("depth", Stage.LIGHTING, out)(app)
 
     app = App(gl=gl_ctx, output_size=(160, 120))
     app.use(plugin, block_scene)

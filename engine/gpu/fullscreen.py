@@ -8,6 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from engine.gpu.pass_context import PassContext
 from engine.gpu.shaders import load_program
 from engine.paths import SHADERS
 
@@ -18,12 +19,13 @@ class FullscreenProgram:
     """A fragment shader drawn over the whole target with `common/fullscreen.vert`."""
 
     def __init__(self, gl: Any, fragment: str, defines: dict[str, object] | None = None,
-                 root: Path = SHADERS) -> None:
+                 root: Path | None = None) -> None:
         self.gl = gl
-        self.program = load_program(gl, "common/fullscreen.vert", fragment, defines, root=root)
+        self.program = load_program(gl, "common/fullscreen.vert", fragment, defines,
+                                    root=root or SHADERS)
         self.vao = gl.vertex_array(self.program, [])
 
-    def draw(self, ctx: Any, aliases: dict[str, str] | None = None, **uniforms: Any) -> None:
+    def draw(self, ctx: PassContext, aliases: dict[str, str] | None = None, **uniforms: Any) -> None:
         """Bind the pass's inputs, set frame and extra uniforms, and draw."""
         ctx.bind(self.program, aliases)
         if ctx.frame is not None:
@@ -33,7 +35,7 @@ class FullscreenProgram:
                 self.program[name].value = value
         self.vao.render(vertices=3)
 
-    def draw_source(self, ctx: Any, **uniforms: Any) -> None:
+    def draw_source(self, ctx: PassContext, **uniforms: Any) -> None:
         """Draw a pass with a single input, sampled as `t_source` whatever its name."""
         (source,) = ctx.units
         self.draw(ctx, aliases={source: "t_source"}, **uniforms)

@@ -2,8 +2,9 @@
 
 It shows the whole recipe for a new full-screen effect in one file: a settings group
 (`heat_haze.enabled`, `heat_haze.strength`), a SIM system placed by name
-(`after="sun"`), and one HDR_POST pass that reads `hdr` and hands on its next version
-(`fullscreen_effect`), without naming any neighbour. Load it with
+(`after="sun"`), and one HDR_POST pass in the DISTORT slot that reads `hdr` and hands on
+its next version (`fullscreen_effect`), without naming any neighbour; its shader,
+`heat_haze.frag`, sits beside this file. Load it with
 `terra render --mod game/mods/heat_haze.py --set heat_haze.strength=2`.
 """
 
@@ -11,11 +12,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import esper
 
 from engine.app import App
 from engine.components import Sun
+from engine.gpu.resources import HdrSlot
 from engine.schedule import Phase, System
 from engine.settings import SettingsGroup, setting
 from systems.post import fullscreen_effect
@@ -64,7 +67,7 @@ def mod(app: App) -> None:
     haze = HeatHaze()
     esper.create_entity(haze)
     app.add_system(HeatHazeSystem(haze))
-    fullscreen_effect(app, "heat_haze", "mods/heat_haze.frag", feature="heat_haze",
-                      after=("god_rays", "bloom.apply", "bloom.apply_report"),
+    fullscreen_effect(app, "heat_haze", "heat_haze.frag", slot=HdrSlot.DISTORT,
+                      feature="heat_haze", root=Path(__file__).parent,
                       uniforms=lambda: {"u_strength": haze.strength * 0.004 * settings.strength,
                                         "u_time": haze.phase})
