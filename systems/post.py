@@ -45,18 +45,23 @@ def fullscreen_effect(app: App, name: str, fragment: str, *,
                       before: Sequence[str] = (), feature: str | None = None,
                       defines: dict[str, object] | None = None,
                       frame_uniforms: Callable[[PassContext], dict[str, Any]] | None = None,
-                      root: Path | None = None) -> PassDecl:
+                      root: Path | None = None,
+                      prepare: Callable[[Any], None] | None = None) -> PassDecl:
     """Declare a full-screen effect pass `name` at `slot` of `stage`: `source` in (as
     `t_source`), its next version out. `uniforms()` is called every frame for the shader's
     uniforms, and `frame_uniforms(ctx)` for those computed from the pass context (its
     `ctx.frame`); `reads` are further inputs (sampled as `t_<name>`). `fragment` is found
-    under `root` first (a mod's folder: its shader beside its file), then in `shaders/`.
-    The pass belongs to the mod registering now.
+    under `root` first (a mod's folder: its shader beside its file), then in `shaders/`;
+    `prepare(gl)`, when given, builds the effect's own GL objects (a look-up table) once
+    before the first frame. The pass belongs to the mod registering now.
     """
     programs: list[FullscreenProgram] = []
     source_name = resource_name(source)
+    extra = prepare
 
-    def prepare(gl: Any) -> None:
+    def prepare_all(gl: Any) -> None:
+        if extra is not None:
+            extra(gl)
         programs.append(FullscreenProgram(gl, fragment, defines, root=root))
         app.on_close(programs[0].release)
 
@@ -68,7 +73,7 @@ def fullscreen_effect(app: App, name: str, fragment: str, *,
 
     return app.graph.add_pass(name, draw, stage=stage, slot=slot, priority=priority,
                               reads=(source, *reads), writes=(source,), after=after,
-                              before=before, feature=feature, prepare=prepare)
+                              before=before, feature=feature, prepare=prepare_all)
 
 
 OPERATORS = ("aces", "report", "reinhard", "fusion")
