@@ -13,7 +13,15 @@ from typing import Any
 
 from engine.errors import DeviceUnavailable
 
-__all__ = ["ClDevice", "create_cl_context", "build_program", "set_scalar"]
+__all__ = ["ClDevice", "create_cl_context", "build_program", "set_scalar", "STRICT_PRAGMA",
+           "UNSAFE_MATH_OPTIONS"]
+
+# Every program is built without contracting a * b + c into one fused operation and without
+# the options that let the compiler reorder or approximate float arithmetic: whether a
+# device fuses, and how, is the device's choice, and the replay hashes compare exact bits.
+STRICT_PRAGMA = "#pragma OPENCL FP_CONTRACT OFF"
+UNSAFE_MATH_OPTIONS = ("-cl-fast-relaxed-math", "-cl-unsafe-math-optimizations", "-cl-mad-enable",
+                       "-cl-finite-math-only", "-cl-no-signed-zeros", "-cl-denorms-are-zero")
 
 _FIX = "install pyopencl and pocl-binary-distribution (pip install pyopencl pocl-binary-distribution)"
 
@@ -68,20 +76,31 @@ def create_cl_context(prefer: str = "gpu") -> ClDevice:
     return ClDevice(context=context, queue=queue, device=device)
 
 
-def build_program(dev: ClDevice, source: str, defines: dict[str, object] | None = None) -> Any:
+def build_program(dev: ClDevice, source: str, defines: dict[str, object] | None = None,
+                  options: list[str] | tuple[str, ...] = ()) -> Any:
     """Compile OpenCL C `source` with `defines` injected as -D options.
 
-    A build failure raises `TerraError` carrying the compiler log, so kernel
-    typos name their line.
+    The source gets `STRICT_PRAGMA` in front of it, division and sqrt are correctly rounded
+    where the device can do that, and an option of `UNSAFE_MATH_OPTIONS` is refused, so
+    a kernel computes the same bits on every device that builds it. A build failure raises
+    `TerraError` carrying the compiler log, so kernel typos name their line.
     """
     import pyopencl as cl
 
     from engine.errors import TerraError
 
-    options = [f"-D{k}={v}" for k, v in (defines or {}).items()]
-    program = cl.Program(dev.context, source)
+    unsafe = [o for o in options if o in UNSAFE_MATH_OPTIONS]
+    if unsafe:
+        raise TerraError(f"OpenCL build option {unsafe[0]} would make results depend on the "
+                         "device; it is not allowed")
+    flags = [f"-D{k}={v}" for k, v in (defines or {}).items()] + list(options)
+    exact = cl.device_fp_config.CORRECTLY_ROUNDED_DIVIDE_SQRT
+    if int(getattr(dev.device, "single_fp_config", 0)) & exact:
+        flags.append("-cl-fp32-correctly-rounded-divide-sqrt")
+    # the #line keeps the compiler's line numbers those of `source`
+    program = cl.Program(dev.context, f"{STRICT_PRAGMA}\n#line 1\n{source}")
     try:
-        return program.build(options=options)
+        return program.build(options=flags)
     except cl.RuntimeError as exc:
         raise TerraError(f"OpenCL build failed:\n{exc}") from exc
 

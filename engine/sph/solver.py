@@ -28,7 +28,7 @@ from engine.paths import KERNELS
 from engine.sph.params import SOLVERS, SphParams
 from engine.sph.setup import IMMORTAL, Box, EmitterSpec, HeightField, emitter_slots
 
-__all__ = ["SphSolver", "SphStats", "GRIDS", "SOLVERS", "kernel_defines"]
+__all__ = ["SphSolver", "SphStats", "GRIDS", "SOLVERS", "LANES", "kernel_defines"]
 
 GRIDS = ("atomic", "sorted")
 _SOURCES = ("sph_common.cl", "sph_grid.cl", "sph_forces_{grid}.cl", "sph_integrate.cl")
@@ -38,6 +38,12 @@ _SCAN_B = 256
 _NSTATS = 8
 _BIG = 1.0e30  # "no wall" coordinate (finite: nothing infinite enters a kernel)
 _BAND = 8  # rows of cells per band in the cell order (cache blocking)
+# SIMD lanes of the sorted grid's candidate loops, the same on every device: each lane adds
+# every LANES-th neighbour and the lanes are added last, so the lane count fixes the order
+# of every sum (a width from the device would give each device other bits). 8 fills an AVX2
+# register; 16 is not compiled by every PoCL (LLVM 14 targets Zen 4 as znver3, without
+# AVX-512, and aborts on float16 code).
+LANES = 8
 
 
 @dataclass(slots=True)
@@ -143,8 +149,7 @@ class SphSolver:
         self.stats = SphStats()
         if self.n >= 1 << 24:
             raise TerraError(f"SPH supports fewer than 2**24 particles, got {self.n}")
-        native = int(getattr(dev.device, "native_vector_width_float", 4) or 4)
-        self.vw = 16 if native >= 16 else 8 if native >= 8 else 4
+        self.vw = LANES
         defines = kernel_defines(params, self.n, self.origin, self.dims, walls, terrain,
                                  self.sorted, cap, self.vw, len(emitters))
         sources = list(_SOURCES)
