@@ -2,7 +2,10 @@
 
 A replay file is versioned text (never pickle):
 
-    terra-replay 1
+    terra-replay 2
+    engine 0.1.0
+    opencl pthread-AMD EPYC, AuthenticAMD, OpenCL 3.0 PoCL ..., driver 3.0-rc2, platform ...
+    numpy 2.4.6 X86_V2 X86_V3 X86_V4 AVX512_ICL
     seed 7
     config {"scene": "demo"}
     hash-every 1
@@ -13,7 +16,9 @@ A replay file is versioned text (never pickle):
 
 `e` lines are the input events of a tick, `h` lines the state hashes after
 that tick, and `end` closes the file with the number of hash lines and a
-checksum of everything above it. Replaying feeds the events back in and
+checksum of everything above it. `engine`, `opencl` and `numpy` say what the
+recording ran on (engine.machine; a version 1 file has none of them: unknown), so
+that a divergence on another machine names the differences too. Replaying feeds the events back in and
 compares every hash; the first mismatch names the tick and the component. A
 file edited after recording fails its checksum: replaying still locates the
 first tick where the run differs, and a file whose remaining hashes all match
@@ -25,23 +30,26 @@ from __future__ import annotations
 import hashlib
 import json
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from engine.errors import TerraError
 from engine.input import InputEvent, InputSource, RecordedInput
+from engine.machine import Machine, machine_difference, this_machine
 
 __all__ = ["FORMAT_VERSION", "Recording", "Divergence", "ReplayError", "Recorder", "record",
            "verify", "RecordingInterrupted"]
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+READABLE_VERSIONS = (1, 2)  # version 1: no engine/opencl/numpy lines
 MAGIC = "terra-replay"
 MAX_TICKS = 10_000_000  # 46 hours at 60 Hz
 MAX_SEED = 2**32 - 1
 MAX_LINE = 1 << 20  # bytes in one line (the config line is the longest)
 MAX_EVENTS_PER_TICK = 1000
 MAX_FILE_BYTES = 512 << 20
+MAX_MACHINE_TEXT = 1000  # characters of an engine/opencl/numpy line's value
 
 
 class ReplayError(TerraError):
@@ -63,6 +71,7 @@ class Recording:
     events: dict[int, list[InputEvent]] = field(default_factory=dict)
     hashes: dict[int, dict[str, str]] = field(default_factory=dict)
     modified: bool = False  # the file's checksum did not match its content
+    machine: Machine = field(default_factory=Machine)  # what it was recorded on
 
     def expected_hash_ticks(self) -> list[int]:
         """The ticks after which a hash line must exist."""
@@ -71,7 +80,9 @@ class Recording:
 
     def dumps(self) -> str:
         """The recording as replay-file text."""
-        lines = [f"{MAGIC} {FORMAT_VERSION}", f"seed {self.seed}",
+        lines = [f"{MAGIC} {FORMAT_VERSION}"]
+        lines += [f"{name} {value}" for name, value in self.machine.items() if value is not None]
+        lines += [f"seed {self.seed}",
                  f"config {json.dumps(self.config, sort_keys=True)}",
                  f"hash-every {self.hash_every}", f"ticks {self.ticks}"]
         for t in range(self.ticks):
@@ -108,9 +119,10 @@ class Recording:
         if len(head) != 2 or head[0] != MAGIC:
             raise ReplayError(f"{path}:1: not a terra replay file (expected '{MAGIC} "
                               f"{FORMAT_VERSION}')")
-        if head[1] != str(FORMAT_VERSION):
+        if head[1] not in [str(v) for v in READABLE_VERSIONS]:
             raise ReplayError(f"{path}:1: replay format version {head[1]} is not supported "
-                              f"(this terra reads version {FORMAT_VERSION}); record it again")
+                              f"(this terra reads versions "
+                              f"{', '.join(map(str, READABLE_VERSIONS))}); record it again")
         rec = cls(seed=0, config={})
         end = None
         for number, line in enumerate(lines[1:], start=2):
@@ -151,6 +163,10 @@ class Recording:
             except TerraError as exc:
                 raise ValueError(str(exc)) from None
             self.config = config
+        elif word in ("engine", "opencl", "numpy"):
+            if not rest or len(rest) > MAX_MACHINE_TEXT or not rest.isprintable():
+                raise ValueError(f"{word} must be 1..{MAX_MACHINE_TEXT} printable characters")
+            self.machine = replace(self.machine, **{word: rest})
         elif word == "hash-every":
             self.hash_every = int(rest)
             if self.hash_every < 1:
@@ -194,6 +210,7 @@ class Divergence:
     component: str
     expected: str
     got: str
+    machines: str = ""  # "recorded on X, verified on Y" where the machines differ
 
     def __str__(self) -> str:
         if self.component == "hash line":
@@ -201,8 +218,9 @@ class Divergence:
         if self.component == "checksum":
             return ("replay file was modified after recording (checksum mismatch); "
                     "every hash that remains matches")
+        where = f"; {self.machines}" if self.machines else ""
         return (f"replay diverges at tick {self.tick}: {self.component} "
-                f"(recorded {self.expected}, replayed {self.got})")
+                f"(recorded {self.expected}, replayed {self.got}){where}")
 
 
 class Recorder:
@@ -239,6 +257,7 @@ class Recorder:
         is not hashed again: the recording ends at the last tick that has a hash.
         """
         rec = self.recording
+        rec.machine = this_machine(app)
         if interrupted:
             last = max(rec.hashes, default=-1)
             rec.ticks = last + 1
@@ -273,7 +292,10 @@ def record(app: Any, source: InputSource, ticks: int, hash_every: int = 1) -> Re
 
 
 def verify(rec: Recording, make_app: Callable[[Recording], Any]) -> tuple[Divergence | None, int]:
-    """Replay `rec` in a fresh app; return (first divergence or None, hash checks made)."""
+    """Replay `rec` in a fresh app; return (first divergence or None, hash checks made).
+
+    A divergence names the fields of `rec.machine` that differ from this machine's.
+    """
     missing = [t for t in rec.expected_hash_ticks() if t not in rec.hashes]
     try:
         app = make_app(rec)
@@ -283,6 +305,7 @@ def verify(rec: Recording, make_app: Callable[[Recording], Any]) -> tuple[Diverg
     try:
         app.resources[InputSource] = RecordedInput(rec.events)
         app.run_ticks(0)
+        machines = machine_difference(rec.machine, this_machine(app))
         for t in range(rec.ticks):
             app.tick()
             if t in missing:
@@ -292,7 +315,8 @@ def verify(rec: Recording, make_app: Callable[[Recording], Any]) -> tuple[Diverg
                 got = app.state_hashes()
                 for name, expected in rec.hashes[t].items():
                     if got.get(name) != expected:
-                        return Divergence(t, name, expected, got.get(name, "missing")), checks
+                        return Divergence(t, name, expected, got.get(name, "missing"),
+                                          machines), checks
     finally:
         app.close()
     if rec.modified:

@@ -13,7 +13,6 @@ import importlib
 import pkgutil
 import signal
 import sys
-from importlib.metadata import PackageNotFoundError, version
 from typing import Any, NoReturn
 
 from engine.errors import TerraError
@@ -58,10 +57,9 @@ class TerraParser(argparse.ArgumentParser):
 
 
 def _version() -> str:
-    try:
-        return version("terra")
-    except PackageNotFoundError:  # running from a source tree that was not installed
-        return "unknown"
+    from engine.machine import engine_version
+
+    return engine_version()
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -102,6 +102,7 @@ def run_record(args: argparse.Namespace) -> int:
 
 def run_replay(args: argparse.Namespace) -> int:
     """Replay (and verify) a file."""
+    from engine.machine import engine_version, machine_difference, this_machine
     from engine.progress import progress_bar
     from engine.replay import Recording, verify
     from engine.replay_checks import resolve_mods
@@ -111,6 +112,10 @@ def run_replay(args: argparse.Namespace) -> int:
         input_file(mod, "--mod")
     rec = Recording.load(args.file)
     mods = resolve_mods(rec.config.get("mods", []), args.allow_mods, args.mod)
+    recorded, running = rec.machine.engine, engine_version()
+    if args.verify and recorded is not None and recorded != running:
+        print(f"terra replay: {args.file}: recorded on terra {recorded}, verified on terra "
+              f"{running}: the hashes may differ", file=sys.stderr)
     with progress_bar(rec.ticks, "replay", "tick") as bar:
         factory = _app_factory(mods, bar)
         try:
@@ -124,5 +129,7 @@ def run_replay(args: argparse.Namespace) -> int:
     if divergence is not None:
         print(f"terra replay: {args.file}: {divergence}", file=sys.stderr)
         return 1
-    print(f"replay verified: {rec.ticks} ticks, {checks} hash checks match")
+    machines = machine_difference(rec.machine, this_machine(factory.apps[-1]))
+    where = f" ({machines})" if machines else ""
+    print(f"replay verified: {rec.ticks} ticks, {checks} hash checks match{where}")
     return 0
