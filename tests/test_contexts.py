@@ -52,3 +52,66 @@ def test_no_opencl_platform_is_a_clear_error(monkeypatch):
     monkeypatch.setattr(cl, "get_platforms", lambda: [])
     with pytest.raises(DeviceUnavailable, match="pocl-binary-distribution"):
         create_cl_context()
+
+
+@pytest.mark.opencl
+@pytest.mark.parametrize("grid,solver", [("sorted", "wcsph"), ("atomic", "wcsph"),
+                                         ("sorted", "dfsph")])
+def test_every_program_is_built_without_contraction_or_fast_math(cl_device, monkeypatch, grid,
+                                                                 solver):
+    """The SPH solver's program (every grid and solver) starts with FP_CONTRACT OFF and is
+    built without an option that lets the device reorder or approximate float arithmetic."""
+    import pyopencl as cl
+
+    from engine.gpu.cl import STRICT_PRAGMA, UNSAFE_MATH_OPTIONS
+    from engine.sph.params import SphParams
+    from engine.sph.scenes import lattice
+    from engine.sph.setup import Box
+    from engine.sph.solver import SphSolver
+
+    built = []
+
+    class Recorded(cl.Program):
+        def __init__(self, context, source):
+            self.recorded_source = source
+            super().__init__(context, source)
+
+        def build(self, options=None, devices=None, cache_dir=None):
+            built.append((self.recorded_source, list(options or [])))
+            return super().build(options=options, devices=devices, cache_dir=cache_dir)
+
+    monkeypatch.setattr(cl, "Program", Recorded)
+    box = Box((-0.05, 0.0, -0.05), (0.05, 0.1, 0.05))
+    SphSolver(cl_device, SphParams(dx=0.01, solver=solver),
+              lattice((-0.02, 0.01, -0.02), (4, 4, 4), 0.01), box, walls=box, grid=grid).step()
+    assert len(built) == 1
+    source, options = built[0]
+    assert source.startswith(STRICT_PRAGMA + "\n")
+    assert "FP_CONTRACT ON" not in source and "FP_CONTRACT FAST" not in source
+    assert not set(options) & set(UNSAFE_MATH_OPTIONS)
+    assert "-cl-fast-relaxed-math" in UNSAFE_MATH_OPTIONS
+
+
+def test_no_program_is_built_outside_build_program():
+    """Every OpenCL program goes through engine.gpu.cl.build_program (so gets its pragma)."""
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    opencl_program = re.compile(r"\b(cl|pyopencl)\.Program\(")
+    found = [str(p.relative_to(root)) for d in ("engine", "game", "systems", "bench")
+             for p in (root / d).rglob("*.py")
+             if opencl_program.search(p.read_text(encoding="utf-8"))
+             and p.relative_to(root).as_posix() != "engine/gpu/cl.py"]
+    assert found == []
+
+
+@pytest.mark.opencl
+def test_unsafe_math_options_are_refused_and_build_errors_keep_their_lines(cl_device):
+    from engine.errors import TerraError
+    from engine.gpu.cl import build_program
+
+    with pytest.raises(TerraError, match="-cl-fast-relaxed-math would make results depend"):
+        build_program(cl_device, "__kernel void k() {}", options=["-cl-fast-relaxed-math"])
+    with pytest.raises(TerraError, match=r"\.cl:3:\d+: "):  # the pragma moves no line
+        build_program(cl_device, "__kernel void k() {\n  int a = 0;\n  undefined_call(a);\n}")
