@@ -35,9 +35,20 @@ class Machine:
         return [name for name, value in self.items()
                 if value is None or value != getattr(other, name)]
 
-    def describe(self, names: list[str]) -> str:
-        """The fields `names` as text, e.g. 'terra 0.1.0 and numpy 2.4.6 X86_V2 X86_V3'."""
-        return " and ".join(f"{_LABELS[n]} {getattr(self, n) or 'unknown'}" for n in names)
+    def describe(self, names: list[str], other: Machine | None = None) -> str:
+        """The fields `names` as text, e.g. 'terra 0.1.0 and numpy 2.4.6 X86_V2 X86_V3'; of an
+        OpenCL device that `other` knows too, only the parts that differ from its."""
+        def value(name: str) -> str:
+            mine, theirs = getattr(self, name), getattr(other, name, None)
+            if mine is None:
+                return "unknown"
+            if name == "opencl" and theirs is not None:
+                a, b = mine.split(", "), theirs.split(", ")
+                if len(a) == len(b):
+                    return ", ".join(x for x, y in zip(a, b, strict=True) if x != y) or mine
+            return str(mine)
+
+        return " and ".join(f"{_LABELS[n]} {value(n)}" for n in names)
 
 
 def engine_version() -> str:
@@ -67,7 +78,7 @@ def numpy_features() -> str:
     import numpy as np
 
     try:
-        from numpy._core import _multiarray_umath as umath
+        from numpy._core import _multiarray_umath as umath  # type: ignore[attr-defined]
     except ImportError:  # numpy 1.x
         from numpy.core import _multiarray_umath as umath  # type: ignore[no-redef]
     have = umath.__cpu_features__
@@ -92,4 +103,5 @@ def machine_difference(recorded: Machine, verifying: Machine) -> str:
     names = recorded.differences(verifying)
     if not names:
         return ""
-    return f"recorded on {recorded.describe(names)}, verified on {verifying.describe(names)}"
+    return (f"recorded on {recorded.describe(names, verifying)}, "
+            f"verified on {verifying.describe(names, recorded)}")

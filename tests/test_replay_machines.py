@@ -44,6 +44,10 @@ def test_difference_names_only_the_fields_that_differ():
     b = Machine("0.1.0", "basic-cpu", "2.4.6 X86_V2 X86_V3")
     assert machine_difference(a, b) == ("recorded on OpenCL device pthread-cpu, "
                                         "verified on OpenCL device basic-cpu")
+    gpu = Machine("0.1.0", "dev-a, vendor, OpenCL 3.0 X, driver 1, platform P", a.numpy)
+    other = Machine("0.1.0", "dev-b, vendor, OpenCL 3.0 Y, driver 1, platform P", a.numpy)
+    assert machine_difference(gpu, other) == ("recorded on OpenCL device dev-a, OpenCL 3.0 X, "
+                                              "verified on OpenCL device dev-b, OpenCL 3.0 Y")
     unknown = machine_difference(Machine(), b)
     assert unknown.startswith("recorded on terra unknown and OpenCL device unknown and numpy "
                               "unknown, verified on terra 0.1.0")
