@@ -17,12 +17,12 @@ A replay file is versioned text (never pickle):
 `e` lines are the input events of a tick, `h` lines the state hashes after
 that tick, and `end` closes the file with the number of hash lines and a
 checksum of everything above it. `engine`, `opencl` and `numpy` say what the
-recording ran on (engine.machine; a version 1 file has none of them: unknown), so
-that a divergence on another machine names the differences too. Replaying feeds the events back in and
-compares every hash; the first mismatch names the tick and the component. A
-file edited after recording fails its checksum: replaying still locates the
-first tick where the run differs, and a file whose remaining hashes all match
-is still reported as modified.
+recording ran on (engine.machine; a version 1 file has none of them: unknown),
+so that a divergence on another machine names the differences too. Replaying
+feeds the events back in and compares every hash; the first mismatch names the
+tick and the component. A file edited after recording fails its checksum:
+replaying still locates the first tick where the run differs, and a file whose
+remaining hashes all match is still reported as modified.
 """
 
 from __future__ import annotations
