@@ -168,3 +168,29 @@ def test_replay_recorded_on_one_device_verifies_on_another(tmp_path):
                            f"device {names[0]}")
     assert f"verified on OpenCL device {names[1]}" in line
     assert f"NPY_DISABLE_CPU_FEATURES={feature})" in line
+
+
+def test_old_replay_verifies_and_its_divergence_says_unknown(tmp_path, capsys):
+    """A format 1 file (no machine lines, its own checksum) verifies; a divergence in it says
+    the recording's machine is unknown."""
+    from engine.replay import _checksum
+
+    path = _record_mesh(tmp_path)
+    rec = Recording.load(path)
+
+    def write_v1(r: Recording) -> None:
+        r.machine = Machine()
+        body = r.dumps().rsplit("end ", 1)[0].replace("terra-replay 2\n", "terra-replay 1\n", 1)
+        path.write_text(body + f"end {len(r.hashes)} {_checksum(body)}\n")
+
+    write_v1(rec)
+    assert not Recording.load(path).modified
+    capsys.readouterr()
+    assert main(["replay", str(path), "--verify"]) == 0
+    out, err = capsys.readouterr()
+    assert "6 hash checks match (recorded on terra unknown and OpenCL device unknown" in out
+    assert "may differ" not in err  # an unknown version is not named as another one
+    rec.hashes[2]["sun"] = "f" * 16
+    write_v1(rec)
+    assert main(["replay", str(path), "--verify"]) == 1
+    assert "replay diverges at tick 2: sun" in capsys.readouterr().err
