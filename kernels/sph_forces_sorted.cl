@@ -15,18 +15,7 @@
 typedef float floatVu __attribute__((ext_vector_type(VW), aligned(4)));
 #define VLOAD(off, p) (*(global const floatVu*)(p))
 #define MASKF(m, v) asfloatV(asintV(v) & (m))  // v where the lane mask m is set, else 0
-#if VW == 16 && defined(__AVX512F__) && __has_builtin(__builtin_ia32_rsqrt14ps512_mask)
-// rsqrt is one of those calls; AVX-512's 14-bit estimate plus one Newton step is good to
-// about 1e-7 relative (inf / NaN for r2 = 0 only in lanes that are masked out).
-typedef float v16sf_ __attribute__((vector_size(64)));
-#define AS_V16SF(x) __builtin_astype((x), v16sf_)
-#define RSQRT_EST(x)                                                                     \
-    __builtin_astype(__builtin_ia32_rsqrt14ps512_mask(AS_V16SF(x), AS_V16SF((floatV)(0.0f)), \
-                                                      (unsigned short)0xFFFF), floatV)
-#define RSQRTV(x, y) (y = RSQRT_EST(x), y * (1.5f - 0.5f * (x) * y * y))
-#else
 #define RSQRTV(x, y) rsqrt(x)
-#endif
 #if VW == 4
 #define LANES ((float4)(0, 1, 2, 3))
 #elif VW == 8

@@ -42,6 +42,31 @@ def test_sorted_grid_is_bit_identical_across_runs(cl_device, solver):
     assert np.count_nonzero(pos[:, 3] >= 0) > 384  # the emitter has added particles
 
 
+class _WidthDevice:
+    """An OpenCL device that reports another native vector width (SSE, AVX2, AVX-512)."""
+
+    def __init__(self, device, width: int) -> None:
+        self._device, self.native_vector_width_float = device, width
+
+    def __getattr__(self, name: str):
+        return getattr(self._device, name)
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_the_step_does_not_depend_on_the_devices_vector_width(cl_device, solver):
+    """The same bits whatever SIMD width the device reports: the vector width was taken from
+    the device, which gave AVX2 and AVX-512 machines different sums (and PoCL's compiler
+    aborted on AVX-512's 16 lanes)."""
+    hashes = set()
+    for width in (4, 16):
+        dev = type(cl_device)(context=cl_device.context, queue=cl_device.queue,
+                              device=_WidthDevice(cl_device.device, width))
+        s = _splash(dev, "sorted", solver=solver)
+        s.step(6)
+        hashes.add(s.state_hash())
+    assert len(hashes) == 1
+
+
 @pytest.mark.parametrize("lanes", [0, 96])
 def test_dfsph_cached_kernel_gradients_change_no_bit(cl_device, monkeypatch, lanes):
     """The passes' cached kernel values give the bytes of recomputing them.

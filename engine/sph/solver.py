@@ -38,6 +38,11 @@ _SCAN_B = 256
 _NSTATS = 8
 _BIG = 1.0e30  # "no wall" coordinate (finite: nothing infinite enters a kernel)
 _BAND = 8  # rows of cells per band in the cell order (cache blocking)
+# Lanes of the candidate loops' vectors, the same on every device: the lane-wise partial sums
+# are added in an order that depends on it, so a width taken from the device (4 with SSE, 8
+# with AVX2, 16 with AVX-512) gave each kind of CPU different bits, and replays recorded on one
+# failed to verify on another. 8 is the AVX2 width; wider devices split it, narrower ones pair.
+VECTOR_WIDTH = 8
 
 
 @dataclass(slots=True)
@@ -143,8 +148,7 @@ class SphSolver:
         self.stats = SphStats()
         if self.n >= 1 << 24:
             raise TerraError(f"SPH supports fewer than 2**24 particles, got {self.n}")
-        native = int(getattr(dev.device, "native_vector_width_float", 4) or 4)
-        self.vw = 16 if native >= 16 else 8 if native >= 8 else 4
+        self.vw = VECTOR_WIDTH
         defines = kernel_defines(params, self.n, self.origin, self.dims, walls, terrain,
                                  self.sorted, cap, self.vw, len(emitters))
         sources = list(_SOURCES)
