@@ -77,3 +77,28 @@ def test_settings_are_recorded_in_replays(tmp_path, capsys):
     with app:
         app.start()
         assert app.settings.value("shadow.distance") == 120.0
+
+
+def test_graph_sets_no_system_up(monkeypatch, capsys):
+    """`terra graph` compiles the graph without setting systems up: it used to start the app,
+    which ran the river's SPH warm-up (seconds of simulation) to print a graph."""
+    from engine.schedule import System
+    from game.scene import DEFAULT_CONFIG
+
+    def refuse(self, app):
+        raise AssertionError(f"terra graph set up system {self.name!r}")
+
+    monkeypatch.setattr(System, "setup", refuse)
+    monkeypatch.setitem(DEFAULT_CONFIG, "river_water", True)
+    for cls in _subclasses(System):
+        if "setup" in vars(cls):
+            monkeypatch.setattr(cls, "setup", refuse)
+    assert main(["graph", "--size", "320x180", "--json"]) == 0
+    passes = {p["name"] for p in json.loads(capsys.readouterr().out)["passes"]}
+    assert "water.composite" in passes  # the river's fluid passes are in the graph
+
+
+def _subclasses(cls):
+    for sub in cls.__subclasses__():
+        yield sub
+        yield from _subclasses(sub)

@@ -34,7 +34,9 @@ def run(args: argparse.Namespace) -> int:
     app = build_app(args.seed, scene_config(args), gl=None, size=args.size, mods=args.mod, script=None,
                     use_entry_points=not args.no_entry_point_mods)
     try:
-        app.start()
+        # No app.start(): the graph needs no system set up, and setting up would run the
+        # river's SPH warm-up (seconds) for nothing. This compile drops mods that break it.
+        app.compile_graph(args.size)
         compiled = app.graph.compile(args.size, args.max_units)
         print(compiled.to_json() if args.json else compiled.to_dot() if args.dot
               else compiled.describe())
