@@ -9,7 +9,7 @@ import pytest
 from engine.terrain import Material, WorldRecipe, generate_world
 from engine.terrain.biomes import Lake
 from engine.terrain.plan import make_plan
-from engine.terrain.water import SHORE_CELLS, lake_levels, still_water
+from engine.terrain.water import SHORE_CELLS, lake_levels, spread, still_water
 from game.cli import main
 from systems.still_water import still_water_mesh
 
@@ -124,3 +124,22 @@ def test_render_takes_the_tour_script(capsys, tmp_path):
                  "--out", str(tmp_path / "t.png")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["terra render: error: the tour needs named cameras; the mesh scene has none"]
+
+
+def test_spread_gives_dry_vertices_the_highest_wet_neighbour():
+    """Checked against a vertex-by-vertex loop on a small grid with NaN and inf cells."""
+    rng = np.random.default_rng(3)
+    level = np.where(rng.random((24, 31)) < 0.08, rng.random((24, 31)) * 50, np.nan)
+    level = level.astype(np.float32)
+    level[5, 5] = np.inf  # not water: filled like a dry vertex, never spread
+    expect = level.copy()
+    for _ in range(2):
+        prev = expect.copy()
+        for z, x in np.ndindex(prev.shape):
+            if np.isfinite(prev[z, x]):
+                continue
+            near = prev[max(z - 1, 0):z + 2, max(x - 1, 0):x + 2]
+            near = near[np.isfinite(near)]
+            if near.size:
+                expect[z, x] = near.max()
+    assert np.array_equal(spread(level, 2), expect, equal_nan=True)

@@ -64,13 +64,14 @@ def spread(level: np.ndarray, cells: int) -> np.ndarray:
     """Give dry vertices within `cells` steps of water the highest neighbouring level, so the
     surface runs under the shore instead of stopping at the edge of the bed."""
     out = level.copy()
+    h, w = out.shape
     for _ in range(cells):
-        padded = np.pad(out, 1, constant_values=np.nan)
-        h, w = out.shape
-        near = np.stack([padded[1 + dz:1 + dz + h, 1 + dx:1 + dx + w]
-                         for dz in (-1, 0, 1) for dx in (-1, 0, 1)])
-        finite = np.isfinite(near)
-        best = np.where(finite, near, -np.inf).max(axis=0)
-        fill = ~np.isfinite(out) & finite.any(axis=0)
+        finite = np.isfinite(out)
+        padded = np.pad(np.where(finite, out, np.nan), 1, constant_values=np.nan)
+        best = np.full(out.shape, np.nan, out.dtype)
+        for dz in (0, 1, 2):
+            for dx in (0, 1, 2):
+                np.fmax(best, padded[dz:dz + h, dx:dx + w], out=best)  # fmax skips NaN
+        fill = ~finite & ~np.isnan(best)
         out[fill] = best[fill]
     return out
