@@ -4,6 +4,13 @@ A frame advances the fixed-step clock, runs the SIM systems once per due
 tick, then (when there is a GL context) the RENDER systems once. The
 "present" system executes the compiled frame graph. Plugins and mods are
 functions `plugin(app)` that add systems, passes and entities.
+
+Whatever a mod added is dropped together (systems, passes, settings groups) when any part
+of it fails: registration, the schedule (a cycle, an ambiguity), the frame graph (at start
+or when a setting recompiles it), a shader, a system or pass at run time. The failure is
+attributed from the error's structured fields (`ScheduleError.systems`,
+`FrameGraphError.passes`), never from its message. With `strict_mods` the first such
+failure raises `ModFailure` instead.
 """
 
 from __future__ import annotations
@@ -11,8 +18,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import zlib
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Iterable
 from typing import Any
 
 import esper
@@ -21,9 +27,13 @@ import numpy as np
 from engine.access import Resources, checking, unchecked
 from engine.clock import FixedClock
 from engine.gpu.framegraph import CompiledGraph, FrameGraph
+from engine.gpu.graph_runtime import GraphRuntime
+from engine.gpu.resources import FrameGraphError
+from engine.mods import ModFailure, ModReport, mod_budget
 from engine.profiler import Profiler
-from engine.schedule import Phase, ScheduleError, System, resolve
+from engine.schedule import Phase, ScheduleError, System, ambiguities, resolve
 from engine.settings import Settings
+from engine.watchdog import TimeBudget, budgeted
 
 __all__ = ["App", "ModReport", "Plugin"]
 
@@ -31,16 +41,8 @@ Plugin = Callable[["App"], None]
 _ids = itertools.count()
 
 
-@dataclass(slots=True)
-class ModReport:
-    """A mod that failed: its name, what went wrong and when (load, schedule, run)."""
-
-    name: str
-    stage: str
-    message: str
-
-    def __str__(self) -> str:
-        return f"mod {self.name!r} failed at {self.stage}: {self.message}; running without it"
+def _skip(ctx: Any) -> None:
+    """What a dropped mod's pass does for the rest of the frame: nothing."""
 
 
 class App:
@@ -48,7 +50,7 @@ class App:
 
     def __init__(self, seed: int = 0, config: dict[str, Any] | None = None, gl: Any = None,
                  tick_rate: float = 60.0, output_size: tuple[int, int] = (640, 360),
-                 profile: bool = False) -> None:
+                 profile: bool = False, strict_mods: bool = False) -> None:
         self.seed = int(seed)
         self.config: dict[str, Any] = dict(config or {})
         self.gl = gl
@@ -62,6 +64,9 @@ class App:
         self.registering: str | None = None  # the mod whose mod(app) is running
         self.dropped: set[str] = set()  # mods dropped after a failure
         self.mod_reports: list[ModReport] = []
+        self.mod_settings: dict[str, list[str]] = {}  # settings groups of each mod, load order
+        self.strict_mods = strict_mods  # a mod's failure raises ModFailure instead of a drop
+        self.failure: ModReport | None = None  # the failure raised under strict mods
         self.tick_hooks: list[Callable[[App], None]] = []  # called after every tick
         self.clock = FixedClock(tick_rate)
         self.graph = FrameGraph()
@@ -73,6 +78,7 @@ class App:
         self.frame_index = 0
         self.started = False
         self._graph_dirty = False
+        self._ticking = False
         self.activate()
 
     # --- building ---------------------------------------------------------
@@ -125,11 +131,18 @@ class App:
         return np.random.default_rng([self.seed, zlib.crc32(name.encode())])
 
     def drop_mod(self, mod: str, stage: str, message: str) -> None:
-        """Remove every system and pass a mod added, record why, and rebuild the graph."""
+        """Remove every system, pass and settings group a mod added, record why, and rebuild
+        the graph; with `strict_mods`, raise `ModFailure` instead."""
+        if self.failure is not None:  # strict: keep unwinding, whoever caught it
+            raise ModFailure(self.failure)
         if mod in self.dropped:
             return
+        report = ModReport(mod, stage, message, self.clock.tick + int(self._ticking))
+        if self.strict_mods:
+            self.failure = report
+            raise ModFailure(report)
         self.dropped.add(mod)
-        self.mod_reports.append(ModReport(mod, stage, message))
+        self.mod_reports.append(report)
         for s in self.systems:
             if s.owner == mod and self.started:
                 try:
@@ -138,8 +151,12 @@ class App:
                     pass
         self.systems = [s for s in self.systems if s.owner != mod]
         self.order = [s for s in self.order if s.owner != mod]
-        for p in [p.name for p in self.graph.passes if p.owner == mod]:
-            self.graph.remove_pass(p)
+        for p in [p for p in self.graph.passes if p.owner == mod]:
+            p.execute = _skip  # a frame under way draws nothing more of it
+            self.graph.remove_pass(p.name)
+        for group in self.mod_settings.get(mod, ()):
+            self.settings.remove(group)
+            self.graph.disabled_features.discard(group)
         for s in self.order:
             s.mod_dropped(self, mod)
         self._graph_dirty = True
@@ -147,15 +164,16 @@ class App:
     # --- running ----------------------------------------------------------
 
     def start(self) -> None:
-        """Resolve the schedule (dropping mods that break it), set systems up, compile the graph."""
+        """Resolve the schedule and check it for ambiguities (dropping mods that break it),
+        set systems up, compile the graph (with a GL context: build its passes too)."""
         self.activate()
         while True:
             try:
                 self.order = resolve(self.systems)
+                self._check_ambiguities()
                 break
             except ScheduleError as exc:
-                owners = {s.name: s.owner for s in self.systems}
-                culprit = next((owners[n] for n in exc.systems if owners.get(n)), None)
+                culprit = self._culprit(s.owner for s in self.systems if s.name in exc.systems)
                 if culprit is None:
                     raise
                 self.drop_mod(culprit, "schedule", str(exc))
@@ -164,69 +182,80 @@ class App:
                 self._guarded(system, system.setup, self)
         self.settings.check_pending()
         self.started = True
-        if self.gl is not None:
-            self.compile_graph()
-            self._prepare_passes()
+        if self.gl is not None or self.graph.passes:  # without GL too: a mod that breaks the
+            self.compile_graph()  # graph is dropped by every command (record, replay, graph)
 
-    def _prepare_passes(self) -> None:
-        """Build the GL objects of every live pass once (shader compile errors show here);
-        a mod whose pass fails to prepare is dropped and the graph recompiled."""
-        while True:
-            failed = False
-            for decl in list(self.compiled.passes if self.compiled else []):
-                if decl.prepare is None or decl.prepared:
-                    continue
-                try:
-                    with unchecked():
-                        decl.prepare(self.gl)
-                    decl.prepared = True
-                except Exception as exc:
-                    if decl.owner is None:
-                        raise
-                    self.drop_mod(decl.owner, f"pass {decl.name!r}", f"{type(exc).__name__}: {exc}")
-                    failed = True
-            if not failed:
-                return
-            self.compile_graph()
+    def _check_ambiguities(self) -> None:
+        """Raise ScheduleError for the first pair of systems whose order nobody declared
+        (`engine.schedule.ambiguities`), a pair involving a mod first."""
+        owners = {s.name: s.owner for s in self.systems}
+        found = sorted(ambiguities(self.systems),
+                       key=lambda t: (owners[t[0]] is None and owners[t[1]] is None, t))
+        if found:
+            a, b, kind = found[0]
+            raise ScheduleError(f"ambiguous order: systems {a!r} and {b!r} both touch {kind}, "
+                                "at least one writing it, with no after/before between them",
+                                (a, b))
 
-    def compile_graph(self, output_size: tuple[int, int] | None = None) -> CompiledGraph:
-        """Compile the frame graph (again) and allocate its GPU resources."""
-        from engine.gpu.graph_runtime import GraphRuntime
+    def _culprit(self, owners: Iterable[str | None]) -> str | None:
+        """The mod to drop among the owners of the systems or passes at fault: the one loaded
+        last (None: no mod is involved)."""
+        loaded = list(self.mod_settings)
+        mods = {o for o in owners if o is not None and o not in self.dropped}
+        return max(mods, key=lambda m: (loaded.index(m) if m in loaded else -1, m), default=None)
 
+    def _prepare_passes(self, compiled: CompiledGraph) -> bool:
+        """Build the GL objects of every live pass not built yet (shader errors show here).
+
+        False when a mod's pass failed and its mod was dropped: compile again without it.
+        """
+        for decl in compiled.passes:
+            if decl.prepare is None or decl.prepared:
+                continue
+            try:
+                with unchecked():
+                    decl.prepare(self.gl)
+                decl.prepared = True
+            except Exception as exc:
+                if decl.owner is None:
+                    raise
+                self.drop_mod(decl.owner, f"pass {decl.name!r}", f"{type(exc).__name__}: {exc}")
+                return False
+        return True
+
+    def compile_graph(self, output_size: tuple[int, int] | None = None,
+                      max_units: int | None = None) -> CompiledGraph:
+        """Compile the frame graph (again); with a GL context allocate its GPU resources and,
+        once started, build its passes. A mod whose pass breaks the graph (named by the
+        error's `passes`) or fails to build is dropped and the graph compiled without it."""
         if output_size:
             self.output_size = output_size
-        max_units = 16
-        if self.gl is not None:
-            max_units = int(self.gl.info["GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS"])
-        self.compiled = self._compile_dropping_mods(max_units)
-        self._graph_dirty = False
-        if self.gl is not None:
-            if self.runtime is not None:
-                self.runtime.release()
-            self.runtime = GraphRuntime(self.gl, self.graph, self.compiled)
-            if self.started:
-                self._prepare_passes()
-        return self.compiled
-
-    def _compile_dropping_mods(self, max_units: int) -> CompiledGraph:
-        """Compile the graph; an error naming a mod's pass drops that mod, not the run."""
-        from engine.gpu.resources import FrameGraphError
-        from engine.mods import mod_budget
-        from engine.watchdog import budgeted
-
-        for p in self.graph.passes:  # a mod's pass runs under the same budget as its systems
-            if p.owner is not None:
-                p.execute = budgeted(p.execute, mod_budget(self), f"pass {p.name!r}")
+        if max_units is None:
+            max_units = 16 if self.gl is None else \
+                int(self.gl.info["GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS"])
         while True:
+            for p in self.graph.passes:  # a mod's pass runs under the budget of its systems
+                if p.owner is not None:
+                    p.execute = budgeted(p.execute, mod_budget(self), f"pass {p.name!r}")
             try:
-                return self.graph.compile(self.output_size, max_units)
+                compiled = self.graph.compile(self.output_size, max_units)
+                if self.gl is not None:
+                    if self.runtime is not None:
+                        self.runtime.release()
+                        self.runtime = None
+                    self.runtime = GraphRuntime(self.gl, self.graph, compiled)
             except FrameGraphError as exc:
-                msg = str(exc)
-                culprit = next((p.owner for p in self.graph.passes
-                                if p.owner and f"pass {p.name!r}" in msg), None)
+                owners = {p.name: p.owner for p in self.graph.passes}
+                culprit = self._culprit(owners.get(n) for n in exc.passes)
                 if culprit is None:
                     raise
-                self.drop_mod(culprit, "frame graph", msg)
+                where = next(n for n in exc.passes if owners.get(n) == culprit)
+                self.drop_mod(culprit, f"frame graph (pass {where!r})", str(exc))
+                continue
+            self.compiled = compiled
+            self._graph_dirty = False
+            if self.gl is None or not self.started or self._prepare_passes(compiled):
+                return compiled
 
     def resize(self, size: tuple[int, int]) -> None:
         """Reallocate the graph's targets for a new output size."""
@@ -237,10 +266,14 @@ class App:
         """Run one fixed simulation tick: every SIM system in order."""
         self.activate()
         dt = self.clock.dt
-        for system in list(self.order):
-            if system.phase == Phase.SIM and system.owner not in self.dropped:
-                with self.profiler.span("system", system.name):
-                    self._guarded(system, system.run, self, dt)
+        self._ticking = True  # a mod dropped now still ran part of this tick
+        try:
+            for system in list(self.order):
+                if system.phase == Phase.SIM and system.owner not in self.dropped:
+                    with self.profiler.span("system", system.name):
+                        self._guarded(system, system.run, self, dt)
+        finally:
+            self._ticking = False
         esper.clear_dead_entities()
         self.clock.tick += 1
         for hook in self.tick_hooks:
@@ -279,9 +312,6 @@ class App:
             with scope:
                 fn(*args)
             return
-        from engine.mods import mod_budget
-        from engine.watchdog import TimeBudget
-
         try:
             with scope, TimeBudget(mod_budget(self), f"system {system.name!r}"):
                 fn(*args)
@@ -319,7 +349,12 @@ class App:
         return out
 
     def close(self) -> None:
-        """Tear systems down, free GPU resources and delete the world."""
+        """Tear systems down, free GPU resources and delete the world.
+
+        A mod's failing teardown is reported like any mod failure (the rest still close);
+        with `strict_mods` the first one raises `ModFailure` once everything is closed.
+        """
+        failed: ModReport | None = None
         if self.started:
             for system in reversed(self.order):
                 if system.owner is None:
@@ -327,9 +362,13 @@ class App:
                     continue
                 try:
                     system.teardown(self)
-                except Exception as exc:  # reported like any mod failure; the rest still close
-                    self.mod_reports.append(ModReport(system.owner, f"teardown of {system.name!r}",
-                                                      f"{type(exc).__name__}: {exc}"))
+                except Exception as exc:
+                    report = ModReport(system.owner, f"teardown of {system.name!r}",
+                                       f"{type(exc).__name__}: {exc}", self.clock.tick)
+                    if self.strict_mods:
+                        failed = failed or report
+                    else:
+                        self.mod_reports.append(report)
         else:  # never set up: release what constructors acquired (e.g. an open world store)
             for system in reversed(self.systems):
                 try:
@@ -346,6 +385,9 @@ class App:
             esper.switch_world("default")
         if self.world in esper.list_worlds():
             esper.delete_world(self.world)
+        if failed is not None and self.failure is None:  # not while another failure unwinds
+            self.failure = failed
+            raise ModFailure(failed)
 
     def __enter__(self) -> App:
         return self

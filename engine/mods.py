@@ -1,12 +1,14 @@
-"""Mods: functions `mod(app)` that add systems and frame-graph passes.
+"""Mods: functions `mod(app)` that add systems, settings and frame-graph passes.
 
 Mods are found through the entry-point group `terra.mods` and through files
 given on the command line (`--mod path/to/file.py`, which must define
 `mod(app)`). A mod that fails to import, raises while registering, breaks the
-schedule, raises in one of its systems, its state hash or its teardown, or runs
-past its time budget (setting `mods.budget_ms` per system or pass call, ten times that
-for import and registration) is dropped with a report naming it; the engine
-keeps running without it.
+schedule (a cycle, an ambiguity), breaks the frame graph (at start or when a setting
+recompiles it), fails to build a shader, raises in one of its systems or passes, its
+state hash or its teardown, or runs past its time budget (setting `mods.budget_ms` per
+system or pass call, ten times that for import and registration) is dropped with a
+`ModReport` naming it; the engine keeps running without it. With strict mods
+(`--strict-mods`) the app raises `ModFailure` instead.
 """
 
 from __future__ import annotations
@@ -18,16 +20,52 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from importlib.metadata import entry_points
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+from engine.errors import TerraError
 from engine.settings import SettingsGroup, setting
+from engine.watchdog import TimeBudget
+
+if TYPE_CHECKING:
+    from engine.app import App
 
 __all__ = ["ENTRY_POINT_GROUP", "load_mods", "apply_mod", "mod_budget", "DEFAULT_BUDGET_MS",
-           "ModSettings"]
+           "ModSettings", "ModReport", "ModFailure"]
 
 ENTRY_POINT_GROUP = "terra.mods"
 DEFAULT_BUDGET_MS = 500.0  # per call of a mod's system; headless CPU rendering is slow
 LOAD_BUDGET_FACTOR = 10  # import and registration may take ten calls' worth
+
+
+@dataclass(slots=True)
+class ModReport:
+    """A mod that failed: its name, where (import, registration, schedule, system or pass
+    name, frame graph) and why, and the first tick it no longer ran (replays repeat it)."""
+
+    name: str
+    stage: str
+    message: str
+    tick: int = 0
+
+    @property
+    def cause(self) -> str:
+        """The message on one line (a shader's log has several)."""
+        return " | ".join(line.strip() for line in self.message.splitlines() if line.strip())
+
+    def __str__(self) -> str:
+        return f"mod {self.name!r} failed at {self.stage}: {self.cause}; running without it"
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data for a recording: name, stage, tick."""
+        return {"name": self.name, "stage": self.stage, "tick": self.tick}
+
+
+class ModFailure(TerraError):
+    """A mod failed while mods are strict (`--strict-mods`); `report` says which and why."""
+
+    def __init__(self, report: ModReport) -> None:
+        super().__init__(f"mod {report.name!r} failed at {report.stage}: {report.cause}")
+        self.report = report
 
 
 @dataclass(slots=True)
@@ -40,7 +78,7 @@ class ModSettings(SettingsGroup):
                                range=(0.0, 600_000.0))
 
 
-def mod_budget(app: Any) -> float:
+def mod_budget(app: App) -> float:
     """Seconds a mod's system or pass may take per call: setting `mods.budget_ms` (0: none)."""
     settings = getattr(app, "settings", None)
     if settings is None:
@@ -48,50 +86,51 @@ def mod_budget(app: Any) -> float:
     return float(settings.add(ModSettings).budget_ms) / 1000.0
 
 
-def apply_mod(app: Any, name: str, fn: Callable[[Any], None]) -> bool:
-    """Run one mod's registration; what it adds belongs to it. False if it failed."""
-    from engine.watchdog import TimeBudget
-
+def apply_mod(app: App, name: str, fn: Callable[[App], None]) -> bool:
+    """Run one mod's registration; what it adds (systems, passes, settings groups) belongs
+    to it. False if it failed."""
     app.registering = app.graph.registering = name
+    groups = set(app.settings.groups)
     try:
         with TimeBudget(mod_budget(app) * LOAD_BUDGET_FACTOR, f"mod {name!r} registration"):
             fn(app)
     except Exception as exc:
-        app.drop_mod(name, "registration", f"{type(exc).__name__}: {exc}")
-        return False
+        failed: Exception | None = exc
+    else:
+        failed = None
     finally:
         app.registering = app.graph.registering = None
+        app.mod_settings[name] = sorted(set(app.settings.groups) - groups)
+    if failed is not None:
+        app.drop_mod(name, "registration", f"{type(failed).__name__}: {failed}")
+        return False
     return True
 
 
-def load_mods(app: Any, paths: Iterable[str | Path] = (), use_entry_points: bool = True) -> list[str]:
+def load_mods(app: App, paths: Iterable[str | Path] = (), use_entry_points: bool = True) -> list[str]:
     """Load and apply mods from entry points and files; return the names that loaded."""
     mod_budget(app)  # registers the `mods` settings, so --set mods.budget_ms applies
     loaded = []
-    candidates: list[tuple[str, Callable[[], Callable[[Any], None]]]] = []
+    candidates: list[tuple[str, Callable[[], Callable[[App], None]]]] = []
     if use_entry_points:
         for ep in entry_points(group=ENTRY_POINT_GROUP):
             candidates.append((ep.name, ep.load))
     for path in paths:
         p = Path(path)
         candidates.append((p.stem, functools.partial(_load_file, p)))
-    from engine.watchdog import TimeBudget
-
     for name, load in candidates:
         try:
             with TimeBudget(mod_budget(app) * LOAD_BUDGET_FACTOR, f"mod {name!r} import"):
                 fn = load()
         except Exception as exc:
-            from engine.app import ModReport
-
-            app.mod_reports.append(ModReport(name, "import", f"{type(exc).__name__}: {exc}"))
+            app.drop_mod(name, "import", f"{type(exc).__name__}: {exc}")
             continue
         if apply_mod(app, name, fn):
             loaded.append(name)
     return loaded
 
 
-def _load_file(path: Path) -> Callable[[Any], None]:
+def _load_file(path: Path) -> Callable[[App], None]:
     """Import a mod file and return its `mod` function."""
     if not path.is_file():
         raise FileNotFoundError(f"no mod file {path}")

@@ -1,15 +1,20 @@
 """Systems and the schedule that orders them by name.
 
-A system declares its phase, the component types it reads and writes, and
-`after=` / `before=` constraints against other systems by name. `resolve()`
-turns a set of systems into one deterministic order: phases in enum order, and
-inside a phase a topological sort whose ties are broken by registration order.
-Unknown names and cycles are errors that name the systems involved.
+A system declares its phase, the component and resource types it reads and writes, and
+`after=` / `before=` constraints against other systems by name. `resolve()` turns a set
+of systems into one deterministic order: phases in enum order, and inside a phase a
+topological sort whose ties are broken by name -- the frame graph's rule for passes, so
+neither depends on the order in which plugins registered. A constraint naming a system
+that is not registered is ignored (a debug log note), so a plugin never checks what else
+is loaded; cycles are errors naming the systems. `ambiguities()` lists the systems of one
+phase that touch a type, one of them writing it, with no order between them; the app
+checks them at start.
 """
 
 from __future__ import annotations
 
 import enum
+import logging
 from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING, ClassVar
 
@@ -21,6 +26,7 @@ if TYPE_CHECKING:
 
 __all__ = ["Phase", "System", "ScheduleError", "resolve", "ambiguities"]
 
+log = logging.getLogger(__name__)
 
 
 class Phase(enum.IntEnum):
@@ -82,8 +88,9 @@ class System:
 def resolve(systems: Sequence[System]) -> list[System]:
     """Return `systems` in one deterministic run order honouring phases and constraints.
 
-    Raises ScheduleError naming the systems for duplicate names, unknown names
-    in `after`/`before`, constraints that contradict the phase order, and cycles.
+    Raises ScheduleError naming the systems for duplicate names, constraints that
+    contradict the phase order, and cycles. A constraint on a system that is not
+    registered imposes nothing.
     """
     by_name: dict[str, System] = {}
     for system in systems:
@@ -97,11 +104,9 @@ def resolve(systems: Sequence[System]) -> list[System]:
     for system in systems:
         for other, first, second in _constraints(system):
             if other not in by_name:
-                raise ScheduleError(
-                    f"system {system.name!r} wants to run "
-                    f"{'after' if second == system.name else 'before'} {other!r}, "
-                    "which is not a registered system", (system.name,)
-                )
+                log.debug("system %r: %s %r is not registered; ignored", system.name,
+                          "after" if second == system.name else "before", other)
+                continue
             a, b = by_name[first], by_name[second]
             if a.phase > b.phase:
                 raise ScheduleError(
@@ -114,7 +119,7 @@ def resolve(systems: Sequence[System]) -> list[System]:
 
     order: list[System] = []
     for phase in Phase:
-        names = [s.name for s in systems if s.phase == phase]
+        names = sorted(s.name for s in systems if s.phase == phase)
         try:
             order.extend(by_name[n] for n in toposort(names, edges))
         except CycleError as exc:
@@ -133,8 +138,8 @@ def _constraints(system: System) -> Iterable[tuple[str, str, str]]:
 
 def ambiguities(systems: Sequence[System]) -> list[tuple[str, str, str]]:
     """Pairs of systems of one phase that touch a component type, at least one writing it,
-    with no `after`/`before` path between them: their relative order is only registration
-    order, which a mod or a reordered plugin list silently changes.
+    with no `after`/`before` path between them: their relative order is only the name
+    tie-break, which nobody chose and a renamed or added system silently changes.
 
     Returns (first, second, component name) triples, sorted.
     """
@@ -146,13 +151,13 @@ def ambiguities(systems: Sequence[System]) -> list[tuple[str, str, str]]:
                 succ[first].add(second)
     reach = Reachability(succ)
 
-    out = []
+    out: set[tuple[str, str, str]] = set()
     for i, a in enumerate(systems):
         for b in systems[i + 1:]:
             if a.phase != b.phase:
                 continue
             shared = (set(a.writes) & (set(b.writes) | set(b.reads))) | (set(b.writes) & set(a.reads))
             if shared and not reach.ordered(a.name, b.name):
-                for comp in sorted(c.__name__ for c in shared):
-                    out.append(tuple(sorted((a.name, b.name))) + (comp,))
-    return sorted(set(out))  # type: ignore[arg-type]
+                first, second = sorted((a.name, b.name))
+                out |= {(first, second, c.__name__) for c in shared}
+    return sorted(out)

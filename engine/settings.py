@@ -124,6 +124,12 @@ class Settings:
             self.set(key, self.pending.pop(key))
         return inst  # type: ignore[no-any-return]
 
+    def remove(self, group: str) -> None:
+        """Forget settings group `group` and its changes (the mod that added it was dropped)."""
+        self.groups.pop(group, None)
+        for key in [k for k in self.changed if k.split(".", 1)[0] == group]:
+            del self.changed[key]
+
     def get(self, cls: type[T]) -> T:
         """The registered instance of settings class `cls`."""
         inst = self.groups.get(getattr(cls, "group", ""))

@@ -130,6 +130,7 @@ class CameraTour(System):
     reads = (NamedCameras, GroundClamp)
     writes = (Camera,)
     after = ("camera",)
+    before = ("streaming", "clipmap", "follow_river")  # what follows the camera sees the tour
 
     def run(self, app: Any, dt: float) -> None:
         """Put the camera where the tour is now."""

@@ -112,6 +112,7 @@ class FollowRiver(System):
     phase = Phase.SIM
     reads = (Camera, RiverCourse)
     writes = (WaterEmitter, FluidState, HeightField, ClDevice)
+    after = ("camera",)  # follows where the camera moved this tick
     before = ("sph",)
 
     def __init__(self, particles: int | None, cfg: DemoWater) -> None:

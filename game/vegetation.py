@@ -54,8 +54,8 @@ def vegetation(app: App) -> None:
     if not cfg.get("vegetation", True):
         return
     present = {s.name for s in app.systems}
-    # the product order: input, camera, streaming, clipmap, scatter, sph (after what exists)
-    after = tuple(n for n in ("sun", "streaming", "clipmap") if n in present)
+    # after the terrain it scatters on (a system the scene lacks imposes nothing)
+    after = ("sun", "streaming", "clipmap")
     table = default_table(float(cfg.get("vegetation_density", 1.0)))
     import esper
 

@@ -91,7 +91,7 @@ def test_pass_with_unknown_input_drops_the_mod_not_the_render(tmp_path, gl_ctx):
         assert app.runtime.read_output().shape[:2] == (40, 64)
     finally:
         app.close()
-    assert [(r.name, r.stage) for r in app.mod_reports] == [("reader", "frame graph")]
+    assert [(r.name, r.stage) for r in app.mod_reports] == [("reader", "frame graph (pass 'mod.reader')")]
     assert "no_such_target" in app.mod_reports[0].message
 
 

@@ -54,7 +54,7 @@ def test_mod_inserts_system_where_it_asks(tmp_path):
     ("import no_such_module_xyz\ndef mod(app): pass\n", "import"),
     ("def something_else(app): pass\n", "import"),
     ("def mod(app):\n    raise RuntimeError('boom')\n", "registration"),
-    (GOOD.replace('after = ("camera",)', 'after = ("no_such_system",)'), "schedule"),
+    (GOOD.replace('after = ("camera",)', 'after = ("sun",)'), "schedule"),  # sun -> wind -> sun
     (GOOD.replace("Wind.ticks += 1", "raise ValueError('bad tick')"), "system 'wind'"),
 ])
 def test_broken_mod_is_reported_and_skipped(tmp_path, body, stage):

@@ -56,11 +56,9 @@ def test_tampered_event_caught_at_its_tick(recording, tmp_path):
 
 
 def test_tampered_hash_caught_at_its_tick(recording, tmp_path):
-    h = recording.hashes[450]["sun"]
-    rec = tamper(recording, tmp_path, f"h 450 input={recording.hashes[450]['input']} "
-                 f"camera={recording.hashes[450]['camera']} sun={h}",
-                 f"h 450 input={recording.hashes[450]['input']} "
-                 f"camera={recording.hashes[450]['camera']} sun={'0' * 16}")
+    hashes = recording.hashes[450]
+    line = "h 450 " + " ".join(f"{k}={v}" for k, v in hashes.items())
+    rec = tamper(recording, tmp_path, line, line.replace(f"sun={hashes['sun']}", "sun=" + "0" * 16))
     div, _ = verify(rec, make_app)
     assert (div.tick, div.component) == (450, "sun")
 

@@ -12,11 +12,14 @@ def make(name, phase=Phase.SIM, after=(), before=()):
     return cls()
 
 
-def test_ties_keep_registration_order_and_repeat_exactly():
-    systems = [make("c"), make("a"), make("b", after=("c",))]
-    first = [s.name for s in resolve(systems)]
-    assert first == ["c", "a", "b"]
-    assert all([s.name for s in resolve(systems)] == first for _ in range(20))
+def test_ties_are_broken_by_name_whatever_the_registration_order():
+    import itertools
+
+    systems = [make("c"), make("a"), make("d", after=("c",)), make("b")]
+    for perm in itertools.permutations(systems):
+        assert [s.name for s in resolve(list(perm))] == ["a", "b", "c", "d"]
+    systems = [make("c"), make("a", after=("c",)), make("b")]  # b ties with c, then a
+    assert [s.name for s in resolve(systems)] == ["b", "c", "a"]
 
 
 def test_before_constraint():
@@ -38,9 +41,16 @@ def test_cycle_with_a_blocked_bystander():
         resolve(systems)
 
 
-def test_unknown_name_is_named():
-    with pytest.raises(ScheduleError, match=r"'sph'.*'fog'"):
-        resolve([make("sph", after=("fog",))])
+def test_an_absent_target_is_ignored_with_a_debug_note(caplog):
+    """As for passes: a plugin orders itself against a system that may not be loaded."""
+    import logging
+
+    with caplog.at_level(logging.DEBUG, logger="engine.schedule"):
+        order = resolve([make("sph", after=("fog",)), make("rain", before=("fog", "sph"))])
+    assert [s.name for s in order] == ["rain", "sph"]
+    notes = [r.getMessage() for r in caplog.records]
+    assert notes == ["system 'sph': after 'fog' is not registered; ignored",
+                     "system 'rain': before 'fog' is not registered; ignored"]
 
 
 def test_duplicate_name():

@@ -307,9 +307,10 @@ class FrameGraph:
         `prepare(gl)` builds its GL objects once before it first runs.
         """
         if any(p.name == name for p in self.passes):
-            raise FrameGraphError(f"pass {name!r} is declared twice")
+            raise FrameGraphError(f"pass {name!r} is declared twice", passes=(name,))
         if not isinstance(stage, Stage):
-            raise FrameGraphError(f"pass {name!r}: stage must be a Stage, got {stage!r}")
+            raise FrameGraphError(f"pass {name!r}: stage must be a Stage, got {stage!r}",
+                                  passes=(name,))
         unique = {(r.name if isinstance(r, Read) else r): r for r in reads}
         decl = PassDecl(
             name=name, execute=execute, stage=stage,

@@ -74,7 +74,8 @@ def _collect_resources(
     for p in passes:
         depth = [t.name for t in p.creates if isinstance(t, Target) and FORMATS[t.format].depth]
         if len(depth) > 1:
-            raise FrameGraphError(f"pass {p.name!r} creates two depth targets: {', '.join(depth)}")
+            raise FrameGraphError(f"pass {p.name!r} creates two depth targets: {', '.join(depth)}",
+                                  passes=(p.name,), resource=depth[1])
         for t in p.creates:
             fmt = t.format if isinstance(t, Target) else "buffer"
             if t.name in res:
@@ -83,10 +84,12 @@ def _collect_resources(
                 if other.format != fmt:
                     raise FrameGraphError(
                         f"format mismatch: pass {p.name!r} creates {t.name!r} as {fmt} "
-                        f"but {who} makes it {other.format}")
+                        f"but {who} makes it {other.format}",
+                        passes=(p.name, *filter(None, [other.creator])), resource=t.name)
                 raise FrameGraphError(
                     f"pass {p.name!r} creates {t.name!r}, which {who} already creates; "
-                    "draw onto it by naming it in writes instead")
+                    "draw onto it by naming it in writes instead",
+                    passes=(p.name, *filter(None, [other.creator])), resource=t.name)
             if isinstance(t, Buffer):
                 res[t.name] = ResourceInfo(t.name, "buffer", (0, 0), "persistent", p.name,
                                            shape="buffer", target=t)
@@ -101,9 +104,10 @@ def _collect_resources(
             if w.name not in res or (res[w.name].creator is None and res[w.name].shape != "buffer"):
                 raise FrameGraphError(
                     f"read before write: pass {p.name!r} draws onto {w.name!r}, "
-                    "but no enabled pass creates it")
+                    "but no enabled pass creates it", passes=(p.name,), resource=w.name)
             if w.name in created:
-                raise FrameGraphError(f"pass {p.name!r} both creates and draws onto {w.name!r}")
+                raise FrameGraphError(f"pass {p.name!r} both creates and draws onto {w.name!r}",
+                                      passes=(p.name,), resource=w.name)
         for r in p.reads:
             if r.name not in res:
                 if r.optional:
@@ -111,15 +115,17 @@ def _collect_resources(
                     continue
                 raise FrameGraphError(
                     f"unknown input: pass {p.name!r} reads {r.name!r}, which no enabled pass "
-                    "writes and no imported resource provides")
+                    "writes and no imported resource provides", passes=(p.name,),
+                    resource=r.name)
             if r.name in created:
                 raise FrameGraphError(
                     f"read before write: pass {p.name!r} samples {r.name!r} while creating it; "
-                    "read it in a later pass, or draw onto it to make its next version")
+                    "read it in a later pass, or draw onto it to make its next version",
+                    passes=(p.name,), resource=r.name)
             if r.format is not None and r.format != res[r.name].format:
                 raise FrameGraphError(
                     f"format mismatch: pass {p.name!r} reads {r.name!r} as {r.format} "
-                    f"but it is {res[r.name].format}")
+                    f"but it is {res[r.name].format}", passes=(p.name,), resource=r.name)
     return res, missing
 
 
@@ -133,7 +139,8 @@ def _resolve_sizes(res: dict[str, ResourceInfo], output: tuple[int, int]) -> Non
             return done[name]
         if name in chain:
             raise FrameGraphError("target sizes depend on each other in a cycle: "
-                                  + " -> ".join((*chain, name)))
+                                  + " -> ".join((*chain, name)), resource=name,
+                                  passes=[c for n in chain if (c := res[n].creator)])
         target = res[name].target
         assert isinstance(target, Target)
         size = target.size
@@ -142,7 +149,8 @@ def _resolve_sizes(res: dict[str, ResourceInfo], output: tuple[int, int]) -> Non
                 base = output
             elif size.of not in res or res[size.of].shape == "buffer":
                 raise FrameGraphError(f"target {name!r}: size relative to {size.of!r}, "
-                                      "which is no texture of the graph")
+                                      "which is no texture of the graph", resource=name,
+                                      passes=[c for c in [res[name].creator] if c])
             else:
                 base = size_of(size.of, (*chain, name))
             value = (max(1, round(base[0] * size.scale)), max(1, round(base[1] * size.scale)))
@@ -151,10 +159,13 @@ def _resolve_sizes(res: dict[str, ResourceInfo], output: tuple[int, int]) -> Non
             try:
                 value = (int(raw[0]), int(raw[1]))
             except (TypeError, ValueError, IndexError):
-                raise FrameGraphError(f"target {name!r}: size {raw!r} is not (w, h)") from None
+                raise FrameGraphError(f"target {name!r}: size {raw!r} is not (w, h)",
+                                      resource=name,
+                                      passes=[c for c in [res[name].creator] if c]) from None
         if not (0 < value[0] <= 16384 and 0 < value[1] <= 16384):
             raise FrameGraphError(f"target {name!r}: size {value[0]}x{value[1]} out of range "
-                                  "(1..16384 per side)")
+                                  "(1..16384 per side)", resource=name,
+                                  passes=[c for c in [res[name].creator] if c])
         done[name] = value
         return value
 
@@ -169,7 +180,8 @@ def _check_pass_sizes(passes: list[PassDecl], res: dict[str, ResourceInfo]) -> N
                  if res[n].shape == "texture" and res[n].mips == 1}
         if len(set(sizes.values())) > 1:
             raise FrameGraphError(f"pass {p.name!r} writes targets of different sizes: "
-                                  + ", ".join(f"{n} {w}x{h}" for n, (w, h) in sizes.items()))
+                                  + ", ".join(f"{n} {w}x{h}" for n, (w, h) in sizes.items()),
+                                  passes=(p.name,))
 
 
 def _order(passes: list[PassDecl], res: dict[str, ResourceInfo]) -> list[PassDecl]:
@@ -191,7 +203,8 @@ def _order(passes: list[PassDecl], res: dict[str, ResourceInfo]) -> list[PassDec
                 other = b if a == p.name else a
                 raise FrameGraphError(
                     f"pass {p.name!r} ({p.stage.name}) wants to run {word} {other!r} "
-                    f"({by_name[other].stage.name}), against the stage order")
+                    f"({by_name[other].stage.name}), against the stage order",
+                    passes=(p.name, other))
             if by_name[a].stage == by_name[b].stage:
                 edge(a, b, f"{word}=")
     for r in res.values():
@@ -204,7 +217,8 @@ def _order(passes: list[PassDecl], res: dict[str, ResourceInfo]) -> list[PassDec
             if by_name[user].stage < creator.stage:
                 raise FrameGraphError(
                     f"read before write: pass {user!r} ({by_name[user].stage.name}) uses "
-                    f"{r.name!r}, which pass {r.creator!r} creates only in {creator.stage.name}")
+                    f"{r.name!r}, which pass {r.creator!r} creates only in {creator.stage.name}",
+                    passes=(user, r.creator), resource=r.name)
             if by_name[user].stage == creator.stage:
                 edge(r.creator, user, r.name)
     order: list[str] = []
@@ -217,7 +231,8 @@ def _order(passes: list[PassDecl], res: dict[str, ResourceInfo]) -> list[PassDec
             steps = [f"{a} -({via.get((a, b), '?')})-> " for a, b in zip(exc.cycle, exc.cycle[1:],
                                                                           strict=False)]
             raise FrameGraphError(f"passes of stage {stage.name} form a cycle: "
-                                  + "".join(steps) + exc.cycle[-1]) from None
+                                  + "".join(steps) + exc.cycle[-1],
+                                  passes=exc.cycle[:-1]) from None
     ordered = [by_name[n] for n in order]
     _check_unordered(ordered, res, edges)
     return ordered
@@ -250,14 +265,16 @@ def _check_unordered(order: list[PassDecl], res: dict[str, ResourceInfo],
                 raise FrameGraphError(
                     f"unordered writers: passes {a.name!r} and {b.name!r} both write "
                     f"{version_label(r.name, version)} in stage "
-                    f"{a.stage.name} with no after/before between them")
+                    f"{a.stage.name} with no after/before between them",
+                    passes=(a.name, b.name), resource=r.name)
         for reader in readers:
             for w in writers:
                 if w.stage == reader.stage and not ordered(w.name, reader.name):
                     raise FrameGraphError(
                         f"unordered reader: pass {reader.name!r} reads {r.name!r} in stage "
                         f"{reader.stage.name} while pass {w.name!r} writes it there, with no "
-                        "after/before between them")
+                        "after/before between them", passes=(reader.name, w.name),
+                        resource=r.name)
 
 
 def _cull(graph: FrameGraph, order: list[PassDecl], res: dict[str, ResourceInfo],
@@ -407,7 +424,8 @@ def _assign_units(passes: list[PassDecl], io: dict[str, PassIO], res: dict[str, 
         if len(sampled) > max_units:
             raise FrameGraphError(
                 f"pass {p.name!r} samples {len(sampled)} textures but only {max_units} texture "
-                f"units exist (GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS): " + ", ".join(sampled))
+                f"units exist (GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS): " + ", ".join(sampled),
+                passes=(p.name,))
 
         def key(name: str, pio: PassIO = pio) -> object:
             if name in pio.missing:

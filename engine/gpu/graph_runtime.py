@@ -114,7 +114,7 @@ class PassContext:
             if key.startswith("t_") and key not in declared:
                 raise FrameGraphError(
                     f"pass {self.pass_decl.name!r}: shader samples {key!r} but the pass does not "
-                    "declare that input")
+                    "declare that input", passes=(self.pass_decl.name,))
 
 
 class GraphRuntime:
@@ -142,7 +142,9 @@ class GraphRuntime:
                 raise FrameGraphError(
                     f"{', '.join(phys.resources)}: moderngl has no depth texture arrays or "
                     "cubemaps; declare the layers as r32f (written from the fragment depth) "
-                    "or use one depth atlas with a viewport per layer")
+                    "or use one depth atlas with a viewport per layer",
+                    passes=[c for n in phys.resources
+                            if (c := self.compiled.resources[n.split("#")[0]].creator)])
             if phys.shape == "array":
                 size3 = (*phys.size, phys.layers)
                 tex = self.gl.texture_array(size3, fmt.components, dtype=fmt.dtype)

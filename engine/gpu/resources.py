@@ -9,7 +9,7 @@ draws onto (`Write`, or a bare name). Drawing onto a resource makes its next *ve
 from __future__ import annotations
 
 import enum
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from engine.errors import TerraError
@@ -21,7 +21,18 @@ __all__ = [
 
 
 class FrameGraphError(TerraError):
-    """A frame graph cannot compile; the message names the pass and the resource."""
+    """A frame graph cannot compile or run; the message names the pass and the resource.
+
+    `passes` holds the passes at fault, the one whose declaration asks for what cannot be
+    given first, and `resource` the resource involved: the app tells from them which mod
+    broke the graph, never from the message.
+    """
+
+    def __init__(self, message: str, *, passes: Sequence[str] = (),
+                 resource: str | None = None) -> None:
+        super().__init__(message)
+        self.passes = tuple(passes)
+        self.resource = resource
 
 
 class Stage(enum.IntEnum):
