@@ -6,16 +6,26 @@ the resource table consult the system that is running: a system that reads or wr
 component or resource type missing from its `reads`/`writes` raises `AccessError`
 naming the system and the type. A frame-graph pass may touch no ECS data at all: the
 system that owns it hands over what it needs in `run()`.
+
+Declared writes are enforced by write tracking: every component or resource of a type a
+system declares only in `reads` is snapshotted when a query hands it out (its fields,
+arrays and pyglm values copied, lists and dicts shallowly), and when the system returns a
+changed field raises `AccessError` naming the system, the type and the field -- e.g.
+`cam.position.y += 1` in a system with `reads=(Camera,)`. The copies cost time, so this
+runs only with checks on (tests, or `enable_checks()` in a debugging session), never in
+the demo.
 """
 
 from __future__ import annotations
 
+import enum
 import functools
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
 
 import esper
+import numpy as np
 
 from engine.errors import TerraError
 
@@ -31,6 +41,78 @@ class _Scope:
         self.who = who
         self.reads = reads | writes
         self.writes = writes
+        self.read_only = reads - writes
+        self.tracked: dict[int, tuple[object, dict[str, Any]]] = {}  # id -> (obj, snapshot)
+
+    def track(self, value: Any, depth: int = 0) -> None:
+        """Snapshot the read-only components or resources in a query's result."""
+        kind = type(value)
+        if kind in self.read_only:
+            if id(value) not in self.tracked:
+                self.tracked[id(value)] = (value, _snapshot(value))
+        elif depth < 3 and kind in (list, tuple):
+            for item in value:
+                self.track(item, depth + 1)
+
+    def check_writes(self) -> None:
+        """Raise AccessError for the first field of a read-only object that changed."""
+        for obj, before in self.tracked.values():
+            after = _fields(obj)
+            for name, old in before.items():
+                if name not in after or not _same(old, after[name]):
+                    raise AccessError(
+                        f"{self.who} changes {type(obj).__name__}.{name} in place but "
+                        f"declares {type(obj).__name__} only in reads; declare it in writes")
+            for name in after.keys() - before.keys():
+                raise AccessError(
+                    f"{self.who} sets {type(obj).__name__}.{name} but declares "
+                    f"{type(obj).__name__} only in reads; declare it in writes")
+
+
+_IMMUTABLE = (int, float, complex, str, bytes, bool, type(None), enum.Enum, frozenset, type)
+
+
+def _fields(obj: object) -> dict[str, Any]:
+    """An object's attributes (instance dict and slots)."""
+    out = dict(getattr(obj, "__dict__", {}))
+    for cls in type(obj).__mro__:
+        for name in getattr(cls, "__slots__", ()):
+            if name not in out and hasattr(obj, name) and not name.startswith("__"):
+                out[name] = getattr(obj, name)
+    return out
+
+
+def _snapshot(obj: object) -> dict[str, Any]:
+    """Per field: the value with a copy of what a write in place could change."""
+    return {name: (value, _copy(value)) for name, value in _fields(obj).items()}
+
+
+def _copy(value: Any) -> Any:
+    """What `_same` compares against: arrays, pyglm values, lists, dicts and sets copied."""
+    if isinstance(value, np.ndarray):
+        return value.copy()
+    if type(value).__module__ in ("glm", "pyglm"):
+        return type(value)(value)
+    if isinstance(value, list | dict | set | bytearray):
+        return value.copy()
+    return None
+
+
+def _same(old: tuple[Any, Any], new: Any) -> bool:
+    """Whether a field still holds what the snapshot saw (the same object, unchanged)."""
+    value, copy = old
+    if new is not value:
+        return isinstance(value, _IMMUTABLE) and type(new) is type(value) and new == value
+    if isinstance(value, np.ndarray):
+        return (copy.shape == value.shape and copy.dtype == value.dtype
+                and copy.tobytes() == value.tobytes())
+    if isinstance(value, list):
+        return len(copy) == len(value) and all(a is b for a, b in zip(copy, value, strict=True))
+    if isinstance(value, dict):
+        return copy.keys() == value.keys() and all(copy[k] is value[k] for k in copy)
+    if copy is not None:
+        return bool(copy == value)
+    return True
 
 
 _stack: list[_Scope | None] = []
@@ -42,28 +124,37 @@ def checks_enabled() -> bool:
     return _enabled
 
 
-def _check(kind: type, write: bool) -> None:
+def _check(kind: type, write: bool) -> _Scope | None:
+    """Raise unless the running scope declares `kind`; return the scope (None: unchecked)."""
     if not _stack or _stack[-1] is None:
-        return
+        return None
     scope = _stack[-1]
     allowed = scope.writes if write else scope.reads
     if kind not in allowed:
         verb = "writes" if write else "reads"
         raise AccessError(f"{scope.who} {verb} {kind.__name__} but does not declare it in "
                           f"{'writes' if write else 'reads or writes'}")
+    return scope
+
+
+def _current() -> _Scope | None:
+    return _stack[-1] if _stack else None
 
 
 @contextmanager
 def checking(who: str, reads: tuple[type, ...] = (), writes: tuple[type, ...] = ()) -> Iterator[None]:
-    """Within the block, ECS and resource access is limited to the declared types."""
+    """Within the block, ECS and resource access is limited to the declared types, and
+    what is declared only in `reads` may not change (checked when the block ends)."""
     if not _enabled:
         yield
         return
-    _stack.append(_Scope(who, set(reads), set(writes)))
+    scope = _Scope(who, set(reads), set(writes))
+    _stack.append(scope)
     try:
         yield
     finally:
         _stack.pop()
+    scope.check_writes()  # not when the block raised: that error says more
 
 
 @contextmanager
@@ -86,14 +177,16 @@ class Resources(dict):  # type: ignore[type-arg]
         super().__setitem__(key, value)
 
     def __getitem__(self, key: Any) -> Any:
-        if isinstance(key, type):
-            _check(key, False)
-        return super().__getitem__(key)
+        value = super().__getitem__(key)
+        if isinstance(key, type) and (scope := _check(key, False)) is not None:
+            scope.track(value)
+        return value
 
     def get(self, key: Any, default: Any = None) -> Any:
-        if isinstance(key, type):
-            _check(key, False)
-        return super().get(key, default)
+        value = super().get(key, default)
+        if isinstance(key, type) and (scope := _check(key, False)) is not None:
+            scope.track(value)
+        return value
 
     def setdefault(self, key: Any, default: Any = None) -> Any:
         if key not in self:
@@ -112,7 +205,11 @@ def _wrap_reads(fn: Callable[..., Any], first_type_arg: int) -> Callable[..., An
         for kind in args[first_type_arg:]:
             if isinstance(kind, type):
                 _check(kind, False)
-        return fn(*args, **kwargs)
+        result = fn(*args, **kwargs)
+        scope = _current()
+        if scope is not None and scope.read_only:
+            scope.track(result)
+        return result
     return wrapper
 
 

@@ -96,7 +96,7 @@ class TerrainMeshSystem(System):
 
     name = "terrain_mesh"
     phase = Phase.RENDER
-    reads = (TerrainMesh,)
+    writes = (TerrainMesh,)  # its GPU buffers, uploaded once into `mesh.gpu`
     before = ("present",)
 
     def __init__(self) -> None:

@@ -8,10 +8,13 @@ import re
 from pathlib import Path
 
 import esper
+import numpy as np
 import pytest
+from pyglm import glm
 
 from engine.access import AccessError, Resources
 from engine.app import App
+from engine.components import Camera
 from engine.gpu.resources import Stage, Target
 from engine.layouts import GBUFFER_LAYOUT, shader_defines
 from engine.schedule import Phase, System
@@ -116,6 +119,81 @@ def test_a_system_touching_what_it_did_not_declare_fails_with_its_name():
             app.add_system(system)
             with pytest.raises(AccessError, match=message):
                 app.run_ticks(1)
+
+
+class Aim:
+    """A component holding a pyglm vector (changed in place by `aim.at.y += 1`)."""
+
+    def __init__(self):
+        self.at = glm.vec3(0.0)
+
+
+class Peeker(System):
+    """Declares Camera and Aim only in reads, then changes one of them."""
+
+    name = "peeker"
+    phase = Phase.SIM
+    reads = (Camera, Aim)
+
+    def __init__(self, change):
+        self.change = change
+
+    def run(self, app, dt):
+        for _, (cam, aim) in esper.get_components(Camera, Aim):
+            self.change(cam, aim)
+
+
+def _move(cam, aim):
+    x, y, z = cam.position
+    cam.position = (x, y + 1.0, z)
+
+
+def _speed_up(cam, aim):
+    cam.speed *= 2.0
+
+
+def _aim_up(cam, aim):
+    aim.at.y += 1.0
+
+
+@pytest.mark.parametrize("change, field", [(_move, "Camera.position"), (_speed_up, "Camera.speed"),
+                                           (_aim_up, "Aim.at")], ids=["assigned", "scalar", "in place"])
+def test_an_undeclared_write_to_a_read_only_component_fails_with_the_systems_name(change, field):
+    kind = field.split(".")[0]
+    with App() as app:
+        app.activate()
+        esper.create_entity(Camera(), Aim())
+        app.add_system(Peeker(change))
+        with pytest.raises(AccessError, match=rf"system 'peeker' changes {field} in place but "
+                                              rf"declares {kind} only in reads"):
+            app.run_ticks(1)
+
+
+def test_a_read_only_array_written_in_place_fails_and_reading_it_does_not():
+    class Field:
+        def __init__(self):
+            self.values = np.zeros(4, np.float32)
+
+    class Reader(System):
+        name = "reader"
+        phase = Phase.SIM
+        reads = (Field,)
+        write = False
+
+        def run(self, app, dt):
+            values = app.resources[Field].values
+            float(values.sum())
+            if self.write:
+                values[2] = 1.0
+
+    reader = Reader()
+    with App() as app:
+        app.resources[Field] = Field()
+        app.add_system(reader)
+        app.run_ticks(2)  # reading only
+        reader.write = True
+        with pytest.raises(AccessError, match=r"system 'reader' changes Field\.values in place"):
+            app.run_ticks(1)
 
 
 def test_a_pass_touching_ecs_data_fails_with_its_name(gl_ctx):
