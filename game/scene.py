@@ -219,13 +219,15 @@ def mesh_scene(app: App) -> None:
 def build_app(seed: int = 0, config: dict[str, Any] | None = None, gl: Any = None,
               size: tuple[int, int] = (640, 360), profile: bool = False,
               mods: Sequence[str] = (), script: str | None = "flyover",
-              use_entry_points: bool = True) -> App:
-    """Make the demo App: core, scene, mods; input from `script` (None: no source)."""
+              use_entry_points: bool = True, strict_mods: bool = False) -> App:
+    """Make the demo App: core, scene, mods; input from `script` (None: no source); with
+    `strict_mods` a failing mod raises `ModFailure` instead of being dropped."""
     from game.input_scripts import get_script
 
     cfg = dict(DEFAULT_CONFIG)
     cfg.update(config or {})
-    app = App(seed=seed, config=cfg, gl=gl, output_size=size, profile=profile)
+    app = App(seed=seed, config=cfg, gl=gl, output_size=size, profile=profile,
+              strict_mods=strict_mods)
     app.settings.override(dict(cfg.get("settings") or {}))  # validated as features register
     if cfg.get("buffer_view"):
         app.resources[BufferView] = BufferView(list(cfg["buffer_view"]))

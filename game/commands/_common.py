@@ -9,7 +9,7 @@ from engine.errors import TerraError
 
 from ._checks import input_file, seed
 
-__all__ = ["parse_size", "add_app_arguments"]
+__all__ = ["parse_size", "add_app_arguments", "add_strict_mods"]
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -32,6 +32,7 @@ def add_app_arguments(p: argparse.ArgumentParser, size: str = "640x360") -> None
                    help="load a mod from a Python file defining mod(app); repeatable")
     p.add_argument("--no-entry-point-mods", action="store_true",
                    help="ignore mods installed through the terra.mods entry point")
+    add_strict_mods(p)
     p.add_argument("--world", type=Path, default=None, metavar="FILE",
                    help="stream this world store (from `terra worldgen --out`); default: the "
                         "generated demo world")
@@ -43,6 +44,13 @@ def add_app_arguments(p: argparse.ArgumentParser, size: str = "640x360") -> None
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="settings",
                    help="change a feature setting, e.g. --set shadow.enabled=false; repeatable "
                         "(`terra settings` lists them)")
+
+
+def add_strict_mods(p: argparse.ArgumentParser) -> None:
+    """The `--strict-mods` switch of every command that loads mods."""
+    p.add_argument("--strict-mods", action="store_true",
+                   help="a failing mod is an error (exit 2) instead of being dropped with a "
+                        "warning while the rest goes on")
 
 
 def scene_config(args: argparse.Namespace) -> dict[str, object]:

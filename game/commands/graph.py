@@ -32,10 +32,10 @@ def run(args: argparse.Namespace) -> int:
     from game.scene import build_app
 
     app = build_app(args.seed, scene_config(args), gl=None, size=args.size, mods=args.mod, script=None,
-                    use_entry_points=not args.no_entry_point_mods)
+                    use_entry_points=not args.no_entry_point_mods, strict_mods=args.strict_mods)
     try:
         app.start()
-        compiled = app.graph.compile(args.size, args.max_units)
+        compiled = app.compile_graph(args.size, args.max_units)  # drops a mod that breaks it
         print(compiled.to_json() if args.json else compiled.to_dot() if args.dot
               else compiled.describe())
         report_mods(app)

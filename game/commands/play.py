@@ -57,7 +57,7 @@ def run_play(args: argparse.Namespace) -> int:
 
         config.update(stream_sync=True, mods=describe_mods(args.mod))
     app = build_app(args.seed, config, window.gl, tuple(window.size), mods=args.mod, script=None,
-                    use_entry_points=not args.no_entry_point_mods)
+                    use_entry_points=not args.no_entry_point_mods, strict_mods=args.strict_mods)
     app.resources[InputSource] = events
     app.resources[Window] = window
     app.profiler.enabled = True  # per-pass times for the HUD (F2), the last frames only
@@ -109,6 +109,7 @@ def _frame_loop(app, window, frames: int,  # type: ignore[no-untyped-def]
         _menu_input(app, window)
         now = time.perf_counter()
         app.frame(now - last)
+        report_mods(app)  # a mod dropped this frame: its one line now
         frame_times.append(now - last)
         last = now
         shown += 1

@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
     config = scene_config(args)
     gl = create_headless_context()
     app = build_app(args.seed, config, gl, args.size, profile=True, mods=args.mod,
-                    use_entry_points=not args.no_entry_point_mods)
+                    use_entry_points=not args.no_entry_point_mods, strict_mods=args.strict_mods)
     try:
         paths = profile_app(app, args.frames, args.out)
         report_mods(app)

@@ -91,7 +91,7 @@ def render_headless(args: argparse.Namespace, config: dict[str, object], ticks_p
     get_script(script)  # an unknown name fails before the world is built
     app = build_app(args.seed, config, create_headless_context(), args.size, mods=args.mod,
                     script=script, use_entry_points=not args.no_entry_point_mods,
-                    profile=bool(config.get("profile")))
+                    profile=bool(config.get("profile")), strict_mods=args.strict_mods)
     try:
         if debug:
             from systems.clipmap import set_debug_view
@@ -99,7 +99,7 @@ def render_headless(args: argparse.Namespace, config: dict[str, object], ticks_p
             set_debug_view(app, debug)
         with progress_bar(args.frames, "render", "frame") as bar:
             images = render_frames(app, args.frames, ticks_per_frame,
-                                   on_frame=lambda i, img: bar.update())
+                                   on_frame=lambda i, img: (report_mods(app), bar.update()))
         check_streamed_blocks(app)
         report_mods(app)
         for path in write_outputs(images, args.out):

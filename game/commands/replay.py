@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from game.commands._checks import input_file, int_in, output_file
-from game.commands._common import add_app_arguments, report_mods, scene_config
+from game.commands._common import add_app_arguments, add_strict_mods, report_mods, scene_config
 
 __all__ = ["register"]
 
@@ -37,10 +37,12 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "the recording); without it a replay with mods is refused")
     p.add_argument("--mod", action="append", default=[], metavar="FILE",
                    help="where to find a recorded mod (matched by file name and SHA-256)")
+    add_strict_mods(p)
     p.set_defaults(func=run_replay)
 
 
-def _make_app(rec, mods: list[Path] | tuple[Path, ...] = ()):  # type: ignore[no-untyped-def]
+def _make_app(rec, mods: list[Path] | tuple[Path, ...] = (),  # type: ignore[no-untyped-def]
+              strict_mods: bool = False):
     """A sim-only demo app for a recording's seed and config, with `mods` (already checked:
     the recording's own mod list is never loaded from here)."""
     from game.scene import build_app
@@ -48,15 +50,15 @@ def _make_app(rec, mods: list[Path] | tuple[Path, ...] = ()):  # type: ignore[no
     # where the demo world is cached is this machine's choice, not the recording's
     config = {k: v for k, v in rec.config.items() if k not in ("mods", "world_cache")}
     return build_app(rec.seed, config, gl=None, script=None, mods=list(mods),
-                     use_entry_points=False)
+                     use_entry_points=False, strict_mods=strict_mods)
 
 
-def _app_factory(mods: list[Path], bar=None):  # type: ignore[no-untyped-def]
+def _app_factory(mods: list[Path], bar=None, strict_mods: bool = False):  # type: ignore[no-untyped-def]
     """A factory of `_make_app` apps with `mods` that remembers them (to print mod reports)
     and advances `bar` (a progress bar) once per tick."""
 
     def make(rec):  # type: ignore[no-untyped-def]
-        app = _make_app(rec, mods)
+        app = _make_app(rec, mods, strict_mods)
         if bar is not None:
             app.tick_hooks.append(lambda _app: bar.update())
         make.apps.append(app)  # type: ignore[attr-defined]
@@ -80,7 +82,7 @@ def run_record(args: argparse.Namespace) -> int:
     config = {**scene_config(args), "input_script": args.input_script, "stream_sync": True,
               "mods": describe_mods(args.mod)}
     app = build_app(args.seed, config, gl=None, script=None, mods=args.mod,
-                    use_entry_points=False)
+                    use_entry_points=False, strict_mods=args.strict_mods)
     interrupted = False
     try:
         with progress_bar(args.ticks, "record", "tick") as bar:
@@ -112,7 +114,7 @@ def run_replay(args: argparse.Namespace) -> int:
     rec = Recording.load(args.file)
     mods = resolve_mods(rec.config.get("mods", []), args.allow_mods, args.mod)
     with progress_bar(rec.ticks, "replay", "tick") as bar:
-        factory = _app_factory(mods, bar)
+        factory = _app_factory(mods, bar, args.strict_mods)
         try:
             divergence, checks = verify(rec, factory)
         finally:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 
+from game.commands._common import add_strict_mods
+
 __all__ = ["register"]
 
 
@@ -18,6 +20,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print a JSON list instead of a table")
     p.add_argument("--mod", action="append", default=[], metavar="FILE",
                    help="also list the settings of this mod; repeatable")
+    add_strict_mods(p)
     p.set_defaults(func=run)
 
 
@@ -30,7 +33,7 @@ def run(args: argparse.Namespace) -> int:
     for mod in args.mod:
         input_file(mod, "--mod")
     app = build_app(0, {"scene": "mesh", "mesh_size": 33}, gl=None, script=None, mods=args.mod,
-                    use_entry_points=False)
+                    use_entry_points=False, strict_mods=args.strict_mods)
     try:
         report_mods(app)
         infos = app.settings.describe()
