@@ -218,3 +218,50 @@ def test_no_built_in_pass_names_another_features_pass_in_after_or_before():
     constraints = _pass_constraints()
     assert foreign_constraints(constraints, groups) == []
     assert len(constraints) <= 1  # today: ssao.blur after ssao, inside its own feature
+
+
+# --- the rule set systems follow too (tests/test_schedule.py) --------------------------------
+
+
+def test_passes_with_no_order_between_them_tie_by_name_whatever_the_declaration():
+    """As for systems: neither depends on the order in which plugins declared them."""
+    names = ["probe.c", "probe.a", "probe.b"]
+    for order in itertools.permutations(names):
+        g = base()
+        for name in order:
+            g.add_pass(name, noop, stage=Stage.HDR_POST, reads=(HDR,), side_effect=True,
+                       writes=(Target(name.replace(".", "_"), "rgba8"),), feature=name)
+        c = g.compile((16, 16))
+        assert [p.name for p in c.passes if p.stage == Stage.HDR_POST] == sorted(names)
+
+
+def test_an_absent_after_or_before_is_ignored_with_a_debug_note(caplog):
+    """As for systems: a plugin orders its passes against passes that may not be declared."""
+    import logging
+
+    g = base()
+    g.add_pass("fx.a", noop, stage=Stage.HDR_POST, reads=(HDR,), writes=(HDR,), feature="fx",
+               after=("fx.gone",), before=("fx.missing",))
+    with caplog.at_level(logging.DEBUG, logger="engine.gpu.graph_compile"):
+        c = g.compile((16, 16))
+    assert "fx.a" in [p.name for p in c.passes]
+    assert [r.getMessage() for r in caplog.records] == [
+        "pass 'fx.a': after 'fx.gone' is not declared; ignored",
+        "pass 'fx.a': before 'fx.missing' is not declared; ignored"]
+
+
+def test_errors_name_their_passes_in_a_field():
+    g = base()
+    g.add_pass("bloom", noop, stage=Stage.HDR_POST, reads=(HDR,), writes=(HDR,),
+               feature="bloom")
+    g.add_pass("haze", noop, stage=Stage.HDR_POST, reads=(HDR,), writes=(HDR,),
+               feature="heat_haze", after=("bloom",))
+    with pytest.raises(FrameGraphError) as err:
+        g.compile((16, 16))
+    assert err.value.passes == ("haze", "bloom")
+    g = base()
+    for name in ("a", "b"):
+        g.add_pass(name, noop, stage=Stage.HDR_POST, reads=(HDR,), writes=(HDR,))
+    with pytest.raises(FrameGraphError, match="unordered writers: passes 'a' and 'b'") as err:
+        g.compile((16, 16))
+    assert set(err.value.passes) == {"a", "b"} and err.value.resource == "hdr"

@@ -216,3 +216,48 @@ def test_mod_effect_with_a_broken_shader_is_dropped(gl_ctx, tmp_path):
         assert "bad" not in [p.name for p in app.compiled.passes]
     finally:
         app.close()
+
+
+def test_mod_with_an_ambiguous_order_is_dropped_at_start(tmp_path):
+    """A mod system writing Camera without saying where it runs against the camera system."""
+    body = GOOD.replace('after = ("camera",)\n        before = ("sun",)',
+                        'writes = (Camera,)').replace(
+        "from engine.schedule", "from engine.components import Camera\n    from engine.schedule")
+    app = build_app(gl=None, script="idle", mods=[write_mod(tmp_path, "gusty", body)],
+                    use_entry_points=False)
+    try:
+        app.run_ticks(2)
+        (report,) = app.mod_reports
+        assert (report.name, report.stage) == ("gusty", "schedule")
+        assert "ambiguous order: systems" in report.message and "'wind'" in report.message
+        assert "wind" not in names(app) and "camera" in names(app)
+    finally:
+        app.close()
+
+
+def test_a_graph_error_naming_two_passes_drops_the_mod_not_the_run(tmp_path):
+    """'unordered writers: passes 'a' and 'b'' names no `pass 'x'`: the mod is found from the
+    error's `passes`, never from its text."""
+    from engine.app import App
+    from engine.gpu.handles import HDR
+    from engine.gpu.resources import Stage, Target
+    from engine.mods import apply_mod
+
+    app = App()
+    app.graph.add_pass("lighting", lambda ctx: None, stage=Stage.LIGHTING,
+                       writes=(Target("hdr", "rgba16f"),))
+    app.graph.add_pass("tonemap", lambda ctx: None, stage=Stage.TONEMAP, reads=(HDR,),
+                       writes=(Target("ldr", "rgba8"),))
+    app.graph.add_pass("core.fx", lambda ctx: None, stage=Stage.HDR_POST, reads=(HDR,),
+                       writes=(HDR,), feature="fx")
+
+    def rival(app):  # joins feature fx without ordering itself against its pass
+        app.graph.add_pass("rival.fx", lambda ctx: None, stage=Stage.HDR_POST, reads=(HDR,),
+                           writes=(HDR,), feature="fx")
+
+    with app:
+        assert apply_mod(app, "rival", rival)
+        app.start()
+        (report,) = app.mod_reports
+        assert report.name == "rival" and "passes 'core.fx' and 'rival.fx'" in report.message
+        assert "core.fx" in [p.name for p in app.compiled.passes]

@@ -140,3 +140,23 @@ def test_demo_has_no_unordered_writers():
         assert ambiguities(app.systems) == []
     finally:
         app.close()
+
+
+def test_an_ambiguity_among_core_systems_fails_at_start():
+    from dataclasses import dataclass
+
+    from engine.app import App
+
+    @dataclass
+    class Wind:
+        speed: float = 0.0
+
+    a, b = make("gust"), make("calm")
+    a.writes = b.writes = (Wind,)
+    with App() as app:
+        app.add_system(a)
+        app.add_system(b)
+        with pytest.raises(ScheduleError, match=r"ambiguous order: systems 'calm' and 'gust' "
+                                                r"both touch Wind") as err:
+            app.start()
+    assert err.value.systems == ("calm", "gust")
