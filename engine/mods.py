@@ -20,7 +20,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from importlib.metadata import entry_points
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from engine.errors import TerraError
 from engine.settings import SettingsGroup, setting
@@ -40,7 +40,7 @@ LOAD_BUDGET_FACTOR = 10  # import and registration may take ten calls' worth
 @dataclass(slots=True)
 class ModReport:
     """A mod that failed: its name, where (import, registration, schedule, system or pass
-    name, frame graph) and why, and the first tick it no longer ran (replays repeat it)."""
+    name, frame graph) and why, and the first tick it no longer ran."""
 
     name: str
     stage: str
@@ -54,10 +54,6 @@ class ModReport:
 
     def __str__(self) -> str:
         return f"mod {self.name!r} failed at {self.stage}: {self.cause}; running without it"
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain data for a recording: name, stage, tick."""
-        return {"name": self.name, "stage": self.stage, "tick": self.tick}
 
 
 class ModFailure(TerraError):

@@ -184,6 +184,7 @@ def test_dropped_mod_stops_at_once_and_is_reported_once(tmp_path):
         import sys
         assert sys.modules["terra_mod_m"].ran == []
         assert len(app.mod_reports) == 1 and app.mod_reports[0].stage == "system 'boom'"
+        assert app.mod_reports[0].tick == 1  # it failed in tick 0: tick 1 is the first without it
     finally:
         app.close()
 
