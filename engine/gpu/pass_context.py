@@ -60,7 +60,7 @@ class PassContext:
             what = ("reads or writes" if read and written else "writes" if written else "reads")
             raise FrameGraphError(
                 f"pass {self.name!r} uses resource {name!r}, which it does not declare in its "
-                f"{what}; declare it there")
+                f"{what}; declare it there", passes=(self.name,), resource=name)
         return name
 
     def texture(self, ref: TextureRef) -> moderngl.Texture:
@@ -127,4 +127,4 @@ class PassContext:
             if key.startswith("t_") and key not in declared:
                 raise FrameGraphError(
                     f"pass {self.name!r}: shader samples {key!r} but the pass does not "
-                    "declare that input")
+                    "declare that input", passes=(self.name,))
