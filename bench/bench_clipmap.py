@@ -6,7 +6,7 @@
 3. mean absolute pixel error of the clipmap image against that full-resolution image;
 4. bytes uploaded per frame while flying vs a full re-upload of every level.
 
-Run: PYTHONPATH=. python bench/bench_clipmap.py [--n 255 --levels 5 --size 320x180]
+Run: PYTHONPATH=. python bench/bench_clipmap.py [--n 255 --levels 5 --size 320x180] [--smoke]
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import time
 
 import esper
 import numpy as np
+from common import parse_args
 
 from engine.app import App
 from engine.components import Camera, Sun
@@ -47,17 +48,17 @@ def make_app(gl, source, cfg: ClipmapConfig, size, position, culling=True) -> tu
 
 def time_pass(app: App) -> list[float]:
     """Record the fenced wall time of every `gbuffer.clipmap` pass execution (seconds)."""
-    system = app.system("clipmap_draw")
-    draw, times = system.draw, []
+    decl = app.graph.get_pass("gbuffer.clipmap")
+    draw, times = decl.execute, []
 
-    def timed(app_: App, ctx) -> None:
+    def timed(ctx) -> None:
         ctx.gl.finish()
         t = time.perf_counter()
-        draw(app_, ctx)
+        draw(ctx)
         ctx.gl.finish()
         times.append(time.perf_counter() - t)
 
-    system.draw = timed  # the pass calls self.draw at run time
+    decl.execute = timed  # the runtime calls the declaration's callback at run time
     return times
 
 
@@ -78,7 +79,14 @@ def main() -> None:
     ap.add_argument("--size", default="320x180")
     ap.add_argument("--frames", type=int, default=7)
     ap.add_argument("--reference-frames", type=int, default=3)
-    args = ap.parse_args()
+    ap.add_argument("--worlds", default="1025,4097,16385",
+                    help="world sides of the triangle count (1.)")
+    ap.add_argument("--world", type=int, default=4097,
+                    help="world side of the comparison with the full mesh (2.-4.), 2^k + 1")
+    ap.add_argument("--fly-frames", type=int, default=120)
+    args = parse_args(ap, smoke={"n": 31, "levels": 5, "size": "64x36", "frames": 1,
+                                 "reference_frames": 1, "worlds": "257,513", "world": 513,
+                                 "fly_frames": 2})
     size = tuple(int(v) for v in args.size.split("x"))
     gl = create_headless_context()
     cfg = ClipmapConfig(args.n, args.levels)
@@ -86,7 +94,7 @@ def main() -> None:
           f"L={cfg.levels}, view square {cfg.extent_cells()} cells of 1 m")
 
     print("\n1. triangles per frame (same view, camera over the world centre)")
-    for world in (1025, 4097, 16385):
+    for world in (int(w) for w in args.worlds.split(",")):
         src = FunctionHeightSource(terrain, world, spacing=1.0, height_range=(-140.0, 140.0))
         centre = (world - 1) / 2
         app, clip = make_app(gl, src, cfg, size, (centre, 180.0, centre))
@@ -95,13 +103,14 @@ def main() -> None:
               f"{clip.stats.draws} draws ({clip.stats.culled} patches culled)")
         app.close()
 
-    world = 4097
+    world = args.world
     z, x = np.mgrid[0:world, 0:world].astype(np.float32)
     t = time.perf_counter()
     src = ArrayHeightSource(terrain(x, z).astype(np.float32), spacing=1.0)
     del x, z
-    print(f"\n   (4,097^2 world arrays built in {time.perf_counter() - t:.1f} s)")
-    pos = (2048.3, 180.0, 2048.7)
+    print(f"\n   ({world:,}^2 world arrays built in {time.perf_counter() - t:.1f} s)")
+    half = (world - 1) / 2
+    pos = (half + 0.3, 180.0, half + 0.7)
 
     app, clip = make_app(gl, src, cfg, size, pos)
     frame(app)
@@ -117,16 +126,17 @@ def main() -> None:
     # flying: 60 m/s along a curve, one frame per 1/60 s
     cam = esper.get_component(Camera)[0][1]
     uploaded, fly_times = [], []
-    for i in range(120):
+    radius = 900 * (world - 1) / 4096  # the same curve, scaled to the world
+    for i in range(args.fly_frames):
         a = i / 120 * 1.5
-        cam.position = (pos[0] + 900 * np.sin(a), 180.0, pos[2] - 900 * (1 - np.cos(a)))
+        cam.position = (pos[0] + radius * np.sin(a), 180.0, pos[2] - radius * (1 - np.cos(a)))
         dt, _ = frame(app)
         fly_times.append(dt)
         uploaded.append(clip.stats.bytes_uploaded)
     full_bytes = cfg.levels * cfg.texture_size ** 2 * BYTES_PER_TEXEL
     app.close()
 
-    ref_cfg = ClipmapConfig(4095, 1)
+    ref_cfg = ClipmapConfig(world - 2, 1)
     ref, ref_clip = make_app(gl, src, ref_cfg, size, pos, culling=False)
     t = time.perf_counter()
     frame(ref)
@@ -140,7 +150,7 @@ def main() -> None:
     ref_pass_ms = statistics.median(ref_pass) * 1e3
     ref.close()
 
-    print("\n2. frame time, 4,097^2 world, same view (medians; frame = whole frame incl. "
+    print(f"\n2. frame time, {world:,}^2 world, same view (medians; frame = whole frame incl. "
           "shadow, lighting, read-back; pass = the terrain G-buffer pass alone, fenced)")
     print(f"   clipmap:              frame {clip_ms:9.1f} ms  pass {clip_pass_ms:9.1f} ms  "
           f"{clip_tris:>11,} triangles")
@@ -151,7 +161,7 @@ def main() -> None:
     mae = np.abs(clipmap_img - ref_img).mean()
     print(f"\n3. mean absolute pixel error clipmap vs full resolution: {mae:.2f} / 255 "
           f"(pixels off by > 16: {(np.abs(clipmap_img - ref_img).max(-1) > 16).mean():.1%})")
-    print("\n4. uploads while flying at 60 m/s (120 frames at 1/60 s)")
+    print(f"\n4. uploads while flying at 60 m/s ({args.fly_frames} frames at 1/60 s)")
     print(f"   mean {statistics.mean(uploaded) / 1024:8.1f} KiB/frame, max "
           f"{max(uploaded) / 1024:8.1f} KiB; full re-upload of all levels "
           f"{full_bytes / 1024:8.1f} KiB/frame ({full_bytes / max(statistics.mean(uploaded), 1):.0f}x)")
