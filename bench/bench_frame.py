@@ -1,6 +1,7 @@
 """Demo frame time on the headless context (llvmpipe) at 480x270, against another checkout.
 
     python bench/bench_frame.py [--base PATH] [--frames 60] [--warm 4] [--set KEY=VALUE]
+        [--size 480x270] [--smoke]
 
 Each contender runs in its own process with its checkout first on `sys.path` (this one,
 and `--base`, a checkout of an older commit), builds the demo (one tick per frame along
@@ -8,7 +9,7 @@ the flyover script) and renders `--warm` frames. Then both processes stay alive 
 frames alternate A, B, A, B, one at a time, so a loaded machine slows both alike; each
 frame is timed in its process (frame + read-back, which waits for the GPU). Prints the
 medians and means over all frames, the ratio B/A of each, and the median of the ratios of
-neighbouring pairs.
+neighbouring pairs. `--smoke` compares this checkout with itself, a few frames at 64x36.
 """
 
 from __future__ import annotations
@@ -20,17 +21,19 @@ import subprocess
 import sys
 from pathlib import Path
 
+from common import parse_args
+
 ROOT = Path(__file__).resolve().parents[1]
 
 WORKER = r"""
 import sys, time
 from engine.gpu.context import create_headless_context
 from game.scene import build_app
-warm = int(sys.argv[1])
-settings = dict(a.split("=", 1) for a in sys.argv[2:])
+warm, size = int(sys.argv[1]), tuple(int(v) for v in sys.argv[2].split("x"))
+settings = dict(a.split("=", 1) for a in sys.argv[3:])
 gl = create_headless_context()
 cfg = {"settings": settings} if settings else {}
-app = build_app(0, cfg, gl, (480, 270), use_entry_points=False)
+app = build_app(0, cfg, gl, size, use_entry_points=False)
 app.start()
 def frame():
     t = time.perf_counter()
@@ -51,9 +54,9 @@ app.close()
 class Worker:
     """One contender's process: a demo app that renders one frame per request."""
 
-    def __init__(self, root: Path, warm: int, settings: list[str]) -> None:
+    def __init__(self, root: Path, warm: int, size: str, settings: list[str]) -> None:
         env = dict(os.environ, PYTHONPATH=str(root))
-        self.proc = subprocess.Popen([sys.executable, "-c", WORKER, str(warm), *settings],
+        self.proc = subprocess.Popen([sys.executable, "-c", WORKER, str(warm), size, *settings],
                                      cwd=root, env=env, stdin=subprocess.PIPE,
                                      stdout=subprocess.PIPE, text=True)
         self._expect("READY")
@@ -84,11 +87,13 @@ def main() -> int:
     p.add_argument("--frames", type=int, default=60, help="timed frames per contender")
     p.add_argument("--warm", type=int, default=4)
     p.add_argument("--set", action="append", default=[], help="KEY=VALUE for this checkout")
-    args = p.parse_args()
+    p.add_argument("--size", default="480x270", help="output WxH")
+    args = parse_args(p, smoke={"base": ROOT, "frames": 2, "warm": 1, "size": "64x36"})
     contenders = [("new", ROOT, args.set)]
     if args.base is not None:
         contenders.insert(0, ("base", args.base.resolve(), []))
-    workers = {name: Worker(root, args.warm, settings) for name, root, settings in contenders}
+    workers = {name: Worker(root, args.warm, args.size, settings)
+               for name, root, settings in contenders}
     allt: dict[str, list[float]] = {name: [] for name in workers}
     try:
         for i in range(args.frames):
