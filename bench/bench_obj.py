@@ -1,7 +1,8 @@
 """Import a generated 1,000,000-triangle OBJ with terra, pywavefront and trimesh; print medians.
 
-Usage: python bench/bench_obj.py [--triangles N] [--repeat R]
+Usage: python bench/bench_obj.py [--triangles N] [--repeat R] [--smoke]
 The mesh is a height-field grid written with `v`, `vt`, `vn` and `f v/vt/vn` lines.
+A peer that is not installed (the bench extra) is skipped with a line saying so.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from common import parse_args, peer
 
 
 def write_grid(path: Path, triangles: int) -> None:
@@ -60,10 +62,10 @@ def _trimesh(path: Path) -> int:
 
 def main() -> None:
     """Run the benchmark and print one line per importer."""
-    ap = argparse.ArgumentParser(description=__doc__)
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--triangles", type=int, default=1_000_000)
     ap.add_argument("--repeat", type=int, default=3)
-    args = ap.parse_args()
+    args = parse_args(ap, smoke={"triangles": 2000, "repeat": 1})
     logging.getLogger("pywavefront").setLevel(logging.ERROR)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "grid.obj"
@@ -71,6 +73,8 @@ def main() -> None:
         size = path.stat().st_size / 1e6
         print(f"file: {size:.1f} MB, target {args.triangles} triangles")
         for name, fn in (("terra", _terra), ("trimesh", _trimesh), ("pywavefront", _pywavefront)):
+            if name != "terra" and peer(name) is None:
+                continue
             times, tris = [], 0
             for _ in range(args.repeat):
                 t0 = time.perf_counter()
