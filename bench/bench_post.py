@@ -8,13 +8,15 @@ passes' times in a frame. The variants of one effect are measured in alternating
 recompiles the graph; the figure is the median over runs. Scene: the small mesh scene
 with every effect on (plants off, so the frame is quick to repeat).
 
-    python bench/bench_post.py [--runs 5] [--frames 3] [--sizes 480x270,960x540]
+    python bench/bench_post.py [--runs 5] [--frames 3] [--sizes 480x270,960x540] [--smoke]
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+
+from common import parse_args
 
 from engine.gpu.context import create_headless_context
 from engine.gpu.timers import PassTimer
@@ -82,7 +84,7 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--frames", type=int, default=3)
     parser.add_argument("--sizes", default="480x270,960x540")
-    args = parser.parse_args()
+    args = parse_args(parser, smoke={"runs": 1, "frames": 1, "sizes": "64x36"})
     sizes = [tuple(int(v) for v in s.split("x")) for s in args.sizes.split(",")]
     results = {s: measure(s, args.runs, args.frames) for s in sizes}  # type: ignore[arg-type]
     header = f"{'effect':14} {'version':12}" + "".join(f"{f'{w}x{h} ms':>14}" for w, h in sizes)
