@@ -1,6 +1,6 @@
 """Shadow acne and peter-panning on the ridge scene: normal-offset bias vs front-face culling.
 
-    python bench/bench_shadow_bias.py
+    python bench/bench_shadow_bias.py [--size 320x192] [--smoke]
 
 The ridge scene of the render tests (east-west ridges, a low sun in the east) is rendered
 with shadows on and off, for `shadow.cull=none` (normal offset plus slope-scaled bias only)
@@ -13,8 +13,11 @@ the reference is shadowed but the render lit. Only pixels facing the sun (n.l > 
 
 from __future__ import annotations
 
+import argparse
+
 import esper
 import numpy as np
+from common import parse_args
 
 from engine.app import App
 from engine.components import Camera, Sun
@@ -22,8 +25,6 @@ from engine.frame_data import FrameData
 from engine.gpu.context import create_headless_context
 from game.scene import core
 from systems.terrain_mesh import TerrainMesh, terrain_mesh
-
-SIZE = (320, 192)
 
 
 def heights() -> np.ndarray:
@@ -43,13 +44,13 @@ def read(tex) -> np.ndarray:
     return np.frombuffer(tex.read(), dtype).reshape(tex.height, tex.width, -1).astype(np.float32)
 
 
-def render(gl, settings: dict) -> dict:
+def render(gl, settings: dict, size: tuple[int, int]) -> dict:
     def plugin(app: App) -> None:
         core(app)
         for k, v in settings.items():
             app.settings.set(k, v)
 
-    app = App(gl=gl, output_size=SIZE)
+    app = App(gl=gl, output_size=size)
     app.use(plugin, ridge)
     try:
         app.start()
@@ -89,11 +90,15 @@ def reference_shadow(p: np.ndarray, light: np.ndarray) -> np.ndarray:
 
 
 def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--size", default="320x192", help="output WxH")
+    args = parse_args(ap, smoke={"size": "64x36"})
+    size = tuple(int(v) for v in args.size.split("x"))
     gl = create_headless_context()
-    print(f"ridge scene {SIZE[0]}x{SIZE[1]}, sun 18 degrees up in the east")
+    print(f"ridge scene {size[0]}x{size[1]}, sun 18 degrees up in the east")
     for cull in ("none", "front"):
-        on = render(gl, {"sky.clouds": False, "shadow.cull": cull})
-        off = render(gl, {"sky.clouds": False, "shadow.enabled": False})
+        on = render(gl, {"sky.clouds": False, "shadow.cull": cull}, size)
+        off = render(gl, {"sky.clouds": False, "shadow.enabled": False}, size)
         geo = on["normal"][..., 3] > 0.5
         n = on["normal"][..., :3]
         light = on["light"]
