@@ -19,6 +19,7 @@ Run:
     python bench/bench_sph.py --case dambreak [--repeats 3] [--plot docs/sph_dambreak.png]
         [--resolutions 16,24,32]
     python bench/bench_sph.py --case demo
+    python bench/bench_sph.py [--case ...] --smoke   (tiny sizes, one repeat, a few ticks)
 """
 
 from __future__ import annotations
@@ -28,6 +29,8 @@ import json
 import os
 import statistics
 from typing import Any
+
+from common import parse_args
 
 from engine.gpu.cl import ClDevice, create_cl_context
 from engine.sph.bench import measure, measure_demo
@@ -74,7 +77,7 @@ def _dambreak_at(dev: ClDevice, args: argparse.Namespace, resolution: int) -> di
         run_scene(dev, "dambreak", ticks=2, solver=solver, **kw)
     for rep in range(args.repeats):
         for solver in solvers:  # alternated: A, B, A, B ...
-            r = run_scene(dev, "dambreak", solver=solver, **kw)
+            r = run_scene(dev, "dambreak", ticks=args.ticks, solver=solver, **kw)
             e = dambreak_error(r)
             series[solver] = (r, e)
             runs[solver].append({"wall_s": r["wall_s"], "sim_seconds_per_s": r["sim_seconds_per_s"],
@@ -121,7 +124,7 @@ def _dambreak_at(dev: ClDevice, args: argparse.Namespace, resolution: int) -> di
 def _demo(dev: ClDevice, args: argparse.Namespace) -> dict[str, Any]:
     rows = []
     for rep in range(args.repeats):
-        r = measure_demo(dev)
+        r = measure_demo(dev, ticks=args.ticks or 60, warmup_s=args.warmup_s)
         rows.append(r)
         print(f"demo run {rep}: {r['particles']} particles, {r['solver']}, dx {r['spacing']} m: "
               f"{r['sim_seconds_per_s']:.3f} sim s/s, dt {r['dt'] * 1e3:.2f} ms, "
@@ -146,7 +149,13 @@ def main() -> None:
     ap.add_argument("--resolutions", default="16", metavar="N[,N...]",
                     help="dambreak: particles across the column, one run each (16: the "
                          "validation scene; 16,24,32: the speed study)")
-    args = ap.parse_args()
+    ap.add_argument("--ticks", type=int, default=None,
+                    help="dambreak: ticks per run (default: to T = 3); demo: timed ticks (60)")
+    ap.add_argument("--warmup-s", type=float, default=None,
+                    help="demo: simulated seconds of warm-up (default: the demo's own)")
+    # 8 ticks of the dam break reach T = 1.9, past the first measured fronts
+    args = parse_args(ap, smoke={"sizes": "2048", "substeps": 1, "repeats": 1, "ticks": 8,
+                                 "warmup_s": 0.1})
     dev = create_cl_context()
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"device: {dev.name} ({dev.device.max_compute_units} compute units), "
