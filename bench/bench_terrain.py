@@ -3,16 +3,19 @@
 Each size runs in a fresh subprocess (peak RSS from getrusage, so sizes do not share a
 peak); prints the median of the repeats, the CPU seconds of the process and the machine's
 1-minute load average before the size (the machine is shared; compare with care).
-Usage: python bench/bench_terrain.py [SIZES...]
+Usage: python bench/bench_terrain.py [SIZES...] [--repeats N] [--smoke]
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import statistics
 import subprocess
 import sys
+
+from common import parse_args
 
 CHILD = r"""
 import json, resource, sys, time
@@ -51,13 +54,16 @@ def run(size: int, repeats: int) -> dict:
 
 def main() -> None:
     """Print one line per size: median seconds, ns per vertex, peak memory / output arrays."""
-    sizes = [int(a) for a in sys.argv[1:]] or [1025, 4097, 8193]
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("sizes", nargs="*", type=int, default=[1025, 4097, 8193])
+    ap.add_argument("--repeats", type=int, default=None, help="default: 5 up to 2049, else 3")
+    args = parse_args(ap, smoke={"sizes": [129], "repeats": 1})
     print(
         f"{'size':>6} {'median s':>9} {'min s':>7} {'ns/vertex':>9} {'out MB':>8} "
         f"{'peak MB':>8} {'peak/out':>8} {'cpu s':>6} {'load':>5}  stages (median, summed over threads)"
     )
-    for size in sizes:
-        repeats = 5 if size <= 2049 else 3
+    for size in args.sizes:
+        repeats = args.repeats or (5 if size <= 2049 else 3)
         load = os.getloadavg()[0]  # the machine is shared: say how busy it was
         r = run(size, repeats)
         med = statistics.median(r["times"])
