@@ -8,6 +8,7 @@
    simulated seconds per wall-clock second (median of the batches).
 
 Run: python bench/bench_water.py [--counts 8192,32768,131072] [--frames 9] [--sph-batches 5]
+    [--size 480x270] [--batch-seconds 1] [--smoke]
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import time
 
 import esper
 import numpy as np
+from common import parse_args
 
 from engine.app import App
 from engine.components import Camera, Sun
@@ -40,7 +42,8 @@ def block(n: int, rng: np.random.Generator) -> np.ndarray:
     return out
 
 
-def make_app(gl, particles: np.ndarray, settings: dict[str, object]) -> App:
+def make_app(gl, particles: np.ndarray, settings: dict[str, object],
+             size: tuple[int, int] = (480, 270)) -> App:
     def scene(app):
         core(app)
 
@@ -51,7 +54,7 @@ def make_app(gl, particles: np.ndarray, settings: dict[str, object]) -> App:
                                    near=0.1, far=500.0))
         esper.create_entity(Sun(time_of_day=0.3, day_length_s=0.0))
 
-    app = App(gl=gl, output_size=(480, 270))
+    app = App(gl=gl, output_size=size)
     app.use(scene)
     app.start()
     return app
@@ -66,7 +69,8 @@ def frame_ms(app: App, gl) -> float:
     return (time.perf_counter() - t) * 1e3
 
 
-def bench_passes(counts: list[int], frames: int) -> list[dict[str, object]]:
+def bench_passes(counts: list[int], frames: int,
+                 size: tuple[int, int] = (480, 270)) -> list[dict[str, object]]:
     from engine.gpu.context import create_headless_context
 
     gl = create_headless_context()
@@ -75,8 +79,8 @@ def bench_passes(counts: list[int], frames: int) -> list[dict[str, object]]:
     for n in counts:
         pts = block(n, rng)
         for filt in FILTER_MODES:
-            on = make_app(gl, pts, {"water.filter": filt})
-            off = make_app(gl, pts, {"water.enabled": False})
+            on = make_app(gl, pts, {"water.filter": filt}, size)
+            off = make_app(gl, pts, {"water.enabled": False}, size)
             try:
                 for a in (on, off):
                     frame_ms(a, gl)  # warm: programs, first upload
@@ -97,7 +101,7 @@ def bench_passes(counts: list[int], frames: int) -> list[dict[str, object]]:
     return rows
 
 
-def bench_river(batches: int, solver: str = "wcsph") -> dict[str, object]:
+def bench_river(batches: int, solver: str = "wcsph", batch_s: float = 1.0) -> dict[str, object]:
     from game.scene import build_app
     from systems.sph import FluidState
 
@@ -110,7 +114,7 @@ def bench_river(batches: int, solver: str = "wcsph") -> dict[str, object]:
         app.activate()
         fluid_state = esper.get_component(FluidState)[0][1]
         solver = fluid_state.solver
-        ticks = int(round(1.0 / app.clock.dt))
+        ticks = max(1, int(round(batch_s / app.clock.dt)))
         walls = []
         steps0 = solver.stats.steps
         for _ in range(batches):
@@ -120,7 +124,7 @@ def bench_river(batches: int, solver: str = "wcsph") -> dict[str, object]:
             walls.append(time.perf_counter() - t)
         substeps = (solver.stats.steps - steps0) / (batches * ticks)
         pos, _ = solver.read()
-        wall = statistics.median(walls)
+        wall = statistics.median(walls) / (ticks * app.clock.dt)  # per simulated second
         out = {"solver": fluid_state.params.solver, "device": solver.dev.name, "particles": int(solver.n),
                "alive": int((pos[:, 3] >= 0).sum()), "dx": fluid_state.params.dx,
                "substeps_per_tick": substeps,
@@ -143,12 +147,17 @@ def main() -> None:
     ap.add_argument("--sph-batches", type=int, default=5)
     ap.add_argument("--skip-passes", action="store_true")
     ap.add_argument("--solvers", default="wcsph,dfsph")
-    args = ap.parse_args()
+    ap.add_argument("--size", default="480x270", help="output WxH of the pass timings")
+    ap.add_argument("--batch-seconds", type=float, default=1.0,
+                    help="simulated seconds per timed batch of the river")
+    args = parse_args(ap, smoke={"counts": "512", "frames": 1, "sph_batches": 1, "size": "64x36",
+                                 "batch_seconds": 0.05})
+    size = tuple(int(v) for v in args.size.split("x"))
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"load average {load:.2f}")
     rows = [] if args.skip_passes else bench_passes([int(c) for c in args.counts.split(",")],
-                                                    args.frames)
-    river = [bench_river(args.sph_batches, s) for s in args.solvers.split(",")]
+                                                    args.frames, size)  # type: ignore[arg-type]
+    river = [bench_river(args.sph_batches, s, args.batch_seconds) for s in args.solvers.split(",")]
     print(json.dumps({"passes": rows, "river": river}))
 
 
