@@ -1,7 +1,7 @@
 """Huge-world generation figures: `terra worldgen --size N --out` time, file size, peak memory.
 
 Peak memory is sampled every 0.1 s over the whole process tree (parent + pool workers).
-Run: python bench/bench_world_gen.py [--size 16385] [--workers 2]
+Run: python bench/bench_world_gen.py [--size 16385] [--workers 2] [--smoke]
 """
 
 from __future__ import annotations
@@ -16,18 +16,19 @@ import time
 from pathlib import Path
 
 import psutil
+from common import parse_args
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
 def main() -> None:
     """Run worldgen into a store in a subprocess and watch its memory."""
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=16385)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--tile-blocks", type=int, default=4)
     ap.add_argument("--out", default=None, help="store path (default: a temporary file)")
-    a = ap.parse_args()
+    a = parse_args(ap, smoke={"size": 513, "tile_blocks": 1})
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(a.out or Path(tmp) / "huge.terra")
         cmd = [sys.executable, "-m", "game.cli", "worldgen", "--size", str(a.size), "--out",
@@ -53,6 +54,8 @@ def main() -> None:
                 pass
             time.sleep(0.1)
         wall = time.perf_counter() - t0
+        if proc.returncode != 0:
+            raise SystemExit(f"bench_world_gen: terra worldgen failed (exit {proc.returncode})")
         info = json.loads(proc.stdout.read().strip().splitlines()[-1])
         verts = a.size * a.size
         print(f"worldgen {a.size}^2 = {verts / 1e6:.0f} M vertices into one store,"
