@@ -1,6 +1,6 @@
 """World store figures: bytes per vertex on disk, random block reads/s, sequential write MB/s.
 
-Run: python bench/bench_world_store.py [--size 2048]
+Run: python bench/bench_world_store.py [--size 2048] [--smoke]
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
 from _world_data import tile_source  # noqa: E402
+from common import parse_args  # noqa: E402
 
 from engine.world import WorldStore  # noqa: E402
 from engine.world.block import block_nbytes  # noqa: E402
@@ -25,11 +26,11 @@ from engine.world.tiled_gen import generate_into_store  # noqa: E402
 
 def main() -> None:
     """Generate a world, then time reads and writes on it."""
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=2048)
     ap.add_argument("--codec", default="q16")
     ap.add_argument("--reads", type=int, default=400)
-    a = ap.parse_args()
+    a = parse_args(ap, smoke={"size": 512, "reads": 8})
     fn, recipe, name = tile_source(a.size)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "bench.terra"

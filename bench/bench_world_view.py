@@ -1,7 +1,7 @@
 """TerrainView figures: longest main-thread stall while the camera flies across 20 block
 boundaries (target < 2 ms), and the memory a 9 x 9 ring holds.
 
-Run: python bench/bench_world_view.py [--speed 3] [--k 9]
+Run: python bench/bench_world_view.py [--speed 3] [--k 9] [--smoke]
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
 from _world_data import tile_source  # noqa: E402
+from common import parse_args  # noqa: E402
 
 from engine.world import BlockData, WorldStore  # noqa: E402
 from engine.world.terrain_view import TerrainView  # noqa: E402
@@ -43,14 +44,14 @@ def build(path: Path, nb: int, rows: range) -> None:
 
 def main() -> None:
     """Fly the camera and time every `TerrainView.update` call."""
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--k", type=int, default=9)
     ap.add_argument("--threshold", type=int, default=1)
     ap.add_argument("--speed", type=float, default=3.0, help="blocks per second")
     ap.add_argument("--boundaries", type=int, default=20)
     ap.add_argument("--freeze-gc", action="store_true",
                     help="gc.freeze() after loading, as a game would after its loading screen")
-    a = ap.parse_args()
+    a = parse_args(ap, smoke={"k": 3, "boundaries": 2, "speed": 6.0})
     gc_ms: list[float] = []
 
     def on_gc(phase: str, info: dict) -> None:
