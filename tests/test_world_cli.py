@@ -63,3 +63,21 @@ def test_worldgen_out_on_a_dask_cluster_equals_local(tmp_path, capsys):
         assert a.block_ids() == b.block_ids() and len(a.block_ids()) == 16
         for bid in a.block_ids():
             assert a.read_blob(*bid) == b.read_blob(*bid)  # byte-identical blobs
+
+
+def test_worldgen_scheduler_without_dask_names_the_extra(tmp_path, capsys, monkeypatch):
+    """Without dask installed, --scheduler is one `terra worldgen: error:` line naming the
+    extra to install, exit 2, and no store is left behind."""
+    import sys
+
+    for name in ("dask", "distributed"):
+        monkeypatch.setitem(sys.modules, name, None)  # import of it raises ImportError
+    out = tmp_path / "w.terra"
+    rc = main(["worldgen", "--size", "130", "--block-size", "64", "--no-progress", "--out",
+               str(out), "--scheduler", "tcp://127.0.0.1:8786"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2
+    assert len(err.splitlines()) == 1, err
+    assert err.startswith("terra worldgen: error: --scheduler needs Dask")
+    assert "pip install 'terra[dist]'" in err and "make bench" in err
+    assert not out.exists()

@@ -39,6 +39,8 @@ __all__ = ["GenResult", "generate_into_store", "tile_task", "recipe_dict"]
 
 TileFn = Callable[[Any, int, int, int, int], Any]
 Blobs = list[tuple[int, int, bytes]]
+# where --scheduler's Dask comes from (pyproject's dist extra; make test and make bench have it)
+DIST_EXTRA = "pip install 'terra[dist]' (or make bench)"
 
 
 @dataclass(slots=True)
@@ -275,8 +277,9 @@ def _dask_client(address: str, timeout: float) -> Any:
     """Connect to a Dask scheduler before anything is written (a wrong address leaves no store)."""
     try:
         from distributed import Client
-    except ImportError as exc:  # pragma: no cover - dask is an optional dependency
-        raise TerraError("--scheduler needs dask[distributed] installed") from exc
+    except ImportError as exc:  # dask is an optional dependency (the dist extra)
+        raise TerraError(f"--scheduler needs Dask's distributed scheduler, which is not "
+                         f"installed: {DIST_EXTRA}") from exc
     print(f"connecting to Dask scheduler {address} (timeout {timeout:g} s)", file=sys.stderr)
     try:
         return Client(address, timeout=timeout)
