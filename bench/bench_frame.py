@@ -59,6 +59,9 @@ class Worker:
         self.proc = subprocess.Popen([sys.executable, "-c", WORKER, str(warm), size, *settings],
                                      cwd=root, env=env, stdin=subprocess.PIPE,
                                      stdout=subprocess.PIPE, text=True)
+
+    def ready(self) -> None:
+        """Wait until the demo is built and warm."""
         self._expect("READY")
 
     def _expect(self, prefix: str) -> str:
@@ -94,6 +97,8 @@ def main() -> int:
         contenders.insert(0, ("base", args.base.resolve(), []))
     workers = {name: Worker(root, args.warm, args.size, settings)
                for name, root, settings in contenders}
+    for w in workers.values():  # both build at once; the timed frames alternate
+        w.ready()
     allt: dict[str, list[float]] = {name: [] for name in workers}
     try:
         for i in range(args.frames):
