@@ -1,0 +1,56 @@
+"""Every benchmark in bench/ still runs: `python bench/bench_x.py --smoke` (tiny sizes, one
+repetition, the same code paths) exits 0 and prints figures. A new bench_*.py is picked up
+by the glob. A bench whose peer libraries are missing skips them and says so."""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+BENCHES = sorted((ROOT / "bench").glob("bench_*.py"))
+FIGURE = re.compile(r"\d+\.\d+")  # a measured figure: every bench prints decimals
+
+
+def _run(argv: list[str]) -> subprocess.CompletedProcess[str]:
+    """Run from the checkout's root with this checkout first on the import path."""
+    path = os.pathsep.join([str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])
+    return subprocess.run([sys.executable, *argv], cwd=ROOT, capture_output=True, text=True,
+                          env=dict(os.environ, PYTHONPATH=path), timeout=600)
+
+
+def test_benches_are_found():
+    assert len(BENCHES) >= 12, [b.name for b in BENCHES]
+
+
+@pytest.mark.slow  # about a minute for all of them; `make test` runs it, `make test-fast` not
+@pytest.mark.gl
+@pytest.mark.opencl
+@pytest.mark.parametrize("bench", BENCHES, ids=[b.stem for b in BENCHES])
+def test_bench_smoke_runs_and_prints_figures(bench: Path):
+    r = _run([str(bench), "--smoke"])
+    assert r.returncode == 0, f"{bench.name} --smoke exited {r.returncode}:\n{r.stderr[-3000:]}"
+    lines = r.stdout.splitlines()
+    assert lines and lines[0].startswith(f"smoke run of {bench.name}"), r.stdout[:500]
+    assert any(FIGURE.search(line) for line in lines[1:]), f"no figures:\n{r.stdout[-2000:]}"
+
+
+def test_missing_peer_is_skipped_with_the_extra_named():
+    """bench_obj with trimesh and pywavefront unimportable still times terra's importer."""
+    script = ROOT / "bench" / "bench_obj.py"
+    code = ("import runpy, sys\n"
+            "sys.modules['trimesh'] = sys.modules['pywavefront'] = None\n"
+            f"sys.path.insert(0, {str(script.parent)!r})\n"
+            f"sys.argv = [{str(script)!r}, '--smoke']\n"
+            f"runpy.run_path({str(script)!r}, run_name='__main__')\n")
+    r = _run(["-c", code])
+    assert r.returncode == 0, r.stderr[-3000:]
+    for peer in ("trimesh", "pywavefront"):
+        assert f"{peer}: skipped, not installed" in r.stdout and "terra[bench]" in r.stdout
+        assert not re.search(rf"^{peer}\s+median", r.stdout, re.M)
+    assert re.search(r"^terra\s+median\s+\d+\.\d+ s", r.stdout, re.M), r.stdout
