@@ -54,3 +54,40 @@ def test_missing_peer_is_skipped_with_the_extra_named():
         assert f"{peer}: skipped, not installed" in r.stdout and "terra[bench]" in r.stdout
         assert not re.search(rf"^{peer}\s+median", r.stdout, re.M)
     assert re.search(r"^terra\s+median\s+\d+\.\d+ s", r.stdout, re.M), r.stdout
+
+
+def _common():  # type: ignore[no-untyped-def]
+    """bench/common.py, which the benches import as a sibling module."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("bench_common", ROOT / "bench" / "common.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _parser():  # type: ignore[no-untyped-def]
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="bench_x.py")
+    ap.add_argument("--size", type=int, default=4097)
+    ap.add_argument("--repeats", type=int, default=5)
+    return ap
+
+
+def test_smoke_sets_the_tiny_defaults_and_given_arguments_win(capsys):
+    parse_args = _common().parse_args
+    full = parse_args(_parser(), {"size": 129, "repeats": 1}, [])
+    assert (full.smoke, full.size, full.repeats) == (False, 4097, 5)
+    smoke = parse_args(_parser(), {"size": 129, "repeats": 1}, ["--smoke"])
+    assert (smoke.smoke, smoke.size, smoke.repeats) == (True, 129, 1)
+    given = parse_args(_parser(), {"size": 129, "repeats": 1}, ["--repeats", "3", "--smoke"])
+    assert (given.size, given.repeats) == (129, 3)
+    assert capsys.readouterr().out.count("smoke run of bench_x.py") == 2
+
+
+def test_smoke_values_for_a_missing_argument_are_refused():
+    """A renamed argument would otherwise leave the smoke run at its full size."""
+    with pytest.raises(ValueError, match="lacks: frames"):
+        _common().parse_args(_parser(), {"size": 129, "frames": 1}, ["--smoke"])
