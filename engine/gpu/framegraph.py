@@ -359,9 +359,10 @@ class FrameGraph:
         once before it first runs.
         """
         if any(p.name == name for p in self.passes):
-            raise FrameGraphError(f"pass {name!r} is declared twice")
+            raise FrameGraphError(f"pass {name!r} is declared twice", passes=(name,))
         if not isinstance(stage, Stage):
-            raise FrameGraphError(f"pass {name!r}: stage must be a Stage, got {stage!r}")
+            raise FrameGraphError(f"pass {name!r}: stage must be a Stage, got {stage!r}",
+                                  passes=(name,))
         kinds: dict[str, type[Handle]] = {}
         read_decls: dict[str, Read] = {}
         for r in reads:

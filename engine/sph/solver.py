@@ -28,7 +28,7 @@ from engine.paths import KERNELS
 from engine.sph.params import SOLVERS, SphParams
 from engine.sph.setup import IMMORTAL, Box, EmitterSpec, HeightField, emitter_slots
 
-__all__ = ["SphSolver", "SphStats", "GRIDS", "SOLVERS", "LANES", "kernel_defines"]
+__all__ = ["SphSolver", "SphStats", "GRIDS", "SOLVERS", "kernel_defines"]
 
 GRIDS = ("atomic", "sorted")
 _SOURCES = ("sph_common.cl", "sph_grid.cl", "sph_forces_{grid}.cl", "sph_integrate.cl")
@@ -38,12 +38,11 @@ _SCAN_B = 256
 _NSTATS = 8
 _BIG = 1.0e30  # "no wall" coordinate (finite: nothing infinite enters a kernel)
 _BAND = 8  # rows of cells per band in the cell order (cache blocking)
-# SIMD lanes of the sorted grid's candidate loops, the same on every device: each lane adds
-# every LANES-th neighbour and the lanes are added last, so the lane count fixes the order
-# of every sum (a width from the device would give each device other bits). 8 fills an AVX2
-# register; 16 is not compiled by every PoCL (LLVM 14 targets Zen 4 as znver3, without
-# AVX-512, and aborts on float16 code).
-LANES = 8
+# Lanes of the candidate loops' vectors, the same on every device: the lane-wise partial sums
+# are added in an order that depends on it, so a width taken from the device (4 with SSE, 8
+# with AVX2, 16 with AVX-512) gave each kind of CPU different bits, and replays recorded on one
+# failed to verify on another. 8 is the AVX2 width; wider devices split it, narrower ones pair.
+VECTOR_WIDTH = 8
 
 
 @dataclass(slots=True)
@@ -149,7 +148,7 @@ class SphSolver:
         self.stats = SphStats()
         if self.n >= 1 << 24:
             raise TerraError(f"SPH supports fewer than 2**24 particles, got {self.n}")
-        self.vw = LANES
+        self.vw = VECTOR_WIDTH
         defines = kernel_defines(params, self.n, self.origin, self.dims, walls, terrain,
                                  self.sorted, cap, self.vw, len(emitters))
         sources = list(_SOURCES)
