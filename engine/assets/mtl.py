@@ -6,9 +6,11 @@ import math
 from pathlib import Path
 from typing import Any
 
+from engine.textfile import InputFileError, read_bytes
+
 from .images import ImageRefused, probe_image, resolve_asset_path
 from .model import Material, ObjError, TextureMap
-from .text import Warnings, logical_lines
+from .text import Warnings, check_text, logical_lines
 
 __all__ = ["read_mtl", "parse_map_args", "MAP_KEYS", "MAX_MTL_BYTES"]
 
@@ -83,10 +85,6 @@ def read_mtl(path: Path, root: Path, warnings: Warnings, max_texture: int) -> di
     label = path.name
     materials: dict[str, Material] = {}
     current: Material | None = None
-    from engine.textfile import InputFileError, read_bytes
-
-    from .obj import check_text
-
     try:
         data = read_bytes(path, "MTL file", MAX_MTL_BYTES)
     except InputFileError as exc:

@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
+from engine.textfile import InputFileError, read_bytes
+
 from .images import MAX_TEXTURE_SIZE, resolve_asset_path
 from .model import Material, Model, ObjError, default_material
 from .mtl import read_mtl
@@ -19,7 +21,7 @@ from .obj_build import build_parts, collect_triangles
 from .obj_fast import parse_fast
 from .obj_ir import ObjIR
 from .obj_slow import parse_slow
-from .text import Warnings, split_filenames
+from .text import Warnings, check_text, split_filenames
 
 __all__ = ["load_obj", "parse_obj", "ObjError"]
 
@@ -32,18 +34,6 @@ _UNSUPPORTED = {"l", "p", "vp", "cstype", "deg", "bmat", "step", "curv", "curv2"
 
 MAX_OBJ_BYTES = 1 << 30
 _MAX_SMOOTH = 2**31 - 1
-
-
-def check_text(data: bytes, label: str, kind: str) -> None:
-    """Refuse UTF-16/32 and binary data, and text that is not UTF-8, with one error."""
-    if data.startswith((b"\xff\xfe", b"\xfe\xff")) or b"\x00" in data:
-        raise ObjError(f"{label}: not a text {kind} file (unsupported encoding: UTF-16 or "
-                       "binary data)")
-    try:
-        data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ObjError(f"{label}: unsupported encoding (not UTF-8 text: byte {exc.start} is "
-                       f"invalid)") from None
 
 
 def _finite(ir: ObjIR) -> bool:
@@ -157,8 +147,6 @@ def load_obj(path: str | Path, root: str | Path | None = None,
     Raises `ObjError` (file:line) for malformed content, `PathRefused` for a
     reference outside the root; missing MTL files or textures are warnings.
     """
-    from engine.textfile import InputFileError, read_bytes
-
     path = Path(path)
     root_path = Path(root) if root is not None else path.parent
     try:

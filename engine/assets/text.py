@@ -4,17 +4,29 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 
-__all__ = ["logical_lines", "split_filenames", "Warnings"]
+from .model import ObjError
+
+__all__ = ["check_text", "logical_lines", "split_filenames", "Warnings"]
 
 _WHITE = str.maketrans("\t\v\f\r", "    ")  # every other whitespace reads as a space
 MAX_LINE = 16 << 20  # characters in one logical line (a face of a million corners fits)
 
 
 def _too_long(start: int, length: int) -> Exception:
-    from .model import ObjError
-
     return ObjError(f"line {start}: a logical line of {length} characters is longer than the "
                     f"{MAX_LINE} limit")
+
+
+def check_text(data: bytes, label: str, kind: str) -> None:
+    """Refuse UTF-16/32 and binary data, and text that is not UTF-8, with one error."""
+    if data.startswith((b"\xff\xfe", b"\xfe\xff")) or b"\x00" in data:
+        raise ObjError(f"{label}: not a text {kind} file (unsupported encoding: UTF-16 or "
+                       "binary data)")
+    try:
+        data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ObjError(f"{label}: unsupported encoding (not UTF-8 text: byte {exc.start} is "
+                       f"invalid)") from None
 
 
 def logical_lines(data: bytes) -> Iterator[tuple[int, str]]:
