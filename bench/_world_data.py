@@ -26,8 +26,8 @@ def synthetic_tile(recipe, x0: int, z0: int, w: int, h: int) -> VertexArrays:
 def tile_source(size: int, seed: int = 1):
     """(tile_fn, recipe, name): engine.terrain's default recipe if importable, else synthetic."""
     try:
-        from engine.terrain import WorldRecipe, generate_tile
+        from engine.terrain import default_recipe, generate_tile
 
-        return generate_tile, WorldRecipe.default(size, seed), "engine.terrain default recipe"
+        return generate_tile, default_recipe(size, seed), "engine.terrain default recipe"
     except ImportError:
         return synthetic_tile, {"synthetic": True, "seed": seed}, "synthetic hills"

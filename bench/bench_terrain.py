@@ -17,9 +17,9 @@ import sys
 CHILD = r"""
 import json, resource, sys, time
 import numpy as np
-from engine.terrain import WorldRecipe, generate_world
+from engine.terrain import default_recipe, generate_world
 size, seed, repeats = int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
-recipe = WorldRecipe.default(size, seed)
+recipe = default_recipe(size, seed)
 base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 times, stages, cpus = [], [], []
 for _ in range(repeats):

@@ -193,11 +193,11 @@ def mesh_scene(app: App) -> None:
     """A small world drawn as one static mesh (no streaming): the sea, the camera, the sun."""
     import numpy as np
 
-    from engine.terrain import WorldRecipe, generate_world
+    from engine.terrain import default_recipe, generate_world
 
     terrain_mesh(app)
     size = int(app.config.get("mesh_size", 257))
-    recipe = WorldRecipe.default(size, app.seed)
+    recipe = default_recipe(size, app.seed)
     recipe.spacing = float(app.config.get("spacing", 2.0))
     world = generate_world(recipe)
     half = (size - 1) * recipe.spacing / 2

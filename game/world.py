@@ -29,7 +29,7 @@ def demo_world_path(size: int, seed: int, spacing: float,
     """
     if cache_dir is None:
         cache_dir = default_cache_dir()
-    from engine.terrain import GENERATOR_REVISION, WorldRecipe
+    from engine.terrain import GENERATOR_REVISION, default_recipe
     from engine.world.lock import StoreLockedError, WriterLock
     from engine.world.store import WorldStore
     from engine.world.tiled_gen import generate_into_store
@@ -42,7 +42,7 @@ def demo_world_path(size: int, seed: int, spacing: float,
                 if store.complete and store.completeness()[0] == store.completeness()[1]:
                     return path
         path.parent.mkdir(parents=True, exist_ok=True)
-        recipe = WorldRecipe.default(size, seed)
+        recipe = default_recipe(size, seed)
         recipe.spacing = spacing
         print(f"terra: generating the {size}x{size} demo world into {path} (once)",
               file=sys.stderr)

@@ -128,11 +128,11 @@ def test_bad_headers_and_configs_are_clear_errors(tmp_path):
 
 def test_replay_with_blocks_streaming_in_during_the_run(tmp_path):
     """A world of small blocks and a small ring: the flight loads blocks tick by tick."""
-    from engine.terrain import WorldRecipe
+    from engine.terrain import default_recipe
     from engine.world.terrain_view import TerrainView
     from engine.world.tiled_gen import generate_into_store
 
-    recipe = WorldRecipe.default(257, 5)
+    recipe = default_recipe(257, 5)
     recipe.spacing = 2.0
     path = tmp_path / "small-blocks.terra"
     generate_into_store(path, 257, recipe=recipe, seed=5, block_size=16, tile_blocks=4, workers=1,

@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from engine.terrain import Material, WorldRecipe, generate_world
+from engine.terrain import Material, default_recipe, generate_world
 from engine.terrain.biomes import Lake
 from engine.terrain.plan import make_plan
 from engine.terrain.water import SHORE_CELLS, lake_levels, still_water
@@ -26,7 +26,7 @@ def grow(mask, k):
 
 @pytest.fixture(scope="module")
 def default_world():
-    recipe = WorldRecipe.default(1025, 0)
+    recipe = default_recipe(1025, 0)
     recipe.spacing = 2.0
     world = generate_world(recipe)
     plan = make_plan(recipe)

@@ -14,6 +14,7 @@ from engine.terrain import (
     Material,
     RiverSpec,
     WorldRecipe,
+    default_recipe,
     generate_tile,
     generate_world,
 )
@@ -101,9 +102,9 @@ def test_river_with_given_midpoints_follows_them():
 
 
 def test_same_seed_same_bits_other_seed_different():
-    a = generate_world(WorldRecipe.default(129, 1))
-    b = generate_world(WorldRecipe.default(129, 1), workers=1, band_rows=17, chunk_cols=50)
-    c = generate_world(WorldRecipe.default(129, 2))
+    a = generate_world(default_recipe(129, 1))
+    b = generate_world(default_recipe(129, 1), workers=1, band_rows=17, chunk_cols=50)
+    c = generate_world(default_recipe(129, 2))
     for f in ("height", "normal", "material"):
         assert np.array_equal(getattr(a, f), getattr(b, f))
     assert not np.array_equal(a.height, c.height)
@@ -111,7 +112,7 @@ def test_same_seed_same_bits_other_seed_different():
 
 @pytest.mark.parametrize("method", ["gradient", "noisemap", "diamond-square"])
 def test_whole_and_tiled_generation_are_identical(method):
-    r = WorldRecipe.default(161, 3)
+    r = default_recipe(161, 3)
     r.method = method
     whole = generate_world(r)
     assert whole.height.dtype == np.float32 and whole.normal.shape == (161, 161, 3)
@@ -126,7 +127,7 @@ def test_whole_and_tiled_generation_are_identical(method):
 
 
 def test_default_world_has_its_biomes_and_unit_normals():
-    r = WorldRecipe.default(257, 4)
+    r = default_recipe(257, 4)
     assert r.mountains and r.deserts and r.lakes and r.rivers
     w = generate_world(r)
     counts = np.bincount(w.material.ravel(), minlength=9)
@@ -139,7 +140,7 @@ def test_default_world_has_its_biomes_and_unit_normals():
 
 
 def test_recipe_round_trips_through_toml(tmp_path):
-    r = WorldRecipe.default(513, 9)
+    r = default_recipe(513, 9)
     r.rivers.append(RiverSpec((1, 2), (300, 400), midpoints=[(10.5, 20.0)]))
     p = tmp_path / "world.toml"
     p.write_text(r.to_toml())
@@ -170,7 +171,7 @@ def test_recipe_errors_name_the_file_and_key(tmp_path, text, key):
 
 def test_tile_outside_the_world_is_an_error():
     with pytest.raises(TerraError, match="not inside"):
-        generate_tile(WorldRecipe.default(65, 1), 60, 0, 10, 10)
+        generate_tile(default_recipe(65, 1), 60, 0, 10, 10)
 
 
 def test_worldgen_cli_json_and_preview(tmp_path, capsys):
@@ -204,7 +205,7 @@ def test_worldgen_cli_json_and_preview(tmp_path, capsys):
 
 def test_progress_reports_rising_fractions_up_to_one():
     calls = []
-    generate_world(WorldRecipe.default(129, 1), lambda s, f: calls.append((s, f)), band_rows=16)
+    generate_world(default_recipe(129, 1), lambda s, f: calls.append((s, f)), band_rows=16)
     fr = [f for s, f in calls if s == "terrain"]
     assert fr == sorted(fr) and fr[-1] == 1.0 and len(fr) == 9  # 9 bands of one block each
 
@@ -280,7 +281,7 @@ def test_ds_mountain_rises_in_its_centre_and_stays_in_its_range():
 
 
 def test_tiles_are_exact_with_other_spacing_sea_level_and_blocks():
-    r = WorldRecipe.default(200, 5)
+    r = default_recipe(200, 5)
     r.spacing, r.sea_level = 2.5, 3.0
     w = generate_world(r, band_rows=23, chunk_cols=77)
     t = generate_tile(r, 13, 150, 187, 50)

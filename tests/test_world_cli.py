@@ -11,7 +11,7 @@ from game.cli import main
 
 
 def test_worldgen_out_equals_generate_world(tmp_path, capsys):
-    from engine.terrain import WorldRecipe, generate_world
+    from engine.terrain import default_recipe, generate_world
 
     out = tmp_path / "w.terra"
     argv = ["worldgen", "--size", "300", "--seed", "7", "--out", str(out), "--workers", "1",
@@ -21,7 +21,7 @@ def test_worldgen_out_equals_generate_world(tmp_path, capsys):
     info = json.loads(capsys.readouterr().out)
     assert info["tiles"] == 9 and info["tiles_generated"] == 9
     assert 0 < info["bytes_per_vertex"] < 20
-    world = generate_world(WorldRecipe.default(300, 7))
+    world = generate_world(default_recipe(300, 7))
     with Terrain.open(out) as t:
         h = t.store.header
         assert (h.size, h.block_size, h.seed, h.recipe["seed"]) == (300, 64, 7, 7)

@@ -6,6 +6,7 @@ from .interp import bilin_ipol, bilinear_grid, bilinear_points
 from .materials import MATERIAL_COLORS, MATERIAL_NAMES, Material
 from .normals import normals_from_heights
 from .pipeline import TILE_EXACT, TerrainArrays, generate_tile, generate_world
+from .placement import default_recipe
 from .recipe import DesertSpec, LakeSpec, MountainSpec, RiverSpec, WorldRecipe
 from .smoothing import smooth_by_material
 
@@ -20,6 +21,7 @@ __all__ = [
     "MATERIAL_COLORS",
     "TerrainArrays",
     "WorldRecipe",
+    "default_recipe",
     "MountainSpec",
     "DesertSpec",
     "LakeSpec",

@@ -167,17 +167,6 @@ class WorldRecipe:
     lakes: list[LakeSpec] = field(default_factory=list)
     rivers: list[RiverSpec] = field(default_factory=list)
 
-    @classmethod
-    def default(cls, size: int, seed: int) -> WorldRecipe:
-        """The demo world: tile-exact gradient noise with mountains, a desert, lakes and a river.
-
-        Biomes are placed on land of the seed's base terrain (see `placement.py`) and
-        written into the recipe, so the recipe alone defines the world.
-        """
-        from .placement import default_recipe
-
-        return default_recipe(size, seed)
-
     def validate(self, where: str = "recipe") -> None:
         """Raise TerraError naming `where` and the key for any value out of range."""
 

@@ -71,6 +71,7 @@ def register(sub: Any) -> None:
 def build_recipe(args: argparse.Namespace) -> Any:
     """The recipe from --config (if any) with --size/--seed/--method applied."""
     from engine.errors import TerraError
+    from engine.terrain.placement import default_recipe
     from engine.terrain.recipe import WorldRecipe
 
     if args.config:
@@ -89,7 +90,7 @@ def build_recipe(args: argparse.Namespace) -> Any:
         size = 1025 if args.size is None else args.size
         if size < 3:
             raise TerraError(f"--size must be >= 3, got {size}")
-        recipe = WorldRecipe.default(size, 1 if args.seed is None else args.seed)
+        recipe = default_recipe(size, 1 if args.seed is None else args.seed)
     if args.method:
         recipe.method = args.method
     recipe.validate(args.config or "command line")
