@@ -12,6 +12,7 @@ from __future__ import annotations
 from typing import Any
 
 import esper
+import moderngl
 import numpy as np
 
 from engine.app import App
@@ -23,7 +24,7 @@ from engine.schedule import Phase, System
 from engine.terrain.clipmap.culling import boxes_visible, frustum_planes
 from engine.terrain.clipmap.geometry import build_patches, level_draws
 from engine.terrain.clipmap.splat import material_uniforms, splat_textures
-from systems.clipmap import Clipmap, update_clipmap
+from systems.clipmap_levels import Clipmap, update_clipmap
 from systems.gbuffer import GBUFFER_WRITES
 from systems.shadow import add_caster, each_cascade
 
@@ -95,8 +96,6 @@ class ClipmapDrawSystem(System):
 
     def _create_gl(self, gl: Any, cfg: Any) -> None:
         """GL objects: patch VAOs, level texture arrays, splat texture arrays, program."""
-        import moderngl
-
         self.program = load_program(gl, "terrain/clipmap.vert", "terrain/clipmap.frag")
         self.depth_program = load_program(gl, "terrain/clipmap.vert", "common/depth_only.frag")
         constants: dict[str, Any] = {"u_clip_n": cfg.n, "u_tex_mask": cfg.texture_size - 1,

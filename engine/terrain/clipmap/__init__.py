@@ -1,6 +1,6 @@
 """Geometry clipmaps: ring geometry, level placement, toroidal updates, culling, splat textures.
 
-Pure NumPy; the GL side lives in `systems.clipmap`.
+Pure NumPy; the GL side lives in `systems.clipmap`, `systems.clipmap_levels` and `systems.clipmap_draw`.
 """
 
 from engine.terrain.clipmap.culling import boxes_visible, frustum_planes
