@@ -17,6 +17,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from PIL import Image, ImageDraw
+
+from engine.atomic import atomic_path, atomic_write_bytes
 
 __all__ = ["Span", "Profiler"]
 
@@ -120,7 +123,6 @@ class Profiler:
         out_dir.mkdir(parents=True, exist_ok=True)
         paths = {"trace": out_dir / "trace.json", "summary": out_dir / "summary.txt",
                  "chart": out_dir / "frames.png"}
-        from engine.atomic import atomic_path, atomic_write_bytes
 
         atomic_write_bytes(paths["trace"], json.dumps(self.chrome_trace()).encode())
         atomic_write_bytes(paths["summary"], self.summary().encode())
@@ -151,8 +153,6 @@ class Profiler:
 
     def frame_chart(self, path: Path, width: int = 900, height: int = 420) -> None:
         """Draw a stacked bar per frame: one colour per system/pass (CPU time)."""
-        from PIL import Image, ImageDraw
-
         per_frame = self.frame_breakdown()
         names = sorted({k for parts in per_frame.values() for k in parts})
         frames = sorted(per_frame)

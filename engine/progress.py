@@ -9,6 +9,8 @@ from __future__ import annotations
 import sys
 from typing import Any
 
+from tqdm import tqdm
+
 __all__ = ["progress_bar", "DELAY_S"]
 
 DELAY_S = 2.0
@@ -17,8 +19,6 @@ DELAY_S = 2.0
 def progress_bar(total: int | None, desc: str, unit: str = "it", enabled: bool = True,
                  initial: int = 0) -> Any:
     """A tqdm bar counting to `total` (disabled unless `enabled` and stderr is a terminal)."""
-    from tqdm import tqdm
-
     show = enabled and hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
     return tqdm(total=total, desc=desc, unit=unit, initial=initial, file=sys.stderr,
                 disable=not show, delay=DELAY_S, leave=False, dynamic_ncols=True)

@@ -29,8 +29,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from engine.atomic import atomic_write_bytes
 from engine.errors import TerraError
 from engine.input import InputEvent, InputSource, RecordedInput
+from engine.replay_checks import check_config, check_event
+from engine.textfile import InputFileError, read_text
 
 __all__ = ["FORMAT_VERSION", "Recording", "Divergence", "ReplayError", "Recorder", "record",
            "verify", "RecordingInterrupted"]
@@ -83,15 +86,11 @@ class Recording:
 
     def save(self, path: Path) -> None:
         """Write the recording to `path` (a temporary name, then renamed: never half a file)."""
-        from engine.atomic import atomic_write_bytes
-
         atomic_write_bytes(Path(path), self.dumps().encode())
 
     @classmethod
     def load(cls, path: Path) -> Recording:
         """Read a replay file; errors name the file and line."""
-        from engine.textfile import InputFileError, read_text
-
         path = Path(path)
         try:
             text = read_text(path, "replay file", MAX_FILE_BYTES)
@@ -141,8 +140,6 @@ class Recording:
             if not 0 <= self.seed <= MAX_SEED:
                 raise ValueError(f"seed must be 0..{MAX_SEED}")
         elif word == "config":
-            from engine.replay_checks import check_config
-
             config = json.loads(rest, parse_constant=_no_constant)
             if not isinstance(config, dict):
                 raise ValueError("config must be a JSON object")
@@ -167,8 +164,6 @@ class Recording:
             if not items or any(not i for i in items):
                 raise ValueError("empty field")
             if word == "e":
-                from engine.replay_checks import check_event
-
                 evs = self.events.setdefault(tick, [])
                 if len(evs) >= MAX_EVENTS_PER_TICK:
                     raise ValueError(f"more than {MAX_EVENTS_PER_TICK} events in tick {tick}")

@@ -10,7 +10,7 @@ gives the sun's light colour without reading anything back from the GPU.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 __all__ = ["Atmosphere", "transmittance", "moon_direction", "moon_illumination",
            "EARTH"]
@@ -33,8 +33,6 @@ class Atmosphere:
 
     def scaled(self, rayleigh: float = 1.0, mie: float = 1.0, ozone: float = 1.0) -> Atmosphere:
         """A copy with the three densities scaled (the sky settings)."""
-        from dataclasses import replace
-
         return replace(self, rayleigh_scattering=tuple(c * rayleigh for c in self.rayleigh_scattering),  # type: ignore[arg-type]
                        mie_scattering=self.mie_scattering * mie,
                        mie_extinction=self.mie_extinction * mie,

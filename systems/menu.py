@@ -218,6 +218,7 @@ class _Overlay:
         self.last = time.perf_counter()
 
     def prepare(self, gl: Any) -> None:
+        # Dear ImGui (0.4 s to import) loads only when the menu or HUD is first drawn
         from imgui_bundle import imgui
 
         from engine.gpu.imgui_renderer import ImGuiRenderer
@@ -232,7 +233,7 @@ class _Overlay:
             self.renderer = ImGuiRenderer(gl)
 
     def release(self) -> None:
-        from imgui_bundle import imgui
+        from imgui_bundle import imgui  # loaded by prepare(); see there
 
         if self.renderer is not None:
             self.renderer.release()
@@ -245,7 +246,7 @@ class _Overlay:
         """One ImGui frame of `build()`; the very first frame of a context is laid out
         twice, as ImGui sizes auto-fitting windows on their first frame and shows them on
         the second."""
-        from imgui_bundle import imgui
+        from imgui_bundle import imgui  # loaded by prepare(); see there
 
         imgui.set_current_context(self.context)
         io = imgui.get_io()

@@ -13,10 +13,13 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from engine.app import App
 from engine.gpu.fullscreen import FullscreenProgram
 from engine.gpu.resources import PassState, Read, Relative, Stage, Target
 from engine.settings import SettingsGroup, setting
+from systems.bloom import method_features
 
 __all__ = ["fullscreen_effect", "tonemap", "TonemapSettings", "ExposureSettings", "OPERATORS",
            "read_exposure"]
@@ -97,8 +100,6 @@ def tonemap(app: App) -> None:
     * `tonemap` (ACES), `tonemap.report`, `tonemap.reinhard`, `tonemap.fusion`: one of
       them lives
     """
-    from systems.bloom import method_features
-
     settings = app.settings.add(TonemapSettings)
     auto = app.settings.add(ExposureSettings)
     method_features(app, "tonemap", "tonemap.operator", OPERATORS)
@@ -164,8 +165,6 @@ def tonemap(app: App) -> None:
 
 def read_exposure(app: App) -> float | None:
     """The adapted log2 average luminance (None without auto exposure)."""
-    import numpy as np
-
     if app.runtime is None or app.compiled is None or "exposure" not in app.compiled.resources:
         return None
     data = app.runtime.texture("exposure").read()

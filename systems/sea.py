@@ -20,6 +20,7 @@ from engine.gpu.resources import Stage
 from engine.schedule import Phase, System
 from engine.settings import SettingsGroup, setting
 from systems.sky import ENVIRONMENT
+from systems.still_water import WaterMaterial
 from systems.water import WaterSettings
 
 __all__ = ["Sea", "SeaSystem", "SeaSettings", "sea"]
@@ -66,8 +67,6 @@ class SeaSystem(System):
 
     def prepare(self, gl: Any) -> None:
         """The grid, denser near the centre so depth stays accurate close by, and its program."""
-        from systems.still_water import WaterMaterial
-
         self.material = WaterMaterial(gl, "water/sea.vert", self.water)
         n = 64  # cells per side
         u = np.linspace(-1.0, 1.0, n + 1, dtype=np.float32)

@@ -16,7 +16,7 @@ import esper
 import numpy as np
 
 from engine.errors import TerraError
-from engine.gpu.cl import ClDevice
+from engine.gpu.cl import ClDevice, create_cl_context
 from engine.schedule import Phase, System
 from engine.sph.params import SphParams
 from engine.sph.setup import Box, EmitterSpec, HeightField
@@ -74,8 +74,7 @@ class SphStep(System):
 
     def setup(self, app: Any) -> None:
         """Build the solver on the app's OpenCL device (created on first use)."""
-        from engine.gpu.cl import ClDevice, create_cl_context
-        from engine.sph.solver import SphSolver
+        from engine.sph.solver import SphSolver  # pyopencl (optional, 0.3 s) loads with the water
 
         fluid = _fluid()
         dev = app.resources.get(ClDevice)
@@ -113,7 +112,7 @@ class SphHandoff(System):
 
     def run(self, app: Any, dt: float) -> None:
         """Create the GL buffer on first use, then upload this frame's positions."""
-        from engine.sph.handoff import ParticleHandoff
+        from engine.sph.handoff import ParticleHandoff  # imports pyopencl, as setup() does
 
         if app.gl is None:
             return

@@ -13,6 +13,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+import moderngl
+
 from engine.app import App
 from engine.gpu.fullscreen import FullscreenProgram
 from engine.gpu.resources import FORMATS, Read, Stage
@@ -74,8 +76,6 @@ def show_buffers(app: App, view: BufferView, names: list[str]) -> None:
             app.on_close(s.release)
 
     def draw(ctx: Any) -> None:
-        import moderngl
-
         ctx.fbo.clear(0.0, 0.0, 0.0, 1.0)  # tiles may leave a margin
         resources = ctx.runtime.compiled.resources
         for name, tile in zip(names, view_tiles(len(names), ctx.size), strict=True):

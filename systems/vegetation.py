@@ -17,9 +17,12 @@ import esper
 import numpy as np
 
 from engine.app import App
+from engine.assets.library import LAYER_SIZE, load_library
 from engine.frame_data import FrameData
+from engine.gpu.impostors import SIZE
 from engine.gpu.instanced import TEXTURES, InstancedRenderer
 from engine.gpu.resources import OPAQUE, Stage
+from engine.paths import ASSETS
 from engine.schedule import Phase, System
 from engine.settings import SettingsGroup, setting
 from systems.gbuffer import GBUFFER_WRITES
@@ -67,12 +70,9 @@ class VegetationSystem(System):
 
     def declare(self, app: App) -> None:
         """Import the texture array and declare the G-buffer pass and the shadow caster."""
-        from engine.assets.library import LAYER_SIZE
-
         app.graph.import_texture(TEXTURES, "rgba8", (LAYER_SIZE, LAYER_SIZE),
                                  lambda: self.renderer.texture if self.renderer else None,
                                  kind="array")
-        from engine.gpu.impostors import SIZE
 
         self.settings = app.settings.add(VegetationSettings)
         for i, name in enumerate(IMPOSTOR_TEXTURES):
@@ -95,9 +95,6 @@ class VegetationSystem(System):
 
     def prepare(self, gl: Any) -> None:
         """Load the models and make the GPU objects once."""
-        from engine.assets.library import load_library
-        from engine.paths import ASSETS
-
         if self.renderer is not None:
             return
         folder = self.folder or ASSETS / "models"

@@ -23,6 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+import moderngl
 import numpy as np
 
 from engine.app import App
@@ -150,7 +151,6 @@ class FluidRenderer:
         ctx.frame.apply(program)
         program["u_radius"].value = self.s.particle_radius
         program["u_target_size"].value = tuple(float(v) for v in ctx.size)
-        import moderngl
 
         self._vao(ctx.gl, which, program, buf).render(moderngl.TRIANGLE_STRIP, vertices=4,
                                                       instances=n)

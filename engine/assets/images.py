@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from PIL import Image
 
 from engine.errors import TerraError
 
@@ -43,8 +44,6 @@ def resolve_asset_path(name: str, base: Path, root: Path, where: str) -> Path:
 
 def probe_image(path: Path, max_size: int = MAX_TEXTURE_SIZE) -> tuple[int, int]:
     """Read only the header of `path`; return (width, height) or raise `ImageRefused`."""
-    from PIL import Image
-
     try:
         with Image.open(path) as img:
             w, h = img.size
@@ -60,8 +59,6 @@ def load_image(path: Path, max_size: int = MAX_TEXTURE_SIZE) -> np.ndarray:
 
     The size is checked from the header first; an oversized image is never decoded.
     """
-    from PIL import Image
-
     probe_image(path, max_size)
     try:
         with Image.open(path) as img:

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from PIL import Image
 
 from .images import load_image
 from .model import Material, Model
@@ -33,8 +34,6 @@ class PartDraw:
 
 def _layer(material: Material, size: int) -> np.ndarray | None:
     """RGBA layer of a material: map_Kd colour, alpha from map_d when it is another file."""
-    from PIL import Image
-
     kd = material.maps.get("Kd")
     if kd is None or kd.path is None:
         return None

@@ -11,7 +11,7 @@ import os
 from dataclasses import dataclass
 from typing import Any
 
-from engine.errors import DeviceUnavailable
+from engine.errors import DeviceUnavailable, TerraError
 
 __all__ = ["ClDevice", "create_cl_context", "build_program", "set_scalar"]
 
@@ -34,7 +34,7 @@ class ClDevice:
     @property
     def is_gpu(self) -> bool:
         """True when the device is a GPU."""
-        import pyopencl as cl
+        import pyopencl as cl  # optional at run time (see create_cl_context); 0.3 s to import
 
         return bool(self.device.type & cl.device_type.GPU)
 
@@ -45,7 +45,7 @@ def create_cl_context(prefer: str = "gpu") -> ClDevice:
     The environment variable TERRA_CL_DEVICE=cpu|gpu overrides `prefer`.
     Raises DeviceUnavailable when no OpenCL device can be found.
     """
-    try:
+    try:  # pyopencl is imported here, not at start-up: without it the engine runs with no water
         import pyopencl as cl
     except ImportError as exc:  # pragma: no cover - depends on the install
         raise DeviceUnavailable(f"OpenCL is not available: {_FIX}.") from exc
@@ -74,9 +74,7 @@ def build_program(dev: ClDevice, source: str, defines: dict[str, object] | None 
     A build failure raises `TerraError` carrying the compiler log, so kernel
     typos name their line.
     """
-    import pyopencl as cl
-
-    from engine.errors import TerraError
+    import pyopencl as cl  # optional at run time (see create_cl_context)
 
     options = [f"-D{k}={v}" for k, v in (defines or {}).items()]
     program = cl.Program(dev.context, source)

@@ -9,6 +9,8 @@ from __future__ import annotations
 import os
 from typing import Any
 
+import moderngl
+
 from engine.errors import DeviceUnavailable
 
 __all__ = ["create_headless_context", "has_display", "GL_REQUIRE"]
@@ -23,8 +25,6 @@ def has_display() -> bool:
 
 def create_headless_context() -> Any:
     """Make a standalone GL 3.3+ core context through EGL (Mesa llvmpipe without a GPU)."""
-    import moderngl
-
     try:
         return moderngl.create_standalone_context(require=GL_REQUIRE, backend="egl")  # type: ignore[arg-type]
     except Exception as exc:  # moderngl raises plain Exception for missing EGL

@@ -12,7 +12,10 @@ from __future__ import annotations
 import ctypes
 from typing import Any
 
+import moderngl
 import numpy as np
+from imgui_bundle import imgui
+from pyglm import glm
 
 __all__ = ["ImGuiRenderer"]
 
@@ -46,9 +49,6 @@ class ImGuiRenderer:
     """Draws `imgui.get_draw_data()` with moderngl; owns the font texture and buffers."""
 
     def __init__(self, gl: Any) -> None:
-        import moderngl
-        from imgui_bundle import imgui
-
         self.gl = gl
         self.imgui = imgui
         io = imgui.get_io()
@@ -66,9 +66,6 @@ class ImGuiRenderer:
 
     def render(self, draw_data: Any, fbo: Any, size: tuple[int, int]) -> None:
         """Draw the frame's command lists into `fbo` (of `size`), scissored per command."""
-        import moderngl
-        from pyglm import glm
-
         imgui = self.imgui
         w, h = size
         self.program["u_proj"].write(glm.ortho(0.0, float(w), float(h), 0.0, -1.0, 1.0))

@@ -13,7 +13,9 @@ from __future__ import annotations
 
 from typing import Any
 
+import moderngl
 import numpy as np
+from pyglm import glm
 
 from engine.gpu.shaders import load_program
 
@@ -45,9 +47,6 @@ class ImpostorSet:
     """Captured views, card meshes and programs for every model of an `InstancedRenderer`."""
 
     def __init__(self, gl: Any, renderer: Any) -> None:
-        import moderngl
-        from pyglm import glm
-
         self.gl = gl
         lib = renderer.library
         n = len(lib.models)

@@ -12,9 +12,11 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import Any
 
+import moderngl
 import numpy as np
 
 from engine.assets.library import ModelLibrary
+from engine.gpu.impostors import ImpostorSet
 from engine.gpu.shaders import load_program
 from engine.layouts import VEGETATION_MATERIAL_ID as VEGETATION_MATERIAL
 
@@ -94,8 +96,6 @@ class InstancedRenderer:
     """GPU side of a model library: buffers, VAOs, texture array, the two programs."""
 
     def __init__(self, gl: Any, library: ModelLibrary, cull: np.ndarray | None = None) -> None:
-        import moderngl
-
         self.gl = gl
         self.library = library
         n = len(library.models)
@@ -144,8 +144,6 @@ class InstancedRenderer:
 
     def enable_impostors(self) -> None:
         """Capture every model's impostor cards (once)."""
-        from engine.gpu.impostors import ImpostorSet
-
         if self.impostors is None:
             self.impostors = ImpostorSet(self.gl, self)
             self.impostors.build_vaos(self.instances)

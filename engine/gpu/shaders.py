@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from engine.errors import TerraError
+from engine.layouts import shader_defines
 from engine.paths import SHADERS
 
 __all__ = ["ShaderError", "ShaderSource", "preprocess", "load_program"]
@@ -98,7 +99,6 @@ def load_program(gl: Any, vertex: str, fragment: str, defines: dict[str, object]
     stages = {"vertex_shader": vertex, "fragment_shader": fragment}
     if geometry:
         stages["geometry_shader"] = geometry
-    from engine.layouts import shader_defines
 
     defines = {**shader_defines(), **(defines or {})}
     sources = {k: preprocess(v, defines, root) for k, v in stages.items()}

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import moderngl
+
 from engine.errors import DeviceUnavailable
 from engine.gpu.context import GL_REQUIRE, has_display
 from engine.input import QueuedInput, key, move
@@ -20,7 +22,7 @@ class GlfwWindow:
         if not has_display():
             raise DeviceUnavailable("no display to open a window on: set DISPLAY, run under "
                                     "xvfb-run, or render headless with `terra render`")
-        try:
+        try:  # only a window needs GLFW (0.15 s to import): headless runs never load it
             import glfw
         except ImportError:  # pragma: no cover - depends on the install
             raise DeviceUnavailable("GLFW is missing: pip install glfw") from None
@@ -38,7 +40,6 @@ class GlfwWindow:
                                     "(apt-get install libgl1-mesa-dri) or update the GPU driver")
         glfw.make_context_current(self.handle)
         glfw.swap_interval(1)
-        import moderngl
 
         self.glfw = glfw
         self.gl: Any = moderngl.create_context(require=GL_REQUIRE)

@@ -8,6 +8,7 @@ import time
 from typing import Any
 
 from engine.gpu.cl import ClDevice
+from engine.sph.demo import DEMO_WATER, demo_scene
 from engine.sph.params import SphParams
 from engine.sph.scenes import lattice
 from engine.sph.setup import Box
@@ -65,8 +66,6 @@ def measure_demo(dev: ClDevice, solver: str | None = None, grid: str = "sorted",
     emitter's stream fills the reach; then `ticks` engine ticks are timed one by one and
     the figures are their medians. `solver` overrides the configuration's.
     """
-    from engine.sph.demo import DEMO_WATER, demo_scene
-
     cfg = DEMO_WATER if solver is None else DEMO_WATER.with_solver(solver)
     scene = demo_scene(cfg)
     sph = SphSolver(dev, scene.params, scene.positions, scene.domain, walls=scene.walls,

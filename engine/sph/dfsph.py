@@ -38,6 +38,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import pyopencl as cl
 
 from engine.gpu.cl import set_scalar
 from engine.sph.boundary import EDGE_SAMPLES, WALL_SAMPLES, edge_table, wall_table, wall_terms
@@ -123,8 +124,6 @@ class DfsphPasses:
 
     def __init__(self, solver: Any) -> None:
         """Allocate the working arrays in cell order and bind the kernels' fixed arguments."""
-        import pyopencl as cl
-
         self.s = solver
         p: SphParams = solver.params
         ctx, mf = solver.dev.context, cl.mem_flags
@@ -208,8 +207,6 @@ class DfsphPasses:
                                solver.acc, self.kappa_p)
 
     def _run(self, k: Any, size: int) -> None:
-        import pyopencl as cl
-
         cl.enqueue_nd_range_kernel(self.s.dev.queue, k, (max(1, size),), None)
 
     def _solve(self, mode: int, dt: float, limit: float, min_it: int,
@@ -222,8 +219,6 @@ class DfsphPasses:
         count is the same as testing after every iteration. Returns (average error,
         iterations, largest speed).
         """
-        import pyopencl as cl
-
         p: SphParams = self.s.params
         n = self.s.n
         kp, ka, kc = ((self.k_predict_v, self.k_apply_v, self.k_check_v) if mode == 0 else

@@ -11,6 +11,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import pyopencl as cl
 
 from engine.errors import TerraError
 
@@ -41,8 +42,6 @@ class ParticleHandoff:
         self.mode = "shared" if self.shared is not None else "host"
 
     def _try_share(self, gl_buffer: Any) -> Any:
-        import pyopencl as cl
-
         try:
             return cl.GLBuffer(self.solver.dev.context, cl.mem_flags.WRITE_ONLY, gl_buffer.glo)
         except Exception:  # context made without GL properties: fall back to the host copy
@@ -50,8 +49,6 @@ class ParticleHandoff:
 
     def upload(self) -> None:
         """Make the GL buffer hold the current positions (xyz, w = age; w < 0: not spawned)."""
-        import pyopencl as cl
-
         q = self.solver.dev.queue
         if self.shared is not None:
             cl.enqueue_acquire_gl_objects(q, [self.shared])

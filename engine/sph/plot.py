@@ -10,6 +10,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+from PIL import Image, ImageDraw, ImageFont
 
 from engine.sph.scenes import KOSHIZUKA_OKA, KOSHIZUKA_OKA_MPS, MARTIN_MOYCE
 
@@ -22,8 +23,6 @@ def front_plot(runs: Sequence[tuple[str, np.ndarray, np.ndarray]], path: str | P
                size: tuple[int, int] = (720, 480), t_max: float = 3.2,
                z_max: float = 4.0) -> None:
     """Write `runs` (label, T, Z) and the experimental points to the PNG `path`."""
-    from PIL import Image, ImageDraw, ImageFont
-
     w, h = size
     left, right, top, bottom = 60, 20, 20, 50
     img = Image.new("RGB", size, (255, 255, 255))

@@ -13,7 +13,8 @@ import math
 
 import numpy as np
 
-from engine.sph.params import SphParams
+from engine.sph.boundary import edge_terms, wall_terms
+from engine.sph.params import SphParams, friction_velocity
 from engine.sph.setup import Box
 
 __all__ = ["reference_fields", "reference_dfsph", "wall_integrals"]
@@ -114,8 +115,6 @@ def reference_fields(
 
 def _solid(p: SphParams, x: np.ndarray, walls: Box | None) -> tuple[np.ndarray, np.ndarray]:
     """Solid density ratio (n,) and gradient term (n, 3) of box faces, as the dfsph kernels."""
-    from engine.sph.boundary import edge_terms, wall_terms
-
     n = len(x)
     rho, grad = np.zeros(n), np.zeros((n, 3))
     if walls is None:
@@ -222,8 +221,6 @@ def reference_dfsph(
     vi = v
     v = v + dt * (visc + np.asarray(p.gravity)) + xsph
     if p.wall_shear and walls is not None:  # wall-law shear stress of the rough faces
-        from engine.sph.boundary import wall_terms
-        from engine.sph.params import friction_velocity
 
         b0 = float(wall_terms(p.dx, h, p.volume, np.zeros(1))[0][0])
         for axis in range(3):

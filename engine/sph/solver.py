@@ -21,10 +21,12 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import pyopencl as cl
 
 from engine.errors import TerraError
 from engine.gpu.cl import ClDevice, build_program, set_scalar
 from engine.paths import KERNELS
+from engine.sph.dfsph import DfsphPasses, cache_chunks, dfsph_defines
 from engine.sph.params import SOLVERS, SphParams
 from engine.sph.setup import IMMORTAL, Box, EmitterSpec, HeightField, emitter_slots
 
@@ -111,8 +113,6 @@ class SphSolver:
         grid: str = "sorted", cap: int = 48,
     ) -> None:
         """Upload the fluid particles (n, 3) plus one slot block per emitter and build kernels."""
-        import pyopencl as cl
-
         if grid not in GRIDS:
             raise TerraError(f"unknown SPH grid '{grid}', expected one of {', '.join(GRIDS)}")
         if params.solver not in SOLVERS:
@@ -149,8 +149,6 @@ class SphSolver:
                                  self.sorted, cap, self.vw, len(emitters))
         sources = list(_SOURCES)
         if params.solver == "dfsph":
-            from engine.sph.dfsph import cache_chunks, dfsph_defines
-
             self.gcap = cache_chunks(self.n, self.vw, int(dev.device.max_mem_alloc_size))
             defines.update(dfsph_defines(params, self.n, terrain is not None, self.gcap))
             sources.append("sph_dfsph.cl")
@@ -211,8 +209,6 @@ class SphSolver:
         self._n_integrate_args = 8 + len(grid_args)  # index of `substep` + 1
         self._df: Any = None
         if params.solver == "dfsph":
-            from engine.sph.dfsph import DfsphPasses
-
             self._df = DfsphPasses(self)
 
     # ------------------------------------------------------------------ setup
@@ -254,8 +250,6 @@ class SphSolver:
 
     # ------------------------------------------------------------------ stepping
     def _enqueue(self, name: str, size: int) -> None:
-        import pyopencl as cl
-
         cl.enqueue_nd_range_kernel(self.dev.queue, self._k[name], (max(1, size),), None)
 
     def substep(self, index: int = 0, remaining: float | None = None) -> float:
@@ -298,8 +292,6 @@ class SphSolver:
 
     def step(self, substeps: int | None = None) -> SphStats:
         """Advance one engine tick (params.substeps substeps), then collect the counters."""
-        import pyopencl as cl
-
         sim = 0.0
         if self._df is None:
             count = self.params.substeps if substeps is None else substeps
@@ -345,8 +337,6 @@ class SphSolver:
     # ------------------------------------------------------------------ read-back
     def read(self) -> tuple[np.ndarray, np.ndarray]:
         """Positions and velocities as (n, 4) float32 arrays (copies)."""
-        import pyopencl as cl
-
         pos = np.empty((self.n, 4), np.float32)
         vel = np.empty((self.n, 4), np.float32)
         cl.enqueue_copy(self.dev.queue, pos, self.pos)
@@ -355,8 +345,6 @@ class SphSolver:
 
     def write(self, pos: np.ndarray, vel: np.ndarray) -> None:
         """Replace the particle state with (n, 4) arrays."""
-        import pyopencl as cl
-
         cl.enqueue_copy(self.dev.queue, self.pos, np.ascontiguousarray(pos, np.float32))
         cl.enqueue_copy(self.dev.queue, self.vel, np.ascontiguousarray(vel, np.float32)).wait()
         if self._df is not None:
@@ -367,8 +355,6 @@ class SphSolver:
 
         These are the values that moved the particles from the state before that substep.
         """
-        import pyopencl as cl
-
         rp = np.empty((self.n, 2), np.float32)
         acc = np.empty((self.n, 4), np.float32)
         cl.enqueue_copy(self.dev.queue, acc, self.acc).wait()

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import functools
 import math
+import tomllib
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -82,8 +83,6 @@ def _rng(seed: int, purpose: int, index: int = 0) -> np.random.Generator:
 
 @functools.lru_cache(maxsize=4)
 def _plan_cached(key: str) -> Plan:
-    import tomllib
-
     return _build(WorldRecipe.from_dict(tomllib.loads(key)))
 
 

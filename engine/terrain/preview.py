@@ -5,7 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from PIL import Image
 
+from engine.atomic import atomic_path
 from engine.errors import TerraError
 
 from .materials import MATERIAL_COLORS, MATERIAL_NAMES
@@ -33,12 +35,8 @@ def relief_image(t: TerrainArrays, max_px: int = 2048) -> np.ndarray:
 
 def save_relief(t: TerrainArrays, path: str | Path, max_px: int = 2048) -> Path:
     """Write the relief picture as PNG; raise TerraError if the file cannot be written."""
-    from PIL import Image
-
     p = Path(path)
     try:
-        from engine.atomic import atomic_path
-
         with atomic_path(p) as tmp:
             Image.fromarray(relief_image(t, max_px), "RGB").save(tmp, compress_level=2)
     except OSError as exc:

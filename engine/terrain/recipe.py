@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from engine.errors import TerraError
+from engine.textfile import read_text
 
 from .materials import MATERIAL_NAMES
 
@@ -258,8 +259,6 @@ class WorldRecipe:
     @classmethod
     def from_toml(cls, path: str | Path) -> WorldRecipe:
         """Read a recipe file; errors name the file and the key (or line) at fault."""
-        from engine.textfile import read_text
-
         p = Path(path)
         return cls.from_text(read_text(p, "world config", MAX_RECIPE_BYTES), str(p))
 

@@ -27,6 +27,7 @@ import os
 import queue
 import sys
 import threading
+import time
 from collections import OrderedDict, deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -344,8 +345,6 @@ class TerrainView:
 
     def wait_ready(self, timeout: float = 30.0) -> bool:
         """Block until the whole ring is loaded (for tools and tests, not the frame loop)."""
-        import time
-
         end = time.monotonic() + timeout
         while self.pending and time.monotonic() < end:
             self._drain(self._events)  # reported by the next `update`

@@ -14,9 +14,11 @@ that cluster instead of a local process pool.
 
 from __future__ import annotations
 
+import ctypes
 import json
 import multiprocessing as mp
 import os
+import signal
 import sys
 import time
 from collections.abc import Callable, Iterator
@@ -28,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from engine.errors import TerraError
+from engine.terrain import generate_tile
 
 from .block import BlockData, StoreFormatError
 from .codec import encode_block
@@ -61,8 +64,6 @@ def recipe_dict(recipe: Any) -> dict[str, Any]:
 
 
 def _default_tile_fn() -> TileFn:
-    from engine.terrain import generate_tile
-
     return generate_tile
 
 
@@ -260,9 +261,6 @@ def _run_pool(workers: int, args: tuple, todo: list, store_tile: Callable[[Blobs
 def _die_with_parent(parent: int) -> None:
     """Worker initializer: on Linux, have the kernel send SIGTERM when the parent dies."""
     try:
-        import ctypes
-        import signal
-
         libc = ctypes.CDLL(None, use_errno=True)
         libc.prctl(1, int(signal.SIGTERM))  # PR_SET_PDEATHSIG
     except (OSError, AttributeError):
@@ -286,7 +284,7 @@ def _dask_client(address: str, timeout: float) -> Any:
 
 def _run_dask(client: Any, args: tuple, todo: list, store_tile: Callable[[Blobs], None]) -> None:
     """Run tile tasks on a connected Dask cluster, a bounded number in flight."""
-    from distributed import as_completed
+    from distributed import as_completed  # optional dependency (dask[distributed])
 
     limit = 2 * max(1, sum(client.nthreads().values()))
     it = iter(todo)

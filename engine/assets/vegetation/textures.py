@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from PIL import Image
 
 __all__ = ["value_noise", "bark", "birch_bark", "leaf_branch", "palm_frond", "needles",
            "cactus_ribs", "petals", "lichen_stone", "mushroom_cap", "stem", "save_png"]
@@ -179,6 +180,4 @@ def stem(rng: np.random.Generator, size: int, tint: tuple[float, float, float]) 
 
 def save_png(rgba: np.ndarray, path: Path) -> None:
     """Write an RGBA array as PNG (deterministic bytes for the same pixels)."""
-    from PIL import Image
-
     Image.fromarray(rgba, "RGBA").save(path, optimize=False, compress_level=9)

@@ -15,6 +15,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from engine.errors import TerraError
+
 __all__ = ["HeightSource", "ArrayHeightSource", "FunctionHeightSource", "ViewHeightSource",
            "mirror_index",
            "slope_materials", "MATERIALS"]
@@ -75,8 +77,6 @@ class ArrayHeightSource:
                  origin: tuple[float, float] = (0.0, 0.0)) -> None:
         self.height = np.ascontiguousarray(height, np.float32)
         if self.height.ndim != 2 or self.height.shape[0] != self.height.shape[1]:
-            from engine.errors import TerraError
-
             raise TerraError(f"ArrayHeightSource: height must be square, got {self.height.shape}")
         self.spacing = float(spacing)
         self.normal = _normals(self.height, spacing) if normal is None else \
