@@ -1,15 +1,8 @@
-// SPH shared definitions. Every constant arrives as a -D define from engine/sph/solver.py.
+// SPH shared definitions. Every constant arrives as a -D define from engine/sph/solver.py,
+// among them the slots of the int32 counter buffer `stats` (STAT_NONFINITE, STAT_FIRST_BAD,
+// STAT_KILLED, STAT_OVERFLOW, STAT_ACLAMP, STAT_VCLAMP, STAT_FIRST_FORCE: engine.sph.solver.Stat).
 // Particle state: pos.xyz [m], pos.w = age [s] (< 0: waiting to spawn / inactive),
 //                 vel.xyz [m/s], vel.w = emitter index (-1: none).
-
-#define STAT_NONFINITE 0   // count of non-finite values caught
-#define STAT_FIRST_BAD 1   // min over (substep * N + particle) of corrupt particle state
-#define STAT_KILLED 2      // particles that left the domain
-#define STAT_OVERFLOW 3    // atomic grid: insertions beyond the per-cell cap
-#define STAT_ACLAMP 4      // accelerations clamped to A_MAX
-#define STAT_VCLAMP 5      // velocities clamped to V_MAX
-#define STAT_FIRST_FORCE 6 // like STAT_FIRST_BAD, for non-finite forces / results
-#define NSTATS 8
 
 #define GRID_EXTENT ((float3)(GNX * CELL_X, GNY * CELL, GNZ * CELL))
 #define INV_CELL ((float3)(1.0f / CELL_X, 1.0f / CELL, 1.0f / CELL))

@@ -17,7 +17,6 @@ from __future__ import annotations
 import hashlib
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -29,33 +28,17 @@ from engine.paths import KERNELS
 from engine.sph.dfsph import DfsphPasses, cache_chunks, dfsph_defines
 from engine.sph.params import SOLVERS, SphParams
 from engine.sph.setup import IMMORTAL, Box, EmitterSpec, HeightField, emitter_slots
+from engine.sph.stats import NSTATS, SphStats, Stat, add_counters, fresh_counters, stats_defines
 
-__all__ = ["SphSolver", "SphStats", "GRIDS", "SOLVERS", "kernel_defines"]
+__all__ = ["SphSolver", "SphStats", "Stat", "NSTATS", "GRIDS", "SOLVERS", "kernel_defines"]
 
 GRIDS = ("atomic", "sorted")
 _SOURCES = ("sph_common.cl", "sph_grid.cl", "sph_forces_{grid}.cl", "sph_integrate.cl")
 # kernels/sph_forces_atomic.cl: scalar, per particle id; sph_forces_sorted.cl: SIMD over
 # structure-of-arrays copies in cell order.
 _SCAN_B = 256
-_NSTATS = 8
 _BIG = 1.0e30  # "no wall" coordinate (finite: nothing infinite enters a kernel)
 _BAND = 8  # rows of cells per band in the cell order (cache blocking)
-
-
-@dataclass(slots=True)
-class SphStats:
-    """Counters accumulated over all steps; events name the substep and particle."""
-
-    steps: int = 0
-    nonfinite: int = 0
-    killed: int = 0
-    overflow: int = 0
-    accel_clamped: int = 0
-    vel_clamped: int = 0
-    sim_time: float = 0.0  # simulated seconds over all steps
-    # (substep, particle, kind): kind "state" names a particle whose own position or
-    # velocity was not finite, "force" one whose force sum or result was not finite
-    events: list[tuple[int, int, str]] = field(default_factory=list)
 
 
 def padded_cells(dims: np.ndarray) -> int:
@@ -94,7 +77,7 @@ def kernel_defines(
         "RESTITUTION": _f(p.restitution), "FRICTION": _f(p.friction),
         "WALL_MIN_X": _f(lo[0]), "WALL_MIN_Y": _f(lo[1]), "WALL_MIN_Z": _f(lo[2]),
         "WALL_MAX_X": _f(hi[0]), "WALL_MAX_Y": _f(hi[1]), "WALL_MAX_Z": _f(hi[2]),
-        "HAS_TERRAIN": int(terrain is not None),
+        "HAS_TERRAIN": int(terrain is not None), **stats_defines(),
     }
     if terrain is not None:
         nz, nx = terrain.heights.shape
@@ -244,9 +227,7 @@ class SphSolver:
 
     @staticmethod
     def _fresh_stats() -> np.ndarray:
-        s = np.zeros(_NSTATS, np.int32)
-        s[1] = s[6] = np.iinfo(np.int32).max
-        return s
+        return fresh_counters()
 
     # ------------------------------------------------------------------ stepping
     def _enqueue(self, name: str, size: int) -> None:
@@ -306,19 +287,11 @@ class SphSolver:
             while tick - sim > 1e-6 * tick:
                 sim += self.substep(count, tick - sim)
                 count += 1
-        host = np.empty(_NSTATS, np.int32)
+        host = np.empty(NSTATS, np.int32)
         cl.enqueue_copy(self.dev.queue, host, self.stats_buf)
         cl.enqueue_copy(self.dev.queue, self.stats_buf, self._fresh_stats()).wait()
         st = self.stats
-        for slot, kind in ((1, "state"), (6, "force")):
-            if host[0] and host[slot] != np.iinfo(np.int32).max:
-                sub, particle = divmod(int(host[slot]), self.n)
-                st.events.append((st.steps + sub, particle, kind))
-        st.nonfinite += int(host[0])
-        st.killed += int(host[2])
-        st.overflow += int(host[3])
-        st.accel_clamped += int(host[4])
-        st.vel_clamped += int(host[5])
+        add_counters(st, host, self.n)
         st.steps += count
         st.sim_time += sim
         return st
