@@ -1,11 +1,13 @@
 """Layouts shared by Python, GLSL and OpenCL, defined once here and injected as #defines.
 
-Every shader gets `shader_defines()` (G-buffer attachment locations, material ids);
+Every shader gets `shader_defines()` (G-buffer attachment locations, material ids, the
+atmosphere's constants);
 a test fails if a shader or kernel restates one of these values as a literal.
 """
 
 from __future__ import annotations
 
+from engine.sky_model import atmosphere_defines
 from engine.terrain.materials import Material
 
 __all__ = ["GBUFFER_LAYOUT", "VEGETATION_MATERIAL_ID", "TERRAIN_MATERIALS",
@@ -29,4 +31,5 @@ def shader_defines() -> dict[str, object]:
                               for i, (name, fmt) in enumerate(GBUFFER_LAYOUT) if fmt != "depth24"}
     out.update(TERRAIN_MATERIALS=TERRAIN_MATERIALS, CLIPMAP_MATERIAL_SLOTS=CLIPMAP_MATERIAL_SLOTS,
                VEGETATION_MATERIAL_ID=float(VEGETATION_MATERIAL_ID))
+    out.update(atmosphere_defines())
     return out

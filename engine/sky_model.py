@@ -3,8 +3,9 @@ towards the sun (the light colour at the ground), the moon's direction and phase
 
 Units: kilometres for the atmosphere (planet radius 6360 km, top at 6460 km), per-km
 coefficients; Rayleigh, Mie and ozone as in Hillaire 2020 (and Bevy/Unreal's defaults).
-The GLSL side (`shaders/sky/atmosphere.glsl`) evaluates the same formulas; the CPU copy
-gives the sun's light colour without reading anything back from the GPU.
+The GLSL side (`shaders/sky/atmosphere.glsl`) evaluates the same formulas with these
+numbers, which every shader gets as #defines (`atmosphere_defines`); the CPU copy gives the
+sun's light colour without reading anything back from the GPU.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import math
 from dataclasses import dataclass, replace
 
 __all__ = ["Atmosphere", "transmittance", "moon_direction", "moon_illumination",
-           "EARTH"]
+           "EARTH", "atmosphere_defines"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -29,23 +30,49 @@ class Atmosphere:
     mie_height: float = 1.2
     mie_g: float = 0.8
     ozone_absorption: tuple[float, float, float] = (0.650e-3, 1.881e-3, 0.085e-3)
+    ozone_center: float = 25.0  # the ozone layer: a tent of density 1 at 25 km, 0 15 km off
+    ozone_width: float = 15.0
     ground_albedo: float = 0.3
 
     def scaled(self, rayleigh: float = 1.0, mie: float = 1.0, ozone: float = 1.0) -> Atmosphere:
         """A copy with the three densities scaled (the sky settings)."""
-        return replace(self, rayleigh_scattering=tuple(c * rayleigh for c in self.rayleigh_scattering),  # type: ignore[arg-type]
+        return replace(self, rayleigh_scattering=_times(self.rayleigh_scattering, rayleigh),
                        mie_scattering=self.mie_scattering * mie,
                        mie_extinction=self.mie_extinction * mie,
-                       ozone_absorption=tuple(c * ozone for c in self.ozone_absorption))  # type: ignore[arg-type]
+                       ozone_absorption=_times(self.ozone_absorption, ozone))
+
+
+def _times(v: tuple[float, float, float], k: float) -> tuple[float, float, float]:
+    return (v[0] * k, v[1] * k, v[2] * k)
 
 
 EARTH = Atmosphere()
 
 
+def atmosphere_defines(atm: Atmosphere = EARTH) -> dict[str, object]:
+    """The atmosphere as GLSL #defines (km, 1/km) for `shaders/sky/atmosphere.glsl`.
+
+    The densities are those of `atm`; the sky settings scale them with uniforms.
+    """
+    def vec3(v: tuple[float, float, float]) -> str:
+        return "vec3(" + ", ".join(repr(float(c)) for c in v) + ")"
+
+    return {
+        "ATMOSPHERE_BOTTOM": atm.bottom, "ATMOSPHERE_TOP": atm.top,
+        # the horizon distance from the top of the atmosphere, sqrt(top^2 - bottom^2)
+        "ATMOSPHERE_H_TOP": math.sqrt(atm.top**2 - atm.bottom**2),
+        "RAYLEIGH_SCATTERING": vec3(atm.rayleigh_scattering), "RAYLEIGH_HEIGHT": atm.rayleigh_height,
+        "MIE_SCATTERING": atm.mie_scattering, "MIE_EXTINCTION": atm.mie_extinction,
+        "MIE_HEIGHT": atm.mie_height, "MIE_G": atm.mie_g,
+        "OZONE_ABSORPTION": vec3(atm.ozone_absorption), "OZONE_CENTER": atm.ozone_center,
+        "OZONE_WIDTH": atm.ozone_width, "GROUND_ALBEDO": atm.ground_albedo,
+    }
+
+
 def _extinction(atm: Atmosphere, h: float) -> tuple[float, float, float]:
     r = math.exp(-h / atm.rayleigh_height)
     m = math.exp(-h / atm.mie_height)
-    o = max(0.0, 1.0 - abs(h - 25.0) / 15.0)
+    o = max(0.0, 1.0 - abs(h - atm.ozone_center) / atm.ozone_width)
     return tuple(atm.rayleigh_scattering[i] * r + atm.mie_extinction * m
                  + atm.ozone_absorption[i] * o for i in range(3))  # type: ignore[return-value]
 

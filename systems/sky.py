@@ -106,7 +106,7 @@ def sky_light(sun: Sun, settings: SkySettings, camera_y: float) -> tuple[Any, An
     moon = glm.vec3(*moon_direction(sun.time_of_day, sun.azimuth, settings.moon_phase))
     lit = moon_illumination(tuple(sun_dir), tuple(moon))  # type: ignore[arg-type]
     night = _smoothstep(0.02, -0.2, float(sun_dir.y))
-    frame = SkyFrame(sun_dir, moon, lit, night, sun.intensity, 6360.0 + alt,
+    frame = SkyFrame(sun_dir, moon, lit, night, sun.intensity, atm.bottom + alt,
                      sun.time_of_day, settings)
     if sun_dir.y > -0.035:
         return sun_dir, sun_col, frame

@@ -37,7 +37,7 @@ vec3 world_position(vec2 uv, float depth) {
     return world.xyz / world.w;
 }
 
-float camera_radius() { return BOTTOM + max(u_camera_pos.y, 0.0) * 1e-3 + 0.01; }
+float camera_radius() { return ATMOSPHERE_BOTTOM + max(u_camera_pos.y, 0.0) * 1e-3 + 0.01; }
 
 // sky radiance without clouds along dir (the LUT, the sun's disc, the night)
 vec3 sky_radiance(vec3 dir, bool discs) {

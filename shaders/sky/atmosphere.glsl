@@ -1,34 +1,28 @@
 // Hillaire 2020 atmosphere: Rayleigh, Mie and ozone over a spherical planet (km units),
-// the LUT parametrisations and the lookups. The constants match engine/sky_model.py;
-// u_rayleigh / u_mie / u_ozone scale the three densities (the sky settings).
+// the LUT parametrisations and the lookups. The constants (ATMOSPHERE_BOTTOM / _TOP, the
+// scattering coefficients, scale heights, ozone layer, Mie g, ground albedo) are #defines
+// from engine/sky_model.py's Atmosphere; u_rayleigh / u_mie / u_ozone scale the three
+// densities (the sky settings).
 #define PI 3.14159265
-#define BOTTOM 6360.0
-#define TOP 6460.0
 uniform float u_rayleigh;
 uniform float u_mie;
 uniform float u_ozone;
-
-const vec3 RAYLEIGH_SCATTERING = vec3(5.802e-3, 13.558e-3, 33.1e-3);
-const float MIE_SCATTERING = 3.996e-3;
-const float MIE_EXTINCTION = 4.440e-3;
-const vec3 OZONE_ABSORPTION = vec3(0.650e-3, 1.881e-3, 0.085e-3);
-const vec3 GROUND_ALBEDO = vec3(0.3);
 
 struct Medium { vec3 rayleigh; float mie; vec3 extinction; };
 
 Medium medium(float h) {
     Medium m;
-    m.rayleigh = RAYLEIGH_SCATTERING * u_rayleigh * exp(-h / 8.0);
-    float md = exp(-h / 1.2) * u_mie;
+    m.rayleigh = RAYLEIGH_SCATTERING * u_rayleigh * exp(-h / RAYLEIGH_HEIGHT);
+    float md = exp(-h / MIE_HEIGHT) * u_mie;
     m.mie = MIE_SCATTERING * md;
-    float ozone = max(0.0, 1.0 - abs(h - 25.0) / 15.0) * u_ozone;
+    float ozone = max(0.0, 1.0 - abs(h - OZONE_CENTER) / OZONE_WIDTH) * u_ozone;
     m.extinction = m.rayleigh + MIE_EXTINCTION * md + OZONE_ABSORPTION * ozone;
     return m;
 }
 
 float rayleigh_phase(float c) { return 3.0 / (16.0 * PI) * (1.0 + c * c); }
-float mie_phase(float c) {  // Cornette-Shanks, g = 0.8
-    const float g = 0.8;
+float mie_phase(float c) {  // Cornette-Shanks
+    const float g = MIE_G;
     float k = 3.0 / (8.0 * PI) * (1.0 - g * g) / (2.0 + g * g);
     return k * (1.0 + c * c) / pow(1.0 + g * g - 2.0 * g * c, 1.5);
 }
@@ -41,24 +35,23 @@ float ray_sphere(float r, float mu, float radius) {
 
 // length of a ray inside the atmosphere, up to the ground when it hits it
 float ray_length(float r, float mu, out bool ground) {
-    float d = r * r * (mu * mu - 1.0) + BOTTOM * BOTTOM;
+    float d = r * r * (mu * mu - 1.0) + ATMOSPHERE_BOTTOM * ATMOSPHERE_BOTTOM;
     ground = mu < 0.0 && d >= 0.0;
-    return ground ? max(-r * mu - sqrt(d), 0.0) : max(ray_sphere(r, mu, TOP), 0.0);
+    return ground ? max(-r * mu - sqrt(d), 0.0) : max(ray_sphere(r, mu, ATMOSPHERE_TOP), 0.0);
 }
 
-const float H_TOP = 1113.4;  // sqrt(TOP^2 - BOTTOM^2)
 vec2 transmittance_uv(float r, float mu) {
-    float rho = sqrt(max(r * r - BOTTOM * BOTTOM, 0.0));
-    float d = max(ray_sphere(r, mu, TOP), 0.0);
-    float dmin = TOP - r, dmax = rho + H_TOP;
-    return vec2((d - dmin) / (dmax - dmin), rho / H_TOP);
+    float rho = sqrt(max(r * r - ATMOSPHERE_BOTTOM * ATMOSPHERE_BOTTOM, 0.0));
+    float d = max(ray_sphere(r, mu, ATMOSPHERE_TOP), 0.0);
+    float dmin = ATMOSPHERE_TOP - r, dmax = rho + ATMOSPHERE_H_TOP;
+    return vec2((d - dmin) / (dmax - dmin), rho / ATMOSPHERE_H_TOP);
 }
 void transmittance_r_mu(vec2 uv, out float r, out float mu) {
-    float rho = H_TOP * uv.y;
-    r = sqrt(rho * rho + BOTTOM * BOTTOM);
-    float dmin = TOP - r, dmax = rho + H_TOP;
+    float rho = ATMOSPHERE_H_TOP * uv.y;
+    r = sqrt(rho * rho + ATMOSPHERE_BOTTOM * ATMOSPHERE_BOTTOM);
+    float dmin = ATMOSPHERE_TOP - r, dmax = rho + ATMOSPHERE_H_TOP;
     float d = dmin + uv.x * (dmax - dmin);
-    mu = d == 0.0 ? 1.0 : clamp((H_TOP * H_TOP - rho * rho - d * d) / (2.0 * r * d), -1.0, 1.0);
+    mu = d == 0.0 ? 1.0 : clamp((ATMOSPHERE_H_TOP * ATMOSPHERE_H_TOP - rho * rho - d * d) / (2.0 * r * d), -1.0, 1.0);
 }
 
 #ifdef SAMPLES_TRANSMITTANCE
@@ -68,7 +61,7 @@ vec3 transmittance_to_top(float r, float mu) {
 }
 // light reaching radius r from direction cos-zenith mu, faded smoothly to 0 below the horizon
 vec3 sun_transmittance(float r, float mu) {
-    float mu_h = -sqrt(max(0.0, 1.0 - (BOTTOM / r) * (BOTTOM / r)));
+    float mu_h = -sqrt(max(0.0, 1.0 - (ATMOSPHERE_BOTTOM / r) * (ATMOSPHERE_BOTTOM / r)));
     return transmittance_to_top(r, max(mu, mu_h + 1e-4)) * clamp(1.0 - (mu_h - mu) / 0.02, 0.0, 1.0);
 }
 #endif
@@ -76,7 +69,7 @@ vec3 sun_transmittance(float r, float mu) {
 #ifdef SAMPLES_MULTISCATTER
 uniform sampler2D t_sky_multiscatter;
 vec3 multiscatter(float r, float mu_s) {
-    return texture(t_sky_multiscatter, vec2(mu_s * 0.5 + 0.5, (r - BOTTOM) / (TOP - BOTTOM))).rgb;
+    return texture(t_sky_multiscatter, vec2(mu_s * 0.5 + 0.5, (r - ATMOSPHERE_BOTTOM) / (ATMOSPHERE_TOP - ATMOSPHERE_BOTTOM))).rgb;
 }
 
 // Single scattering of the sun plus the multiple-scattering term along a ray of `len` km
@@ -92,7 +85,7 @@ vec3 integrate(vec3 pos, vec3 dir, float len, vec3 sun, int steps, out vec3 tran
         vec3 p = pos + dir * ((float(i) + 0.5) * dt);
         float r = length(p);
         vec3 up = p / r;
-        Medium m = medium(r - BOTTOM);
+        Medium m = medium(r - ATMOSPHERE_BOTTOM);
         float mu_s = dot(up, sun);
         vec3 ts = sun_transmittance(r, mu_s);
         vec3 scatter = m.rayleigh * pr + m.mie * pm;
@@ -108,7 +101,7 @@ vec3 integrate(vec3 pos, vec3 dir, float len, vec3 sun, int steps, out vec3 tran
 
 // sky-view LUT: x = azimuth from the sun (0..pi, mirrored), y = latitude, denser at the horizon
 vec2 skyview_uv(vec3 dir, vec3 sun, float r) {
-    float horizon = -acos(clamp(sqrt(r * r - BOTTOM * BOTTOM) / r, -1.0, 1.0));  // below 0
+    float horizon = -acos(clamp(sqrt(r * r - ATMOSPHERE_BOTTOM * ATMOSPHERE_BOTTOM) / r, -1.0, 1.0));  // below 0
     float lat = asin(clamp(dir.y, -1.0, 1.0)) - horizon;
     float v = lat >= 0.0 ? 0.5 + 0.5 * sqrt(lat / (0.5 * PI - horizon))
                          : 0.5 - 0.5 * sqrt(-lat / (0.5 * PI + horizon));

@@ -14,7 +14,7 @@ void main() {
     int k = int(gl_FragCoord.x);
     const int NT = 16, NP = 32;
     vec3 acc = vec3(0.0);
-    vec3 ground = GROUND_ALBEDO / PI * sun_transmittance(BOTTOM + 0.01, u_sky_sun.y) * max(u_sky_sun.y, 0.0);
+    vec3 ground = GROUND_ALBEDO / PI * sun_transmittance(ATMOSPHERE_BOTTOM + 0.01, u_sky_sun.y) * max(u_sky_sun.y, 0.0);
     float scale = 1.0 / (PI * max(u_sun_illuminance, 1e-6));  // back to per unit illuminance
     vec3 zenith = texture(t_sky_environment, vec3(0.0, 1.0, 0.0)).rgb * scale;
     for (int a = 0; a < NT; ++a)

@@ -6,7 +6,7 @@ in vec2 v_uv;
 out vec4 o_colour;
 void main() {
     float mu_s = v_uv.x * 2.0 - 1.0;
-    float r = BOTTOM + clamp(v_uv.y, 0.002, 0.998) * (TOP - BOTTOM);
+    float r = ATMOSPHERE_BOTTOM + clamp(v_uv.y, 0.002, 0.998) * (ATMOSPHERE_TOP - ATMOSPHERE_BOTTOM);
     vec3 pos = vec3(0.0, r, 0.0);
     vec3 sun = vec3(sqrt(max(0.0, 1.0 - mu_s * mu_s)), mu_s, 0.0);
     vec3 l2 = vec3(0.0), fms = vec3(0.0);
@@ -25,7 +25,7 @@ void main() {
             for (int i = 0; i < STEPS; ++i) {
                 vec3 p = pos + dir * ((float(i) + 0.5) * dt);
                 float rr = length(p);
-                Medium m = medium(rr - BOTTOM);
+                Medium m = medium(rr - ATMOSPHERE_BOTTOM);
                 vec3 scat = m.rayleigh + m.mie;
                 vec3 ts = sun_transmittance(rr, dot(p / rr, sun));
                 vec3 st = exp(-m.extinction * dt);
