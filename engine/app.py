@@ -21,9 +21,12 @@ import numpy as np
 from engine.access import Resources, checking, unchecked
 from engine.clock import FixedClock
 from engine.gpu.framegraph import CompiledGraph, FrameGraph
+from engine.gpu.graph_runtime import GraphRuntime
+from engine.gpu.resources import FrameGraphError
 from engine.profiler import Profiler
 from engine.schedule import Phase, ScheduleError, System, resolve
 from engine.settings import Settings
+from engine.watchdog import TimeBudget, budgeted
 
 __all__ = ["App", "ModReport", "Plugin"]
 
@@ -191,8 +194,6 @@ class App:
 
     def compile_graph(self, output_size: tuple[int, int] | None = None) -> CompiledGraph:
         """Compile the frame graph (again) and allocate its GPU resources."""
-        from engine.gpu.graph_runtime import GraphRuntime
-
         if output_size:
             self.output_size = output_size
         max_units = 16
@@ -210,9 +211,7 @@ class App:
 
     def _compile_dropping_mods(self, max_units: int) -> CompiledGraph:
         """Compile the graph; an error naming a mod's pass drops that mod, not the run."""
-        from engine.gpu.resources import FrameGraphError
         from engine.mods import mod_budget
-        from engine.watchdog import budgeted
 
         for p in self.graph.passes:  # a mod's pass runs under the same budget as its systems
             if p.owner is not None:
@@ -280,7 +279,6 @@ class App:
                 fn(*args)
             return
         from engine.mods import mod_budget
-        from engine.watchdog import TimeBudget
 
         try:
             with scope, TimeBudget(mod_budget(self), f"system {system.name!r}"):

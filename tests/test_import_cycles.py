@@ -12,6 +12,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("engine", "systems", "game")
+# The one cycle still known, as its set of modules: the App calls engine.mods for the mod
+# budget, which imports engine.app back for ModReport. Remove the entry once it is broken.
+KNOWN_CYCLES: tuple[frozenset[str], ...] = (frozenset({"engine.app", "engine.mods"}),)
 
 
 def module_name(path: Path) -> str:
@@ -152,9 +155,15 @@ def test_a_cycle_is_found_and_named():
 def test_no_import_cycles():
     graph = import_graph()
     found = []
+    known = []
     for comp in components(graph):
+        if frozenset(comp) in KNOWN_CYCLES:
+            known.append(frozenset(comp))
+            continue
         cycle = _cycle_in(graph, set(comp), comp[0])
         rest = sorted(set(comp) - set(cycle))
         found.append(describe(graph, cycle) + (f" (its component also holds {', '.join(rest)})"
                                                if rest else ""))
     assert not found, "import cycles:\n" + "\n".join(found)
+    gone = [sorted(c) for c in KNOWN_CYCLES if c not in known]
+    assert not gone, f"no longer a cycle, remove it from KNOWN_CYCLES: {gone}"

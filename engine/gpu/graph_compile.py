@@ -6,6 +6,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
+from engine.gpu.graph_types import CompiledGraph, PassDecl, PassIO, Physical, ResourceInfo
 from engine.gpu.resources import (
     FORMATS,
     Buffer,
@@ -18,15 +19,13 @@ from engine.gpu.resources import (
 from engine.toposort import CycleError, Reachability, toposort
 
 if TYPE_CHECKING:
-    from engine.gpu.framegraph import CompiledGraph, FrameGraph, PassDecl, PassIO, ResourceInfo
+    from engine.gpu.framegraph import FrameGraph
 
 __all__ = ["compile_graph"]
 
 
 def compile_graph(graph: FrameGraph, output_size: tuple[int, int], max_units: int) -> CompiledGraph:
     """Compile `graph` for an output of `output_size` pixels and `max_units` texture units."""
-    from engine.gpu.framegraph import CompiledGraph
-
     passes = graph.live_passes()
     res, missing = _collect_resources(graph, passes)
     _resolve_sizes(res, output_size)
@@ -66,8 +65,6 @@ def _collect_resources(
 
     Returns the resources and, per pass, its optional reads that nothing provides.
     """
-    from engine.gpu.framegraph import ResourceInfo
-
     res: dict[str, ResourceInfo] = {}
     for imp in graph.imports.values():
         res[imp.name] = ResourceInfo(imp.name, imp.format, imp.size, "imported", None,
@@ -363,8 +360,6 @@ class _Segment:
 def _versions(live: list[PassDecl], res: dict[str, ResourceInfo],
               missing: dict[str, dict[str, Read]]) -> tuple[dict[str, PassIO], list[_Segment]]:
     """Per pass the version it reads and writes of each resource; textures as segments."""
-    from engine.gpu.framegraph import PassIO
-
     io: dict[str, PassIO] = {}
     version: dict[str, int] = {n: 0 for n in res}
     current: dict[str, _Segment] = {}
@@ -416,8 +411,6 @@ def _versions(live: list[PassDecl], res: dict[str, ResourceInfo],
 def _alias(segments: list[_Segment], res: dict[str, ResourceInfo], enabled: bool = True) -> list:
     """Give transient segments with disjoint lifetimes and equal shape one shared texture
     (with `enabled` False, every segment its own)."""
-    from engine.gpu.framegraph import Physical
-
     physical: list[Physical] = []
     busy_until: list[int] = []
     shareable: list[bool] = []

@@ -15,6 +15,9 @@ from collections.abc import Callable
 from contextlib import nullcontext
 from typing import TYPE_CHECKING, Any
 
+import moderngl
+import numpy as np
+
 from engine.access import checking
 from engine.gpu.pass_context import PassContext, sampler_uniform
 from engine.gpu.resources import FORMATS, Buffer, FrameGraphError, PassState, Read
@@ -29,8 +32,6 @@ __all__ = ["GraphRuntime", "PassContext", "sampler_uniform", "apply_state"]
 
 def apply_state(gl: Any, fbo: Any, state: PassState, size: tuple[int, int]) -> None:
     """Set depth test/write, culling, blending, wireframe and viewport for one pass."""
-    import moderngl
-
     flags = 0
     if state.depth_test:
         flags |= moderngl.DEPTH_TEST
@@ -68,8 +69,6 @@ class GraphRuntime:
 
     def _allocate(self) -> None:
         """Create the physical textures, buffers, defaults and per-pass framebuffers."""
-        import moderngl
-
         self.release()
         for phys in self.compiled.physical:
             fmt = FORMATS[phys.format]
@@ -106,8 +105,6 @@ class GraphRuntime:
 
     def _default_texture(self, read: Read) -> Any:
         """A 1x1 texture holding an optional input's default value."""
-        import numpy as np
-
         if isinstance(read.default, float | int):
             tex = self.gl.depth_texture((1, 1), np.array([read.default], np.float32).tobytes())
             tex.compare_func = ""
@@ -224,8 +221,6 @@ class GraphRuntime:
 
     def read_output(self) -> Any:
         """The output texture's pixels as an (h, w, 4) uint8 array, top row first."""
-        import numpy as np
-
         tex = self.texture(self.compiled.output)
         data = np.frombuffer(tex.read(), dtype=np.uint8 if tex.dtype == "f1" else np.float32)
         img = data.reshape(tex.height, tex.width, tex.components)[::-1]
