@@ -26,6 +26,7 @@ from typing import Any
 from engine.app import App
 from engine.gpu.pass_context import PassContext
 from engine.gpu.resources import OPAQUE, PassState, Read, Stage, Target, Write
+from engine.layouts import SHADOW_CASCADES_MAX
 from engine.settings import SettingsGroup, setting
 from engine.shadow_cascades import Cascade
 
@@ -33,7 +34,7 @@ __all__ = ["shadows", "ShadowSettings", "ShadowCasters", "add_caster", "each_cas
            "SHADOW_MAP", "MAX_CASCADES"]
 
 SHADOW_MAP = "shadow_map"
-MAX_CASCADES = 4
+MAX_CASCADES = SHADOW_CASCADES_MAX  # the GLSL side gets it as SHADOW_CASCADES_MAX
 
 
 @dataclass(slots=True)

@@ -25,11 +25,12 @@ from engine.gpu.fullscreen import FullscreenProgram
 from engine.gpu.handles import DEPTH, NORMAL
 from engine.gpu.pass_context import PassContext
 from engine.gpu.resources import Relative, Stage, Target
+from engine.layouts import SSAO_MAX_SAMPLES
 from engine.settings import SettingsGroup, setting
 
 __all__ = ["SsaoSettings", "ssao", "hemisphere_kernel", "MAX_SAMPLES"]
 
-MAX_SAMPLES = 64
+MAX_SAMPLES = SSAO_MAX_SAMPLES  # the GLSL side gets it as SSAO_MAX_SAMPLES
 METHODS = ("report", "gtao")
 
 

@@ -8,6 +8,7 @@ import re
 from pathlib import Path
 
 import esper
+import numpy as np
 import pytest
 
 from engine.access import AccessError, Resources
@@ -45,26 +46,86 @@ def test_no_two_modules_are_called_view():
     assert names == []
 
 
+GLSL_SOURCES = [p for p in sorted((ROOT / "shaders").rglob("*")) if p.is_file()] + sorted(
+    (ROOT / "game" / "mods").glob("*.frag"))
+KERNEL_SOURCES = sorted((ROOT / "kernels").glob("*.cl"))
+_DEFINED = re.compile(r"#\s*define\s+(\w+)|\bconst\s+\w+\s+(\w+)\s*(?:\[[^]]*\])?\s*=")
+_NUMBER = re.compile(r"(?<![\w.])\d+\.?\d*(?:[eE][-+]?\d+)?")
+
+
+def defined_names(text: str) -> list[str]:
+    """Names a GLSL or OpenCL source defines itself (#define NAME, const TYPE NAME =)."""
+    return [a or b for a, b in _DEFINED.findall(text)]
+
+
+def kernel_defines_all() -> dict[str, object]:
+    """Every -D define the SPH kernels can get (with terrain, sorted grid and dfsph)."""
+    from engine.sph.dfsph import dfsph_defines
+    from engine.sph.params import SphParams
+    from engine.sph.setup import HeightField
+    from engine.sph.solver import kernel_defines
+
+    p = SphParams()
+    terrain = HeightField(np.zeros((2, 2), np.float32), (0.0, 0.0), 1.0)
+    d = kernel_defines(p, 8, np.zeros(3), np.array([2, 2, 2]), None, terrain, True, 16)
+    d.update(dfsph_defines(p, 8, terrain=True))
+    return {k.split("(")[0]: v for k, v in d.items()}
+
+
+def test_defines_helpers_find_what_they_look_for():
+    assert defined_names("#define A 1\nconst float B[2] = x;\n  const int C = 2;\nint D = 3;") == [
+        "A", "B", "C"]
+    assert {"STAT_OVERFLOW", "NSTATS", "H", "VOL", "TNX", "WARM_DT"} <= set(kernel_defines_all())
+
+
 def test_shaders_do_not_restate_shared_layouts():
-    """G-buffer locations and material ids come from engine.layouts as #defines."""
+    """G-buffer locations and encoding, material ids, shared array lengths and the atmosphere
+    come from engine.layouts as #defines: no shader defines one of them again, nor writes a
+    distinctive one (the planet's radii) as a number."""
     defines = shader_defines()
+    distinctive = {k: float(v) for k, v in defines.items()
+                   if isinstance(v, int | float) and abs(float(v)) >= 1000}
+    assert {"ATMOSPHERE_BOTTOM", "ATMOSPHERE_TOP"} <= set(distinctive)
     offenders = []
-    for path in (ROOT / "shaders").rglob("*"):
-        if not path.is_file():
-            continue
+    for path in GLSL_SOURCES:
         text = path.read_text()
+        name = path.relative_to(ROOT).as_posix()
         for m in re.finditer(r"layout\s*\(\s*location\s*=\s*(\d+)\s*\)\s*out", text):
-            offenders.append(f"{path.name}: literal output location {m.group(1)}")
+            offenders.append(f"{name}: literal output location {m.group(1)}")
         if re.search(r"MATERIAL_COUNT\s*=\s*\d", text):
-            offenders.append(f"{path.name}: literal material count")
-        if re.search(r"material_id\s*/\s*255|[^A-Z_]1[67]\.0\s*/\s*255", text):
-            offenders.append(f"{path.name}: literal material id")
-        for name in re.findall(r"\b(GBUFFER_[A-Z]+|[A-Z_]+_MATERIAL_ID)\b", text):
-            if name not in defines:
-                offenders.append(f"{path.name}: {name} is no shared define")
+            offenders.append(f"{name}: literal material count")
+        if re.search(r"/\s*25[56]\b|\*\s*256\b", text):
+            offenders.append(f"{name}: literal G-buffer encoding (use pack_material)")
+        for ident in re.findall(r"\b(GBUFFER_[A-Z_]+|[A-Z_]+_MATERIAL_ID)\b", text):
+            if ident not in defines:
+                offenders.append(f"{name}: {ident} is no shared define")
+        offenders += [f"{name}: defines {d} again" for d in defined_names(text) if d in defines]
+        for number in _NUMBER.findall(text):
+            for key, value in distinctive.items():
+                if abs(float(number) - value) <= 1e-3 * abs(value):
+                    offenders.append(f"{name}: {number} restates {key}")
     assert offenders == []
     colour = [n for n, f in GBUFFER_LAYOUT if f != "depth24"]
     assert [defines[f"GBUFFER_{n.upper()}"] for n in colour] == list(range(len(colour)))
+
+
+def test_kernels_do_not_restate_their_defines():
+    """The SPH kernels get their constants and the counter layout as -D defines only."""
+    from engine.sph.stats import stats_defines
+
+    defines = kernel_defines_all()
+    stats = stats_defines()
+    offenders = []
+    for path in KERNEL_SOURCES:
+        text = path.read_text()
+        offenders += [f"{path.name}: defines {d} again" for d in defined_names(text) if d in defines]
+        for m in re.finditer(r"\bstats\s*(?:\+|\[)\s*(\d+)", text):
+            offenders.append(f"{path.name}: literal counter slot {m.group(1)}")
+        for ident in re.findall(r"\bSTAT_[A-Z_]+\b", text):
+            if ident not in stats:
+                offenders.append(f"{path.name}: {ident} is no counter slot")
+    assert KERNEL_SOURCES
+    assert offenders == []
 
 
 def test_gbuffer_writers_use_the_shared_locations(gl_ctx):

@@ -70,7 +70,7 @@ class ImpostorSet:
             prog["t_vegetation_textures"].value = 0
         views = np.zeros((2 * n, SIZE, SIZE, 4), np.uint8)
         normals = np.zeros((2 * n, SIZE, SIZE, 4), np.uint8)
-        self.materials = np.zeros((n, 2), np.float32)  # specular, shininess / 256
+        self.materials = np.zeros((n, 2), np.float32)  # specular, packed shininess (as captured)
         fbo.use()
         gl.enable_only(moderngl.DEPTH_TEST)
         for m in range(n):

@@ -1,6 +1,5 @@
 // Cascaded shadows from one depth atlas: cascade i is tile i of SHADOW_CASCADES_MAX side by
 // side; the report's 5x5 filter inside the tile, and a blend of two cascades across a split.
-#define SHADOW_CASCADES_MAX 4
 uniform sampler2D t_shadow_map;
 uniform int u_shadows;                       // 0: no shadows this frame
 uniform int u_cascade_count;

@@ -83,7 +83,7 @@ void main() {
     float dist = length(p - u_camera_pos);
     float shadow = sunlight(p, n, l, dist) * cloud_shadow(p, l);
     float ndl = max(dot(n, l), 0.0) * shadow;
-    float spec = pow(max(dot(n, h), 0.0), mat.g * 256.0) * mat.r * step(0.0, dot(n, l)) * shadow;
+    float spec = pow(max(dot(n, h), 0.0), mat.g * GBUFFER_SHININESS_SCALE) * mat.r * step(0.0, dot(n, l)) * shadow;
     vec3 sky_light = sh_irradiance(n) * u_sun_illuminance + u_night_ambient * u_night * (0.6 + 0.4 * n.y);
     vec3 ambient = albedo * sky_light * texture(t_ao, v_uv).r;
     vec3 colour = ambient + albedo * u_light_color * ndl + u_light_color * spec;

@@ -16,7 +16,7 @@ uniform float u_radius;
 uniform float u_strength;
 uniform vec2 u_size;            // this target's size in texels
 #if METHOD == 0
-uniform vec4 u_kernel[64];
+uniform vec4 u_kernel[SSAO_MAX_SAMPLES];
 uniform int u_samples;
 uniform float u_falloff;
 #else

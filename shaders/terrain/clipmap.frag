@@ -60,5 +60,5 @@ void main() {
     }
     o_albedo = vec4(albedo, 1.0);
     o_normal = vec4(mapped, 1.0);
-    o_material = vec4(spec.x, spec.y / 256.0, float(dominant) / 255.0, 1.0);
+    o_material = pack_material(spec.x, spec.y, float(dominant));
 }

@@ -12,5 +12,5 @@ void main() {
     o_albedo = vec4(v_albedo, 1.0);
     o_normal = vec4(normalize(v_normal), 1.0);
     float rock = step(3.5, v_material) * step(v_material, 5.5);
-    o_material = vec4(mix(0.08, 0.25, rock), 24.0 / 256.0, v_material / 255.0, 1.0);
+    o_material = pack_material(mix(0.08, 0.25, rock), 24.0, v_material);
 }

@@ -24,5 +24,5 @@ void main() {
     }
     o_albedo = vec4(texel.rgb * u_kd, 1.0);
     o_normal = vec4(n, 1.0);
-    o_material = vec4(u_specular, u_shininess / 256.0, VEGETATION_MATERIAL_ID / 255.0, 1.0);
+    o_material = pack_material(u_specular, u_shininess, VEGETATION_MATERIAL_ID);
 }

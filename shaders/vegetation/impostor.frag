@@ -3,7 +3,7 @@
 
 uniform sampler2DArray t_vegetation_impostor_albedo;
 uniform sampler2DArray t_vegetation_impostor_normal;
-uniform vec2 u_material;  // specular, shininess / 256 of the model
+uniform vec2 u_material;  // the model's material texel as captured: specular, packed shininess
 
 in vec3 v_uvl;
 
@@ -29,5 +29,6 @@ void main() {
     // a card's leaves face its capture camera; the crown's leaves face up and out on
     // average, so the normal leans up as a whole plant's light does
     o_normal = vec4(normalize(v_rotation * n + vec3(0.0, 0.7, 0.0)), 1.0);
-    o_material = vec4(u_material, VEGETATION_MATERIAL_ID / 255.0, 1.0);
+    o_material = pack_material(u_material.x, u_material.y * GBUFFER_SHININESS_SCALE,
+                               VEGETATION_MATERIAL_ID);
 }
