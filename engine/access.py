@@ -13,7 +13,7 @@ from __future__ import annotations
 import functools
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import Any
+from typing import Any, TypeVar, overload
 
 import esper
 
@@ -76,34 +76,48 @@ def unchecked() -> Iterator[None]:
         _stack.pop()
 
 
-class Resources(dict):  # type: ignore[type-arg]
-    """The app's resources, keyed by class; access is checked like components."""
+R = TypeVar("R")
 
-    def __setitem__(self, key: Any, value: Any) -> None:
+
+class Resources(dict[type, object]):
+    """The app's resources, keyed by class; access is checked like components.
+
+    `resources[Cls]` and `resources.get(Cls)` are typed as instances of `Cls`.
+    """
+
+    def __setitem__(self, key: type, value: object) -> None:
         if not isinstance(key, type):
             raise TypeError(f"resource keys are classes, not {key!r}")
         _check(key, True)
         super().__setitem__(key, value)
 
-    def __getitem__(self, key: Any) -> Any:
+    def __getitem__(self, key: type[R]) -> R:
         if isinstance(key, type):
             _check(key, False)
-        return super().__getitem__(key)
+        value: R = super().__getitem__(key)  # type: ignore[assignment]  # set under its class
+        return value
 
-    def get(self, key: Any, default: Any = None) -> Any:
+    @overload  # type: ignore[override]  # typed by the key's class, unlike dict.get
+    def get(self, key: type[R]) -> R | None: ...
+    @overload
+    def get(self, key: type[R], default: R) -> R: ...
+
+    def get(self, key: type[R], default: R | None = None) -> R | None:
         if isinstance(key, type):
             _check(key, False)
-        return super().get(key, default)
+        value: R | None = super().get(key, default)  # type: ignore[assignment]
+        return value
 
-    def setdefault(self, key: Any, default: Any = None) -> Any:
+    def setdefault(self, key: type[R], default: R) -> R:  # type: ignore[override]
         if key not in self:
             self[key] = default
         return self[key]
 
-    def pop(self, key: Any, *default: Any) -> Any:
+    def pop(self, key: type[R], *default: R) -> R:
         if isinstance(key, type):
             _check(key, True)
-        return super().pop(key, *default)
+        value: R = super().pop(key, *default)  # type: ignore[assignment]
+        return value
 
 
 def _wrap_reads(fn: Callable[..., Any], first_type_arg: int) -> Callable[..., Any]:

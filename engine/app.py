@@ -11,21 +11,24 @@ from __future__ import annotations
 import hashlib
 import itertools
 import zlib
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any
 
 import esper
+import moderngl
 import numpy as np
 
 from engine.access import Resources, checking, unchecked
 from engine.clock import FixedClock
-from engine.gpu.framegraph import CompiledGraph, FrameGraph
+from engine.config import Config
+from engine.frame_data import FrameData
+from engine.gpu.framegraph import CompiledGraph, FrameGraph, PassDecl
 from engine.gpu.graph_runtime import GraphRuntime
 from engine.gpu.resources import FrameGraphError
+from engine.gpu.timers import PassTimer
 from engine.profiler import Profiler
 from engine.schedule import Phase, ScheduleError, System, resolve
-from engine.settings import Settings
+from engine.settings import Settings, SettingValue
 from engine.watchdog import TimeBudget, budgeted
 
 __all__ = ["App", "ModReport", "Plugin"]
@@ -49,11 +52,12 @@ class ModReport:
 class App:
     """An engine instance: world, resources, systems, clock, frame graph, profiler."""
 
-    def __init__(self, seed: int = 0, config: dict[str, Any] | None = None, gl: Any = None,
+    def __init__(self, seed: int = 0, config: Mapping[str, object] | None = None,
+                 gl: moderngl.Context | None = None,
                  tick_rate: float = 60.0, output_size: tuple[int, int] = (640, 360),
                  profile: bool = False) -> None:
         self.seed = int(seed)
-        self.config: dict[str, Any] = dict(config or {})
+        self.config = Config(config or {})
         self.gl = gl
         self.world = f"terra-{next(_ids)}"
         self.resources = Resources()
@@ -69,10 +73,10 @@ class App:
         self.clock = FixedClock(tick_rate)
         self.graph = FrameGraph()
         self.compiled: CompiledGraph | None = None
-        self.runtime: Any = None
+        self.runtime: GraphRuntime | None = None
         self.output_size = output_size
         self.profiler = Profiler(profile)
-        self.pass_timer: Any = None
+        self.pass_timer: PassTimer | None = None
         self.frame_index = 0
         self.started = False
         self._graph_dirty = False
@@ -84,7 +88,7 @@ class App:
         """Make this app's esper world the current one."""
         esper.switch_world(self.world)
 
-    def _setting_changed(self, key: str, value: Any) -> None:
+    def _setting_changed(self, key: str, value: SettingValue) -> None:
         """A feature's `enabled` switch culls or restores its passes; any change recompiles."""
         group, _, name = key.partition(".")
         if name == "enabled":
@@ -271,7 +275,7 @@ class App:
         for _ in range(n):
             self.tick()
 
-    def _guarded(self, system: System, fn: Callable[..., None], *args: Any) -> None:
+    def _guarded(self, system: System, fn: Callable[..., None], *args: object) -> None:
         """Call a system method; a mod's system that raises is dropped with a report."""
         scope = checking(f"system {system.name!r}", system.reads, system.writes)
         if system.owner is None:
@@ -286,13 +290,13 @@ class App:
         except Exception as exc:  # a broken mod must not take the engine down
             self.drop_mod(system.owner, f"system {system.name!r}", f"{type(exc).__name__}: {exc}")
 
-    def execute_graph(self, frame: Any = None) -> None:
+    def execute_graph(self, frame: FrameData | None = None) -> None:
         """Run the compiled graph's passes; a mod's pass that raises drops its mod."""
         if self.runtime is None:
             return
 
-        def failed(decl: Any, exc: Exception) -> None:
-            self.drop_mod(decl.owner, f"pass {decl.name!r}", f"{type(exc).__name__}: {exc}")
+        def failed(decl: PassDecl, exc: Exception) -> None:  # only mods' passes get here
+            self.drop_mod(decl.owner or decl.name, f"pass {decl.name!r}", f"{type(exc).__name__}: {exc}")
 
         self.runtime.execute(frame, self.profiler, self.pass_timer, on_error=failed)
 

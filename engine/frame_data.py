@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
-
+from typing import cast
+import moderngl
 from pyglm import glm
 
 from engine.components import Camera, Sun
+from engine.shadow_cascades import Cascade
 
 __all__ = ["FrameData", "frame_data"]
 
@@ -17,27 +18,29 @@ __all__ = ["FrameData", "frame_data"]
 class FrameData:
     """Matrices and lighting inputs of one frame, computed once and read by every pass."""
 
-    view: Any
-    proj: Any
-    view_proj: Any
-    inv_view_proj: Any
-    camera_pos: Any
-    sun_dir: Any
-    sun_color: Any
+    view: glm.mat4
+    proj: glm.mat4
+    view_proj: glm.mat4
+    inv_view_proj: glm.mat4
+    camera_pos: glm.vec3
+    sun_dir: glm.vec3
+    sun_color: glm.vec3
     size: tuple[int, int]
     time: float
-    forward: Any = None  # unit view direction
+    forward: glm.vec3 | None = None  # unit view direction
     fov_deg: float = 60.0
     near: float = 0.5
     far: float = 4000.0
-    cascades: list[Any] = field(default_factory=list)  # shadow cascades (engine.shadow_cascades)
-    light_dir: Any = None  # towards the light that casts shadows: the sun by day, the moon at night
-    light_color: Any = None  # its colour and strength at the ground (the sky's transmittance)
-    sky: Any = None  # the sky's per-frame state (systems.sky)
+    cascades: list[Cascade] = field(default_factory=list)  # shadow cascades
+    light_dir: glm.vec3 | None = None  # towards the light that casts shadows: the sun by day,
+    # the moon at night
+    light_color: glm.vec3 | None = None  # its colour and strength at the ground (the sky's
+    # transmittance)
+    sky: object = None  # the sky's per-frame state (systems.sky.SkyFrame)
 
-    def apply(self, program: Any) -> None:
+    def apply(self, program: moderngl.Program) -> None:
         """Set the standard `u_*` uniforms that `program` declares."""
-        values = {
+        values: dict[str, float | glm.vec2 | glm.vec3 | glm.mat4 | None] = {
             "u_view": self.view, "u_proj": self.proj, "u_view_proj": self.view_proj,
             "u_inv_view_proj": self.inv_view_proj, "u_camera_pos": self.camera_pos,
             "u_sun_dir": self.sun_dir, "u_sun_color": self.sun_color,
@@ -47,7 +50,7 @@ class FrameData:
         }
         for name, value in values.items():
             uniform = program.get(name, None)
-            if uniform is None:
+            if not isinstance(uniform, moderngl.Uniform):
                 continue
             if value is None:
                 continue
@@ -64,11 +67,11 @@ def frame_data(camera: Camera, sun: Sun | None, size: tuple[int, int], time: flo
     view = glm.lookAt(pos, pos + fwd, glm.vec3(0, 1, 0))
     proj = glm.perspective(math.radians(camera.fov_deg), size[0] / max(1, size[1]),
                            camera.near, camera.far)
-    vp = proj * view
+    vp = cast(glm.mat4, proj * view)  # pyglm's stubs type mat4 products as mat4x2
     if sun is not None:
         sun_dir = glm.normalize(glm.vec3(*sun.direction()))
         colour = glm.vec3(*sun.color) * sun.intensity
     else:
         sun_dir, colour = glm.vec3(0, 1, 0), glm.vec3(1)
-    return FrameData(view, proj, vp, glm.inverse(vp), pos, sun_dir, colour, size, time,
+    return FrameData(view, proj, vp, cast(glm.mat4, glm.inverse(vp)), pos, sun_dir, colour, size, time,
                      forward=fwd, fov_deg=camera.fov_deg, near=camera.near, far=camera.far)

@@ -172,7 +172,7 @@ class Recording:
                 pairs = [i.split("=", 1) for i in items]
                 if any(len(p) != 2 for p in pairs):
                     raise ValueError("hash entries look like name=hex")
-                self.hashes[tick] = dict(pairs)  # type: ignore[arg-type]
+                self.hashes[tick] = dict(pairs)
         elif line.strip():
             raise ValueError(f"unknown statement {word!r}")
 

@@ -12,15 +12,20 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, ClassVar, TypeVar
+from typing import TYPE_CHECKING, ClassVar, TypeVar
 
 from engine.errors import TerraError
 
-__all__ = ["setting", "SettingsError", "SettingInfo", "Settings", "SettingsGroup"]
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
+
+__all__ = ["setting", "SettingsError", "SettingInfo", "Settings", "SettingsGroup", "SettingValue"]
 
 T = TypeVar("T")
+G = TypeVar("G", bound="DataclassInstance")  # a settings dataclass
+SettingValue = bool | int | float | str  # what a setting holds (its field's type)
 _TRUE = {"1", "true", "yes", "on"}
 _FALSE = {"0", "false", "no", "off"}
 
@@ -35,8 +40,8 @@ class SettingsGroup:
     group: ClassVar[str] = ""
 
 
-def setting(default: Any, help: str, *, range: tuple[float, float] | None = None,
-            choices: tuple[str, ...] | None = None) -> Any:
+def setting(default: T, help: str, *, range: tuple[float, float] | None = None,
+            choices: tuple[str, ...] | None = None) -> T:
     """A dataclass field for a setting: default, one-line help, numeric range or choices."""
     return dataclasses.field(default=default,
                              metadata={"help": help, "range": range, "choices": choices})
@@ -48,13 +53,13 @@ class SettingInfo:
 
     key: str
     type: str
-    default: Any
-    value: Any
+    default: SettingValue
+    value: SettingValue
     help: str
     range: tuple[float, float] | None
     choices: tuple[str, ...] | None
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, object]:
         """Plain data for JSON."""
         return {"key": self.key, "type": self.type, "default": self.default, "value": self.value,
                 "help": self.help, "range": list(self.range) if self.range else None,
@@ -66,11 +71,11 @@ def _type_name(f: dataclasses.Field) -> str:
     return {"bool": "bool", "int": "int", "float": "float", "str": "str"}.get(t, t)
 
 
-def parse_value(key: str, kind: str, text: Any, f: dataclasses.Field) -> Any:
+def parse_value(key: str, kind: str, text: object, f: dataclasses.Field) -> SettingValue:
     """Parse `text` (a string, or a value already typed) as setting `key` of type `kind`."""
     choices, rng = f.metadata.get("choices"), f.metadata.get("range")
     raw = str(text).strip()
-    value: Any
+    value: SettingValue
     if kind == "bool":
         if isinstance(text, bool):
             value = text
@@ -95,34 +100,42 @@ def parse_value(key: str, kind: str, text: Any, f: dataclasses.Field) -> Any:
     return value
 
 
+def _default(key: str, f: dataclasses.Field) -> SettingValue:
+    default = f.default
+    if not isinstance(default, bool | int | float | str):
+        raise SettingsError(f"{key}: a setting's default is a bool, int, float or str "
+                            f"(declare it with setting()), not {default!r}")
+    return default
+
+
 class Settings:
     """Every registered settings group of an app, addressed by `group.field` keys."""
 
     def __init__(self) -> None:
-        self.groups: dict[str, Any] = {}
-        self.pending: dict[str, str] = {}  # overrides for groups not registered yet
-        self.changed: dict[str, Any] = {}  # key -> value set away from the default
-        self.listeners: list[Callable[[str, Any], None]] = []
+        self.groups: dict[str, DataclassInstance] = {}  # group -> its settings instance
+        self.pending: dict[str, object] = {}  # overrides for groups not registered yet
+        self.changed: dict[str, SettingValue] = {}  # key -> value set away from the default
+        self.listeners: list[Callable[[str, SettingValue], None]] = []
 
-    def add(self, cls: type[T]) -> T:
+    def add(self, cls: type[G]) -> G:
         """Register settings dataclass `cls` (or return the instance already registered)."""
         group = getattr(cls, "group", "")
         if not group or not dataclasses.is_dataclass(cls):
             raise SettingsError(f"{cls.__name__}: a settings class is a dataclass with a group")
         if group in self.groups:
             existing = self.groups[group]
-            if type(existing) is not cls:
+            if type(existing) is not cls or not isinstance(existing, cls):
                 raise SettingsError(f"settings group {group!r} is registered twice "
                                     f"({type(existing).__name__} and {cls.__name__})")
-            return existing  # type: ignore[no-any-return]
-        self.groups[group] = cls()
-        inst = self.groups[group]
+            return existing
+        inst = cls()
+        self.groups[group] = inst
         if getattr(inst, "enabled", True) is False:  # off by default: tell the listeners
             for listener in self.listeners:
                 listener(f"{group}.enabled", False)
         for key in [k for k in self.pending if k.split(".", 1)[0] == group]:
             self.set(key, self.pending.pop(key))
-        return inst  # type: ignore[no-any-return]
+        return inst
 
     def get(self, cls: type[T]) -> T:
         """The registered instance of settings class `cls`."""
@@ -131,7 +144,7 @@ class Settings:
             raise SettingsError(f"settings {cls.__name__} are not registered")
         return inst
 
-    def _field(self, key: str) -> tuple[Any, dataclasses.Field]:
+    def _field(self, key: str) -> tuple[DataclassInstance, dataclasses.Field]:
         group, _, name = key.partition(".")
         inst = self.groups.get(group)
         fields = {f.name: f for f in dataclasses.fields(inst)} if inst is not None else {}
@@ -139,7 +152,7 @@ class Settings:
             raise SettingsError(f"unknown setting {key!r} (known: {', '.join(self.keys())})")
         return inst, fields[name]
 
-    def set(self, key: str, value: Any) -> Any:
+    def set(self, key: str, value: object) -> SettingValue:
         """Parse, validate and apply one setting; tell the listeners. Returns the value."""
         inst, f = self._field(key)
         parsed = parse_value(key, _type_name(f), value, f)
@@ -152,12 +165,13 @@ class Settings:
             listener(key, parsed)
         return parsed
 
-    def value(self, key: str) -> Any:
+    def value(self, key: str) -> SettingValue:
         """The current value of `key`."""
         inst, f = self._field(key)
-        return getattr(inst, f.name)
+        value: SettingValue = getattr(inst, f.name)
+        return value
 
-    def override(self, items: dict[str, Any]) -> None:
+    def override(self, items: Mapping[str, object]) -> None:
         """Apply `key=value` overrides now where the group exists, else when it registers."""
         for key, value in items.items():
             if key.split(".", 1)[0] in self.groups:
@@ -181,7 +195,7 @@ class Settings:
         out = []
         for key in self.keys():
             inst, f = self._field(key)
-            out.append(SettingInfo(key, _type_name(f), f.default, getattr(inst, f.name),
+            out.append(SettingInfo(key, _type_name(f), _default(key, f), self.value(key),
                                    f.metadata.get("help", ""), f.metadata.get("range"),
                                    f.metadata.get("choices")))
         return out

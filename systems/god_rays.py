@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 from pyglm import glm
 
@@ -46,7 +46,8 @@ def sun_screen(frame: FrameData, margin: float = 0.25) -> tuple[float, float, fl
     `margin` UV beyond the edge, behind the camera or below the horizon."""
     sun = glm.normalize(glm.vec3(frame.sun_dir))
     far = glm.vec3(frame.camera_pos) + sun * 1.0e4
-    clip = frame.view_proj * glm.vec4(far.x, far.y, far.z, 1.0)
+    # pyglm's stubs type mat4 * vec4 as a mat4x2
+    clip = cast(glm.vec4, frame.view_proj * glm.vec4(far.x, far.y, far.z, 1.0))
     if clip.w <= 1e-6:
         return 0.0, 0.0, 0.0
     u, v = clip.x / clip.w * 0.5 + 0.5, clip.y / clip.w * 0.5 + 0.5

@@ -33,13 +33,14 @@ from pyglm import glm
 
 from engine.app import App
 from engine.components import Sun
+from engine.frame_data import FrameData
 from engine.gpu.fullscreen import FullscreenProgram
 from engine.gpu.pass_context import PassContext
-from engine.gpu.resources import Stage, Target
+from engine.gpu.resources import FrameGraphError, Stage, Target
 from engine.settings import SettingsGroup, setting
 from engine.sky_model import EARTH, moon_direction, moon_illumination, transmittance
 
-__all__ = ["sky", "SkySettings", "SkyFrame", "sky_light", "SKY_INPUTS"]
+__all__ = ["sky", "SkySettings", "SkyFrame", "sky_light", "sky_state", "SKY_INPUTS"]
 
 SKY_INPUTS = ("sky.transmittance", "sky.multiscatter", "sky.view", "sky.irradiance")
 ENVIRONMENT = "sky.environment"
@@ -128,9 +129,17 @@ def _atmosphere_uniforms(s: SkySettings) -> dict[str, float]:
     return {"u_rayleigh": s.rayleigh, "u_mie": s.mie, "u_ozone": s.ozone}
 
 
-def lighting_uniforms(frame: Any) -> dict[str, Any]:
+def sky_state(frame: FrameData) -> SkyFrame:
+    """The sky's state in `frame` (the view system sets it); FrameGraphError without one."""
+    if not isinstance(frame.sky, SkyFrame):
+        raise FrameGraphError("the frame has no sky state (SkyFrame): the sky feature's view "
+                              "system sets it")
+    return frame.sky
+
+
+def lighting_uniforms(frame: FrameData) -> dict[str, Any]:
     """The sky uniforms of the lighting pass for `frame` (a FrameData with `sky` set)."""
-    st: SkyFrame = frame.sky
+    st = sky_state(frame)
     s = st.settings
     wind = math.radians(s.wind_direction)
     return {
@@ -167,7 +176,7 @@ def sky(app: App) -> None:
         return (settings.rayleigh, settings.mie, settings.ozone)
 
     def view_key(ctx: PassContext, kept: Any) -> Any:
-        st: SkyFrame = ctx.frame.sky
+        st = sky_state(ctx.require_frame())
         step = math.cos(math.radians(settings.sun_step_deg))
         key = (atmosphere_key(), tuple(st.sun_dir), round(st.camera_radius_km * 10.0))
         if kept is not None and kept[0] == key[0] and kept[2] == key[2] \
@@ -190,7 +199,7 @@ def sky(app: App) -> None:
         return draw
 
     def sun_uniforms(ctx: PassContext) -> dict[str, Any]:
-        st: SkyFrame = ctx.frame.sky
+        st = sky_state(ctx.require_frame())
         return {**_atmosphere_uniforms(settings), "u_sky_sun": tuple(st.sun_dir),
                 "u_sky_radius": st.camera_radius_km}
 
@@ -198,7 +207,7 @@ def sky(app: App) -> None:
         return atmosphere_key()
 
     def environment_key(ctx: PassContext, kept: Any) -> Any:
-        frame = ctx.frame
+        frame = ctx.require_frame()
         clouds = (settings.clouds, settings.cloud_coverage, settings.cloud_height,
                   settings.wind_speed, settings.wind_direction)
         # the sky view's key follows the sun in steps; the clouds drift: every 2 s of game time
@@ -232,7 +241,7 @@ def sky(app: App) -> None:
         fbo = scratch["fbo"]
         fbo.use()
         fbo.viewport = (0, 0, ENVIRONMENT_SIZE, ENVIRONMENT_SIZE)
-        st: SkyFrame = ctx.frame.sky
+        st = sky_state(ctx.require_frame())
         for face in range(6):
             uniforms = {**lighting_uniforms(ctx.frame), **sun_uniforms(ctx), "u_face": face,
                         "u_size": float(ENVIRONMENT_SIZE), "u_night": st.night}
@@ -265,7 +274,7 @@ def sky(app: App) -> None:
                                       clear=None, cube=True, persistent=True),))
 
     def irradiance_uniforms(ctx: PassContext) -> dict[str, Any]:
-        return {**sun_uniforms(ctx), "u_sun_illuminance": ctx.frame.sky.sun_illuminance}
+        return {**sun_uniforms(ctx), "u_sun_illuminance": sky_state(ctx.require_frame()).sun_illuminance}
 
     app.graph.add_pass("sky.irradiance",
                        lut_pass("sky.irradiance", irradiance_key, irradiance_uniforms),

@@ -79,7 +79,7 @@ class WaterMaterial:
         self.copy.draw(ctx)
         s = self.settings
         ctx.bind(self.program)
-        ctx.frame.apply(self.program)
+        ctx.require_frame().apply(self.program)
         values = {"u_absorption": s.absorption(), "u_scatter": s.colour(),
                   "u_refraction": s.refraction, "u_shore": s.shore, "u_waves": s.waves}
         for name, value in values.items():

@@ -78,7 +78,8 @@ def show_buffers(app: App, view: BufferView, names: list[str]) -> None:
             app.on_close(s.release)
 
     def draw(ctx: PassContext) -> None:
-        ctx.fbo.clear(0.0, 0.0, 0.0, 1.0)  # tiles may leave a margin
+        if ctx.fbo is not None:
+            ctx.fbo.clear(0.0, 0.0, 0.0, 1.0)  # tiles may leave a margin
         for name, tile in zip(names, view_tiles(len(names), ctx.size), strict=True):
             ctx.viewport(tile)
             res = ctx.info(name)

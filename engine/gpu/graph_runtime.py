@@ -23,6 +23,7 @@ from engine.gpu.pass_context import PassContext, sampler_uniform
 from engine.gpu.resources import FORMATS, Buffer, FrameGraphError, PassState, Read
 
 if TYPE_CHECKING:
+    from engine.frame_data import FrameData
     from engine.gpu.framegraph import CompiledGraph, FrameGraph, PassDecl
     from engine.gpu.timers import PassTimer
     from engine.profiler import Profiler
@@ -179,7 +180,7 @@ class GraphRuntime:
             raise FrameGraphError(f"imported buffer {name!r} has nothing attached")
         return buf
 
-    def execute(self, frame: Any = None, profiler: Profiler | None = None,
+    def execute(self, frame: FrameData | None = None, profiler: Profiler | None = None,
                 timer: PassTimer | None = None,
                 on_error: Callable[[PassDecl, Exception], None] | None = None) -> None:
         """Run every pass once, in compiled order.
@@ -202,7 +203,7 @@ class GraphRuntime:
             if timer:
                 timer.end(p.name)
 
-    def _run_pass(self, p: PassDecl, frame: Any) -> None:
+    def _run_pass(self, p: PassDecl, frame: FrameData | None) -> None:
         """Clear what the pass creates, bind its framebuffer, apply its state, execute it."""
         for cf, value in self.clear_fbos[p.name]:
             if isinstance(value, tuple):

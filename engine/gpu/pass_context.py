@@ -50,6 +50,14 @@ class PassContext:
         """The pass's name."""
         return self.pass_decl.name
 
+    def require_frame(self) -> FrameData:
+        """The frame's data (camera, sun, sky); raises FrameGraphError naming the pass when
+        the graph was executed without it."""
+        if self.frame is None:
+            raise FrameGraphError(f"pass {self.name!r} needs the frame's data, but the graph "
+                                  "was executed without a FrameData")
+        return self.frame
+
     def _check(self, ref: TextureRef | BufferRef, *, read: bool = True,
                written: bool = True) -> str:
         """The name behind `ref`, if the pass declared it (as an input or an output)."""

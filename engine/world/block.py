@@ -71,7 +71,7 @@ class VertexArrays:
     @property
     def shape(self) -> tuple[int, int]:
         """(rows, cols) = (h, w)."""
-        return self.height.shape  # type: ignore[return-value]
+        return self.height.shape
 
 
 @dataclass(slots=True)
