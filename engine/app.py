@@ -13,6 +13,7 @@ import itertools
 import zlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import TypeVar
 
 import esper
 import moderngl
@@ -34,6 +35,7 @@ from engine.watchdog import TimeBudget, budgeted
 __all__ = ["App", "ModReport", "Plugin"]
 
 Plugin = Callable[["App"], None]
+S = TypeVar("S", bound=System)
 _ids = itertools.count()
 
 
@@ -109,7 +111,7 @@ class App:
             plugin(self)
         return self
 
-    def add_system(self, system: System) -> System:
+    def add_system(self, system: S) -> S:
         """Register a system; while a mod registers, the system belongs to that mod."""
         if self.started:
             raise ScheduleError(f"cannot add system {system.name!r} after the app started",

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from typing import cast
+
 import moderngl
 from pyglm import glm
 

@@ -46,7 +46,7 @@ def write_outputs(images: list[np.ndarray], out: Path, fps: int = 30) -> list[Pa
             with atomic_path(out) as tmp, imageio.get_writer(
                     tmp, fps=fps, codec="libx264", quality=7, macro_block_size=1) as writer:
                 for img in images:
-                    writer.append_data(img)
+                    writer.append_data(img)  # type: ignore[attr-defined]  # a v2 Writer
         except (OSError, RuntimeError, ValueError) as exc:  # ffmpeg failing to start or write
             raise TerraError(f"--out {out}: cannot write the video "
                              f"({str(exc).strip().splitlines()[-1] if str(exc).strip() else exc!r})"

@@ -3,10 +3,22 @@
 from __future__ import annotations
 
 from pathlib import Path
-from types import SimpleNamespace
 
 import esper
 import numpy as np
+from PIL import Image
+
+from engine.app import App
+from engine.atomic import atomic_path
+from engine.components import Camera
+from engine.frame_data import FrameData, frame_data
+from engine.gpu.context import create_headless_context
+from engine.gpu.graph_runtime import GraphRuntime
+from engine.gpu.resources import Stage, Target
+from game.vegetation import MODEL_NAMES
+from systems.gbuffer import GBUFFER
+from systems.scatter import VegetationBatch
+from systems.vegetation import VegetationSystem
 
 __all__ = ["render_gallery"]
 
@@ -14,29 +26,13 @@ __all__ = ["render_gallery"]
 def render_gallery(out: Path, size: tuple[int, int] = (1200, 400), folder: Path | None = None,
                    names: tuple[str, ...] | None = None) -> Path:
     """Draw each plant once in a row through the vegetation pass, shade the G-buffer, save PNG."""
-    from PIL import Image
-
-    from engine.components import Camera
-    from engine.frame_data import FrameData, frame_data
-    from engine.gpu.context import create_headless_context
-    from engine.gpu.framegraph import FrameGraph
-    from engine.gpu.graph_runtime import GraphRuntime
-    from engine.gpu.resources import Stage, Target
-    from engine.settings import Settings
-    from game.vegetation import MODEL_NAMES
-    from systems.gbuffer import GBUFFER
-    from systems.scatter import VegetationBatch
-    from systems.vegetation import VegetationSystem
-
     names = names or MODEL_NAMES
     gl = create_headless_context()
-    esper.switch_world("plant-gallery")
-    esper.clear_database()
-    graph = FrameGraph()
+    app = App(gl=gl, output_size=size)  # its own esper world; never started
+    graph = app.graph
     graph.add_pass("gbuffer", lambda ctx: None, stage=Stage.GEOMETRY, writes=GBUFFER)
     graph.add_pass("shadow", lambda ctx: None, stage=Stage.SHADOW,
                    writes=(Target("shadow_map", "depth24", (16, 16)),))
-    app = SimpleNamespace(gl=gl, graph=graph, resources={}, settings=Settings())
     veg = VegetationSystem(tuple(names), folder=folder)
     veg.declare(app)
     graph.output = "albedo"
@@ -67,10 +63,9 @@ def render_gallery(out: Path, size: tuple[int, int] = (1200, 400), folder: Path 
     sky = np.array([0.62, 0.74, 0.86])
     rgb = np.where(albedo[..., 3:] > 0, albedo[..., :3] * light[..., None], sky)
     out.parent.mkdir(parents=True, exist_ok=True)
-    from engine.atomic import atomic_path
-
     with atomic_path(out) as tmp:
         Image.fromarray((np.clip(rgb, 0, 1) * 255).astype(np.uint8)).save(tmp)
     runtime.release()
     veg.teardown(app)
+    app.close()
     return out

@@ -11,6 +11,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from engine.assets.vegetation import shapes, textures
 from engine.assets.vegetation.mesh import Geometry, MaterialSpec, MeshBuilder
@@ -23,7 +24,7 @@ TEX = 128
 LEAF_D = 0.5  # dissolve used as the alpha-test threshold (report: d != 1 and alpha <= d -> discard)
 
 
-def _orient(geo: Geometry, direction: np.ndarray, at: np.ndarray, scale: float = 1.0,
+def _orient(geo: Geometry, direction: ArrayLike, at: np.ndarray, scale: float = 1.0,
             roll: float = 0.0) -> Geometry:
     """Turn a card built along +y (drooping to -z) so it points along `direction` from `at`."""
     d = np.asarray(direction, float)
@@ -49,7 +50,7 @@ def _trunk_path(rng: np.random.Generator, height: float, rings: int, kink: float
     return pts
 
 
-def _branch(rng: np.random.Generator, start: np.ndarray, direction: np.ndarray, length: float,
+def _branch(rng: np.random.Generator, start: np.ndarray, direction: ArrayLike, length: float,
             radius: float) -> Geometry:
     d = np.asarray(direction, float) / np.linalg.norm(direction)
     mid = start + d * length * 0.5 + rng.normal(0, 0.05 * length, 3) + [0, 0.1 * length, 0]

@@ -7,10 +7,12 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import esper
+import moderngl
 
 from engine.app import App
 from engine.components import Camera, InputState, Sun
@@ -79,9 +81,9 @@ def world_scene(app: App) -> None:
     from systems.streaming import StreamingSystem
 
     cfg = app.config
-    path = cfg.get("world") or demo_world_path(int(cfg["world_size"]), app.seed,
-                                               float(cfg["spacing"]), cfg["world_cache"])
-    clip_cfg = ClipmapConfig(int(cfg["clipmap_n"]), int(cfg["clipmap_levels"]))
+    path = cfg.optional_text("world") or demo_world_path(
+        cfg.integer("world_size"), app.seed, cfg.number("spacing"), cfg.optional_text("world_cache"))
+    clip_cfg = ClipmapConfig(cfg.integer("clipmap_n"), cfg.integer("clipmap_levels"))
     with WorldStore.open(path, readonly=True) as store:
         sea_level = float(store.header.recipe.get("sea_level", 0.0))
         block = store.header.block_size
@@ -95,10 +97,11 @@ def world_scene(app: App) -> None:
     # The ring must hold the coarsest level (n cells of 2^(L-1)) plus the recentring slack;
     # off the world the view serves a dummy block well under the sea.
     reach = clip_cfg.n * (1 << (clip_cfg.levels - 1)) / 2
-    k = int(cfg.get("ring") or 2 * (math.ceil(reach / block) + 1) + 1)
+    k = cfg.integer("ring", 0) or 2 * (math.ceil(reach / block) + 1) + 1
     streaming = app.add_system(StreamingSystem.over_store(
-        str(path), sync=bool(cfg["stream_sync"]), k=k, dummy_height=sea_level - 50.0))
+        str(path), sync=cfg.flag("stream_sync"), k=k, dummy_height=sea_level - 50.0))
     view = streaming.view
+    assert view is not None  # over_store opens the view at once
     clipmap(app, ViewHeightSource(view), clip_cfg)
     esper.create_entity(Sea(level=sea_level))
     centre = (view.size - 1) * view.spacing / 2
@@ -108,7 +111,7 @@ def world_scene(app: App) -> None:
     ground = max(view.height_at(start[0], start[2]), sea_level)
     esper.create_entity(Camera(position=(start[0], ground + 90.0, start[2]), yaw=0.0, pitch=-0.3))
     app.resources[GroundClamp] = GroundClamp(view.height_at, clearance=6.0)
-    esper.create_entity(Sun(time_of_day=float(cfg.get("time_of_day", 0.33)),
+    esper.create_entity(Sun(time_of_day=cfg.number("time_of_day", 0.33),
                             day_length_s=app.settings.get(SkySettings).day_length))
 
 
@@ -196,9 +199,9 @@ def mesh_scene(app: App) -> None:
     from engine.terrain import default_recipe, generate_world
 
     terrain_mesh(app)
-    size = int(app.config.get("mesh_size", 257))
+    size = app.config.integer("mesh_size", 257)
     recipe = default_recipe(size, app.seed)
-    recipe.spacing = float(app.config.get("spacing", 2.0))
+    recipe.spacing = app.config.number("spacing", 2.0)
     world = generate_world(recipe)
     half = (size - 1) * recipe.spacing / 2
     mesh = TerrainMesh(world.height, recipe.spacing, (-half, -half),
@@ -212,13 +215,14 @@ def mesh_scene(app: App) -> None:
     esper.create_entity(Sea(level=recipe.sea_level))
     app.resources[GroundClamp] = GroundClamp(mesh.height_at, clearance=6.0)
     esper.create_entity(Camera(position=(0.0, 90.0, half * 0.9), yaw=0.0, pitch=-0.3))
-    esper.create_entity(Sun(time_of_day=float(app.config.get("time_of_day", 0.33)),
+    esper.create_entity(Sun(time_of_day=app.config.number("time_of_day", 0.33),
                             day_length_s=app.settings.get(SkySettings).day_length))
 
 
-def build_app(seed: int = 0, config: dict[str, Any] | None = None, gl: Any = None,
+def build_app(seed: int = 0, config: Mapping[str, object] | None = None,
+              gl: moderngl.Context | None = None,
               size: tuple[int, int] = (640, 360), profile: bool = False,
-              mods: Sequence[str] = (), script: str | None = "flyover",
+              mods: Sequence[str | Path] = (), script: str | None = "flyover",
               use_entry_points: bool = True) -> App:
     """Make the demo App: core, scene, mods; input from `script` (None: no source)."""
     from game.input_scripts import get_script

@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import esper
+
 from engine.app import App
 from engine.scatter import ScatterRule, ScatterTable
 from engine.terrain.materials import Material
-from systems.vegetation import VegetationSettings
+from systems.scatter import ChunkSource, ScatterSystem, terrain_chunk
+from systems.sea import Sea
+from systems.streaming import TerrainChunk
+from systems.vegetation import VegetationSettings, VegetationSystem
 
 __all__ = ["MODEL_NAMES", "model_id", "default_table", "vegetation", "VegetationSettings"]
 
@@ -46,9 +51,6 @@ def default_table(density_scale: float = 1.0) -> ScatterTable:
 
 def vegetation(app: App) -> None:
     """Feature: scatter plants over the terrain chunks and draw them (G-buffer and shadows)."""
-    from systems.scatter import ScatterSystem
-    from systems.vegetation import VegetationSystem
-
     cfg = app.config
     app.settings.add(VegetationSettings)
     if not cfg.get("vegetation", True):
@@ -56,19 +58,12 @@ def vegetation(app: App) -> None:
     present = {s.name for s in app.systems}
     # the product order: input, camera, streaming, clipmap, scatter, sph (after what exists)
     after = tuple(n for n in ("sun", "streaming", "clipmap") if n in present)
-    table = default_table(float(cfg.get("vegetation_density", 1.0)))
-    import esper
-
-    from systems.sea import Sea
-
+    table = default_table(cfg.number("vegetation_density", 1.0))
     seas = [sea.level for _, sea in esper.get_component(Sea)]
     if seas:  # nothing grows under the sea surface, whatever the material there
         table.water_level = max(seas)
-    sources = None
+    sources: list[ChunkSource] | None = None
     if "streaming" in present:  # streamed worlds: one batch per streamed chunk entity
-        from systems.scatter import terrain_chunk
-        from systems.streaming import TerrainChunk
-
         sources = [(TerrainChunk, terrain_chunk)]
     app.add_system(ScatterSystem(table, after=after, sources=sources))
     draw = VegetationSystem(MODEL_NAMES)

@@ -42,9 +42,10 @@ class GlfwWindow:
         glfw.swap_interval(1)
 
         self.glfw = glfw
-        self.gl: Any = moderngl.create_context(require=GL_REQUIRE)
+        self.gl = moderngl.create_context(require=GL_REQUIRE)
         self.screen = self.gl.detect_framebuffer()
-        self.size = glfw.get_framebuffer_size(self.handle)
+        w, h = glfw.get_framebuffer_size(self.handle)
+        self.size: tuple[int, int] = (int(w), int(h))
         self.events = events
         self._cursor: tuple[float, float] | None = None
         self.ui_mode = False  # True: the cursor is free for a menu, mouse motion is not look
@@ -104,7 +105,8 @@ class GlfwWindow:
     def poll(self) -> tuple[int, int]:
         """Process window events; return the current framebuffer size."""
         self.glfw.poll_events()
-        self.size = self.glfw.get_framebuffer_size(self.handle)
+        w, h = self.glfw.get_framebuffer_size(self.handle)
+        self.size = (int(w), int(h))
         return self.size
 
     def swap(self) -> None:

@@ -5,6 +5,10 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from engine.assets.model import Model
 
 __all__ = ["register"]
 
@@ -45,7 +49,7 @@ def _info(args: argparse.Namespace) -> int:
     return 0
 
 
-def _print_model(model) -> None:  # type: ignore[no-untyped-def]
+def _print_model(model: Model) -> None:
     """The text summary of one model; warnings on stderr."""
     print(f"{model.source}: {len(model.parts)} parts, {model.triangle_count} triangles")
     for part in model.parts:

@@ -5,9 +5,18 @@ from __future__ import annotations
 import argparse
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from game.commands._checks import int_in, output_file
 from game.commands._common import add_app_arguments, report_mods, scene_config
+
+if TYPE_CHECKING:
+    from collections.abc import Mapping
+
+    import moderngl
+
+    from engine.app import App
+    from engine.gpu.window import GlfwWindow
 
 __all__ = ["register"]
 
@@ -56,7 +65,7 @@ def run_play(args: argparse.Namespace) -> int:
         from engine.replay_checks import describe_mods
 
         config.update(stream_sync=True, mods=describe_mods(args.mod))
-    app = build_app(args.seed, config, window.gl, tuple(window.size), mods=args.mod, script=None,
+    app = build_app(args.seed, config, window.gl, window.size, mods=args.mod, script=None,
                     use_entry_points=not args.no_entry_point_mods)
     app.resources[InputSource] = events
     app.resources[Window] = window
@@ -67,7 +76,7 @@ def run_play(args: argparse.Namespace) -> int:
     try:
         app.start()
         report_mods(app)
-        print(start_line(app, window.gl, tuple(window.size), config), flush=True)
+        print(start_line(app, window.gl, window.size, config), flush=True)
         if args.record:
             from engine.replay import Recorder
 
@@ -93,8 +102,7 @@ def run_play(args: argparse.Namespace) -> int:
     return 0
 
 
-def _frame_loop(app, window, frames: int,  # type: ignore[no-untyped-def]
-                frame_times: list[float]) -> int:
+def _frame_loop(app: App, window: GlfwWindow, frames: int, frame_times: list[float]) -> int:
     """Draw frames until the window closes or `frames` (> 0) were shown; return the count.
 
     Each frame's time goes into `frame_times`; fps and frame time show in the window title.
@@ -105,7 +113,7 @@ def _frame_loop(app, window, frames: int,  # type: ignore[no-untyped-def]
     while not window.should_close():
         size = window.poll()
         if size[0] > 0 and size[1] > 0:
-            app.resize(tuple(size))
+            app.resize(size)
         _menu_input(app, window)
         now = time.perf_counter()
         app.frame(now - last)
@@ -122,7 +130,8 @@ def _frame_loop(app, window, frames: int,  # type: ignore[no-untyped-def]
     return shown
 
 
-def start_line(app, gl, size, config) -> str:  # type: ignore[no-untyped-def]
+def start_line(app: App, gl: moderngl.Context, size: tuple[int, int],
+               config: Mapping[str, object]) -> str:
     """One line: window size, GL renderer, OpenCL device, world."""
     try:
         from engine.gpu.cl import create_cl_context
@@ -147,7 +156,7 @@ def exit_summary(frame_times: list[float]) -> str:
             f"({1e3 / ms.mean():.1f} fps), p99 {np.percentile(ms, 99):.2f} ms")
 
 
-def _menu_input(app, window) -> None:  # type: ignore[no-untyped-def]
+def _menu_input(app: App, window: GlfwWindow) -> None:
     """Free the cursor while the menu shows and hand the mouse to it."""
     from systems.menu import UiInput
 
@@ -162,7 +171,7 @@ def _menu_input(app, window) -> None:  # type: ignore[no-untyped-def]
             ui.pos, ui.down = (-1.0, -1.0), (False, False, False)
 
 
-def _screenshot(window, path: Path) -> None:  # type: ignore[no-untyped-def]
+def _screenshot(window: GlfwWindow, path: Path) -> None:
     """Save what the window's framebuffer shows."""
     import numpy as np
     from PIL import Image

@@ -4,9 +4,13 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from game.commands._checks import int_in, output_dir
 from game.commands._common import add_app_arguments, report_mods, scene_config
+
+if TYPE_CHECKING:
+    from engine.app import App
 
 __all__ = ["register", "profile_app"]
 
@@ -23,7 +27,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def profile_app(app, frames: int, out: Path) -> dict[str, Path]:  # type: ignore[no-untyped-def]
+def profile_app(app: App, frames: int, out: Path) -> dict[str, Path]:
     """Run `frames` frames of one tick each with the profiler on; write the reports."""
     from engine.gpu.timers import PassTimer
     from engine.progress import progress_bar

@@ -60,7 +60,8 @@ def run(args: argparse.Namespace) -> int:
         overlays["hud.enabled"] = "true"
         config["profile"] = True
     if overlays:
-        config["settings"] = {**dict(config.get("settings") or {}), **overlays}
+        given = config.get("settings")
+        config["settings"] = {**(given if isinstance(given, dict) else {}), **overlays}
     if args.camera:
         config["camera"] = args.camera
     script = args.script or ("idle" if args.camera else "flyover")

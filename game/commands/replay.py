@@ -5,9 +5,16 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from game.commands._checks import input_file, int_in, output_file
 from game.commands._common import add_app_arguments, report_mods, scene_config
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Sequence
+
+    from engine.app import App
+    from engine.replay import Recording
 
 __all__ = ["register"]
 
@@ -40,7 +47,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run_replay)
 
 
-def _make_app(rec, mods: list[Path] | tuple[Path, ...] = ()):  # type: ignore[no-untyped-def]
+def _make_app(rec: Recording, mods: Sequence[Path] = ()) -> App:
     """A sim-only demo app for a recording's seed and config, with `mods` (already checked:
     the recording's own mod list is never loaded from here)."""
     from game.scene import build_app
@@ -51,19 +58,29 @@ def _make_app(rec, mods: list[Path] | tuple[Path, ...] = ()):  # type: ignore[no
                      use_entry_points=False)
 
 
-def _app_factory(mods: list[Path], bar=None):  # type: ignore[no-untyped-def]
-    """A factory of `_make_app` apps with `mods` that remembers them (to print mod reports)
-    and advances `bar` (a progress bar) once per tick."""
+class _AppFactory:
+    """Makes `_make_app` apps with `mods`, remembers them (to print mod reports) and calls
+    `on_tick` (a progress bar's update) once per tick."""
 
-    def make(rec):  # type: ignore[no-untyped-def]
-        app = _make_app(rec, mods)
-        if bar is not None:
-            app.tick_hooks.append(lambda _app: bar.update())
-        make.apps.append(app)  # type: ignore[attr-defined]
+    def __init__(self, mods: Sequence[Path], on_tick: Callable[[], object] | None) -> None:
+        self.mods, self.on_tick = mods, on_tick
+        self.apps: list[App] = []
+
+    def __call__(self, rec: Recording) -> App:
+        app = _make_app(rec, self.mods)
+        on_tick = self.on_tick
+        if on_tick is not None:
+            def tick(_app: App) -> None:
+                on_tick()
+            app.tick_hooks.append(tick)
+        self.apps.append(app)
         return app
 
-    make.apps = []  # type: ignore[attr-defined]
-    return make
+
+def _app_factory(mods: Sequence[Path], on_tick: Callable[[], object] | None = None
+                 ) -> _AppFactory:
+    """A factory of `_make_app` apps with `mods` that calls `on_tick` once per tick."""
+    return _AppFactory(mods, on_tick)
 
 
 def run_record(args: argparse.Namespace) -> int:
@@ -112,7 +129,7 @@ def run_replay(args: argparse.Namespace) -> int:
     rec = Recording.load(args.file)
     mods = resolve_mods(rec.config.get("mods", []), args.allow_mods, args.mod)
     with progress_bar(rec.ticks, "replay", "tick") as bar:
-        factory = _app_factory(mods, bar)
+        factory = _app_factory(mods, bar.update)
         try:
             divergence, checks = verify(rec, factory)
         finally:

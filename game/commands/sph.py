@@ -4,6 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from engine.sph.setup import Box
+    from engine.sph.solver import SphSolver
 
 __all__ = ["register", "MAX_PARTICLES"]
 
@@ -117,9 +124,9 @@ def run_scene_cmd(args: argparse.Namespace) -> int:
     with progress_bar(ticks, f"sph {args.name}", "tick") as bar:
         if args.video:
             with atomic_path(args.video) as tmp:
-                writer, video_frame = _video(str(tmp), scene.domain)
+                close_video, video_frame = _video(str(tmp), scene.domain)
 
-                def frame(solver, tick):  # type: ignore[no-untyped-def]
+                def frame(solver: SphSolver, tick: int) -> None:
                     video_frame(solver, tick)
                     bar.update()
 
@@ -127,7 +134,7 @@ def run_scene_cmd(args: argparse.Namespace) -> int:
                     r = run_scene(create_cl_context(), args.name, ticks, args.grid, frame=frame,
                                   solver=args.solver)
                 finally:
-                    writer.close()
+                    close_video()
         else:
             r = run_scene(create_cl_context(), args.name, ticks, args.grid,
                           frame=lambda solver, tick: bar.update(), solver=args.solver)
@@ -153,8 +160,8 @@ def run_scene_cmd(args: argparse.Namespace) -> int:
     return 0
 
 
-def _video(path: str, box):  # type: ignore[no-untyped-def]
-    """An imageio writer and a per-tick callback that adds one frame."""
+def _video(path: str, box: Box) -> tuple[Callable[[], None], Callable[[SphSolver, int], None]]:
+    """An imageio writer's close and a per-tick callback that adds one frame."""
     from engine.errors import TerraError
     from engine.sph.video import splat_side_view
 
@@ -167,8 +174,8 @@ def _video(path: str, box):  # type: ignore[no-untyped-def]
     except Exception as exc:  # imageio reports a missing ffmpeg or a bad path this way
         raise TerraError(f"cannot write video {path}: {exc}") from exc
 
-    def frame(solver, tick):  # type: ignore[no-untyped-def]
+    def frame(solver: SphSolver, tick: int) -> None:
         pos, vel = solver.read()
         writer.append_data(splat_side_view(pos, vel, box))
 
-    return writer, frame
+    return writer.close, frame
