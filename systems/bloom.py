@@ -22,6 +22,8 @@ from dataclasses import dataclass
 from functools import partial
 from typing import Any
 
+import moderngl
+
 from engine.app import App
 from engine.gpu.fullscreen import FullscreenProgram
 from engine.gpu.handles import HDR
@@ -71,7 +73,7 @@ def bloom(app: App) -> None:
 
     def program(key: str, fragment: str,
                 defines: dict[str, object] | None = None) -> Callable[[Any], None]:
-        def prepare(gl: Any) -> None:
+        def prepare(gl: moderngl.Context) -> None:
             if key not in progs:
                 progs[key] = FullscreenProgram(gl, fragment, defines)
                 app.on_close(progs[key].release)

@@ -84,7 +84,7 @@ class ClipmapDrawSystem(System):
         add_caster(app, "clipmap", self.draw_depth, reads=TEXTURES[:2], prepare=self.prepare,
                    terrain=True)
 
-    def prepare(self, gl: Any) -> None:
+    def prepare(self, gl: moderngl.Context) -> None:
         """Create textures, buffers and programs once."""
         if self.program is None:
             self._create_gl(gl, self.clip.config)
@@ -95,7 +95,7 @@ class ClipmapDrawSystem(System):
         app.graph.get_pass("gbuffer.clipmap").state = PassState(
             depth_test=True, wireframe=mode == "wireframe")
 
-    def _create_gl(self, gl: Any, cfg: Any) -> None:
+    def _create_gl(self, gl: moderngl.Context, cfg: Any) -> None:
         """GL objects: patch VAOs, level texture arrays, splat texture arrays, program."""
         self.program = load_program(gl, "terrain/clipmap.vert", "terrain/clipmap.frag")
         self.depth_program = load_program(gl, "terrain/clipmap.vert", "common/depth_only.frag")

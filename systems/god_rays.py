@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, cast
 
+import moderngl
 from pyglm import glm
 
 from engine.app import App
@@ -63,7 +64,7 @@ def god_rays(app: App) -> None:
     settings = app.settings.add(GodRaySettings)
     mask: list[FullscreenProgram] = []
 
-    def prepare_mask(gl: Any) -> None:
+    def prepare_mask(gl: moderngl.Context) -> None:
         mask.append(FullscreenProgram(gl, "post/god_rays_mask.frag"))
         app.on_close(mask[0].release)
 

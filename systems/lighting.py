@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import moderngl
 import numpy as np
 
 from engine.app import App
@@ -47,7 +48,7 @@ def lighting(app: App) -> None:
     shader: list[FullscreenProgram] = []
     app.settings.add(ShadowSettings)
 
-    def prepare(gl: Any) -> None:
+    def prepare(gl: moderngl.Context) -> None:
         shader.append(FullscreenProgram(gl, "lighting/deferred.frag"))
         app.on_close(shader[0].release)
 

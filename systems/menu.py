@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import esper
+import moderngl
 
 from engine.app import App
 from engine.components import Camera, InputState, Sun
@@ -219,7 +220,7 @@ class _Overlay:
         self.frames = 0
         self.last = time.perf_counter()
 
-    def prepare(self, gl: Any) -> None:
+    def prepare(self, gl: moderngl.Context) -> None:
         # Dear ImGui (0.4 s to import) loads only when the menu or HUD is first drawn
         from imgui_bundle import imgui
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import moderngl
 import numpy as np
 
 from engine.app import App
@@ -62,7 +63,7 @@ def fullscreen_effect(app: App, name: str, fragment: str, *,
     source_name = resource_name(source)
     extra = prepare
 
-    def prepare_all(gl: Any) -> None:
+    def prepare_all(gl: moderngl.Context) -> None:
         if extra is not None:
             extra(gl)
         programs.append(FullscreenProgram(gl, fragment, defines, root=root))
@@ -131,7 +132,7 @@ def tonemap(app: App) -> None:
     method_features(app, "tonemap", "tonemap.operator", OPERATORS)
     programs: dict[str, FullscreenProgram] = {}
 
-    def prepare(gl: Any) -> None:
+    def prepare(gl: moderngl.Context) -> None:
         if programs:
             return
         programs["aces"] = FullscreenProgram(gl, "post/tonemap.frag")

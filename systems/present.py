@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import moderngl
+
 from engine.app import App
 from engine.frame_data import FrameData
 from engine.gpu.fullscreen import FullscreenProgram
@@ -45,7 +47,7 @@ class PresentSystem(System):
         """Find the window (none when headless)."""
         self.window = app.resources.get(Window)
 
-    def prepare(self, gl: Any) -> None:
+    def prepare(self, gl: moderngl.Context) -> None:
         """The blit program, when there is a window to draw to."""
         if self.window is not None:
             self.blit = FullscreenProgram(gl, "common/blit.frag")

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import esper
+import moderngl
 import numpy as np
 
 from engine.app import App
@@ -67,7 +68,7 @@ class SeaSystem(System):
         seas = esper.get_component(Sea)
         self.surface = seas[0][1] if seas else None
 
-    def prepare(self, gl: Any) -> None:
+    def prepare(self, gl: moderngl.Context) -> None:
         """The grid, denser near the centre so depth stays accurate close by, and its program."""
         self.material = WaterMaterial(gl, "water/sea.vert", self.water)
         n = 64  # cells per side

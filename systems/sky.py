@@ -29,6 +29,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+import moderngl
 from pyglm import glm
 
 from engine.app import App
@@ -166,7 +167,7 @@ def sky(app: App) -> None:
     drawn: dict[str, tuple[Any, Any]] = {}
 
     def prepare(name: str, fragment: str) -> Callable[[Any], None]:
-        def make(gl: Any) -> None:
+        def make(gl: moderngl.Context) -> None:
             if name not in programs:
                 programs[name] = FullscreenProgram(gl, fragment)
                 app.on_close(programs[name].release)
@@ -218,7 +219,7 @@ def sky(app: App) -> None:
 
     scratch: dict[str, Any] = {}
 
-    def prepare_environment(gl: Any) -> None:
+    def prepare_environment(gl: moderngl.Context) -> None:
         prepare(ENVIRONMENT, "sky/environment.frag")(gl)
         if "fbo" not in scratch:
             size = (ENVIRONMENT_SIZE, ENVIRONMENT_SIZE)

@@ -73,7 +73,7 @@ def ssao(app: App) -> None:
     noise[..., 3] = rng.random(16).reshape(4, 4)  # per-pixel jitter of the GTAO slices
     gl_objects: dict[str, Any] = {}
 
-    def prepare_ao(gl: Any) -> None:
+    def prepare_ao(gl: moderngl.Context) -> None:
         for i, method in enumerate(METHODS):
             gl_objects[method] = FullscreenProgram(gl, "post/ssao.frag", {"METHOD": i})
             app.on_close(gl_objects[method].release)
@@ -99,7 +99,7 @@ def ssao(app: App) -> None:
 
     blur: list[FullscreenProgram] = []
 
-    def prepare_blur(gl: Any) -> None:
+    def prepare_blur(gl: moderngl.Context) -> None:
         blur.append(FullscreenProgram(gl, "post/ssao_blur.frag"))
         app.on_close(blur[0].release)
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import esper
+import moderngl
 import numpy as np
 
 from engine.app import App
@@ -69,7 +70,7 @@ def still_water_mesh(level: np.ndarray, spacing: float,
 class WaterMaterial:
     """The shared water shader on one kind of geometry, plus the scene copy before it."""
 
-    def __init__(self, gl: Any, vertex: str, settings: WaterSettings) -> None:
+    def __init__(self, gl: moderngl.Context, vertex: str, settings: WaterSettings) -> None:
         self.program = load_program(gl, vertex, "water/material.frag")
         self.copy = FullscreenProgram(gl, "water/copy.frag")
         self.settings = settings
@@ -110,7 +111,7 @@ class StillWaterSystem(System):
         """Take this frame's surfaces."""
         self.meshes = [m for _, m in esper.get_component(StillWater)]
 
-    def prepare(self, gl: Any) -> None:
+    def prepare(self, gl: moderngl.Context) -> None:
         """The material's programs."""
         self.material = WaterMaterial(gl, "water/surface.vert", self.settings)
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import esper
+import moderngl
 import numpy as np
 
 from engine.app import App
@@ -104,7 +105,7 @@ class TerrainMeshSystem(System):
         self.depth_program: Any = None
         self.meshes: list[TerrainMesh] = []
 
-    def prepare(self, gl: Any) -> None:
+    def prepare(self, gl: moderngl.Context) -> None:
         """The G-buffer and depth programs."""
         if self.program is None:
             self.program = load_program(gl, "terrain/mesh.vert", "terrain/mesh.frag")
@@ -143,7 +144,7 @@ class TerrainMeshSystem(System):
                 if "depth_vao" in mesh.gpu:
                     mesh.gpu["depth_vao"].render()
 
-    def _upload(self, gl: Any, mesh: TerrainMesh) -> Any:
+    def _upload(self, gl: moderngl.Context, mesh: TerrainMesh) -> Any:
         """Create the mesh's vertex and index buffers once."""
         data = grid_mesh(mesh.heights, mesh.spacing, mesh.origin, mesh.normals, mesh.materials)
         if mesh.uniform_albedo is not None:

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
 
 import moderngl
 
@@ -71,7 +70,7 @@ def show_buffers(app: App, view: BufferView, names: list[str]) -> None:
     names = list(names)
     shaders: dict[str, FullscreenProgram] = {}
 
-    def prepare(gl: Any) -> None:
+    def prepare(gl: moderngl.Context) -> None:
         shaders["plain"] = FullscreenProgram(gl, "ui/buffer_view.frag", {"ARRAY": 0})
         shaders["array"] = FullscreenProgram(gl, "ui/buffer_view.frag", {"ARRAY": 1})
         for s in shaders.values():

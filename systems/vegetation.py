@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 import esper
+import moderngl
 import numpy as np
 
 from engine.app import App
@@ -94,7 +95,7 @@ class VegetationSystem(System):
         """Changes whenever the set of plants changes (a chunk scattered or dropped)."""
         return self.renderer.cache.generation if self.renderer is not None else 0
 
-    def prepare(self, gl: Any) -> None:
+    def prepare(self, gl: moderngl.Context) -> None:
         """Load the models and make the GPU objects once."""
         if self.renderer is not None:
             return

@@ -121,7 +121,7 @@ class FluidRenderer:
         self.corners: Any = None
         self.vaos: dict[tuple[str, int], Any] = {}
 
-    def prepare(self, gl: Any) -> None:
+    def prepare(self, gl: moderngl.Context) -> None:
         """Programs and the quad's corners (once)."""
         if self.filter is not None:
             return
@@ -142,7 +142,7 @@ class FluidRenderer:
             return None, 0
         return buf, buf.size // 16
 
-    def _vao(self, gl: Any, which: str, program: Any, buf: Any) -> Any:
+    def _vao(self, gl: moderngl.Context, which: str, program: Any, buf: Any) -> Any:
         key = (which, buf.glo)
         vao = self.vaos.get(key)
         if vao is None:

@@ -8,6 +8,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import moderngl
+
 from engine.gpu.pass_context import PassContext
 from engine.gpu.shaders import load_program
 from engine.paths import SHADERS
@@ -18,7 +20,7 @@ __all__ = ["FullscreenProgram"]
 class FullscreenProgram:
     """A fragment shader drawn over the whole target with `common/fullscreen.vert`."""
 
-    def __init__(self, gl: Any, fragment: str, defines: dict[str, object] | None = None,
+    def __init__(self, gl: moderngl.Context, fragment: str, defines: dict[str, object] | None = None,
                  root: Path | None = None) -> None:
         self.gl = gl
         self.program = load_program(gl, "common/fullscreen.vert", fragment, defines,

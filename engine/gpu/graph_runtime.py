@@ -31,7 +31,7 @@ if TYPE_CHECKING:
 __all__ = ["GraphRuntime", "PassContext", "sampler_uniform", "apply_state"]
 
 
-def apply_state(gl: Any, fbo: Any, state: PassState, size: tuple[int, int]) -> None:
+def apply_state(gl: moderngl.Context, fbo: Any, state: PassState, size: tuple[int, int]) -> None:
     """Set depth test/write, culling, blending, wireframe and viewport for one pass."""
     flags = 0
     if state.depth_test:
@@ -41,7 +41,7 @@ def apply_state(gl: Any, fbo: Any, state: PassState, size: tuple[int, int]) -> N
         gl.cull_face = state.cull
     if state.blend != "none":
         flags |= moderngl.BLEND
-        gl.blend_equation = moderngl.FUNC_ADD
+        gl.blend_equation = moderngl.FUNC_ADD, moderngl.FUNC_ADD  # colour, alpha
         gl.blend_func = {
             "additive": (moderngl.ONE, moderngl.ONE),
             "alpha": (moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA),
@@ -57,7 +57,7 @@ def apply_state(gl: Any, fbo: Any, state: PassState, size: tuple[int, int]) -> N
 class GraphRuntime:
     """GPU textures, buffers and framebuffers for a compiled graph, and its execution."""
 
-    def __init__(self, gl: Any, graph: FrameGraph, compiled: CompiledGraph) -> None:
+    def __init__(self, gl: moderngl.Context, graph: FrameGraph, compiled: CompiledGraph) -> None:
         self.gl = gl
         self.graph = graph
         self.compiled = compiled
@@ -78,6 +78,7 @@ class GraphRuntime:
                     f"{', '.join(phys.resources)}: moderngl has no depth texture arrays or "
                     "cubemaps; declare the layers as r32f (written from the fragment depth) "
                     "or use one depth atlas with a viewport per layer")
+            tex: moderngl.Texture | moderngl.TextureArray | moderngl.TextureCube
             if phys.shape == "array":
                 size3 = (*phys.size, phys.layers)
                 tex = self.gl.texture_array(size3, fmt.components, dtype=fmt.dtype)
@@ -94,7 +95,8 @@ class GraphRuntime:
             nearest = phys.filter == "nearest" or fmt.depth
             f = moderngl.NEAREST if nearest else moderngl.LINEAR
             tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR if phys.mips > 1 else f, f)
-            tex.repeat_x = tex.repeat_y = False
+            if not isinstance(tex, moderngl.TextureCube):  # a cube has no wrap modes
+                tex.repeat_x = tex.repeat_y = False
             self.textures.append(tex)
         for name, r in self.compiled.resources.items():
             if isinstance(r.target, Buffer):

@@ -48,7 +48,7 @@ void main() {
 class ImGuiRenderer:
     """Draws `imgui.get_draw_data()` with moderngl; owns the font texture and buffers."""
 
-    def __init__(self, gl: Any) -> None:
+    def __init__(self, gl: moderngl.Context) -> None:
         self.gl = gl
         self.imgui = imgui
         io = imgui.get_io()
@@ -68,8 +68,10 @@ class ImGuiRenderer:
         """Draw the frame's command lists into `fbo` (of `size`), scissored per command."""
         imgui = self.imgui
         w, h = size
-        self.program["u_proj"].write(glm.ortho(0.0, float(w), float(h), 0.0, -1.0, 1.0))
-        self.program["u_font"].value = 0
+        proj, font = self.program["u_proj"], self.program["u_font"]
+        if isinstance(proj, moderngl.Uniform) and isinstance(font, moderngl.Uniform):
+            proj.write(glm.ortho(0.0, float(w), float(h), 0.0, -1.0, 1.0))
+            font.value = 0
         self.gl.enable_only(moderngl.BLEND)
         self.gl.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
         fbo.viewport = (0, 0, w, h)

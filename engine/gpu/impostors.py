@@ -46,7 +46,7 @@ def card_vertices(lo: np.ndarray, hi: np.ndarray, model: int) -> tuple[np.ndarra
 class ImpostorSet:
     """Captured views, card meshes and programs for every model of an `InstancedRenderer`."""
 
-    def __init__(self, gl: Any, renderer: Any) -> None:
+    def __init__(self, gl: moderngl.Context, renderer: Any) -> None:
         self.gl = gl
         lib = renderer.library
         n = len(lib.models)

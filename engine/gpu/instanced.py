@@ -95,7 +95,7 @@ def gather_instances(batches: Iterable[Any], n_models: int, camera: np.ndarray,
 class InstancedRenderer:
     """GPU side of a model library: buffers, VAOs, texture array, the two programs."""
 
-    def __init__(self, gl: Any, library: ModelLibrary, cull: np.ndarray | None = None) -> None:
+    def __init__(self, gl: moderngl.Context, library: ModelLibrary, cull: np.ndarray | None = None) -> None:
         self.gl = gl
         self.library = library
         n = len(library.models)

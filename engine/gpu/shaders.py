@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import moderngl
+
 from engine.errors import TerraError
 from engine.layouts import shader_defines
 from engine.paths import ROOT, SHADERS
@@ -115,7 +117,7 @@ def _expand(root: Path, rel: Path, src: ShaderSource, stack: tuple[str, ...]) ->
     return "\n".join(lines)
 
 
-def load_program(gl: Any, vertex: str, fragment: str, defines: dict[str, object] | None = None,
+def load_program(gl: moderngl.Context, vertex: str, fragment: str, defines: dict[str, object] | None = None,
                  geometry: str | None = None, root: Path = SHADERS) -> Any:
     """Compile and link a program from shader files (found under `root`, else `shaders/`);
     errors name the original file and line."""
@@ -126,7 +128,10 @@ def load_program(gl: Any, vertex: str, fragment: str, defines: dict[str, object]
     defines = {**shader_defines(), **(defines or {})}
     sources = {k: preprocess(v, defines, root) for k, v in stages.items()}
     try:
-        return gl.program(**{k: s.text for k, s in sources.items()})
+        text = {k: s.text for k, s in sources.items()}
+        return gl.program(vertex_shader=text["vertex_shader"],
+                          fragment_shader=text["fragment_shader"],
+                          geometry_shader=text.get("geometry_shader"))
     except Exception as exc:  # moderngl.Error carries the driver log
         log = str(exc)
         m = _STAGE.search(log)  # moderngl names the failing stage on a line of its own

@@ -11,6 +11,8 @@ from __future__ import annotations
 import time
 from typing import Any
 
+import moderngl
+
 from engine.profiler import Profiler
 
 __all__ = ["detect_timer_mode", "choose_timer_mode", "PassTimer", "SOFTWARE_RENDERERS"]
@@ -23,7 +25,7 @@ _GARBAGE = {0, 0xFFFFFFFF, 0xFFFFFFFFFFFFFFFF}
 SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "lavapipe")
 
 
-def detect_timer_mode(gl: Any, repeats: int = 3) -> str:
+def detect_timer_mode(gl: moderngl.Context, repeats: int = 3) -> str:
     """Return 'timer-query' when GL time queries give plausible numbers, else 'fenced-cpu'.
 
     A software renderer always gets 'fenced-cpu'. Otherwise `repeats` probes of real work
@@ -64,7 +66,7 @@ def choose_timer_mode(samples: list[tuple[int, int, int, int]]) -> str:
     return "timer-query"
 
 
-def _probe(gl: Any, fbo: Any, clears: int) -> tuple[int, int]:
+def _probe(gl: moderngl.Context, fbo: Any, clears: int) -> tuple[int, int]:
     """Time `clears` full clears with a query and with fences; return (query ns, wall ns)."""
     query = gl.query(time=True)
     gl.finish()
@@ -79,7 +81,7 @@ def _probe(gl: Any, fbo: Any, clears: int) -> tuple[int, int]:
 class PassTimer:
     """Measures each pass's GPU time in the mode chosen at start and reports to a Profiler."""
 
-    def __init__(self, gl: Any, profiler: Profiler, mode: str | None = None) -> None:
+    def __init__(self, gl: moderngl.Context, profiler: Profiler, mode: str | None = None) -> None:
         self.gl = gl
         self.profiler = profiler
         self.mode = mode or detect_timer_mode(gl)

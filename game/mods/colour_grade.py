@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import moderngl
 import numpy as np
 
 from engine.app import App
@@ -69,7 +70,7 @@ def mod(app: App) -> None:
 
     app.graph.import_texture(LUT.name, "rgba8", (LUT_SIZE * LUT_SIZE, LUT_SIZE), table)
 
-    def prepare(gl: Any) -> None:
+    def prepare(gl: moderngl.Context) -> None:
         import moderngl
 
         tex = gl.texture((LUT_SIZE * LUT_SIZE, LUT_SIZE), 4, lut_strip(s.warmth).tobytes())
