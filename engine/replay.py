@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from engine.atomic import atomic_write_bytes
+from engine.config import ConfigError
 from engine.errors import TerraError
 from engine.input import InputEvent, InputSource, RecordedInput
 from engine.replay_checks import check_config, check_event
@@ -272,7 +273,7 @@ def verify(rec: Recording, make_app: Callable[[Recording], Any]) -> tuple[Diverg
     missing = [t for t in rec.expected_hash_ticks() if t not in rec.hashes]
     try:
         app = make_app(rec)
-    except (TypeError, ValueError, KeyError) as exc:
+    except (ConfigError, TypeError, ValueError, KeyError) as exc:
         raise ReplayError(f"the recording's config cannot build the scene: {exc}") from None
     checks = 0
     try:

@@ -12,6 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+import esper
 import numpy as np
 
 from engine.components import Camera
@@ -133,8 +134,6 @@ class CameraTour(System):
 
     def run(self, app: Any, dt: float) -> None:
         """Put the camera where the tour is now."""
-        import esper
-
         cameras = app.resources.get(NamedCameras)
         cams = esper.get_component(Camera)
         if cameras is None or not cams:

@@ -8,7 +8,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from PIL import Image
 
+from engine.atomic import atomic_path
 from engine.errors import TerraError
 
 __all__ = ["render_frames", "write_outputs"]
@@ -31,14 +33,11 @@ def render_frames(app: Any, frames: int, ticks_per_frame: int = 10,
 
 def write_outputs(images: list[np.ndarray], out: Path, fps: int = 30) -> list[Path]:
     """Write images to `out`: a directory (frame_0000.png ...), one .png, or an .mp4 video."""
-    from PIL import Image
-
-    from engine.atomic import atomic_path
 
     out = Path(out)
     if out.suffix.lower() == ".mp4":
         try:
-            import imageio.v2 as imageio
+            import imageio.v2 as imageio  # optional: only .mp4 output needs it
         except ImportError:
             raise TerraError("writing .mp4 needs imageio and imageio-ffmpeg "
                              "(pip install imageio imageio-ffmpeg)") from None

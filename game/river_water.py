@@ -23,11 +23,11 @@ import esper
 import numpy as np
 
 from engine.components import Camera
-from engine.gpu.cl import ClDevice
+from engine.gpu.cl import ClDevice, create_cl_context
 from engine.schedule import Phase, System
 from engine.sph.demo import DEMO_WATER, DemoWater
 from engine.sph.setup import Box, HeightField
-from systems.sph import FluidState, WaterEmitter
+from systems.sph import FluidState, SphHandoff, SphStep, WaterEmitter
 
 __all__ = ["RiverCourse", "Reach", "river_reach", "place_reach", "focus_of",
            "FollowRiver", "add_river_water"]
@@ -124,7 +124,7 @@ class FollowRiver(System):
         """Re-place the water when the reach nearest the camera's focus lies elsewhere."""
         if app.clock.tick % 30:
             return  # twice a second is soon enough
-        from engine.sph.solver import SphSolver
+        from engine.sph.solver import SphSolver  # pyopencl (optional, 0.3 s) loads with the water
 
         course = app.resources.get(RiverCourse)
         cams = esper.get_component(Camera)
@@ -161,9 +161,6 @@ def add_river_water(app: Any, course: RiverCourse, focus: tuple[float, float],
                     particles: int | None = None, cfg: DemoWater = DEMO_WATER) -> None:
     """Create the emitter and the fluid entity of the reach near `focus`, the SPH systems and
     the system that moves the water along as the camera flies."""
-    from engine.gpu.cl import create_cl_context
-    from systems.sph import SphHandoff, SphStep
-
     reach = place_reach(course, focus, particles, cfg)
     params = cfg.params()
     esper.create_entity(reach.emitter)

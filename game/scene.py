@@ -13,16 +13,29 @@ from typing import Any
 
 import esper
 import moderngl
+import numpy as np
 
 from engine.app import App
 from engine.components import Camera, InputState, Sun
 from engine.errors import TerraError
 from engine.input import InputSource, ScriptedInput
 from engine.mods import load_mods
-from game.cameras import NamedCameras, named_cameras
+from engine.sph.demo import DEMO_WATER
+from engine.terrain import WorldRecipe, default_recipe, generate_world
+from engine.terrain.biomes import Lake
+from engine.terrain.clipmap import ClipmapConfig, ViewHeightSource
+from engine.terrain.plan import make_plan
+from engine.terrain.water import still_water as still_water_levels
+from engine.world.block import CorruptBlockError
+from engine.world.store import WorldStore
+from game.cameras import CameraTour, NamedCameras, named_cameras
+from game.input_scripts import get_script
 from game.river_water import RiverCourse, add_river_water, focus_of
+from game.vegetation import vegetation
+from game.world import demo_world_path
 from systems.bloom import bloom
 from systems.camera import CameraSystem, GroundClamp
+from systems.clipmap import clipmap
 from systems.gbuffer import gbuffer
 from systems.god_rays import god_rays
 from systems.input import InputSystem
@@ -35,6 +48,7 @@ from systems.shadow import shadows
 from systems.sky import SkySettings, sky
 from systems.ssao import ssao
 from systems.still_water import StillWater, still_water, still_water_mesh
+from systems.streaming import StreamingSystem
 from systems.sun import SunSystem
 from systems.terrain_mesh import TerrainMesh, terrain_mesh
 from systems.ui import BufferView, buffer_view
@@ -74,12 +88,6 @@ def world_scene(app: App) -> None:
     Without a `world` file in the config, the default world of the seed is generated
     into `world_cache` once and streamed from there.
     """
-    from engine.terrain.clipmap import ClipmapConfig, ViewHeightSource
-    from engine.world.store import WorldStore
-    from game.world import demo_world_path
-    from systems.clipmap import clipmap
-    from systems.streaming import StreamingSystem
-
     cfg = app.config
     path = cfg.optional_text("world") or demo_world_path(
         cfg.integer("world_size"), app.seed, cfg.number("spacing"), cfg.optional_text("world_cache"))
@@ -118,12 +126,6 @@ def world_scene(app: App) -> None:
 def store_water_and_cameras(store: Any) -> tuple[StillWater | None, NamedCameras | None, Any]:
     """The lakes' and the river's surfaces and the named viewpoints of a generated world
     store, and the river's course (None each: a store without a recipe of lakes or rivers)."""
-    import numpy as np
-
-    from engine.terrain import WorldRecipe
-    from engine.terrain.plan import make_plan
-    from engine.terrain.water import still_water as still_water_levels
-
     header = store.header
     if not header.recipe or not (header.recipe.get("lakes") or header.recipe.get("rivers")):
         return None, None, None
@@ -131,7 +133,6 @@ def store_water_and_cameras(store: Any) -> tuple[StillWater | None, NamedCameras
     n, bs = header.size, header.block_size
     material = np.zeros((n, n), np.uint8)
     height = np.zeros((n, n), np.float32)
-    from engine.world.block import CorruptBlockError
 
     for bz in range(header.blocks_per_side):
         for bx in range(header.blocks_per_side):
@@ -155,11 +156,6 @@ def store_water_and_cameras(store: Any) -> tuple[StillWater | None, NamedCameras
 
 def plan_course(plan: Any, height: Any, spacing: float) -> Any:
     """The first river's course (game.river_water.RiverCourse), None without a river."""
-    import numpy as np
-
-    from engine.terrain.biomes import Lake
-    from game.river_water import RiverCourse
-
     river = [s for s in plan.stamps if isinstance(s, Lake) and s.carve]
     if len(river) < 2:
         return None
@@ -170,10 +166,6 @@ def plan_course(plan: Any, height: Any, spacing: float) -> Any:
 
 def plan_cameras(plan: Any, height: Any, spacing: float, sea_level: float) -> NamedCameras | None:
     """Named viewpoints from a plan's first river and the lake nearest its mouth."""
-    import numpy as np
-
-    from engine.terrain.biomes import Lake
-
     river = [s for s in plan.stamps if isinstance(s, Lake) and s.carve]
     lakes = [s for s in plan.stamps if isinstance(s, Lake) and not s.carve]
     if len(river) < 2 or not lakes:
@@ -194,10 +186,6 @@ def plan_cameras(plan: Any, height: Any, spacing: float, sea_level: float) -> Na
 
 def mesh_scene(app: App) -> None:
     """A small world drawn as one static mesh (no streaming): the sea, the camera, the sun."""
-    import numpy as np
-
-    from engine.terrain import default_recipe, generate_world
-
     terrain_mesh(app)
     size = app.config.integer("mesh_size", 257)
     recipe = default_recipe(size, app.seed)
@@ -207,8 +195,6 @@ def mesh_scene(app: App) -> None:
     mesh = TerrainMesh(world.height, recipe.spacing, (-half, -half),
                        normals=world.normal, materials=world.material)
     esper.create_entity(mesh)
-    from engine.terrain.plan import make_plan
-    from engine.terrain.water import still_water as still_water_levels
 
     level = still_water_levels(make_plan(recipe), np.arange(size), np.arange(size), world.material)
     esper.create_entity(still_water_mesh(level, recipe.spacing, (-half, -half)))
@@ -225,15 +211,12 @@ def build_app(seed: int = 0, config: Mapping[str, object] | None = None,
               mods: Sequence[str | Path] = (), script: str | None = "flyover",
               use_entry_points: bool = True) -> App:
     """Make the demo App: core, scene, mods; input from `script` (None: no source)."""
-    from game.input_scripts import get_script
-
     cfg = dict(DEFAULT_CONFIG)
     cfg.update(config or {})
     app = App(seed=seed, config=cfg, gl=gl, output_size=size, profile=profile)
     app.settings.override(dict(cfg.get("settings") or {}))  # validated as features register
     if cfg.get("buffer_view"):
         app.resources[BufferView] = BufferView(list(cfg["buffer_view"]))
-    from game.vegetation import vegetation
 
     scenes = {"world": world_scene, "mesh": mesh_scene}
     if cfg["scene"] not in scenes:
@@ -250,8 +233,6 @@ def build_app(seed: int = 0, config: Mapping[str, object] | None = None,
     course = app.resources.get(RiverCourse)
     if course is not None and cfg["river_water"] and app.settings.value("sph.enabled"):
         app.activate()
-        from engine.sph.demo import DEMO_WATER
-
         add_river_water(app, course, focus_of(esper.get_component(Camera)[0][1]),
                         int(app.settings.value("sph.particles")),
                         DEMO_WATER.with_solver(str(app.settings.value("sph.solver"))))
@@ -259,8 +240,6 @@ def build_app(seed: int = 0, config: Mapping[str, object] | None = None,
     if script == "tour":  # no input: the camera flies through the named viewpoints
         if app.resources.get(NamedCameras) is None:
             raise TerraError(f"the tour needs named cameras; the {cfg['scene']} scene has none")
-        from game.cameras import CameraTour
-
         app.add_system(CameraTour())
         app.resources[InputSource] = ScriptedInput(get_script("tour"), script)
     elif script is not None:

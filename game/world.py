@@ -2,21 +2,25 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
+
+from platformdirs import user_cache_dir
+
+from engine.terrain import GENERATOR_REVISION, default_recipe
+from engine.world.lock import StoreLockedError, WriterLock
+from engine.world.store import WorldStore
+from engine.world.tiled_gen import generate_into_store
 
 __all__ = ["demo_world_path", "default_cache_dir"]
 
 
 def default_cache_dir() -> Path:
     """Where demo worlds are cached: $TERRA_CACHE_DIR, else the user's cache folder."""
-    import os
-
     env = os.environ.get("TERRA_CACHE_DIR")
     if env:
         return Path(env) / "worlds"
-    from platformdirs import user_cache_dir
-
     return Path(user_cache_dir("terra")) / "worlds"
 
 
@@ -29,10 +33,6 @@ def demo_world_path(size: int, seed: int, spacing: float,
     """
     if cache_dir is None:
         cache_dir = default_cache_dir()
-    from engine.terrain import GENERATOR_REVISION, default_recipe
-    from engine.world.lock import StoreLockedError, WriterLock
-    from engine.world.store import WorldStore
-    from engine.world.tiled_gen import generate_into_store
 
     # the revision in the name: a world cached by an older generator is not reused
     path = Path(cache_dir) / f"demo-{size}-{seed}-{spacing:g}-r{GENERATOR_REVISION}.terra"

@@ -71,8 +71,6 @@ def mod(app: App) -> None:
     app.graph.import_texture(LUT.name, "rgba8", (LUT_SIZE * LUT_SIZE, LUT_SIZE), table)
 
     def prepare(gl: moderngl.Context) -> None:
-        import moderngl
-
         tex = gl.texture((LUT_SIZE * LUT_SIZE, LUT_SIZE), 4, lut_strip(s.warmth).tobytes())
         tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
         tex.repeat_x = tex.repeat_y = False
