@@ -56,8 +56,8 @@ def vegetation(app: App) -> None:
     if not cfg.get("vegetation", True):
         return
     present = {s.name for s in app.systems}
-    # the product order: input, camera, streaming, clipmap, scatter, sph (after what exists)
-    after = tuple(n for n in ("sun", "streaming", "clipmap") if n in present)
+    # after the terrain it scatters on (a system the scene lacks imposes nothing)
+    after = ("sun", "streaming", "clipmap")
     table = default_table(cfg.number("vegetation_density", 1.0))
     seas = [sea.level for _, sea in esper.get_component(Sea)]
     if seas:  # nothing grows under the sea surface, whatever the material there

@@ -77,7 +77,9 @@ class GraphRuntime:
                 raise FrameGraphError(
                     f"{', '.join(phys.resources)}: moderngl has no depth texture arrays or "
                     "cubemaps; declare the layers as r32f (written from the fragment depth) "
-                    "or use one depth atlas with a viewport per layer")
+                    "or use one depth atlas with a viewport per layer",
+                    passes=[c for n in phys.resources
+                            if (c := self.compiled.resources[n.split("#")[0]].creator)])
             tex: moderngl.Texture | moderngl.TextureArray | moderngl.TextureCube
             if phys.shape == "array":
                 size3 = (*phys.size, phys.layers)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from engine.errors import TerraError
 from game.commands._checks import float_in, int_in, output_dir, output_file, require_memory
@@ -13,6 +14,9 @@ from game.commands._common import (
     report_mods,
     scene_config,
 )
+
+if TYPE_CHECKING:
+    import numpy as np
 
 __all__ = ["register", "render_headless"]
 
@@ -92,15 +96,18 @@ def render_headless(args: argparse.Namespace, config: dict[str, object], ticks_p
     get_script(script)  # an unknown name fails before the world is built
     app = build_app(args.seed, config, create_headless_context(), args.size, mods=args.mod,
                     script=script, use_entry_points=not args.no_entry_point_mods,
-                    profile=bool(config.get("profile")))
+                    profile=bool(config.get("profile")), strict_mods=args.strict_mods)
     try:
         if debug:
             from systems.clipmap import set_debug_view
 
             set_debug_view(app, debug)
         with progress_bar(args.frames, "render", "frame") as bar:
-            images = render_frames(app, args.frames, ticks_per_frame,
-                                   on_frame=lambda i, img: bar.update())
+            def on_frame(i: int, img: np.ndarray) -> None:
+                report_mods(app)
+                bar.update()
+
+            images = render_frames(app, args.frames, ticks_per_frame, on_frame=on_frame)
         check_streamed_blocks(app)
         report_mods(app)
         for path in write_outputs(images, args.out):

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from game.commands._checks import input_file, int_in, output_file
-from game.commands._common import add_app_arguments, report_mods, scene_config
+from game.commands._common import add_app_arguments, add_strict_mods, report_mods, scene_config
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Sequence
@@ -44,10 +44,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "the recording); without it a replay with mods is refused")
     p.add_argument("--mod", action="append", default=[], metavar="FILE",
                    help="where to find a recorded mod (matched by file name and SHA-256)")
+    add_strict_mods(p)
     p.set_defaults(func=run_replay)
 
 
-def _make_app(rec: Recording, mods: Sequence[Path] = ()) -> App:
+def _make_app(rec: Recording, mods: Sequence[Path] = (), strict_mods: bool = False) -> App:
     """A sim-only demo app for a recording's seed and config, with `mods` (already checked:
     the recording's own mod list is never loaded from here)."""
     from game.scene import build_app
@@ -55,19 +56,20 @@ def _make_app(rec: Recording, mods: Sequence[Path] = ()) -> App:
     # where the demo world is cached is this machine's choice, not the recording's
     config = {k: v for k, v in rec.config.items() if k not in ("mods", "world_cache")}
     return build_app(rec.seed, config, gl=None, script=None, mods=list(mods),
-                     use_entry_points=False)
+                     use_entry_points=False, strict_mods=strict_mods)
 
 
 class _AppFactory:
     """Makes `_make_app` apps with `mods`, remembers them (to print mod reports) and calls
     `on_tick` (a progress bar's update) once per tick."""
 
-    def __init__(self, mods: Sequence[Path], on_tick: Callable[[], object] | None) -> None:
-        self.mods, self.on_tick = mods, on_tick
+    def __init__(self, mods: Sequence[Path], on_tick: Callable[[], object] | None,
+                 strict_mods: bool = False) -> None:
+        self.mods, self.on_tick, self.strict_mods = mods, on_tick, strict_mods
         self.apps: list[App] = []
 
     def __call__(self, rec: Recording) -> App:
-        app = _make_app(rec, self.mods)
+        app = _make_app(rec, self.mods, self.strict_mods)
         on_tick = self.on_tick
         if on_tick is not None:
             def tick(_app: App) -> None:
@@ -77,10 +79,10 @@ class _AppFactory:
         return app
 
 
-def _app_factory(mods: Sequence[Path], on_tick: Callable[[], object] | None = None
-                 ) -> _AppFactory:
+def _app_factory(mods: Sequence[Path], on_tick: Callable[[], object] | None = None,
+                 strict_mods: bool = False) -> _AppFactory:
     """A factory of `_make_app` apps with `mods` that calls `on_tick` once per tick."""
-    return _AppFactory(mods, on_tick)
+    return _AppFactory(mods, on_tick, strict_mods)
 
 
 def run_record(args: argparse.Namespace) -> int:
@@ -97,7 +99,7 @@ def run_record(args: argparse.Namespace) -> int:
     config = {**scene_config(args), "input_script": args.input_script, "stream_sync": True,
               "mods": describe_mods(args.mod)}
     app = build_app(args.seed, config, gl=None, script=None, mods=args.mod,
-                    use_entry_points=False)
+                    use_entry_points=False, strict_mods=args.strict_mods)
     interrupted = False
     try:
         with progress_bar(args.ticks, "record", "tick") as bar:
@@ -129,7 +131,7 @@ def run_replay(args: argparse.Namespace) -> int:
     rec = Recording.load(args.file)
     mods = resolve_mods(rec.config.get("mods", []), args.allow_mods, args.mod)
     with progress_bar(rec.ticks, "replay", "tick") as bar:
-        factory = _app_factory(mods, bar.update)
+        factory = _app_factory(mods, bar.update, args.strict_mods)
         try:
             divergence, checks = verify(rec, factory)
         finally:
