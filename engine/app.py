@@ -216,12 +216,15 @@ class App:
 
         False when a mod's pass failed and its mod was dropped: compile again without it.
         """
+        gl = self.gl
+        if gl is None:  # nothing to build without a GL context
+            return True
         for decl in compiled.passes:
             if decl.prepare is None or decl.prepared:
                 continue
             try:
                 with unchecked():
-                    decl.prepare(self.gl)
+                    decl.prepare(gl)
                 decl.prepared = True
             except Exception as exc:
                 if decl.owner is None:

@@ -50,7 +50,7 @@ def fullscreen_effect(app: App, name: str, fragment: str, *,
                       defines: dict[str, object] | None = None,
                       frame_uniforms: Callable[[PassContext], dict[str, Any]] | None = None,
                       root: Path | None = None,
-                      prepare: Callable[[Any], None] | None = None) -> PassDecl:
+                      prepare: Callable[[moderngl.Context], None] | None = None) -> PassDecl:
     """Declare a full-screen effect pass `name` at `slot` of `stage`: `source` in (as
     `t_source`), its next version out. `uniforms()` is called every frame for the shader's
     uniforms, and `frame_uniforms(ctx)` for those computed from the pass context (its

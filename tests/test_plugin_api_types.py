@@ -1,5 +1,6 @@
-"""The plugin-facing API is typed without `Any`: App, PassContext, FrameData, settings,
-resources, config and the schedule's System.
+"""The plugin-facing API is typed without `Any`: App, the frame graph (FrameGraph,
+PassDecl, PassContext, FullscreenProgram), FrameData, settings, resources, config and the
+schedule's System.
 
 Read statically (ast): every public method's parameters and return, class-level fields and
 `self.name: T` attributes of these classes. Run as a script, it prints how many lines of
@@ -20,6 +21,9 @@ PACKAGES = ("engine", "systems", "game")
 PLUGIN_API: dict[str, tuple[str, ...]] = {
     "engine/app.py": ("App",),
     "engine/gpu/pass_context.py": ("PassContext",),
+    "engine/gpu/framegraph.py": ("FrameGraph",),
+    "engine/gpu/graph_types.py": ("PassDecl",),
+    "engine/gpu/fullscreen.py": ("FullscreenProgram",),
     "engine/frame_data.py": ("FrameData",),
     "engine/settings.py": ("Settings", "SettingsGroup", "SettingInfo", "setting"),
     "engine/access.py": ("Resources",),

@@ -29,7 +29,9 @@ and executes.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+import moderngl
 
 from engine.gpu.graph_compile import compile_graph
 from engine.gpu.graph_types import (
@@ -92,7 +94,7 @@ class FrameGraph:
         side_effect: bool = False,
         owner: str | None = None,
         feature: str | tuple[str, ...] | None = None,
-        prepare: Callable[[Any], None] | None = None,
+        prepare: Callable[[moderngl.Context], None] | None = None,
     ) -> PassDecl:
         """Declare a pass in `stage` at `slot` (+ `priority`); `reads` holds handles (or
         `Read`s) of what it samples, `writes` created `Target`/`Buffer`s and handles (or
@@ -167,14 +169,14 @@ class FrameGraph:
         return [p for p in self.passes
                 if p.enabled and not any(f in self.disabled_features for f in p.features)]
 
-    def import_texture(self, name: str, format: str, size: tuple[int, int], texture: Any = None,
+    def import_texture(self, name: str, format: str, size: tuple[int, int], texture: object = None,
                        kind: str = "texture") -> None:
         """Make an external texture known to the graph so passes can sample it by name."""
         if format not in FORMATS:
             raise FrameGraphError(f"imported texture {name!r}: unknown format {format!r}")
         self.imports[name] = Imported(name, format, (int(size[0]), int(size[1])), texture, kind)
 
-    def import_buffer(self, name: str, buffer: Any = None) -> None:
+    def import_buffer(self, name: str, buffer: object = None) -> None:
         """Make an external GPU buffer (or a callable returning it) known to the graph."""
         self.imports[name] = Imported(name, "buffer", (0, 0), buffer, "buffer")
 

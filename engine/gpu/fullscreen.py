@@ -6,7 +6,6 @@ The pass's declared state (no depth test, no culling for `FULLSCREEN`) is set by
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 import moderngl
 
@@ -27,7 +26,7 @@ class FullscreenProgram:
                                     root=root or SHADERS)
         self.vao = gl.vertex_array(self.program, [])
 
-    def draw(self, ctx: PassContext, aliases: dict[str, str] | None = None, **uniforms: Any) -> None:
+    def draw(self, ctx: PassContext, aliases: dict[str, str] | None = None, **uniforms: object) -> None:
         """Bind the pass's inputs, set frame and extra uniforms, and draw."""
         ctx.bind(self.program, aliases)
         if ctx.frame is not None:
@@ -37,7 +36,7 @@ class FullscreenProgram:
                 self.program[name].value = value
         self.vao.render(vertices=3)
 
-    def draw_source(self, ctx: PassContext, **uniforms: Any) -> None:
+    def draw_source(self, ctx: PassContext, **uniforms: object) -> None:
         """Draw a pass with a single input, sampled as `t_source` whatever its name."""
         (source,) = ctx.units
         self.draw(ctx, aliases={source: "t_source"}, **uniforms)

@@ -11,6 +11,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
+import moderngl
+
 from engine.gpu.resources import (
     FORMATS,
     FULLSCREEN,
@@ -50,7 +52,8 @@ class PassDecl:
     side_effect: bool = False  # kept even when nothing reads its outputs (e.g. present)
     owner: str | None = None  # the mod that declared it
     features: tuple[str, ...] = ()  # settings groups whose `enabled` switches it (all must be on)
-    prepare: Callable[[Any], None] | None = None  # builds GL objects once, before it first runs
+    # builds GL objects once, before the pass first runs
+    prepare: Callable[[moderngl.Context], None] | None = None
     prepared: bool = False
     slot: int = Slot.DEFAULT  # place in the stage among other features (a per-stage Slot enum)
     priority: int = 0  # offset inside the slot
@@ -111,7 +114,7 @@ class Imported:
     name: str
     format: str
     size: tuple[int, int]
-    texture: Any = None  # a moderngl texture or buffer, or a callable returning one
+    texture: object = None  # a moderngl texture or buffer, or a callable returning one
     kind: str = "texture"  # "texture", "array", "cube" or "buffer"
 
 
