@@ -27,7 +27,7 @@ import json
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from engine.atomic import atomic_write_bytes
 from engine.config import ConfigError
@@ -35,6 +35,9 @@ from engine.errors import TerraError
 from engine.input import InputEvent, InputSource, RecordedInput
 from engine.replay_checks import check_config, check_event
 from engine.textfile import InputFileError, read_text
+
+if TYPE_CHECKING:
+    from engine.app import App
 
 __all__ = ["FORMAT_VERSION", "Recording", "Divergence", "ReplayError", "Recorder", "record",
            "verify", "RecordingInterrupted"]
@@ -208,7 +211,7 @@ class Recorder:
     (`terra record`) and for live window input (`terra play --record`).
     """
 
-    def __init__(self, app: Any, source: InputSource, hash_every: int = 1) -> None:
+    def __init__(self, app: App, source: InputSource, hash_every: int = 1) -> None:
         self.recording = Recording(seed=app.seed, config=app.config, hash_every=hash_every)
         self.source = source
         self.start_tick = app.clock.tick
@@ -222,13 +225,13 @@ class Recorder:
             self.recording.events[tick - self.start_tick] = [tuple(e) for e in evs]
         return evs
 
-    def _after_tick(self, app: Any) -> None:
+    def _after_tick(self, app: App) -> None:
         t = app.clock.tick - 1 - self.start_tick
         self.recording.ticks = t + 1
         if (t + 1) % self.recording.hash_every == 0:
             self.recording.hashes[t] = app.state_hashes()
 
-    def finish(self, app: Any, interrupted: bool = False) -> Recording:
+    def finish(self, app: App, interrupted: bool = False) -> Recording:
         """Close the recording: hash the last tick too, detach from the app.
 
         After an interruption (Ctrl-C) the app may be half way through a tick, so its state
@@ -254,7 +257,7 @@ class RecordingInterrupted(KeyboardInterrupt):
         self.recording = recording
 
 
-def record(app: Any, source: InputSource, ticks: int, hash_every: int = 1) -> Recording:
+def record(app: App, source: InputSource, ticks: int, hash_every: int = 1) -> Recording:
     """Run `ticks` ticks of `app` on `source`, recording events and state hashes.
 
     Ctrl-C raises `RecordingInterrupted` carrying what was recorded so far.

@@ -10,11 +10,11 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import esper
 import numpy as np
 
+from engine.app import App
 from engine.components import Camera
 from engine.errors import TerraError
 from engine.schedule import Phase, System
@@ -133,7 +133,7 @@ class CameraTour(System):
     after = ("camera",)
     before = ("streaming", "clipmap", "follow_river")  # what follows the camera sees the tour
 
-    def run(self, app: Any, dt: float) -> None:
+    def run(self, app: App, dt: float) -> None:
         """Put the camera where the tour is now."""
         cameras = app.resources.get(NamedCameras)
         cams = esper.get_component(Camera)

@@ -5,21 +5,23 @@ from __future__ import annotations
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from PIL import Image
 
+from engine.app import App
 from engine.atomic import atomic_path
 from engine.errors import TerraError
 
 __all__ = ["render_frames", "write_outputs"]
 
 
-def render_frames(app: Any, frames: int, ticks_per_frame: int = 10,
+def render_frames(app: App, frames: int, ticks_per_frame: int = 10,
                   on_frame: Callable[[int, np.ndarray], None] | None = None) -> list[np.ndarray]:
     """Render `frames` frames, `ticks_per_frame` simulation ticks apart; return RGB arrays."""
     app.start()
+    if app.runtime is None:
+        raise TerraError("rendering frames needs an app with a GL context")
     images = []
     for i in range(frames):
         app.run_ticks(ticks_per_frame)  # all of them: a live frame would cap the catch-up

@@ -22,6 +22,7 @@ from typing import Any
 import esper
 import numpy as np
 
+from engine.app import App
 from engine.components import Camera
 from engine.gpu.cl import ClDevice, create_cl_context
 from engine.schedule import Phase, System
@@ -121,7 +122,7 @@ class FollowRiver(System):
         self.moves = 0
         self.last = 0.0
 
-    def run(self, app: Any, dt: float) -> None:
+    def run(self, app: App, dt: float) -> None:
         """Re-place the water when the reach nearest the camera's focus lies elsewhere."""
         if app.clock.tick % 30:
             return  # twice a second is soon enough
@@ -158,7 +159,7 @@ class FollowRiver(System):
         self.moves += 1
 
 
-def add_river_water(app: Any, course: RiverCourse, focus: tuple[float, float],
+def add_river_water(app: App, course: RiverCourse, focus: tuple[float, float],
                     particles: int | None = None, cfg: DemoWater = DEMO_WATER) -> None:
     """Create the emitter and the fluid entity of the reach near `focus`, the SPH systems and
     the system that moves the water along as the camera flies."""

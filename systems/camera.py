@@ -8,6 +8,7 @@ from typing import Any
 
 import esper
 
+from engine.app import App
 from engine.components import Camera, InputState
 from engine.schedule import Phase, System
 
@@ -34,7 +35,7 @@ class CameraSystem(System):
     writes = (Camera,)
     after = ("input",)
 
-    def run(self, app: Any, dt: float) -> None:
+    def run(self, app: App, dt: float) -> None:
         """Advance each camera by one tick of input."""
         states = [s for _, s in esper.get_component(InputState)]
         if not states:
@@ -60,7 +61,7 @@ class CameraSystem(System):
                 y = max(y, float(clamp.height_at(x, z)) + clamp.clearance)
             cam.position = (x, y, z)
 
-    def state_hash(self, app: Any) -> bytes | None:
+    def state_hash(self, app: App) -> bytes | None:
         """Position and orientation of every camera, as exact doubles."""
         out = b""
         for ent, cam in esper.get_component(Camera):

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import esper
 
+from engine.app import App
 from engine.components import InputState
 from engine.input import InputSource
 from engine.schedule import Phase, System
@@ -21,9 +20,10 @@ class InputSystem(System):
     reads = (InputSource,)
     writes = (InputState,)
 
-    def run(self, app: Any, dt: float) -> None:
+    def run(self, app: App, dt: float) -> None:
         """Take the events of the current tick and update held keys and mouse motion."""
-        source = app.resources.get(InputSource)
+        # a Protocol as the key: mypy wants a concrete class for type[T] (python/mypy#4717)
+        source = app.resources.get(InputSource)  # type: ignore[type-abstract]
         events = source.events(app.clock.tick) if source is not None else []
         for _, state in esper.get_component(InputState):
             state.events = list(events)
@@ -37,7 +37,7 @@ class InputSystem(System):
                     state.mouse_dx += float(ev[1])
                     state.mouse_dy += float(ev[2])
 
-    def state_hash(self, app: Any) -> bytes | None:
+    def state_hash(self, app: App) -> bytes | None:
         """Held keys, so a replay that loses a release is caught at once."""
         parts = [",".join(sorted(s.held)) for _, s in esper.get_component(InputState)]
         return "|".join(parts).encode()

@@ -193,7 +193,7 @@ class MenuSystem(System):
     def __init__(self, scene: SceneControls) -> None:
         self.scene = scene
 
-    def run(self, app: Any, dt: float) -> None:
+    def run(self, app: App, dt: float) -> None:
         """Apply waiting changes and key toggles."""
         for _, state in esper.get_component(InputState):
             for ev in state.events:

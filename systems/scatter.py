@@ -19,6 +19,7 @@ from typing import Any
 import esper
 import numpy as np
 
+from engine.app import App
 from engine.scatter import Instances, ScatterTable, scatter_chunk
 from engine.schedule import Phase, System
 from systems.terrain_mesh import TerrainMesh, grid_mesh
@@ -95,11 +96,11 @@ class ScatterSystem(System):
         self.reads = tuple(t for t, _ in self.sources)
         self.done: dict[int, list[int]] = {}  # terrain entity -> its batch entities
 
-    def setup(self, app: Any) -> None:
+    def setup(self, app: App) -> None:
         """Draw the scatter seed from the world seed."""
         self.seed = int(app.rng("scatter").integers(0, 2**62))
 
-    def run(self, app: Any, dt: float) -> None:
+    def run(self, app: App, dt: float) -> None:
         """Create batches for new chunks, delete those whose terrain is gone."""
         for src in [s for s in self.done if not esper.entity_exists(s)]:
             for e in self.done.pop(src):
@@ -117,7 +118,7 @@ class ScatterSystem(System):
                     batches.append(esper.create_entity(VegetationBatch.of(chunk, ent, inst)))
                 self.done[ent] = batches
 
-    def state_hash(self, app: Any) -> bytes | None:
+    def state_hash(self, app: App) -> bytes | None:
         """Digest of every batch's instance arrays, in chunk order."""
         h = hashlib.blake2b(digest_size=16)
         for _, b in sorted(esper.get_component(VegetationBatch), key=lambda eb: eb[1].chunk):

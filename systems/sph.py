@@ -15,6 +15,7 @@ from typing import Any
 import esper
 import numpy as np
 
+from engine.app import App
 from engine.errors import TerraError
 from engine.gpu.cl import ClDevice, create_cl_context
 from engine.schedule import Phase, System
@@ -72,7 +73,7 @@ class SphStep(System):
     reads = (WaterEmitter, HeightField)
     writes = (FluidState, ClDevice)
 
-    def setup(self, app: Any) -> None:
+    def setup(self, app: App) -> None:
         """Build the solver on the app's OpenCL device (created on first use)."""
         from engine.sph.solver import SphSolver  # pyopencl (optional, 0.3 s) loads with the water
 
@@ -88,11 +89,11 @@ class SphStep(System):
                                  grid=fluid.grid)
         fluid.solver.run(int(round(fluid.warmup / app.clock.dt)))
 
-    def run(self, app: Any, dt: float) -> None:
+    def run(self, app: App, dt: float) -> None:
         """One engine tick of water."""
         _fluid().solver.step()
 
-    def state_hash(self, app: Any) -> bytes | None:
+    def state_hash(self, app: App) -> bytes | None:
         """The particle buffers (positions then velocities), exact bytes."""
         fluid = _fluid()
         return None if fluid.solver is None else fluid.solver.state_bytes()
@@ -105,12 +106,12 @@ class SphHandoff(System):
     phase = Phase.RENDER
     writes = (FluidState,)  # fills its GL buffer and hand-off
 
-    def setup(self, app: Any) -> None:
+    def setup(self, app: App) -> None:
         """Make the particle buffer a graph resource (`sph.particles`) for water passes."""
         app.graph.import_buffer("sph.particles", lambda: self.buffer)
         self.buffer: Any = None
 
-    def run(self, app: Any, dt: float) -> None:
+    def run(self, app: App, dt: float) -> None:
         """Create the GL buffer on first use, then upload this frame's positions."""
         from engine.sph.handoff import ParticleHandoff  # imports pyopencl, as setup() does
 

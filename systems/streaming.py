@@ -15,6 +15,7 @@ from typing import Any
 
 import esper
 
+from engine.app import App
 from engine.components import Camera
 from engine.schedule import Phase, System
 from engine.world.block import BlockData
@@ -82,7 +83,7 @@ class StreamingSystem(System):
         self._own_view = False
         self._own_store: WorldStore | None = None
 
-    def setup(self, app: Any) -> None:
+    def setup(self, app: App) -> None:
         """Find or make the view and publish it as `app.resources[TerrainView]`."""
         if self.view is None:
             self.view = app.resources.get(TerrainView)
@@ -103,7 +104,7 @@ class StreamingSystem(System):
             return cam.position
         return None
 
-    def run(self, app: Any, dt: float) -> None:
+    def run(self, app: App, dt: float) -> None:
         """Follow the camera; turn this tick's ring changes into entity changes."""
         view = self.view
         pos = self._camera_position()
@@ -147,7 +148,7 @@ class StreamingSystem(System):
         origin = (bid[0] * n * view.spacing, bid[1] * n * view.spacing)
         return TerrainChunk(bid, origin, view.spacing, n, valid, block, view.revision)
 
-    def teardown(self, app: Any) -> None:
+    def teardown(self, app: App) -> None:
         """Stop the loader of a view this system made."""
         if self._own_view and self.view is not None:
             self.view.close()
@@ -158,7 +159,7 @@ class StreamingSystem(System):
 def terrain_streaming(store: str | WorldStore, **kwargs: Any) -> Callable[[Any], None]:
     """A plugin: `app.use(terrain_streaming("world.terra", k=9))` adds the streaming system."""
 
-    def plugin(app: Any) -> None:
+    def plugin(app: App) -> None:
         app.add_system(StreamingSystem(store=store, **kwargs))
 
     return plugin

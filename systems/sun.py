@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import struct
-from typing import Any
 
 import esper
 
+from engine.app import App
 from engine.components import Sun
 from engine.schedule import Phase, System
 
@@ -21,12 +21,12 @@ class SunSystem(System):
     writes = (Sun,)
     after = ("camera",)
 
-    def run(self, app: Any, dt: float) -> None:
+    def run(self, app: App, dt: float) -> None:
         """Advance the time of day by one tick."""
         for _, sun in esper.get_component(Sun):
             if sun.day_length_s > 0:
                 sun.time_of_day = (sun.time_of_day + dt / sun.day_length_s) % 1.0
 
-    def state_hash(self, app: Any) -> bytes | None:
+    def state_hash(self, app: App) -> bytes | None:
         """Every sun's time of day, as exact doubles."""
         return b"".join(struct.pack("<d", s.time_of_day) for _, s in esper.get_component(Sun))

@@ -7,6 +7,7 @@ from typing import Any
 
 import esper
 
+from engine.app import App
 from engine.components import Camera, Sun
 from engine.frame_data import FrameData, frame_data
 from engine.schedule import Phase, System
@@ -32,7 +33,7 @@ class ViewSystem(System):
         self._atlas: Any = None
         self._shadow_key: Any = None
 
-    def run(self, app: Any, dt: float) -> None:
+    def run(self, app: App, dt: float) -> None:
         """Store this frame's FrameData in app.resources."""
         cams = esper.get_component(Camera)
         if not cams:
@@ -57,7 +58,7 @@ class ViewSystem(System):
                 shadow.sun_step_deg, casters.version() if casters else 0)
         app.resources[FrameData] = frame
 
-    def _check_atlas(self, app: Any, shadow: ShadowSettings) -> None:
+    def _check_atlas(self, app: App, shadow: ShadowSettings) -> None:
         """Forget the kept tiles when the atlas was (re)allocated or its layout changed."""
         runtime = getattr(app, "runtime", None)
         atlas = None
