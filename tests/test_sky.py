@@ -294,3 +294,40 @@ def test_environment_cubemap_faces_follow_the_sky(gl_ctx):
     assert east > 1.5 * west and east > 1.5 * east_low and top > 1.5 * bottom
     assert faces[2][..., 2].mean() > faces[2][..., 0].mean()
     assert np.isfinite(sh).all() and sh[0, 0, :3].min() > 0  # the constant SH term is lit
+
+
+def test_the_transmittance_lut_matches_the_cpu_model(gl_ctx):
+    """The GPU evaluates the atmosphere with the #defines of `engine.sky_model.EARTH`: its
+    transmittance LUT equals the CPU model's transmittance at each texel's (r, mu)."""
+    from engine.gpu.fullscreen import FullscreenProgram
+    from engine.sky_model import EARTH, transmittance
+
+    w, h = 16, 8
+    prog = FullscreenProgram(gl_ctx, "sky/transmittance.frag")
+    tex = gl_ctx.texture((w, h), 4, dtype="f4")
+    fbo = gl_ctx.framebuffer(color_attachments=[tex])
+    try:
+        fbo.use()
+        for name in ("u_rayleigh", "u_mie", "u_ozone"):
+            if prog.program.get(name, None) is not None:
+                prog.program[name].value = 1.0
+        prog.vao.render(vertices=3)
+        lut = np.frombuffer(tex.read(), np.float32).reshape(h, w, 4)
+    finally:
+        fbo.release()
+        tex.release()
+        prog.release()
+    h_top = math.sqrt(EARTH.top**2 - EARTH.bottom**2)
+    checked = 0
+    for j in range(h):
+        for i in range(w - 2):  # the last columns graze the horizon
+            u, v = (i + 0.5) / w, (j + 0.5) / h
+            rho = h_top * v  # the LUT's parametrisation (shaders/sky/atmosphere.glsl)
+            r = math.sqrt(rho * rho + EARTH.bottom**2)
+            d_min, d_max = EARTH.top - r, rho + h_top
+            d = d_min + u * (d_max - d_min)
+            mu = max(-1.0, min(1.0, (h_top**2 - rho**2 - d * d) / (2.0 * r * d)))
+            expected = transmittance(EARTH, r - EARTH.bottom, mu)
+            assert np.allclose(lut[j, i, :3], expected, rtol=5e-3, atol=1e-4), (i, j, mu)
+            checked += 1
+    assert checked == h * (w - 2)
