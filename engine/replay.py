@@ -32,11 +32,18 @@ import json
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+from engine.atomic import atomic_write_bytes
+from engine.config import ConfigError
 from engine.errors import TerraError
 from engine.input import InputEvent, InputSource, RecordedInput
 from engine.machine import Machine, machine_difference, this_machine
+from engine.replay_checks import check_config, check_event
+from engine.textfile import InputFileError, read_text
+
+if TYPE_CHECKING:
+    from engine.app import App
 
 __all__ = ["FORMAT_VERSION", "Recording", "Divergence", "ReplayError", "Recorder", "record",
            "verify", "RecordingInterrupted"]
@@ -94,15 +101,11 @@ class Recording:
 
     def save(self, path: Path) -> None:
         """Write the recording to `path` (a temporary name, then renamed: never half a file)."""
-        from engine.atomic import atomic_write_bytes
-
         atomic_write_bytes(Path(path), self.dumps().encode())
 
     @classmethod
     def load(cls, path: Path) -> Recording:
         """Read a replay file; errors name the file and line."""
-        from engine.textfile import InputFileError, read_text
-
         path = Path(path)
         try:
             text = read_text(path, "replay file", MAX_FILE_BYTES)
@@ -153,8 +156,6 @@ class Recording:
             if not 0 <= self.seed <= MAX_SEED:
                 raise ValueError(f"seed must be 0..{MAX_SEED}")
         elif word == "config":
-            from engine.replay_checks import check_config
-
             config = json.loads(rest, parse_constant=_no_constant)
             if not isinstance(config, dict):
                 raise ValueError("config must be a JSON object")
@@ -183,8 +184,6 @@ class Recording:
             if not items or any(not i for i in items):
                 raise ValueError("empty field")
             if word == "e":
-                from engine.replay_checks import check_event
-
                 evs = self.events.setdefault(tick, [])
                 if len(evs) >= MAX_EVENTS_PER_TICK:
                     raise ValueError(f"more than {MAX_EVENTS_PER_TICK} events in tick {tick}")
@@ -193,7 +192,7 @@ class Recording:
                 pairs = [i.split("=", 1) for i in items]
                 if any(len(p) != 2 for p in pairs):
                     raise ValueError("hash entries look like name=hex")
-                self.hashes[tick] = dict(pairs)  # type: ignore[arg-type]
+                self.hashes[tick] = dict(pairs)
         elif line.strip():
             raise ValueError(f"unknown statement {word!r}")
 
@@ -230,7 +229,7 @@ class Recorder:
     (`terra record`) and for live window input (`terra play --record`).
     """
 
-    def __init__(self, app: Any, source: InputSource, hash_every: int = 1) -> None:
+    def __init__(self, app: App, source: InputSource, hash_every: int = 1) -> None:
         self.recording = Recording(seed=app.seed, config=app.config, hash_every=hash_every)
         self.source = source
         self.start_tick = app.clock.tick
@@ -244,13 +243,13 @@ class Recorder:
             self.recording.events[tick - self.start_tick] = [tuple(e) for e in evs]
         return evs
 
-    def _after_tick(self, app: Any) -> None:
+    def _after_tick(self, app: App) -> None:
         t = app.clock.tick - 1 - self.start_tick
         self.recording.ticks = t + 1
         if (t + 1) % self.recording.hash_every == 0:
             self.recording.hashes[t] = app.state_hashes()
 
-    def finish(self, app: Any, interrupted: bool = False) -> Recording:
+    def finish(self, app: App, interrupted: bool = False) -> Recording:
         """Close the recording: hash the last tick too, detach from the app.
 
         After an interruption (Ctrl-C) the app may be half way through a tick, so its state
@@ -277,7 +276,7 @@ class RecordingInterrupted(KeyboardInterrupt):
         self.recording = recording
 
 
-def record(app: Any, source: InputSource, ticks: int, hash_every: int = 1) -> Recording:
+def record(app: App, source: InputSource, ticks: int, hash_every: int = 1) -> Recording:
     """Run `ticks` ticks of `app` on `source`, recording events and state hashes.
 
     Ctrl-C raises `RecordingInterrupted` carrying what was recorded so far.
@@ -299,7 +298,7 @@ def verify(rec: Recording, make_app: Callable[[Recording], Any]) -> tuple[Diverg
     missing = [t for t in rec.expected_hash_ticks() if t not in rec.hashes]
     try:
         app = make_app(rec)
-    except (TypeError, ValueError, KeyError) as exc:
+    except (ConfigError, TypeError, ValueError, KeyError) as exc:
         raise ReplayError(f"the recording's config cannot build the scene: {exc}") from None
     checks = 0
     try:

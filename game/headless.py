@@ -5,19 +5,23 @@ from __future__ import annotations
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
 import numpy as np
+from PIL import Image
 
+from engine.app import App
+from engine.atomic import atomic_path
 from engine.errors import TerraError
 
 __all__ = ["render_frames", "write_outputs"]
 
 
-def render_frames(app: Any, frames: int, ticks_per_frame: int = 10,
+def render_frames(app: App, frames: int, ticks_per_frame: int = 10,
                   on_frame: Callable[[int, np.ndarray], None] | None = None) -> list[np.ndarray]:
     """Render `frames` frames, `ticks_per_frame` simulation ticks apart; return RGB arrays."""
     app.start()
+    if app.runtime is None:
+        raise TerraError("rendering frames needs an app with a GL context")
     images = []
     for i in range(frames):
         app.run_ticks(ticks_per_frame)  # all of them: a live frame would cap the catch-up
@@ -31,14 +35,11 @@ def render_frames(app: Any, frames: int, ticks_per_frame: int = 10,
 
 def write_outputs(images: list[np.ndarray], out: Path, fps: int = 30) -> list[Path]:
     """Write images to `out`: a directory (frame_0000.png ...), one .png, or an .mp4 video."""
-    from PIL import Image
-
-    from engine.atomic import atomic_path
 
     out = Path(out)
     if out.suffix.lower() == ".mp4":
         try:
-            import imageio.v2 as imageio
+            import imageio.v2 as imageio  # optional: only .mp4 output needs it
         except ImportError:
             raise TerraError("writing .mp4 needs imageio and imageio-ffmpeg "
                              "(pip install imageio imageio-ffmpeg)") from None
@@ -46,7 +47,7 @@ def write_outputs(images: list[np.ndarray], out: Path, fps: int = 30) -> list[Pa
             with atomic_path(out) as tmp, imageio.get_writer(
                     tmp, fps=fps, codec="libx264", quality=7, macro_block_size=1) as writer:
                 for img in images:
-                    writer.append_data(img)
+                    writer.append_data(img)  # type: ignore[attr-defined]  # a v2 Writer
         except (OSError, RuntimeError, ValueError) as exc:  # ffmpeg failing to start or write
             raise TerraError(f"--out {out}: cannot write the video "
                              f"({str(exc).strip().splitlines()[-1] if str(exc).strip() else exc!r})"

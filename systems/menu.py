@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import esper
+import moderngl
 
 from engine.app import App
 from engine.components import Camera, InputState, Sun
@@ -192,7 +193,7 @@ class MenuSystem(System):
     def __init__(self, scene: SceneControls) -> None:
         self.scene = scene
 
-    def run(self, app: Any, dt: float) -> None:
+    def run(self, app: App, dt: float) -> None:
         """Apply waiting changes and key toggles."""
         for _, state in esper.get_component(InputState):
             for ev in state.events:
@@ -219,7 +220,8 @@ class _Overlay:
         self.frames = 0
         self.last = time.perf_counter()
 
-    def prepare(self, gl: Any) -> None:
+    def prepare(self, gl: moderngl.Context) -> None:
+        # Dear ImGui (0.4 s to import) loads only when the menu or HUD is first drawn
         from imgui_bundle import imgui
 
         from engine.gpu.imgui_renderer import ImGuiRenderer
@@ -234,7 +236,7 @@ class _Overlay:
             self.renderer = ImGuiRenderer(gl)
 
     def release(self) -> None:
-        from imgui_bundle import imgui
+        from imgui_bundle import imgui  # loaded by prepare(); see there
 
         if self.renderer is not None:
             self.renderer.release()
@@ -247,7 +249,7 @@ class _Overlay:
         """One ImGui frame of `build()`; the very first frame of a context is laid out
         twice, as ImGui sizes auto-fitting windows on their first frame and shows them on
         the second."""
-        from imgui_bundle import imgui
+        from imgui_bundle import imgui  # loaded by prepare(); see there
 
         imgui.set_current_context(self.context)
         io = imgui.get_io()

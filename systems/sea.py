@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import esper
+import moderngl
 import numpy as np
 
 from engine.app import App
@@ -22,6 +23,7 @@ from engine.gpu.resources import Stage, TranslucentSlot
 from engine.schedule import Phase, System
 from engine.settings import SettingsGroup, setting
 from systems.sky import ENVIRONMENT
+from systems.still_water import WaterMaterial
 from systems.water import WaterSettings
 
 __all__ = ["Sea", "SeaSystem", "SeaSettings", "sea"]
@@ -66,10 +68,8 @@ class SeaSystem(System):
         seas = esper.get_component(Sea)
         self.surface = seas[0][1] if seas else None
 
-    def prepare(self, gl: Any) -> None:
+    def prepare(self, gl: moderngl.Context) -> None:
         """The grid, denser near the centre so depth stays accurate close by, and its program."""
-        from systems.still_water import WaterMaterial
-
         self.material = WaterMaterial(gl, "water/sea.vert", self.water)
         n = 64  # cells per side
         u = np.linspace(-1.0, 1.0, n + 1, dtype=np.float32)

@@ -14,13 +14,17 @@ from pathlib import Path
 from typing import Any
 
 import esper
+import moderngl
 import numpy as np
 
 from engine.app import App
+from engine.assets.library import LAYER_SIZE, load_library
 from engine.frame_data import FrameData
+from engine.gpu.impostors import SIZE
 from engine.gpu.instanced import TEXTURES, InstancedRenderer
 from engine.gpu.pass_context import PassContext
 from engine.gpu.resources import OPAQUE, Stage
+from engine.paths import ASSETS
 from engine.schedule import Phase, System
 from engine.settings import SettingsGroup, setting
 from systems.gbuffer import GBUFFER_WRITES
@@ -68,12 +72,9 @@ class VegetationSystem(System):
 
     def declare(self, app: App) -> None:
         """Import the texture array and declare the G-buffer pass and the shadow caster."""
-        from engine.assets.library import LAYER_SIZE
-
         app.graph.import_texture(TEXTURES, "rgba8", (LAYER_SIZE, LAYER_SIZE),
                                  lambda: self.renderer.texture if self.renderer else None,
                                  kind="array")
-        from engine.gpu.impostors import SIZE
 
         self.settings = app.settings.add(VegetationSettings)
         for i, name in enumerate(IMPOSTOR_TEXTURES):
@@ -94,11 +95,8 @@ class VegetationSystem(System):
         """Changes whenever the set of plants changes (a chunk scattered or dropped)."""
         return self.renderer.cache.generation if self.renderer is not None else 0
 
-    def prepare(self, gl: Any) -> None:
+    def prepare(self, gl: moderngl.Context) -> None:
         """Load the models and make the GPU objects once."""
-        from engine.assets.library import load_library
-        from engine.paths import ASSETS
-
         if self.renderer is not None:
             return
         folder = self.folder or ASSETS / "models"

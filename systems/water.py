@@ -23,6 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+import moderngl
 import numpy as np
 
 from engine.app import App
@@ -120,7 +121,7 @@ class FluidRenderer:
         self.corners: Any = None
         self.vaos: dict[tuple[str, int], Any] = {}
 
-    def prepare(self, gl: Any) -> None:
+    def prepare(self, gl: moderngl.Context) -> None:
         """Programs and the quad's corners (once)."""
         if self.filter is not None:
             return
@@ -141,7 +142,7 @@ class FluidRenderer:
             return None, 0
         return buf, buf.size // 16
 
-    def _vao(self, gl: Any, which: str, program: Any, buf: Any) -> Any:
+    def _vao(self, gl: moderngl.Context, which: str, program: Any, buf: Any) -> Any:
         key = (which, buf.glo)
         vao = self.vaos.get(key)
         if vao is None:
@@ -160,7 +161,6 @@ class FluidRenderer:
         ctx.frame.apply(program)
         program["u_radius"].value = self.s.particle_radius
         program["u_target_size"].value = tuple(float(v) for v in ctx.size)
-        import moderngl
 
         self._vao(ctx.gl, which, program, buf).render(moderngl.TRIANGLE_STRIP, vertices=4,
                                                       instances=n)

@@ -11,7 +11,7 @@ import os
 from dataclasses import dataclass
 from typing import Any
 
-from engine.errors import DeviceUnavailable
+from engine.errors import DeviceUnavailable, TerraError
 
 __all__ = ["ClDevice", "create_cl_context", "build_program", "set_scalar", "STRICT_PRAGMA",
            "UNSAFE_MATH_OPTIONS"]
@@ -42,7 +42,7 @@ class ClDevice:
     @property
     def is_gpu(self) -> bool:
         """True when the device is a GPU."""
-        import pyopencl as cl
+        import pyopencl as cl  # optional at run time (see create_cl_context); 0.3 s to import
 
         return bool(self.device.type & cl.device_type.GPU)
 
@@ -53,7 +53,7 @@ def create_cl_context(prefer: str = "gpu") -> ClDevice:
     The environment variable TERRA_CL_DEVICE=cpu|gpu overrides `prefer`.
     Raises DeviceUnavailable when no OpenCL device can be found.
     """
-    try:
+    try:  # pyopencl is imported here, not at start-up: without it the engine runs with no water
         import pyopencl as cl
     except ImportError as exc:  # pragma: no cover - depends on the install
         raise DeviceUnavailable(f"OpenCL is not available: {_FIX}.") from exc
@@ -85,9 +85,7 @@ def build_program(dev: ClDevice, source: str, defines: dict[str, object] | None 
     a kernel computes the same bits on every device that builds it. A build failure raises
     `TerraError` carrying the compiler log, so kernel typos name their line.
     """
-    import pyopencl as cl
-
-    from engine.errors import TerraError
+    import pyopencl as cl  # optional at run time (see create_cl_context)
 
     unsafe = [o for o in options if o in UNSAFE_MATH_OPTIONS]
     if unsafe:

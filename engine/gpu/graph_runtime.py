@@ -15,11 +15,15 @@ from collections.abc import Callable
 from contextlib import nullcontext
 from typing import TYPE_CHECKING, Any
 
+import moderngl
+import numpy as np
+
 from engine.access import checking
 from engine.gpu.pass_context import PassContext, sampler_uniform
 from engine.gpu.resources import FORMATS, Buffer, FrameGraphError, PassState, Read
 
 if TYPE_CHECKING:
+    from engine.frame_data import FrameData
     from engine.gpu.framegraph import CompiledGraph, FrameGraph, PassDecl
     from engine.gpu.timers import PassTimer
     from engine.profiler import Profiler
@@ -27,10 +31,8 @@ if TYPE_CHECKING:
 __all__ = ["GraphRuntime", "PassContext", "sampler_uniform", "apply_state"]
 
 
-def apply_state(gl: Any, fbo: Any, state: PassState, size: tuple[int, int]) -> None:
+def apply_state(gl: moderngl.Context, fbo: Any, state: PassState, size: tuple[int, int]) -> None:
     """Set depth test/write, culling, blending, wireframe and viewport for one pass."""
-    import moderngl
-
     flags = 0
     if state.depth_test:
         flags |= moderngl.DEPTH_TEST
@@ -39,7 +41,7 @@ def apply_state(gl: Any, fbo: Any, state: PassState, size: tuple[int, int]) -> N
         gl.cull_face = state.cull
     if state.blend != "none":
         flags |= moderngl.BLEND
-        gl.blend_equation = moderngl.FUNC_ADD
+        gl.blend_equation = moderngl.FUNC_ADD, moderngl.FUNC_ADD  # colour, alpha
         gl.blend_func = {
             "additive": (moderngl.ONE, moderngl.ONE),
             "alpha": (moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA),
@@ -55,7 +57,7 @@ def apply_state(gl: Any, fbo: Any, state: PassState, size: tuple[int, int]) -> N
 class GraphRuntime:
     """GPU textures, buffers and framebuffers for a compiled graph, and its execution."""
 
-    def __init__(self, gl: Any, graph: FrameGraph, compiled: CompiledGraph) -> None:
+    def __init__(self, gl: moderngl.Context, graph: FrameGraph, compiled: CompiledGraph) -> None:
         self.gl = gl
         self.graph = graph
         self.compiled = compiled
@@ -68,8 +70,6 @@ class GraphRuntime:
 
     def _allocate(self) -> None:
         """Create the physical textures, buffers, defaults and per-pass framebuffers."""
-        import moderngl
-
         self.release()
         for phys in self.compiled.physical:
             fmt = FORMATS[phys.format]
@@ -80,6 +80,7 @@ class GraphRuntime:
                     "or use one depth atlas with a viewport per layer",
                     passes=[c for n in phys.resources
                             if (c := self.compiled.resources[n.split("#")[0]].creator)])
+            tex: moderngl.Texture | moderngl.TextureArray | moderngl.TextureCube
             if phys.shape == "array":
                 size3 = (*phys.size, phys.layers)
                 tex = self.gl.texture_array(size3, fmt.components, dtype=fmt.dtype)
@@ -96,7 +97,8 @@ class GraphRuntime:
             nearest = phys.filter == "nearest" or fmt.depth
             f = moderngl.NEAREST if nearest else moderngl.LINEAR
             tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR if phys.mips > 1 else f, f)
-            tex.repeat_x = tex.repeat_y = False
+            if not isinstance(tex, moderngl.TextureCube):  # a cube has no wrap modes
+                tex.repeat_x = tex.repeat_y = False
             self.textures.append(tex)
         for name, r in self.compiled.resources.items():
             if isinstance(r.target, Buffer):
@@ -108,8 +110,6 @@ class GraphRuntime:
 
     def _default_texture(self, read: Read) -> Any:
         """A 1x1 texture holding an optional input's default value."""
-        import numpy as np
-
         if isinstance(read.default, float | int):
             tex = self.gl.depth_texture((1, 1), np.array([read.default], np.float32).tobytes())
             tex.compare_func = ""
@@ -184,7 +184,7 @@ class GraphRuntime:
             raise FrameGraphError(f"imported buffer {name!r} has nothing attached")
         return buf
 
-    def execute(self, frame: Any = None, profiler: Profiler | None = None,
+    def execute(self, frame: FrameData | None = None, profiler: Profiler | None = None,
                 timer: PassTimer | None = None,
                 on_error: Callable[[PassDecl, Exception], None] | None = None) -> None:
         """Run every pass once, in compiled order.
@@ -207,7 +207,7 @@ class GraphRuntime:
             if timer:
                 timer.end(p.name)
 
-    def _run_pass(self, p: PassDecl, frame: Any) -> None:
+    def _run_pass(self, p: PassDecl, frame: FrameData | None) -> None:
         """Clear what the pass creates, bind its framebuffer, apply its state, execute it."""
         for cf, value in self.clear_fbos[p.name]:
             if isinstance(value, tuple):
@@ -226,8 +226,6 @@ class GraphRuntime:
 
     def read_output(self) -> Any:
         """The output texture's pixels as an (h, w, 4) uint8 array, top row first."""
-        import numpy as np
-
         tex = self.texture(self.compiled.output)
         data = np.frombuffer(tex.read(), dtype=np.uint8 if tex.dtype == "f1" else np.float32)
         img = data.reshape(tex.height, tex.width, tex.components)[::-1]

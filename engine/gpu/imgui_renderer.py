@@ -12,7 +12,10 @@ from __future__ import annotations
 import ctypes
 from typing import Any
 
+import moderngl
 import numpy as np
+from imgui_bundle import imgui
+from pyglm import glm
 
 __all__ = ["ImGuiRenderer"]
 
@@ -45,10 +48,7 @@ void main() {
 class ImGuiRenderer:
     """Draws `imgui.get_draw_data()` with moderngl; owns the font texture and buffers."""
 
-    def __init__(self, gl: Any) -> None:
-        import moderngl
-        from imgui_bundle import imgui
-
+    def __init__(self, gl: moderngl.Context) -> None:
         self.gl = gl
         self.imgui = imgui
         io = imgui.get_io()
@@ -66,13 +66,12 @@ class ImGuiRenderer:
 
     def render(self, draw_data: Any, fbo: Any, size: tuple[int, int]) -> None:
         """Draw the frame's command lists into `fbo` (of `size`), scissored per command."""
-        import moderngl
-        from pyglm import glm
-
         imgui = self.imgui
         w, h = size
-        self.program["u_proj"].write(glm.ortho(0.0, float(w), float(h), 0.0, -1.0, 1.0))
-        self.program["u_font"].value = 0
+        proj, font = self.program["u_proj"], self.program["u_font"]
+        if isinstance(proj, moderngl.Uniform) and isinstance(font, moderngl.Uniform):
+            proj.write(glm.ortho(0.0, float(w), float(h), 0.0, -1.0, 1.0))
+            font.value = 0
         self.gl.enable_only(moderngl.BLEND)
         self.gl.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
         fbo.viewport = (0, 0, w, h)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import moderngl
+
 from engine.errors import DeviceUnavailable
 from engine.gpu.context import GL_REQUIRE, has_display
 from engine.input import QueuedInput, key, move
@@ -20,7 +22,7 @@ class GlfwWindow:
         if not has_display():
             raise DeviceUnavailable("no display to open a window on: set DISPLAY, run under "
                                     "xvfb-run, or render headless with `terra render`")
-        try:
+        try:  # only a window needs GLFW (0.15 s to import): headless runs never load it
             import glfw
         except ImportError:  # pragma: no cover - depends on the install
             raise DeviceUnavailable("GLFW is missing: pip install glfw") from None
@@ -38,12 +40,12 @@ class GlfwWindow:
                                     "(apt-get install libgl1-mesa-dri) or update the GPU driver")
         glfw.make_context_current(self.handle)
         glfw.swap_interval(1)
-        import moderngl
 
         self.glfw = glfw
-        self.gl: Any = moderngl.create_context(require=GL_REQUIRE)
+        self.gl = moderngl.create_context(require=GL_REQUIRE)
         self.screen = self.gl.detect_framebuffer()
-        self.size = glfw.get_framebuffer_size(self.handle)
+        w, h = glfw.get_framebuffer_size(self.handle)
+        self.size: tuple[int, int] = (int(w), int(h))
         self.events = events
         self._cursor: tuple[float, float] | None = None
         self.ui_mode = False  # True: the cursor is free for a menu, mouse motion is not look
@@ -103,7 +105,8 @@ class GlfwWindow:
     def poll(self) -> tuple[int, int]:
         """Process window events; return the current framebuffer size."""
         self.glfw.poll_events()
-        self.size = self.glfw.get_framebuffer_size(self.handle)
+        w, h = self.glfw.get_framebuffer_size(self.handle)
+        self.size = (int(w), int(h))
         return self.size
 
     def swap(self) -> None:

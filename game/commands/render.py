@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from engine.errors import TerraError
 from game.commands._checks import float_in, int_in, output_dir, output_file, require_memory
@@ -13,6 +14,9 @@ from game.commands._common import (
     report_mods,
     scene_config,
 )
+
+if TYPE_CHECKING:
+    import numpy as np
 
 __all__ = ["register", "render_headless"]
 
@@ -60,7 +64,8 @@ def run(args: argparse.Namespace) -> int:
         overlays["hud.enabled"] = "true"
         config["profile"] = True
     if overlays:
-        config["settings"] = {**dict(config.get("settings") or {}), **overlays}
+        given = config.get("settings")
+        config["settings"] = {**(given if isinstance(given, dict) else {}), **overlays}
     if args.camera:
         config["camera"] = args.camera
     script = args.script or ("idle" if args.camera else "flyover")
@@ -98,8 +103,11 @@ def render_headless(args: argparse.Namespace, config: dict[str, object], ticks_p
 
             set_debug_view(app, debug)
         with progress_bar(args.frames, "render", "frame") as bar:
-            images = render_frames(app, args.frames, ticks_per_frame,
-                                   on_frame=lambda i, img: (report_mods(app), bar.update()))
+            def on_frame(i: int, img: np.ndarray) -> None:
+                report_mods(app)
+                bar.update()
+
+            images = render_frames(app, args.frames, ticks_per_frame, on_frame=on_frame)
         check_streamed_blocks(app)
         report_mods(app)
         for path in write_outputs(images, args.out):
