@@ -31,6 +31,27 @@ def test_opencl_build_error_carries_the_log(cl_device):
         build_program(cl_device, "__kernel void k() { undefined_call(); }")
 
 
+def test_a_program_built_without_its_kernels_names_the_driver_cache(cl_device, monkeypatch):
+    """A broken cached binary (PoCL after a compiler crash) builds 'successfully' with no
+    kernels; that used to surface later as KeyError: 'grid_reset'."""
+    import pyopencl as cl
+
+    from engine.errors import TerraError
+    from engine.gpu.cl import build_program
+
+    class Empty:
+        def build(self, options):
+            return self
+
+        def all_kernels(self):
+            return []
+
+    monkeypatch.setattr(cl, "Program", lambda ctx, src: Empty())
+    with pytest.raises(TerraError, match="kernel cache"):
+        build_program(cl_device, "__kernel void k(__global int* x) { x[0] = 1; }")
+    assert build_program(cl_device, "// no kernels here") is not None
+
+
 def test_missing_egl_is_one_sentence_with_the_fix(monkeypatch):
     import moderngl
 

@@ -8,6 +8,7 @@ fix in one sentence when pyopencl or every platform is missing.
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass
 from typing import Any
 
@@ -76,6 +77,9 @@ def create_cl_context(prefer: str = "gpu") -> ClDevice:
     return ClDevice(context=context, queue=queue, device=device)
 
 
+_KERNEL = re.compile(r"\b(__)?kernel\s+void\b")
+
+
 def build_program(dev: ClDevice, source: str, defines: dict[str, object] | None = None,
                   options: list[str] | tuple[str, ...] = ()) -> Any:
     """Compile OpenCL C `source` with `defines` injected as -D options.
@@ -98,9 +102,16 @@ def build_program(dev: ClDevice, source: str, defines: dict[str, object] | None 
     # the #line keeps the compiler's line numbers those of `source`
     program = cl.Program(dev.context, f"{STRICT_PRAGMA}\n#line 1\n{source}")
     try:
-        return program.build(options=flags)
+        built = program.build(options=flags)
     except cl.RuntimeError as exc:
         raise TerraError(f"OpenCL build failed:\n{exc}") from exc
+    if not built.all_kernels() and _KERNEL.search(source):
+        # Seen with PoCL after a compiler crash: a cached binary with no kernels in it.
+        raise TerraError(
+            f"OpenCL build on {dev.device.name.strip()} returned a program without kernels; "
+            "the OpenCL driver's kernel cache may hold a broken entry (for PoCL: delete "
+            "~/.cache/pocl/kcache, or run with POCL_KERNEL_CACHE=0)")
+    return built
 
 
 def set_scalar(kernel: Any, index: int, value: Any) -> None:
