@@ -91,19 +91,19 @@ def bloom(app: App) -> None:
     # every pass in the BLOOM slot; inside it each pass follows the targets it samples
     add = partial(app.graph.add_pass, stage=Stage.HDR_POST, slot=HdrSlot.BLOOM)
     add("bloom.bright", draw("bright", HDR.name, u_threshold=threshold, u_knee=0.0),
-        feature=feat, reads=(HDR,), prepare=program("bright", "post/bloom_prefilter.frag"),
+        feature=feat, reads=(HDR,), prepare=program("bright", "bloom/bloom_prefilter.frag"),
         writes=(Target("bloom_bright", "rgba16f", Relative(0.5, of=HDR.name), clear=None),))
     previous = "bloom_bright"
     for i in range(1, REPORT_BLURS + 1):
         name = f"bloom_blur{i}"
         add(f"bloom.blur{i}", draw("blur273", previous), feature=feat, reads=(previous,),
-            prepare=program("blur273", "post/blur273.frag"),
+            prepare=program("blur273", "bloom/blur273.frag"),
             writes=(Target(name, "rgba16f", Relative(1.0, of="bloom_bright"), clear=None),))
         previous = name
     blurs = tuple(f"bloom_blur{i}" for i in range(1, REPORT_BLURS + 1))
     add("bloom.apply_report", draw("apply_report", HDR.name, u_level=lambda: s.intensity),
         feature=feat, reads=(HDR, "bloom_bright", *blurs), writes=(HDR,),
-        prepare=program("apply_report", "post/bloom_report.frag"))
+        prepare=program("apply_report", "bloom/bloom_report.frag"))
     # --- the pyramid ------------------------------------------------------------------
     feat = ("bloom", "bloom:pyramid")
     previous = HDR.name
@@ -113,7 +113,7 @@ def bloom(app: App) -> None:
         add(f"bloom.down{i}", draw("down_first" if first else "down", previous,
                                    u_threshold=threshold, u_knee=lambda: s.knee),
             feature=feat, reads=(previous,),
-            prepare=program("down_first" if first else "down", "post/bloom_down.frag",
+            prepare=program("down_first" if first else "down", "bloom/bloom_down.frag",
                             {"PREFILTER": int(first)}),
             writes=(Target(name, "rgba16f", Relative(0.5, of=previous), clear=None),))
         previous = name
@@ -122,10 +122,10 @@ def bloom(app: App) -> None:
         name = f"bloom_up{i}"
         add(f"bloom.up{i}", draw(f"up{i}", coarser, u_scatter=lambda: s.scatter),
             feature=feat, reads=(coarser, f"bloom_down{i}"),
-            prepare=program(f"up{i}", "post/bloom_up.frag", {"LEVEL": f"t_bloom_down{i}"}),
+            prepare=program(f"up{i}", "bloom/bloom_up.frag", {"LEVEL": f"t_bloom_down{i}"}),
             writes=(Target(name, "rgba16f", Relative(1.0, of=f"bloom_down{i}"), clear=None),))
         coarser = name
     add("bloom.apply", draw("apply", HDR.name, u_threshold=threshold, u_knee=lambda: s.knee,
                             u_intensity=lambda: s.intensity),
         feature=feat, reads=(HDR, "bloom_up1"), writes=(HDR,),
-        prepare=program("apply", "post/bloom_apply.frag"))
+        prepare=program("apply", "bloom/bloom_apply.frag"))

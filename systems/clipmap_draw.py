@@ -97,8 +97,8 @@ class ClipmapDrawSystem(System):
 
     def _create_gl(self, gl: moderngl.Context, cfg: Any) -> None:
         """GL objects: patch VAOs, level texture arrays, splat texture arrays, program."""
-        self.program = load_program(gl, "terrain/clipmap.vert", "terrain/clipmap.frag")
-        self.depth_program = load_program(gl, "terrain/clipmap.vert", "common/depth_only.frag")
+        self.program = load_program(gl, "clipmap/clipmap.vert", "clipmap/clipmap.frag")
+        self.depth_program = load_program(gl, "clipmap/clipmap.vert", "common/depth_only.frag")
         constants: dict[str, Any] = {"u_clip_n": cfg.n, "u_tex_mask": cfg.texture_size - 1,
                                      "u_blend_w": float(cfg.blend_width),
                                      "u_tile_m": float(self.clip.tile_m), **material_uniforms()}

@@ -65,7 +65,7 @@ def god_rays(app: App) -> None:
     mask: list[FullscreenProgram] = []
 
     def prepare_mask(gl: moderngl.Context) -> None:
-        mask.append(FullscreenProgram(gl, "post/god_rays_mask.frag"))
+        mask.append(FullscreenProgram(gl, "god_rays/mask.frag"))
         app.on_close(mask[0].release)
 
     def draw_mask(ctx: PassContext) -> None:
@@ -85,6 +85,6 @@ def god_rays(app: App) -> None:
         u, v, fade = sun_screen(ctx.frame) if ctx.frame is not None else (0.0, 0.0, 0.0)
         return {"u_sun_uv": (u, v), "u_fade": fade}
 
-    fullscreen_effect(app, "god_rays", "post/god_rays.frag", slot=HdrSlot.LIGHT,
+    fullscreen_effect(app, "god_rays", "god_rays/god_rays.frag", slot=HdrSlot.LIGHT,
                       feature="god_rays", reads=(rays_mask,), uniforms=uniforms,
                       frame_uniforms=frame_uniforms)

@@ -75,7 +75,7 @@ def ssao(app: App) -> None:
 
     def prepare_ao(gl: moderngl.Context) -> None:
         for i, method in enumerate(METHODS):
-            gl_objects[method] = FullscreenProgram(gl, "post/ssao.frag", {"METHOD": i})
+            gl_objects[method] = FullscreenProgram(gl, "ssao/ssao.frag", {"METHOD": i})
             app.on_close(gl_objects[method].release)
         tex = gl.texture((4, 4), 4, noise.tobytes(), dtype="f4")
         tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
@@ -100,7 +100,7 @@ def ssao(app: App) -> None:
     blur: list[FullscreenProgram] = []
 
     def prepare_blur(gl: moderngl.Context) -> None:
-        blur.append(FullscreenProgram(gl, "post/ssao_blur.frag"))
+        blur.append(FullscreenProgram(gl, "ssao/blur.frag"))
         app.on_close(blur[0].release)
 
     def draw_blur(ctx: PassContext) -> None:

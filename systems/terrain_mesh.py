@@ -108,8 +108,8 @@ class TerrainMeshSystem(System):
     def prepare(self, gl: moderngl.Context) -> None:
         """The G-buffer and depth programs."""
         if self.program is None:
-            self.program = load_program(gl, "terrain/mesh.vert", "terrain/mesh.frag")
-            self.depth_program = load_program(gl, "terrain/mesh_depth.vert",
+            self.program = load_program(gl, "terrain_mesh/mesh.vert", "terrain_mesh/mesh.frag")
+            self.depth_program = load_program(gl, "terrain_mesh/depth.vert",
                                               "common/depth_only.frag")
 
     def run(self, app: App, dt: float) -> None:

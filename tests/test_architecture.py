@@ -134,9 +134,9 @@ def test_gbuffer_writers_use_the_shared_locations(gl_ctx):
     """Every G-buffer fragment shader compiles with the injected defines (no literals left)."""
     from engine.gpu.shaders import load_program
 
-    for vert, frag in (("terrain/mesh.vert", "terrain/mesh.frag"),
+    for vert, frag in (("terrain_mesh/mesh.vert", "terrain_mesh/mesh.frag"),
                        ("vegetation/gbuffer.vert", "vegetation/gbuffer.frag"),
-                       ("terrain/clipmap.vert", "terrain/clipmap.frag")):
+                       ("clipmap/clipmap.vert", "clipmap/clipmap.frag")):
         load_program(gl_ctx, vert, frag).release()
 
 

@@ -13,13 +13,13 @@ from engine.components import Camera
 from engine.frame_data import FrameData, frame_data
 from engine.gpu.framegraph import FrameGraph
 from engine.gpu.graph_runtime import GraphRuntime
-from engine.gpu.instanced import VEGETATION_MATERIAL, gather_instances
 from engine.gpu.resources import Stage, Target
 from engine.settings import Settings
 from engine.shadow_cascades import Cascade
 from systems.gbuffer import GBUFFER
 from systems.scatter import VegetationBatch
 from systems.vegetation import VegetationSystem
+from systems.vegetation.instanced import VEGETATION_MATERIAL, gather_instances
 
 pytestmark = pytest.mark.gl
 SIZE = (64, 64)
@@ -153,7 +153,7 @@ def test_demo_frame_contains_vegetation(gl_ctx):
 
 
 def test_instance_cache_repacks_only_when_batches_change():
-    from engine.gpu.instanced import InstanceCache
+    from systems.vegetation.instanced import InstanceCache
 
     def batch(x, model):
         return SimpleNamespace(model=np.array([model], np.uint16), chunk=(x,),

@@ -8,7 +8,7 @@
 #include "sky/sh.glsl"
 #include "sky/clouds.glsl"
 #include "sky/night.glsl"
-#include "common/shadow.glsl"
+#include "shadow/shadow.glsl"
 
 in vec2 v_uv;
 uniform sampler2D t_albedo;

@@ -1,6 +1,6 @@
 // The report's bright pass at half size: the average of the 2x2 texels under this one,
 // kept where its luminance is over the threshold.
-#include "post/bloom_threshold.glsl"
+#include "bloom/bloom_threshold.glsl"
 in vec2 v_uv;
 uniform sampler2D t_source;
 uniform float u_threshold;

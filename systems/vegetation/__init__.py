@@ -20,8 +20,6 @@ import numpy as np
 from engine.app import App
 from engine.assets.library import LAYER_SIZE, load_library
 from engine.frame_data import FrameData
-from engine.gpu.impostors import SIZE
-from engine.gpu.instanced import TEXTURES, InstancedRenderer
 from engine.gpu.pass_context import PassContext
 from engine.gpu.resources import OPAQUE, Stage
 from engine.paths import ASSETS
@@ -30,6 +28,8 @@ from engine.settings import SettingsGroup, setting
 from systems.gbuffer import GBUFFER_WRITES
 from systems.scatter import VegetationBatch
 from systems.shadow import ShadowSettings, add_caster, each_cascade
+from systems.vegetation.impostors import SIZE
+from systems.vegetation.instanced import TEXTURES, InstancedRenderer
 
 __all__ = ["VegetationSystem", "VegetationSettings", "CULL_DISTANCE", "IMPOSTOR_TEXTURES"]
 

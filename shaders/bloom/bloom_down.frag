@@ -1,7 +1,7 @@
 // 13-tap downsample (Jimenez 2014): four overlapping 2x2 boxes around the centre and
 // the centre box, weighted 0.5 and 4 x 0.125; the weights sum to 1, so the level keeps
 // its mean (its light). PREFILTER: the first level applies the soft-knee threshold.
-#include "post/bloom_threshold.glsl"
+#include "bloom/bloom_threshold.glsl"
 #ifndef PREFILTER
 #define PREFILTER 0
 #endif

@@ -16,9 +16,9 @@ import moderngl
 import numpy as np
 
 from engine.assets.library import ModelLibrary
-from engine.gpu.impostors import ImpostorSet
 from engine.gpu.shaders import load_program
 from engine.layouts import VEGETATION_MATERIAL_ID as VEGETATION_MATERIAL
+from systems.vegetation.impostors import ImpostorSet
 
 __all__ = ["InstancedRenderer", "InstanceCache", "gather_instances", "VEGETATION_MATERIAL", "TEXTURES"]
 

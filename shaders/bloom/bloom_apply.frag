@@ -1,6 +1,6 @@
 // Energy-conserving bloom: take the thresholded light out of the pixel and add the
 // spread-out light back, hdr + intensity * (bloom - bright(hdr)).
-#include "post/bloom_threshold.glsl"
+#include "bloom/bloom_threshold.glsl"
 in vec2 v_uv;
 uniform sampler2D t_source;
 uniform sampler2D t_bloom_up1;
