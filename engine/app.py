@@ -11,6 +11,10 @@ or when a setting recompiles it), a shader, a system or pass at run time. The fa
 attributed from the error's structured fields (`ScheduleError.systems`,
 `FrameGraphError.passes`), never from its message. With `strict_mods` the first such
 failure raises `ModFailure` instead.
+
+With `hot_reload` set (engine.hot_reload; `terra play` sets it), each frame first rebuilds
+the programs whose shader files changed and swaps in the mods whose files changed
+(`replace_mod`); what fails to load keeps its previous version running.
 """
 
 from __future__ import annotations
@@ -19,6 +23,8 @@ import hashlib
 import itertools
 import zlib
 from collections.abc import Callable, Iterable
+from dataclasses import fields
+from pathlib import Path
 from typing import Any
 
 import esper
@@ -26,10 +32,12 @@ import numpy as np
 
 from engine.access import Resources, checking, unchecked
 from engine.clock import FixedClock
+from engine.errors import TerraError
 from engine.gpu.framegraph import CompiledGraph, FrameGraph
 from engine.gpu.graph_runtime import GraphRuntime
 from engine.gpu.resources import FrameGraphError
-from engine.mods import ModFailure, ModReport, mod_budget
+from engine.hot_reload import HotReload, collecting
+from engine.mods import LOAD_BUDGET_FACTOR, ModFailure, ModReport, ReloadFailed, mod_budget
 from engine.profiler import Profiler
 from engine.schedule import Phase, ScheduleError, System, ambiguities, resolve
 from engine.settings import Settings
@@ -58,7 +66,7 @@ class App:
         self.resources = Resources()
         self.settings = Settings()
         self.settings.listeners.append(self._setting_changed)
-        self.closers: list[Callable[[], None]] = []  # release GPU objects of features
+        self.closers: list[tuple[str | None, Callable[[], None]]] = []  # (owner, release)
         self.systems: list[System] = []
         self.order: list[System] = []
         self.registering: str | None = None  # the mod whose mod(app) is running
@@ -68,6 +76,11 @@ class App:
         self.strict_mods = strict_mods  # a mod's failure raises ModFailure instead of a drop
         self.failure: ModReport | None = None  # the failure raised under strict mods
         self.tick_hooks: list[Callable[[App], None]] = []  # called after every tick
+        self.mod_files: dict[str, Path] = {}  # mods loaded from files, by name
+        self.reloadables: list[tuple[str | None, Any]] = []  # (owner, program built by a pass)
+        self.hot_reload: HotReload | None = None  # set: watch and reload changed files
+        self._trial: str | None = None  # the mod replace_mod is loading again
+        self._preparing: str | None = None  # the owner of the pass being built
         self.clock = FixedClock(tick_rate)
         self.graph = FrameGraph()
         self.compiled: CompiledGraph | None = None
@@ -99,8 +112,9 @@ class App:
         self._graph_dirty = True
 
     def on_close(self, release: Callable[[], None]) -> None:
-        """Call `release` when the app closes (features free their GL objects there)."""
-        self.closers.append(release)
+        """Call `release` when the app closes (features free their GL objects there); what
+        a mod's pass registers while it builds is released early if the mod is replaced."""
+        self.closers.append((self._preparing or self.registering, release))
 
     def use(self, *plugins: Plugin) -> App:
         """Apply plugins (functions that add systems, passes and entities)."""
@@ -110,7 +124,7 @@ class App:
 
     def add_system(self, system: System) -> System:
         """Register a system; while a mod registers, the system belongs to that mod."""
-        if self.started:
+        if self.started and self._trial is None:
             raise ScheduleError(f"cannot add system {system.name!r} after the app started",
                                 (system.name,))
         if any(s.name == system.name for s in self.systems):
@@ -138,6 +152,8 @@ class App:
         if mod in self.dropped:
             return
         report = ModReport(mod, stage, message, self.clock.tick + int(self._ticking))
+        if mod == self._trial:  # its new version failed: replace_mod restores the old one
+            raise ReloadFailed(report)
         if self.strict_mods:
             self.failure = report
             raise ModFailure(report)
@@ -160,6 +176,112 @@ class App:
         for s in self.order:
             s.mod_dropped(self, mod)
         self._graph_dirty = True
+
+    def replace_mod(self, mod: str, fn: Plugin) -> None:
+        """Swap the running mod `mod` (or the dropped one) for the registration `fn` (its
+        file changed): its systems, passes and settings groups go, `fn(app)` adds the new
+        ones, whose settings take the old values where the keys match; the schedule is
+        resolved and the graph compiled again. If any of that fails, everything is put back
+        as it was and `ReloadFailed` (or the error) is raised: the old version keeps running.
+
+        Entities and resources the old version made stay (a mod's `mod(app)` that creates
+        them should look for them first).
+        """
+        if not self.started:
+            self.start()
+        groups = [g for g in self.mod_settings.get(mod, ()) if g in self.settings.groups]
+        kept = {f"{g}.{f.name}": getattr(self.settings.groups[g], f.name)
+                for g in groups for f in fields(self.settings.groups[g])}
+        saved = (list(self.systems), list(self.order), list(self.graph.passes),
+                 {g: self.settings.groups[g] for g in groups}, dict(self.settings.changed),
+                 set(self.graph.disabled_features), list(self.mod_settings.get(mod, ())),
+                 mod in self.dropped, len(self.closers), len(self.reloadables))
+        old_systems = [s for s in self.systems if s.owner == mod]
+        self.systems = [s for s in self.systems if s.owner != mod]
+        for p in [p for p in self.graph.passes if p.owner == mod]:
+            self.graph.remove_pass(p.name)
+        for g in groups:
+            self.settings.remove(g)
+        self.dropped.discard(mod)
+        set_up: list[System] = []
+        self._trial = mod
+        try:
+            self._register_again(mod, fn, kept)
+            self.order = resolve(self.systems)
+            self._check_ambiguities()
+            for system in self.order:
+                if system.owner == mod:
+                    with checking(f"system {system.name!r}", system.reads, system.writes), \
+                            TimeBudget(mod_budget(self), f"system {system.name!r}"):
+                        system.setup(self)
+                    set_up.append(system)
+            if self.gl is not None or self.graph.passes:
+                self.compile_graph()
+        except BaseException:
+            self._trial = None
+            for system in set_up:
+                try:
+                    system.teardown(self)
+                except Exception:  # already failing; the old version is what matters
+                    pass
+            self._release_since(saved[8], saved[9])
+            for g in self.mod_settings.get(mod, ()):
+                self.settings.remove(g)
+            (self.systems, self.order, self.graph.passes, old_groups, changed, disabled,
+             self.mod_settings[mod], was_dropped) = saved[:8]
+            self.settings.groups.update(old_groups)
+            self.settings.changed = changed
+            self.graph.disabled_features = disabled
+            if was_dropped:
+                self.dropped.add(mod)
+            self._graph_dirty = True
+            raise
+        self._trial = None
+        for system in old_systems:
+            if not saved[7]:  # a dropped mod's systems were torn down when it was dropped
+                try:
+                    system.teardown(self)
+                except Exception as exc:
+                    self.mod_reports.append(ModReport(mod, f"teardown of {system.name!r}",
+                                                      f"{type(exc).__name__}: {exc}",
+                                                      self.clock.tick))
+        self._release_owned(mod, saved[8], saved[9])
+
+    def _register_again(self, mod: str, fn: Plugin, kept: dict[str, Any]) -> None:
+        """Run `fn(app)` as mod `mod`'s registration and give its settings the `kept` values
+        whose keys still exist (a value the new range refuses falls back to the default)."""
+        self.registering = self.graph.registering = mod
+        before = set(self.settings.groups)
+        try:
+            with TimeBudget(mod_budget(self) * LOAD_BUDGET_FACTOR, f"mod {mod!r} registration"):
+                fn(self)
+        finally:
+            self.registering = self.graph.registering = None
+            self.mod_settings[mod] = sorted(set(self.settings.groups) - before)
+        known = set(self.settings.keys())
+        for key, value in kept.items():
+            if key in known and key.split(".", 1)[0] in self.mod_settings[mod]:
+                try:
+                    self.settings.set(key, value)
+                except TerraError:
+                    pass
+
+    def _release_since(self, closers: int, reloadables: int) -> None:
+        """Release what was built after the first `closers` releases were registered."""
+        for _, release in reversed(self.closers[closers:]):
+            release()
+        del self.closers[closers:]
+        del self.reloadables[reloadables:]
+
+    def _release_owned(self, mod: str, closers: int, reloadables: int) -> None:
+        """Release what `mod`'s old version built (the first `closers` releases)."""
+        old = [c for c in self.closers[:closers] if c[0] == mod]
+        for _, release in reversed(old):
+            release()
+        self.closers = [c for c in self.closers[:closers] if c[0] != mod] + \
+            self.closers[closers:]
+        self.reloadables = [r for r in self.reloadables[:reloadables] if r[0] != mod] + \
+            self.reloadables[reloadables:]
 
     # --- running ----------------------------------------------------------
 
@@ -212,15 +334,19 @@ class App:
         for decl in compiled.passes:
             if decl.prepare is None or decl.prepared:
                 continue
+            self._preparing = decl.owner
             try:
-                with unchecked():
+                with unchecked(), collecting() as built:
                     decl.prepare(self.gl)
                 decl.prepared = True
+                self.reloadables += [(decl.owner, obj) for obj in built]
             except Exception as exc:
                 if decl.owner is None:
                     raise
                 self.drop_mod(decl.owner, f"pass {decl.name!r}", f"{type(exc).__name__}: {exc}")
                 return False
+            finally:
+                self._preparing = None
         return True
 
     def compile_graph(self, output_size: tuple[int, int] | None = None,
@@ -283,6 +409,8 @@ class App:
         """Advance by `frame_dt` seconds: due ticks, then the RENDER systems; return ticks run."""
         if not self.started:
             self.start()
+        if self.hot_reload is not None and self.gl is not None:
+            self.hot_reload.poll(self)
         ticks = self.clock.advance(frame_dt)
         with self.profiler.span("frame", "frame"):
             for _ in range(ticks):
@@ -378,7 +506,7 @@ class App:
         if self.runtime is not None:
             self.runtime.release()
             self.runtime = None
-        for release in reversed(self.closers):
+        for _, release in reversed(self.closers):
             release()
         self.closers.clear()
         if esper.current_world == self.world:

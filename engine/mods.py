@@ -9,6 +9,9 @@ state hash or its teardown, or runs past its time budget (setting `mods.budget_m
 system or pass call, ten times that for import and registration) is dropped with a
 `ModReport` naming it; the engine keeps running without it. With strict mods
 (`--strict-mods`) the app raises `ModFailure` instead.
+
+A mod loaded from a file is remembered in `app.mod_files`, so that a changed file can be
+loaded again while the app runs (engine.hot_reload, `App.replace_mod`).
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ if TYPE_CHECKING:
     from engine.app import App
 
 __all__ = ["ENTRY_POINT_GROUP", "load_mods", "apply_mod", "mod_budget", "DEFAULT_BUDGET_MS",
-           "ModSettings", "ModReport", "ModFailure"]
+           "ModSettings", "ModReport", "ModFailure", "ReloadFailed", "load_file"]
 
 ENTRY_POINT_GROUP = "terra.mods"
 DEFAULT_BUDGET_MS = 500.0  # per call of a mod's system; headless CPU rendering is slow
@@ -58,6 +61,14 @@ class ModReport:
 
 class ModFailure(TerraError):
     """A mod failed while mods are strict (`--strict-mods`); `report` says which and why."""
+
+    def __init__(self, report: ModReport) -> None:
+        super().__init__(f"mod {report.name!r} failed at {report.stage}: {report.cause}")
+        self.report = report
+
+
+class ReloadFailed(TerraError):
+    """A changed mod failed to load again; `report` says where. The previous version runs."""
 
     def __init__(self, report: ModReport) -> None:
         super().__init__(f"mod {report.name!r} failed at {report.stage}: {report.cause}")
@@ -113,7 +124,8 @@ def load_mods(app: App, paths: Iterable[str | Path] = (), use_entry_points: bool
             candidates.append((ep.name, ep.load))
     for path in paths:
         p = Path(path)
-        candidates.append((p.stem, functools.partial(_load_file, p)))
+        app.mod_files[p.stem] = p.resolve()
+        candidates.append((p.stem, functools.partial(load_file, p)))
     for name, load in candidates:
         try:
             with TimeBudget(mod_budget(app) * LOAD_BUDGET_FACTOR, f"mod {name!r} import"):
@@ -126,8 +138,8 @@ def load_mods(app: App, paths: Iterable[str | Path] = (), use_entry_points: bool
     return loaded
 
 
-def _load_file(path: Path) -> Callable[[App], None]:
-    """Import a mod file and return its `mod` function."""
+def load_file(path: Path) -> Callable[[App], None]:
+    """Import a mod file (afresh each call) and return its `mod` function."""
     if not path.is_file():
         raise FileNotFoundError(f"no mod file {path}")
     spec = importlib.util.spec_from_file_location(f"terra_mod_{path.stem}", path)

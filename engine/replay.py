@@ -15,7 +15,10 @@ A replay file is versioned text (never pickle):
     end 600 3b0c...
 
 `e` lines are the input events of a tick, `h` lines the state hashes after
-that tick, and `end` closes the file with the number of hash lines and a
+that tick, `r` lines (`r 300 mod glow`, `r 42 shader post/x.frag`) the files reloaded
+while playing (engine.hot_reload) before that tick: a replay cannot reproduce a mod's
+live edit and refuses such a file; a shader's only changes pixels and is ignored. `end`
+closes the file with the number of hash lines and a
 checksum of everything above it. `engine`, `opencl` and `numpy` say what the
 recording ran on (engine.machine; a version 1 file has none of them: unknown),
 so that a divergence on another machine names the differences too. Replaying
@@ -50,6 +53,7 @@ MAX_LINE = 1 << 20  # bytes in one line (the config line is the longest)
 MAX_EVENTS_PER_TICK = 1000
 MAX_FILE_BYTES = 512 << 20
 MAX_MACHINE_TEXT = 1000  # characters of an engine/opencl/numpy line's value
+MAX_RELOADS = 100_000  # `r` lines
 
 
 class ReplayError(TerraError):
@@ -72,6 +76,7 @@ class Recording:
     hashes: dict[int, dict[str, str]] = field(default_factory=dict)
     modified: bool = False  # the file's checksum did not match its content
     machine: Machine = field(default_factory=Machine)  # what it was recorded on
+    reloads: list[tuple[int, str, str]] = field(default_factory=list)  # (tick, kind, name)
 
     def expected_hash_ticks(self) -> list[int]:
         """The ticks after which a hash line must exist."""
@@ -85,7 +90,11 @@ class Recording:
         lines += [f"seed {self.seed}",
                  f"config {json.dumps(self.config, sort_keys=True)}",
                  f"hash-every {self.hash_every}", f"ticks {self.ticks}"]
+        reloads: dict[int, list[str]] = {}
+        for tick, kind, name in self.reloads:
+            reloads.setdefault(tick, []).append(f"r {tick} {kind} {name}")
         for t in range(self.ticks):
+            lines += reloads.get(t, [])
             lines += [f"e {t} " + " ".join(ev) for ev in self.events.get(t, ())]
             if t in self.hashes:
                 lines.append(f"h {t} " + " ".join(f"{k}={v}" for k, v in self.hashes[t].items()))
@@ -175,6 +184,14 @@ class Recording:
             self.ticks = int(rest)
             if not 0 <= self.ticks <= MAX_TICKS:
                 raise ValueError(f"ticks must be 0..{MAX_TICKS}")
+        elif word == "r":
+            tick_text, kind, name = rest.split(" ", 2)
+            if not 0 <= int(tick_text) < self.ticks:
+                raise ValueError(f"tick {tick_text} outside 0..{self.ticks - 1}")
+            if kind not in ("mod", "shader") or not name.isprintable() or \
+                    len(name) > MAX_MACHINE_TEXT or len(self.reloads) >= MAX_RELOADS:
+                raise ValueError(f"a reload is 'r TICK mod|shader NAME' (at most {MAX_RELOADS})")
+            self.reloads.append((int(tick_text), kind, name))
         elif word in ("e", "h"):
             tick_text, *items = rest.split(" ")
             tick = int(tick_text)
@@ -234,6 +251,8 @@ class Recorder:
         self.recording = Recording(seed=app.seed, config=app.config, hash_every=hash_every)
         self.source = source
         self.start_tick = app.clock.tick
+        watch = getattr(app, "hot_reload", None)
+        self.reloads_seen = len(watch.events) if watch is not None else 0
         app.resources[InputSource] = self
         app.tick_hooks.append(self._after_tick)
 
@@ -258,12 +277,17 @@ class Recorder:
         """
         rec = self.recording
         rec.machine = this_machine(app)
+        watch = getattr(app, "hot_reload", None)
+        if watch is not None:  # a reload before the next tick: noted at that tick
+            rec.reloads = [(e.tick - self.start_tick, e.kind, e.name)
+                           for e in watch.events[self.reloads_seen:] if e.error is None]
         if interrupted:
             last = max(rec.hashes, default=-1)
             rec.ticks = last + 1
             rec.events = {t: e for t, e in rec.events.items() if t <= last}
         elif rec.ticks and rec.ticks - 1 not in rec.hashes:
             rec.hashes[rec.ticks - 1] = app.state_hashes()
+        rec.reloads = [r for r in rec.reloads if r[0] < rec.ticks]  # after the last tick: none
         if self._after_tick in app.tick_hooks:
             app.tick_hooks.remove(self._after_tick)
         return rec
@@ -297,6 +321,13 @@ def verify(rec: Recording, make_app: Callable[[Recording], Any]) -> tuple[Diverg
     A divergence names the fields of `rec.machine` that differ from this machine's.
     """
     missing = [t for t in rec.expected_hash_ticks() if t not in rec.hashes]
+    edits = [(t, name) for t, kind, name in rec.reloads if kind == "mod"]
+    if edits:
+        t, name = edits[0]
+        raise ReplayError(f"mod {name!r} was reloaded from its edited file before tick {t} of "
+                          f"the recording ({len(edits)} mod reload(s) in all): a replay cannot "
+                          "reproduce a live edit; record again with `terra play --no-watch` "
+                          "or without editing mods")
     try:
         app = make_app(rec)
     except (TypeError, ValueError, KeyError) as exc:

@@ -8,7 +8,8 @@ Everything it changes goes through `app.settings.set` (which recompiles the grap
 feature is switched) or `show_buffers`; tests drive it directly.
 
 `ui.menu` (feature `menu`, F1) draws the model with ImGui; `ui.hud` (feature `hud`, F2)
-shows fps, frame time and the last frame's per-pass times from the profiler. Both run
+shows fps, frame time and the last frame's per-pass times from the profiler; both show the
+errors of shaders and mods that failed to reload (`reload_errors`). Both run
 headless (`terra render --menu --hud`). `MenuSystem` applies the scene controls to the
 sun and the camera and turns F1/F2 presses into the two settings.
 """
@@ -32,7 +33,7 @@ from engine.settings import SettingsGroup, setting
 from systems.ui import BufferView, show_buffers, view_tiles
 
 __all__ = ["MenuSettings", "HudSettings", "MenuModel", "Widget", "SceneControls", "MenuSystem",
-           "FrameStats", "UiInput", "menu"]
+           "FrameStats", "UiInput", "menu", "reload_errors"]
 
 
 @dataclass(slots=True)
@@ -269,12 +270,27 @@ class _Overlay:
         self.renderer.render(imgui.get_draw_data(), ctx.fbo, ctx.size)
 
 
+def reload_errors(app: App) -> list[str]:
+    """The errors of files that failed to reload (`file:line: ...`), one line each."""
+    watch = app.hot_reload
+    if watch is None:
+        return []
+    return [f"{what}: {' | '.join(ln.strip() for ln in error.splitlines() if ln.strip())}"
+            for what, error in sorted(watch.errors.items())]
+
+
+def _error_lines(app: App, imgui: Any) -> None:
+    for line in reload_errors(app):
+        imgui.text_colored((1.0, 0.35, 0.3, 1.0), line)
+
+
 def _build_menu(model: MenuModel, imgui: Any, size: tuple[int, int]) -> None:
     """The menu window: a settings tab and a buffer-view tab."""
     first = imgui.Cond_.first_use_ever
     imgui.set_next_window_pos((8, 8), first)
     imgui.set_next_window_size((min(340.0, max(200.0, 0.45 * size[0])), size[1] - 16), first)
     imgui.begin("Graphics (F1)")
+    _error_lines(model.app, imgui)
     imgui.push_item_width(-100.0)  # leave room for the labels
     if imgui.begin_tab_bar("tabs"):
         if imgui.begin_tab_item("Settings")[0]:
@@ -332,6 +348,7 @@ def _build_hud(app: App, stats: FrameStats, imgui: Any, size: tuple[int, int]) -
              | imgui.WindowFlags_.no_inputs)
     imgui.begin("hud", None, flags)
     imgui.text(f"{stats.fps:6.1f} fps  {stats.frame_ms:7.2f} ms")
+    _error_lines(app, imgui)
     passes = app.profiler.last_frame("gpu") or app.profiler.last_frame("pass")
     if not app.profiler.enabled:
         imgui.text("per-pass times: profiler off")

@@ -8,6 +8,9 @@ source-string number, so a compile error `0:12(3): ...` is reported as
 A file (and each file it includes) is looked up under the caller's `root` first, then
 under `shaders/`: a mod passes its own folder, so its shader sits beside its `.py` and
 still includes `common/...` from the engine.
+
+`build_program` also returns every file a program was made of (includes too), so that a
+watcher can rebuild it when one changes (engine.hot_reload).
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ from typing import Any
 from engine.errors import TerraError
 from engine.paths import ROOT, SHADERS
 
-__all__ = ["ShaderError", "ShaderSource", "preprocess", "load_program"]
+__all__ = ["ShaderError", "ShaderSource", "preprocess", "load_program", "build_program"]
 
 _STAGE = re.compile(r"^(vertex|fragment|geometry)_shader$", re.MULTILINE)
 _INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$')
@@ -38,6 +41,7 @@ class ShaderSource:
 
     text: str
     files: list[str] = field(default_factory=list)
+    paths: list[Path] = field(default_factory=list)  # the same files, resolved
 
     def locate(self, log: str) -> str:
         """Rewrite driver log lines `N:LINE(...)` as `file:LINE:` using the file table."""
@@ -101,6 +105,7 @@ def _expand(root: Path, rel: Path, src: ShaderSource, stack: tuple[str, ...]) ->
         raise ShaderError(f"{name}: #include cycle: {' -> '.join((*stack, name))}")
     index = len(src.files)
     src.files.append(name)
+    src.paths.append(file.resolve())
     lines = [f"#line 1 {index}"]
     for number, line in enumerate(file.read_text().splitlines(), start=1):
         m = _INCLUDE.match(line)
@@ -118,6 +123,12 @@ def load_program(gl: Any, vertex: str, fragment: str, defines: dict[str, object]
                  geometry: str | None = None, root: Path = SHADERS) -> Any:
     """Compile and link a program from shader files (found under `root`, else `shaders/`);
     errors name the original file and line."""
+    return build_program(gl, vertex, fragment, defines, geometry, root)[0]
+
+
+def build_program(gl: Any, vertex: str, fragment: str, defines: dict[str, object] | None = None,
+                  geometry: str | None = None, root: Path = SHADERS) -> tuple[Any, list[Path]]:
+    """`load_program`, and the resolved paths of every file the program was made of."""
     stages = {"vertex_shader": vertex, "fragment_shader": fragment}
     if geometry:
         stages["geometry_shader"] = geometry
@@ -125,8 +136,9 @@ def load_program(gl: Any, vertex: str, fragment: str, defines: dict[str, object]
 
     defines = {**shader_defines(), **(defines or {})}
     sources = {k: preprocess(v, defines, root) for k, v in stages.items()}
+    paths = list(dict.fromkeys(p for s in sources.values() for p in s.paths))
     try:
-        return gl.program(**{k: s.text for k, s in sources.items()})
+        return gl.program(**{k: s.text for k, s in sources.items()}), paths
     except Exception as exc:  # moderngl.Error carries the driver log
         log = str(exc)
         m = _STAGE.search(log)  # moderngl names the failing stage on a line of its own

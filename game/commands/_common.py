@@ -98,6 +98,21 @@ def report_mods(app: object) -> None:
     app._mod_reports_printed = len(reports)  # type: ignore[attr-defined]
 
 
+def report_reloads(app: object) -> None:
+    """Print each reload once: what was reloaded on stdout, a failure (`file:line: ...`)
+    on stderr, each on one line."""
+    import sys
+
+    watch = getattr(app, "hot_reload", None)
+    if watch is None:
+        return
+    done = getattr(app, "_reloads_printed", 0)
+    for event in watch.events[done:]:
+        line = " | ".join(ln.strip() for ln in str(event).splitlines() if ln.strip())
+        print(f"terra: {line}", file=sys.stderr if event.error else sys.stdout, flush=True)
+    app._reloads_printed = len(watch.events)  # type: ignore[attr-defined]
+
+
 def check_streamed_blocks(app: object) -> None:
     """Raise a `TerraError` naming the blocks the terrain stream found damaged (drawn as sea)."""
     try:

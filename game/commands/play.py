@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 
 from game.commands._checks import int_in, output_file
-from game.commands._common import add_app_arguments, report_mods, scene_config
+from game.commands._common import add_app_arguments, report_mods, report_reloads, scene_config
 
 __all__ = ["register"]
 
@@ -25,6 +25,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="record the live input and state hashes into a replay file")
     p.add_argument("--screenshot", type=Path, default=None,
                    help="save the window's last frame to this PNG when quitting")
+    p.add_argument("--no-watch", action="store_true",
+                   help="do not reload shaders and --mod files when they change on disk")
     p.set_defaults(func=run_play)
 
     p = sub.add_parser("demo", help="the demo: a window with a display, else headless frames",
@@ -62,12 +64,19 @@ def run_play(args: argparse.Namespace) -> int:
     app.resources[Window] = window
     app.profiler.enabled = True  # per-pass times for the HUD (F2), the last frames only
     app.profiler.keep_frames = 4
+    if not getattr(args, "no_watch", False):
+        from engine.hot_reload import HotReload
+
+        app.hot_reload = HotReload()
     frame_times: list[float] = []
     recorder = None
     try:
         app.start()
         report_mods(app)
         print(start_line(app, window.gl, tuple(window.size), config), flush=True)
+        if app.hot_reload is not None:
+            print("terra play: reloading shaders and --mod files when they change "
+                  "(--no-watch: off)", flush=True)
         if args.record:
             from engine.replay import Recorder
 
@@ -110,6 +119,7 @@ def _frame_loop(app, window, frames: int,  # type: ignore[no-untyped-def]
         now = time.perf_counter()
         app.frame(now - last)
         report_mods(app)  # a mod dropped this frame: its one line now
+        report_reloads(app)
         frame_times.append(now - last)
         last = now
         shown += 1
