@@ -1,0 +1,374 @@
+"""Hot reload while playing: the frame loop `terra play` runs (App.frame with a file watch)
+rebuilds a mod's shader and swaps in its edited Python file at the next frame; a broken
+edit keeps the previous picture and puts `file:line` in the HUD's errors; fixing the file
+recovers. Recordings note reloads; a replay refuses a mod's live edit."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from engine.hot_reload import FileWatch, HotReload, python_error
+from engine.replay import Recording, ReplayError, verify
+from game.scene import build_app
+from systems.menu import reload_errors
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# An LDR effect painting the picture `u_colour` times `tint.strength`, from tint.frag.
+TINT_PY = """
+    from dataclasses import dataclass
+    from pathlib import Path
+
+    from engine.gpu.handles import LDR
+    from engine.gpu.resources import LdrSlot, Stage
+    from engine.settings import SettingsGroup, setting
+    from systems.post import fullscreen_effect
+
+    COLOUR = {colour}
+
+
+    @dataclass(slots=True)
+    class TintSettings(SettingsGroup):
+        group = "tint"
+        strength: float = setting(1.0, "how bright", range=(0.0, 1.0))
+
+
+    def mod(app):
+        s = app.settings.add(TintSettings)
+        {extra}
+        fullscreen_effect(app, "tint", "tint.frag", stage=Stage.LDR_POST, slot=LdrSlot.GRADE,
+                          source=LDR, root=Path(__file__).parent,
+                          uniforms=lambda: {{"u_colour": COLOUR, "u_strength": s.strength}})
+"""
+
+TINT_FRAG = """in vec2 v_uv;
+uniform sampler2D t_source;
+uniform vec3 u_colour;
+uniform float u_strength;
+out vec4 o_colour;
+
+void main() {
+    vec4 c = texture(t_source, v_uv);
+    o_colour = vec4(u_colour * u_strength * WEIGHT + 0.0 * c.rgb, 1.0);
+}
+"""
+
+
+def _write(path: Path, text: str) -> None:
+    """Write a new version; a coarse file clock must still see a new time."""
+    before = path.stat().st_mtime_ns if path.exists() else 0
+    path.write_text(text)
+    if path.stat().st_mtime_ns <= before:
+        os.utime(path, ns=(before + 1_000_000, before + 1_000_000))
+
+
+def _mod_source(colour: str = "(1.0, 0.0, 0.0)", extra: str = "pass") -> str:
+    return textwrap.dedent(TINT_PY).format(colour=colour, extra=extra)
+
+
+def _frag(weight: str = "1.0") -> str:
+    return TINT_FRAG.replace("WEIGHT", weight)
+
+
+@pytest.fixture
+def tint(tmp_path):
+    py, frag = tmp_path / "tint.py", tmp_path / "tint.frag"
+    _write(py, _mod_source())
+    _write(frag, _frag())
+    return py, frag
+
+
+def _app(gl_ctx, py: Path):
+    app = build_app(gl=gl_ctx, size=(64, 36), mods=[py], use_entry_points=False,
+                    script="idle", config={"scene": "mesh"})
+    app.hot_reload = HotReload(interval=0.0)  # look every frame
+    return app
+
+
+def _picture(app) -> np.ndarray:
+    app.frame(1 / 60)
+    return app.runtime.read_output()[..., :3].astype(np.float32)
+
+
+def _mean(app) -> np.ndarray:
+    return _picture(app).reshape(-1, 3).mean(axis=0)
+
+
+def _within_two_frames(app, wanted) -> np.ndarray:
+    for _ in range(2):
+        colour = _mean(app)
+        if wanted(colour):
+            return colour
+    raise AssertionError(f"two frames after the edit the picture is still {colour}")
+
+
+@pytest.mark.gl
+def test_an_edited_shader_changes_the_next_frames_and_a_broken_edit_keeps_the_old_one(
+        gl_ctx, tint):
+    py, frag = tint
+    app = _app(gl_ctx, py)
+    try:
+        red = _mean(app)
+        assert red[0] > 200 and red[1] < 30 and red[2] < 30
+        _write(frag, _frag("0.5"))  # half as bright
+        half = _within_two_frames(app, lambda c: abs(c[0] - red[0] / 2) < 20)
+        assert not reload_errors(app)
+
+        broken = _frag("0.5").replace("vec4 c = texture(t_source, v_uv);",
+                                      "vec4 c = texture(t_source, v_uv);\n    not glsl here;")
+        _write(frag, broken)
+        for _ in range(3):
+            assert np.allclose(_mean(app), half, atol=2)  # the previous program still runs
+        (error,) = reload_errors(app)
+        line = broken.splitlines().index("    not glsl here;") + 1
+        assert f"{frag.resolve().as_posix()}:{line}:" in error, error
+        assert not app.mod_reports  # not dropped: the old version is running
+        events = app.hot_reload.events
+        assert events[0].error is None and events[-1].error is not None
+
+        _write(frag, _frag("1.0"))  # fixed
+        _within_two_frames(app, lambda c: abs(c[0] - red[0]) < 5)
+        assert not reload_errors(app)
+    finally:
+        app.close()
+
+
+@pytest.mark.gl
+def test_an_edited_mod_file_is_swapped_in_with_its_setting_value_kept(gl_ctx, tint):
+    py, _ = tint
+    app = _app(gl_ctx, py)
+    try:
+        app.settings.set("tint.strength", 0.5)
+        dim_red = _mean(app)
+        assert 100 < dim_red[0] < 160 and dim_red[2] < 30
+
+        _write(py, _mod_source(colour="(0.0, 0.0, 1.0)"))  # blue now
+        dim_blue = _within_two_frames(app, lambda c: c[2] > 100 and c[0] < 30)
+        assert abs(dim_blue[2] - dim_red[0]) < 5  # still at strength 0.5
+        assert app.settings.value("tint.strength") == 0.5
+        assert [s for s in app.graph.passes if s.owner == "tint"][0].name == "tint"
+        assert len([p for p in app.graph.passes if p.name == "tint"]) == 1
+
+        source = _mod_source(colour="(0.0, 1.0, 0.0)", extra="raise RuntimeError('half way')")
+        _write(py, source)
+        for _ in range(3):
+            assert np.allclose(_mean(app), dim_blue, atol=2)  # the previous version runs
+        (error,) = reload_errors(app)
+        line = source.splitlines().index("    raise RuntimeError('half way')") + 1
+        assert f"{py.resolve()}:{line}: RuntimeError: half way" in error, error
+        assert app.settings.value("tint.strength") == 0.5 and not app.mod_reports
+
+        _write(py, _mod_source(colour="(0.0, 1.0, 0.0)", extra="x = (")) # a syntax error
+        _mean(app)
+        (error,) = reload_errors(app)
+        assert f"{py.resolve()}:" in error and "SyntaxError" in error, error
+
+        _write(py, _mod_source(colour="(0.0, 1.0, 0.0)"))  # fixed: green, same strength
+        green = _within_two_frames(app, lambda c: c[1] > 100 and c[2] < 30)
+        assert abs(green[1] - dim_red[0]) < 5 and not reload_errors(app)
+    finally:
+        app.close()
+
+
+@pytest.mark.gl
+def test_a_mod_edit_that_breaks_its_shader_keeps_the_old_version(gl_ctx, tint):
+    py, _ = tint
+    app = _app(gl_ctx, py)
+    try:
+        red = _mean(app)
+        _write(py, _mod_source().replace('"tint.frag", stage', '"missing.frag", stage'))
+        for _ in range(2):
+            assert np.allclose(_mean(app), red, atol=2)
+        (error,) = reload_errors(app)
+        assert "missing.frag" in error and not app.mod_reports
+        assert [p.name for p in app.graph.passes if p.owner == "tint"] == ["tint"]
+        assert app.settings.value("tint.strength") == 1.0
+    finally:
+        app.close()
+
+
+@pytest.mark.gl
+def test_a_mod_dropped_at_start_loads_once_its_file_is_fixed(gl_ctx, tint):
+    py, _ = tint
+    _write(py, _mod_source(extra="raise RuntimeError('not yet')"))
+    app = _app(gl_ctx, py)
+    try:
+        before = _mean(app)
+        assert [r.name for r in app.mod_reports] == ["tint"]
+        _write(py, _mod_source())
+        _within_two_frames(app, lambda c: c[0] > 200 and c[1] < 30)
+        assert not np.allclose(before, _mean(app), atol=2)
+        assert "tint" not in app.dropped
+    finally:
+        app.close()
+
+
+def test_the_watch_looks_at_most_once_per_interval(tmp_path):
+    path = tmp_path / "a.frag"
+    path.write_text("one")
+    now = [0.0]
+    watch = FileWatch(interval=1.0, clock=lambda: now[0])
+    watch.watch(path)
+    assert watch.changed() == []
+    path.write_text("three")  # another size: a change even on a coarse file clock
+    now[0] = 0.5
+    assert watch.changed() == []  # too soon: not even a stat
+    now[0] = 1.5
+    assert watch.changed() == [path]
+    now[0] = 3.0
+    assert watch.changed() == []
+    path.unlink()  # an editor saving by rename: gone for a moment is a change too
+    now[0] = 4.5
+    assert watch.changed() == [path]
+
+
+def test_python_errors_name_the_line_in_the_mod_file(tmp_path):
+    path = tmp_path / "m.py"
+    path.write_text("x = 1\ny = (\n")
+    try:
+        compile(path.read_text(), str(path), "exec")
+    except SyntaxError as exc:
+        assert python_error(exc, path).startswith(f"{path}:2: SyntaxError: ")
+    try:
+        exec(compile("def f():\n    raise ValueError('no')\nf()\n", str(path), "exec"), {})
+    except ValueError as exc:
+        assert python_error(exc, path) == f"{path}:2: ValueError: no"
+    assert python_error(KeyError("k"), path) == f"{path}: KeyError: 'k'"
+
+
+def _recording(reloads: list[tuple[int, str, str]]) -> Recording:
+    rec = Recording(seed=3, config={"scene": "mesh"}, ticks=4, hash_every=4, reloads=reloads)
+    rec.hashes = {3: {"camera": "00ff"}}
+    return rec
+
+
+def test_recordings_keep_their_reloads_and_a_replay_refuses_a_mods_edit(tmp_path):
+    rec = _recording([(1, "shader", "post/tint.frag"), (2, "mod", "tint")])
+    again = Recording.loads(rec.dumps())
+    assert again.reloads == rec.reloads and not again.modified
+    with pytest.raises(ReplayError, match=r"mod 'tint' was reloaded .* before tick 2"):
+        verify(again, lambda r: pytest.fail("no app is built"))
+
+
+@pytest.mark.gl
+def test_a_recording_notes_reloads_replays_shader_ones_and_refuses_a_mods(gl_ctx, tint,
+                                                                          tmp_path):
+    from engine.input import InputSource
+    from engine.replay import Recorder
+    from game.commands.replay import _make_app
+
+    py, frag = tint
+
+    def record(edit) -> Recording:
+        app = _app(gl_ctx, py)
+        try:
+            app.start()
+            recorder = Recorder(app, app.resources[InputSource])  # as terra play --record
+            for _ in range(2):
+                _mean(app)
+            edit()
+            for _ in range(2):
+                _mean(app)
+            return recorder.finish(app)
+        finally:
+            app.close()
+
+    shader_only = record(lambda: _write(frag, _frag("0.5")))
+    with_mod = record(lambda: _write(py, _mod_source(colour="(0.0, 0.0, 1.0)")))
+    assert [r[1:] for r in shader_only.reloads] == [("shader", "tint.frag")]
+    assert [r[1:] for r in with_mod.reloads] == [("mod", "tint")]
+    assert 0 < with_mod.reloads[0][0] < with_mod.ticks
+    for rec, name in ((shader_only, "shader.replay"), (with_mod, "mod.replay")):
+        rec.save(tmp_path / name)
+    divergence, checks = verify(Recording.load(tmp_path / "shader.replay"),
+                                lambda rec: _make_app(rec, [py]))
+    assert divergence is None and checks > 0
+    with pytest.raises(ReplayError, match=r"mod 'tint' was reloaded from its edited file"):
+        verify(Recording.load(tmp_path / "mod.replay"), lambda rec: _make_app(rec, [py]))
+
+
+@pytest.mark.parametrize("line", ["r 9 mod tint", "r 1 texture a.png", "r 1 mod", "r x mod a"])
+def test_malformed_reload_lines_are_refused_with_their_line(line):
+    text = _recording([]).dumps().replace("ticks 4\n", f"ticks 4\n{line}\n")
+    with pytest.raises(ReplayError, match=r"replay:\d+: malformed line"):
+        Recording.loads(text)
+
+
+@pytest.fixture(scope="module")
+def display():
+    for number in range(160, 180):
+        if not os.path.exists(f"/tmp/.X11-unix/X{number}"):
+            break
+    server = subprocess.Popen(["Xvfb", f":{number}", "-screen", "0", "640x480x24", "-nolisten",
+                               "tcp"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 20
+    while not os.path.exists(f"/tmp/.X11-unix/X{number}") and time.monotonic() < deadline:
+        time.sleep(0.1)
+    yield f":{number}"
+    server.terminate()
+    server.wait(10)
+
+
+class _Lines:
+    """The lines a process writes to one of its pipes, read as they come."""
+
+    def __init__(self, pipe) -> None:
+        self.lines: list[str] = []
+        self.thread = threading.Thread(target=lambda: self.lines.extend(pipe), daemon=True)
+        self.thread.start()
+
+    def wait_for(self, proc, text: str, timeout: float = 120) -> bool:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and proc.poll() is None:
+            if any(text in line for line in self.lines):
+                return True
+            time.sleep(0.1)
+        return any(text in line for line in self.lines)
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(shutil.which("Xvfb") is None, reason="needs Xvfb (apt-get install xvfb)")
+@pytest.mark.parametrize("watch", [True, False], ids=["watching", "--no-watch"])
+def test_terra_play_reloads_an_edited_shader_unless_told_not_to(display, tint, watch):
+    py, frag = tint
+    env = {**os.environ, "DISPLAY": display, "PYTHONPATH": str(ROOT)}
+    env.pop("WAYLAND_DISPLAY", None)
+    proc = subprocess.Popen([sys.executable, "-m", "game.cli", "play", "--size", "96x54",
+                             "--scene", "mesh", "--no-entry-point-mods", "--mod", str(py),
+                             *([] if watch else ["--no-watch"])],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+                            env=env)
+    out, err = _Lines(proc.stdout), _Lines(proc.stderr)
+    try:
+        assert out.wait_for(proc, "terra play: 96x54"), err.lines
+        assert any("reloading shaders" in line for line in out.lines) == watch
+        broken = _frag().replace("void main() {", "void main() {\n    not glsl;")
+        _write(frag, broken)
+        line = broken.splitlines().index("    not glsl;") + 1
+        if watch:  # the error, with file and line, on stderr; then the fix is reloaded
+            assert err.wait_for(proc, f"{frag.resolve().as_posix()}:{line}:"), err.lines
+            _write(frag, _frag("0.5"))
+            assert out.wait_for(proc, "terra: reloaded shader tint.frag"), out.lines
+        else:  # some frames later nothing was reloaded
+            time.sleep(5)
+    finally:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+        proc.wait(60)
+    out.thread.join(10)
+    err.thread.join(10)
+    assert proc.returncode == 130 and not any("Traceback" in ln for ln in err.lines), err.lines
+    assert any("frames" in line for line in out.lines), out.lines
+    if not watch:
+        assert not [ln for ln in out.lines + err.lines if "reload" in ln and "terra:" in ln]
