@@ -36,7 +36,7 @@ from engine.errors import TerraError
 from engine.gpu.framegraph import CompiledGraph, FrameGraph
 from engine.gpu.graph_runtime import GraphRuntime
 from engine.gpu.resources import FrameGraphError
-from engine.hot_reload import HotReload, collecting
+from engine.hot_reload import HotReload, collecting, signature
 from engine.mods import LOAD_BUDGET_FACTOR, ModFailure, ModReport, ReloadFailed, mod_budget
 from engine.profiler import Profiler
 from engine.schedule import Phase, ScheduleError, System, ambiguities, resolve
@@ -77,6 +77,7 @@ class App:
         self.failure: ModReport | None = None  # the failure raised under strict mods
         self.tick_hooks: list[Callable[[App], None]] = []  # called after every tick
         self.mod_files: dict[str, Path] = {}  # mods loaded from files, by name
+        self.read_files: dict[Path, Any] = {}  # file -> its hot_reload.signature when read
         self.reloadables: list[tuple[str | None, Any]] = []  # (owner, program built by a pass)
         self.hot_reload: HotReload | None = None  # set: watch and reload changed files
         self._trial: str | None = None  # the mod replace_mod is loading again
@@ -340,6 +341,7 @@ class App:
                     decl.prepare(self.gl)
                 decl.prepared = True
                 self.reloadables += [(decl.owner, obj) for obj in built]
+                self.read_files.update((f, signature(f)) for obj in built for f in obj.files)
             except Exception as exc:
                 if decl.owner is None:
                     raise

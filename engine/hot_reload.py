@@ -25,7 +25,7 @@ if TYPE_CHECKING:
     from engine.app import App
 
 __all__ = ["Reloadable", "collecting", "built", "ReloadEvent", "FileWatch", "HotReload",
-           "python_error", "DEFAULT_INTERVAL"]
+           "python_error", "signature", "DEFAULT_INTERVAL"]
 
 DEFAULT_INTERVAL = 0.25  # seconds between two looks at the files
 
@@ -80,7 +80,8 @@ class ReloadEvent:
 Signature = tuple[int, int] | None
 
 
-def _signature(path: Path) -> Signature:
+def signature(path: Path) -> Signature:
+    """What tells a file's versions apart: its modification time and size (None: missing)."""
     try:
         st = os.stat(path)
     except OSError:  # deleted or renamed away mid-save: a change too
@@ -98,10 +99,11 @@ class FileWatch:
         self.files: dict[Path, Signature] = {}
         self._looked = -float("inf")
 
-    def watch(self, path: Path) -> None:
-        """Watch `path` from its present state on (no-op when watched already)."""
+    def watch(self, path: Path, read: Signature | bool = True) -> None:
+        """Watch `path` from the `signature` it had when it was read (default: now); a no-op
+        when watched already."""
         if path not in self.files:
-            self.files[path] = _signature(path)
+            self.files[path] = signature(path) if read is True else read  # type: ignore[assignment]
 
     def changed(self) -> list[Path]:
         """Files whose time or size changed since the last look (none before `interval`)."""
@@ -111,7 +113,7 @@ class FileWatch:
         self._looked = now
         out = []
         for path, old in self.files.items():
-            new = _signature(path)
+            new = signature(path)
             if new != old:
                 self.files[path] = new
                 out.append(path)
@@ -151,11 +153,11 @@ class HotReload:
 
     def poll(self, app: App) -> list[ReloadEvent]:
         """Reload what changed since the last look; return this call's events."""
-        for path in app.mod_files.values():
-            self.watch.watch(path)
         for _, obj in app.reloadables:
             for path in obj.files:
-                self.watch.watch(path)
+                self.watch.watch(path, app.read_files.get(path, True))
+        for path in app.mod_files.values():
+            self.watch.watch(path, app.read_files.get(path, True))
         changed = set(self.watch.changed())
         if not changed:
             return []

@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from engine.errors import TerraError
+from engine.hot_reload import signature
 from engine.settings import SettingsGroup, setting
 from engine.watchdog import TimeBudget
 
@@ -125,6 +126,7 @@ def load_mods(app: App, paths: Iterable[str | Path] = (), use_entry_points: bool
     for path in paths:
         p = Path(path)
         app.mod_files[p.stem] = p.resolve()
+        app.read_files[p.resolve()] = signature(p)  # before reading: an edit from now is seen
         candidates.append((p.stem, functools.partial(load_file, p)))
     for name, load in candidates:
         try:

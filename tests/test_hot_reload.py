@@ -214,6 +214,18 @@ def test_a_mod_dropped_at_start_loads_once_its_file_is_fixed(gl_ctx, tint):
         app.close()
 
 
+@pytest.mark.gl
+def test_an_edit_between_the_start_and_the_first_frame_is_seen(gl_ctx, tint):
+    py, frag = tint
+    app = _app(gl_ctx, py)
+    try:
+        app.start()  # builds the program; the watch first looks in the first frame
+        _write(frag, _frag("0.0"))
+        _within_two_frames(app, lambda c: c.max() < 5)
+    finally:
+        app.close()
+
+
 def test_the_watch_looks_at_most_once_per_interval(tmp_path):
     path = tmp_path / "a.frag"
     path.write_text("one")
