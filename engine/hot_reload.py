@@ -138,7 +138,11 @@ def python_error(exc: BaseException, path: Path) -> str:
             line = frames[-1]
             break
         e = e.__cause__ or e.__context__
-    where = f"{path}:{line}" if line else str(path)
+    try:  # as the command line named it: relative to the working folder when inside it
+        shown = path.resolve().relative_to(Path.cwd())
+    except ValueError:
+        shown = path
+    where = f"{shown}:{line}" if line else str(shown)
     message = exc.msg if isinstance(exc, SyntaxError) else str(exc)
     return f"{where}: {type(exc).__name__}: {message}"
 

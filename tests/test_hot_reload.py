@@ -257,6 +257,8 @@ def test_python_errors_name_the_line_in_the_mod_file(tmp_path):
     except ValueError as exc:
         assert python_error(exc, path) == f"{path}:2: ValueError: no"
     assert python_error(KeyError("k"), path) == f"{path}: KeyError: 'k'"
+    inside = ROOT / "game" / "mods" / "vignette.py"
+    assert python_error(KeyError("k"), inside) == "game/mods/vignette.py: KeyError: 'k'"
 
 
 def _recording(reloads: list[tuple[int, str, str]]) -> Recording:
@@ -308,6 +310,11 @@ def test_a_recording_notes_reloads_replays_shader_ones_and_refuses_a_mods(gl_ctx
     assert divergence is None and checks > 0
     with pytest.raises(ReplayError, match=r"mod 'tint' was reloaded from its edited file"):
         verify(Recording.load(tmp_path / "mod.replay"), lambda rec: _make_app(rec, [py]))
+    res = subprocess.run([sys.executable, "-m", "game.cli", "replay", str(tmp_path / "mod.replay"),
+                          "--verify"], capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr
+    (line,) = res.stderr.strip().splitlines()
+    assert line.startswith("terra replay: error: mod 'tint' was reloaded"), line
 
 
 @pytest.mark.parametrize("line", ["r 9 mod tint", "r 1 texture a.png", "r 1 mod", "r x mod a"])
