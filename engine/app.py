@@ -78,6 +78,7 @@ class App:
         self.tick_hooks: list[Callable[[App], None]] = []  # called after every tick
         self.mod_files: dict[str, Path] = {}  # mods loaded from files, by name
         self.read_files: dict[Path, Any] = {}  # file -> its hot_reload.signature when read
+        self.retry_files: dict[str, list[Path]] = {}  # a mod's failed shader's files
         self.reloadables: list[tuple[str | None, Any]] = []  # (owner, program built by a pass)
         self.hot_reload: HotReload | None = None  # set: watch and reload changed files
         self._trial: str | None = None  # the mod replace_mod is loading again
@@ -247,6 +248,7 @@ class App:
                                                       f"{type(exc).__name__}: {exc}",
                                                       self.clock.tick))
         self._release_owned(mod, saved[8], saved[9])
+        self.retry_files.pop(mod, None)
 
     def _register_again(self, mod: str, fn: Plugin, kept: dict[str, Any]) -> None:
         """Run `fn(app)` as mod `mod`'s registration and give its settings the `kept` values
@@ -345,6 +347,8 @@ class App:
             except Exception as exc:
                 if decl.owner is None:
                     raise
+                if getattr(exc, "paths", None):  # ShaderError: its fix can bring the mod back
+                    self.retry_files[decl.owner] = list(exc.paths)  # type: ignore[attr-defined]
                 self.drop_mod(decl.owner, f"pass {decl.name!r}", f"{type(exc).__name__}: {exc}")
                 return False
             finally:

@@ -4,7 +4,8 @@
 `interval` seconds, however often it is asked. `HotReload.poll(app)` runs at the start of
 a frame (`App.frame`): a changed shader file rebuilds every program made from it
 (`Reloadable.reload`, includes count); a changed mod file is imported again and swapped
-for the running mod (`App.replace_mod`), its settings' values kept where the names match.
+for the running mod (`App.replace_mod`), its settings' values kept where the names match;
+so is a mod whose shader failed (at start or in its new version) once that shader changes.
 A failed rebuild, import or registration keeps the previous version running; its error,
 `file:line: ...`, stays in `errors` (the HUD shows them) until the file is fixed.
 """
@@ -162,11 +163,17 @@ class HotReload:
                 self.watch.watch(path, app.read_files.get(path, True))
         for path in app.mod_files.values():
             self.watch.watch(path, app.read_files.get(path, True))
+        for paths in app.retry_files.values():
+            for path in paths:
+                self.watch.watch(path)
         changed = set(self.watch.changed())
         if not changed:
             return []
-        out = [self._mod(app, name, path) for name, path in list(app.mod_files.items())
-               if path in changed]
+        mods = [name for name, path in app.mod_files.items() if path in changed]
+        mods += [name for name, paths in app.retry_files.items()  # its shader was fixed?
+                 if changed & set(paths) and name in app.mod_files and name not in mods
+                 and (name in app.dropped or f"mod {name}" in self.errors)]
+        out = [self._mod(app, name, app.mod_files[name]) for name in mods]
         before = list(app.reloadables)  # a mod just swapped built its programs afresh
         for owner, obj in before:
             if (owner, obj) in app.reloadables and changed & set(obj.files):

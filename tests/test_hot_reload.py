@@ -194,6 +194,52 @@ def test_a_mod_edit_that_breaks_its_shader_keeps_the_old_version(gl_ctx, tint):
         assert "missing.frag" in error and not app.mod_reports
         assert [p.name for p in app.graph.passes if p.owner == "tint"] == ["tint"]
         assert app.settings.value("tint.strength") == 1.0
+
+        _write(py.with_name("missing.frag"), _frag("0.0"))  # the shader it wants: now there
+        _within_two_frames(app, lambda c: c.max() < 5)
+        assert not reload_errors(app)
+    finally:
+        app.close()
+
+
+@pytest.mark.gl
+def test_a_mod_dropped_for_its_shader_at_start_loads_once_the_shader_is_fixed(gl_ctx, tint):
+    py, frag = tint
+    _write(frag, _frag().replace("void main() {", "void main() {\n    not glsl;"))
+    app = _app(gl_ctx, py)
+    try:
+        _mean(app)
+        (report,) = app.mod_reports
+        assert report.name == "tint" and "tint.frag:8:" in report.message, report
+        _write(frag, _frag())
+        _within_two_frames(app, lambda c: c[0] > 200 and c[1] < 30)
+        assert "tint" not in app.dropped and not reload_errors(app)
+    finally:
+        app.close()
+
+
+@pytest.mark.gl
+def test_the_hud_and_the_menu_draw_the_reload_errors(gl_ctx, tint):
+    py, frag = tint
+    _write(frag, _frag("0.0"))  # a black picture: red pixels are the errors' text
+    app = build_app(gl=gl_ctx, size=(320, 180), mods=[py], use_entry_points=False,
+                    script="idle", config={"scene": "mesh",
+                                           "settings": {"hud.enabled": "true"}})
+    app.hot_reload = HotReload(interval=0.0)
+
+    def red_pixels() -> int:
+        rgb = _picture(app)
+        return int(((rgb[..., 0] > 120) & (rgb[..., 0] > rgb[..., 1] + 60)).sum())
+
+    try:
+        assert red_pixels() == 0
+        _write(frag, _frag("0.0").replace("void main() {", "void main() {\n    not glsl;"))
+        assert red_pixels() > 20  # the HUD's error line
+        app.settings.set("hud.enabled", False)
+        app.settings.set("menu.enabled", True)
+        assert red_pixels() > 20  # the menu's
+        _write(frag, _frag("0.0"))
+        assert red_pixels() == 0
     finally:
         app.close()
 

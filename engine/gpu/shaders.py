@@ -32,7 +32,15 @@ _LOCATIONS = (re.compile(r"^(\d+):(\d+)\(\d+\):\s*(.*)$"), re.compile(r"^(\d+)\(
 
 
 class ShaderError(TerraError):
-    """A shader failed to preprocess, compile or link; the message names file and line."""
+    """A shader failed to preprocess, compile or link; the message names file and line.
+
+    `paths` are the files involved (a missing one where it was looked for first): fixing
+    one of them may fix the shader.
+    """
+
+    def __init__(self, message: str, paths: list[Path] | tuple[Path, ...] = ()) -> None:
+        super().__init__(message)
+        self.paths = list(paths)
 
 
 @dataclass
@@ -99,10 +107,11 @@ def _expand(root: Path, rel: Path, src: ShaderSource, stack: tuple[str, ...]) ->
     if file is None:
         where = stack[-1] if stack else "shader loader"
         looked = "shaders/" if root == SHADERS else f"{_display(root)}/ or shaders/"
-        raise ShaderError(f"{where}: cannot find {rel.as_posix()} in {looked}")
+        raise ShaderError(f"{where}: cannot find {rel.as_posix()} in {looked}",
+                          [*src.paths, (root / rel).resolve()])
     name = _display(file)
     if name in stack:
-        raise ShaderError(f"{name}: #include cycle: {' -> '.join((*stack, name))}")
+        raise ShaderError(f"{name}: #include cycle: {' -> '.join((*stack, name))}", src.paths)
     index = len(src.files)
     src.files.append(name)
     src.paths.append(file.resolve())
@@ -113,7 +122,8 @@ def _expand(root: Path, rel: Path, src: ShaderSource, stack: tuple[str, ...]) ->
             lines.append(_expand(root, Path(m.group(1)), src, (*stack, name)))
             lines.append(f"#line {number + 1} {index}")
         elif line.lstrip().startswith("#version"):
-            raise ShaderError(f"{name}:{number}: remove #version; the loader adds it")
+            raise ShaderError(f"{name}:{number}: remove #version; the loader adds it",
+                              [*src.paths, file.resolve()])
         else:
             lines.append(line)
     return "\n".join(lines)
@@ -151,4 +161,4 @@ def build_program(gl: Any, vertex: str, fragment: str, defines: dict[str, object
                 located = src.locate(located)
         files = tuple(f"{f}:" for s in sources.values() for f in s.files)
         lines = [ln for ln in located.splitlines() if ln.startswith(files)] or [located.strip()]
-        raise ShaderError(f"{failing}: " + "\n".join(lines[:8])) from exc
+        raise ShaderError(f"{failing}: " + "\n".join(lines[:8]), paths) from exc
