@@ -181,6 +181,58 @@ def test_an_edited_mod_file_is_swapped_in_with_its_setting_value_kept(gl_ctx, ti
         app.close()
 
 
+# A mod with a system that logs its set-up and teardown, by version, beside itself.
+COUNTER_PY = """
+    from pathlib import Path
+
+    from engine.schedule import Phase, System
+
+    LOG = Path(__file__).with_name("log.txt")
+    VERSION = {version}
+
+
+    class Counter(System):
+        name = "counter"
+        phase = Phase.SIM
+
+        def setup(self, app):
+            with LOG.open("a") as f:
+                f.write(f"up {{VERSION}}\\n")
+
+        def teardown(self, app):
+            with LOG.open("a") as f:
+                f.write(f"down {{VERSION}}\\n")
+
+
+    def mod(app):
+        app.add_system(Counter())
+        {extra}
+"""
+
+
+@pytest.mark.gl
+def test_a_swapped_mod_tears_its_old_systems_down_and_sets_the_new_ones_up(gl_ctx, tmp_path):
+    py = tmp_path / "counter.py"
+    _write(py, textwrap.dedent(COUNTER_PY).format(version=1, extra="pass"))
+    app = _app(gl_ctx, py)
+    log = tmp_path / "log.txt"
+    try:
+        _mean(app)
+        _write(py, textwrap.dedent(COUNTER_PY).format(version=2, extra="pass"))
+        _mean(app)
+        assert log.read_text().split("\n")[:-1] == ["up 1", "up 2", "down 1"]
+        _write(py, textwrap.dedent(COUNTER_PY).format(version=3, extra="app.add_system(None)"))
+        _mean(app)  # fails after registering its system: version 2 stays, set up once
+        assert log.read_text().split("\n")[:-1] == ["up 1", "up 2", "down 1"]
+        assert [s.name for s in app.order].count("counter") == 1 and reload_errors(app)
+        ticks = app.clock.tick
+        _mean(app)
+        assert app.clock.tick > ticks and not app.mod_reports  # version 2 still ticks
+    finally:
+        app.close()
+    assert log.read_text().split("\n")[:-1] == ["up 1", "up 2", "down 1", "down 2"]
+
+
 @pytest.mark.gl
 def test_a_mod_edit_that_breaks_its_shader_keeps_the_old_version(gl_ctx, tint):
     py, _ = tint
