@@ -23,7 +23,7 @@ import hashlib
 import itertools
 import zlib
 from collections.abc import Callable, Iterable
-from dataclasses import fields
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -51,6 +51,25 @@ _ids = itertools.count()
 
 def _skip(ctx: Any) -> None:
     """What a dropped mod's pass does for the rest of the frame: nothing."""
+
+
+@dataclass(slots=True)
+class _Snapshot:
+    """What `App.replace_mod` puts back when a mod's new version fails: the lists as they
+    were, the mod's settings groups (their instances, values included), whether it was
+    dropped, and how many closers and reloadables there were (later ones are the new
+    version's)."""
+
+    systems: list[System]
+    order: list[System]
+    passes: list[Any]
+    groups: dict[str, Any]
+    changed: dict[str, Any]
+    disabled: set[str]
+    mod_groups: list[str]
+    dropped: bool
+    closers: int
+    reloadables: int
 
 
 class App:
@@ -194,10 +213,11 @@ class App:
         groups = [g for g in self.mod_settings.get(mod, ()) if g in self.settings.groups]
         kept = {f"{g}.{f.name}": getattr(self.settings.groups[g], f.name)
                 for g in groups for f in fields(self.settings.groups[g])}
-        saved = (list(self.systems), list(self.order), list(self.graph.passes),
-                 {g: self.settings.groups[g] for g in groups}, dict(self.settings.changed),
-                 set(self.graph.disabled_features), list(self.mod_settings.get(mod, ())),
-                 mod in self.dropped, len(self.closers), len(self.reloadables))
+        saved = _Snapshot(list(self.systems), list(self.order), list(self.graph.passes),
+                          {g: self.settings.groups[g] for g in groups},
+                          dict(self.settings.changed), set(self.graph.disabled_features),
+                          list(self.mod_settings.get(mod, ())), mod in self.dropped,
+                          len(self.closers), len(self.reloadables))
         old_systems = [s for s in self.systems if s.owner == mod]
         self.systems = [s for s in self.systems if s.owner != mod]
         for p in [p for p in self.graph.passes if p.owner == mod]:
@@ -226,28 +246,28 @@ class App:
                     system.teardown(self)
                 except Exception:  # already failing; the old version is what matters
                     pass
-            self._release_since(saved[8], saved[9])
+            self._release_since(saved.closers, saved.reloadables)
             for g in self.mod_settings.get(mod, ()):
                 self.settings.remove(g)
-            (self.systems, self.order, self.graph.passes, old_groups, changed, disabled,
-             self.mod_settings[mod], was_dropped) = saved[:8]
-            self.settings.groups.update(old_groups)
-            self.settings.changed = changed
-            self.graph.disabled_features = disabled
-            if was_dropped:
+            self.systems, self.order, self.graph.passes = saved.systems, saved.order, saved.passes
+            self.settings.groups.update(saved.groups)
+            self.settings.changed = saved.changed
+            self.graph.disabled_features = saved.disabled
+            self.mod_settings[mod] = saved.mod_groups
+            if saved.dropped:
                 self.dropped.add(mod)
             self._graph_dirty = True
             raise
         self._trial = None
         for system in old_systems:
-            if not saved[7]:  # a dropped mod's systems were torn down when it was dropped
+            if not saved.dropped:  # a dropped mod's systems were torn down when it was dropped
                 try:
                     system.teardown(self)
                 except Exception as exc:
                     self.mod_reports.append(ModReport(mod, f"teardown of {system.name!r}",
                                                       f"{type(exc).__name__}: {exc}",
                                                       self.clock.tick))
-        self._release_owned(mod, saved[8], saved[9])
+        self._release_owned(mod, saved.closers, saved.reloadables)
         self.retry_files.pop(mod, None)
 
     def _register_again(self, mod: str, fn: Plugin, kept: dict[str, Any]) -> None:

@@ -173,11 +173,21 @@ class HotReload:
         mods += [name for name, paths in app.retry_files.items()  # its shader was fixed?
                  if changed & set(paths) and name in app.mod_files and name not in mods
                  and (name in app.dropped or f"mod {name}" in self.errors)]
+        before = list(app.reloadables)  # not those a mod swapped in now builds afresh
         out = [self._mod(app, name, app.mod_files[name]) for name in mods]
-        before = list(app.reloadables)  # a mod just swapped built its programs afresh
+        results: dict[str, ReloadEvent] = {}  # one file can make several programs (defines)
         for owner, obj in before:
-            if (owner, obj) in app.reloadables and changed & set(obj.files):
-                out.append(self._shader(app, obj))
+            if (owner, obj) in app.reloadables and owner not in app.dropped and \
+                    changed & set(obj.files):
+                event = self._shader(app, obj)
+                if obj.label not in results or results[obj.label].error is None:
+                    results[obj.label] = event  # the first error of a file's programs wins
+        for label, event in results.items():
+            if event.error is None:
+                self.errors.pop(f"shader {label}", None)
+            else:
+                self.errors[f"shader {label}"] = event.error
+        out += results.values()
         live = {obj.label for _, obj in app.reloadables}
         for key in [k for k in self.errors if k.startswith("shader ") and k[7:] not in live]:
             del self.errors[key]  # its program is gone with the mod that built it
@@ -185,13 +195,10 @@ class HotReload:
         return out
 
     def _shader(self, app: App, obj: Any) -> ReloadEvent:
-        key = f"shader {obj.label}"
         try:
             obj.reload()
         except Exception as exc:
-            self.errors[key] = f"{type(exc).__name__}: {exc}"
-            return ReloadEvent(app.clock.tick, "shader", obj.label, self.errors[key])
-        self.errors.pop(key, None)
+            return ReloadEvent(app.clock.tick, "shader", obj.label, f"{type(exc).__name__}: {exc}")
         return ReloadEvent(app.clock.tick, "shader", obj.label)
 
     def _mod(self, app: App, name: str, path: Path) -> ReloadEvent:

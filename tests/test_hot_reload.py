@@ -343,6 +343,36 @@ def test_the_watch_looks_at_most_once_per_interval(tmp_path):
     assert watch.changed() == [path]
 
 
+def test_one_file_behind_two_programs_is_one_reload_failing_if_either_fails(tmp_path):
+    from types import SimpleNamespace
+
+    path = tmp_path / "x.frag"
+    path.write_text("v1")
+
+    class Program:
+        label = "x.frag"
+        files = [path]
+
+        def __init__(self, fails_on: str) -> None:
+            self.fails_on = fails_on
+
+        def reload(self) -> None:
+            if path.read_text() == self.fails_on:
+                raise ValueError(f"variant fails on {self.fails_on}")
+
+    app = SimpleNamespace(reloadables=[(None, Program("v2")), (None, Program("v3"))],
+                          mod_files={}, read_files={}, retry_files={}, dropped=set(),
+                          clock=SimpleNamespace(tick=0))
+    watch = HotReload(interval=0.0)
+    assert watch.poll(app) == []
+    for text, error in (("v2", "fails on v2"), ("v3", "fails on v3"), ("v4", None)):
+        _write(path, text)
+        (event,) = watch.poll(app)
+        assert event.name == "x.frag" and (event.error is None) == (error is None)
+        assert (error or "-") in (event.error or "-")
+        assert bool(watch.errors) == (error is not None)
+
+
 def test_python_errors_name_the_line_in_the_mod_file(tmp_path):
     path = tmp_path / "m.py"
     path.write_text("x = 1\ny = (\n")
