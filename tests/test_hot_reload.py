@@ -313,6 +313,22 @@ def test_a_mod_dropped_at_start_loads_once_its_file_is_fixed(gl_ctx, tint):
 
 
 @pytest.mark.gl
+def test_an_edited_include_rebuilds_the_programs_that_include_it(gl_ctx, tint):
+    py, frag = tint
+    include = frag.with_name("weight.glsl")
+    _write(include, "const float WEIGHT_OF_INCLUDE = 1.0;\n")
+    _write(frag, '#include "weight.glsl"\n' + _frag("WEIGHT_OF_INCLUDE"))
+    app = _app(gl_ctx, py)
+    try:
+        red = _mean(app)
+        assert red[0] > 200
+        _write(include, "const float WEIGHT_OF_INCLUDE = 0.0;\n")
+        _within_two_frames(app, lambda c: c.max() < 5)
+    finally:
+        app.close()
+
+
+@pytest.mark.gl
 def test_an_edit_between_the_start_and_the_first_frame_is_seen(gl_ctx, tint):
     py, frag = tint
     app = _app(gl_ctx, py)
