@@ -8,6 +8,9 @@ source-string number, so a compile error `0:12(3): ...` is reported as
 A file (and each file it includes) is looked up under the caller's `root` first, then
 under `shaders/`: a mod passes its own folder, so its shader sits beside its `.py` and
 still includes `common/...` from the engine.
+
+`build_program` also returns every file a program was made of (includes too), so that a
+watcher can rebuild it when one changes (engine.hot_reload).
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ from engine.errors import TerraError
 from engine.layouts import shader_defines
 from engine.paths import ROOT, SHADERS
 
-__all__ = ["ShaderError", "ShaderSource", "preprocess", "load_program"]
+__all__ = ["ShaderError", "ShaderSource", "preprocess", "load_program", "build_program"]
 
 _STAGE = re.compile(r"^(vertex|fragment|geometry)_shader$", re.MULTILINE)
 _INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$')
@@ -32,7 +35,15 @@ _LOCATIONS = (re.compile(r"^(\d+):(\d+)\(\d+\):\s*(.*)$"), re.compile(r"^(\d+)\(
 
 
 class ShaderError(TerraError):
-    """A shader failed to preprocess, compile or link; the message names file and line."""
+    """A shader failed to preprocess, compile or link; the message names file and line.
+
+    `paths` are the files involved (a missing one where it was looked for first): fixing
+    one of them may fix the shader.
+    """
+
+    def __init__(self, message: str, paths: list[Path] | tuple[Path, ...] = ()) -> None:
+        super().__init__(message)
+        self.paths = list(paths)
 
 
 @dataclass
@@ -41,6 +52,7 @@ class ShaderSource:
 
     text: str
     files: list[str] = field(default_factory=list)
+    paths: list[Path] = field(default_factory=list)  # the same files, resolved
 
     def locate(self, log: str) -> str:
         """Rewrite driver log lines `N:LINE(...)` as `file:LINE:` using the file table."""
@@ -98,12 +110,14 @@ def _expand(root: Path, rel: Path, src: ShaderSource, stack: tuple[str, ...]) ->
     if file is None:
         where = stack[-1] if stack else "shader loader"
         looked = "shaders/" if root == SHADERS else f"{_display(root)}/ or shaders/"
-        raise ShaderError(f"{where}: cannot find {rel.as_posix()} in {looked}")
+        raise ShaderError(f"{where}: cannot find {rel.as_posix()} in {looked}",
+                          [*src.paths, (root / rel).resolve()])
     name = _display(file)
     if name in stack:
-        raise ShaderError(f"{name}: #include cycle: {' -> '.join((*stack, name))}")
+        raise ShaderError(f"{name}: #include cycle: {' -> '.join((*stack, name))}", src.paths)
     index = len(src.files)
     src.files.append(name)
+    src.paths.append(file.resolve())
     lines = [f"#line 1 {index}"]
     for number, line in enumerate(file.read_text().splitlines(), start=1):
         m = _INCLUDE.match(line)
@@ -111,7 +125,8 @@ def _expand(root: Path, rel: Path, src: ShaderSource, stack: tuple[str, ...]) ->
             lines.append(_expand(root, Path(m.group(1)), src, (*stack, name)))
             lines.append(f"#line {number + 1} {index}")
         elif line.lstrip().startswith("#version"):
-            raise ShaderError(f"{name}:{number}: remove #version; the loader adds it")
+            raise ShaderError(f"{name}:{number}: remove #version; the loader adds it",
+                              [*src.paths, file.resolve()])
         else:
             lines.append(line)
     return "\n".join(lines)
@@ -121,17 +136,24 @@ def load_program(gl: moderngl.Context, vertex: str, fragment: str, defines: dict
                  geometry: str | None = None, root: Path = SHADERS) -> Any:
     """Compile and link a program from shader files (found under `root`, else `shaders/`);
     errors name the original file and line."""
+    return build_program(gl, vertex, fragment, defines, geometry, root)[0]
+
+
+def build_program(gl: moderngl.Context, vertex: str, fragment: str, defines: dict[str, object] | None = None,
+                  geometry: str | None = None, root: Path = SHADERS) -> tuple[Any, list[Path]]:
+    """`load_program`, and the resolved paths of every file the program was made of."""
     stages = {"vertex_shader": vertex, "fragment_shader": fragment}
     if geometry:
         stages["geometry_shader"] = geometry
 
     defines = {**shader_defines(), **(defines or {})}
     sources = {k: preprocess(v, defines, root) for k, v in stages.items()}
+    paths = list(dict.fromkeys(p for s in sources.values() for p in s.paths))
     try:
         text = {k: s.text for k, s in sources.items()}
         return gl.program(vertex_shader=text["vertex_shader"],
                           fragment_shader=text["fragment_shader"],
-                          geometry_shader=text.get("geometry_shader"))
+                          geometry_shader=text.get("geometry_shader")), paths
     except Exception as exc:  # moderngl.Error carries the driver log
         log = str(exc)
         m = _STAGE.search(log)  # moderngl names the failing stage on a line of its own
@@ -144,4 +166,4 @@ def load_program(gl: moderngl.Context, vertex: str, fragment: str, defines: dict
                 located = src.locate(located)
         files = tuple(f"{f}:" for s in sources.values() for f in s.files)
         lines = [ln for ln in located.splitlines() if ln.startswith(files)] or [located.strip()]
-        raise ShaderError(f"{failing}: " + "\n".join(lines[:8])) from exc
+        raise ShaderError(f"{failing}: " + "\n".join(lines[:8]), paths) from exc
