@@ -9,16 +9,18 @@ frame-time breakdown (`frames.png`).
 from __future__ import annotations
 
 import json
+import math
 import time
 from collections import defaultdict
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-__all__ = ["Span", "Profiler"]
+__all__ = ["Span", "Profiler", "read_profile", "span_colours", "draw_frame_bars", "draw_legend"]
 
 
 @dataclass(slots=True)
@@ -135,15 +137,18 @@ class Profiler:
         system keeps only its own time outside the passes.
         """
         out: dict[int, dict[tuple[str, str], float]] = defaultdict(dict)
-        passes = [s for s in self.spans if s.category == "pass"]
+        passes: dict[int, list[Span]] = defaultdict(list)
+        for s in self.spans:
+            if s.category == "pass":
+                passes[s.frame].append(s)
         for s in self.spans:
             if s.category not in ("system", "pass"):
                 continue
             ms = s.duration_ns / 1e6
             if s.category == "system":
                 end = s.start_ns + s.duration_ns
-                inner = sum(p.duration_ns for p in passes if p.frame == s.frame
-                            and p.start_ns >= s.start_ns and p.start_ns + p.duration_ns <= end)
+                inner = sum(p.duration_ns for p in passes.get(s.frame, ())
+                            if p.start_ns >= s.start_ns and p.start_ns + p.duration_ns <= end)
                 ms = max(0.0, (s.duration_ns - inner) / 1e6)
             key = (s.category, s.name)
             out[s.frame][key] = out[s.frame].get(key, 0.0) + ms
@@ -155,30 +160,117 @@ class Profiler:
 
         per_frame = self.frame_breakdown()
         names = sorted({k for parts in per_frame.values() for k in parts})
-        frames = sorted(per_frame)
         legend_w = 240
         img = Image.new("RGB", (width + legend_w, height), (255, 255, 255))
         draw = ImageDraw.Draw(img)
-        if not frames:
+        if not per_frame:
             img.save(path)
             return
-        top = max(sum(per_frame[f].values()) for f in frames) or 1.0
-        rng = np.random.default_rng(7)
-        colours = {k: tuple(int(c) for c in rng.integers(40, 220, 3)) for k in names}
-        plot_h, margin = height - 40, 30
-        bar_w = max(1, (width - margin) // len(frames))
-        for i, f in enumerate(frames):
-            y = float(plot_h)
-            for key in names:
-                h = per_frame[f].get(key, 0.0) / top * (plot_h - 10)
-                x0 = margin + i * bar_w
-                draw.rectangle([x0, y - h, x0 + bar_w - 1, y], fill=colours[key])
-                y -= h
-        draw.line([margin, plot_h, width, plot_h], fill=(0, 0, 0))
-        draw.text((2, 2), f"{top:.1f} ms", fill=(0, 0, 0))
-        draw.text((margin, plot_h + 8), f"frames 0..{len(frames) - 1}", fill=(0, 0, 0))
-        for j, key in enumerate(names[: (height - 10) // 14]):
-            y0 = 6 + j * 14
-            draw.rectangle([width + 8, y0, width + 18, y0 + 10], fill=colours[key])
-            draw.text((width + 24, y0 - 1), f"{key[0]}:{key[1]}", fill=(0, 0, 0))
+        top = max(sum(parts.values()) for parts in per_frame.values()) or 1.0
+        colours = span_colours(names)
+        draw_frame_bars(draw, per_frame, names, colours, top, (0, 0, width, height))
+        draw_legend(draw, [f"{k[0]}:{k[1]}" for k in names], [colours[k] for k in names],
+                    (width, 0), height)
         img.save(path)
+
+
+
+def read_profile(folder: Path) -> Profiler:
+    """The spans of a profile folder as `Profiler.write` left it (its `trace.json`).
+
+    Refuses, with a `TerraError` naming the file and the event, a path that is not a folder,
+    a folder without `trace.json`, and a trace that is not JSON, lacks the fields written
+    here, or has a non-finite, negative or non-numeric time.
+    """
+    from engine.errors import TerraError
+    from engine.textfile import read_text
+
+    folder = Path(folder)
+    if not folder.is_dir():
+        what = "no such folder" if not folder.exists() else "not a folder"
+        raise TerraError(f"profile {folder}: {what}; expected a folder written by terra profile")
+    path = folder / "trace.json"
+    if not path.exists():
+        raise TerraError(f"profile {folder}: not a profile (no trace.json; "
+                         "terra profile --out writes one)")
+    try:
+        doc = json.loads(read_text(path, "profile trace"))
+    except json.JSONDecodeError as exc:
+        raise TerraError(f"{path}: not valid JSON (line {exc.lineno}: {exc.msg})") from None
+    events = doc.get("traceEvents") if isinstance(doc, dict) else None
+    if not isinstance(events, list):
+        raise TerraError(f"{path}: not a profile trace (no traceEvents list)")
+    other = doc.get("otherData")
+    mode = other.get("gpu_timing") if isinstance(other, dict) else None
+    prof = Profiler(gpu_mode=mode if isinstance(mode, str) else "unknown")
+    for i, ev in enumerate(events):
+        if not isinstance(ev, dict):
+            raise TerraError(f"{path}: event {i}: expected an object")
+        if ev.get("ph") != "X":
+            continue
+        cat, name, args = ev.get("cat"), ev.get("name"), ev.get("args")
+        if not isinstance(cat, str) or not isinstance(name, str):
+            raise TerraError(f"{path}: event {i}: expected text in cat and name")
+        frame = args.get("frame") if isinstance(args, dict) else None
+        if not isinstance(frame, int) or isinstance(frame, bool) or not 0 <= frame < 2**31:
+            raise TerraError(f"{path}: event {i} ({cat} {name}): expected a frame number "
+                             "in args.frame")
+        times = []
+        for key in ("ts", "dur"):
+            value = ev.get(key)
+            if (not isinstance(value, (int, float)) or isinstance(value, bool)
+                    or not math.isfinite(value) or not 0 <= value < 1e15):
+                raise TerraError(f"{path}: event {i} ({cat} {name}): {key} is {value!r}, "
+                                 "expected a finite number of microseconds >= 0")
+            times.append(round(value * 1e3))
+        prof.spans.append(Span(frame, cat, name, times[0], times[1]))
+    if not prof.spans:
+        raise TerraError(f"{path}: the trace has no spans")
+    return prof
+
+
+Colour = tuple[int, int, int]
+
+
+def span_colours(names: list[tuple[str, str]]) -> dict[tuple[str, str], Colour]:
+    """A fixed colour per (category, name): the same span has the same colour in every chart."""
+    import zlib
+
+    out: dict[tuple[str, str], Colour] = {}
+    for key in names:
+        rng = np.random.default_rng(zlib.crc32(f"{key[0]}:{key[1]}".encode()))
+        r, g, b = (int(c) for c in rng.integers(40, 220, 3))
+        out[key] = (r, g, b)
+    return out
+
+
+def draw_frame_bars(draw: Any, per_frame: dict[int, dict[tuple[str, str], float]],
+                    names: list[tuple[str, str]], colours: dict[tuple[str, str], Colour],
+                    top: float, box: tuple[int, int, int, int], title: str = "") -> None:
+    """Stacked bars, one per frame of `per_frame`, scaled so `top` ms fills `box` (x0, y0, x1, y1)."""
+    x_left, y_top, x_right, y_bottom = box
+    frames = sorted(per_frame)
+    plot_h, margin = y_bottom - 40, x_left + 30
+    bar_w = max(1, (x_right - margin) // max(1, len(frames)))
+    for i, f in enumerate(frames):
+        y = float(plot_h)
+        for key in names:
+            h = per_frame[f].get(key, 0.0) / top * (plot_h - y_top - 10 - (14 if title else 0))
+            x0 = margin + i * bar_w
+            draw.rectangle([x0, y - h, x0 + bar_w - 1, y], fill=colours[key])
+            y -= h
+    draw.line([margin, plot_h, x_right, plot_h], fill=(0, 0, 0))
+    draw.text((x_left + 2, y_top + 2), f"{top:.1f} ms" + (f"   {title}" if title else ""),
+              fill=(0, 0, 0))
+    if frames:
+        draw.text((margin, plot_h + 8), f"frames {frames[0]}..{frames[-1]}", fill=(0, 0, 0))
+
+
+def draw_legend(draw: Any, labels: list[str], colours: list[Colour], at: tuple[int, int],
+                height: int) -> None:
+    """One swatch and label per line from `at` down, as many as fit in `height`."""
+    x, y = at
+    for j, (label, colour) in enumerate(list(zip(labels, colours, strict=True))[: (height - 10) // 14]):
+        y0 = y + 6 + j * 14
+        draw.rectangle([x + 8, y0, x + 18, y0 + 10], fill=colour)
+        draw.text((x + 24, y0 - 1), label, fill=(0, 0, 0))

@@ -25,18 +25,29 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def profile_app(app, frames: int, out: Path) -> dict[str, Path]:  # type: ignore[no-untyped-def]
     """Run `frames` frames of one tick each with the profiler on; write the reports."""
+    return profile_apps([app], frames, [out])[0]
+
+
+def profile_apps(apps: list, frames: int, outs: list[Path]) -> list[dict[str, Path]]:  # type: ignore[type-arg]
+    """Profile several apps frame by frame in turn (A, B, A, B, ...); write each one's reports.
+
+    Alternating puts both under the same load from the rest of the machine, so
+    `terra profile --compare` of their folders sees the difference between the apps.
+    """
     from engine.gpu.timers import PassTimer
     from engine.progress import progress_bar
 
-    app.profiler.enabled = True
-    app.start()
-    if app.gl is not None:
-        app.pass_timer = PassTimer(app.gl, app.profiler)
+    for app in apps:
+        app.profiler.enabled = True
+        app.start()
+        if app.gl is not None:
+            app.pass_timer = PassTimer(app.gl, app.profiler)
     with progress_bar(frames, "profile", "frame") as bar:
         for _ in range(frames):
-            app.frame(app.clock.dt)
+            for app in apps:
+                app.frame(app.clock.dt)
             bar.update()
-    return app.profiler.write(out)
+    return [app.profiler.write(out) for app, out in zip(apps, outs, strict=True)]
 
 
 def run(args: argparse.Namespace) -> int:
