@@ -1,7 +1,7 @@
 """Demo frame time on the headless context (llvmpipe) at 480x270, against another checkout.
 
     python bench/bench_frame.py [--base PATH] [--frames 60] [--warm 4] [--set KEY=VALUE]
-        [--size 480x270] [--smoke]
+        [--size 480x270] [--profile-out DIR] [--smoke]
 
 Each contender runs in its own process with its checkout first on `sys.path` (this one,
 and `--base`, a checkout of an older commit), builds the demo (one tick per frame along
@@ -10,6 +10,11 @@ frames alternate A, B, A, B, one at a time, so a loaded machine slows both alike
 frame is timed in its process (frame + read-back, which waits for the GPU). Prints the
 medians and means over all frames, the ratio B/A of each, and the median of the ratios of
 neighbouring pairs. `--smoke` compares this checkout with itself, a few frames at 64x36.
+
+`--profile-out DIR` profiles the timed frames too (every system and pass, CPU and GPU, as
+`terra profile` does; its fences slow the frame a little) and writes each contender's
+profile folder, `DIR/base` and `DIR/new`: `terra profile --compare DIR/base DIR/new` then
+compares two runs made under the same load.
 """
 
 from __future__ import annotations
@@ -27,14 +32,19 @@ ROOT = Path(__file__).resolve().parents[1]
 
 WORKER = r"""
 import sys, time
+from pathlib import Path
 from engine.gpu.context import create_headless_context
 from game.scene import build_app
 warm, size = int(sys.argv[1]), tuple(int(v) for v in sys.argv[2].split("x"))
-settings = dict(a.split("=", 1) for a in sys.argv[3:])
+profile_out = sys.argv[3]
+settings = dict(a.split("=", 1) for a in sys.argv[4:])
 gl = create_headless_context()
 cfg = {"settings": settings} if settings else {}
-app = build_app(0, cfg, gl, size, use_entry_points=False)
+app = build_app(0, cfg, gl, size, profile=bool(profile_out), use_entry_points=False)
 app.start()
+if profile_out:
+    from engine.gpu.timers import PassTimer
+    app.pass_timer = PassTimer(app.gl, app.profiler)
 def frame():
     t = time.perf_counter()
     app.frame(app.clock.dt)
@@ -42,11 +52,14 @@ def frame():
     return (time.perf_counter() - t) * 1000.0
 for _ in range(warm):
     frame()
+app.profiler.enabled = bool(profile_out)  # the timed frames only
 print("READY", flush=True)
 for line in sys.stdin:
     if line.strip() != "frame":
         break
     print(f"MS {frame()}", flush=True)
+if profile_out:
+    app.profiler.write(Path(profile_out))
 app.close()
 """
 
@@ -54,9 +67,11 @@ app.close()
 class Worker:
     """One contender's process: a demo app that renders one frame per request."""
 
-    def __init__(self, root: Path, warm: int, size: str, settings: list[str]) -> None:
+    def __init__(self, root: Path, warm: int, size: str, settings: list[str],
+                 profile_out: Path | None = None) -> None:
         env = dict(os.environ, PYTHONPATH=str(root))
-        self.proc = subprocess.Popen([sys.executable, "-c", WORKER, str(warm), size, *settings],
+        self.proc = subprocess.Popen([sys.executable, "-c", WORKER, str(warm), size,
+                                      str(profile_out or ""), *settings],
                                      cwd=root, env=env, stdin=subprocess.PIPE,
                                      stdout=subprocess.PIPE, text=True)
 
@@ -79,9 +94,11 @@ class Worker:
         return float(self._expect("MS "))
 
     def close(self) -> None:
+        """End the worker (it writes its profile first); fail if it did not end cleanly."""
         assert self.proc.stdin is not None
         self.proc.stdin.close()
-        self.proc.wait()
+        if self.proc.wait() != 0:
+            raise RuntimeError(f"worker failed (exit {self.proc.returncode})")
 
 
 def main() -> int:
@@ -91,11 +108,16 @@ def main() -> int:
     p.add_argument("--warm", type=int, default=4)
     p.add_argument("--set", action="append", default=[], help="KEY=VALUE for this checkout")
     p.add_argument("--size", default="480x270", help="output WxH")
+    p.add_argument("--profile-out", type=Path, default=None,
+                   help="write each contender's profile folder (DIR/base, DIR/new) of the "
+                        "timed frames, for terra profile --compare")
     args = parse_args(p, smoke={"base": ROOT, "frames": 2, "warm": 1, "size": "64x36"})
     contenders = [("new", ROOT, args.set)]
     if args.base is not None:
         contenders.insert(0, ("base", args.base.resolve(), []))
-    workers = {name: Worker(root, args.warm, args.size, settings)
+    out = args.profile_out.resolve() if args.profile_out is not None else None
+    workers = {name: Worker(root, args.warm, args.size, settings,
+                            out / name if out is not None else None)
                for name, root, settings in contenders}
     for w in workers.values():  # both build at once; the timed frames alternate
         w.ready()
@@ -115,6 +137,8 @@ def main() -> int:
     for name in allt:
         print(f"{name}: median {med[name]:.1f} ms, mean {mean[name]:.1f} ms, "
               f"min {min(allt[name]):.1f}, max {max(allt[name]):.1f} over {len(allt[name])} frames")
+    if out is not None:
+        print(f"profiles: {', '.join(str(out / name) for name in allt)}")
     if "base" in med:
         pairs = [n / b for n, b in zip(allt["new"], allt["base"], strict=True)]
         print(f"ratio new/base: medians {med['new'] / med['base']:.3f}, means "

@@ -49,7 +49,9 @@ class SpanChange:
     a: tuple[float, float, float] | None  # (median, p95, mean); None: not in run A
     b: tuple[float, float, float] | None
     ratio: float  # mean B / mean A (nan when either is missing or 0)
-    p: float  # Holm-adjusted p-value (nan: not tested)
+    p: float  # Holm-adjusted p-value of the means' test (nan: not tested)
+    median_ratio: float  # median B / median A
+    p_median: float  # Holm-adjusted p-value of the rank test of typical frames
     verdict: str  # "slower", "faster", "only in A", "only in B" or ""
 
 
@@ -84,6 +86,46 @@ def _boot_log_means(samples: list[np.ndarray], block: int, starts: np.ndarray) -
     return np.log(np.maximum(means, 1e-9))
 
 
+def _ranks(x: np.ndarray) -> np.ndarray:
+    """Ranks from 1, ties sharing their average rank."""
+    order = np.argsort(x, kind="mergesort")
+    ranks = np.empty(len(x))
+    sx = x[order]
+    i = 0
+    while i < len(x):
+        j = i
+        while j + 1 < len(x) and sx[j + 1] == sx[i]:
+            j += 1
+        ranks[order[i:j + 1]] = (i + j) / 2 + 1
+        i = j + 1
+    return ranks
+
+
+def _typical_test(a: np.ndarray, b: np.ndarray) -> float:
+    """Two-sided p-value that B's typical frame differs from A's (normal approximations).
+
+    Runs of the same length are paired frame by frame, a sign test: in how many frames B
+    took longer than A. Pairing cancels what differs between the frames of one scene
+    script (views, cached work); counting signs, not sizes, lets a burst of load in one run
+    weigh no more than any other frame. Runs of different lengths get a Mann-Whitney test.
+    """
+    if len(a) == len(b):
+        d = b - a
+        n = int(np.count_nonzero(d))
+        if n == 0:
+            return 1.0
+        z = (2 * int(np.count_nonzero(d > 0)) - n) / math.sqrt(n)
+    else:
+        n_a, n_b = len(a), len(b)
+        r = _ranks(np.concatenate([a, b]))
+        u = r[n_a:].sum() - n_b * (n_b + 1) / 2
+        _, counts = np.unique(np.concatenate([a, b]), return_counts=True)
+        n = n_a + n_b
+        var = n_a * n_b / 12 * ((n + 1) - (counts ** 3 - counts).sum() / (n * (n - 1)))
+        z = (u - n_a * n_b / 2) / math.sqrt(var) if var > 0 else 0.0
+    return math.erfc(abs(z) / math.sqrt(2))
+
+
 def _holm(p: list[float]) -> list[float]:
     """Holm's step-down adjustment of p-values (controls the family-wise error rate)."""
     order = sorted(range(len(p)), key=lambda i: p[i])
@@ -97,7 +139,7 @@ def _holm(p: list[float]) -> list[float]:
 
 def compare_profiles(a: Profiler, b: Profiler, warmup: int = 2, alpha: float = 0.01,
                      min_change: float = 0.10, min_ms: float = 0.05, block: int = 8,
-                     resamples: int = 2000, seed: int = 0, paired: bool = True) -> list[SpanChange]:
+                     resamples: int = 2000, seed: int = 0) -> list[SpanChange]:
     """Every span of either run with its statistics and verdict (see the module docstring)."""
     sa, sb = per_frame_samples(a, warmup), per_frame_samples(b, warmup)
     keys = sorted(set(sa) | set(sb), key=lambda k: (CATEGORIES.index(k[0])
@@ -106,24 +148,25 @@ def compare_profiles(a: Profiler, b: Profiler, warmup: int = 2, alpha: float = 0
             and sa[k].mean() > 0 and sb[k].mean() > 0]
     n_a = len(next(iter(sa.values()))) if sa else 0
     n_b = len(next(iter(sb.values()))) if sb else 0
-    p_raw: dict[Key, float] = {}
+    raw: dict[tuple[Key, str], float] = {}  # (span, "mean" or "median") -> p
     if both and min(n_a, n_b) >= MIN_TEST_FRAMES:
         rng = np.random.default_rng(seed)  # the same folders always give the same report
         block = max(1, min(block, n_a, n_b))
         starts_a = rng.integers(0, n_a, size=(resamples, math.ceil(n_a / block)))
         # Runs of the same frames (one scene script) resample the same frames from both, so
         # what differs between frames (views, cached work) cancels; otherwise independently.
-        starts_b = starts_a if n_a == n_b and paired else rng.integers(
+        starts_b = starts_a if n_a == n_b else rng.integers(
             0, n_b, size=(resamples, math.ceil(n_b / block)))
         la = _boot_log_means([sa[k] for k in both], block, starts_a)
         lb = _boot_log_means([sb[k] for k in both], block, starts_b)
         for i, k in enumerate(both):
             diff = math.log(sb[k].mean() / sa[k].mean())
             se = float(np.std(lb[i] - la[i]))
-            p_raw[k] = 0.0 if se == 0 and diff != 0 else (
-                1.0 if se == 0 else math.erfc(abs(diff) / se / math.sqrt(2)))
-    tested = list(p_raw)
-    p_adj = dict(zip(tested, _holm([p_raw[k] for k in tested]), strict=True))
+            raw[(k, "mean")] = (0.0 if diff != 0 else 1.0) if se == 0 else math.erfc(
+                abs(diff) / se / math.sqrt(2))
+            raw[(k, "median")] = _typical_test(sa[k], sb[k])
+    tested = list(raw)
+    adj = dict(zip(tested, _holm([raw[t] for t in tested]), strict=True))
 
     def stats(x: np.ndarray | None) -> tuple[float, float, float] | None:
         if x is None or x.size == 0:
@@ -134,14 +177,17 @@ def compare_profiles(a: Profiler, b: Profiler, warmup: int = 2, alpha: float = 0
     for k in keys:
         xa, xb = stats(sa.get(k)), stats(sb.get(k))
         ratio = xb[2] / xa[2] if xa and xb and xa[2] > 0 else math.nan
-        p = p_adj.get(k, math.nan)
+        med_ratio = xb[0] / xa[0] if xa and xb and xa[0] > 0 else math.nan
+        p, p_med = adj.get((k, "mean"), math.nan), adj.get((k, "median"), math.nan)
         verdict = ""
         if xa is None or xb is None:
             verdict = "only in B" if xa is None else "only in A"
-        elif (p < alpha and abs(ratio - 1.0) >= min_change
-              and abs(xb[2] - xa[2]) >= min_ms):
-            verdict = "slower" if ratio > 1 else "faster"
-        out.append(SpanChange(k, xa, xb, ratio, p, verdict))
+        else:
+            for q, r, i in ((p, ratio, 2), (p_med, med_ratio, 0)):  # the mean's verdict first
+                if q < alpha and abs(r - 1.0) >= min_change and abs(xb[i] - xa[i]) >= min_ms:
+                    verdict = "slower" if r > 1 else "faster"
+                    break
+        out.append(SpanChange(k, xa, xb, ratio, p, med_ratio, p_med, verdict))
     return out
 
 
@@ -152,17 +198,21 @@ def compare_report(changes: list[SpanChange], label_a: str, label_b: str,
     def cell(v: tuple[float, float, float] | None, i: int) -> str:
         return f"{v[i]:9.3f}" if v else f"{'-':>9}"
 
+    def num(x: float) -> str:
+        return "-" if math.isnan(x) else f"{x:.2f}"
+
+    def prob(x: float) -> str:
+        return "-" if math.isnan(x) else (f"{x:.3f}" if x >= 0.001 else "<0.001")
+
     lines = [f"A: {label_a}", f"B: {label_b}", *notes,
              f"{'category':8} {'name':28} {'A median':>9} {'A p95':>9} {'B median':>9} "
-             f"{'B p95':>9} {'median':>7} {'mean':>7} {'p':>7}  change",
-             f"{'':8} {'':28} {'ms':>9} {'ms':>9} {'ms':>9} {'ms':>9} {'B/A':>7} {'B/A':>7}"]
+             f"{'B p95':>9} {'median':>7} {'p':>7} {'mean':>7} {'p':>7}  change",
+             f"{'':8} {'':28} {'ms':>9} {'ms':>9} {'ms':>9} {'ms':>9} {'B/A':>7} {'':>7} "
+             f"{'B/A':>7}"]
     for c in changes:
-        med = (c.b[0] / c.a[0]) if c.a and c.b and c.a[0] > 0 else math.nan
-        ratio = "-" if math.isnan(c.ratio) else f"{c.ratio:.2f}"
-        p = "-" if math.isnan(c.p) else (f"{c.p:.3f}" if c.p >= 0.001 else "<0.001")
         lines.append(f"{c.key[0]:8} {c.key[1]:28} {cell(c.a, 0)} {cell(c.a, 1)} {cell(c.b, 0)} "
-                     f"{cell(c.b, 1)} {'-' if math.isnan(med) else f'{med:.2f}':>7} "
-                     f"{ratio:>7} {p:>7}  {c.verdict}".rstrip())
+                     f"{cell(c.b, 1)} {num(c.median_ratio):>7} {prob(c.p_median):>7} "
+                     f"{num(c.ratio):>7} {prob(c.p):>7}  {c.verdict}".rstrip())
     flagged = [c for c in changes if c.verdict]
     lines.append(f"{len(flagged)} significant change(s)" if flagged else
                  "no significant change")

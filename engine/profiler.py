@@ -134,24 +134,33 @@ class Profiler:
         """Milliseconds per frame and (category, name), without double counting.
 
         Pass spans run inside the system that executes the graph; that
-        system keeps only its own time outside the passes.
+        system keeps only its own time outside the passes. With fenced GPU
+        timing, the fences that wait for each pass's GPU work also run inside
+        that system; their time is `("gpu", FENCE_WAITS)`, not the system's.
         """
         out: dict[int, dict[tuple[str, str], float]] = defaultdict(dict)
-        passes: dict[int, list[Span]] = defaultdict(list)
+        fenced = self.gpu_mode == "fenced-cpu"  # gpu spans are then CPU wall intervals
+        inner: dict[int, list[Span]] = defaultdict(list)
         for s in self.spans:
-            if s.category == "pass":
-                passes[s.frame].append(s)
+            if s.category == "pass" or (fenced and s.category == "gpu"):
+                inner[s.frame].append(s)
         for s in self.spans:
             if s.category not in ("system", "pass"):
                 continue
             ms = s.duration_ns / 1e6
+            row = out[s.frame]
             if s.category == "system":
                 end = s.start_ns + s.duration_ns
-                inner = sum(p.duration_ns for p in passes.get(s.frame, ())
-                            if p.start_ns >= s.start_ns and p.start_ns + p.duration_ns <= end)
-                ms = max(0.0, (s.duration_ns - inner) / 1e6)
+                nested = [p for p in inner.get(s.frame, ())
+                          if p.start_ns >= s.start_ns and p.start_ns + p.duration_ns <= end]
+                covered = _union_ns(nested)
+                ms = max(0.0, (s.duration_ns - covered) / 1e6)
+                if fenced and nested:
+                    waits = covered - _union_ns([p for p in nested if p.category == "pass"])
+                    key_w = ("gpu", FENCE_WAITS)
+                    row[key_w] = row.get(key_w, 0.0) + max(0, waits) / 1e6
             key = (s.category, s.name)
-            out[s.frame][key] = out[s.frame].get(key, 0.0) + ms
+            row[key] = row.get(key, 0.0) + ms
         return dict(out)
 
     def frame_chart(self, path: Path, width: int = 900, height: int = 420) -> None:
@@ -173,6 +182,23 @@ class Profiler:
                     (width, 0), height)
         img.save(path)
 
+
+
+FENCE_WAITS = "fence waits"  # frame_breakdown's name for fenced GPU time outside the passes
+
+
+def _union_ns(spans: list[Span]) -> int:
+    """Nanoseconds covered by the union of the spans' intervals."""
+    total, reach = 0, None
+    for s in sorted(spans, key=lambda s: s.start_ns):
+        end = s.start_ns + s.duration_ns
+        if reach is None or s.start_ns >= reach:
+            total += s.duration_ns
+            reach = end
+        elif end > reach:
+            total += end - reach
+            reach = end
+    return total
 
 
 def read_profile(folder: Path) -> Profiler:
