@@ -50,9 +50,10 @@ def frame():
     app.frame(app.clock.dt)
     app.runtime.read_output()
     return (time.perf_counter() - t) * 1000.0
+app.profiler.enabled = False  # the timed frames only
 for _ in range(warm):
     frame()
-app.profiler.enabled = bool(profile_out)  # the timed frames only
+app.profiler.enabled = bool(profile_out)
 print("READY", flush=True)
 for line in sys.stdin:
     if line.strip() != "frame":

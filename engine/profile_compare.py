@@ -1,22 +1,28 @@
-"""Comparing two profiles: per span, the change in mean time per frame and whether it is noise.
+"""Comparing two profiles: per span, whether its time per frame changed beyond the noise.
 
 Each run gives, per span (a system's own time, a pass's CPU time, a pass's GPU time, the
 whole frame), one sample per frame: the milliseconds it took in that frame, 0 where it did
 not run. The first `warmup` frames are dropped (shader compiles, first allocations).
 
-The test is on the *mean* per frame, not the median: work that is cached and redone on
-some frames only (shadow tiles redraw when the camera's snapped centre moves, a frame in
-four in the demo) leaves the median and the ranks of most frames unchanged, so a median
-test or a rank test (Mann-Whitney) misses it, while the mean carries its cost and is what
-adds up to the frame time. The noise is the spread within each run, measured by a circular
-block bootstrap of each run's mean: blocks of `block` neighbouring frames are resampled
-together, because load from other processes comes in bursts that slow several frames in a
-row, and resampling single frames would make such runs look more certain than they are.
-The bootstrap gives the standard error of log(mean B / mean A); a normal test on it gives a
-p-value per span, and Holm's correction over all compared spans keeps the chance of flagging
-anything in a comparison of two runs of the same code at `alpha`. A flagged change must
-also be at least `min_change` (relative) and `min_ms` (absolute): on a loaded CPU
-rasterizer, smaller changes between runs are real but mean nothing.
+Two tests per span, both against the spread within the runs:
+
+- The *mean* per frame. Work that is cached and redone on some frames only (shadow tiles
+  redraw when the camera's snapped centre moves, a frame in four in the demo) leaves the
+  median and the ranks of most frames unchanged, so a median or rank test (Mann-Whitney)
+  misses it; the mean carries its cost, and is what adds up to the frame time. Its spread
+  is a circular block bootstrap: blocks of `block` neighbouring frames are resampled
+  together, because load from other processes comes in bursts that slow several frames in
+  a row, and resampling single frames would make such runs look more certain than they
+  are. Runs of equal length are resampled at the same frames (one scene script gives the
+  same views and the same cached work at the same frame), so those differences cancel.
+  The bootstrap's standard error of log(mean B / mean A) gives a normal p-value.
+- The *typical* frame: a sign test on the frames paired by number (see `_typical_test`),
+  which a burst of load sways no more than any other frame, where the mean is swayed a lot.
+
+Holm's correction over all the tests of a comparison keeps the chance of flagging anything
+between two runs of the same code at `alpha`. A flagged change must also be at least
+`min_change` (relative) and `min_ms` (absolute): on a loaded CPU rasterizer, smaller changes
+between runs are real but mean nothing.
 
 What the within-run spread cannot see is a change in load *between* the runs; compare runs
 made under the same conditions (`bench/bench_frame.py --profile-out` alternates the two
@@ -220,20 +226,27 @@ def compare_report(changes: list[SpanChange], label_a: str, label_b: str,
 
 
 def compare_chart(a: Profiler, b: Profiler, changes: list[SpanChange], path: Path,
-                  labels: tuple[str, str] = ("A", "B"), width: int = 1400,
+                  labels: tuple[str, str] = ("A", "B"), warmup: int = 2, width: int = 1400,
                   height: int = 420) -> None:
     """Both runs' stacked per-frame bars side by side, on one scale, in the same colours.
 
-    The legend marks flagged spans with '*' (system and pass CPU time, as in frames.png).
+    The frames compared are drawn (not the `warmup` ones, whose compiles would set the
+    scale). The legend marks flagged spans with '*' (system and pass CPU time and the fence
+    waits, as in frames.png; a pass is marked when its GPU time changed too).
     """
     from PIL import Image, ImageDraw
 
-    pa, pb = a.frame_breakdown(), b.frame_breakdown()
+    def compared(prof: Profiler) -> dict[int, dict[Key, float]]:
+        per = prof.frame_breakdown()
+        return {f: per[f] for f in sorted(per)[warmup:]}
+
+    pa, pb = compared(a), compared(b)
     names = sorted({k for per in (pa, pb) for parts in per.values() for k in parts})
     colours = span_colours(names)
     top = max((sum(parts.values()) for per in (pa, pb) for parts in per.values()),
               default=0.0) or 1.0
     legend_w, half = 260, width // 2
+    height = max(height, 20 + 14 * len(names))  # room for every legend line
     img = Image.new("RGB", (width + legend_w, height), (255, 255, 255))
     draw = ImageDraw.Draw(img)
     draw_frame_bars(draw, pa, names, colours, top, (0, 0, half - 10, height), f"A: {labels[0]}")

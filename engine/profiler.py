@@ -3,7 +3,8 @@
 Spans are recorded per frame as (category, name, start, duration). The
 recording is written as a Chrome trace (`trace.json`, opens in Perfetto), a
 text summary with median and p95 per span, and a stacked bar chart of the
-frame-time breakdown (`frames.png`).
+frame-time breakdown (`frames.png`). `read_profile` reads a written folder back
+(`terra profile --compare`, engine.profile_compare).
 """
 
 from __future__ import annotations

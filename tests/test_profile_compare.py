@@ -240,3 +240,53 @@ def test_real_runs_compare_end_to_end(gl_ctx, tmp_path, capsys):
         assert ("pass", name) in rows and ("gpu", name) in rows, name
     assert ("system", "present") in rows and ("frame", "frame") in rows
     assert Image.open(tmp_path / "c" / "compare.png").size[0] > 1000
+
+
+ROOT = Path(__file__).resolve().parents[1]
+REAL_FRAMES = 120  # per run, at 64x36: a shadow tile redraws on about one frame in four
+
+
+def _bench_profiles(out: Path, settings: list[str]) -> tuple[Path, Path]:
+    """bench_frame's alternating runs of this checkout: base default settings, new `settings`."""
+    import subprocess
+    import sys
+
+    cmd = [sys.executable, str(ROOT / "bench" / "bench_frame.py"), "--base", str(ROOT),
+           "--frames", str(REAL_FRAMES), "--warm", "2", "--size", "64x36",
+           "--profile-out", str(out), *[a for s in settings for a in ("--set", s)]]
+    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr[-3000:]
+    return out / "base", out / "new"
+
+
+def _flagged_rows(out: str) -> set[tuple[str, str]]:
+    return {tuple(line.split()[:2]) for line in out.splitlines()  # type: ignore[misc]
+            if line.endswith(("slower", "faster"))}
+
+
+@pytest.mark.slow
+@pytest.mark.gl
+def test_real_alternating_runs_flag_the_shadow_resolution_and_nothing_unrelated(
+        gl_ctx, tmp_path, capsys):
+    from game.scene import build_app
+
+    app = build_app(gl=gl_ctx, size=(64, 36), use_entry_points=False)
+    try:
+        app.start()
+        related = {p.name for p in app.compiled.passes if "shadow_map" in p.written()
+                   or any(r.name == "shadow_map" for r in p.reads)}
+    finally:
+        app.close()
+    assert {"shadow", "shadow.clipmap", "shadow.vegetation", "lighting"} <= related
+
+    same = _bench_profiles(tmp_path / "same", [])
+    assert main(["profile", "--compare", *map(str, same), "--out", str(tmp_path / "c1")]) == 0
+    assert _flagged_rows(capsys.readouterr().out) == set()
+
+    res = _bench_profiles(tmp_path / "res", ["shadow.resolution=4096"])  # base: 1024
+    assert main(["profile", "--compare", *map(str, res), "--out", str(tmp_path / "c2")]) == 0
+    found = _flagged_rows(capsys.readouterr().out)
+    assert {("gpu", "shadow.clipmap"), ("gpu", "shadow.vegetation")} <= found
+    allowed = {("frame", "frame"), ("gpu", FENCE_WAITS)} | {
+        (cat, name) for name in related for cat in ("pass", "gpu")}
+    assert found <= allowed, found - allowed

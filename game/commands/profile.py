@@ -42,7 +42,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="chance of flagging any change between runs of the same code "
                         "(default 0.01)")
     c.add_argument("--min-change", type=float_in(0.0, 100.0), default=0.10,
-                   help="smallest relative change of a mean flagged (default 0.10: 10%%)")
+                   help="smallest relative change of a mean or median flagged "
+                        "(default 0.10: 10%%)")
     p.set_defaults(func=run)
 
 
@@ -100,7 +101,7 @@ def compare(a: Path, b: Path, out: Path, warmup: int = 2, alpha: float = 0.01,
     paths = {"report": out / "compare.txt", "chart": out / "compare.png"}
     atomic_write_bytes(paths["report"], report.encode())
     with atomic_path(paths["chart"]) as tmp:
-        compare_chart(pa, pb, changes, tmp, labels=(str(a), str(b)))
+        compare_chart(pa, pb, changes, tmp, labels=(str(a), str(b)), warmup=warmup)
     return report, paths
 
 
