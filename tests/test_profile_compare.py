@@ -101,6 +101,15 @@ def test_changes_below_the_threshold_are_not_flagged():
                 if c.key == ("gpu", "lighting")).verdict == "slower"
 
 
+def test_different_gpu_timing_is_noted(tmp_path, capsys):
+    a = _write(synthetic(21, frames=12), tmp_path / "a")
+    other = synthetic(22, frames=12)
+    other.gpu_mode = "timer-query"
+    b = _write(other, tmp_path / "b")
+    assert main(["profile", "--compare", str(a), str(b), "--out", str(tmp_path / "c")]) == 0
+    assert "gpu timing differs (A fenced-cpu, B timer-query)" in capsys.readouterr().out
+
+
 def test_a_span_in_one_run_only_is_named_and_few_frames_are_not_tested():
     a = synthetic(13, frames=30)
     b = synthetic(14, frames=30)
@@ -259,15 +268,19 @@ def _bench_profiles(out: Path, settings: list[str]) -> tuple[Path, Path]:
     return out / "base", out / "new"
 
 
-def _flagged_rows(out: str) -> set[tuple[str, str]]:
-    return {tuple(line.split()[:2]) for line in out.splitlines()  # type: ignore[misc]
-            if line.endswith(("slower", "faster"))}
+def _flagged_rows(base: Path, new: Path, out: Path) -> set[tuple[str, str]]:
+    """The spans `terra profile --compare` flags (its report's rows, as the CLI computes them)."""
+    assert main(["profile", "--compare", str(base), str(new), "--out", str(out)]) == 0
+    report = (out / "compare.txt").read_text()
+    found = flagged(compare_profiles(read_profile(base), read_profile(new)))
+    assert len(found) == sum(line.endswith(("slower", "faster")) for line in report.splitlines())
+    return found
 
 
 @pytest.mark.slow
 @pytest.mark.gl
 def test_real_alternating_runs_flag_the_shadow_resolution_and_nothing_unrelated(
-        gl_ctx, tmp_path, capsys):
+        gl_ctx, tmp_path):
     from game.scene import build_app
 
     app = build_app(gl=gl_ctx, size=(64, 36), use_entry_points=False)
@@ -280,12 +293,10 @@ def test_real_alternating_runs_flag_the_shadow_resolution_and_nothing_unrelated(
     assert {"shadow", "shadow.clipmap", "shadow.vegetation", "lighting"} <= related
 
     same = _bench_profiles(tmp_path / "same", [])
-    assert main(["profile", "--compare", *map(str, same), "--out", str(tmp_path / "c1")]) == 0
-    assert _flagged_rows(capsys.readouterr().out) == set()
+    assert _flagged_rows(*same, tmp_path / "c1") == set()
 
     res = _bench_profiles(tmp_path / "res", ["shadow.resolution=4096"])  # base: 1024
-    assert main(["profile", "--compare", *map(str, res), "--out", str(tmp_path / "c2")]) == 0
-    found = _flagged_rows(capsys.readouterr().out)
+    found = _flagged_rows(*res, tmp_path / "c2")
     assert {("gpu", "shadow.clipmap"), ("gpu", "shadow.vegetation")} <= found
     allowed = {("frame", "frame"), ("gpu", FENCE_WAITS)} | {
         (cat, name) for name in related for cat in ("pass", "gpu")}
