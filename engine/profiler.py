@@ -21,7 +21,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Span", "Profiler", "read_profile", "span_colours", "draw_frame_bars", "draw_legend"]
+__all__ = ["Span", "Profiler", "read_profile", "FENCE_WAITS", "span_colours", "draw_frame_bars",
+           "draw_legend"]
 
 
 @dataclass(slots=True)
@@ -182,7 +183,6 @@ class Profiler:
         draw_legend(draw, [f"{k[0]}:{k[1]}" for k in names], [colours[k] for k in names],
                     (width, 0), height)
         img.save(path)
-
 
 
 FENCE_WAITS = "fence waits"  # frame_breakdown's name for fenced GPU time outside the passes

@@ -229,27 +229,33 @@ def test_written_profile_reads_back_span_for_span(tmp_path):
 
 @pytest.mark.gl
 def test_real_runs_compare_end_to_end(gl_ctx, tmp_path, capsys):
-    """Two tiny real profiles (alternating frames) through the CLI: every pass is reported."""
-    from game.commands.profile import profile_apps
+    """Two tiny real profiles through the CLI: every pass and system is reported, both drawn."""
+    from game.commands.profile import profile_app
     from game.scene import build_app
 
-    apps = [build_app(gl=gl_ctx, size=(64, 36), profile=True, use_entry_points=False,
-                      config={"settings": {"shadow.resolution": r}}) for r in ("256", "512")]
-    try:
-        profile_apps(apps, 12, [tmp_path / "a", tmp_path / "b"])
-        passes = [p.name for p in apps[0].compiled.passes]
-    finally:
-        for app in apps:
+    passes: list[str] = []
+    for r, out in (("256", tmp_path / "a"), ("512", tmp_path / "b")):
+        app = build_app(gl=gl_ctx, size=(64, 36), profile=True, use_entry_points=False,
+                        config={"settings": {"shadow.resolution": r}})
+        try:
+            profile_app(app, 12, out)
+            passes = [p.name for p in app.compiled.passes]
+            systems = [s.name for s in app.order]
+            fenced = app.profiler.gpu_mode == "fenced-cpu"
+        finally:
             app.close()
     assert main(["profile", "--compare", str(tmp_path / "a"), str(tmp_path / "b"),
                  "--out", str(tmp_path / "c")]) == 0
     out = capsys.readouterr().out
+    assert "frames compared: A 10, B 10" in out
     rows = {tuple(line.split()[:2]) for line in out.splitlines()}
     for name in passes:
         assert ("pass", name) in rows and ("gpu", name) in rows, name
-    assert ("system", "present") in rows and ("frame", "frame") in rows
+    for name in systems:
+        assert ("system", name) in rows, name
+    assert ("frame", "frame") in rows
+    assert (("gpu", "fence") in rows) == fenced  # "fence waits": fences outside the passes
     assert Image.open(tmp_path / "c" / "compare.png").size[0] > 1000
-
 
 ROOT = Path(__file__).resolve().parents[1]
 REAL_FRAMES = 120  # per run, at 64x36: a shadow tile redraws on about one frame in four

@@ -13,7 +13,7 @@ from pathlib import Path
 from game.commands._checks import float_in, int_in, output_dir
 from game.commands._common import add_app_arguments, report_mods, scene_config
 
-__all__ = ["register", "profile_app", "profile_apps", "compare"]
+__all__ = ["register", "profile_app", "compare"]
 
 DEFAULT_OUT = Path("out/profile")
 DEFAULT_COMPARE_OUT = Path("out/profile-compare")
@@ -49,29 +49,18 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def profile_app(app, frames: int, out: Path) -> dict[str, Path]:  # type: ignore[no-untyped-def]
     """Run `frames` frames of one tick each with the profiler on; write the reports."""
-    return profile_apps([app], frames, [out])[0]
-
-
-def profile_apps(apps: list, frames: int, outs: list[Path]) -> list[dict[str, Path]]:  # type: ignore[type-arg]
-    """Profile several apps frame by frame in turn (A, B, A, B, ...); write each one's reports.
-
-    Alternating puts both under the same load from the rest of the machine, so
-    `terra profile --compare` of their folders sees the difference between the apps.
-    """
     from engine.gpu.timers import PassTimer
     from engine.progress import progress_bar
 
-    for app in apps:
-        app.profiler.enabled = True
-        app.start()
-        if app.gl is not None:
-            app.pass_timer = PassTimer(app.gl, app.profiler)
+    app.profiler.enabled = True
+    app.start()
+    if app.gl is not None:
+        app.pass_timer = PassTimer(app.gl, app.profiler)
     with progress_bar(frames, "profile", "frame") as bar:
         for _ in range(frames):
-            for app in apps:
-                app.frame(app.clock.dt)
+            app.frame(app.clock.dt)
             bar.update()
-    return [app.profiler.write(out) for app, out in zip(apps, outs, strict=True)]
+    return app.profiler.write(out)
 
 
 def compare(a: Path, b: Path, out: Path, warmup: int = 2, alpha: float = 0.01,
@@ -91,8 +80,9 @@ def compare(a: Path, b: Path, out: Path, warmup: int = 2, alpha: float = 0.01,
         if n <= warmup:
             raise TerraError(f"profile {folder}: {n} frame(s), not more than --warmup {warmup}")
     notes = [f"frames compared: A {frames[0] - warmup}, B {frames[1] - warmup} "
-             f"(first {warmup} of each left out); test: block bootstrap of the mean per frame, "
-             f"Holm-corrected, alpha {alpha:g}, changes of at least {min_change:.0%}"]
+             f"(first {warmup} of each left out); tests: the mean per frame (block bootstrap) and "
+             f"the typical frame (paired sign test), Holm-corrected, alpha {alpha:g}, changes "
+             f"of at least {min_change:.0%}"]
     if pa.gpu_mode != pb.gpu_mode:
         notes.append(f"warning: gpu timing differs (A {pa.gpu_mode}, B {pb.gpu_mode}); "
                      "the gpu rows are not comparable")
