@@ -57,7 +57,7 @@ class SpanChange:
     ratio: float  # mean B / mean A (nan when either is missing or 0)
     p: float  # Holm-adjusted p-value of the means' test (nan: not tested)
     median_ratio: float  # median B / median A
-    p_median: float  # Holm-adjusted p-value of the rank test of typical frames
+    p_median: float  # Holm-adjusted p-value of the typical frames' test (sign or Mann-Whitney)
     verdict: str  # "slower", "faster", "only in A", "only in B" or ""
 
 
@@ -88,23 +88,15 @@ def _boot_log_means(samples: list[np.ndarray], block: int, starts: np.ndarray) -
     wrapped = np.concatenate([x, x[:, : block - 1]], axis=1)
     csum = np.concatenate([np.zeros((x.shape[0], 1)), np.cumsum(wrapped, axis=1)], axis=1)
     block_sums = csum[:, block:block + n] - csum[:, :n]  # (S, n): sum of the block at each start
-    means = block_sums[:, starts].sum(axis=2) / (k * block)
+    means = np.stack([row[starts].sum(axis=1) for row in block_sums]) / (k * block)
     return np.log(np.maximum(means, 1e-9))
 
 
 def _ranks(x: np.ndarray) -> np.ndarray:
     """Ranks from 1, ties sharing their average rank."""
-    order = np.argsort(x, kind="mergesort")
-    ranks = np.empty(len(x))
-    sx = x[order]
-    i = 0
-    while i < len(x):
-        j = i
-        while j + 1 < len(x) and sx[j + 1] == sx[i]:
-            j += 1
-        ranks[order[i:j + 1]] = (i + j) / 2 + 1
-        i = j + 1
-    return ranks
+    _, inverse, counts = np.unique(x, return_inverse=True, return_counts=True)
+    last = np.cumsum(counts)
+    return (last - (counts - 1) / 2.0)[inverse]
 
 
 def _typical_test(a: np.ndarray, b: np.ndarray) -> float:
@@ -158,6 +150,8 @@ def compare_profiles(a: Profiler, b: Profiler, warmup: int = 2, alpha: float = 0
     if both and min(n_a, n_b) >= MIN_TEST_FRAMES:
         rng = np.random.default_rng(seed)  # the same folders always give the same report
         block = max(1, min(block, n_a, n_b))
+        # long runs: fewer resamples (a standard error needs a few hundred), bounded memory
+        resamples = max(200, min(resamples, 4_000_000 // math.ceil(max(n_a, n_b) / block)))
         starts_a = rng.integers(0, n_a, size=(resamples, math.ceil(n_a / block)))
         # Runs of the same frames (one scene script) resample the same frames from both, so
         # what differs between frames (views, cached work) cancels; otherwise independently.
@@ -219,9 +213,12 @@ def compare_report(changes: list[SpanChange], label_a: str, label_b: str,
         lines.append(f"{c.key[0]:8} {c.key[1]:28} {cell(c.a, 0)} {cell(c.a, 1)} {cell(c.b, 0)} "
                      f"{cell(c.b, 1)} {num(c.median_ratio):>7} {prob(c.p_median):>7} "
                      f"{num(c.ratio):>7} {prob(c.p):>7}  {c.verdict}".rstrip())
-    flagged = [c for c in changes if c.verdict]
+    flagged = [c for c in changes if c.verdict in ("slower", "faster")]
     lines.append(f"{len(flagged)} significant change(s)" if flagged else
                  "no significant change")
+    alone = [c for c in changes if c.verdict.startswith("only")]
+    if alone:
+        lines.append(f"{len(alone)} span(s) in one run only")
     return "\n".join(lines) + "\n"
 
 

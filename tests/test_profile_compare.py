@@ -92,6 +92,18 @@ def test_cached_work_that_costs_more_when_it_runs_is_flagged_though_its_median_i
     assert flagged(changes) <= CHANGED | {("pass", "shadow.terrain"), ("gpu", "shadow.terrain")}
 
 
+def test_runs_of_different_lengths_are_compared_unpaired():
+    assert flagged(compare_profiles(synthetic(22), synthetic(23, frames=90))) == set()
+    changes = compare_profiles(synthetic(22), synthetic(23, frames=90, scale={"gbuffer": 1.3}))
+    assert {("pass", "gbuffer"), ("gpu", "gbuffer")} <= flagged(changes) <= CHANGED
+
+
+@pytest.mark.slow
+def test_long_runs_are_compared_in_bounded_work():
+    a, b = synthetic(24, frames=20_000), synthetic(25, frames=19_000, scale={"gbuffer": 1.2})
+    assert {("pass", "gbuffer"), ("gpu", "gbuffer")} <= flagged(compare_profiles(a, b)) <= CHANGED
+
+
 def test_changes_below_the_threshold_are_not_flagged():
     a = synthetic(11, frames=400, bursts=0.0)
     b = synthetic(12, frames=400, scale={"lighting": 1.05}, bursts=0.0)
