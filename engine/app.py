@@ -68,6 +68,7 @@ class App:
         self.strict_mods = strict_mods  # a mod's failure raises ModFailure instead of a drop
         self.failure: ModReport | None = None  # the failure raised under strict mods
         self.tick_hooks: list[Callable[[App], None]] = []  # called after every tick
+        self.rngs: list[tuple[str, np.random.Generator]] = []  # every app.rng(), in order
         self.clock = FixedClock(tick_rate)
         self.graph = FrameGraph()
         self.compiled: CompiledGraph | None = None
@@ -127,8 +128,13 @@ class App:
         raise ScheduleError(f"no system named {name!r}")
 
     def rng(self, name: str) -> np.random.Generator:
-        """A random generator seeded from the world seed and `name` (a system's name)."""
-        return np.random.default_rng([self.seed, zlib.crc32(name.encode())])
+        """A random generator seeded from the world seed and `name` (a system's name).
+
+        The app keeps it in `rngs`, so that a state snapshot holds its state.
+        """
+        gen = np.random.default_rng([self.seed, zlib.crc32(name.encode())])
+        self.rngs.append((name, gen))
+        return gen
 
     def drop_mod(self, mod: str, stage: str, message: str) -> None:
         """Remove every system, pass and settings group a mod added, record why, and rebuild

@@ -12,11 +12,16 @@ A replay file is versioned text (never pickle):
     ticks 600
     e 12 key W press
     h 12 camera=5f1c... sun=0a9b...
+    s 599 0 48213 9f2e...
     end 600 3b0c...
 
 `e` lines are the input events of a tick, `h` lines the state hashes after
 that tick, and `end` closes the file with the number of hash lines and a
-checksum of everything above it. `engine`, `opencl` and `numpy` say what the
+checksum of everything above it. A recording made with snapshots (`snapshot-every N`)
+has `s TICK OFFSET LENGTH DIGEST` lines: the state after that tick (engine.snapshot) is
+LENGTH bytes at OFFSET of the file beside it, `NAME.snapshots`, with that BLAKE2b digest,
+so a snapshot edited or cut short is refused. Such a file is version 3; one without
+snapshots stays version 2, readable by an older terra. `engine`, `opencl` and `numpy` say what the
 recording ran on (engine.machine; a version 1 file has none of them: unknown),
 so that a divergence on another machine names the differences too. Replaying
 feeds the events back in and compares every hash; the first mismatch names the
@@ -39,10 +44,11 @@ from engine.input import InputEvent, InputSource, RecordedInput
 from engine.machine import Machine, machine_difference, this_machine
 
 __all__ = ["FORMAT_VERSION", "Recording", "Divergence", "ReplayError", "Recorder", "record",
-           "verify", "RecordingInterrupted"]
+           "verify", "RecordingInterrupted", "SnapshotRef", "snapshot_path", "snapshot_digest"]
 
 FORMAT_VERSION = 2
-READABLE_VERSIONS = (1, 2)  # version 1: no engine/opencl/numpy lines
+SNAPSHOT_VERSION = 3  # a file with snapshot lines
+READABLE_VERSIONS = (1, 2, 3)  # version 1: no engine/opencl/numpy lines
 MAGIC = "terra-replay"
 MAX_TICKS = 10_000_000  # 46 hours at 60 Hz
 MAX_SEED = 2**32 - 1
@@ -50,6 +56,28 @@ MAX_LINE = 1 << 20  # bytes in one line (the config line is the longest)
 MAX_EVENTS_PER_TICK = 1000
 MAX_FILE_BYTES = 512 << 20
 MAX_MACHINE_TEXT = 1000  # characters of an engine/opencl/numpy line's value
+MAX_SNAPSHOT_FILE = 1 << 40  # offsets and lengths of snapshot lines stay below this
+_HEX32 = set("0123456789abcdef")
+
+
+def snapshot_path(path: str | Path) -> Path:
+    """The file beside replay `path` that holds its snapshots."""
+    path = Path(path)
+    return path.with_name(path.name + ".snapshots")
+
+
+@dataclass(frozen=True, slots=True)
+class SnapshotRef:
+    """Where one snapshot lies in the snapshots file, and its BLAKE2b-128 digest."""
+
+    offset: int
+    length: int
+    digest: str
+
+
+def snapshot_digest(blob: bytes) -> str:
+    """The digest a snapshot line gives for `blob`."""
+    return hashlib.blake2b(blob, digest_size=16).hexdigest()
 
 
 class ReplayError(TerraError):
@@ -72,6 +100,9 @@ class Recording:
     hashes: dict[int, dict[str, str]] = field(default_factory=dict)
     modified: bool = False  # the file's checksum did not match its content
     machine: Machine = field(default_factory=Machine)  # what it was recorded on
+    snapshot_every: int = 0  # ticks between state snapshots (0: none)
+    snapshots: dict[int, SnapshotRef] = field(default_factory=dict)  # tick -> where it lies
+    blobs: dict[int, bytes] = field(default_factory=dict)  # snapshots not saved yet
 
     def expected_hash_ticks(self) -> list[int]:
         """The ticks after which a hash line must exist."""
@@ -80,22 +111,38 @@ class Recording:
 
     def dumps(self) -> str:
         """The recording as replay-file text."""
-        lines = [f"{MAGIC} {FORMAT_VERSION}"]
+        version = SNAPSHOT_VERSION if self.snapshots else FORMAT_VERSION
+        lines = [f"{MAGIC} {version}"]
         lines += [f"{name} {value}" for name, value in self.machine.items() if value is not None]
         lines += [f"seed {self.seed}",
                  f"config {json.dumps(self.config, sort_keys=True)}",
-                 f"hash-every {self.hash_every}", f"ticks {self.ticks}"]
+                 f"hash-every {self.hash_every}"]
+        if self.snapshots:
+            lines.append(f"snapshot-every {self.snapshot_every}")
+        lines.append(f"ticks {self.ticks}")
         for t in range(self.ticks):
             lines += [f"e {t} " + " ".join(ev) for ev in self.events.get(t, ())]
             if t in self.hashes:
                 lines.append(f"h {t} " + " ".join(f"{k}={v}" for k, v in self.hashes[t].items()))
+            if t in self.snapshots:
+                ref = self.snapshots[t]
+                lines.append(f"s {t} {ref.offset} {ref.length} {ref.digest}")
         body = "\n".join(lines) + "\n"
         return body + f"end {len(self.hashes)} {_checksum(body)}\n"
 
     def save(self, path: Path) -> None:
-        """Write the recording to `path` (a temporary name, then renamed: never half a file)."""
+        """Write the recording to `path` (a temporary name, then renamed: never half a file),
+        and the snapshots taken while recording to the file beside it."""
         from engine.atomic import atomic_write_bytes
 
+        if self.blobs:
+            offset, parts = 0, []
+            for t in sorted(self.blobs):
+                blob = self.blobs[t]
+                self.snapshots[t] = SnapshotRef(offset, len(blob), snapshot_digest(blob))
+                parts.append(blob)
+                offset += len(blob)
+            atomic_write_bytes(snapshot_path(path), b"".join(parts))
         atomic_write_bytes(Path(path), self.dumps().encode())
 
     @classmethod
@@ -171,6 +218,22 @@ class Recording:
             self.hash_every = int(rest)
             if self.hash_every < 1:
                 raise ValueError("hash-every must be at least 1")
+        elif word == "snapshot-every":
+            self.snapshot_every = int(rest)
+            if not 1 <= self.snapshot_every <= MAX_TICKS:
+                raise ValueError(f"snapshot-every must be 1..{MAX_TICKS}")
+        elif word == "s":
+            tick_text, offset, length, digest = rest.split(" ")
+            tick = int(tick_text)
+            if not 0 <= tick < self.ticks:
+                raise ValueError(f"tick {tick} outside 0..{self.ticks - 1}")
+            ref = SnapshotRef(int(offset), int(length), digest)
+            if not (0 <= ref.offset < MAX_SNAPSHOT_FILE and 0 < ref.length < MAX_SNAPSHOT_FILE):
+                raise ValueError("snapshot offset and length must be 0.. and 1.. "
+                                 f"below {MAX_SNAPSHOT_FILE}")
+            if len(digest) != 32 or not set(digest) <= _HEX32:
+                raise ValueError("a snapshot digest is 32 hex digits")
+            self.snapshots[tick] = ref
         elif word == "ticks":
             self.ticks = int(rest)
             if not 0 <= self.ticks <= MAX_TICKS:
@@ -230,8 +293,10 @@ class Recorder:
     (`terra record`) and for live window input (`terra play --record`).
     """
 
-    def __init__(self, app: Any, source: InputSource, hash_every: int = 1) -> None:
-        self.recording = Recording(seed=app.seed, config=app.config, hash_every=hash_every)
+    def __init__(self, app: Any, source: InputSource, hash_every: int = 1,
+                 snapshot_every: int = 0) -> None:
+        self.recording = Recording(seed=app.seed, config=app.config, hash_every=hash_every,
+                                   snapshot_every=snapshot_every)
         self.source = source
         self.start_tick = app.clock.tick
         app.resources[InputSource] = self
@@ -249,6 +314,11 @@ class Recorder:
         self.recording.ticks = t + 1
         if (t + 1) % self.recording.hash_every == 0:
             self.recording.hashes[t] = app.state_hashes()
+        every = self.recording.snapshot_every
+        if every and (t + 1) % every == 0:
+            from engine.snapshot import encode, take_snapshot
+
+            self.recording.blobs[t] = encode(take_snapshot(app))
 
     def finish(self, app: Any, interrupted: bool = False) -> Recording:
         """Close the recording: hash the last tick too, detach from the app.
@@ -262,6 +332,7 @@ class Recorder:
             last = max(rec.hashes, default=-1)
             rec.ticks = last + 1
             rec.events = {t: e for t, e in rec.events.items() if t <= last}
+            rec.blobs = {t: b for t, b in rec.blobs.items() if t <= last}
         elif rec.ticks and rec.ticks - 1 not in rec.hashes:
             rec.hashes[rec.ticks - 1] = app.state_hashes()
         if self._after_tick in app.tick_hooks:
@@ -277,13 +348,15 @@ class RecordingInterrupted(KeyboardInterrupt):
         self.recording = recording
 
 
-def record(app: Any, source: InputSource, ticks: int, hash_every: int = 1) -> Recording:
-    """Run `ticks` ticks of `app` on `source`, recording events and state hashes.
+def record(app: Any, source: InputSource, ticks: int, hash_every: int = 1,
+           snapshot_every: int = 0) -> Recording:
+    """Run `ticks` ticks of `app` on `source`, recording events, state hashes and (every
+    `snapshot_every` ticks, 0: never) state snapshots.
 
     Ctrl-C raises `RecordingInterrupted` carrying what was recorded so far.
     """
     app.run_ticks(0)
-    recorder = Recorder(app, source, hash_every)
+    recorder = Recorder(app, source, hash_every, snapshot_every)
     try:
         app.run_ticks(ticks)
     except KeyboardInterrupt as exc:
@@ -291,10 +364,14 @@ def record(app: Any, source: InputSource, ticks: int, hash_every: int = 1) -> Re
     return recorder.finish(app)
 
 
-def verify(rec: Recording, make_app: Callable[[Recording], Any]) -> tuple[Divergence | None, int]:
+def verify(rec: Recording, make_app: Callable[[Recording], Any],
+           at_divergence: Callable[[Any, Divergence], None] | None = None,
+           ) -> tuple[Divergence | None, int]:
     """Replay `rec` in a fresh app; return (first divergence or None, hash checks made).
 
     A divergence names the fields of `rec.machine` that differ from this machine's.
+    `at_divergence(app, divergence)` is called with the app at the first diverging tick
+    (before it closes), e.g. to dump its state.
     """
     missing = [t for t in rec.expected_hash_ticks() if t not in rec.hashes]
     try:
@@ -315,8 +392,10 @@ def verify(rec: Recording, make_app: Callable[[Recording], Any]) -> tuple[Diverg
                 got = app.state_hashes()
                 for name, expected in rec.hashes[t].items():
                     if got.get(name) != expected:
-                        return Divergence(t, name, expected, got.get(name, "missing"),
-                                          machines), checks
+                        div = Divergence(t, name, expected, got.get(name, "missing"), machines)
+                        if at_divergence is not None:
+                            at_divergence(app, div)
+                        return div, checks
     finally:
         app.close()
     if rec.modified:

@@ -22,6 +22,8 @@ from engine.errors import TerraError
 from engine.toposort import CycleError, Reachability, toposort
 
 if TYPE_CHECKING:
+    import numpy as np
+
     from engine.app import App
 
 __all__ = ["Phase", "System", "ScheduleError", "resolve", "ambiguities"]
@@ -74,6 +76,17 @@ class System:
     def state_hash(self, app: App) -> bytes | None:
         """Bytes describing this system's simulation state for replay checks, or None."""
         return None
+
+    def snapshot(self, app: App) -> dict[str, np.ndarray] | None:
+        """This system's simulation state as named arrays (`Component.field`), or None.
+
+        A system with a `state_hash` provides one so that a replay can seek: restoring it
+        into a freshly built app and running on gives the same hashes (engine.snapshot).
+        """
+        return None
+
+    def restore(self, app: App, state: dict[str, np.ndarray]) -> None:
+        """Take back the arrays `snapshot` returned (in an app built the same way)."""
 
     def teardown(self, app: App) -> None:
         """Release resources when the app closes (default: nothing)."""

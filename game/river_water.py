@@ -120,13 +120,12 @@ class FollowRiver(System):
         self.span: tuple[int, int] | None = None
         self.moves = 0
         self.last = 0.0
+        self.focus: tuple[float, float] | None = None  # where the last move placed the water
 
     def run(self, app: Any, dt: float) -> None:
         """Re-place the water when the reach nearest the camera's focus lies elsewhere."""
         if app.clock.tick % 30:
             return  # twice a second is soon enough
-        from engine.sph.solver import SphSolver
-
         course = app.resources.get(RiverCourse)
         cams = esper.get_component(Camera)
         fluids = esper.get_component(FluidState)
@@ -142,20 +141,47 @@ class FollowRiver(System):
         if app.clock.time - self.last < self.cfg.min_stay:
             return  # a new solver (kernels built for its box) costs seconds: not too often
         self.last = app.clock.time
+        self._move(app, focus)
+        fluids[0][1].solver.run(int(round(self.cfg.rewarm / app.clock.dt)))
+        self.moves += 1
+
+    def _move(self, app: Any, focus: tuple[float, float]) -> None:
+        """Place the emitter, domain, height field and a new solver on the reach at `focus`."""
+        from engine.sph.solver import SphSolver
+
+        course = app.resources[RiverCourse]
         reach = place_reach(course, focus, self.particles, self.cfg)
-        ent, emitter = emitters[0]
+        ent, _ = esper.get_component(WaterEmitter)[0]
         esper.add_component(ent, reach.emitter)
-        fluid = fluids[0][1]
+        fluid = esper.get_component(FluidState)[0][1]
         fluid.domain = reach.domain
         app.resources[HeightField] = reach.terrain
         dev = app.resources[ClDevice]
         fluid.solver = SphSolver(dev, fluid.params.with_(tick=app.clock.dt), fluid.positions,
                                  fluid.domain, walls=fluid.walls, terrain=reach.terrain,
                                  emitters=[reach.emitter.spec()], grid=fluid.grid)
-        fluid.solver.run(int(round(self.cfg.rewarm / app.clock.dt)))
         fluid.handoff = None  # bind the GL buffer to the new solver
         self.span = reach.span
-        self.moves += 1
+        self.focus = focus
+
+    def snapshot(self, app: Any) -> dict[str, np.ndarray] | None:
+        """The reach the water is on (the focus it was placed at), moves, time of the last."""
+        span = self.span if self.span is not None else (-1, -1)
+        focus = self.focus if self.focus is not None else (0.0, 0.0)
+        return {"FollowRiver.span": np.array(span, np.int64),
+                "FollowRiver.focus": np.array(focus, np.float64),
+                "FollowRiver.moves": np.array([self.moves], np.int64),
+                "FollowRiver.last": np.array([self.last], np.float64)}
+
+    def restore(self, app: Any, state: dict[str, np.ndarray]) -> None:
+        """Move the water to the snapshot's reach (the SPH system then fills its particles)."""
+        moves = int(state["FollowRiver.moves"][0])
+        if moves:
+            focus = state["FollowRiver.focus"]
+            self._move(app, (float(focus[0]), float(focus[1])))
+        span = [int(v) for v in state["FollowRiver.span"]]
+        self.span = None if span == [-1, -1] else (span[0], span[1])
+        self.moves, self.last = moves, float(state["FollowRiver.last"][0])
 
 
 def add_river_water(app: Any, course: RiverCourse, focus: tuple[float, float],

@@ -7,6 +7,7 @@ import struct
 from typing import Any
 
 import esper
+import numpy as np
 
 from engine.components import Camera, InputState
 from engine.schedule import Phase, System
@@ -66,3 +67,22 @@ class CameraSystem(System):
         for ent, cam in esper.get_component(Camera):
             out += struct.pack("<i5d", ent, *cam.position, cam.yaw, cam.pitch)
         return out
+
+    def snapshot(self, app: Any) -> dict[str, np.ndarray] | None:
+        """Position, orientation and speed of every camera (the speed the menu can change)."""
+        cams = [c for _, c in esper.get_component(Camera)]
+        return {"Camera.position": np.array([c.position for c in cams], np.float64).reshape(-1, 3),
+                "Camera.yaw": np.array([c.yaw for c in cams], np.float64),
+                "Camera.pitch": np.array([c.pitch for c in cams], np.float64),
+                "Camera.speed": np.array([c.speed for c in cams], np.float64)}
+
+    def restore(self, app: Any, state: dict[str, np.ndarray]) -> None:
+        """Put the cameras back where the snapshot had them."""
+        cams = [c for _, c in esper.get_component(Camera)]
+        if len(state["Camera.position"]) != len(cams):
+            raise ValueError(f"{len(state['Camera.position'])} cameras, the app has {len(cams)}")
+        for i, cam in enumerate(cams):
+            cam.position = tuple(float(v) for v in state["Camera.position"][i])  # type: ignore[assignment]
+            cam.yaw = float(state["Camera.yaw"][i])
+            cam.pitch = float(state["Camera.pitch"][i])
+            cam.speed = float(state["Camera.speed"][i])

@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 import esper
+import numpy as np
 
 from engine.components import InputState
 from engine.input import InputSource
@@ -41,3 +42,17 @@ class InputSystem(System):
         """Held keys, so a replay that loses a release is caught at once."""
         parts = [",".join(sorted(s.held)) for _, s in esper.get_component(InputState)]
         return "|".join(parts).encode()
+
+    def snapshot(self, app: Any) -> dict[str, np.ndarray] | None:
+        """Held keys of every input state, one row of names per state ('|' joined)."""
+        parts = ["|".join(sorted(s.held)) for _, s in esper.get_component(InputState)]
+        return {"InputState.held": np.array(parts, dtype=np.str_)}
+
+    def restore(self, app: Any, state: dict[str, np.ndarray]) -> None:
+        """Hold the snapshot's keys again."""
+        states = [s for _, s in esper.get_component(InputState)]
+        rows = [str(r) for r in state["InputState.held"]]
+        if len(rows) != len(states):
+            raise ValueError(f"{len(rows)} input states, the app has {len(states)}")
+        for s, row in zip(states, rows, strict=True):
+            s.held = {k for k in row.split("|") if k}

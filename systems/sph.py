@@ -98,6 +98,19 @@ class SphStep(System):
         fluid = _fluid()
         return None if fluid.solver is None else fluid.solver.state_bytes()
 
+    def snapshot(self, app: Any) -> dict[str, np.ndarray] | None:
+        """The solver's state (particle buffers; dfsph's warm start), as `FluidState.*`."""
+        fluid = _fluid()
+        if fluid.solver is None:
+            return None
+        return {f"FluidState.{k}": v for k, v in fluid.solver.snapshot().items()}
+
+    def restore(self, app: Any, state: dict[str, np.ndarray]) -> None:
+        """Write the snapshot's particles into the solver (built for the same reach)."""
+        prefix = "FluidState."
+        _fluid().solver.restore({k[len(prefix):]: v for k, v in state.items()
+                                 if k.startswith(prefix)})
+
 
 class SphHandoff(System):
     """Copies particle positions into the fluid's GL buffer once per frame."""

@@ -6,6 +6,7 @@ import struct
 from typing import Any
 
 import esper
+import numpy as np
 
 from engine.components import Sun
 from engine.schedule import Phase, System
@@ -30,3 +31,17 @@ class SunSystem(System):
     def state_hash(self, app: Any) -> bytes | None:
         """Every sun's time of day, as exact doubles."""
         return b"".join(struct.pack("<d", s.time_of_day) for _, s in esper.get_component(Sun))
+
+    def snapshot(self, app: Any) -> dict[str, np.ndarray] | None:
+        """Every sun's time of day."""
+        return {"Sun.time_of_day": np.array([s.time_of_day for _, s in esper.get_component(Sun)],
+                                            np.float64)}
+
+    def restore(self, app: Any, state: dict[str, np.ndarray]) -> None:
+        """Set every sun's time of day from the snapshot."""
+        suns = [s for _, s in esper.get_component(Sun)]
+        values = state["Sun.time_of_day"]
+        if len(values) != len(suns):
+            raise ValueError(f"{len(values)} suns, the app has {len(suns)}")
+        for sun, value in zip(suns, values, strict=True):
+            sun.time_of_day = float(value)

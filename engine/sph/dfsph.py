@@ -207,6 +207,36 @@ class DfsphPasses:
                                *self.ov, self.srat, self.ksp, self.ksv, soa[6], soa[7],
                                solver.acc, self.kappa_p)
 
+    def snapshot(self) -> dict[str, np.ndarray]:
+        """What the next substep carries over from the last: the per-particle kappas, the
+        step length, the warm-start switches, the iteration counts and the speed estimate."""
+        import pyopencl as cl
+
+        kappa = np.empty(2 * self.s.n, np.float32)
+        cl.enqueue_copy(self.s.dev.queue, kappa, self.kappa_p).wait()
+        return {"dfsph.kappa": kappa,
+                "dfsph.scalars": np.array([self.dt_prev, self.v_used,
+                                           -1.0 if self.v_cfl is None else self.v_cfl],
+                                          np.float64),
+                "dfsph.flags": np.array([self.warm, self.warm_div, self._div_short,
+                                         *self._last_it], np.int64)}
+
+    def restore(self, state: dict[str, np.ndarray]) -> None:
+        """Take back a `snapshot` (after the particle buffers were written)."""
+        import pyopencl as cl
+
+        kappa = np.ascontiguousarray(state["dfsph.kappa"], np.float32)
+        if kappa.shape != (2 * self.s.n,):
+            raise ValueError(f"kappa buffer of shape {kappa.shape}, the solver has "
+                             f"{(2 * self.s.n,)}")
+        cl.enqueue_copy(self.s.dev.queue, self.kappa_p, kappa).wait()
+        dt_prev, v_used, v_cfl = (float(v) for v in state["dfsph.scalars"])
+        warm, warm_div, short, it_v, it_p = (int(v) for v in state["dfsph.flags"])
+        self.dt_prev, self.v_used = dt_prev, v_used
+        self.v_cfl = None if v_cfl < 0 else v_cfl
+        self.warm, self.warm_div, self._div_short = bool(warm), bool(warm_div), bool(short)
+        self._last_it = [it_v, it_p]
+
     def _run(self, k: Any, size: int) -> None:
         import pyopencl as cl
 

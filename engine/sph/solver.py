@@ -408,6 +408,27 @@ class SphSolver:
         pos, vel = self.read()
         return pos.tobytes() + vel.tobytes()
 
+    def snapshot(self) -> dict[str, np.ndarray]:
+        """Everything a later step depends on: the particle buffers, and for dfsph its warm
+        start (last kappas, step length, iteration counts, speed estimate)."""
+        pos, vel = self.read()
+        out = {"positions": pos, "velocities": vel,
+               "steps": np.array([self.stats.steps], np.int64)}
+        if self._df is not None:
+            out.update(self._df.snapshot())
+        return out
+
+    def restore(self, state: dict[str, np.ndarray]) -> None:
+        """Take back a `snapshot` of a solver built for the same scene."""
+        pos, vel = state["positions"], state["velocities"]
+        if pos.shape != (self.n, 4) or vel.shape != (self.n, 4):
+            raise ValueError(f"particle buffers of shape {pos.shape}, the solver has "
+                             f"{(self.n, 4)}")
+        self.write(pos, vel)
+        self.stats.steps = int(state["steps"][0])
+        if self._df is not None:
+            self._df.restore(state)
+
     def state_hash(self) -> bytes:
         """BLAKE2b-128 digest of the particle buffers (for the replay state hash)."""
         return hashlib.blake2b(self.state_bytes(), digest_size=16).digest()

@@ -6,7 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from game.commands._checks import input_file, int_in, output_file
+from engine.errors import TerraError
+from game.commands._checks import input_file, int_in, output_dir, output_file
 from game.commands._common import add_app_arguments, add_strict_mods, report_mods, scene_config
 
 __all__ = ["register"]
@@ -24,6 +25,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_app_arguments(p)
     p.add_argument("--hash-every", type=int_in(1, 10_000_000), default=1,
                    help="ticks between state hashes (default 1)")
+    p.add_argument("--snapshot-every", type=int_in(0, 10_000_000), default=600,
+                   help="ticks between state snapshots, kept in OUT.snapshots, that `terra "
+                        "replay --to` seeks from (default 600; 0: none)")
     p.set_defaults(func=run_record)
 
     p = sub.add_parser("replay", help="re-run a replay file headless and check its hashes",
@@ -37,6 +41,12 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "the recording); without it a replay with mods is refused")
     p.add_argument("--mod", action="append", default=[], metavar="FILE",
                    help="where to find a recorded mod (matched by file name and SHA-256)")
+    p.add_argument("--to", type=int_in(0, 10_000_000), default=None, metavar="TICK",
+                   help="seek: restore the last snapshot before TICK and run on to the "
+                        "state after TICK, printing its state hashes")
+    p.add_argument("--dump", type=Path, default=None, metavar="DIR",
+                   help="with --verify: on a divergence write the recorded and replayed "
+                        "states (npz) and diff.json naming the fields that differ into DIR")
     add_strict_mods(p)
     p.set_defaults(func=run_replay)
 
@@ -88,7 +98,7 @@ def run_record(args: argparse.Namespace) -> int:
         with progress_bar(args.ticks, "record", "tick") as bar:
             app.tick_hooks.append(lambda _app: bar.update())
             rec = record(app, ScriptedInput(script, args.input_script), args.ticks,
-                         args.hash_every)
+                         args.hash_every, args.snapshot_every)
     except RecordingInterrupted as exc:  # Ctrl-C: keep what was recorded
         rec, interrupted = exc.recording, True
     finally:
@@ -98,7 +108,11 @@ def run_record(args: argparse.Namespace) -> int:
     if interrupted:
         print(f"recorded {rec.ticks} ticks before the interruption -> {args.out}")
         raise KeyboardInterrupt
-    print(f"recorded {rec.ticks} ticks, {len(rec.hashes)} hash lines -> {args.out}")
+    snaps = ""
+    if rec.snapshots:
+        size = sum(r.length for r in rec.snapshots.values()) / len(rec.snapshots)
+        snaps = f", {len(rec.snapshots)} snapshots of {size / 1024:.1f} KiB on average"
+    print(f"recorded {rec.ticks} ticks, {len(rec.hashes)} hash lines{snaps} -> {args.out}")
     return 0
 
 
@@ -112,16 +126,31 @@ def run_replay(args: argparse.Namespace) -> int:
     input_file(args.file, "replay")
     for mod in args.mod:
         input_file(mod, "--mod")
+    if args.dump is not None and not args.verify:
+        raise TerraError("--dump DIR needs --verify (it writes the states of a divergence)")
+    if args.dump is not None and args.to is not None:
+        raise TerraError("--dump and --to cannot be combined")
+    if args.dump is not None:
+        output_dir(args.dump, "--dump")
     rec = Recording.load(args.file)
     mods = resolve_mods(rec.config.get("mods", []), args.allow_mods, args.mod)
+    if args.to is not None:
+        return _seek(args, rec, mods)
     recorded, running = rec.machine.engine, engine_version()
     if args.verify and recorded is not None and recorded != running:
         print(f"terra replay: {args.file}: recorded on terra {recorded}, verified on terra "
               f"{running}: the hashes may differ", file=sys.stderr)
+    dumped: dict = {}
+
+    def dump(app, div):  # type: ignore[no-untyped-def]
+        from engine.replay_seek import dump_divergence
+
+        dumped.update(dump_divergence(app, div, rec, _snapshots(args.file, rec), args.dump))
+
     with progress_bar(rec.ticks, "replay", "tick") as bar:
         factory = _app_factory(mods, bar, args.strict_mods)
         try:
-            divergence, checks = verify(rec, factory)
+            divergence, checks = verify(rec, factory, dump if args.dump is not None else None)
         finally:
             for app in factory.apps:
                 report_mods(app)
@@ -130,8 +159,67 @@ def run_replay(args: argparse.Namespace) -> int:
         return 0
     if divergence is not None:
         print(f"terra replay: {args.file}: {divergence}", file=sys.stderr)
+        if dumped:
+            print(f"terra replay: {_dump_summary(dumped)} -> {args.dump}", file=sys.stderr)
         return 1
     machines = machine_difference(rec.machine, this_machine(factory.apps[-1]))
     where = f" ({machines})" if machines else ""
     print(f"replay verified: {rec.ticks} ticks, {checks} hash checks match{where}")
     return 0
+
+
+def _snapshots(path: Path, rec):  # type: ignore[no-untyped-def]
+    """The recording's snapshots file, or None (with a note) when it has none or it is gone."""
+    from engine.replay import snapshot_path
+    from engine.replay_seek import SnapshotFile
+
+    if not rec.snapshots:
+        return None
+    side = snapshot_path(path)
+    if not side.exists() and not side.is_symlink():
+        print(f"terra replay: {side} is missing: running from the first tick",
+              file=sys.stderr)
+        return None
+    return SnapshotFile(rec, side)
+
+
+def _seek(args: argparse.Namespace, rec, mods: list[Path]) -> int:  # type: ignore[no-untyped-def]
+    """`--to TICK`: restore the nearest snapshot, run to the tick, print its state hashes."""
+    import time
+
+    from engine.replay_seek import seek
+
+    if not 0 <= args.to < rec.ticks:
+        raise TerraError(f"--to {args.to}: {args.file} has ticks 0..{rec.ticks - 1}")
+    snaps = _snapshots(args.file, rec)
+    factory = _app_factory(mods, None, args.strict_mods)
+    began = time.perf_counter()
+    try:
+        result = seek(rec, factory, args.to, snaps)
+        try:
+            hashes = result.app.state_hashes()
+        finally:
+            result.app.close()
+    finally:
+        for app in factory.apps:
+            report_mods(app)
+    took = time.perf_counter() - began
+    start = ("the first tick" if result.start is None
+             else f"the snapshot of tick {result.start}")
+    print(f"seeked to tick {args.to} from {start}: {result.ran} ticks run, "
+          f"{result.checks} hash checks, {took:.2f} s")
+    print("state " + " ".join(f"{k}={v}" for k, v in hashes.items()))
+    if result.divergence is not None:
+        print(f"terra replay: {args.file}: {result.divergence}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _dump_summary(dumped: dict) -> str:  # type: ignore[type-arg]
+    """One line: which fields differ at which tick (or why no recorded state was dumped)."""
+    if dumped.get("recorded") is None:
+        return f"dumped the replayed state of tick {dumped['tick']} ({dumped['note']})"
+    fields = [d["key"] for d in dumped["differences"]]
+    what = ", ".join(fields[:6]) + (f" and {len(fields) - 6} more" if len(fields) > 6 else "")
+    return (f"states at tick {dumped['tick']} (first divergence at {dumped['diverged_at']}): "
+            f"{len(fields)} field(s) differ: {what or 'none (only the hash line differs)'}")
