@@ -48,6 +48,8 @@ class SnapshotFile:
                               f"({exc.strerror})") from None
         try:
             st = os.fstat(fd)
+            if stat.S_ISDIR(st.st_mode):
+                raise ReplayError(f"{self.path}: is a directory; expected the snapshots file")
             if not stat.S_ISREG(st.st_mode):
                 raise ReplayError(f"{self.path}: not a regular file; expected the snapshots "
                                   "file")
