@@ -70,9 +70,9 @@ def test_dropped_release_caught(recording, tmp_path):
 
 
 def test_wrong_version_and_garbage(tmp_path):
-    bad = tmp_path / "v3.replay"
-    bad.write_text("terra-replay 3\nseed 0\n")
-    with pytest.raises(ReplayError, match=r"v3.replay:1: .*version 3"):
+    bad = tmp_path / "v4.replay"
+    bad.write_text("terra-replay 4\nseed 0\n")
+    with pytest.raises(ReplayError, match=r"v4.replay:1: .*version 4"):
         Recording.load(bad)
     bad.write_text("hello\n")
     with pytest.raises(ReplayError, match="not a terra replay"):
