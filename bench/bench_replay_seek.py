@@ -39,6 +39,7 @@ def main() -> None:
     ap.add_argument("--snapshot-every", type=int, default=600, help="ticks between snapshots")
     ap.add_argument("--particles", type=int, default=2048, help="SPH particle slots")
     ap.add_argument("--solver", default="wcsph", choices=("wcsph", "dfsph"))
+    ap.add_argument("--keep", type=Path, default=None, help="also save the recording here")
     args = parse_args(ap, smoke={"ticks": 60, "snapshot_every": 20, "particles": 256})
     DEFAULT_CONFIG.update(world_size=257, clipmap_n=31, clipmap_levels=2)
 
@@ -56,6 +57,8 @@ def main() -> None:
             app.close()
         recording_s = time.perf_counter() - t0
         rec.save(path)
+        if args.keep is not None:
+            rec.save(args.keep)
         rec = Recording.load(path)
         last = rec.ticks - 1
         sizes = [r.length for r in rec.snapshots.values()]
@@ -89,6 +92,9 @@ def main() -> None:
           f"({sought.ran} ticks), {full_s / max(seek_s, 1e-9):.1f}x faster")
     print(f"state hashes at tick {last}: seek, replay and recording "
           f"{'agree' if same else 'DIFFER'}")
+    for name, result in (("replay", full), ("seek", sought)):
+        if result.divergence is not None:
+            print(f"{name}: {result.divergence}")
     if not same or full.divergence or sought.divergence:
         raise SystemExit(1)
 

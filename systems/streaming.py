@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import esper
+import numpy as np
 
 from engine.components import Camera
 from engine.schedule import Phase, System
@@ -113,6 +114,37 @@ class StreamingSystem(System):
         if self.sync and view.pending:
             view.wait_ready()
             changes.loaded += view.update(pos).loaded
+        self._apply(view, changes)
+
+    def snapshot(self, app: Any) -> dict[str, np.ndarray] | None:
+        """Where the view's ring is centred, the camera's last block and its heading."""
+        view = self.view
+        if view is None or view.center is None or view.camera_block is None:
+            return None
+        return {"TerrainView.center": np.array(view.center, np.int64),
+                "TerrainView.camera_block": np.array(view.camera_block, np.int64),
+                "TerrainView.heading": np.array(view.heading, np.int64)}
+
+    def restore(self, app: Any, state: dict[str, np.ndarray]) -> None:
+        """Centre the ring where the snapshot had it (waiting for its blocks when `sync`)."""
+        view = self.view
+        if view is None:
+            raise ValueError("the streaming system has no view")
+
+        def block(key: str) -> tuple[int, int]:
+            x, z = (int(v) for v in state[key])
+            return (x, z)
+
+        where = (block("TerrainView.center"), block("TerrainView.camera_block"),
+                 block("TerrainView.heading"))
+        changes = view.place(*where)
+        if self.sync and view.pending:
+            view.wait_ready()
+            changes.loaded += view.place(*where).loaded  # what arrived while waiting
+        self._apply(view, changes)
+
+    def _apply(self, view: TerrainView, changes: Any) -> None:
+        """Turn ring changes into terrain chunk entities."""
         for bid in changes.dropped:
             ent = self.entities.pop(bid, None)
             if ent is not None:

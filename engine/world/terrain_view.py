@@ -147,6 +147,22 @@ class TerrainView:
         self._drain(changes)
         return changes
 
+    @property
+    def heading(self) -> tuple[int, int]:
+        """The sign (x, z) of the camera's last move between blocks."""
+        return self._heading
+
+    def place(self, center: BlockId, camera: BlockId, heading: tuple[int, int]) -> ViewChanges:
+        """Centre the ring on `center` with the camera last in block `camera`, moving along
+        `heading`, as `update` had left it (restoring a state snapshot: the centre moves only
+        past the threshold, so it depends on the path, not on the camera alone)."""
+        changes, self._events = self._events, ViewChanges()
+        self._heading = heading
+        self._last_cam = self.camera_block = camera
+        self._recentre(center, changes)
+        self._drain(changes)
+        return changes
+
     def _recentre(self, cam: BlockId, changes: ViewChanges) -> None:
         old = self._ring
         new_ids = self.ring_ids(cam)
