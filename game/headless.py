@@ -11,7 +11,7 @@ import numpy as np
 
 from engine.errors import TerraError
 
-__all__ = ["render_frames", "write_outputs"]
+__all__ = ["render_frames", "write_outputs", "FrameWriter"]
 
 
 def render_frames(app: Any, frames: int, ticks_per_frame: int = 10,
@@ -29,42 +29,95 @@ def render_frames(app: Any, frames: int, ticks_per_frame: int = 10,
     return images
 
 
-def write_outputs(images: list[np.ndarray], out: Path, fps: int = 30) -> list[Path]:
+def write_outputs(images: list[np.ndarray], out: Path, fps: float = 30) -> list[Path]:
     """Write images to `out`: a directory (frame_0000.png ...), one .png, or an .mp4 video."""
-    from PIL import Image
-
-    from engine.atomic import atomic_path
-
     out = Path(out)
-    if out.suffix.lower() == ".mp4":
-        try:
-            import imageio.v2 as imageio
-        except ImportError:
-            raise TerraError("writing .mp4 needs imageio and imageio-ffmpeg "
-                             "(pip install imageio imageio-ffmpeg)") from None
-        try:
-            with atomic_path(out) as tmp, imageio.get_writer(
-                    tmp, fps=fps, codec="libx264", quality=7, macro_block_size=1) as writer:
-                for img in images:
-                    writer.append_data(img)
-        except (OSError, RuntimeError, ValueError) as exc:  # ffmpeg failing to start or write
-            raise TerraError(f"--out {out}: cannot write the video "
-                             f"({str(exc).strip().splitlines()[-1] if str(exc).strip() else exc!r})"
-                             ) from None
-        return [out]
-    if out.suffix.lower() == ".png":
-        if len(images) != 1:
-            print(f"terra: writing only the last of {len(images)} frames to {out}", file=sys.stderr)
-        with atomic_path(out) as tmp:
-            Image.fromarray(images[-1]).save(tmp)
-        return [out]
-    if out.suffix:
-        raise TerraError(f"--out {out}: give a directory, a .png file or an .mp4 file")
-    out.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for i, img in enumerate(images):
-        path = out / f"frame_{i:04d}.png"
-        with atomic_path(path) as tmp:
-            Image.fromarray(img).save(tmp)
-        paths.append(path)
-    return paths
+    if out.suffix.lower() == ".png" and len(images) != 1:
+        print(f"terra: writing only the last of {len(images)} frames to {out}", file=sys.stderr)
+        images = images[-1:]
+    with FrameWriter(out, fps) as writer:
+        for img in images:
+            writer.add(img)
+    return writer.paths
+
+
+class FrameWriter:
+    """Writes frames one at a time as they are rendered (no list of every frame in memory):
+    PNGs into a directory, the last frame to a .png, or an .mp4 at `fps` frames a second."""
+
+    def __init__(self, out: Path, fps: float = 30) -> None:
+        out = Path(out)
+        suffix = out.suffix.lower()
+        if suffix not in ("", ".png", ".mp4"):
+            raise TerraError(f"--out {out}: give a directory, a .png file or an .mp4 file")
+        self.out, self.fps, self.kind = out, fps, suffix or "dir"
+        self.paths: list[Path] = []
+        self.count = 0
+        self._video: Any = None
+        self._last: np.ndarray | None = None
+
+    def __enter__(self) -> FrameWriter:
+        from engine.atomic import atomic_path
+
+        if self.kind == ".mp4":
+            try:
+                import imageio.v2 as imageio
+            except ImportError:
+                raise TerraError("writing .mp4 needs imageio and imageio-ffmpeg "
+                                 "(pip install imageio imageio-ffmpeg)") from None
+            self._atomic = atomic_path(self.out)
+            tmp = self._atomic.__enter__()
+            try:
+                self._video = imageio.get_writer(tmp, fps=self.fps, codec="libx264", quality=7,
+                                                 macro_block_size=1)
+            except (OSError, RuntimeError, ValueError) as exc:
+                self._atomic.__exit__(type(exc), exc, None)
+                raise self._video_error(exc) from None
+        elif self.kind == "dir":
+            self.out.mkdir(parents=True, exist_ok=True)
+        return self
+
+    def _video_error(self, exc: BaseException) -> TerraError:
+        text = str(exc).strip()
+        return TerraError(f"--out {self.out}: cannot write the video "
+                          f"({text.splitlines()[-1] if text else repr(exc)})")
+
+    def add(self, img: np.ndarray) -> None:
+        """Write (or, for a .png, keep) one RGB frame."""
+        from PIL import Image
+
+        from engine.atomic import atomic_path
+
+        if self.kind == ".mp4":
+            try:
+                self._video.append_data(img)
+            except (OSError, RuntimeError, ValueError) as exc:
+                raise self._video_error(exc) from None
+        elif self.kind == ".png":
+            self._last = img
+        else:
+            path = self.out / f"frame_{self.count:04d}.png"
+            with atomic_path(path) as tmp:
+                Image.fromarray(img).save(tmp)
+            self.paths.append(path)
+        self.count += 1
+
+    def __exit__(self, kind: Any, exc: Any, tb: Any) -> None:
+        from PIL import Image
+
+        from engine.atomic import atomic_path
+
+        if self.kind == ".mp4":
+            try:
+                self._video.close()
+            except (OSError, RuntimeError, ValueError) as err:
+                if exc is None:
+                    self._atomic.__exit__(type(err), err, None)
+                    raise self._video_error(err) from None
+            self._atomic.__exit__(kind, exc, tb)  # renamed into place only when all went well
+            if exc is None:
+                self.paths = [self.out]
+        elif self.kind == ".png" and exc is None and self._last is not None:
+            with atomic_path(self.out) as tmp:
+                Image.fromarray(self._last).save(tmp)
+            self.paths = [self.out]

@@ -8,7 +8,13 @@ from pathlib import Path
 
 from engine.errors import TerraError
 from game.commands._checks import input_file, int_in, output_dir, output_file
-from game.commands._common import add_app_arguments, add_strict_mods, report_mods, scene_config
+from game.commands._common import (
+    add_app_arguments,
+    add_strict_mods,
+    parse_size,
+    report_mods,
+    scene_config,
+)
 
 __all__ = ["register"]
 
@@ -47,6 +53,17 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--dump", type=Path, default=None, metavar="DIR",
                    help="with --verify: on a divergence write the recorded and replayed "
                         "states (npz) and diff.json naming the fields that differ into DIR")
+    p.add_argument("--out", type=Path, default=None,
+                   help="render the recording headless: a directory (PNG per frame), a .png "
+                        "(the last frame) or an .mp4 playing at the recording's speed")
+    p.add_argument("--every", type=int_in(1, 3600), default=2, metavar="TICKS",
+                   help="with --out: ticks between frames (default 2: 30 frames a second of "
+                        "a 60 Hz recording)")
+    p.add_argument("--camera", default=None, metavar="NAME",
+                   help="with --out: draw from a named camera (`terra cameras`) instead of the "
+                        "recorded one; the terrain still streams around the recorded camera")
+    p.add_argument("--size", type=parse_size, default=parse_size("640x360"),
+                   help="with --out: frame size WxH (default 640x360)")
     add_strict_mods(p)
     p.set_defaults(func=run_replay)
 
@@ -132,8 +149,18 @@ def run_replay(args: argparse.Namespace) -> int:
         raise TerraError("--dump and --to cannot be combined")
     if args.dump is not None:
         output_dir(args.dump, "--dump")
+    if args.out is None and args.camera is not None:
+        raise TerraError("--camera NAME needs --out (it chooses the view of the rendered frames)")
+    if args.out is not None:
+        if args.dump is not None:
+            raise TerraError("--dump and --out cannot be combined")
+        from game.commands.render import check_render_out
+
+        check_render_out(args.out, 1, args.size)
     rec = Recording.load(args.file)
     mods = resolve_mods(rec.config.get("mods", []), args.allow_mods, args.mod)
+    if args.out is not None:
+        return _render(args, rec, mods)
     if args.to is not None:
         return _seek(args, rec, mods)
     recorded, running = rec.machine.engine, engine_version()
@@ -223,3 +250,81 @@ def _dump_summary(dumped: dict) -> str:  # type: ignore[type-arg]
     what = ", ".join(fields[:6]) + (f" and {len(fields) - 6} more" if len(fields) > 6 else "")
     return (f"states at tick {dumped['tick']} (first divergence at {dumped['diverged_at']}): "
             f"{len(fields)} field(s) differ: {what or 'none (only the hash line differs)'}")
+
+
+def _render(args: argparse.Namespace, rec, mods: list[Path]) -> int:  # type: ignore[no-untyped-def]
+    """`--out`: replay headless with rendering, a frame every `--every` ticks, checking the
+    recorded hashes on the way (a divergence is reported, exit 1, after the frames)."""
+    import esper
+
+    from engine.components import Camera
+    from engine.gpu.context import create_headless_context
+    from engine.input import InputSource, RecordedInput
+    from engine.progress import progress_bar
+    from engine.replay import Divergence
+    from game.cameras import NamedCameras
+    from game.headless import FrameWriter
+    from game.scene import build_app
+
+    last = rec.ticks - 1 if args.to is None else args.to
+    if not 0 <= last < rec.ticks:
+        raise TerraError(f"--to {args.to}: {args.file} has ticks 0..{rec.ticks - 1}")
+    config = {k: v for k, v in rec.config.items() if k not in ("mods", "world_cache")}
+    app = build_app(rec.seed, config, create_headless_context(), args.size, mods=mods,
+                    script=None, use_entry_points=False, strict_mods=args.strict_mods)
+    divergence: Divergence | None = None
+    try:
+        pose = None
+        if args.camera is not None:
+            cameras = app.resources.get(NamedCameras)
+            if cameras is None:
+                raise TerraError(f"--camera {args.camera}: the recording's "
+                                 f"{config.get('scene', 'world')} scene has no named cameras")
+            pose = cameras.get(args.camera)
+        app.resources[InputSource] = RecordedInput(rec.events)
+        app.start()
+        fps = app.clock.rate_hz / args.every
+        frames = (last + 1) // args.every + (1 if (last + 1) % args.every else 0)
+        with FrameWriter(args.out, fps) as writer, \
+                progress_bar(frames, "replay", "frame") as bar:
+            for t in range(last + 1):
+                app.tick()
+                if t in rec.hashes and divergence is None:
+                    got = app.state_hashes()
+                    for name, expected in rec.hashes[t].items():
+                        if got.get(name) != expected:
+                            divergence = Divergence(t, name, expected, got.get(name, "missing"))
+                            break
+                if (t + 1) % args.every == 0 or t == last:
+                    writer.add(_frame(app, pose, Camera, esper))
+                    report_mods(app)
+                    bar.update()
+    finally:
+        app.close()
+        report_mods(app)
+    where = writer.paths[0] if len(writer.paths) == 1 else args.out
+    print(f"rendered {writer.count} frames of ticks 0..{last} ({fps:g} frames a second) "
+          f"-> {where}")
+    if divergence is not None:
+        print(f"terra replay: {args.file}: {divergence}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _frame(app, pose, camera_type, esper):  # type: ignore[no-untyped-def]
+    """Render one frame (from `pose` if given, the simulation's camera put back after)."""
+    import numpy as np
+
+    app.activate()
+    saved = [(c.position, c.yaw, c.pitch) for _, c in esper.get_component(camera_type)]
+    if pose is not None:
+        for _, cam in esper.get_component(camera_type):
+            pose.apply(cam)
+    try:
+        app.frame(0.0)
+        return np.ascontiguousarray(app.runtime.read_output()[..., :3])
+    finally:
+        app.activate()
+        for (_, cam), (position, yaw, pitch) in zip(esper.get_component(camera_type), saved,
+                                                     strict=True):
+            cam.position, cam.yaw, cam.pitch = position, yaw, pitch
