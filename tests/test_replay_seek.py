@@ -298,3 +298,44 @@ def test_seek_with_sph_water_matches_a_run_from_the_first_tick(tmp_path, monkeyp
             assert result.app.state_hashes() == rec.hashes[tick], tick
         finally:
             result.app.close()
+
+
+def test_a_restored_streaming_ring_keeps_its_centre_not_the_cameras(tmp_path, monkeypatch):
+    """The ring moves only once the camera is `threshold` blocks off its centre, so where it
+    lies depends on the path; a snapshot keeps it (a seek far from the start had another
+    ring, and other vegetation, than the recorded run before)."""
+    from engine.components import Camera
+    from engine.world.terrain_view import TerrainView
+
+    monkeypatch.setitem(DEFAULT_CONFIG, "world_size", 257)
+    monkeypatch.setitem(DEFAULT_CONFIG, "clipmap_n", 31)
+    monkeypatch.setitem(DEFAULT_CONFIG, "clipmap_levels", 2)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    config = {"input_script": "idle", "stream_sync": True, "ring": 3}
+    a = build_app(3, config, gl=None, script=None, use_entry_points=False)
+    b = build_app(3, config, gl=None, script=None, use_entry_points=False)
+    try:
+        a.run_ticks(1)
+        b.run_ticks(1)
+        view = a.resources[TerrainView]
+        span = view.block_size * view.spacing
+        a.activate()
+        cam = esper.get_component(Camera)[0][1]
+        x, y, z = cam.position
+        start = view.center
+        far = (start[0] + view.threshold + 2, start[1])
+        cam.position = ((far[0] + 0.5) * span, y, z)
+        a.run_ticks(1)
+        assert view.center[0] == far[0]
+        cam.position = ((far[0] - view.threshold + 0.5) * span, y, z)  # back, inside the band
+        a.run_ticks(1)
+        a.activate()
+        assert view.center[0] == far[0] and view.camera_block[0] == far[0] - view.threshold
+        restore_snapshot(b, decode(encode(take_snapshot(a))))
+        a.run_ticks(1)
+        b.run_ticks(1)
+        assert b.resources[TerrainView].center == view.center
+        assert b.state_hashes() == a.state_hashes()
+    finally:
+        a.close()
+        b.close()
