@@ -80,7 +80,7 @@ def numpy_features() -> str:
     try:
         from numpy._core import _multiarray_umath as umath  # type: ignore[attr-defined]
     except ImportError:  # numpy 1.x
-        from numpy.core import _multiarray_umath as umath  # type: ignore[no-redef]
+        from numpy.core import _multiarray_umath as umath  # type: ignore[no-redef, unused-ignore]
     have = umath.__cpu_features__
     used = [f for f in (*umath.__cpu_baseline__, *umath.__cpu_dispatch__) if have.get(f)]
     text = " ".join([np.__version__, *used])

@@ -37,11 +37,18 @@ import json
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+from engine.atomic import atomic_write_bytes
+from engine.config import ConfigError
 from engine.errors import TerraError
 from engine.input import InputEvent, InputSource, RecordedInput
 from engine.machine import Machine, machine_difference, this_machine
+from engine.replay_checks import check_config, check_event
+from engine.textfile import InputFileError, read_text
+
+if TYPE_CHECKING:
+    from engine.app import App
 
 __all__ = ["FORMAT_VERSION", "Recording", "Divergence", "ReplayError", "Recorder", "record",
            "verify", "RecordingInterrupted", "SnapshotRef", "snapshot_path", "snapshot_digest"]
@@ -133,8 +140,6 @@ class Recording:
     def save(self, path: Path) -> None:
         """Write the recording to `path` (a temporary name, then renamed: never half a file),
         and the snapshots taken while recording to the file beside it."""
-        from engine.atomic import atomic_write_bytes
-
         if self.blobs:
             offset, parts = 0, []
             for t in sorted(self.blobs):
@@ -148,8 +153,6 @@ class Recording:
     @classmethod
     def load(cls, path: Path) -> Recording:
         """Read a replay file; errors name the file and line."""
-        from engine.textfile import InputFileError, read_text
-
         path = Path(path)
         try:
             text = read_text(path, "replay file", MAX_FILE_BYTES)
@@ -200,8 +203,6 @@ class Recording:
             if not 0 <= self.seed <= MAX_SEED:
                 raise ValueError(f"seed must be 0..{MAX_SEED}")
         elif word == "config":
-            from engine.replay_checks import check_config
-
             config = json.loads(rest, parse_constant=_no_constant)
             if not isinstance(config, dict):
                 raise ValueError("config must be a JSON object")
@@ -246,8 +247,6 @@ class Recording:
             if not items or any(not i for i in items):
                 raise ValueError("empty field")
             if word == "e":
-                from engine.replay_checks import check_event
-
                 evs = self.events.setdefault(tick, [])
                 if len(evs) >= MAX_EVENTS_PER_TICK:
                     raise ValueError(f"more than {MAX_EVENTS_PER_TICK} events in tick {tick}")
@@ -256,7 +255,7 @@ class Recording:
                 pairs = [i.split("=", 1) for i in items]
                 if any(len(p) != 2 for p in pairs):
                     raise ValueError("hash entries look like name=hex")
-                self.hashes[tick] = dict(pairs)  # type: ignore[arg-type]
+                self.hashes[tick] = dict(pairs)
         elif line.strip():
             raise ValueError(f"unknown statement {word!r}")
 
@@ -293,7 +292,7 @@ class Recorder:
     (`terra record`) and for live window input (`terra play --record`).
     """
 
-    def __init__(self, app: Any, source: InputSource, hash_every: int = 1,
+    def __init__(self, app: App, source: InputSource, hash_every: int = 1,
                  snapshot_every: int = 0) -> None:
         self.recording = Recording(seed=app.seed, config=app.config, hash_every=hash_every,
                                    snapshot_every=snapshot_every)
@@ -309,7 +308,7 @@ class Recorder:
             self.recording.events[tick - self.start_tick] = [tuple(e) for e in evs]
         return evs
 
-    def _after_tick(self, app: Any) -> None:
+    def _after_tick(self, app: App) -> None:
         t = app.clock.tick - 1 - self.start_tick
         self.recording.ticks = t + 1
         if (t + 1) % self.recording.hash_every == 0:
@@ -320,7 +319,7 @@ class Recorder:
 
             self.recording.blobs[t] = encode(take_snapshot(app))
 
-    def finish(self, app: Any, interrupted: bool = False) -> Recording:
+    def finish(self, app: App, interrupted: bool = False) -> Recording:
         """Close the recording: hash the last tick too, detach from the app.
 
         After an interruption (Ctrl-C) the app may be half way through a tick, so its state
@@ -348,7 +347,7 @@ class RecordingInterrupted(KeyboardInterrupt):
         self.recording = recording
 
 
-def record(app: Any, source: InputSource, ticks: int, hash_every: int = 1,
+def record(app: App, source: InputSource, ticks: int, hash_every: int = 1,
            snapshot_every: int = 0) -> Recording:
     """Run `ticks` ticks of `app` on `source`, recording events, state hashes and (every
     `snapshot_every` ticks, 0: never) state snapshots.
@@ -364,8 +363,8 @@ def record(app: Any, source: InputSource, ticks: int, hash_every: int = 1,
     return recorder.finish(app)
 
 
-def verify(rec: Recording, make_app: Callable[[Recording], Any],
-           at_divergence: Callable[[Any, Divergence], None] | None = None,
+def verify(rec: Recording, make_app: Callable[[Recording], App],
+           at_divergence: Callable[[App, Divergence], None] | None = None,
            ) -> tuple[Divergence | None, int]:
     """Replay `rec` in a fresh app; return (first divergence or None, hash checks made).
 
@@ -376,7 +375,7 @@ def verify(rec: Recording, make_app: Callable[[Recording], Any],
     missing = [t for t in rec.expected_hash_ticks() if t not in rec.hashes]
     try:
         app = make_app(rec)
-    except (TypeError, ValueError, KeyError) as exc:
+    except (ConfigError, TypeError, ValueError, KeyError) as exc:
         raise ReplayError(f"the recording's config cannot build the scene: {exc}") from None
     checks = 0
     try:

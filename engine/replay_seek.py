@@ -17,13 +17,16 @@ import stat
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from engine.input import InputSource, RecordedInput
 from engine.replay import Divergence, Recording, ReplayError, snapshot_digest
 from engine.snapshot import SnapshotError, decode, differences, restore_snapshot, take_snapshot
+
+if TYPE_CHECKING:
+    from engine.app import App
 
 __all__ = ["SnapshotFile", "SeekResult", "seek", "dump_divergence"]
 
@@ -71,7 +74,7 @@ class SnapshotFile:
 class SeekResult:
     """An app at the state after `tick`, how it got there, and the first hash mismatch."""
 
-    app: Any
+    app: App
     tick: int
     start: int | None  # the snapshot tick restored; None: ran from the first tick
     ran: int  # ticks run
@@ -79,7 +82,7 @@ class SeekResult:
     divergence: Divergence | None
 
 
-def seek(rec: Recording, make_app: Callable[[Recording], Any], tick: int,
+def seek(rec: Recording, make_app: Callable[[Recording], App], tick: int,
          snapshots: SnapshotFile | None) -> SeekResult:
     """Build an app for `rec` at the state after `tick` (the caller closes `result.app`)."""
     if not 0 <= tick < rec.ticks:
@@ -119,7 +122,7 @@ def seek(rec: Recording, make_app: Callable[[Recording], Any], tick: int,
     return SeekResult(app, tick, start, tick + 1 - first, checks, divergence)
 
 
-def dump_divergence(app: Any, div: Divergence, rec: Recording, snapshots: SnapshotFile | None,
+def dump_divergence(app: App, div: Divergence, rec: Recording, snapshots: SnapshotFile | None,
                     folder: Path) -> dict[str, Any]:
     """Write `recorded.npz`, `replayed.npz` and `diff.json` into `folder` for the replay
     `app` that diverged at `div.tick`; return the diff (also what diff.json holds).

@@ -13,12 +13,15 @@ from __future__ import annotations
 import io
 import json
 import zipfile
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from engine.access import checking
 from engine.errors import TerraError
+
+if TYPE_CHECKING:
+    from engine.app import App
 
 __all__ = ["SnapshotError", "take_snapshot", "restore_snapshot", "encode", "decode",
            "differences", "text_array", "array_text", "MAX_SNAPSHOT_BYTES"]
@@ -49,7 +52,7 @@ def _no_constant(name: str) -> None:
     raise ValueError(f"{name} is not a valid JSON value")
 
 
-def take_snapshot(app: Any) -> dict[str, np.ndarray]:
+def take_snapshot(app: App) -> dict[str, np.ndarray]:
     """The app's state now: each running system's arrays, the settings, the RNG states."""
     app.activate()
     out: dict[str, np.ndarray] = {}
@@ -67,7 +70,7 @@ def take_snapshot(app: Any) -> dict[str, np.ndarray]:
     return out
 
 
-def restore_snapshot(app: Any, state: dict[str, np.ndarray], what: str = "snapshot") -> None:
+def restore_snapshot(app: App, state: dict[str, np.ndarray], what: str = "snapshot") -> None:
     """Put `state` (from `take_snapshot` of an app built the same way) back into `app`.
 
     Systems restore in schedule order (a system that rebuilds the water runs before the one
@@ -76,10 +79,10 @@ def restore_snapshot(app: Any, state: dict[str, np.ndarray], what: str = "snapsh
     app.activate()
     by_system: dict[str, dict[str, np.ndarray]] = {}
     for key, arr in state.items():
-        system, sep, name = key.partition("/")
+        owner, sep, name = key.partition("/")
         if not sep or not name:
             raise SnapshotError(f"{what}: entry {key!r} is not 'system/field'")
-        by_system.setdefault(system, {})[name] = arr
+        by_system.setdefault(owner, {})[name] = arr
     app_state = by_system.pop(_APP, {})
     names = {s.name for s in app.order if s.owner not in app.dropped}
     unknown = sorted(set(by_system) - names)
@@ -104,7 +107,7 @@ def restore_snapshot(app: Any, state: dict[str, np.ndarray], what: str = "snapsh
                                     f"({type(exc).__name__}: {exc})") from None
 
 
-def _restore_rngs(app: Any, app_state: dict[str, np.ndarray], what: str) -> None:
+def _restore_rngs(app: App, app_state: dict[str, np.ndarray], what: str) -> None:
     for key, arr in app_state.items():
         kind, _, rest = key.partition(".")
         index_text, _, name = rest.partition(".")

@@ -5,19 +5,25 @@ from __future__ import annotations
 import sys
 from collections.abc import Callable
 from pathlib import Path
+from types import TracebackType
 from typing import Any
 
 import numpy as np
+from PIL import Image
 
+from engine.app import App
+from engine.atomic import atomic_path
 from engine.errors import TerraError
 
 __all__ = ["render_frames", "write_outputs", "FrameWriter"]
 
 
-def render_frames(app: Any, frames: int, ticks_per_frame: int = 10,
+def render_frames(app: App, frames: int, ticks_per_frame: int = 10,
                   on_frame: Callable[[int, np.ndarray], None] | None = None) -> list[np.ndarray]:
     """Render `frames` frames, `ticks_per_frame` simulation ticks apart; return RGB arrays."""
     app.start()
+    if app.runtime is None:
+        raise TerraError("rendering frames needs an app with a GL context")
     images = []
     for i in range(frames):
         app.run_ticks(ticks_per_frame)  # all of them: a live frame would cap the catch-up
@@ -57,11 +63,9 @@ class FrameWriter:
         self._last: np.ndarray | None = None
 
     def __enter__(self) -> FrameWriter:
-        from engine.atomic import atomic_path
-
         if self.kind == ".mp4":
             try:
-                import imageio.v2 as imageio
+                import imageio.v2 as imageio  # optional: only .mp4 output needs it
             except ImportError:
                 raise TerraError("writing .mp4 needs imageio and imageio-ffmpeg "
                                  "(pip install imageio imageio-ffmpeg)") from None
@@ -69,7 +73,7 @@ class FrameWriter:
             tmp = self._atomic.__enter__()
             try:
                 self._video = imageio.get_writer(tmp, fps=self.fps, codec="libx264", quality=7,
-                                                 macro_block_size=1)
+                                                 macro_block_size=1).__enter__()
             except (OSError, RuntimeError, ValueError) as exc:
                 self._atomic.__exit__(type(exc), exc, None)
                 raise self._video_error(exc) from None
@@ -84,13 +88,9 @@ class FrameWriter:
 
     def add(self, img: np.ndarray) -> None:
         """Write (or, for a .png, keep) one RGB frame."""
-        from PIL import Image
-
-        from engine.atomic import atomic_path
-
         if self.kind == ".mp4":
             try:
-                self._video.append_data(img)
+                self._video.append_data(img)  # a v2 Writer
             except (OSError, RuntimeError, ValueError) as exc:
                 raise self._video_error(exc) from None
         elif self.kind == ".png":
@@ -102,14 +102,11 @@ class FrameWriter:
             self.paths.append(path)
         self.count += 1
 
-    def __exit__(self, kind: Any, exc: Any, tb: Any) -> None:
-        from PIL import Image
-
-        from engine.atomic import atomic_path
-
+    def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
         if self.kind == ".mp4":
             try:
-                self._video.close()
+                self._video.__exit__(kind, exc, tb)  # closes it (ffmpeg finishes the file)
             except (OSError, RuntimeError, ValueError) as err:
                 if exc is None:
                     self._atomic.__exit__(type(err), err, None)

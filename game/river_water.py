@@ -22,12 +22,13 @@ from typing import Any
 import esper
 import numpy as np
 
+from engine.app import App
 from engine.components import Camera
-from engine.gpu.cl import ClDevice
+from engine.gpu.cl import ClDevice, create_cl_context
 from engine.schedule import Phase, System
 from engine.sph.demo import DEMO_WATER, DemoWater
 from engine.sph.setup import Box, HeightField
-from systems.sph import FluidState, WaterEmitter
+from systems.sph import FluidState, SphHandoff, SphStep, WaterEmitter
 
 __all__ = ["RiverCourse", "Reach", "river_reach", "place_reach", "focus_of",
            "FollowRiver", "add_river_water"]
@@ -122,7 +123,7 @@ class FollowRiver(System):
         self.last = 0.0
         self.focus: tuple[float, float] | None = None  # where the last move placed the water
 
-    def run(self, app: Any, dt: float) -> None:
+    def run(self, app: App, dt: float) -> None:
         """Re-place the water when the reach nearest the camera's focus lies elsewhere."""
         if app.clock.tick % 30:
             return  # twice a second is soon enough
@@ -145,7 +146,7 @@ class FollowRiver(System):
         fluids[0][1].solver.run(int(round(self.cfg.rewarm / app.clock.dt)))
         self.moves += 1
 
-    def _move(self, app: Any, focus: tuple[float, float]) -> None:
+    def _move(self, app: App, focus: tuple[float, float]) -> None:
         """Place the emitter, domain, height field and a new solver on the reach at `focus`."""
         from engine.sph.solver import SphSolver
 
@@ -164,7 +165,7 @@ class FollowRiver(System):
         self.span = reach.span
         self.focus = focus
 
-    def snapshot(self, app: Any) -> dict[str, np.ndarray] | None:
+    def snapshot(self, app: App) -> dict[str, np.ndarray] | None:
         """The reach the water is on (the focus it was placed at), moves, time of the last."""
         span = self.span if self.span is not None else (-1, -1)
         focus = self.focus if self.focus is not None else (0.0, 0.0)
@@ -173,7 +174,7 @@ class FollowRiver(System):
                 "FollowRiver.moves": np.array([self.moves], np.int64),
                 "FollowRiver.last": np.array([self.last], np.float64)}
 
-    def restore(self, app: Any, state: dict[str, np.ndarray]) -> None:
+    def restore(self, app: App, state: dict[str, np.ndarray]) -> None:
         """Move the water to the snapshot's reach (the SPH system then fills its particles)."""
         moves = int(state["FollowRiver.moves"][0])
         if moves:
@@ -184,13 +185,10 @@ class FollowRiver(System):
         self.moves, self.last = moves, float(state["FollowRiver.last"][0])
 
 
-def add_river_water(app: Any, course: RiverCourse, focus: tuple[float, float],
+def add_river_water(app: App, course: RiverCourse, focus: tuple[float, float],
                     particles: int | None = None, cfg: DemoWater = DEMO_WATER) -> None:
     """Create the emitter and the fluid entity of the reach near `focus`, the SPH systems and
     the system that moves the water along as the camera flies."""
-    from engine.gpu.cl import create_cl_context
-    from systems.sph import SphHandoff, SphStep
-
     reach = place_reach(course, focus, particles, cfg)
     params = cfg.params()
     esper.create_entity(reach.emitter)

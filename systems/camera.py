@@ -9,6 +9,7 @@ from typing import Any
 import esper
 import numpy as np
 
+from engine.app import App
 from engine.components import Camera, InputState
 from engine.schedule import Phase, System
 
@@ -35,7 +36,7 @@ class CameraSystem(System):
     writes = (Camera,)
     after = ("input",)
 
-    def run(self, app: Any, dt: float) -> None:
+    def run(self, app: App, dt: float) -> None:
         """Advance each camera by one tick of input."""
         states = [s for _, s in esper.get_component(InputState)]
         if not states:
@@ -61,14 +62,14 @@ class CameraSystem(System):
                 y = max(y, float(clamp.height_at(x, z)) + clamp.clearance)
             cam.position = (x, y, z)
 
-    def state_hash(self, app: Any) -> bytes | None:
+    def state_hash(self, app: App) -> bytes | None:
         """Position and orientation of every camera, as exact doubles."""
         out = b""
         for ent, cam in esper.get_component(Camera):
             out += struct.pack("<i5d", ent, *cam.position, cam.yaw, cam.pitch)
         return out
 
-    def snapshot(self, app: Any) -> dict[str, np.ndarray] | None:
+    def snapshot(self, app: App) -> dict[str, np.ndarray] | None:
         """Position, orientation and speed of every camera (the speed the menu can change)."""
         cams = [c for _, c in esper.get_component(Camera)]
         return {"Camera.position": np.array([c.position for c in cams], np.float64).reshape(-1, 3),
@@ -76,7 +77,7 @@ class CameraSystem(System):
                 "Camera.pitch": np.array([c.pitch for c in cams], np.float64),
                 "Camera.speed": np.array([c.speed for c in cams], np.float64)}
 
-    def restore(self, app: Any, state: dict[str, np.ndarray]) -> None:
+    def restore(self, app: App, state: dict[str, np.ndarray]) -> None:
         """Put the cameras back where the snapshot had them."""
         cams = [c for _, c in esper.get_component(Camera)]
         if len(state["Camera.position"]) != len(cams):

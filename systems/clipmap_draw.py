@@ -12,6 +12,7 @@ from __future__ import annotations
 from typing import Any
 
 import esper
+import moderngl
 import numpy as np
 
 from engine.app import App
@@ -24,7 +25,7 @@ from engine.schedule import Phase, System
 from engine.terrain.clipmap.culling import boxes_visible, frustum_planes
 from engine.terrain.clipmap.geometry import build_patches, level_draws
 from engine.terrain.clipmap.splat import material_uniforms, splat_textures
-from systems.clipmap import Clipmap, update_clipmap
+from systems.clipmap_levels import Clipmap, update_clipmap
 from systems.gbuffer import GBUFFER_WRITES
 from systems.shadow import add_caster, each_cascade
 
@@ -83,7 +84,7 @@ class ClipmapDrawSystem(System):
         add_caster(app, "clipmap", self.draw_depth, reads=TEXTURES[:2], prepare=self.prepare,
                    terrain=True)
 
-    def prepare(self, gl: Any) -> None:
+    def prepare(self, gl: moderngl.Context) -> None:
         """Create textures, buffers and programs once."""
         if self.program is None:
             self._create_gl(gl, self.clip.config)
@@ -94,12 +95,10 @@ class ClipmapDrawSystem(System):
         app.graph.get_pass("gbuffer.clipmap").state = PassState(
             depth_test=True, wireframe=mode == "wireframe")
 
-    def _create_gl(self, gl: Any, cfg: Any) -> None:
+    def _create_gl(self, gl: moderngl.Context, cfg: Any) -> None:
         """GL objects: patch VAOs, level texture arrays, splat texture arrays, program."""
-        import moderngl
-
-        self.program = load_program(gl, "terrain/clipmap.vert", "terrain/clipmap.frag")
-        self.depth_program = load_program(gl, "terrain/clipmap.vert", "common/depth_only.frag")
+        self.program = load_program(gl, "clipmap/clipmap.vert", "clipmap/clipmap.frag")
+        self.depth_program = load_program(gl, "clipmap/clipmap.vert", "common/depth_only.frag")
         constants: dict[str, Any] = {"u_clip_n": cfg.n, "u_tex_mask": cfg.texture_size - 1,
                                      "u_blend_w": float(cfg.blend_width),
                                      "u_tile_m": float(self.clip.tile_m), **material_uniforms()}

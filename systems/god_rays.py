@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
+import moderngl
 from pyglm import glm
 
 from engine.app import App
@@ -46,7 +47,8 @@ def sun_screen(frame: FrameData, margin: float = 0.25) -> tuple[float, float, fl
     `margin` UV beyond the edge, behind the camera or below the horizon."""
     sun = glm.normalize(glm.vec3(frame.sun_dir))
     far = glm.vec3(frame.camera_pos) + sun * 1.0e4
-    clip = frame.view_proj * glm.vec4(far.x, far.y, far.z, 1.0)
+    # pyglm's stubs type mat4 * vec4 as a mat4x2
+    clip = cast(glm.vec4, frame.view_proj * glm.vec4(far.x, far.y, far.z, 1.0))
     if clip.w <= 1e-6:
         return 0.0, 0.0, 0.0
     u, v = clip.x / clip.w * 0.5 + 0.5, clip.y / clip.w * 0.5 + 0.5
@@ -62,8 +64,8 @@ def god_rays(app: App) -> None:
     settings = app.settings.add(GodRaySettings)
     mask: list[FullscreenProgram] = []
 
-    def prepare_mask(gl: Any) -> None:
-        mask.append(FullscreenProgram(gl, "post/god_rays_mask.frag"))
+    def prepare_mask(gl: moderngl.Context) -> None:
+        mask.append(FullscreenProgram(gl, "god_rays/mask.frag"))
         app.on_close(mask[0].release)
 
     def draw_mask(ctx: PassContext) -> None:
@@ -83,6 +85,6 @@ def god_rays(app: App) -> None:
         u, v, fade = sun_screen(ctx.frame) if ctx.frame is not None else (0.0, 0.0, 0.0)
         return {"u_sun_uv": (u, v), "u_fade": fade}
 
-    fullscreen_effect(app, "god_rays", "post/god_rays.frag", slot=HdrSlot.LIGHT,
+    fullscreen_effect(app, "god_rays", "god_rays/god_rays.frag", slot=HdrSlot.LIGHT,
                       feature="god_rays", reads=(rays_mask,), uniforms=uniforms,
                       frame_uniforms=frame_uniforms)

@@ -15,6 +15,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import moderngl
+import numpy as np
+
 from engine.app import App
 from engine.gpu.framegraph import PassDecl
 from engine.gpu.fullscreen import FullscreenProgram
@@ -32,6 +35,7 @@ from engine.gpu.resources import (
     resource_name,
 )
 from engine.settings import SettingsGroup, setting
+from systems.bloom import method_features
 
 __all__ = ["fullscreen_effect", "tonemap", "TonemapSettings", "ExposureSettings", "OPERATORS",
            "read_exposure"]
@@ -46,7 +50,7 @@ def fullscreen_effect(app: App, name: str, fragment: str, *,
                       defines: dict[str, object] | None = None,
                       frame_uniforms: Callable[[PassContext], dict[str, Any]] | None = None,
                       root: Path | None = None,
-                      prepare: Callable[[Any], None] | None = None) -> PassDecl:
+                      prepare: Callable[[moderngl.Context], None] | None = None) -> PassDecl:
     """Declare a full-screen effect pass `name` at `slot` of `stage`: `source` in (as
     `t_source`), its next version out. `uniforms()` is called every frame for the shader's
     uniforms, and `frame_uniforms(ctx)` for those computed from the pass context (its
@@ -59,7 +63,7 @@ def fullscreen_effect(app: App, name: str, fragment: str, *,
     source_name = resource_name(source)
     extra = prepare
 
-    def prepare_all(gl: Any) -> None:
+    def prepare_all(gl: moderngl.Context) -> None:
         if extra is not None:
             extra(gl)
         programs.append(FullscreenProgram(gl, fragment, defines, root=root))
@@ -123,14 +127,12 @@ def tonemap(app: App) -> None:
     * `tonemap` (ACES), `tonemap.report`, `tonemap.reinhard`, `tonemap.fusion`: one of
       them lives
     """
-    from systems.bloom import method_features
-
     settings = app.settings.add(TonemapSettings)
     auto = app.settings.add(ExposureSettings)
     method_features(app, "tonemap", "tonemap.operator", OPERATORS)
     programs: dict[str, FullscreenProgram] = {}
 
-    def prepare(gl: Any) -> None:
+    def prepare(gl: moderngl.Context) -> None:
         if programs:
             return
         programs["aces"] = FullscreenProgram(gl, "post/tonemap.frag")
@@ -191,8 +193,6 @@ def tonemap(app: App) -> None:
 
 def read_exposure(app: App) -> float | None:
     """The adapted log2 average luminance (None without auto exposure)."""
-    import numpy as np
-
     if app.runtime is None or app.compiled is None or "exposure" not in app.compiled.resources:
         return None
     data = app.runtime.texture("exposure").read()

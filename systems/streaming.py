@@ -16,6 +16,7 @@ from typing import Any
 import esper
 import numpy as np
 
+from engine.app import App
 from engine.components import Camera
 from engine.schedule import Phase, System
 from engine.world.block import BlockData
@@ -83,7 +84,7 @@ class StreamingSystem(System):
         self._own_view = False
         self._own_store: WorldStore | None = None
 
-    def setup(self, app: Any) -> None:
+    def setup(self, app: App) -> None:
         """Find or make the view and publish it as `app.resources[TerrainView]`."""
         if self.view is None:
             self.view = app.resources.get(TerrainView)
@@ -104,7 +105,7 @@ class StreamingSystem(System):
             return cam.position
         return None
 
-    def run(self, app: Any, dt: float) -> None:
+    def run(self, app: App, dt: float) -> None:
         """Follow the camera; turn this tick's ring changes into entity changes."""
         view = self.view
         pos = self._camera_position()
@@ -116,7 +117,7 @@ class StreamingSystem(System):
             changes.loaded += view.update(pos).loaded
         self._apply(view, changes)
 
-    def snapshot(self, app: Any) -> dict[str, np.ndarray] | None:
+    def snapshot(self, app: App) -> dict[str, np.ndarray] | None:
         """Where the view's ring is centred, the camera's last block and its heading."""
         view = self.view
         if view is None or view.center is None or view.camera_block is None:
@@ -125,7 +126,7 @@ class StreamingSystem(System):
                 "TerrainView.camera_block": np.array(view.camera_block, np.int64),
                 "TerrainView.heading": np.array(view.heading, np.int64)}
 
-    def restore(self, app: Any, state: dict[str, np.ndarray]) -> None:
+    def restore(self, app: App, state: dict[str, np.ndarray]) -> None:
         """Centre the ring where the snapshot had it (waiting for its blocks when `sync`)."""
         view = self.view
         if view is None:
@@ -179,7 +180,7 @@ class StreamingSystem(System):
         origin = (bid[0] * n * view.spacing, bid[1] * n * view.spacing)
         return TerrainChunk(bid, origin, view.spacing, n, valid, block, view.revision)
 
-    def teardown(self, app: Any) -> None:
+    def teardown(self, app: App) -> None:
         """Stop the loader of a view this system made."""
         if self._own_view and self.view is not None:
             self.view.close()
@@ -190,7 +191,7 @@ class StreamingSystem(System):
 def terrain_streaming(store: str | WorldStore, **kwargs: Any) -> Callable[[Any], None]:
     """A plugin: `app.use(terrain_streaming("world.terra", k=9))` adds the streaming system."""
 
-    def plugin(app: Any) -> None:
+    def plugin(app: App) -> None:
         app.add_system(StreamingSystem(store=store, **kwargs))
 
     return plugin

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import esper
+import moderngl
 import numpy as np
 
 from engine.app import App
@@ -104,11 +105,11 @@ class TerrainMeshSystem(System):
         self.depth_program: Any = None
         self.meshes: list[TerrainMesh] = []
 
-    def prepare(self, gl: Any) -> None:
+    def prepare(self, gl: moderngl.Context) -> None:
         """The G-buffer and depth programs."""
         if self.program is None:
-            self.program = load_program(gl, "terrain/mesh.vert", "terrain/mesh.frag")
-            self.depth_program = load_program(gl, "terrain/mesh_depth.vert",
+            self.program = load_program(gl, "terrain_mesh/mesh.vert", "terrain_mesh/mesh.frag")
+            self.depth_program = load_program(gl, "terrain_mesh/depth.vert",
                                               "common/depth_only.frag")
 
     def run(self, app: App, dt: float) -> None:
@@ -143,7 +144,7 @@ class TerrainMeshSystem(System):
                 if "depth_vao" in mesh.gpu:
                     mesh.gpu["depth_vao"].render()
 
-    def _upload(self, gl: Any, mesh: TerrainMesh) -> Any:
+    def _upload(self, gl: moderngl.Context, mesh: TerrainMesh) -> Any:
         """Create the mesh's vertex and index buffers once."""
         data = grid_mesh(mesh.heights, mesh.spacing, mesh.origin, mesh.normals, mesh.materials)
         if mesh.uniform_albedo is not None:

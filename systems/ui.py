@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+
+import moderngl
 
 from engine.app import App
 from engine.gpu.fullscreen import FullscreenProgram
@@ -69,16 +70,15 @@ def show_buffers(app: App, view: BufferView, names: list[str]) -> None:
     names = list(names)
     shaders: dict[str, FullscreenProgram] = {}
 
-    def prepare(gl: Any) -> None:
+    def prepare(gl: moderngl.Context) -> None:
         shaders["plain"] = FullscreenProgram(gl, "ui/buffer_view.frag", {"ARRAY": 0})
         shaders["array"] = FullscreenProgram(gl, "ui/buffer_view.frag", {"ARRAY": 1})
         for s in shaders.values():
             app.on_close(s.release)
 
     def draw(ctx: PassContext) -> None:
-        import moderngl
-
-        ctx.fbo.clear(0.0, 0.0, 0.0, 1.0)  # tiles may leave a margin
+        if ctx.fbo is not None:
+            ctx.fbo.clear(0.0, 0.0, 0.0, 1.0)  # tiles may leave a margin
         for name, tile in zip(names, view_tiles(len(names), ctx.size), strict=True):
             ctx.viewport(tile)
             res = ctx.info(name)

@@ -8,10 +8,11 @@ fix in one sentence when pyopencl or every platform is missing.
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass
 from typing import Any
 
-from engine.errors import DeviceUnavailable
+from engine.errors import DeviceUnavailable, TerraError
 
 __all__ = ["ClDevice", "create_cl_context", "build_program", "set_scalar", "STRICT_PRAGMA",
            "UNSAFE_MATH_OPTIONS"]
@@ -42,7 +43,7 @@ class ClDevice:
     @property
     def is_gpu(self) -> bool:
         """True when the device is a GPU."""
-        import pyopencl as cl
+        import pyopencl as cl  # optional at run time (see create_cl_context); 0.3 s to import
 
         return bool(self.device.type & cl.device_type.GPU)
 
@@ -53,7 +54,7 @@ def create_cl_context(prefer: str = "gpu") -> ClDevice:
     The environment variable TERRA_CL_DEVICE=cpu|gpu overrides `prefer`.
     Raises DeviceUnavailable when no OpenCL device can be found.
     """
-    try:
+    try:  # pyopencl is imported here, not at start-up: without it the engine runs with no water
         import pyopencl as cl
     except ImportError as exc:  # pragma: no cover - depends on the install
         raise DeviceUnavailable(f"OpenCL is not available: {_FIX}.") from exc
@@ -76,6 +77,9 @@ def create_cl_context(prefer: str = "gpu") -> ClDevice:
     return ClDevice(context=context, queue=queue, device=device)
 
 
+_KERNEL = re.compile(r"\b(__)?kernel\s+void\b")
+
+
 def build_program(dev: ClDevice, source: str, defines: dict[str, object] | None = None,
                   options: list[str] | tuple[str, ...] = ()) -> Any:
     """Compile OpenCL C `source` with `defines` injected as -D options.
@@ -85,9 +89,7 @@ def build_program(dev: ClDevice, source: str, defines: dict[str, object] | None 
     a kernel computes the same bits on every device that builds it. A build failure raises
     `TerraError` carrying the compiler log, so kernel typos name their line.
     """
-    import pyopencl as cl
-
-    from engine.errors import TerraError
+    import pyopencl as cl  # optional at run time (see create_cl_context)
 
     unsafe = [o for o in options if o in UNSAFE_MATH_OPTIONS]
     if unsafe:
@@ -100,9 +102,16 @@ def build_program(dev: ClDevice, source: str, defines: dict[str, object] | None 
     # the #line keeps the compiler's line numbers those of `source`
     program = cl.Program(dev.context, f"{STRICT_PRAGMA}\n#line 1\n{source}")
     try:
-        return program.build(options=flags)
+        built = program.build(options=flags)
     except cl.RuntimeError as exc:
         raise TerraError(f"OpenCL build failed:\n{exc}") from exc
+    if not built.all_kernels() and _KERNEL.search(source):
+        # Seen with PoCL after a compiler crash: a cached binary with no kernels in it.
+        raise TerraError(
+            f"OpenCL build on {dev.device.name.strip()} returned a program without kernels; "
+            "the OpenCL driver's kernel cache may hold a broken entry (for PoCL: delete "
+            "~/.cache/pocl/kcache, or run with POCL_KERNEL_CACHE=0)")
+    return built
 
 
 def set_scalar(kernel: Any, index: int, value: Any) -> None:

@@ -6,7 +6,8 @@ The pass's declared state (no depth test, no culling for `FULLSCREEN`) is set by
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+
+import moderngl
 
 from engine.gpu.pass_context import PassContext
 from engine.gpu.shaders import load_program
@@ -18,14 +19,14 @@ __all__ = ["FullscreenProgram"]
 class FullscreenProgram:
     """A fragment shader drawn over the whole target with `common/fullscreen.vert`."""
 
-    def __init__(self, gl: Any, fragment: str, defines: dict[str, object] | None = None,
+    def __init__(self, gl: moderngl.Context, fragment: str, defines: dict[str, object] | None = None,
                  root: Path | None = None) -> None:
         self.gl = gl
         self.program = load_program(gl, "common/fullscreen.vert", fragment, defines,
                                     root=root or SHADERS)
         self.vao = gl.vertex_array(self.program, [])
 
-    def draw(self, ctx: PassContext, aliases: dict[str, str] | None = None, **uniforms: Any) -> None:
+    def draw(self, ctx: PassContext, aliases: dict[str, str] | None = None, **uniforms: object) -> None:
         """Bind the pass's inputs, set frame and extra uniforms, and draw."""
         ctx.bind(self.program, aliases)
         if ctx.frame is not None:
@@ -35,7 +36,7 @@ class FullscreenProgram:
                 self.program[name].value = value
         self.vao.render(vertices=3)
 
-    def draw_source(self, ctx: PassContext, **uniforms: Any) -> None:
+    def draw_source(self, ctx: PassContext, **uniforms: object) -> None:
         """Draw a pass with a single input, sampled as `t_source` whatever its name."""
         (source,) = ctx.units
         self.draw(ctx, aliases={source: "t_source"}, **uniforms)

@@ -17,25 +17,26 @@ from __future__ import annotations
 import hashlib
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import pyopencl as cl
 
 from engine.errors import TerraError
 from engine.gpu.cl import ClDevice, build_program, set_scalar
 from engine.paths import KERNELS
+from engine.sph.dfsph import DfsphPasses, cache_chunks, dfsph_defines
 from engine.sph.params import SOLVERS, SphParams
 from engine.sph.setup import IMMORTAL, Box, EmitterSpec, HeightField, emitter_slots
+from engine.sph.stats import NSTATS, SphStats, Stat, add_counters, fresh_counters, stats_defines
 
-__all__ = ["SphSolver", "SphStats", "GRIDS", "SOLVERS", "kernel_defines"]
+__all__ = ["SphSolver", "SphStats", "Stat", "NSTATS", "GRIDS", "SOLVERS", "kernel_defines"]
 
 GRIDS = ("atomic", "sorted")
 _SOURCES = ("sph_common.cl", "sph_grid.cl", "sph_forces_{grid}.cl", "sph_integrate.cl")
 # kernels/sph_forces_atomic.cl: scalar, per particle id; sph_forces_sorted.cl: SIMD over
 # structure-of-arrays copies in cell order.
 _SCAN_B = 256
-_NSTATS = 8
 _BIG = 1.0e30  # "no wall" coordinate (finite: nothing infinite enters a kernel)
 _BAND = 8  # rows of cells per band in the cell order (cache blocking)
 # Lanes of the candidate loops' vectors, the same on every device: the lane-wise partial sums
@@ -43,22 +44,6 @@ _BAND = 8  # rows of cells per band in the cell order (cache blocking)
 # with AVX2, 16 with AVX-512) gave each kind of CPU different bits, and replays recorded on one
 # failed to verify on another. 8 is the AVX2 width; wider devices split it, narrower ones pair.
 VECTOR_WIDTH = 8
-
-
-@dataclass(slots=True)
-class SphStats:
-    """Counters accumulated over all steps; events name the substep and particle."""
-
-    steps: int = 0
-    nonfinite: int = 0
-    killed: int = 0
-    overflow: int = 0
-    accel_clamped: int = 0
-    vel_clamped: int = 0
-    sim_time: float = 0.0  # simulated seconds over all steps
-    # (substep, particle, kind): kind "state" names a particle whose own position or
-    # velocity was not finite, "force" one whose force sum or result was not finite
-    events: list[tuple[int, int, str]] = field(default_factory=list)
 
 
 def padded_cells(dims: np.ndarray) -> int:
@@ -97,7 +82,7 @@ def kernel_defines(
         "RESTITUTION": _f(p.restitution), "FRICTION": _f(p.friction),
         "WALL_MIN_X": _f(lo[0]), "WALL_MIN_Y": _f(lo[1]), "WALL_MIN_Z": _f(lo[2]),
         "WALL_MAX_X": _f(hi[0]), "WALL_MAX_Y": _f(hi[1]), "WALL_MAX_Z": _f(hi[2]),
-        "HAS_TERRAIN": int(terrain is not None),
+        "HAS_TERRAIN": int(terrain is not None), **stats_defines(),
     }
     if terrain is not None:
         nz, nx = terrain.heights.shape
@@ -116,8 +101,6 @@ class SphSolver:
         grid: str = "sorted", cap: int = 48,
     ) -> None:
         """Upload the fluid particles (n, 3) plus one slot block per emitter and build kernels."""
-        import pyopencl as cl
-
         if grid not in GRIDS:
             raise TerraError(f"unknown SPH grid '{grid}', expected one of {', '.join(GRIDS)}")
         if params.solver not in SOLVERS:
@@ -153,8 +136,6 @@ class SphSolver:
                                  self.sorted, cap, self.vw, len(emitters))
         sources = list(_SOURCES)
         if params.solver == "dfsph":
-            from engine.sph.dfsph import cache_chunks, dfsph_defines
-
             self.gcap = cache_chunks(self.n, self.vw, int(dev.device.max_mem_alloc_size))
             defines.update(dfsph_defines(params, self.n, terrain is not None, self.gcap))
             sources.append("sph_dfsph.cl")
@@ -215,8 +196,6 @@ class SphSolver:
         self._n_integrate_args = 8 + len(grid_args)  # index of `substep` + 1
         self._df: Any = None
         if params.solver == "dfsph":
-            from engine.sph.dfsph import DfsphPasses
-
             self._df = DfsphPasses(self)
 
     # ------------------------------------------------------------------ setup
@@ -252,14 +231,10 @@ class SphSolver:
 
     @staticmethod
     def _fresh_stats() -> np.ndarray:
-        s = np.zeros(_NSTATS, np.int32)
-        s[1] = s[6] = np.iinfo(np.int32).max
-        return s
+        return fresh_counters()
 
     # ------------------------------------------------------------------ stepping
     def _enqueue(self, name: str, size: int) -> None:
-        import pyopencl as cl
-
         cl.enqueue_nd_range_kernel(self.dev.queue, self._k[name], (max(1, size),), None)
 
     def substep(self, index: int = 0, remaining: float | None = None) -> float:
@@ -302,8 +277,6 @@ class SphSolver:
 
     def step(self, substeps: int | None = None) -> SphStats:
         """Advance one engine tick (params.substeps substeps), then collect the counters."""
-        import pyopencl as cl
-
         sim = 0.0
         if self._df is None:
             count = self.params.substeps if substeps is None else substeps
@@ -318,19 +291,11 @@ class SphSolver:
             while tick - sim > 1e-6 * tick:
                 sim += self.substep(count, tick - sim)
                 count += 1
-        host = np.empty(_NSTATS, np.int32)
+        host = np.empty(NSTATS, np.int32)
         cl.enqueue_copy(self.dev.queue, host, self.stats_buf)
         cl.enqueue_copy(self.dev.queue, self.stats_buf, self._fresh_stats()).wait()
         st = self.stats
-        for slot, kind in ((1, "state"), (6, "force")):
-            if host[0] and host[slot] != np.iinfo(np.int32).max:
-                sub, particle = divmod(int(host[slot]), self.n)
-                st.events.append((st.steps + sub, particle, kind))
-        st.nonfinite += int(host[0])
-        st.killed += int(host[2])
-        st.overflow += int(host[3])
-        st.accel_clamped += int(host[4])
-        st.vel_clamped += int(host[5])
+        add_counters(st, host, self.n)
         st.steps += count
         st.sim_time += sim
         return st
@@ -349,8 +314,6 @@ class SphSolver:
     # ------------------------------------------------------------------ read-back
     def read(self) -> tuple[np.ndarray, np.ndarray]:
         """Positions and velocities as (n, 4) float32 arrays (copies)."""
-        import pyopencl as cl
-
         pos = np.empty((self.n, 4), np.float32)
         vel = np.empty((self.n, 4), np.float32)
         cl.enqueue_copy(self.dev.queue, pos, self.pos)
@@ -359,8 +322,6 @@ class SphSolver:
 
     def write(self, pos: np.ndarray, vel: np.ndarray) -> None:
         """Replace the particle state with (n, 4) arrays."""
-        import pyopencl as cl
-
         cl.enqueue_copy(self.dev.queue, self.pos, np.ascontiguousarray(pos, np.float32))
         cl.enqueue_copy(self.dev.queue, self.vel, np.ascontiguousarray(vel, np.float32)).wait()
         if self._df is not None:
@@ -371,8 +332,6 @@ class SphSolver:
 
         These are the values that moved the particles from the state before that substep.
         """
-        import pyopencl as cl
-
         rp = np.empty((self.n, 2), np.float32)
         acc = np.empty((self.n, 4), np.float32)
         cl.enqueue_copy(self.dev.queue, acc, self.acc).wait()

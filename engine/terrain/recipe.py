@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from engine.errors import TerraError
+from engine.textfile import read_text
 
 from .materials import MATERIAL_NAMES
 
@@ -167,17 +168,6 @@ class WorldRecipe:
     lakes: list[LakeSpec] = field(default_factory=list)
     rivers: list[RiverSpec] = field(default_factory=list)
 
-    @classmethod
-    def default(cls, size: int, seed: int) -> WorldRecipe:
-        """The demo world: tile-exact gradient noise with mountains, a desert, lakes and a river.
-
-        Biomes are placed on land of the seed's base terrain (see `placement.py`) and
-        written into the recipe, so the recipe alone defines the world.
-        """
-        from .placement import default_recipe
-
-        return default_recipe(size, seed)
-
     def validate(self, where: str = "recipe") -> None:
         """Raise TerraError naming `where` and the key for any value out of range."""
 
@@ -269,8 +259,6 @@ class WorldRecipe:
     @classmethod
     def from_toml(cls, path: str | Path) -> WorldRecipe:
         """Read a recipe file; errors name the file and the key (or line) at fault."""
-        from engine.textfile import read_text
-
         p = Path(path)
         return cls.from_text(read_text(p, "world config", MAX_RECIPE_BYTES), str(p))
 

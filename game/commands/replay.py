@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from engine.errors import TerraError
 from game.commands._checks import input_file, int_in, output_dir, output_file
@@ -15,6 +16,16 @@ from game.commands._common import (
     report_mods,
     scene_config,
 )
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Sequence
+
+    import numpy as np
+
+    from engine.app import App
+    from engine.replay import Divergence, Recording
+    from engine.replay_seek import SnapshotFile
+    from game.cameras import CameraPose
 
 __all__ = ["register"]
 
@@ -68,8 +79,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run_replay)
 
 
-def _make_app(rec, mods: list[Path] | tuple[Path, ...] = (),  # type: ignore[no-untyped-def]
-              strict_mods: bool = False):
+def _make_app(rec: Recording, mods: Sequence[Path] = (), strict_mods: bool = False) -> App:
     """A sim-only demo app for a recording's seed and config, with `mods` (already checked:
     the recording's own mod list is never loaded from here)."""
     from game.scene import build_app
@@ -80,19 +90,30 @@ def _make_app(rec, mods: list[Path] | tuple[Path, ...] = (),  # type: ignore[no-
                      use_entry_points=False, strict_mods=strict_mods)
 
 
-def _app_factory(mods: list[Path], bar=None, strict_mods: bool = False):  # type: ignore[no-untyped-def]
-    """A factory of `_make_app` apps with `mods` that remembers them (to print mod reports)
-    and advances `bar` (a progress bar) once per tick."""
+class _AppFactory:
+    """Makes `_make_app` apps with `mods`, remembers them (to print mod reports) and calls
+    `on_tick` (a progress bar's update) once per tick."""
 
-    def make(rec):  # type: ignore[no-untyped-def]
-        app = _make_app(rec, mods, strict_mods)
-        if bar is not None:
-            app.tick_hooks.append(lambda _app: bar.update())
-        make.apps.append(app)  # type: ignore[attr-defined]
+    def __init__(self, mods: Sequence[Path], on_tick: Callable[[], object] | None,
+                 strict_mods: bool = False) -> None:
+        self.mods, self.on_tick, self.strict_mods = mods, on_tick, strict_mods
+        self.apps: list[App] = []
+
+    def __call__(self, rec: Recording) -> App:
+        app = _make_app(rec, self.mods, self.strict_mods)
+        on_tick = self.on_tick
+        if on_tick is not None:
+            def tick(_app: App) -> None:
+                on_tick()
+            app.tick_hooks.append(tick)
+        self.apps.append(app)
         return app
 
-    make.apps = []  # type: ignore[attr-defined]
-    return make
+
+def _app_factory(mods: Sequence[Path], on_tick: Callable[[], object] | None = None,
+                 strict_mods: bool = False) -> _AppFactory:
+    """A factory of `_make_app` apps with `mods` that calls `on_tick` once per tick."""
+    return _AppFactory(mods, on_tick, strict_mods)
 
 
 def run_record(args: argparse.Namespace) -> int:
@@ -167,15 +188,15 @@ def run_replay(args: argparse.Namespace) -> int:
     if args.verify and recorded is not None and recorded != running:
         print(f"terra replay: {args.file}: recorded on terra {recorded}, verified on terra "
               f"{running}: the hashes may differ", file=sys.stderr)
-    dumped: dict = {}
+    dumped: dict[str, Any] = {}
 
-    def dump(app, div):  # type: ignore[no-untyped-def]
+    def dump(app: App, div: Divergence) -> None:
         from engine.replay_seek import dump_divergence
 
         dumped.update(dump_divergence(app, div, rec, _snapshots(args.file, rec), args.dump))
 
     with progress_bar(rec.ticks, "replay", "tick") as bar:
-        factory = _app_factory(mods, bar, args.strict_mods)
+        factory = _app_factory(mods, bar.update, args.strict_mods)
         try:
             divergence, checks = verify(rec, factory, dump if args.dump is not None else None)
         finally:
@@ -195,7 +216,7 @@ def run_replay(args: argparse.Namespace) -> int:
     return 0
 
 
-def _snapshots(path: Path, rec):  # type: ignore[no-untyped-def]
+def _snapshots(path: Path, rec: Recording) -> SnapshotFile | None:
     """The recording's snapshots file, or None (with a note) when it has none or it is gone."""
     from engine.replay import snapshot_path
     from engine.replay_seek import SnapshotFile
@@ -210,7 +231,7 @@ def _snapshots(path: Path, rec):  # type: ignore[no-untyped-def]
     return SnapshotFile(rec, side)
 
 
-def _seek(args: argparse.Namespace, rec, mods: list[Path]) -> int:  # type: ignore[no-untyped-def]
+def _seek(args: argparse.Namespace, rec: Recording, mods: list[Path]) -> int:
     """`--to TICK`: restore the nearest snapshot, run to the tick, print its state hashes."""
     import time
 
@@ -242,7 +263,7 @@ def _seek(args: argparse.Namespace, rec, mods: list[Path]) -> int:  # type: igno
     return 0
 
 
-def _dump_summary(dumped: dict) -> str:  # type: ignore[type-arg]
+def _dump_summary(dumped: dict[str, Any]) -> str:
     """One line: which fields differ at which tick (or why no recorded state was dumped)."""
     if dumped.get("recorded") is None:
         return f"dumped the replayed state of tick {dumped['tick']} ({dumped['note']})"
@@ -252,12 +273,9 @@ def _dump_summary(dumped: dict) -> str:  # type: ignore[type-arg]
             f"{len(fields)} field(s) differ: {what or 'none (only the hash line differs)'}")
 
 
-def _render(args: argparse.Namespace, rec, mods: list[Path]) -> int:  # type: ignore[no-untyped-def]
+def _render(args: argparse.Namespace, rec: Recording, mods: list[Path]) -> int:
     """`--out`: replay headless with rendering, a frame every `--every` ticks, checking the
     recorded hashes on the way (a divergence is reported, exit 1, after the frames)."""
-    import esper
-
-    from engine.components import Camera
     from engine.gpu.context import create_headless_context
     from engine.input import InputSource, RecordedInput
     from engine.progress import progress_bar
@@ -296,7 +314,7 @@ def _render(args: argparse.Namespace, rec, mods: list[Path]) -> int:  # type: ig
                             divergence = Divergence(t, name, expected, got.get(name, "missing"))
                             break
                 if (t + 1) % args.every == 0 or t == last:
-                    writer.add(_frame(app, pose, Camera, esper))
+                    writer.add(_frame(app, pose))
                     report_mods(app)
                     bar.update()
     finally:
@@ -311,9 +329,16 @@ def _render(args: argparse.Namespace, rec, mods: list[Path]) -> int:  # type: ig
     return 0
 
 
-def _frame(app, pose, camera_type, esper):  # type: ignore[no-untyped-def]
+def _frame(app: App, pose: CameraPose | None) -> np.ndarray:
     """Render one frame (from `pose` if given, the simulation's camera put back after)."""
+    import esper
     import numpy as np
+
+    from engine.components import Camera
+
+    camera_type = Camera
+    if app.runtime is None:
+        raise TerraError("rendering frames needs an app with a GL context")
 
     app.activate()
     saved = [(c.position, c.yaw, c.pitch) for _, c in esper.get_component(camera_type)]

@@ -8,7 +8,7 @@
 #include "sky/sh.glsl"
 #include "sky/clouds.glsl"
 #include "sky/night.glsl"
-#include "common/shadow.glsl"
+#include "shadow/shadow.glsl"
 
 in vec2 v_uv;
 uniform sampler2D t_albedo;
@@ -37,7 +37,7 @@ vec3 world_position(vec2 uv, float depth) {
     return world.xyz / world.w;
 }
 
-float camera_radius() { return BOTTOM + max(u_camera_pos.y, 0.0) * 1e-3 + 0.01; }
+float camera_radius() { return ATMOSPHERE_BOTTOM + max(u_camera_pos.y, 0.0) * 1e-3 + 0.01; }
 
 // sky radiance without clouds along dir (the LUT, the sun's disc, the night)
 vec3 sky_radiance(vec3 dir, bool discs) {
@@ -83,7 +83,7 @@ void main() {
     float dist = length(p - u_camera_pos);
     float shadow = sunlight(p, n, l, dist) * cloud_shadow(p, l);
     float ndl = max(dot(n, l), 0.0) * shadow;
-    float spec = pow(max(dot(n, h), 0.0), mat.g * 256.0) * mat.r * step(0.0, dot(n, l)) * shadow;
+    float spec = pow(max(dot(n, h), 0.0), mat.g * GBUFFER_SHININESS_SCALE) * mat.r * step(0.0, dot(n, l)) * shadow;
     vec3 sky_light = sh_irradiance(n) * u_sun_illuminance + u_night_ambient * u_night * (0.6 + 0.4 * n.y);
     vec3 ambient = albedo * sky_light * texture(t_ao, v_uv).r;
     vec3 colour = ambient + albedo * u_light_color * ndl + u_light_color * spec;

@@ -13,7 +13,9 @@ from __future__ import annotations
 
 from typing import Any
 
+import moderngl
 import numpy as np
+from pyglm import glm
 
 from engine.gpu.shaders import load_program
 
@@ -44,10 +46,7 @@ def card_vertices(lo: np.ndarray, hi: np.ndarray, model: int) -> tuple[np.ndarra
 class ImpostorSet:
     """Captured views, card meshes and programs for every model of an `InstancedRenderer`."""
 
-    def __init__(self, gl: Any, renderer: Any) -> None:
-        import moderngl
-        from pyglm import glm
-
+    def __init__(self, gl: moderngl.Context, renderer: Any) -> None:
         self.gl = gl
         lib = renderer.library
         n = len(lib.models)
@@ -71,7 +70,7 @@ class ImpostorSet:
             prog["t_vegetation_textures"].value = 0
         views = np.zeros((2 * n, SIZE, SIZE, 4), np.uint8)
         normals = np.zeros((2 * n, SIZE, SIZE, 4), np.uint8)
-        self.materials = np.zeros((n, 2), np.float32)  # specular, shininess / 256
+        self.materials = np.zeros((n, 2), np.float32)  # specular, packed shininess (as captured)
         fbo.use()
         gl.enable_only(moderngl.DEPTH_TEST)
         for m in range(n):

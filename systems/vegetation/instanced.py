@@ -12,11 +12,13 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import Any
 
+import moderngl
 import numpy as np
 
 from engine.assets.library import ModelLibrary
 from engine.gpu.shaders import load_program
 from engine.layouts import VEGETATION_MATERIAL_ID as VEGETATION_MATERIAL
+from systems.vegetation.impostors import ImpostorSet
 
 __all__ = ["InstancedRenderer", "InstanceCache", "gather_instances", "VEGETATION_MATERIAL", "TEXTURES"]
 
@@ -93,9 +95,7 @@ def gather_instances(batches: Iterable[Any], n_models: int, camera: np.ndarray,
 class InstancedRenderer:
     """GPU side of a model library: buffers, VAOs, texture array, the two programs."""
 
-    def __init__(self, gl: Any, library: ModelLibrary, cull: np.ndarray | None = None) -> None:
-        import moderngl
-
+    def __init__(self, gl: moderngl.Context, library: ModelLibrary, cull: np.ndarray | None = None) -> None:
         self.gl = gl
         self.library = library
         n = len(library.models)
@@ -144,8 +144,6 @@ class InstancedRenderer:
 
     def enable_impostors(self) -> None:
         """Capture every model's impostor cards (once)."""
-        from engine.gpu.impostors import ImpostorSet
-
         if self.impostors is None:
             self.impostors = ImpostorSet(self.gl, self)
             self.impostors.build_vaos(self.instances)
