@@ -13,7 +13,7 @@ import pytest
 
 from engine.components import Sun
 from engine.input import ScriptedInput
-from engine.replay import Recording, ReplayError, record, snapshot_path
+from engine.replay import Recorder, Recording, ReplayError, record, snapshot_path
 from engine.replay_seek import SnapshotFile, seek
 from engine.snapshot import SnapshotError, decode, encode, restore_snapshot, take_snapshot
 from game.cli import main
@@ -339,3 +339,47 @@ def test_a_restored_streaming_ring_keeps_its_centre_not_the_cameras(tmp_path, mo
     finally:
         a.close()
         b.close()
+
+
+def test_record_writes_snapshots_by_default_and_none_with_0(tmp_path, capsys):
+    with_snaps, without = tmp_path / "a.replay", tmp_path / "b.replay"
+    assert main(["record", "--scene", "mesh", "--ticks", "30", "--snapshot-every", "10",
+                 "--out", str(with_snaps)]) == 0
+    assert "3 snapshots of" in capsys.readouterr().out
+    assert main(["record", "--scene", "mesh", "--ticks", "30", "--snapshot-every", "0",
+                 "--out", str(without)]) == 0
+    assert not snapshot_path(without).exists()
+    assert without.read_text().startswith("terra-replay 2\n")  # as an older terra wrote it
+    assert main(["replay", str(without), "--to", "12"]) == 0
+    assert "from the first tick: 13 ticks run" in capsys.readouterr().out
+    assert main(["replay", str(without), "--verify"]) == 0
+
+
+def test_dump_without_snapshots_writes_the_replayed_state_and_says_why(tmp_path, capsys,
+                                                                       monkeypatch):
+    from systems.sun import SunSystem
+
+    path = tmp_path / "n.replay"
+    assert main(["record", "--scene", "mesh", "--ticks", "20", "--snapshot-every", "0",
+                 "--out", str(path)]) == 0
+    monkeypatch.setattr(SunSystem, "state_hash", lambda self, app: b"other")
+    out = tmp_path / "dump"
+    capsys.readouterr()
+    assert main(["replay", str(path), "--verify", "--dump", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "dumped the replayed state of tick 0 (the recording has no snapshot" in err
+    diff = json.loads((out / "diff.json").read_text())
+    assert diff["recorded"] is None and diff["component"] == "sun"
+    assert (out / "replayed.npz").exists() and not (out / "recorded.npz").exists()
+
+
+def test_an_interrupted_recording_keeps_only_the_snapshots_it_has_hashes_for(tmp_path):
+    app = build_app(7, MESH, gl=None, script=None, use_entry_points=False)
+    try:
+        app.run_ticks(0)
+        recorder = Recorder(app, ScriptedInput(flyover), hash_every=10, snapshot_every=5)
+        app.run_ticks(17)
+        rec = recorder.finish(app, interrupted=True)
+    finally:
+        app.close()
+    assert rec.ticks == 10 and sorted(rec.blobs) == [4, 9]
