@@ -99,6 +99,13 @@ def test_cli_seek_prints_the_state_hashes_of_the_tick(mesh_replay, capsys):
     assert dict(p.split("=") for p in line.split()[1:]) == rec.hashes[80]
 
 
+def test_seek_in_an_edited_file_says_so(mesh_replay, tmp_path, capsys):
+    replay, _ = _copy(mesh_replay, tmp_path)
+    replay.write_text(replay.read_text().replace("e 40 ", "e 41 ", 1))
+    assert main(["replay", str(replay), "--to", "30"]) == 0
+    assert "was modified after recording (checksum mismatch)" in capsys.readouterr().err
+
+
 def test_seek_without_the_snapshots_file_runs_from_the_first_tick(mesh_replay, tmp_path,
                                                                   capsys):
     path, rec = mesh_replay
