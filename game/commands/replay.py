@@ -180,13 +180,13 @@ def run_replay(args: argparse.Namespace) -> int:
         check_render_out(args.out, 1, args.size)
     rec = Recording.load(args.file)
     mods = resolve_mods(rec.config.get("mods", []), args.allow_mods, args.mod)
-    if rec.modified and (args.out is not None or args.to is not None):
-        print(f"terra replay: {args.file} was modified after recording (checksum mismatch); "
-              "its snapshots are still checked by their digests", file=sys.stderr)
-    if args.out is not None:
-        return _render(args, rec, mods)
-    if args.to is not None:
-        return _seek(args, rec, mods)
+    if args.out is not None or args.to is not None:
+        status = _render(args, rec, mods) if args.out is not None else _seek(args, rec, mods)
+        if rec.modified:  # after the run: an error stays the one line it prints
+            print(f"terra replay: {args.file} was modified after recording (checksum "
+                  "mismatch); its snapshots are still checked by their digests",
+                  file=sys.stderr)
+        return status
     recorded, running = rec.machine.engine, engine_version()
     if args.verify and recorded is not None and recorded != running:
         print(f"terra replay: {args.file}: recorded on terra {recorded}, verified on terra "
