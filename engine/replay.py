@@ -12,22 +12,25 @@ A replay file is versioned text (never pickle):
     ticks 600
     e 12 key W press
     h 12 camera=5f1c... sun=0a9b...
-    s 599 0 48213 9f2e...
     end 600 3b0c...
 
 `e` lines are the input events of a tick, `h` lines the state hashes after
 that tick, and `end` closes the file with the number of hash lines and a
-checksum of everything above it. A recording made with snapshots (`snapshot-every N`)
-has `s TICK OFFSET LENGTH DIGEST` lines: the state after that tick (engine.snapshot) is
-LENGTH bytes at OFFSET of the file beside it, `NAME.snapshots`, with that BLAKE2b digest,
-so a snapshot edited or cut short is refused. Such a file is version 3; one without
-snapshots stays version 2, readable by an older terra. `engine`, `opencl` and `numpy` say what the
+checksum of everything above it. `engine`, `opencl` and `numpy` say what the
 recording ran on (engine.machine; a version 1 file has none of them: unknown),
 so that a divergence on another machine names the differences too. Replaying
 feeds the events back in and compares every hash; the first mismatch names the
 tick and the component. A file edited after recording fails its checksum:
 replaying still locates the first tick where the run differs, and a file whose
 remaining hashes all match is still reported as modified.
+
+Version 3 is version 2 with state snapshots: a `snapshot-every N` line after
+`hash-every`, and after the `h` line of every Nth tick an `s TICK OFFSET LENGTH
+DIGEST` line: the state after that tick (engine.snapshot) is LENGTH bytes at
+OFFSET of the file beside the replay, `NAME.snapshots`, with that BLAKE2b-128
+digest, so that a snapshot edited or cut short is refused (engine.replay_seek).
+A recording without snapshots is still written as version 2, which an older
+terra reads.
 """
 
 from __future__ import annotations
