@@ -169,7 +169,7 @@ def differences(recorded: dict[str, np.ndarray],
                          recorded_dtype=str(a.dtype), replayed_dtype=str(b.dtype))
             out.append(entry)
             continue
-        if a.dtype == np.uint8 and name.startswith(("settings", "rng.")) or a.dtype.kind == "U":
+        if (a.dtype == np.uint8 and name.startswith(("settings", "rng."))) or a.dtype.kind == "U":
             if not np.array_equal(a, b):
                 entry.update(recorded=_plain(a), replayed=_plain(b))
                 out.append(entry)
