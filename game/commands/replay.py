@@ -257,7 +257,7 @@ def _seek(args: argparse.Namespace, rec: Recording, mods: list[Path]) -> int:
     took = time.perf_counter() - began
     start = ("the first tick" if result.start is None
              else f"the snapshot of tick {result.start}")
-    print(f"seeked to tick {args.to} from {start}: {result.ran} ticks run, "
+    print(f"seek to tick {args.to} from {start}: {result.ran} ticks run, "
           f"{result.checks} hash checks, {took:.2f} s")
     print("state " + " ".join(f"{k}={v}" for k, v in hashes.items()))
     if result.divergence is not None:
