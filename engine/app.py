@@ -112,6 +112,7 @@ class App:
         self.hot_reload: HotReload | None = None  # set: watch and reload changed files
         self._trial: str | None = None  # the mod replace_mod is loading again
         self._preparing: str | None = None  # the owner of the pass being built
+        self.rngs: list[tuple[str, np.random.Generator]] = []  # every app.rng(), in order
         self.clock = FixedClock(tick_rate)
         self.graph = FrameGraph()
         self.compiled: CompiledGraph | None = None
@@ -172,8 +173,13 @@ class App:
         raise ScheduleError(f"no system named {name!r}")
 
     def rng(self, name: str) -> np.random.Generator:
-        """A random generator seeded from the world seed and `name` (a system's name)."""
-        return np.random.default_rng([self.seed, zlib.crc32(name.encode())])
+        """A random generator seeded from the world seed and `name` (a system's name).
+
+        The app keeps it in `rngs`, so that a state snapshot holds its state.
+        """
+        gen = np.random.default_rng([self.seed, zlib.crc32(name.encode())])
+        self.rngs.append((name, gen))
+        return gen
 
     def drop_mod(self, mod: str, stage: str, message: str) -> None:
         """Remove every system, pass and settings group a mod added, record why, and rebuild

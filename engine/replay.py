@@ -26,6 +26,14 @@ feeds the events back in and compares every hash; the first mismatch names the
 tick and the component. A file edited after recording fails its checksum:
 replaying still locates the first tick where the run differs, and a file whose
 remaining hashes all match is still reported as modified.
+
+Version 3 is version 2 with state snapshots: a `snapshot-every N` line after
+`hash-every`, and after the `h` line of every Nth tick an `s TICK OFFSET LENGTH
+DIGEST` line: the state after that tick (engine.snapshot) is LENGTH bytes at
+OFFSET of the file beside the replay, `NAME.snapshots`, with that BLAKE2b-128
+digest, so that a snapshot edited or cut short is refused (engine.replay_seek).
+A recording without snapshots is still written as version 2, which an older
+terra reads.
 """
 
 from __future__ import annotations
@@ -49,10 +57,11 @@ if TYPE_CHECKING:
     from engine.app import App
 
 __all__ = ["FORMAT_VERSION", "Recording", "Divergence", "ReplayError", "Recorder", "record",
-           "verify", "RecordingInterrupted"]
+           "verify", "RecordingInterrupted", "SnapshotRef", "snapshot_path", "snapshot_digest"]
 
 FORMAT_VERSION = 2
-READABLE_VERSIONS = (1, 2)  # version 1: no engine/opencl/numpy lines
+SNAPSHOT_VERSION = 3  # a file with snapshot lines
+READABLE_VERSIONS = (1, 2, 3)  # version 1: no engine/opencl/numpy lines
 MAGIC = "terra-replay"
 MAX_TICKS = 10_000_000  # 46 hours at 60 Hz
 MAX_SEED = 2**32 - 1
@@ -61,6 +70,28 @@ MAX_EVENTS_PER_TICK = 1000
 MAX_FILE_BYTES = 512 << 20
 MAX_MACHINE_TEXT = 1000  # characters of an engine/opencl/numpy line's value
 MAX_RELOADS = 100_000  # `r` lines
+MAX_SNAPSHOT_FILE = 1 << 40  # offsets and lengths of snapshot lines stay below this
+_HEX32 = set("0123456789abcdef")
+
+
+def snapshot_path(path: str | Path) -> Path:
+    """The file beside replay `path` that holds its snapshots."""
+    path = Path(path)
+    return path.with_name(path.name + ".snapshots")
+
+
+@dataclass(frozen=True, slots=True)
+class SnapshotRef:
+    """Where one snapshot lies in the snapshots file, and its BLAKE2b-128 digest."""
+
+    offset: int
+    length: int
+    digest: str
+
+
+def snapshot_digest(blob: bytes) -> str:
+    """The digest a snapshot line gives for `blob`."""
+    return hashlib.blake2b(blob, digest_size=16).hexdigest()
 
 
 class ReplayError(TerraError):
@@ -84,6 +115,9 @@ class Recording:
     modified: bool = False  # the file's checksum did not match its content
     machine: Machine = field(default_factory=Machine)  # what it was recorded on
     reloads: list[tuple[int, str, str]] = field(default_factory=list)  # (tick, kind, name)
+    snapshot_every: int = 0  # ticks between state snapshots (0: none)
+    snapshots: dict[int, SnapshotRef] = field(default_factory=dict)  # tick -> where it lies
+    blobs: dict[int, bytes] = field(default_factory=dict)  # snapshots not saved yet
 
     def expected_hash_ticks(self) -> list[int]:
         """The ticks after which a hash line must exist."""
@@ -92,11 +126,15 @@ class Recording:
 
     def dumps(self) -> str:
         """The recording as replay-file text."""
-        lines = [f"{MAGIC} {FORMAT_VERSION}"]
+        version = SNAPSHOT_VERSION if self.snapshots else FORMAT_VERSION
+        lines = [f"{MAGIC} {version}"]
         lines += [f"{name} {value}" for name, value in self.machine.items() if value is not None]
         lines += [f"seed {self.seed}",
                  f"config {json.dumps(self.config, sort_keys=True)}",
-                 f"hash-every {self.hash_every}", f"ticks {self.ticks}"]
+                 f"hash-every {self.hash_every}"]
+        if self.snapshots:
+            lines.append(f"snapshot-every {self.snapshot_every}")
+        lines.append(f"ticks {self.ticks}")
         reloads: dict[int, list[str]] = {}
         for tick, kind, name in self.reloads:
             reloads.setdefault(tick, []).append(f"r {tick} {kind} {name}")
@@ -105,11 +143,23 @@ class Recording:
             lines += [f"e {t} " + " ".join(ev) for ev in self.events.get(t, ())]
             if t in self.hashes:
                 lines.append(f"h {t} " + " ".join(f"{k}={v}" for k, v in self.hashes[t].items()))
+            if t in self.snapshots:
+                ref = self.snapshots[t]
+                lines.append(f"s {t} {ref.offset} {ref.length} {ref.digest}")
         body = "\n".join(lines) + "\n"
         return body + f"end {len(self.hashes)} {_checksum(body)}\n"
 
     def save(self, path: Path) -> None:
-        """Write the recording to `path` (a temporary name, then renamed: never half a file)."""
+        """Write the recording to `path` (a temporary name, then renamed: never half a file),
+        and the snapshots taken while recording to the file beside it."""
+        if self.blobs:
+            offset, parts = 0, []
+            for t in sorted(self.blobs):
+                blob = self.blobs[t]
+                self.snapshots[t] = SnapshotRef(offset, len(blob), snapshot_digest(blob))
+                parts.append(blob)
+                offset += len(blob)
+            atomic_write_bytes(snapshot_path(path), b"".join(parts))
         atomic_write_bytes(Path(path), self.dumps().encode())
 
     @classmethod
@@ -181,6 +231,22 @@ class Recording:
             self.hash_every = int(rest)
             if self.hash_every < 1:
                 raise ValueError("hash-every must be at least 1")
+        elif word == "snapshot-every":
+            self.snapshot_every = int(rest)
+            if not 1 <= self.snapshot_every <= MAX_TICKS:
+                raise ValueError(f"snapshot-every must be 1..{MAX_TICKS}")
+        elif word == "s":
+            tick_text, offset, length, digest = rest.split(" ")
+            tick = int(tick_text)
+            if not 0 <= tick < self.ticks:
+                raise ValueError(f"tick {tick} outside 0..{self.ticks - 1}")
+            ref = SnapshotRef(int(offset), int(length), digest)
+            if not (0 <= ref.offset < MAX_SNAPSHOT_FILE and 0 < ref.length < MAX_SNAPSHOT_FILE):
+                raise ValueError("snapshot offset and length must be 0.. and 1.. "
+                                 f"below {MAX_SNAPSHOT_FILE}")
+            if len(digest) != 32 or not set(digest) <= _HEX32:
+                raise ValueError("a snapshot digest is 32 hex digits")
+            self.snapshots[tick] = ref
         elif word == "ticks":
             self.ticks = int(rest)
             if not 0 <= self.ticks <= MAX_TICKS:
@@ -246,8 +312,10 @@ class Recorder:
     (`terra record`) and for live window input (`terra play --record`).
     """
 
-    def __init__(self, app: App, source: InputSource, hash_every: int = 1) -> None:
-        self.recording = Recording(seed=app.seed, config=app.config, hash_every=hash_every)
+    def __init__(self, app: App, source: InputSource, hash_every: int = 1,
+                 snapshot_every: int = 0) -> None:
+        self.recording = Recording(seed=app.seed, config=app.config, hash_every=hash_every,
+                                   snapshot_every=snapshot_every)
         self.source = source
         self.start_tick = app.clock.tick
         watch = getattr(app, "hot_reload", None)
@@ -267,6 +335,11 @@ class Recorder:
         self.recording.ticks = t + 1
         if (t + 1) % self.recording.hash_every == 0:
             self.recording.hashes[t] = app.state_hashes()
+        every = self.recording.snapshot_every
+        if every and (t + 1) % every == 0:
+            from engine.snapshot import encode, take_snapshot
+
+            self.recording.blobs[t] = encode(take_snapshot(app))
 
     def finish(self, app: App, interrupted: bool = False) -> Recording:
         """Close the recording: hash the last tick too, detach from the app.
@@ -284,6 +357,7 @@ class Recorder:
             last = max(rec.hashes, default=-1)
             rec.ticks = last + 1
             rec.events = {t: e for t, e in rec.events.items() if t <= last}
+            rec.blobs = {t: b for t, b in rec.blobs.items() if t <= last}
         elif rec.ticks and rec.ticks - 1 not in rec.hashes:
             rec.hashes[rec.ticks - 1] = app.state_hashes()
         rec.reloads = [r for r in rec.reloads if r[0] < rec.ticks]  # after the last tick: none
@@ -300,13 +374,15 @@ class RecordingInterrupted(KeyboardInterrupt):
         self.recording = recording
 
 
-def record(app: App, source: InputSource, ticks: int, hash_every: int = 1) -> Recording:
-    """Run `ticks` ticks of `app` on `source`, recording events and state hashes.
+def record(app: App, source: InputSource, ticks: int, hash_every: int = 1,
+           snapshot_every: int = 0) -> Recording:
+    """Run `ticks` ticks of `app` on `source`, recording events, state hashes and (every
+    `snapshot_every` ticks, 0: never) state snapshots.
 
     Ctrl-C raises `RecordingInterrupted` carrying what was recorded so far.
     """
     app.run_ticks(0)
-    recorder = Recorder(app, source, hash_every)
+    recorder = Recorder(app, source, hash_every, snapshot_every)
     try:
         app.run_ticks(ticks)
     except KeyboardInterrupt as exc:
@@ -314,10 +390,14 @@ def record(app: App, source: InputSource, ticks: int, hash_every: int = 1) -> Re
     return recorder.finish(app)
 
 
-def verify(rec: Recording, make_app: Callable[[Recording], Any]) -> tuple[Divergence | None, int]:
+def verify(rec: Recording, make_app: Callable[[Recording], App],
+           at_divergence: Callable[[App, Divergence], None] | None = None,
+           ) -> tuple[Divergence | None, int]:
     """Replay `rec` in a fresh app; return (first divergence or None, hash checks made).
 
     A divergence names the fields of `rec.machine` that differ from this machine's.
+    `at_divergence(app, divergence)` is called with the app at the first diverging tick
+    (before it closes), e.g. to dump its state.
     """
     missing = [t for t in rec.expected_hash_ticks() if t not in rec.hashes]
     edits = [(t, name) for t, kind, name in rec.reloads if kind == "mod"]
@@ -345,8 +425,10 @@ def verify(rec: Recording, make_app: Callable[[Recording], Any]) -> tuple[Diverg
                 got = app.state_hashes()
                 for name, expected in rec.hashes[t].items():
                     if got.get(name) != expected:
-                        return Divergence(t, name, expected, got.get(name, "missing"),
-                                          machines), checks
+                        div = Divergence(t, name, expected, got.get(name, "missing"), machines)
+                        if at_divergence is not None:
+                            at_divergence(app, div)
+                        return div, checks
     finally:
         app.close()
     if rec.modified:
