@@ -40,10 +40,18 @@ def profiles(out: Path, frames: int, size: str, settings: list[str]) -> tuple[Pa
 
 
 def flagged(base: Path, new: Path) -> list[str]:
-    """The rows `terra profile --compare` marks slower or faster, as 'kind name verdict'."""
+    """The rows `terra profile --compare` marks slower or faster, as
+    'kind name verdict xMEAN (median xMEDIAN)' with the B/A ratios."""
     changes = compare_profiles(read_profile(base), read_profile(new))
-    return [f"{c.key[0]} {c.key[1]} {c.verdict}" for c in changes
-            if c.verdict in ("slower", "faster")]
+    return [f"{c.key[0]} {c.key[1]} {c.verdict} x{c.ratio:.2f} (median x{c.median_ratio:.2f})"
+            for c in changes if c.verdict in ("slower", "faster")]
+
+
+def frame_ratio(base: Path, new: Path) -> str:
+    """The whole frame's B/A ratios, flagged or not."""
+    changes = compare_profiles(read_profile(base), read_profile(new))
+    (c,) = [c for c in changes if c.key == ("frame", "frame")]
+    return f"frame mean x{c.ratio:.2f}, median x{c.median_ratio:.2f}"
 
 
 def main() -> int:
@@ -59,13 +67,14 @@ def main() -> int:
             same = flagged(*profiles(Path(tmp) / "same", args.frames, args.size, []))
             print(f"same code, {args.frames} frames each: {len(same)} rows flagged "
                   f"{same if same else ''}".rstrip())
-        res = flagged(*profiles(Path(tmp) / "res", args.frames, args.size,  # base: 1024
-                                [f"shadow.resolution={args.resolution}"]))
+        pair = profiles(Path(tmp) / "res", args.frames, args.size,  # base: 1024
+                        [f"shadow.resolution={args.resolution}"])
+        res, whole = flagged(*pair), frame_ratio(*pair)
     related = [r for r in res if r.split()[1] in shadow or r.split()[1] in ("frame", FENCE_WAITS)
                or r.startswith("gpu fence")]
     other = [r for r in res if r not in related]
-    print(f"shadow.resolution 1024 vs {args.resolution}: {len(related)} shadow rows flagged "
-          f"{related}")
+    print(f"shadow.resolution 1024 vs {args.resolution} ({whole}): {len(related)} shadow "
+          f"rows flagged {related}")
     print(f"  unrelated rows flagged: {len(other)} {other if other else ''}".rstrip())
     return 0
 
