@@ -1,6 +1,12 @@
-"""Shared fixtures: one headless GL context and one OpenCL device per test session."""
+"""Shared fixtures: one headless GL context, one OpenCL device and one virtual display per
+test session."""
 
 from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import time
 
 import pytest
 
@@ -37,3 +43,19 @@ def gl_ctx():
 
     ctx = create_headless_context()
     yield ctx
+
+
+@pytest.fixture(scope="session")
+def display():
+    """A virtual X display (Xvfb) for the tests that open a window; its name, e.g. ':140'."""
+    if shutil.which("Xvfb") is None:
+        pytest.skip("needs Xvfb (apt-get install xvfb)")
+    number = next(n for n in range(140, 200) if not os.path.exists(f"/tmp/.X11-unix/X{n}"))
+    server = subprocess.Popen(["Xvfb", f":{number}", "-screen", "0", "640x480x24", "-nolisten",
+                               "tcp"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 20
+    while not os.path.exists(f"/tmp/.X11-unix/X{number}") and time.monotonic() < deadline:
+        time.sleep(0.1)
+    yield f":{number}"
+    server.terminate()
+    server.wait(10)

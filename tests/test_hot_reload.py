@@ -468,21 +468,6 @@ def test_malformed_reload_lines_are_refused_with_their_line(line):
         Recording.loads(text)
 
 
-@pytest.fixture(scope="module")
-def display():
-    for number in range(160, 180):
-        if not os.path.exists(f"/tmp/.X11-unix/X{number}"):
-            break
-    server = subprocess.Popen(["Xvfb", f":{number}", "-screen", "0", "640x480x24", "-nolisten",
-                               "tcp"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 20
-    while not os.path.exists(f"/tmp/.X11-unix/X{number}") and time.monotonic() < deadline:
-        time.sleep(0.1)
-    yield f":{number}"
-    server.terminate()
-    server.wait(10)
-
-
 class _Lines:
     """The lines a process writes to one of its pipes, read as they come."""
 

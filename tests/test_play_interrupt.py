@@ -16,21 +16,6 @@ pytestmark = [pytest.mark.slow, pytest.mark.skipif(shutil.which("Xvfb") is None,
                                                    reason="needs Xvfb (apt-get install xvfb)")]
 
 
-@pytest.fixture(scope="module")
-def display():
-    for number in range(140, 160):
-        if not os.path.exists(f"/tmp/.X11-unix/X{number}"):
-            break
-    server = subprocess.Popen(["Xvfb", f":{number}", "-screen", "0", "640x480x24", "-nolisten",
-                               "tcp"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 20
-    while not os.path.exists(f"/tmp/.X11-unix/X{number}") and time.monotonic() < deadline:
-        time.sleep(0.1)
-    yield f":{number}"
-    server.terminate()
-    server.wait(10)
-
-
 def _terra(display, *args, **kw) -> subprocess.Popen:
     env = {**os.environ, "DISPLAY": display}
     env.pop("WAYLAND_DISPLAY", None)
