@@ -96,10 +96,14 @@ class FileWatch:
         if path not in self.files:
             self.files[path] = signature(path) if read is True else read  # type: ignore[assignment]
 
+    def due(self, now: float | None = None) -> bool:
+        """Whether `interval` has passed since the last look (at `now`, default: the clock)."""
+        return (self.clock() if now is None else now) - self._looked >= self.interval
+
     def changed(self) -> list[Path]:
         """Files whose time or size changed since the last look (none before `interval`)."""
         now = self.clock()
-        if now - self._looked < self.interval:
+        if not self.due(now):
             return []
         self._looked = now
         out = []
@@ -148,6 +152,8 @@ class HotReload:
 
     def poll(self, app: App) -> list[ReloadEvent]:
         """Reload what changed since the last look; return this call's events."""
+        if not self.watch.due():  # most frames: nothing to look at yet
+            return []
         for _, obj in app.reloadables:
             for path in obj.files:
                 self.watch.watch(path, app.read_files.get(path, True))
