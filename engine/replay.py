@@ -57,7 +57,8 @@ if TYPE_CHECKING:
     from engine.app import App
 
 __all__ = ["FORMAT_VERSION", "Recording", "Divergence", "ReplayError", "Recorder", "record",
-           "verify", "RecordingInterrupted", "SnapshotRef", "snapshot_path", "snapshot_digest"]
+           "verify", "hash_mismatch", "RecordingInterrupted", "SnapshotRef", "snapshot_path",
+           "snapshot_digest"]
 
 FORMAT_VERSION = 2
 SNAPSHOT_VERSION = 3  # a file with snapshot lines
@@ -305,6 +306,18 @@ class Divergence:
                 f"(recorded {self.expected}, replayed {self.got}){where}")
 
 
+def hash_mismatch(rec: Recording, tick: int, app: App, machines: str = "") -> Divergence | None:
+    """The first component whose state hash after `tick` differs from the one `rec` holds
+    for it (None: they match, or `rec` holds no hash line for that tick)."""
+    if tick not in rec.hashes:
+        return None
+    got = app.state_hashes()
+    for name, expected in rec.hashes[tick].items():
+        if got.get(name) != expected:
+            return Divergence(tick, name, expected, got.get(name, "missing"), machines)
+    return None
+
+
 class Recorder:
     """Records the input an app consumes and its state hashes, tick by tick.
 
@@ -422,13 +435,11 @@ def verify(rec: Recording, make_app: Callable[[Recording], App],
                 return Divergence(t, "hash line", "present", "missing"), checks
             if t in rec.hashes:
                 checks += 1
-                got = app.state_hashes()
-                for name, expected in rec.hashes[t].items():
-                    if got.get(name) != expected:
-                        div = Divergence(t, name, expected, got.get(name, "missing"), machines)
-                        if at_divergence is not None:
-                            at_divergence(app, div)
-                        return div, checks
+                div = hash_mismatch(rec, t, app, machines)
+                if div is not None:
+                    if at_divergence is not None:
+                        at_divergence(app, div)
+                    return div, checks
     finally:
         app.close()
     if rec.modified:

@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from engine.input import InputSource, RecordedInput
-from engine.replay import Divergence, Recording, ReplayError, snapshot_digest
+from engine.replay import Divergence, Recording, ReplayError, hash_mismatch, snapshot_digest
 from engine.snapshot import SnapshotError, decode, differences, restore_snapshot, take_snapshot
 
 if TYPE_CHECKING:
@@ -111,11 +111,7 @@ def seek(rec: Recording, make_app: Callable[[Recording], App], tick: int,
             app.tick()
             if t in rec.hashes and divergence is None:
                 checks += 1
-                got = app.state_hashes()
-                for name, expected in rec.hashes[t].items():
-                    if got.get(name) != expected:
-                        divergence = Divergence(t, name, expected, got.get(name, "missing"))
-                        break
+                divergence = hash_mismatch(rec, t, app)
     except BaseException:
         app.close()
         raise

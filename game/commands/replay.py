@@ -282,7 +282,7 @@ def _render(args: argparse.Namespace, rec: Recording, mods: list[Path]) -> int:
     from engine.gpu.context import create_headless_context
     from engine.input import InputSource, RecordedInput
     from engine.progress import progress_bar
-    from engine.replay import Divergence
+    from engine.replay import hash_mismatch
     from game.cameras import NamedCameras
     from game.headless import FrameWriter
     from game.scene import build_app
@@ -310,12 +310,8 @@ def _render(args: argparse.Namespace, rec: Recording, mods: list[Path]) -> int:
                 progress_bar(frames, "replay", "frame") as bar:
             for t in range(last + 1):
                 app.tick()
-                if t in rec.hashes and divergence is None:
-                    got = app.state_hashes()
-                    for name, expected in rec.hashes[t].items():
-                        if got.get(name) != expected:
-                            divergence = Divergence(t, name, expected, got.get(name, "missing"))
-                            break
+                if divergence is None:
+                    divergence = hash_mismatch(rec, t, app)
                 if (t + 1) % args.every == 0 or t == last:
                     writer.add(_frame(app, pose))
                     report_mods(app)
