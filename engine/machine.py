@@ -9,7 +9,12 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, fields
+from importlib.metadata import PackageNotFoundError, version
 from typing import Any
+
+import numpy as np
+
+from engine.gpu.cl import ClDevice
 
 __all__ = ["Machine", "engine_version", "opencl_summary", "numpy_features", "this_machine",
            "machine_difference", "NO_OPENCL"]
@@ -53,8 +58,6 @@ class Machine:
 
 def engine_version() -> str:
     """The installed terra's version ('unknown' in a source tree that was not installed)."""
-    from importlib.metadata import PackageNotFoundError, version
-
     try:
         return version("terra")
     except PackageNotFoundError:
@@ -75,8 +78,6 @@ def opencl_summary(device: Any) -> str:
 def numpy_features() -> str:
     """numpy's version and the CPU features its kernels use here (baseline and dispatched
     ones this CPU has), with NPY_DISABLE_CPU_FEATURES when it is set."""
-    import numpy as np
-
     try:
         from numpy._core import _multiarray_umath as umath  # type: ignore[attr-defined]
     except ImportError:  # numpy 1.x
@@ -90,8 +91,6 @@ def numpy_features() -> str:
 
 def this_machine(app: Any = None) -> Machine:
     """This process's Machine; the OpenCL device is the one `app` runs its SPH on."""
-    from engine.gpu.cl import ClDevice
-
     dev = app.resources.get(ClDevice) if app is not None else None
     return Machine(engine=engine_version(),
                    opencl=NO_OPENCL if dev is None else opencl_summary(dev.device),
