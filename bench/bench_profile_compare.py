@@ -24,7 +24,7 @@ from common import parse_args
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from engine.profile_compare import compare_profiles  # noqa: E402
+from engine.profile_compare import SpanChange, compare_profiles  # noqa: E402
 from engine.profiler import FENCE_WAITS, read_profile  # noqa: E402
 
 
@@ -39,17 +39,20 @@ def profiles(out: Path, frames: int, size: str, settings: list[str]) -> tuple[Pa
     return out / "base", out / "new"
 
 
-def flagged(base: Path, new: Path) -> list[str]:
-    """The rows `terra profile --compare` marks slower or faster, as
-    'kind name verdict xMEAN (median xMEDIAN)' with the B/A ratios."""
-    changes = compare_profiles(read_profile(base), read_profile(new))
+def compared(base: Path, new: Path) -> list[SpanChange]:
+    """`terra profile --compare`'s statistics of the two profile folders."""
+    return compare_profiles(read_profile(base), read_profile(new))
+
+
+def flagged(changes: list[SpanChange]) -> list[str]:
+    """The rows marked slower or faster, as 'kind name verdict xMEAN (median xMEDIAN)' with
+    the B/A ratios."""
     return [f"{c.key[0]} {c.key[1]} {c.verdict} x{c.ratio:.2f} (median x{c.median_ratio:.2f})"
             for c in changes if c.verdict in ("slower", "faster")]
 
 
-def frame_ratio(base: Path, new: Path) -> str:
+def frame_ratio(changes: list[SpanChange]) -> str:
     """The whole frame's B/A ratios, flagged or not."""
-    changes = compare_profiles(read_profile(base), read_profile(new))
     (c,) = [c for c in changes if c.key == ("frame", "frame")]
     return f"frame mean x{c.ratio:.2f}, median x{c.median_ratio:.2f}"
 
@@ -64,12 +67,12 @@ def main() -> int:
     shadow = {"shadow", "shadow.clipmap", "shadow.terrain", "shadow.vegetation", "lighting"}
     with tempfile.TemporaryDirectory() as tmp:
         if not args.smoke:  # the smoke run takes the code path once, with the second pair
-            same = flagged(*profiles(Path(tmp) / "same", args.frames, args.size, []))
+            same = flagged(compared(*profiles(Path(tmp) / "same", args.frames, args.size, [])))
             print(f"same code, {args.frames} frames each: {len(same)} rows flagged "
                   f"{same if same else ''}".rstrip())
-        pair = profiles(Path(tmp) / "res", args.frames, args.size,  # base: 1024
-                        [f"shadow.resolution={args.resolution}"])
-        res, whole = flagged(*pair), frame_ratio(*pair)
+        changes = compared(*profiles(Path(tmp) / "res", args.frames, args.size,  # base: 1024
+                                     [f"shadow.resolution={args.resolution}"]))
+        res, whole = flagged(changes), frame_ratio(changes)
     related = [r for r in res if r.split()[1] in shadow or r.split()[1] in ("frame", FENCE_WAITS)
                or r.startswith("gpu fence")]
     other = [r for r in res if r not in related]
