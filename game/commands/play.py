@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 
 from game.commands._checks import int_in, output_file
 from game.commands._common import add_app_arguments, report_mods, report_reloads, scene_config
+from game.commands.replay import add_snapshot_argument, recorded_line
 
 if TYPE_CHECKING:
     from collections.abc import Mapping
@@ -32,6 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="quit after N frames (default 0: run until closed)")
     p.add_argument("--record", type=Path, default=None, metavar="FILE",
                    help="record the live input and state hashes into a replay file")
+    add_snapshot_argument(p, "FILE")
     p.add_argument("--screenshot", type=Path, default=None,
                    help="save the window's last frame to this PNG when quitting")
     p.add_argument("--no-watch", action="store_true",
@@ -89,7 +91,7 @@ def run_play(args: argparse.Namespace) -> int:
         if args.record:
             from engine.replay import Recorder
 
-            recorder = Recorder(app, events)
+            recorder = Recorder(app, events, snapshot_every=args.snapshot_every)
         interrupted = False
         try:
             _frame_loop(app, window, args.frames, frame_times)
@@ -100,7 +102,7 @@ def run_play(args: argparse.Namespace) -> int:
         if recorder is not None:
             rec = recorder.finish(app, interrupted=interrupted)
             rec.save(args.record)
-            print(f"recorded {rec.ticks} ticks -> {args.record}")
+            print(recorded_line(rec, args.record))
         print(exit_summary(frame_times[1:]), flush=True)  # the first includes the start
         if interrupted:
             raise KeyboardInterrupt

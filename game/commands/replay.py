@@ -42,9 +42,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_app_arguments(p)
     p.add_argument("--hash-every", type=int_in(1, 10_000_000), default=1,
                    help="ticks between state hashes (default 1)")
-    p.add_argument("--snapshot-every", type=int_in(0, 10_000_000), default=600,
-                   help="ticks between state snapshots, kept in OUT.snapshots, that `terra "
-                        "replay --to` seeks from (default 600; 0: none)")
+    add_snapshot_argument(p, "OUT")
     p.set_defaults(func=run_record)
 
     p = sub.add_parser("replay", help="re-run a replay file headless and check its hashes",
@@ -77,6 +75,13 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="with --out: frame size WxH (default 640x360)")
     add_strict_mods(p)
     p.set_defaults(func=run_replay)
+
+
+def add_snapshot_argument(p: argparse.ArgumentParser, out: str) -> None:
+    """`--snapshot-every N`, for the commands that record (`record`, `play --record`)."""
+    p.add_argument("--snapshot-every", type=int_in(0, 10_000_000), default=600,
+                   help=f"ticks between state snapshots, kept in {out}.snapshots, that `terra "
+                        "replay --to` seeks from (default 600; 0: none)")
 
 
 def _make_app(rec: Recording, mods: Sequence[Path] = (), strict_mods: bool = False) -> App:
@@ -146,12 +151,17 @@ def run_record(args: argparse.Namespace) -> int:
     if interrupted:
         print(f"recorded {rec.ticks} ticks before the interruption -> {args.out}")
         raise KeyboardInterrupt
+    print(recorded_line(rec, args.out))
+    return 0
+
+
+def recorded_line(rec: Recording, path: Path) -> str:
+    """What a saved recording holds: ticks, hash lines and snapshots, and where it went."""
     snaps = ""
     if rec.snapshots:
         size = sum(r.length for r in rec.snapshots.values()) / len(rec.snapshots)
         snaps = f", {len(rec.snapshots)} snapshots of {size / 1024:.1f} KiB on average"
-    print(f"recorded {rec.ticks} ticks, {len(rec.hashes)} hash lines{snaps} -> {args.out}")
-    return 0
+    return f"recorded {rec.ticks} ticks, {len(rec.hashes)} hash lines{snaps} -> {path}"
 
 
 def run_replay(args: argparse.Namespace) -> int:
