@@ -1,14 +1,19 @@
 """What `terra profile --compare` flags on real runs: two runs of the same code, and the
 shadow atlas at 1024 against 4096 texels.
 
-    python bench/bench_profile_compare.py [--frames 120] [--size 64x36] [--resolution 4096]
+    python bench/bench_profile_compare.py [--frames 80] [--size 256x144] [--resolution 4096]
         [--smoke]
 
 Each comparison is one `bench/bench_frame.py --profile-out` run of this checkout against
 itself (the two contenders alternate frame by frame, so both see the same load), then
 `terra profile --compare`. Prints the rows it flags; for the resolution pair it splits them
-into the passes that draw or sample the shadow atlas and the rest. On a shared CPU the
-rest is not always empty: a 16x larger atlas also evicts other passes' data from the caches.
+into the passes that draw or sample the shadow atlas and the rest.
+
+The default size is where a frame's passes do enough work to be measured. At 64x36 the
+rest is not empty: the g-buffer pass, a few hundred microseconds there, runs after 64 MB
+of 4096-texel atlas were written and finds its textures and buffers evicted from the CPU
+caches, so it really does get slower (x1.16 to x1.33 mean in one run); at 256x144 its own
+work dominates and nothing but the shadow rows is flagged.
 """
 
 from __future__ import annotations
@@ -59,8 +64,8 @@ def frame_ratio(changes: list[SpanChange]) -> str:
 
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--frames", type=int, default=120, help="timed frames per run")
-    p.add_argument("--size", default="64x36", help="frame size")
+    p.add_argument("--frames", type=int, default=80, help="timed frames per run")
+    p.add_argument("--size", default="256x144", help="frame size")
     p.add_argument("--resolution", type=int, default=4096,
                    help="shadow.resolution of the second run (the first: 1024)")
     args = parse_args(p, smoke={"frames": 3, "resolution": 2048})
