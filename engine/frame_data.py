@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import cast
+from typing import TYPE_CHECKING, cast
 
 import moderngl
 from pyglm import glm
 
 from engine.components import Camera, Sun
 from engine.shadow_cascades import Cascade
+
+if TYPE_CHECKING:
+    from engine.gpu.program import ReloadableProgram
 
 __all__ = ["FrameData", "frame_data"]
 
@@ -39,7 +42,7 @@ class FrameData:
     # transmittance)
     sky: object = None  # the sky's per-frame state (systems.sky.SkyFrame)
 
-    def apply(self, program: moderngl.Program) -> None:
+    def apply(self, program: moderngl.Program | ReloadableProgram) -> None:
         """Set the standard `u_*` uniforms that `program` declares."""
         values: dict[str, float | glm.vec2 | glm.vec3 | glm.mat4 | None] = {
             "u_view": self.view, "u_proj": self.proj, "u_view_proj": self.view_proj,

@@ -111,10 +111,10 @@ class ClipmapDrawSystem(System):
             vbo = gl.buffer(patch.vertices.astype(np.float32).tobytes())
             ibo = gl.buffer(patch.indices.astype(np.uint32).tobytes())
             self.buffers += [vbo, ibo]
-            self.vaos[kind] = gl.vertex_array(self.program, [(vbo, "2f", "in_grid")],
-                                              index_buffer=ibo, index_element_size=4)
-            self.depth_vaos[kind] = gl.vertex_array(self.depth_program, [(vbo, "2f", "in_grid")],
-                                                    index_buffer=ibo, index_element_size=4)
+            self.vaos[kind] = self.program.vertex_array([(vbo, "2f", "in_grid")],
+                                                        index_buffer=ibo, index_element_size=4)
+            self.depth_vaos[kind] = self.depth_program.vertex_array(
+                [(vbo, "2f", "in_grid")], index_buffer=ibo, index_element_size=4)
         size, levels = cfg.texture_size, cfg.levels
         height = gl.texture_array((size, size, levels), 1, dtype="f4")
         normal = gl.texture_array((size, size, levels), 4, dtype="f1")

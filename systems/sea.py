@@ -80,8 +80,9 @@ class SeaSystem(System):
         a, b, c, d = i[:-1, :-1], i[:-1, 1:], i[1:, :-1], i[1:, 1:]
         idx = np.stack([a, c, b, b, c, d], axis=-1).reshape(-1)
         self.buffers = [gl.buffer(verts.tobytes()), gl.buffer(idx.tobytes())]
-        self.vao = gl.vertex_array(self.material.program, [(self.buffers[0], "2f", "in_xz")],
-                                   index_buffer=self.buffers[1], index_element_size=4)
+        self.vao = self.material.program.vertex_array([(self.buffers[0], "2f", "in_xz")],
+                                                      index_buffer=self.buffers[1],
+                                                      index_element_size=4)
 
     def draw(self, ctx: PassContext) -> None:
         """Copy the scene, then draw the sea over it (depth-tested per texel in the shader)."""

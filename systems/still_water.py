@@ -127,8 +127,8 @@ class StillWaterSystem(System):
             if id(mesh) not in self.vaos:
                 vbo = ctx.gl.buffer(mesh.vertices.astype(np.float32).tobytes())
                 ibo = ctx.gl.buffer(mesh.indices.astype(np.uint32).tobytes())
-                vao = ctx.gl.vertex_array(self.material.program, [(vbo, "3f", "in_pos")],
-                                          index_buffer=ibo, index_element_size=4)
+                vao = self.material.program.vertex_array([(vbo, "3f", "in_pos")],
+                                                         index_buffer=ibo, index_element_size=4)
                 self.vaos[id(mesh)] = (vao, vbo, ibo)
             self.vaos[id(mesh)][0].render()
 

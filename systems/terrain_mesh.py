@@ -151,11 +151,11 @@ class TerrainMeshSystem(System):
             data["vertices"][:, 6:9] = mesh.uniform_albedo
         vbo = gl.buffer(data["vertices"].tobytes())
         ibo = gl.buffer(data["indices"].tobytes())
-        vao = gl.vertex_array(self.program, [(vbo, "3f 3f 3f 1f", "in_position", "in_normal",
-                                              "in_albedo", "in_material")], index_buffer=ibo,
-                              index_element_size=4)
-        depth_vao = gl.vertex_array(self.depth_program, [(vbo, "3f 28x", "in_position")],
-                                    index_buffer=ibo, index_element_size=4)
+        vao = self.program.vertex_array([(vbo, "3f 3f 3f 1f", "in_position", "in_normal",
+                                          "in_albedo", "in_material")], index_buffer=ibo,
+                                        index_element_size=4)
+        depth_vao = self.depth_program.vertex_array([(vbo, "3f 28x", "in_position")],
+                                                    index_buffer=ibo, index_element_size=4)
         mesh.gpu.update(vbo=vbo, ibo=ibo, vao=vao, depth_vao=depth_vao)
         return vao
 

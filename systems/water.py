@@ -142,14 +142,14 @@ class FluidRenderer:
             return None, 0
         return buf, buf.size // 16
 
-    def _vao(self, gl: moderngl.Context, which: str, program: Any, buf: Any) -> Any:
+    def _vao(self, which: str, program: Any, buf: Any) -> Any:
         key = (which, buf.glo)
         vao = self.vaos.get(key)
         if vao is None:
             for k in [k for k in self.vaos if k[0] == which]:
                 self.vaos.pop(k).release()
-            vao = gl.vertex_array(program, [(self.corners, "2f", "in_corner"),
-                                            (buf, "4f/i", "in_particle")])
+            vao = program.vertex_array([(self.corners, "2f", "in_corner"),
+                                        (buf, "4f/i", "in_particle")])
             self.vaos[key] = vao
         return vao
 
@@ -162,8 +162,7 @@ class FluidRenderer:
         program["u_radius"].value = self.s.particle_radius
         program["u_target_size"].value = tuple(float(v) for v in ctx.size)
 
-        self._vao(ctx.gl, which, program, buf).render(moderngl.TRIANGLE_STRIP, vertices=4,
-                                                      instances=n)
+        self._vao(which, program, buf).render(moderngl.TRIANGLE_STRIP, vertices=4, instances=n)
 
     def draw_depth(self, ctx: PassContext) -> None:
         """Nearest sphere surface per texel."""

@@ -19,6 +19,7 @@ if TYPE_CHECKING:
     from engine.frame_data import FrameData
     from engine.gpu.framegraph import PassDecl, ResourceInfo
     from engine.gpu.graph_runtime import GraphRuntime
+    from engine.gpu.program import ReloadableProgram
 
 __all__ = ["PassContext", "sampler_uniform"]
 
@@ -115,7 +116,8 @@ class PassContext:
         if self.fbo is not None:
             self.fbo.viewport = rect or (0, 0, *self.size)
 
-    def bind(self, program: moderngl.Program, aliases: dict[str, str] | None = None) -> None:
+    def bind(self, program: moderngl.Program | ReloadableProgram,
+             aliases: dict[str, str] | None = None) -> None:
         """Bind every sampled input to its unit and set the program's sampler uniforms.
 
         Input `name` is sampled as `t_<name>`, or under `aliases[name]` (a post

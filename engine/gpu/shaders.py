@@ -10,7 +10,8 @@ under `shaders/`: a mod passes its own folder, so its shader sits beside its `.p
 still includes `common/...` from the engine.
 
 `build_program` also returns every file a program was made of (includes too), so that a
-watcher can rebuild it when one changes (engine.hot_reload).
+watcher can rebuild it when one changes (engine.hot_reload); `load_program` wraps it in a
+`ReloadableProgram` (engine.gpu.program) that does.
 """
 
 from __future__ import annotations
@@ -18,13 +19,16 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import moderngl
 
 from engine.errors import TerraError
 from engine.layouts import shader_defines
 from engine.paths import ROOT, SHADERS
+
+if TYPE_CHECKING:
+    from engine.gpu.program import ReloadableProgram
 
 __all__ = ["ShaderError", "ShaderSource", "preprocess", "load_program", "build_program"]
 
@@ -68,9 +72,10 @@ class ShaderSource:
 
 
 def preprocess(path: str | Path, defines: dict[str, object] | None = None,
-               root: Path = SHADERS, version: str = "330 core") -> ShaderSource:
+               root: Path | None = None, version: str = "330 core") -> ShaderSource:
     """Expand #include directives of `path` (relative to `root`, else to `shaders/`) and
     inject `defines`."""
+    root = root or SHADERS
     src = ShaderSource("")
     header = [f"#version {version}"]
     header += [f"#define {k} {_glsl_value(v)}" for k, v in (defines or {}).items()]
@@ -133,21 +138,25 @@ def _expand(root: Path, rel: Path, src: ShaderSource, stack: tuple[str, ...]) ->
 
 
 def load_program(gl: moderngl.Context, vertex: str, fragment: str, defines: dict[str, object] | None = None,
-                 geometry: str | None = None, root: Path = SHADERS) -> Any:
+                 geometry: str | None = None, root: Path | None = None) -> ReloadableProgram:
     """Compile and link a program from shader files (found under `root`, else `shaders/`);
-    errors name the original file and line."""
-    return build_program(gl, vertex, fragment, defines, geometry, root)[0]
+    errors name the original file and line. It rebuilds itself, and the vertex arrays made
+    through it, when hot reload sees one of its files change (`ReloadableProgram`)."""
+    from engine.gpu.program import ReloadableProgram  # that module builds on this one
+
+    return ReloadableProgram(gl, vertex, fragment, defines, geometry, root)
 
 
 def build_program(gl: moderngl.Context, vertex: str, fragment: str, defines: dict[str, object] | None = None,
-                  geometry: str | None = None, root: Path = SHADERS) -> tuple[Any, list[Path]]:
-    """`load_program`, and the resolved paths of every file the program was made of."""
+                  geometry: str | None = None, root: Path | None = None) -> tuple[Any, list[Path]]:
+    """The plain moderngl program of `load_program`, and the resolved paths of every file it
+    was made of."""
     stages = {"vertex_shader": vertex, "fragment_shader": fragment}
     if geometry:
         stages["geometry_shader"] = geometry
 
     defines = {**shader_defines(), **(defines or {})}
-    sources = {k: preprocess(v, defines, root) for k, v in stages.items()}
+    sources = {k: preprocess(v, defines, root or SHADERS) for k, v in stages.items()}
     paths = list(dict.fromkeys(p for s in sources.values() for p in s.paths))
     try:
         text = {k: s.text for k, s in sources.items()}

@@ -86,11 +86,11 @@ class ImpostorSet:
                     if part.model != m:
                         continue
                     vbo, ibo = renderer.buffers[i]
-                    vao = gl.vertex_array(prog, [(vbo, "3f 2f 3f", "in_position", "in_uv",
-                                                  "in_normal"),
-                                                 (one, "3f 1f 1f/i", "in_offset", "in_yaw",
-                                                  "in_scale")],
-                                          index_buffer=ibo, index_element_size=4)
+                    vao = prog.vertex_array([(vbo, "3f 2f 3f", "in_position", "in_uv",
+                                              "in_normal"),
+                                             (one, "3f 1f 1f/i", "in_offset", "in_yaw",
+                                              "in_scale")],
+                                            index_buffer=ibo, index_element_size=4)
                     for name, value in (("u_layer", part.layer), ("u_dissolve", part.dissolve),
                                         ("u_kd", part.kd), ("u_specular", part.specular),
                                         ("u_shininess", part.shininess)):
@@ -137,9 +137,9 @@ class ImpostorSet:
             vaos = {}
             for kind, prog, inst in (("gbuffer", self.program, instances["impostor"][m]),
                                      ("depth", self.depth_program, instances["depth"][m])):
-                vaos[kind] = self.gl.vertex_array(
-                    prog, [(vbo, "3f 2f 1f", "in_position", "in_uv", "in_layer"),
-                           (inst, "3f 1f 1f/i", "in_offset", "in_yaw", "in_scale")],
+                vaos[kind] = prog.vertex_array(
+                    [(vbo, "3f 2f 1f", "in_position", "in_uv", "in_layer"),
+                     (inst, "3f 1f 1f/i", "in_offset", "in_yaw", "in_scale")],
                     index_buffer=ibo, index_element_size=4)
             self.vaos.append(vaos)
 

@@ -132,13 +132,13 @@ class InstancedRenderer:
                 vao.release()
             vbo, ibo = self.buffers[i]
             self.vaos[i] = {
-                "gbuffer": self.gl.vertex_array(
-                    self.program, [(vbo, "3f 2f 3f", "in_position", "in_uv", "in_normal"),
-                                   (self.instances["gbuffer"][part.model], *_INSTANCE)],
+                "gbuffer": self.program.vertex_array(
+                    [(vbo, "3f 2f 3f", "in_position", "in_uv", "in_normal"),
+                     (self.instances["gbuffer"][part.model], *_INSTANCE)],
                     index_buffer=ibo, index_element_size=4),
-                "depth": self.gl.vertex_array(
-                    self.depth_program, [(vbo, "3f 2f 3x4", "in_position", "in_uv"),
-                                         (self.instances["depth"][part.model], *_INSTANCE)],
+                "depth": self.depth_program.vertex_array(
+                    [(vbo, "3f 2f 3x4", "in_position", "in_uv"),
+                     (self.instances["depth"][part.model], *_INSTANCE)],
                     index_buffer=ibo, index_element_size=4),
             }
 

@@ -1,0 +1,154 @@
+"""Programs built from shader files that rebuild themselves, vertex arrays included.
+
+`ReloadableProgram` is what `load_program` returns. It keeps its build arguments and
+answers like a moderngl Program where the engine uses one (`prog["u_x"]`, `prog.get`,
+iteration, `in`, `ctx.bind(prog)`, `frame.apply(prog)`); `prog.program` is the moderngl
+program of the moment. Its vertex arrays are made through it (`prog.vertex_array(...)`):
+each is a `ProgramVertexArray` that remembers its content and index buffer, so `reload`
+builds it again on the new program and the handle a system holds keeps drawing.
+
+It announces itself to engine.hot_reload (`built`), which calls `reload` when one of its
+`files` changes. A reload keeps the values of the uniforms both versions have; a
+ShaderError leaves the current program and its arrays as they were.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+import moderngl
+
+from engine.gpu.shaders import build_program
+from engine.hot_reload import built
+
+__all__ = ["ReloadableProgram", "ProgramVertexArray", "keep_uniforms"]
+
+
+def keep_uniforms(old: Any, new: Any) -> None:
+    """Give program `new` the values of the uniforms it shares with `old` (same name, kind
+    and dimension)."""
+    for name in old:
+        was, now = old[name], new.get(name, None)
+        if hasattr(was, "value") and type(now) is type(was) and \
+                getattr(was, "dimension", 0) == getattr(now, "dimension", 0):
+            try:
+                now.value = was.value
+            except Exception:  # another type or array size under the same name
+                pass
+
+
+def _released(obj: Any) -> bool:
+    """Whether a moderngl object was released."""
+    return isinstance(getattr(obj, "mglo", None), moderngl.InvalidObject)
+
+
+class ProgramVertexArray:
+    """A vertex array of a `ReloadableProgram`: it follows the program across reloads."""
+
+    def __init__(self, program: ReloadableProgram, content: Sequence[tuple[Any, ...]],
+                 index_buffer: moderngl.Buffer | None, index_element_size: int,
+                 mode: int | None) -> None:
+        self.owner = program
+        self.content = list(content)
+        self.index_buffer = index_buffer
+        self.index_element_size = index_element_size
+        self.mode = mode
+        self.vao = self.make(program.program)
+
+    def make(self, program: moderngl.Program, skip_errors: bool = False) -> moderngl.VertexArray:
+        """This array's content as a moderngl vertex array of `program`."""
+        return self.owner.gl.vertex_array(program, self.content, index_buffer=self.index_buffer,
+                                          index_element_size=self.index_element_size,
+                                          skip_errors=skip_errors, mode=self.mode)
+
+    @property
+    def stale(self) -> bool:
+        """Whether a buffer it reads was released (its owner replaces it before drawing)."""
+        return any(_released(c[0]) for c in self.content) or \
+            (self.index_buffer is not None and _released(self.index_buffer))
+
+    def render(self, mode: int | None = None, vertices: int = -1, first: int = 0,
+               instances: int = -1) -> None:
+        """Draw with the current program (moderngl's `VertexArray.render`)."""
+        self.vao.render(mode, vertices=vertices, first=first, instances=instances)
+
+    def release(self) -> None:
+        """Free the vertex array; the program forgets it."""
+        self.vao.release()
+        if self in self.owner.arrays:
+            self.owner.arrays.remove(self)
+
+
+class ReloadableProgram:
+    """A program from shader files (under `root`, else `shaders/`) that can build itself again."""
+
+    def __init__(self, gl: moderngl.Context, vertex: str, fragment: str,
+                 defines: dict[str, object] | None = None, geometry: str | None = None,
+                 root: Path | None = None) -> None:
+        self.gl = gl
+        self.label = fragment  # how hot reload names it
+        self._source = (vertex, fragment, defines, geometry, root)
+        self.program, self.files = self._build()
+        self.arrays: list[ProgramVertexArray] = []
+        built(self)
+
+    def _build(self) -> tuple[Any, list[Path]]:
+        return build_program(self.gl, *self._source)
+
+    def __getitem__(self, name: str) -> Any:
+        return self.program[name]
+
+    def __setitem__(self, name: str, value: Any) -> None:
+        self.program[name] = value
+
+    def get(self, name: str, default: Any = None) -> Any:
+        """The member `name` (a uniform, block or attribute), else `default`."""
+        return self.program.get(name, default)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.program)
+
+    def __contains__(self, name: object) -> bool:
+        return isinstance(name, str) and self.program.get(name, None) is not None
+
+    def vertex_array(self, content: Sequence[tuple[Any, ...]],
+                     index_buffer: moderngl.Buffer | None = None, index_element_size: int = 4,
+                     mode: int | None = None) -> ProgramVertexArray:
+        """A vertex array of this program over `content` ((buffer, format, *attributes), as
+        for moderngl's `vertex_array`), rebuilt on every reload until released."""
+        array = ProgramVertexArray(self, content, index_buffer, index_element_size, mode)
+        self.arrays.append(array)
+        return array
+
+    def reload(self) -> None:
+        """Compile the files again and swap the new program in, with the values of the
+        uniforms both have and every live vertex array rebuilt on it; a ShaderError (or a
+        vertex array that cannot be built) leaves everything as it was."""
+        program, files = self._build()
+        keep_uniforms(self.program, program)
+        live = [a for a in self.arrays if not a.stale]
+        made: list[moderngl.VertexArray] = []
+        try:
+            for array in live:  # an attribute the new shader no longer reads is left out
+                made.append(array.make(program, skip_errors=True))
+        except Exception:
+            for vao in made:
+                vao.release()
+            program.release()
+            raise
+        for array in self.arrays:
+            array.vao.release()
+        for array, vao in zip(live, made, strict=True):
+            array.vao = vao
+        self.arrays = live
+        self.program.release()
+        self.program, self.files = program, files
+
+    def release(self) -> None:
+        """Free the program and the vertex arrays made through it."""
+        for array in self.arrays:
+            array.vao.release()
+        self.arrays = []
+        self.program.release()
