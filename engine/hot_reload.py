@@ -149,6 +149,7 @@ class HotReload:
         self.watch = FileWatch(interval)
         self.errors: dict[str, str] = {}  # a failing file or program -> its error
         self.events: list[ReloadEvent] = []
+        self.generation = 0  # counts the successful reloads (drawings kept across frames redraw)
 
     def poll(self, app: App) -> list[ReloadEvent]:
         """Reload what changed since the last look; return this call's events."""
@@ -184,6 +185,7 @@ class HotReload:
             else:
                 self.errors[f"shader {label}"] = event.error
         out += results.values()
+        self.generation += sum(event.error is None for event in out)
         live = {obj.label for _, obj in app.reloadables}
         for key in [k for k in self.errors if k.startswith("shader ") and k[7:] not in live]:
             del self.errors[key]  # its program is gone with the mod that built it

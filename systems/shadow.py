@@ -11,7 +11,8 @@ draw depth onto the atlas (commutatively, so casters need not know each other). 
 loops over `each_cascade(ctx)`, which points the pass's viewport at each tile to redraw
 and yields the `Cascade` (its matrix, centre and radius for culling). A caster that can
 change what it casts (new plants streamed in) gives `version`, a callable returning a
-number that changes with its content; a change redraws the tiles.
+number that changes with its content; a change redraws the tiles (so does every hot reload,
+engine.hot_reload, for an edited caster's shader).
 
 The lighting pass samples the atlas with the report's 5x5 filter and blends two cascades
 across each split.
@@ -72,7 +73,9 @@ def shadows(app: App) -> None:
     """Feature: shadow settings and the pass that owns the atlas and clears redrawn tiles."""
     settings = app.settings.add(ShadowSettings)
     app.resources[ShadowSettings] = settings
-    app.resources.setdefault(ShadowCasters, ShadowCasters())
+    casters = app.resources.setdefault(ShadowCasters, ShadowCasters())
+    # a reloaded shader (a caster's depth program) redraws the kept tiles
+    casters.versions.append(lambda: app.hot_reload.generation if app.hot_reload else 0)
 
     def draw(ctx: PassContext) -> None:
         frame = ctx.frame

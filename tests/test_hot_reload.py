@@ -1,7 +1,8 @@
 """Hot reload while playing: the frame loop `terra play` runs (App.frame with a file watch)
-rebuilds a mod's shader and swaps in its edited Python file at the next frame; a broken
-edit keeps the previous picture and puts `file:line` in the HUD's errors; fixing the file
-recovers. Recordings note reloads; a replay refuses a mod's live edit."""
+rebuilds a mod's shader, or any engine program (terrain, vegetation, shadow casters), and
+swaps in an edited mod file at the next frame; a broken edit keeps the previous picture and
+puts `file:line` in the HUD's errors; fixing the file recovers. Recordings note reloads; a
+replay refuses a mod's live edit."""
 
 from __future__ import annotations
 
@@ -336,6 +337,135 @@ def test_an_edit_between_the_start_and_the_first_frame_is_seen(gl_ctx, tint):
         app.start()  # builds the program; the watch first looks in the first frame
         _write(frag, _frag("0.0"))
         _within_two_frames(app, lambda c: c.max() < 5)
+    finally:
+        app.close()
+
+
+# Edits of the engine's geometry shaders that paint what they draw magenta.
+MAGENTA = {
+    "clipmap": ("clipmap/clipmap.frag", "o_albedo = vec4(albedo, 1.0);",
+                "o_albedo = vec4(albedo * vec3(1.0, 0.0, 1.0), 1.0);"),
+    "vegetation": ("vegetation/gbuffer.frag", "o_albedo = vec4(texel.rgb * u_kd, 1.0);",
+                   "o_albedo = vec4(1.0, 0.0, 1.0, 1.0);"),
+}
+
+
+@pytest.fixture
+def engine_shaders(tmp_path, monkeypatch):
+    """A copy of shaders/ that the engine's programs are built and rebuilt from."""
+    import engine.gpu.shaders
+
+    copy = tmp_path / "shaders"
+    shutil.copytree(engine.gpu.shaders.SHADERS, copy)
+    monkeypatch.setattr(engine.gpu.shaders, "SHADERS", copy)
+    return copy
+
+
+def _demo(gl_ctx, config):
+    app = build_app(gl=gl_ctx, size=(64, 36), use_entry_points=False, script="idle",
+                    config=config)
+    app.hot_reload = HotReload(interval=0.0)
+    return app
+
+
+def _until(app, wanted, measure=_picture):
+    """The first of the next two frames' `measure` that is `wanted`."""
+    for _ in range(2):
+        value = measure(app)
+        if wanted(value):
+            return value
+    raise AssertionError(f"two frames after the edit it is still {np.mean(value)}")
+
+
+def _magenta(picture: np.ndarray, before: np.ndarray) -> int:
+    """Pixels that turned magenta since `before`."""
+    def tint(p: np.ndarray) -> np.ndarray:
+        return p[..., 0] + p[..., 2] - 2 * p[..., 1]
+    return int((tint(picture) - tint(before) > 60).sum())
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("edit", list(MAGENTA))
+def test_an_edited_engine_geometry_shader_changes_the_next_frames_and_a_broken_edit_keeps_them(
+        gl_ctx, engine_shaders, edit):
+    rel, line, magenta = MAGENTA[edit]
+    frag = engine_shaders / rel
+    source = frag.read_text()
+    assert line in source
+    app = _demo(gl_ctx, {"scene": "world"})
+    try:
+        _picture(app)
+        before = _picture(app)
+        _write(frag, source.replace(line, magenta))
+        edited = _until(app, lambda p: _magenta(p, before) > 50)
+        assert not reload_errors(app)
+
+        broken = source.replace(line, magenta).replace("void main() {",
+                                                       "void main() {\n    not glsl here;")
+        _write(frag, broken)
+        for _ in range(3):
+            assert np.abs(_picture(app) - edited).mean() < 1  # the edited program still runs
+        (error,) = reload_errors(app)
+        number = broken.splitlines().index("    not glsl here;") + 1
+        assert f"{frag.resolve().as_posix()}:{number}:" in error, error
+        assert not app.mod_reports
+
+        _write(frag, source)  # fixed: the first picture again
+        _until(app, lambda p: np.abs(p - before).mean() < 1)
+        assert not reload_errors(app)
+    finally:
+        app.close()
+
+
+@pytest.mark.gl
+def test_an_edited_depth_only_shader_redraws_the_kept_shadow_tiles(gl_ctx, engine_shaders):
+    frag = engine_shaders / "common" / "depth_only.frag"
+    source = frag.read_text()
+    app = _demo(gl_ctx, {"scene": "mesh", "settings": {
+        "shadow.resolution": "128", "shadow.cascades": "1", "shadow.distance": "150"}})
+
+    def cast(app) -> float:  # the share of the shadow atlas something was drawn into
+        app.frame(1 / 60)
+        depth = np.frombuffer(app.runtime.texture("shadow_map").read(), np.float32)
+        return float((depth < 1.0).mean())
+
+    try:
+        cast(app)
+        before = cast(app)
+        assert cast(app) == before  # kept: the same tile
+        _write(frag, source.replace("void main() {", "void main() {\n    discard;"))
+        _until(app, lambda c: c < before / 2, cast)  # the terrain casts nothing now
+        _write(frag, source)
+        _until(app, lambda c: abs(c - before) < 0.005, cast)
+    finally:
+        app.close()
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("scene", ["world", "mesh"])
+def test_every_program_the_demo_builds_is_watched(gl_ctx, monkeypatch, scene):
+    from engine.gpu.program import ReloadableProgram
+
+    made: list[ReloadableProgram] = []
+    init = ReloadableProgram.__init__
+
+    def recording(self, *args, **kwargs):
+        init(self, *args, **kwargs)
+        made.append(self)
+
+    monkeypatch.setattr(ReloadableProgram, "__init__", recording)
+    app = _demo(gl_ctx, {"scene": scene})
+    try:
+        _picture(app)
+        watched = {id(obj) for _, obj in app.reloadables}
+        labels = {obj.label for _, obj in app.reloadables}
+        assert len(made) > 10 and [p.label for p in made if id(p) not in watched] == []
+        geometry = {"world": {"clipmap/clipmap.frag", "vegetation/gbuffer.frag",
+                              "vegetation/impostor.frag", "water/material.frag"},
+                    "mesh": {"terrain_mesh/mesh.frag"}}[scene]
+        depth = {"common/depth_only.frag", "vegetation/shadow.frag",
+                 "vegetation/impostor_depth.frag", "water/depth.frag"}
+        assert geometry | depth <= labels, (geometry | depth) - labels
     finally:
         app.close()
 
