@@ -150,3 +150,22 @@ def test_it_reads_like_a_moderngl_program_and_announces_itself(gl_ctx, tmp_path)
         assert prog.program["u_colour"].value == pytest.approx((0.25, 0.5, 1.0))
     finally:
         prog.release()
+
+
+def test_a_uniform_set_once_survives_a_version_that_does_not_read_it(gl_ctx, tmp_path,
+                                                                     target):
+    fbo, triangle = target
+    shaders(tmp_path)
+    prog = ReloadableProgram(gl_ctx, "t.vert", "t.frag", root=tmp_path)
+    try:
+        vao = prog.vertex_array([(triangle, "2f 1f", "in_pos", "in_shade")])
+        prog["u_colour"].value = (0.0, 0.5, 1.0)
+        (tmp_path / "t.frag").write_text(FRAG.replace("u_colour * WEIGHT * v_shade",
+                                                      "vec3(1.0, 0.0, 0.0)"))  # unread
+        prog.reload()
+        assert "u_colour" not in prog
+        shaders(tmp_path)  # reads it again
+        prog.reload()
+        assert np.allclose(draw(gl_ctx, fbo, vao), (0, 128, 255), atol=1)
+    finally:
+        prog.release()

@@ -8,7 +8,7 @@ each is a `ProgramVertexArray` that remembers its content and index buffer, so `
 builds it again on the new program and the handle a system holds keeps drawing.
 
 It announces itself to engine.hot_reload (`built`), which calls `reload` when one of its
-`files` changes. A reload keeps the values of the uniforms both versions have; a
+`files` changes. A reload keeps the values of the uniforms (`keep_uniforms`); a
 ShaderError leaves the current program and its arrays as they were.
 """
 
@@ -26,17 +26,27 @@ from engine.hot_reload import built
 __all__ = ["ReloadableProgram", "ProgramVertexArray", "keep_uniforms"]
 
 
-def keep_uniforms(old: Any, new: Any) -> None:
-    """Give program `new` the values of the uniforms it shares with `old` (same name, kind
-    and dimension)."""
+Kept = dict[str, tuple[Any, int, Any]]  # uniform name -> (its class, dimension, value)
+
+
+def keep_uniforms(old: Any, new: Any, kept: Kept | None = None) -> Kept:
+    """Give program `new` the values of the uniforms of `old` (and those remembered in `kept`
+    from earlier versions) that it has with the same name, kind and dimension; return the
+    values remembered now. A value set once (a constant) so survives a version of the
+    shader that did not read it."""
+    kept = dict(kept or {})
     for name in old:
-        was, now = old[name], new.get(name, None)
-        if hasattr(was, "value") and type(now) is type(was) and \
-                getattr(was, "dimension", 0) == getattr(now, "dimension", 0):
+        member = old[name]
+        if hasattr(member, "value"):
+            kept[name] = (type(member), getattr(member, "dimension", 0), member.value)
+    for name, (kind, dimension, value) in kept.items():
+        now = new.get(name, None)
+        if type(now) is kind and getattr(now, "dimension", 0) == dimension:
             try:
-                now.value = was.value
+                now.value = value
             except Exception:  # another type or array size under the same name
                 pass
+    return kept
 
 
 def _released(obj: Any) -> bool:
@@ -92,6 +102,7 @@ class ReloadableProgram:
         self._source = (vertex, fragment, defines, geometry, root)
         self.program, self.files = self._build()
         self.arrays: list[ProgramVertexArray] = []
+        self._kept: Kept = {}
         built(self)
 
     def _build(self) -> tuple[Any, list[Path]]:
@@ -123,11 +134,11 @@ class ReloadableProgram:
         return array
 
     def reload(self) -> None:
-        """Compile the files again and swap the new program in, with the values of the
-        uniforms both have and every live vertex array rebuilt on it; a ShaderError (or a
+        """Compile the files again and swap the new program in, with the uniform values kept
+        (`keep_uniforms`) and every live vertex array rebuilt on it; a ShaderError (or a
         vertex array that cannot be built) leaves everything as it was."""
         program, files = self._build()
-        keep_uniforms(self.program, program)
+        kept = keep_uniforms(self.program, program, self._kept)
         live = [a for a in self.arrays if not a.stale]
         made: list[moderngl.VertexArray] = []
         try:
@@ -144,7 +155,7 @@ class ReloadableProgram:
             array.vao = vao
         self.arrays = live
         self.program.release()
-        self.program, self.files = program, files
+        self.program, self.files, self._kept = program, files, kept
 
     def release(self) -> None:
         """Free the program and the vertex arrays made through it."""
