@@ -3,9 +3,11 @@
 `FileWatch` polls modification times (no thread, no dependency) and looks at most once per
 `interval` seconds, however often it is asked. `HotReload.poll(app)` runs at the start of
 a frame (`App.frame`): a changed shader file rebuilds every program made from it
-(`Reloadable.reload`, includes count); a changed mod file is imported again and swapped
-for the running mod (`App.replace_mod`), its settings' values kept where the names match;
-so is a mod whose shader failed (at start or in its new version) once that shader changes.
+(`Reloadable.reload`, includes count: engine.gpu.program's `ReloadableProgram`, which every
+`load_program` and `FullscreenProgram` is, with its vertex arrays); a changed mod file is
+imported again and swapped for the running mod (`App.replace_mod`), its settings' values
+kept where the names match; so is a mod whose shader failed (at start or in its new
+version) once that shader changes.
 A failed rebuild, import or registration keeps the previous version running; its error,
 `file:line: ...`, stays in `errors` (the HUD shows them) until the file is fixed.
 """
