@@ -19,8 +19,8 @@ from engine.app import App
 from engine.components import Camera
 from engine.frame_data import FrameData
 from engine.gpu.pass_context import PassContext
+from engine.gpu.program import load_program
 from engine.gpu.resources import OPAQUE, PassState, Stage
-from engine.gpu.shaders import load_program
 from engine.schedule import Phase, System
 from engine.terrain.clipmap.culling import boxes_visible, frustum_planes
 from engine.terrain.clipmap.geometry import build_patches, level_draws

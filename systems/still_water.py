@@ -22,8 +22,8 @@ from engine.app import App
 from engine.gpu.fullscreen import FullscreenProgram
 from engine.gpu.handles import DEPTH, HDR
 from engine.gpu.pass_context import PassContext
+from engine.gpu.program import load_program
 from engine.gpu.resources import OPAQUE, Stage, Target, TranslucentSlot
-from engine.gpu.shaders import load_program
 from engine.schedule import Phase, System
 from systems.sky import ENVIRONMENT
 from systems.water import WaterSettings

@@ -17,8 +17,8 @@ import numpy as np
 
 from engine.app import App
 from engine.gpu.pass_context import PassContext
+from engine.gpu.program import load_program
 from engine.gpu.resources import OPAQUE, Stage
-from engine.gpu.shaders import load_program
 from engine.schedule import Phase, System
 from engine.terrain.clipmap.source import slope_materials
 from engine.terrain.materials import MATERIAL_COLORS, Material

@@ -30,6 +30,7 @@ from engine.app import App
 from engine.gpu.fullscreen import FullscreenProgram
 from engine.gpu.handles import DEPTH, HDR
 from engine.gpu.pass_context import PassContext
+from engine.gpu.program import load_program
 from engine.gpu.resources import (
     OPAQUE,
     FrameGraphError,
@@ -39,7 +40,6 @@ from engine.gpu.resources import (
     Target,
     TranslucentSlot,
 )
-from engine.gpu.shaders import load_program
 from engine.settings import SettingsGroup, setting
 from engine.sph.demo import DEMO_WATER
 from systems.sky import ENVIRONMENT

@@ -132,7 +132,7 @@ def test_kernels_do_not_restate_their_defines():
 
 def test_gbuffer_writers_use_the_shared_locations(gl_ctx):
     """Every G-buffer fragment shader compiles with the injected defines (no literals left)."""
-    from engine.gpu.shaders import load_program
+    from engine.gpu.program import load_program
 
     for vert, frag in (("terrain_mesh/mesh.vert", "terrain_mesh/mesh.frag"),
                        ("vegetation/gbuffer.vert", "vegetation/gbuffer.frag"),

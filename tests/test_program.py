@@ -7,8 +7,8 @@ import moderngl
 import numpy as np
 import pytest
 
-from engine.gpu.program import ReloadableProgram
-from engine.gpu.shaders import ShaderError, load_program
+from engine.gpu.program import ReloadableProgram, load_program
+from engine.gpu.shaders import ShaderError
 from engine.hot_reload import collecting
 
 pytestmark = pytest.mark.gl

@@ -4,7 +4,8 @@ import re
 
 import pytest
 
-from engine.gpu.shaders import ShaderError, load_program, preprocess
+from engine.gpu.program import load_program
+from engine.gpu.shaders import ShaderError, preprocess
 from engine.paths import SHADERS
 
 

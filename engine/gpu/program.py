@@ -23,7 +23,7 @@ import moderngl
 from engine.gpu.shaders import build_program
 from engine.hot_reload import built
 
-__all__ = ["ReloadableProgram", "ProgramVertexArray", "keep_uniforms"]
+__all__ = ["ReloadableProgram", "ProgramVertexArray", "keep_uniforms", "load_program"]
 
 
 Kept = dict[str, tuple[Any, int, Any]]  # uniform name -> (its class, dimension, value)
@@ -163,3 +163,11 @@ class ReloadableProgram:
             array.vao.release()
         self.arrays = []
         self.program.release()
+
+
+def load_program(gl: moderngl.Context, vertex: str, fragment: str, defines: dict[str, object] | None = None,
+                 geometry: str | None = None, root: Path | None = None) -> ReloadableProgram:
+    """Compile and link a program from shader files (found under `root`, else `shaders/`);
+    errors name the original file and line. It rebuilds itself, and the vertex arrays made
+    through it, when hot reload sees one of its files change (`ReloadableProgram`)."""
+    return ReloadableProgram(gl, vertex, fragment, defines, geometry, root)

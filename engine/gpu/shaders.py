@@ -10,8 +10,8 @@ under `shaders/`: a mod passes its own folder, so its shader sits beside its `.p
 still includes `common/...` from the engine.
 
 `build_program` also returns every file a program was made of (includes too), so that a
-watcher can rebuild it when one changes (engine.hot_reload); `load_program` wraps it in a
-`ReloadableProgram` (engine.gpu.program) that does.
+watcher can rebuild it when one changes (engine.hot_reload); `engine.gpu.program.load_program`
+wraps it in a `ReloadableProgram` that does.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import moderngl
 
@@ -27,10 +27,7 @@ from engine.errors import TerraError
 from engine.layouts import shader_defines
 from engine.paths import ROOT, SHADERS
 
-if TYPE_CHECKING:
-    from engine.gpu.program import ReloadableProgram
-
-__all__ = ["ShaderError", "ShaderSource", "preprocess", "load_program", "build_program"]
+__all__ = ["ShaderError", "ShaderSource", "preprocess", "build_program"]
 
 _STAGE = re.compile(r"^(vertex|fragment|geometry)_shader$", re.MULTILINE)
 _INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$')
@@ -135,16 +132,6 @@ def _expand(root: Path, rel: Path, src: ShaderSource, stack: tuple[str, ...]) ->
         else:
             lines.append(line)
     return "\n".join(lines)
-
-
-def load_program(gl: moderngl.Context, vertex: str, fragment: str, defines: dict[str, object] | None = None,
-                 geometry: str | None = None, root: Path | None = None) -> ReloadableProgram:
-    """Compile and link a program from shader files (found under `root`, else `shaders/`);
-    errors name the original file and line. It rebuilds itself, and the vertex arrays made
-    through it, when hot reload sees one of its files change (`ReloadableProgram`)."""
-    from engine.gpu.program import ReloadableProgram  # that module builds on this one
-
-    return ReloadableProgram(gl, vertex, fragment, defines, geometry, root)
 
 
 def build_program(gl: moderngl.Context, vertex: str, fragment: str, defines: dict[str, object] | None = None,

@@ -17,7 +17,7 @@ import moderngl
 import numpy as np
 from pyglm import glm
 
-from engine.gpu.shaders import load_program
+from engine.gpu.program import load_program
 
 __all__ = ["ImpostorSet", "card_vertices"]
 

@@ -16,7 +16,7 @@ import moderngl
 import numpy as np
 
 from engine.assets.library import ModelLibrary
-from engine.gpu.shaders import load_program
+from engine.gpu.program import load_program
 from engine.layouts import VEGETATION_MATERIAL_ID as VEGETATION_MATERIAL
 from systems.vegetation.impostors import ImpostorSet
 
