@@ -638,8 +638,8 @@ def test_terra_play_reloads_an_edited_shader_unless_told_not_to(display, tint, w
             assert err.wait_for(proc, f"{frag.resolve().as_posix()}:{line}:"), err.lines
             _write(frag, _frag("0.5"))
             assert out.wait_for(proc, "terra: reloaded shader tint.frag"), out.lines
-        else:  # some frames later nothing was reloaded
-            time.sleep(5)
+        else:  # eight looks of the watcher later (one per 0.25 s), nothing was reloaded
+            time.sleep(2)
     finally:
         if proc.poll() is None:
             proc.send_signal(signal.SIGINT)
