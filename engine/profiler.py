@@ -1,9 +1,12 @@
-"""Frame profiler: CPU spans per system and per pass, GPU spans per pass.
+"""Frame profiler: CPU spans per system and per pass, GPU spans per pass, and what each pass
+submitted.
 
-Spans are recorded per frame as (category, name, start, duration). The
-recording is written as a Chrome trace (`trace.json`, opens in Perfetto), a
-text summary with median and p95 per span, and a stacked bar chart of the
-frame-time breakdown (`frames.png`). `read_profile` reads a written folder back
+Spans are recorded per frame as (category, name, start, duration), and per pass the draw
+calls, instances, triangles, state changes, program and texture binds it made
+(engine.gpu.draw_stats). The recording is written as a Chrome trace (`trace.json`, opens
+in Perfetto: the counts in each pass's args and as per-frame counter tracks), a text
+summary with median and p95 per span and the submitted counts per pass and frame, and a
+stacked bar chart of the frame-time breakdown (`frames.png`). `read_profile` reads a written folder back
 (`terra profile --compare`, engine.profile_compare).
 """
 
@@ -23,6 +26,7 @@ import numpy as np
 from PIL import Image, ImageDraw
 
 from engine.atomic import atomic_path, atomic_write_bytes
+from engine.gpu.draw_stats import COUNTS, DrawCounts
 
 __all__ = ["Span", "Profiler", "read_profile", "FENCE_WAITS", "span_colours", "draw_frame_bars",
            "draw_legend"]
@@ -47,6 +51,7 @@ class Profiler:
     frame: int = 0
     spans: list[Span] = field(default_factory=list)
     gpu_mode: str = "off"  # "timer-query", "fenced-cpu" or "off"
+    counts: list[tuple[int, str, DrawCounts]] = field(default_factory=list)  # frame, pass
 
     @contextmanager
     def span(self, category: str, name: str) -> Iterator[None]:
@@ -67,6 +72,11 @@ class Profiler:
         if self.enabled:
             self.spans.append(Span(self.frame, category, name, start_ns, duration_ns))
 
+    def count(self, name: str, counts: DrawCounts) -> None:
+        """Record what pass `name` submitted in the current frame."""
+        if self.enabled:
+            self.counts.append((self.frame, name, counts))
+
     keep_frames: int = 0  # > 0: drop spans older than that many frames (a live HUD)
 
     def next_frame(self) -> None:
@@ -75,6 +85,7 @@ class Profiler:
         if self.keep_frames and self.spans and self.spans[0].frame < self.frame - 2 * self.keep_frames:
             oldest = self.frame - self.keep_frames
             self.spans = [s for s in self.spans if s.frame >= oldest]
+            self.counts = [c for c in self.counts if c[0] >= oldest]
 
     def last_frame(self, category: str) -> dict[str, float]:
         """Milliseconds per span name of `category` in the last completed frame."""
@@ -85,6 +96,25 @@ class Profiler:
             if s.frame == self.frame - 1 and s.category == category:
                 out[s.name] = out.get(s.name, 0.0) + s.duration_ns / 1e6
         return out
+
+    def frame_counts(self) -> dict[int, DrawCounts]:
+        """What each frame submitted: the sum over its passes."""
+        out: dict[int, DrawCounts] = {}
+        for frame, _, c in self.counts:
+            out.setdefault(frame, DrawCounts()).add(c)
+        return out
+
+    def last_frame_counts(self) -> DrawCounts | None:
+        """What the last completed frame submitted (None: not counted)."""
+        last = self.frame - 1
+        total: DrawCounts | None = None
+        for frame, _, c in reversed(self.counts):  # newest first: stop at older frames
+            if frame < last:
+                break
+            if frame == last:
+                total = total or DrawCounts()
+                total.add(c)
+        return total
 
     # --- reports ---------------------------------------------------------
 
@@ -103,12 +133,23 @@ class Profiler:
             {"ph": "M", "pid": 1, "tid": tid, "name": "thread_name", "args": {"name": cat}}
             for cat, tid in tids.items()
         ]
+        per_pass = {(f, name): c for f, name, c in self.counts}
+        frame_start: dict[int, int] = {}
         for s in self.spans:
+            args: dict[str, object] = {"frame": s.frame}
+            if s.category == "pass" and (s.frame, s.name) in per_pass:
+                args.update(per_pass[(s.frame, s.name)].as_dict())
             events.append({
                 "ph": "X", "pid": 1, "tid": tids.get(s.category, 4), "cat": s.category,
                 "name": s.name, "ts": (s.start_ns - t0) / 1e3, "dur": s.duration_ns / 1e3,
-                "args": {"frame": s.frame},
+                "args": args,
             })
+            frame_start[s.frame] = min(frame_start.get(s.frame, s.start_ns), s.start_ns)
+        for f, total in sorted(self.frame_counts().items()):  # one counter track per count
+            ts = (frame_start.get(f, t0) - t0) / 1e3
+            for key, value in total.as_dict().items():
+                events.append({"ph": "C", "pid": 1, "name": key, "ts": ts,
+                               "args": {key: value}})
         return {"traceEvents": events, "displayTimeUnit": "ms",
                 "otherData": {"gpu_timing": self.gpu_mode}}
 
@@ -120,6 +161,23 @@ class Profiler:
             arr = np.asarray(values)
             lines.append(f"{cat:8} {name:32} {arr.size:6d} {np.median(arr):10.3f} "
                          f"{np.percentile(arr, 95):10.3f}")
+        return "\n".join(lines) + "\n" + self.counts_summary()
+
+    def counts_summary(self) -> str:
+        """Median per frame of what each pass and the whole frame submitted ('' if uncounted)."""
+        frames = self.frame_counts()
+        if not frames:
+            return ""
+        heads = ("draws", "instances", "triangles", "states", "programs", "textures")
+        lines = ["", f"submitted per frame (median of {len(frames)} frames)",
+                 f"{'pass':41} " + " ".join(f"{h:>10}" for h in heads)]
+        rows: dict[str, list[DrawCounts]] = defaultdict(list)
+        for _, name, c in self.counts:
+            rows[name].append(c)
+        order = list(dict.fromkeys(name for _, name, _ in self.counts))
+        for name, values in [*((n, rows[n]) for n in order), ("frame", list(frames.values()))]:
+            medians = [np.median([getattr(c, k) for c in values]) for k in COUNTS]
+            lines.append(f"{name:41} " + " ".join(f"{m:10.0f}" for m in medians))
         return "\n".join(lines) + "\n"
 
     def write(self, out_dir: Path) -> dict[str, Path]:

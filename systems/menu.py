@@ -8,7 +8,8 @@ Everything it changes goes through `app.settings.set` (which recompiles the grap
 feature is switched) or `show_buffers`; tests drive it directly.
 
 `ui.menu` (feature `menu`, F1) draws the model with ImGui; `ui.hud` (feature `hud`, F2)
-shows fps, frame time and the last frame's per-pass times from the profiler; both show the
+shows fps, frame time, the last frame's draw calls, triangles and binds, and its per-pass
+times from the profiler; both show the
 errors of shaders and mods that failed to reload (`reload_errors`). Both run
 headless (`terra render --menu --hud`). `MenuSystem` applies the scene controls to the
 sun and the camera and turns F1/F2 presses into the two settings.
@@ -26,6 +27,7 @@ import moderngl
 
 from engine.app import App
 from engine.components import Camera, InputState, Sun
+from engine.gpu.draw_stats import DrawCounts
 from engine.gpu.handles import LDR
 from engine.gpu.pass_context import PassContext
 from engine.gpu.resources import PassState, Stage, UiSlot, Write
@@ -34,7 +36,7 @@ from engine.settings import SettingsGroup, setting
 from systems.ui import BufferView, show_buffers, view_tiles
 
 __all__ = ["MenuSettings", "HudSettings", "MenuModel", "Widget", "SceneControls", "MenuSystem",
-           "FrameStats", "UiInput", "menu", "reload_errors"]
+           "FrameStats", "UiInput", "menu", "reload_errors", "submitted_lines"]
 
 
 @dataclass(slots=True)
@@ -342,8 +344,18 @@ def _widget(model: MenuModel, imgui: Any, w: Widget) -> None:
         model.set(w.key, value)
 
 
+def submitted_lines(counts: DrawCounts | None) -> list[str]:
+    """The HUD's lines on what a frame submitted (none before a frame was counted)."""
+    if counts is None:
+        return []
+    return [f"{counts.draws} draws  {counts.triangles / 1e3:.1f}k tris  "
+            f"{counts.state_changes} states",
+            f"{counts.program_binds} programs  {counts.texture_binds} textures  "
+            f"{counts.instances} instances"]
+
+
 def _build_hud(app: App, stats: FrameStats, imgui: Any, size: tuple[int, int]) -> None:
-    """fps, frame time, and the last frame's pass times (profiler)."""
+    """fps, frame time, what the last frame submitted, and its pass times (profiler)."""
     imgui.set_next_window_pos((size[0] - 8, 8), imgui.Cond_.always, (1.0, 0.0))
     imgui.set_next_window_bg_alpha(0.6)
     flags = (imgui.WindowFlags_.no_decoration | imgui.WindowFlags_.always_auto_resize
@@ -354,6 +366,8 @@ def _build_hud(app: App, stats: FrameStats, imgui: Any, size: tuple[int, int]) -
     passes = app.profiler.last_frame("gpu") or app.profiler.last_frame("pass")
     if not app.profiler.enabled:
         imgui.text("per-pass times: profiler off")
+    for line in submitted_lines(app.profiler.last_frame_counts()):
+        imgui.text(line)
     for name, ms in sorted(passes.items(), key=lambda kv: -kv[1])[:16]:
         imgui.text(f"{name:22} {ms:7.2f} ms")
     imgui.end()

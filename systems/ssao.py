@@ -21,6 +21,7 @@ import numpy as np
 from pyglm import glm
 
 from engine.app import App
+from engine.gpu.draw_stats import note_textures
 from engine.gpu.fullscreen import FullscreenProgram
 from engine.gpu.handles import DEPTH, NORMAL
 from engine.gpu.pass_context import PassContext
@@ -86,6 +87,7 @@ def ssao(app: App) -> None:
         program = gl_objects[settings.method]
         unit = max(ctx.units.values(), default=-1) + 1
         gl_objects["noise"].use(location=unit)
+        note_textures()
         prog = program.program
         prog["u_noise"].value = unit
         if ctx.frame is not None:

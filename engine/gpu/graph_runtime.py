@@ -19,6 +19,7 @@ import moderngl
 import numpy as np
 
 from engine.access import checking
+from engine.gpu.draw_stats import COUNTER, note_state
 from engine.gpu.pass_context import PassContext, sampler_uniform
 from engine.gpu.resources import FORMATS, Buffer, FrameGraphError, PassState, Read
 
@@ -66,6 +67,7 @@ class GraphRuntime:
         self.defaults: dict[tuple[str, str], Any] = {}
         self.fbos: dict[str, Any] = {}
         self.clear_fbos: dict[str, list[tuple[Any, Any]]] = {}
+        self._bound: tuple[Any, PassState | None] = (None, None)  # the last pass's fbo, state
         self._allocate()
 
     def _allocate(self) -> None:
@@ -192,9 +194,12 @@ class GraphRuntime:
         A pass that belongs to a mod and raises is handed to `on_error` and the
         frame goes on; engine passes raise as usual.
         """
+        counting = profiler is not None and profiler.enabled
+        self._bound = (None, None)  # what the frame before left bound is not known here
         for p in self.compiled.passes:
             if timer:
                 timer.begin(p.name)
+            before = COUNTER.totals.copy() if counting else None
             span = profiler.span("pass", p.name) if profiler else nullcontext()
             with span, checking(f"pass {p.name!r}"):
                 if p.owner is not None and on_error is not None:
@@ -204,6 +209,8 @@ class GraphRuntime:
                         on_error(p, exc)
                 else:
                     self._run_pass(p, frame)
+            if profiler is not None and before is not None:
+                profiler.count(p.name, COUNTER.totals.minus(before))
             if timer:
                 timer.end(p.name)
 
@@ -220,6 +227,11 @@ class GraphRuntime:
         if written:
             size = self.compiled.resources[written[0]].size
         apply_state(self.gl, fbo, p.state, size)
+        # counted as the driver sees it: a framebuffer bind and a new fixed-function state
+        # where they differ from the previous pass's (the first pass of a frame changes both)
+        last_fbo, last_state = self._bound
+        note_state(int(fbo is not None and fbo is not last_fbo) + int(p.state != last_state))
+        self._bound = (fbo, p.state)
         if fbo is not None:
             fbo.use()  # applies the framebuffer's depth mask and viewport set above
         p.execute(PassContext(self.gl, p, fbo, size, self.compiled.units[p.name], self, frame))

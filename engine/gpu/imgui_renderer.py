@@ -17,6 +17,8 @@ import numpy as np
 from imgui_bundle import imgui
 from pyglm import glm
 
+from engine.gpu.draw_stats import note_draw, note_textures
+
 __all__ = ["ImGuiRenderer"]
 
 _VERTEX = """
@@ -91,6 +93,8 @@ class ImGuiRenderer:
                     self.font.use(0)
                     self.vao.render(moderngl.TRIANGLES, vertices=cmd.elem_count,
                                     first=cmd.idx_offset)
+                    note_textures()
+                    note_draw(self.vao, moderngl.TRIANGLES, cmd.elem_count)
         finally:
             fbo.scissor = None
 

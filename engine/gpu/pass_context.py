@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from engine.gpu.draw_stats import note_textures
 from engine.gpu.resources import BufferHandle, FrameGraphError, TextureHandle, resource_name
 
 if TYPE_CHECKING:
@@ -126,6 +127,7 @@ class PassContext:
         """
         aliases = aliases or {}
         declared = set()
+        note_textures(len(self.units))
         for name, unit in self.units.items():
             self.texture(name).use(location=unit)
             uniform = aliases.get(name, sampler_uniform(name))

@@ -20,6 +20,7 @@ from typing import Any
 
 import moderngl
 
+from engine.gpu.draw_stats import note_draw
 from engine.gpu.shaders import build_program
 from engine.hot_reload import built
 
@@ -81,8 +82,10 @@ class ProgramVertexArray:
 
     def render(self, mode: int | None = None, vertices: int = -1, first: int = 0,
                instances: int = -1) -> None:
-        """Draw with the current program (moderngl's `VertexArray.render`)."""
+        """Draw with the current program (moderngl's `VertexArray.render`), counted for the
+        profiler (engine.gpu.draw_stats)."""
         self.vao.render(mode, vertices=vertices, first=first, instances=instances)
+        note_draw(self.vao, mode, vertices, instances)
 
     def release(self) -> None:
         """Free the vertex array; the program forgets it."""
