@@ -10,12 +10,25 @@ from __future__ import annotations
 import math
 
 from engine.errors import TerraError
+from engine.numbers import parse_float
 
 __all__ = ["Config", "ConfigError"]
 
 
 class ConfigError(TerraError):
     """A config entry is missing or holds the wrong kind of value; the message names it."""
+
+
+def _as_float(value: object) -> float:
+    """A number or a numeric string (the one number grammar) as a float; nan otherwise."""
+    if isinstance(value, str):
+        try:
+            return parse_float(value.strip(), nonfinite=True)
+        except ValueError:
+            return math.nan
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return float(value)
+    return math.nan
 
 
 class Config(dict[str, object]):
@@ -32,11 +45,7 @@ class Config(dict[str, object]):
     def number(self, key: str, default: float | None = None) -> float:
         """Entry `key` as a finite float (an int or a numeric string converts)."""
         value = self._raw(key, default)
-        try:
-            out = float(value) if isinstance(value, int | float | str) \
-                and not isinstance(value, bool) else math.nan
-        except ValueError:
-            out = math.nan
+        out = _as_float(value)
         if not math.isfinite(out):
             raise ConfigError(f"config {key!r}: expected a number, got {value!r}")
         return out
@@ -46,10 +55,7 @@ class Config(dict[str, object]):
         value = self._raw(key, default)
         if isinstance(value, bool) or not isinstance(value, int | float | str):
             raise ConfigError(f"config {key!r}: expected an integer, got {value!r}")
-        try:
-            out = float(value) if not isinstance(value, int) else value
-        except ValueError:
-            out = math.nan
+        out = value if isinstance(value, int) else _as_float(value)
         if isinstance(out, float) and not out.is_integer():
             raise ConfigError(f"config {key!r}: expected an integer, got {value!r}")
         return int(out)

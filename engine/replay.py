@@ -50,6 +50,7 @@ from engine.config import ConfigError
 from engine.errors import TerraError
 from engine.input import InputEvent, InputSource, RecordedInput
 from engine.machine import Machine, machine_difference, this_machine
+from engine.numbers import parse_int
 from engine.replay_checks import check_config, check_event
 from engine.textfile import InputFileError, read_text
 
@@ -212,7 +213,7 @@ class Recording:
         """Apply one line of a replay file."""
         word, _, rest = line.partition(" ")
         if word == "seed":
-            self.seed = int(rest)
+            self.seed = parse_int(rest)
             if not 0 <= self.seed <= MAX_SEED:
                 raise ValueError(f"seed must be 0..{MAX_SEED}")
         elif word == "config":
@@ -229,19 +230,19 @@ class Recording:
                 raise ValueError(f"{word} must be 1..{MAX_MACHINE_TEXT} printable characters")
             self.machine = replace(self.machine, **{word: rest})
         elif word == "hash-every":
-            self.hash_every = int(rest)
+            self.hash_every = parse_int(rest)
             if self.hash_every < 1:
                 raise ValueError("hash-every must be at least 1")
         elif word == "snapshot-every":
-            self.snapshot_every = int(rest)
+            self.snapshot_every = parse_int(rest)
             if not 1 <= self.snapshot_every <= MAX_TICKS:
                 raise ValueError(f"snapshot-every must be 1..{MAX_TICKS}")
         elif word == "s":
             tick_text, offset, length, digest = rest.split(" ")
-            tick = int(tick_text)
+            tick = parse_int(tick_text)
             if not 0 <= tick < self.ticks:
                 raise ValueError(f"tick {tick} outside 0..{self.ticks - 1}")
-            ref = SnapshotRef(int(offset), int(length), digest)
+            ref = SnapshotRef(parse_int(offset), parse_int(length), digest)
             if not (0 <= ref.offset < MAX_SNAPSHOT_FILE and 0 < ref.length < MAX_SNAPSHOT_FILE):
                 raise ValueError("snapshot offset and length must be 0.. and 1.. "
                                  f"below {MAX_SNAPSHOT_FILE}")
@@ -249,20 +250,20 @@ class Recording:
                 raise ValueError("a snapshot digest is 32 hex digits")
             self.snapshots[tick] = ref
         elif word == "ticks":
-            self.ticks = int(rest)
+            self.ticks = parse_int(rest)
             if not 0 <= self.ticks <= MAX_TICKS:
                 raise ValueError(f"ticks must be 0..{MAX_TICKS}")
         elif word == "r":
             tick_text, kind, name = rest.split(" ", 2)
-            if not 0 <= int(tick_text) < self.ticks:
+            if not 0 <= parse_int(tick_text) < self.ticks:
                 raise ValueError(f"tick {tick_text} outside 0..{self.ticks - 1}")
             if kind not in ("mod", "shader") or not name.isprintable() or \
                     len(name) > MAX_MACHINE_TEXT or len(self.reloads) >= MAX_RELOADS:
                 raise ValueError(f"a reload is 'r TICK mod|shader NAME' (at most {MAX_RELOADS})")
-            self.reloads.append((int(tick_text), kind, name))
+            self.reloads.append((parse_int(tick_text), kind, name))
         elif word in ("e", "h"):
             tick_text, *items = rest.split(" ")
-            tick = int(tick_text)
+            tick = parse_int(tick_text)
             if not 0 <= tick < self.ticks:
                 raise ValueError(f"tick {tick} outside 0..{self.ticks - 1}")
             if not items or any(not i for i in items):

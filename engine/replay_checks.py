@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from engine.errors import TerraError
+from engine.numbers import parse_float
 
 __all__ = ["ReplayModError", "mod_digest", "describe_mods", "resolve_mods", "check_config",
            "check_event"]
@@ -130,7 +131,7 @@ def check_event(items: Sequence[str]) -> tuple[str, ...]:
         if len(items) != 3:
             raise ValueError("a move event is 'move DX DY'")
         for v in items[1:]:
-            x = float(v)  # ValueError for 'abc'
+            x = parse_float(v, nonfinite=True)  # ValueError for 'abc' or '1_0'
             if not math.isfinite(x) or abs(x) > MAX_MOVE:
                 raise ValueError(f"mouse motion {v!r} is not a finite number within ±{MAX_MOVE:g}")
     else:

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, ClassVar, TypeVar
 
 from engine.errors import TerraError
+from engine.numbers import parse_float, parse_int
 
 if TYPE_CHECKING:
     from _typeshed import DataclassInstance
@@ -85,7 +86,12 @@ def parse_value(key: str, kind: str, text: object, f: dataclasses.Field) -> Sett
             raise SettingsError(f"{key}: expected true or false, got {raw!r}")
     elif kind in ("int", "float"):
         try:
-            value = int(raw) if kind == "int" else float(raw)
+            if isinstance(text, int | float) and not isinstance(text, bool):  # already typed
+                if kind == "int" and not isinstance(text, int):
+                    raise ValueError(raw)
+                value = float(text) if kind == "float" else text
+            else:
+                value = parse_int(raw) if kind == "int" else parse_float(raw, nonfinite=True)
         except ValueError:
             raise SettingsError(f"{key}: expected {'an integer' if kind == 'int' else 'a number'}"
                                 f", got {raw!r}") from None

@@ -1,5 +1,5 @@
 """Property-based fuzzing of every parser of user input: the OBJ/MTL importer, the replay
-reader, the recipe loader and the CLI argument layer.
+reader, the recipe loader, the number grammar and the CLI argument layer.
 
 The property is the same everywhere: a valid result or a clean `TerraError`, never another
 exception type. `make test` runs a few dozen derandomized examples per test; `make fuzz`
@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
+import math
 import os
 import tempfile
 import zlib
@@ -23,10 +24,12 @@ from hypothesis import strategies as st
 
 from engine.assets.obj import parse_obj
 from engine.errors import TerraError
+from engine.numbers import parse_float, parse_int
 from engine.replay import Recording
 from engine.terrain.recipe import WorldRecipe
 from engine.world.codec import _HEAD, _MAGIC, BlobError, decode_block
 from game.cli import UsageError, build_parser
+from game.commands._checks import float_in, int_in
 
 _LONG = "TERRA_FUZZ_EXAMPLES" in os.environ
 FUZZ = settings(
@@ -233,6 +236,49 @@ def test_cli_argument_layer(command, data):
         assert exc.prog.startswith("terra") and str(exc)
     except SystemExit as exc:  # only help and version exit, and with status 0
         assert exc.code == 0
+
+
+# -- the number grammar ---------------------------------------------------------------------
+_ODD_CHAR = st.one_of(st.just("_"), st.characters(categories=["Nd"]).filter(
+    lambda c: c not in "0123456789"))
+_NUMBERISH = st.text(alphabet="0123456789+-.eE_", max_size=12)
+
+
+@FUZZ
+@given(_NUMBERISH, _ODD_CHAR, _NUMBERISH)
+def test_number_parser_refuses_odd_digits(before, odd, after):
+    """Any text with an underscore or a non-ASCII digit is refused, as an int and as a float."""
+    text = before + odd + after
+    for parse in (parse_int, parse_float, lambda t: parse_float(t, nonfinite=True),
+                  int_in(-(10**30), 10**30), float_in(-1e300, 1e300)):
+        with pytest.raises((ValueError, argparse.ArgumentTypeError)):
+            parse(text)
+
+
+@FUZZ
+@given(st.integers(-(10**40), 10**40), st.floats(allow_nan=False, allow_infinity=False),
+       st.sampled_from(["{!r}", "{:e}", "{:.17g}", "{:+.3E}", "{:f}"]))
+def test_number_parser_round_trips_ascii(n, x, fmt):
+    """Every ASCII-formatted int and float reads back as the same value (what the CLI takes)."""
+    assert parse_int(str(n)) == n and parse_int(f"{n:+d}") == n
+    assert int_in(-(10**40), 10**40)(str(n)) == n
+    text = fmt.format(x)
+    assert parse_float(text) == float(text)
+    assert parse_float(repr(x)) == x and float_in(-math.inf, math.inf)(repr(x)) == x
+
+
+@FUZZ
+@given(st.text(alphabet="0123456789+-.eE", max_size=10))
+def test_number_parser_is_pythons_on_ascii(text):
+    """On plain ASCII number characters the grammar is exactly Python's int() and float()."""
+    for ours, python in ((parse_int, lambda t: int(t, 10)), (parse_float, float)):
+        try:
+            expected = python(text)
+        except ValueError:
+            with pytest.raises(ValueError):
+                ours(text)
+        else:
+            assert ours(text) == expected
 
 
 # -- world store headers --------------------------------------------------------------------

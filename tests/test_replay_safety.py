@@ -86,7 +86,7 @@ def test_mod_paths_without_hashes_are_refused(tmp_path, capsys):
     ("e 1 key W", "key event"),
     ("e 1 key W hold", "key event"),
     ("e 1 move nan 0", "not a finite"),
-    ("e 1 move abc 0", "could not convert"),
+    ("e 1 move abc 0", "expected a number"),
     ("e 1 move 1e9 0", "within"),
     ("e 1 warp 3", "unknown event type"),
 ])

@@ -18,6 +18,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from engine.errors import TerraError
+from engine.numbers import parse_float, parse_int
 
 __all__ = ["int_in", "float_in", "seed", "input_file", "output_file", "output_dir",
            "available_memory", "require_memory", "scheduler_address", "MAX_SEED"]
@@ -26,11 +27,11 @@ MAX_SEED = 2**32 - 1  # seeds feed numpy SeedSequence words and uint32 hashes
 
 
 def int_in(lo: int, hi: int) -> Callable[[str], int]:
-    """An argparse type: an integer in [lo, hi] ('1e9' and '3.0' are refused, not rounded)."""
+    """An argparse type: an integer in [lo, hi] ('1e9', '3.0' and '1_000' are refused)."""
 
     def parse(text: str) -> int:
         try:
-            value = int(text, 10)
+            value = parse_int(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
         if not lo <= value <= hi:
@@ -46,7 +47,7 @@ def float_in(lo: float, hi: float) -> Callable[[str], float]:
 
     def parse(text: str) -> float:
         try:
-            value = float(text)
+            value = parse_float(text, nonfinite=True)
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
         if not math.isfinite(value):

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from engine.errors import TerraError
+from engine.numbers import parse_int
 
 from ._checks import input_file, seed
 
@@ -15,7 +16,7 @@ __all__ = ["parse_size", "add_app_arguments", "add_strict_mods"]
 def parse_size(text: str) -> tuple[int, int]:
     """Parse 'WxH' into (w, h); a clear error otherwise."""
     try:
-        w, h = (int(v) for v in text.lower().split("x"))
+        w, h = (parse_int(v) for v in text.lower().split("x"))
     except ValueError:
         raise argparse.ArgumentTypeError(f"size must look like 640x360, got {text!r}") from None
     if not (8 <= w <= 8192 and 8 <= h <= 8192):

@@ -13,10 +13,12 @@ __all__ = ["register"]
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the `cameras` subcommand."""
+    from ._checks import seed
+
     p = sub.add_parser("cameras", help="list the named cameras of the demo world",
                        description="List the named viewpoints (spring, river, lake, overview) "
                                    "that `terra render --camera NAME` starts at.")
-    p.add_argument("--seed", type=int, default=0, help="world seed (default 0)")
+    p.add_argument("--seed", type=seed, default=0, help="world seed, 0..2**32-1 (default 0)")
     p.add_argument("--world", type=Path, default=None, metavar="FILE",
                    help="a world store (default: the generated demo world)")
     p.add_argument("--json", action="store_true", help="print JSON")

@@ -1,0 +1,108 @@
+"""Hostile spellings of numbers, names and settings: each is one `terra CMD: error:` line
+naming what is wrong, exit status 2, before any work starts."""
+
+from __future__ import annotations
+
+import pytest
+
+from engine.config import Config, ConfigError
+from engine.numbers import parse_float, parse_int
+from engine.replay import FORMAT_VERSION, Recording, ReplayError
+from game.cli import main
+
+ODD_INTS = ["1_024", "２０４８", "١٠٢٤", " 12", "12\n", "+", "", "0x10", "1e3", "٣"]
+ODD_FLOATS = ["1_0.5", "０.5", "٠.٥", "1.5\n", "1..5", "1e", "e5", ".", "1.0_0", "0.5 "]
+
+
+def refused(argv: list[str], capsys: pytest.CaptureFixture[str], *needles: str) -> str:
+    """Run `terra argv`; assert exit 2 and one error line holding every needle; return it."""
+    rc = main(argv)
+    out = capsys.readouterr()
+    lines = out.err.splitlines()
+    assert rc == 2, out
+    assert len(lines) == 1 and lines[0].startswith("terra") and ": error: " in lines[0], out.err
+    for needle in needles:
+        assert needle in lines[0], lines[0]
+    return lines[0]
+
+
+# -- 1. one number grammar ----------------------------------------------------------------
+
+@pytest.mark.parametrize("text", ODD_INTS)
+def test_parse_int_takes_ascii_digits_only(text):
+    with pytest.raises(ValueError):
+        parse_int(text)
+
+
+@pytest.mark.parametrize("text", ODD_FLOATS + ["inf", "nan"])
+def test_parse_float_takes_ascii_digits_only(text):
+    with pytest.raises(ValueError):
+        parse_float(text)
+
+
+def test_parse_float_non_finite_only_when_asked():
+    assert parse_float("-inf", nonfinite=True) == float("-inf")
+    assert parse_float("3.", nonfinite=False) == 3.0 and parse_float("-.5e-2") == -0.005
+    assert parse_int("-0042") == -42 and parse_int("+7") == 7
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["worldgen", "--size", "1_025"], "--size"),
+    (["worldgen", "--size", "２０４９"], "--size"),
+    (["worldgen", "--size", "١٠٢٥"], "--size"),
+    (["worldgen", "--seed", "1_0"], "--seed"),
+    (["render", "--seed", "٣"], "--seed"),
+    (["render", "--frames", "1_0"], "--frames"),
+    (["render", "--size", "６４０x360"], "--size"),
+    (["render", "--size", "64_0x360"], "--size"),
+    (["render", "--time-of-day", "０.5"], "--time-of-day"),
+    (["profile", "--compare", ".", ".", "--alpha", "0.0_1"], "--alpha"),
+    (["cameras", "--seed", "1_0"], "--seed"),
+    (["cameras", "--seed", "-1"], "--seed"),
+])
+def test_cli_numbers_are_ascii_only(argv, needle, capsys):
+    refused(argv, capsys, needle)
+
+
+@pytest.mark.parametrize("value", ["1_0", "１", "٢", "2.0"])
+def test_set_int_setting_is_ascii_only(value, capsys):
+    refused(["graph", "--set", f"shadow.cascades={value}"], capsys, "shadow.cascades",
+            "expected an integer")
+
+
+@pytest.mark.parametrize("value", ["0.5_0", "０.5", "٠٫٥", "inf"])
+def test_set_float_setting_is_ascii_only(value, capsys):
+    refused(["graph", "--set", f"sky.cloud_coverage={value}"], capsys, "sky.cloud_coverage")
+
+
+@pytest.mark.parametrize("value", ["1_024", "２", "٣"])
+def test_config_strings_use_the_same_grammar(value):
+    with pytest.raises(ConfigError, match="world_size"):
+        Config(world_size=value).integer("world_size")
+    with pytest.raises(ConfigError, match="spacing"):
+        Config(spacing=value).number("spacing")
+    assert Config(world_size=" 65 ").integer("world_size") == 65
+
+
+@pytest.mark.parametrize("bad, good", [
+    ("seed 1_0", "seed 10"), ("seed ３", "seed 3"), ("seed ١", "seed 1"),
+    ("ticks 1_0", "ticks 10"), ("hash-every ２", "hash-every 2"),
+    ("e ٠ key W press", "e 0 key W press"), ("e 0 move 1_0 0", "e 0 move 10 0"),
+    ("e 0 move ０.5 0", "e 0 move 0.5 0"),
+])
+def test_replay_numbers_are_ascii_only(bad, good):
+    lines = {"seed": "seed 0", "ticks": "ticks 3"}
+
+    def text(line: str) -> str:
+        body = {**lines, line.split()[0]: line}
+        return "\n".join([f"terra-replay {FORMAT_VERSION}", *body.values(), "end 0 x"]) + "\n"
+
+    Recording.loads(text(good), "odd.replay")
+    with pytest.raises(ReplayError, match=r"odd.replay:\d+: malformed line"):
+        Recording.loads(text(bad), "odd.replay")
+
+
+def test_recipe_toml_refuses_odd_digits_with_the_line(tmp_path, capsys):
+    path = tmp_path / "odd.toml"
+    path.write_text("seed = 1\nsize = ６５\n")
+    refused(["worldgen", "--config", str(path)], capsys, "odd.toml", "line 2")
