@@ -51,7 +51,7 @@ from systems.still_water import StillWater, still_water, still_water_mesh
 from systems.streaming import StreamingSystem
 from systems.sun import SunSystem
 from systems.terrain_mesh import TerrainMesh, terrain_mesh
-from systems.ui import BufferView, buffer_view
+from systems.ui import BufferView, buffer_view, check_view_names
 from systems.view_matrices import ViewSystem
 from systems.water import fluid
 
@@ -239,6 +239,8 @@ def build_app(seed: int = 0, config: Mapping[str, object] | None = None,
                         int(app.settings.value("sph.particles")),
                         DEMO_WATER.with_solver(str(app.settings.value("sph.solver"))))
     load_mods(app, mods, use_entry_points=use_entry_points)
+    if cfg.get("buffer_view") is not None:
+        check_view_names(app, list(cfg["buffer_view"]))
     if script == "tour":  # no input: the camera flies through the named viewpoints
         if app.resources.get(NamedCameras) is None:
             raise TerraError(f"the tour needs named cameras; the {cfg['scene']} scene has none")

@@ -31,7 +31,7 @@ from engine.gpu.pass_context import PassContext
 from engine.gpu.resources import PassState, Stage, UiSlot, Write
 from engine.schedule import Phase, System
 from engine.settings import SettingsGroup, setting
-from systems.ui import BufferView, show_buffers, view_tiles
+from systems.ui import BufferView, show_buffers, view_tiles, viewable
 
 __all__ = ["MenuSettings", "HudSettings", "MenuModel", "Widget", "SceneControls", "MenuSystem",
            "FrameStats", "UiInput", "menu", "reload_errors"]
@@ -157,9 +157,7 @@ class MenuModel:
         compiled = self.app.compiled
         if compiled is None:
             return []
-        return sorted(n for n, r in compiled.resources.items()
-                      if r.shape in ("texture", "array") and r.kind != "imported"
-                      or (r.kind == "imported" and r.shape == "array"))
+        return viewable(compiled)
 
     def show(self, names: list[str]) -> None:
         """Show these resources in the split screen (none: the normal image)."""

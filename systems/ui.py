@@ -15,12 +15,15 @@ from dataclasses import dataclass, field
 import moderngl
 
 from engine.app import App
+from engine.errors import TerraError
 from engine.gpu.fullscreen import FullscreenProgram
+from engine.gpu.graph_types import CompiledGraph
 from engine.gpu.handles import LDR
 from engine.gpu.pass_context import PassContext
-from engine.gpu.resources import FORMATS, Read, Stage, UiSlot
+from engine.gpu.resources import FORMATS, FrameGraphError, Read, Stage, Target, UiSlot
 
-__all__ = ["BufferView", "buffer_view", "show_buffers", "view_tiles"]
+__all__ = ["BufferView", "buffer_view", "show_buffers", "view_tiles", "viewable",
+           "check_view_names"]
 
 _MODES = {"colour": 0, "depth": 1, "normal": 2, "light_depth": 3, "mono": 4, "eye_depth": 5,
           "thickness": 6}
@@ -44,6 +47,33 @@ def buffer_view(app: App) -> None:
         view = app.resources[BufferView] = BufferView()
     if view.resources:
         show_buffers(app, view, view.resources)
+
+
+def viewable(compiled: CompiledGraph) -> list[str]:
+    """Names of the compiled graph's textures the buffer view can show, sorted (buffers,
+    cube maps and imported plain textures draw nothing in a tile)."""
+    return sorted(n for n, r in compiled.resources.items()
+                  if r.shape in ("texture", "array") and r.kind != "imported"
+                  or (r.kind == "imported" and r.shape == "array"))
+
+
+def check_view_names(app: App, names: list[str], what: str = "--view") -> None:
+    """Raise a `TerraError` naming the valid views when `names` is empty or holds a name
+    the app's graph cannot show (an unknown one would draw an empty tile)."""
+    try:
+        compiled = app.graph.compile(app.output_size)
+    except FrameGraphError:
+        return  # a broken mod's pass: compiling at start drops it and reports it
+    # a switched-off feature's targets too: their tiles show the input's default until
+    # the feature is switched on (in the menu or by a setting)
+    valid = sorted({*viewable(compiled), *(t.name for p in app.graph.passes for t in p.creates
+                                          if isinstance(t, Target) and not t.cube)})
+    bad = [n for n in names if n not in valid]
+    if not names:
+        raise TerraError(f"{what}: no resource names given (valid: {', '.join(valid)})")
+    if bad:
+        raise TerraError(f"{what} {','.join(names)}: {', '.join(map(repr, bad))} is not a "
+                         f"texture of the frame graph (valid: {', '.join(valid)})")
 
 
 def view_tiles(count: int, size: tuple[int, int]) -> list[tuple[int, int, int, int]]:

@@ -6,9 +6,11 @@ from __future__ import annotations
 import pytest
 
 from engine.config import Config, ConfigError
+from engine.errors import TerraError
 from engine.numbers import parse_float, parse_int
 from engine.replay import FORMAT_VERSION, Recording, ReplayError
 from game.cli import main
+from game.scene import build_app
 
 ODD_INTS = ["1_024", "２０４８", "١٠٢٤", " 12", "12\n", "+", "", "0x10", "1e3", "٣"]
 ODD_FLOATS = ["1_0.5", "０.5", "٠.٥", "1.5\n", "1..5", "1e", "e5", ".", "1.0_0", "0.5 "]
@@ -106,3 +108,27 @@ def test_recipe_toml_refuses_odd_digits_with_the_line(tmp_path, capsys):
     path = tmp_path / "odd.toml"
     path.write_text("seed = 1\nsize = ６５\n")
     refused(["worldgen", "--config", str(path)], capsys, "odd.toml", "line 2")
+
+
+# -- 3. --view names resources of the graph -----------------------------------------------
+
+@pytest.mark.parametrize("view, needle", [
+    ("nope", "'nope' is not a texture"), ("hdr#2", "'hdr#2' is not a texture"),
+    ("t_hdr", "'t_hdr' is not a texture"), ("ldr,sph.particles", "'sph.particles'"),
+    (",", "no resource names"), ("", "no resource names"),
+])
+def test_view_names_a_resource(view, needle, tmp_path, capsys):
+    line = refused(["render", "--scene", "mesh", "--size", "64x36", "--view", view,
+                    "--out", str(tmp_path / "x.png")], capsys, "--view", needle, "valid: ")
+    assert "albedo" in line and "ldr" in line
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_view_of_a_switched_off_feature_is_accepted():
+    """`ao` exists only while ssao is on; the tile shows the default until it is switched on."""
+    app = build_app(0, {"scene": "mesh", "mesh_size": 17, "buffer_view": ["ldr", "ao", "bloom_up1"]},
+                    gl=None, script=None, use_entry_points=False)
+    app.close()
+    with pytest.raises(TerraError, match="'sky.environment' is not a texture"):
+        build_app(0, {"scene": "mesh", "mesh_size": 17, "buffer_view": ["sky.environment"]},
+                  gl=None, script=None, use_entry_points=False)

@@ -57,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
     config = scene_config(args)
     if args.time_of_day is not None:
         config["time_of_day"] = args.time_of_day
-    if args.view:
+    if args.view is not None:  # checked against the graph once the app is built
         config["buffer_view"] = [n.strip() for n in args.view.split(",") if n.strip()]
     overlays = {"menu.enabled": "true"} if args.menu else {}
     if args.hud:
