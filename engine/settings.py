@@ -40,6 +40,13 @@ class SettingsGroup:
 
     group: ClassVar[str] = ""
 
+    def check(self) -> str | None:
+        """What is wrong with the fields taken together (one range above another), or None.
+
+        Each field is already in its own range; `Settings` refuses a change that makes
+        this return a message and leaves the settings as they were."""
+        return None
+
 
 def setting(default: T, help: str, *, range: tuple[float, float] | None = None,
             choices: tuple[str, ...] | None = None) -> T:
@@ -139,8 +146,10 @@ class Settings:
         if getattr(inst, "enabled", True) is False:  # off by default: tell the listeners
             for listener in self.listeners:
                 listener(f"{group}.enabled", False)
-        for key in [k for k in self.pending if k.split(".", 1)[0] == group]:
-            self.set(key, self.pending.pop(key))
+        waiting = {k: self.pending.pop(k) for k in [k for k in self.pending
+                                                    if k.split(".", 1)[0] == group]}
+        if waiting:
+            self.set_many(waiting)
         return inst
 
     def remove(self, group: str) -> None:
@@ -166,16 +175,38 @@ class Settings:
 
     def set(self, key: str, value: object) -> SettingValue:
         """Parse, validate and apply one setting; tell the listeners. Returns the value."""
-        inst, f = self._field(key)
-        parsed = parse_value(key, _type_name(f), value, f)
-        setattr(inst, f.name, parsed)
-        if parsed == f.default:
-            self.changed.pop(key, None)
-        else:
-            self.changed[key] = parsed
-        for listener in self.listeners:
-            listener(key, parsed)
-        return parsed
+        return self.set_many({key: value})[key]
+
+    def set_many(self, items: Mapping[str, object]) -> dict[str, SettingValue]:
+        """Parse and apply several settings together, then check each group they touch as a
+        whole (`SettingsGroup.check`), so the order of related keys does not matter. A
+        refused value or combination leaves every setting as it was (SettingsError);
+        otherwise the listeners hear of each change. Returns the parsed values."""
+        undo: list[tuple[DataclassInstance, str, object]] = []
+        parsed: dict[str, tuple[dataclasses.Field, SettingValue]] = {}
+        try:
+            for key, value in items.items():
+                inst, f = self._field(key)
+                new = parse_value(key, _type_name(f), value, f)
+                undo.append((inst, f.name, getattr(inst, f.name)))
+                setattr(inst, f.name, new)
+                parsed[key] = (f, new)
+            for inst in {id(i): i for i, _, _ in undo}.values():
+                problem = inst.check() if isinstance(inst, SettingsGroup) else None
+                if problem:
+                    raise SettingsError(problem)
+        except SettingsError:
+            for inst, name, old in reversed(undo):
+                setattr(inst, name, old)
+            raise
+        for key, (f, new) in parsed.items():
+            if new == f.default:
+                self.changed.pop(key, None)
+            else:
+                self.changed[key] = new
+            for listener in self.listeners:
+                listener(key, new)
+        return {key: new for key, (_, new) in parsed.items()}
 
     def value(self, key: str) -> SettingValue:
         """The current value of `key`."""
@@ -185,11 +216,10 @@ class Settings:
 
     def override(self, items: Mapping[str, object]) -> None:
         """Apply `key=value` overrides now where the group exists, else when it registers."""
-        for key, value in items.items():
-            if key.split(".", 1)[0] in self.groups:
-                self.set(key, value)
-            else:
-                self.pending[key] = value
+        now = {k: v for k, v in items.items() if k.split(".", 1)[0] in self.groups}
+        self.pending.update({k: v for k, v in items.items() if k not in now})
+        if now:
+            self.set_many(now)
 
     def check_pending(self) -> None:
         """Raise for overrides whose group no feature registered."""

@@ -93,9 +93,9 @@ def restore_snapshot(app: App, state: dict[str, np.ndarray], what: str = "snapsh
         values = array_text(app_state.pop("settings"), f"{what}: app/settings")
         if not isinstance(values, dict):
             raise SnapshotError(f"{what}: app/settings is not an object")
-        for key, value in values.items():
-            if key in app.settings.keys() and app.settings.value(key) != value:
-                app.settings.set(key, value)
+        known = set(app.settings.keys())
+        app.settings.set_many({key: value for key, value in values.items()
+                               if key in known and app.settings.value(key) != value})
     _restore_rngs(app, app_state, what)
     for system in app.order:
         if system.name in by_system:

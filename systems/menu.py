@@ -30,7 +30,7 @@ from engine.gpu.handles import LDR
 from engine.gpu.pass_context import PassContext
 from engine.gpu.resources import PassState, Stage, UiSlot, Write
 from engine.schedule import Phase, System
-from engine.settings import SettingsGroup, setting
+from engine.settings import SettingsError, SettingsGroup, setting
 from systems.ui import BufferView, show_buffers, view_tiles, viewable
 
 __all__ = ["MenuSettings", "HudSettings", "MenuModel", "Widget", "SceneControls", "MenuSystem",
@@ -119,6 +119,7 @@ class MenuModel:
         self.app = app
         self.view = view
         self.scene = scene
+        self.warning: str | None = None  # the last change the settings refused
 
     def sections(self) -> list[tuple[str, list[Widget]]]:
         """One (group, widgets) per settings group, the `enabled` toggle first."""
@@ -151,6 +152,17 @@ class MenuModel:
     def set(self, key: str, value: Any) -> Any:
         """Change a setting as a widget does (validated; a feature switch recompiles)."""
         return self.app.settings.set(key, value)
+
+    def try_set(self, key: str, value: Any) -> bool:
+        """Change a setting from a widget: a value the settings refuse (a slider pushing
+        min_ev past max_ev) leaves it as it was and becomes the menu's warning line."""
+        try:
+            self.set(key, value)
+        except SettingsError as exc:
+            self.warning = str(exc)
+            return False
+        self.warning = None
+        return True
 
     def resources(self) -> list[str]:
         """Textures of the compiled graph the buffer view can show."""
@@ -291,6 +303,8 @@ def _build_menu(model: MenuModel, imgui: Any, size: tuple[int, int]) -> None:
     imgui.set_next_window_size((min(340.0, max(200.0, 0.45 * size[0])), size[1] - 16), first)
     imgui.begin("Graphics (F1)")
     _error_lines(model.app, imgui)
+    if model.warning:
+        imgui.text_colored((1.0, 0.75, 0.3, 1.0), model.warning)
     imgui.push_item_width(-100.0)  # leave room for the labels
     if imgui.begin_tab_bar("tabs"):
         if imgui.begin_tab_item("Settings")[0]:
@@ -337,7 +351,7 @@ def _widget(model: MenuModel, imgui: Any, w: Widget) -> None:
     if imgui.is_item_hovered() and w.help:
         imgui.set_tooltip(w.help)
     if changed:
-        model.set(w.key, value)
+        model.try_set(w.key, value)
 
 
 def _build_hud(app: App, stats: FrameStats, imgui: Any, size: tuple[int, int]) -> None:

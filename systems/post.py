@@ -115,6 +115,13 @@ class ExposureSettings(SettingsGroup):
     max_ev: float = setting(12.0, "brightest average luminance adapted to, log2",
                             range=(-20.0, 20.0))
 
+    def check(self) -> str | None:
+        """The adapted range must not be upside down (it would clamp to a white frame)."""
+        if self.min_ev > self.max_ev:
+            return (f"exposure.min_ev {self.min_ev:g} is above exposure.max_ev "
+                    f"{self.max_ev:g} (min_ev must be at most max_ev)")
+        return None
+
 
 def tonemap(app: App) -> None:
     """Feature: `hdr` -> `ldr` by the chosen operator (`tonemap.operator`), after the auto

@@ -9,8 +9,10 @@ from engine.config import Config, ConfigError
 from engine.errors import TerraError
 from engine.numbers import parse_float, parse_int
 from engine.replay import FORMAT_VERSION, Recording, ReplayError
+from engine.settings import SettingsError
 from game.cli import main
 from game.scene import build_app
+from systems.menu import MenuModel
 
 ODD_INTS = ["1_024", "２０４８", "١٠٢٤", " 12", "12\n", "+", "", "0x10", "1e3", "٣"]
 ODD_FLOATS = ["1_0.5", "０.5", "٠.٥", "1.5\n", "1..5", "1e", "e5", ".", "1.0_0", "0.5 "]
@@ -132,3 +134,42 @@ def test_view_of_a_switched_off_feature_is_accepted():
     with pytest.raises(TerraError, match="'sky.environment' is not a texture"):
         build_app(0, {"scene": "mesh", "mesh_size": 17, "buffer_view": ["sky.environment"]},
                   gl=None, script=None, use_entry_points=False)
+
+
+# -- 4. contradictory settings ------------------------------------------------------------
+
+@pytest.mark.parametrize("first, second", [("exposure.min_ev=20", "exposure.max_ev=-20"),
+                                           ("exposure.max_ev=-20", "exposure.min_ev=20"),
+                                           ("exposure.min_ev=13", "exposure.enabled=true")])
+def test_exposure_range_upside_down_is_refused(first, second, capsys):
+    refused(["graph", "--set", first, "--set", second], capsys, "exposure.min_ev",
+            "exposure.max_ev", "at most")
+
+
+def test_related_settings_apply_together_in_any_order():
+    """14..18 is fine although min_ev 14 alone would be above the default max_ev 12."""
+    for order in (["exposure.min_ev", "exposure.max_ev"], ["exposure.max_ev", "exposure.min_ev"]):
+        values = {"exposure.min_ev": "14", "exposure.max_ev": "18"}
+        app = build_app(0, {"scene": "mesh", "mesh_size": 17,
+                            "settings": {k: values[k] for k in order}},
+                        gl=None, script=None, use_entry_points=False)
+        assert (app.settings.value("exposure.min_ev"), app.settings.value("exposure.max_ev")) \
+            == (14.0, 18.0)
+        app.close()
+
+
+def test_menu_change_that_inverts_the_range_is_reverted_with_a_warning():
+    app = build_app(0, {"scene": "mesh", "mesh_size": 17, "settings": {"menu.enabled": "true"}},
+                    gl=None, script=None, use_entry_points=False)
+    with app:
+        app.start()
+        heard: list[str] = []
+        app.settings.listeners.append(lambda key, value: heard.append(key))
+        model = app.resources[MenuModel]
+        assert not model.try_set("exposure.min_ev", 15.0)  # the slider, past max_ev 12
+        assert app.settings.value("exposure.min_ev") == -12.0 and not heard
+        assert model.warning and "exposure.max_ev 12" in model.warning
+        with pytest.raises(SettingsError, match="min_ev must be at most max_ev"):
+            app.settings.set("exposure.max_ev", -13.0)
+        assert app.settings.value("exposure.max_ev") == 12.0
+        assert model.try_set("exposure.min_ev", 11.0) and model.warning is None
