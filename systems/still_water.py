@@ -82,7 +82,8 @@ class WaterMaterial:
         ctx.bind(self.program)
         ctx.require_frame().apply(self.program)
         values = {"u_absorption": s.absorption(), "u_scatter": s.colour(),
-                  "u_refraction": s.refraction, "u_shore": s.shore, "u_waves": s.waves}
+                  "u_refraction": s.refraction, "u_shore": s.shore, "u_waves": s.waves,
+                  "u_debug": int(s.debug == "fresnel")}
         for name, value in values.items():
             if self.program.get(name, None) is not None:
                 self.program[name].value = value

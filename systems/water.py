@@ -82,8 +82,8 @@ class WaterSettings(SettingsGroup):
     shore: float = setting(0.4, "metres of water over which still water fades into the shore",
                            range=(0.0, 20.0))
     waves: float = setting(0.04, "wave slope of still water", range=(0.0, 0.5))
-    debug: str = setting("none", "composite output: shaded water, or the Fresnel reflectance",
-                         choices=("none", "fresnel"))
+    debug: str = setting("none", "water output: shaded, or the Fresnel reflectance (grey) of "
+                                 "every water surface over the scene", choices=("none", "fresnel"))
 
     def absorption(self) -> tuple[float, float, float]:
         """Absorption per metre, rgb."""

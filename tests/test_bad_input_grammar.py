@@ -3,6 +3,7 @@ naming what is wrong, exit status 2, before any work starts."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from engine.config import Config, ConfigError
@@ -173,3 +174,23 @@ def test_menu_change_that_inverts_the_range_is_reverted_with_a_warning():
             app.settings.set("exposure.max_ev", -13.0)
         assert app.settings.value("exposure.max_ev") == 12.0
         assert model.try_set("exposure.min_ev", 11.0) and model.warning is None
+
+
+@pytest.mark.gl
+def test_fresnel_view_shows_the_water_over_the_scene(gl_ctx):
+    """water.debug=fresnel drew black wherever no SPH fluid was (a whole frame without it);
+    now every water surface shows its Fresnel reflectance in grey over the scene."""
+    frames = {}
+    for debug in ("none", "fresnel"):
+        app = build_app(0, {"scene": "mesh", "mesh_size": 33, "settings": {"water.debug": debug}},
+                        gl=gl_ctx, size=(64, 36), script=None, use_entry_points=False)
+        with app:
+            app.start()
+            app.frame(1 / 60)
+            frames[debug] = app.runtime.read_output()[..., :3].astype(float)
+    shaded, fresnel = frames["none"], frames["fresnel"]
+    changed = np.abs(shaded - fresnel).sum(-1) > 6
+    grey = fresnel.max(-1) - fresnel.min(-1) < 3
+    assert fresnel.mean() > 20
+    assert changed.mean() > 0.1 and (changed & grey).sum() == changed.sum()  # the sea, in grey
+    assert (~changed).mean() > 0.1  # the sky and the land as they were

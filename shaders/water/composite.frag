@@ -18,7 +18,7 @@ uniform vec3 u_absorption;   // 1/m per channel
 uniform vec3 u_scatter;      // colour of deep water (linear)
 uniform float u_refraction;  // texture-space offset per unit of normal
 uniform float u_foam;        // thickness (m) under which water turns to foam
-uniform int u_debug;         // 1: output the Fresnel reflectance
+uniform int u_debug;         // 1: output the Fresnel reflectance where there is fluid
 out vec4 o_colour;
 
 float eye_depth(float window_z) {
@@ -30,7 +30,7 @@ void main() {
     vec4 fluid = texture(t_fluid_normal, v_uv);
     float scene_z = eye_depth(texture(t_depth, v_uv).r);
     if (fluid.w <= 0.0 || fluid.w >= scene_z) {
-        o_colour = u_debug == 1 ? vec4(0.0) : scene;
+        o_colour = scene;  // no fluid here: the scene (in the Fresnel view too)
         return;
     }
     vec3 n = normalize(fluid.xyz);

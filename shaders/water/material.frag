@@ -19,6 +19,7 @@ uniform vec3 u_scatter;      // deep water colour (linear)
 uniform float u_refraction;  // screen offset per unit of normal slope
 uniform float u_shore;       // metres of water path over which the shore fades in
 uniform float u_waves;       // wave slope amplitude
+uniform int u_debug;         // 1: output the Fresnel reflectance (water.debug = fresnel)
 out vec4 o_colour;
 
 vec3 world_at(vec2 uv, float depth) {
@@ -53,6 +54,10 @@ void main() {
     vec3 refraction = behind * transmit + u_scatter * (0.15 + 0.85 * day) * (1.0 - transmit);
     float cos_v = clamp(dot(n, -dir), 0.0, 1.0);
     float fresnel = 0.02 + 0.98 * pow(1.0 - cos_v, 5.0);
+    if (u_debug == 1) {
+        o_colour = vec4(vec3(fresnel), 1.0);
+        return;
+    }
     vec3 r = reflect(dir, n);
     r.y = abs(r.y);
     vec3 reflection = texture(t_sky_environment, normalize(r)).rgb;
