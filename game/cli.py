@@ -95,8 +95,11 @@ def main(argv: list[str] | None = None) -> int:
     except UsageError as exc:
         print(f"{exc.prog}: error: {exc}", file=sys.stderr)
         return 2
-    if not getattr(args, "func", None):
-        parser.print_help()
+    if not getattr(args, "func", None):  # `terra` alone
+        names = [n for a in parser._actions if isinstance(a, argparse._SubParsersAction)
+                 for n in a.choices]
+        print(f"terra: error: no command given (one of: {', '.join(names)}; "
+              "`terra --help` describes them)", file=sys.stderr)
         return 2
     previous = {}
     if argv is None:  # the real process, not a test calling main([...])

@@ -194,3 +194,14 @@ def test_fresnel_view_shows_the_water_over_the_scene(gl_ctx):
     assert fresnel.mean() > 20
     assert changed.mean() > 0.1 and (changed & grey).sum() == changed.sum()  # the sea, in grey
     assert (~changed).mean() > 0.1  # the sky and the land as they were
+
+
+# -- 6. no command -------------------------------------------------------------------------
+
+def test_no_command_is_one_error_line_with_a_hint(capsys):
+    assert main([]) == 2
+    out = capsys.readouterr()
+    assert out.out == ""  # not the whole help
+    (line,) = out.err.splitlines()
+    assert line.startswith("terra: error: no command given") and "`terra --help`" in line
+    assert "render" in line and "worldgen" in line
