@@ -224,11 +224,11 @@ def build_app(seed: int = 0, config: Mapping[str, object] | None = None,
     if cfg["scene"] not in scenes:
         raise TerraError(f"unknown scene {cfg['scene']!r} (known: {', '.join(scenes)})")
     app.use(core, scenes[cfg["scene"]], vegetation)
-    if cfg.get("camera"):
+    if cfg.get("camera") is not None:
         cameras = app.resources.get(NamedCameras)
         if cameras is None:
-            raise TerraError(f"--camera {cfg['camera']}: the {cfg['scene']} scene has no named "
-                             "cameras")
+            raise TerraError(f"--camera {cfg['camera']!r}: the {cfg['scene']} scene has no "
+                             "named cameras")
         pose = cameras.get(str(cfg["camera"]))
         app.activate()
         pose.apply(esper.get_component(Camera)[0][1])

@@ -205,3 +205,32 @@ def test_no_command_is_one_error_line_with_a_hint(capsys):
     (line,) = out.err.splitlines()
     assert line.startswith("terra: error: no command given") and "`terra --help`" in line
     assert "render" in line and "worldgen" in line
+
+
+# -- 2. empty names and flags that did nothing ---------------------------------------------
+
+def test_empty_camera_name_lists_the_cameras(tmp_path, capsys):
+    refused(["render", "--camera", "", "--size", "64x36", "--out", str(tmp_path / "x.png")],
+            capsys, "unknown camera ''", "spring", "overview")
+    refused(["render", "--camera", "", "--scene", "mesh", "--size", "64x36",
+             "--out", str(tmp_path / "x.png")], capsys, "--camera ''", "no named cameras")
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_preview_with_out_is_refused_before_any_work(tmp_path, capsys):
+    refused(["worldgen", "--size", "65", "--out", str(tmp_path / "w.terra"),
+             "--preview", str(tmp_path / "p.png")], capsys, "--preview", "--out")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_dump_recipe_with_out_is_written(tmp_path, capsys):
+    from engine.terrain.recipe import WorldRecipe
+    from engine.world.store import WorldStore
+
+    store, dumped = tmp_path / "w.terra", tmp_path / "r.toml"
+    assert main(["worldgen", "--size", "65", "--seed", "3", "--out", str(store), "--workers", "1",
+                 "--dump-recipe", str(dumped), "--no-progress"]) == 0
+    with WorldStore.open(store, readonly=True) as s:
+        assert s.completeness()[0] == s.completeness()[1]
+    recipe = WorldRecipe.from_toml(dumped)
+    assert (recipe.size, recipe.seed) == (65, 3)

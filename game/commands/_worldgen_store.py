@@ -43,6 +43,10 @@ def run_to_store(recipe: Any, args: argparse.Namespace) -> int:
         raise TerraError("--workers and --scheduler exclude each other (the cluster has its own)")
     if args.block_size & (args.block_size - 1):
         raise TerraError(f"--block-size must be a power of two, got {args.block_size}")
+    if args.dump_recipe:  # before the tiles: the recipe of a store that is still being made
+        from .worldgen import write_recipe
+
+        write_recipe(recipe, args.dump_recipe)
     r = generate_into_store(
         args.out, recipe.size, recipe=recipe, seed=recipe.seed, block_size=args.block_size,
         tile_blocks=args.tile_blocks, codec=args.codec, workers=args.workers,

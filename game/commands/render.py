@@ -66,9 +66,9 @@ def run(args: argparse.Namespace) -> int:
     if overlays:
         given = config.get("settings")
         config["settings"] = {**(given if isinstance(given, dict) else {}), **overlays}
-    if args.camera:
+    if args.camera is not None:  # '' too: an unknown name, not "no camera"
         config["camera"] = args.camera
-    script = args.script or ("idle" if args.camera else "flyover")
+    script = args.script or ("idle" if args.camera is not None else "flyover")
     return render_headless(args, config, args.ticks_per_frame, script, args.debug)
 
 

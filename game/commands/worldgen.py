@@ -12,7 +12,8 @@ import json
 import time
 from typing import Any
 
-__all__ = ["register", "build_recipe", "generate", "report", "ProgressBar", "MAX_STORE_SIZE"]
+__all__ = ["register", "build_recipe", "generate", "report", "write_recipe", "ProgressBar",
+           "MAX_STORE_SIZE"]
 
 MAX_STORE_SIZE = (1 << 20) + 1  # vertices per side; a store of 256-blocks then has 16 M rows
 BYTES_PER_VERTEX = 64  # peak of in-memory generation, measured about 50 at size 1025
@@ -50,14 +51,15 @@ def register(sub: Any) -> None:
         "--preview",
         metavar="relief.png",
         default=None,
-        help="write a shaded relief picture coloured by material",
+        help="write a shaded relief picture coloured by material (in-memory worlds only, "
+             "not with --out)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object with timings and stats")
     p.add_argument(
         "--dump-recipe",
         metavar="world.toml",
         default=None,
-        help="write the recipe used (TOML) to this file",
+        help="write the recipe used (TOML) to this file (with --out too, before generating)",
     )
     p.add_argument("--workers", type=int_in(1, 256), default=None,
                    help="threads (default: up to 2)")
@@ -144,13 +146,7 @@ def report(
         save_relief(world, args.preview)
         timings["preview"] = time.perf_counter() - t
     if args.dump_recipe:
-        from engine.atomic import atomic_write_bytes
-        from engine.errors import TerraError
-
-        try:
-            atomic_write_bytes(args.dump_recipe, recipe.to_toml().encode())
-        except OSError as exc:
-            raise TerraError(f"{args.dump_recipe}: cannot write recipe: {exc.strerror}") from None
+        write_recipe(recipe, args.dump_recipe)
     t = time.perf_counter()
     stats = terrain_stats(world)
     timings["stats"] = time.perf_counter() - t
@@ -171,10 +167,29 @@ def report(
         )
 
 
+def write_recipe(recipe: Any, path: str) -> None:
+    """Write `recipe` as TOML to `path` (--dump-recipe), atomically."""
+    from engine.atomic import atomic_write_bytes
+    from engine.errors import TerraError
+
+    try:
+        atomic_write_bytes(path, recipe.to_toml().encode())
+    except OSError as exc:
+        raise TerraError(f"{path}: cannot write recipe: {exc.strerror}") from None
+
+
 def check_outputs(recipe: Any, args: argparse.Namespace) -> None:
     """Check output paths and, for an in-memory world, the memory it needs, before any work."""
+    from engine.errors import TerraError
+
     from ._checks import output_file, require_memory
 
+    if args.out and args.preview:
+        # the store is written tile by tile so that the whole world is never in memory;
+        # a relief picture needs exactly that
+        raise TerraError(f"--preview draws a world generated in memory; --out {args.out} "
+                         "writes it tile by tile (drop --out for a preview, or view the store "
+                         "with `terra render --world`)")
     if args.preview:
         output_file(args.preview, "--preview", (".png",))
     if args.dump_recipe:
