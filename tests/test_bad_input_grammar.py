@@ -234,3 +234,53 @@ def test_dump_recipe_with_out_is_written(tmp_path, capsys):
         assert s.completeness()[0] == s.completeness()[1]
     recipe = WorldRecipe.from_toml(dumped)
     assert (recipe.size, recipe.seed) == (65, 3)
+
+
+# -- 5. world sizes: the config's cap and the disk ---------------------------------------
+
+def test_config_size_has_the_cli_cap(tmp_path, capsys):
+    config = tmp_path / "huge.toml"
+    config.write_text("seed = 1\nsize = 16777217\n")
+    refused(["worldgen", "--config", str(config), "--out", str(tmp_path / "w.terra")], capsys,
+            "huge.toml: key 'size'", "16777217", "1048577")
+    assert not (tmp_path / "w.terra").exists()
+
+
+class _Usage:
+    def __init__(self, free: int) -> None:
+        self.total, self.used, self.free = 10 * free, 9 * free, free
+
+
+def test_store_larger_than_the_free_disk_is_refused_up_front(tmp_path, capsys, monkeypatch):
+    import shutil
+
+    seen: list[str] = []
+
+    def disk_usage(path):
+        seen.append(str(path))
+        return _Usage(50_000)
+
+    monkeypatch.setattr(shutil, "disk_usage", disk_usage)
+    out = tmp_path / "new" / "w.terra"
+    line = refused(["worldgen", "--size", "129", "--block-size", "64", "--out", str(out),
+                    "--no-progress"], capsys, f"--out {out}", "9 blocks of 64x64",
+                   "needs about 4.3 MB of disk", "0.05 MB free")
+    assert seen == [str(out.parent)] and "Traceback" not in line
+    assert not out.exists()
+
+
+def test_disk_check_counts_what_a_resumed_store_holds(tmp_path, monkeypatch):
+    import shutil
+
+    from game.commands._worldgen_store import store_bytes
+
+    out = tmp_path / "w.terra"
+    argv = ["worldgen", "--size", "129", "--block-size", "64", "--out", str(out), "--workers",
+            "1", "--no-progress"]
+    assert main(argv) == 0
+    have = out.stat().st_size
+    need = store_bytes(129, 64, "q16")
+    assert need > have
+    monkeypatch.setattr(shutil, "disk_usage", lambda path: _Usage(int(need - have) + 1))
+    assert main(argv) == 0  # resuming needs only what is not there yet
+    assert main([*argv, "--overwrite"]) == 2  # a fresh store needs all of it

@@ -12,6 +12,7 @@ import argparse
 import math
 import os
 import re
+import shutil
 import stat
 import tempfile
 from collections.abc import Callable
@@ -21,7 +22,8 @@ from engine.errors import TerraError
 from engine.numbers import parse_float, parse_int
 
 __all__ = ["int_in", "float_in", "seed", "input_file", "output_file", "output_dir",
-           "available_memory", "require_memory", "scheduler_address", "MAX_SEED"]
+           "available_memory", "require_memory", "require_disk", "scheduler_address",
+           "MAX_SEED"]
 
 MAX_SEED = 2**32 - 1  # seeds feed numpy SeedSequence words and uint32 hashes
 
@@ -146,6 +148,27 @@ def require_memory(nbytes: float, what: str) -> None:
     if nbytes > avail:
         raise TerraError(f"{what} needs about {nbytes / 2**30:.1f} GiB of memory, "
                          f"{avail / 2**30:.1f} GiB available")
+
+
+def require_disk(nbytes: float, path: str | Path, what: str) -> None:
+    """Refuse work whose estimated output `nbytes` exceeds the free space where `path` goes."""
+    folder = Path(path).parent
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    try:
+        free = shutil.disk_usage(folder).free
+    except OSError:
+        return  # no figure to check against: the write itself reports a full disk
+    if nbytes > free:
+        raise TerraError(f"{what} needs about {_bytes(nbytes)} of disk, {_bytes(free)} free "
+                         f"in {folder}")
+
+
+def _bytes(n: float) -> str:
+    for unit, scale in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6)):
+        if n >= scale:
+            return f"{n / scale:.1f} {unit}"
+    return f"{n / 1e6:.2f} MB"
 
 
 _ADDRESS = re.compile(r"^(tcp|tls|inproc|ucx|ws|wss)://[^\s/:]+(:\d{1,5})?(/\S*)?$")

@@ -9,7 +9,7 @@ import argparse
 import json
 from typing import Any
 
-__all__ = ["add_store_arguments", "run_to_store"]
+__all__ = ["add_store_arguments", "run_to_store", "store_bytes", "check_disk"]
 
 
 def add_store_arguments(p: argparse.ArgumentParser) -> None:
@@ -32,6 +32,36 @@ def add_store_arguments(p: argparse.ArgumentParser) -> None:
                    help="replace an existing store instead of resuming it")
 
 
+# bytes per vertex on disk, a margin above the measured 1.28 (q16) and 4.07 (f32) of the
+# default 4096 world (docs/world.md): rough terrain compresses less
+DISK_BYTES_PER_VERTEX = {"q16": 2.0, "f32": 5.0}
+BLOCK_ROW_BYTES = 256  # the row, index and checksum of a block in the SQLite file
+STORE_BASE_BYTES = 4 << 20  # header, free pages and the write-ahead log of a small store
+
+
+def store_bytes(size: int, block_size: int, codec: str) -> float:
+    """Estimated bytes on disk of a whole `size`-vertex store of `block_size` blocks."""
+    per_side = -(-size // block_size)
+    per_block = block_size**2 * DISK_BYTES_PER_VERTEX[codec] + BLOCK_ROW_BYTES
+    return STORE_BASE_BYTES + per_side**2 * per_block
+
+
+def check_disk(size: int, args: argparse.Namespace) -> None:
+    """Refuse a store that would not fit on its disk, before any tile (a resumed store
+    already holds part of it)."""
+    from pathlib import Path
+
+    from ._checks import require_disk
+
+    out = Path(args.out)
+    need = store_bytes(size, args.block_size, args.codec)
+    if out.is_file() and not args.overwrite:
+        need -= out.stat().st_size
+    per_side = -(-size // args.block_size)
+    require_disk(need, out, f"--out {out}: a {size}x{size} world ({per_side**2} blocks of "
+                            f"{args.block_size}x{args.block_size})")
+
+
 def run_to_store(recipe: Any, args: argparse.Namespace) -> int:
     """Generate `recipe` into the store at args.out; print figures (JSON with --json)."""
     import resource
@@ -43,6 +73,7 @@ def run_to_store(recipe: Any, args: argparse.Namespace) -> int:
         raise TerraError("--workers and --scheduler exclude each other (the cluster has its own)")
     if args.block_size & (args.block_size - 1):
         raise TerraError(f"--block-size must be a power of two, got {args.block_size}")
+    check_disk(recipe.size, args)
     if args.dump_recipe:  # before the tiles: the recipe of a store that is still being made
         from .worldgen import write_recipe
 

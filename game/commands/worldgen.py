@@ -81,6 +81,9 @@ def build_recipe(args: argparse.Namespace) -> Any:
 
         input_file(args.config, "--config")
         recipe = WorldRecipe.from_toml(args.config)
+        if recipe.size > MAX_STORE_SIZE:  # the cap --size has
+            raise TerraError(f"{args.config}: key 'size': {recipe.size} is above the largest "
+                             f"world, {MAX_STORE_SIZE} vertices per side")
         if args.size is not None and args.size != recipe.size:
             raise TerraError(
                 f"{args.config}: --size {args.size} differs from the config's size "
