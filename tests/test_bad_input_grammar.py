@@ -51,7 +51,7 @@ def test_parse_float_non_finite_only_when_asked():
     assert parse_int("-0042") == -42 and parse_int("+7") == 7
 
 
-@pytest.mark.parametrize("argv, needle", [
+CLI_NUMBERS = [
     (["worldgen", "--size", "1_025"], "--size"),
     (["worldgen", "--size", "２０４９"], "--size"),
     (["worldgen", "--size", "١٠٢٥"], "--size"),
@@ -64,7 +64,10 @@ def test_parse_float_non_finite_only_when_asked():
     (["profile", "--compare", ".", ".", "--alpha", "0.0_1"], "--alpha"),
     (["cameras", "--seed", "1_0"], "--seed"),
     (["cameras", "--seed", "-1"], "--seed"),
-])
+]
+
+
+@pytest.mark.parametrize("argv, needle", CLI_NUMBERS, ids=[" ".join(a) for a, _ in CLI_NUMBERS])
 def test_cli_numbers_are_ascii_only(argv, needle, capsys):
     refused(argv, capsys, needle)
 

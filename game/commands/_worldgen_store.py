@@ -1,6 +1,7 @@
 """`terra worldgen --out world.terra`: generate tile by tile into a world store.
 
-Kept apart from `worldgen.py` so that command only dispatches here when --out is given.
+Kept apart from `worldgen.py` so that command only dispatches here when --out is given
+(and for --dump-recipe, which both paths write).
 """
 
 from __future__ import annotations
@@ -9,7 +10,7 @@ import argparse
 import json
 from typing import Any
 
-__all__ = ["add_store_arguments", "run_to_store", "store_bytes", "check_disk"]
+__all__ = ["add_store_arguments", "run_to_store", "store_bytes", "check_disk", "write_recipe"]
 
 
 def add_store_arguments(p: argparse.ArgumentParser) -> None:
@@ -46,6 +47,17 @@ def store_bytes(size: int, block_size: int, codec: str) -> float:
     return STORE_BASE_BYTES + per_side**2 * per_block
 
 
+def write_recipe(recipe: Any, path: str) -> None:
+    """Write `recipe` as TOML to `path` (--dump-recipe, in memory or with --out), atomically."""
+    from engine.atomic import atomic_write_bytes
+    from engine.errors import TerraError
+
+    try:
+        atomic_write_bytes(path, recipe.to_toml().encode())
+    except OSError as exc:
+        raise TerraError(f"{path}: cannot write recipe: {exc.strerror}") from None
+
+
 def check_disk(size: int, args: argparse.Namespace) -> None:
     """Refuse a store that would not fit on its disk, before any tile (a resumed store
     already holds part of it)."""
@@ -75,8 +87,6 @@ def run_to_store(recipe: Any, args: argparse.Namespace) -> int:
         raise TerraError(f"--block-size must be a power of two, got {args.block_size}")
     check_disk(recipe.size, args)
     if args.dump_recipe:  # before the tiles: the recipe of a store that is still being made
-        from .worldgen import write_recipe
-
         write_recipe(recipe, args.dump_recipe)
     r = generate_into_store(
         args.out, recipe.size, recipe=recipe, seed=recipe.seed, block_size=args.block_size,

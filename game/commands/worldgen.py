@@ -12,8 +12,7 @@ import json
 import time
 from typing import Any
 
-__all__ = ["register", "build_recipe", "generate", "report", "write_recipe", "ProgressBar",
-           "MAX_STORE_SIZE"]
+__all__ = ["register", "build_recipe", "generate", "report", "ProgressBar", "MAX_STORE_SIZE"]
 
 MAX_STORE_SIZE = (1 << 20) + 1  # vertices per side; a store of 256-blocks then has 16 M rows
 BYTES_PER_VERTEX = 64  # peak of in-memory generation, measured about 50 at size 1025
@@ -149,6 +148,8 @@ def report(
         save_relief(world, args.preview)
         timings["preview"] = time.perf_counter() - t
     if args.dump_recipe:
+        from ._worldgen_store import write_recipe
+
         write_recipe(recipe, args.dump_recipe)
     t = time.perf_counter()
     stats = terrain_stats(world)
@@ -168,17 +169,6 @@ def report(
             f"world {recipe.size}x{recipe.size} seed {recipe.seed} ({recipe.method}): "
             f"{total:.2f} s, height {stats['min']:.1f}..{stats['max']:.1f} m"
         )
-
-
-def write_recipe(recipe: Any, path: str) -> None:
-    """Write `recipe` as TOML to `path` (--dump-recipe), atomically."""
-    from engine.atomic import atomic_write_bytes
-    from engine.errors import TerraError
-
-    try:
-        atomic_write_bytes(path, recipe.to_toml().encode())
-    except OSError as exc:
-        raise TerraError(f"{path}: cannot write recipe: {exc.strerror}") from None
 
 
 def check_outputs(recipe: Any, args: argparse.Namespace) -> None:
