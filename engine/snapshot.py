@@ -19,6 +19,7 @@ import numpy as np
 
 from engine.access import checking
 from engine.errors import TerraError
+from engine.numbers import parse_int
 
 if TYPE_CHECKING:
     from engine.app import App
@@ -111,9 +112,12 @@ def _restore_rngs(app: App, app_state: dict[str, np.ndarray], what: str) -> None
     for key, arr in app_state.items():
         kind, _, rest = key.partition(".")
         index_text, _, name = rest.partition(".")
-        if kind != "rng" or not index_text.isdigit():
+        try:
+            index = parse_int(index_text)  # str.isdigit() also passes '²', which int() refuses
+        except ValueError:
+            index = -1
+        if kind != "rng" or index < 0:
             raise SnapshotError(f"{what}: unknown entry app/{key}")
-        index = int(index_text)
         if index >= len(app.rngs) or app.rngs[index][0] != name:
             raise SnapshotError(f"{what}: random generator {name!r} (#{index}) is not one "
                                 "this app made")

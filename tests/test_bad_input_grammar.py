@@ -287,3 +287,19 @@ def test_disk_check_counts_what_a_resumed_store_holds(tmp_path, monkeypatch):
     monkeypatch.setattr(shutil, "disk_usage", lambda path: _Usage(int(need - have) + 1))
     assert main(argv) == 0  # resuming needs only what is not there yet
     assert main([*argv, "--overwrite"]) == 2  # a fresh store needs all of it
+
+
+@pytest.mark.parametrize("index", ["²", "٠", "1_0", "-1"])
+def test_snapshot_rng_index_is_ascii(index):
+    """'²'.isdigit() is true and int('²') raises ValueError; the entry is named instead."""
+    from engine.snapshot import SnapshotError, restore_snapshot, take_snapshot
+
+    app = build_app(0, {"scene": "mesh", "mesh_size": 17}, gl=None, script=None,
+                    use_entry_points=False)
+    with app:
+        app.start()
+        state = take_snapshot(app)
+        rng = next(k for k in state if k.startswith("app/rng.0."))
+        state[rng.replace("rng.0.", f"rng.{index}.")] = state.pop(rng)
+        with pytest.raises(SnapshotError, match="unknown entry app/rng"):
+            restore_snapshot(app, state)
