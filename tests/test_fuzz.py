@@ -242,10 +242,11 @@ def test_cli_argument_layer(command, data):
 _ODD_CHAR = st.one_of(st.just("_"), st.characters(categories=["Nd"]).filter(
     lambda c: c not in "0123456789"))
 _NUMBERISH = st.text(alphabet="0123456789+-.eE_", max_size=12)
+_AROUND = st.one_of(_NUMBERISH, st.text(max_size=6))  # near-numbers, and anything at all
 
 
 @FUZZ
-@given(_NUMBERISH, _ODD_CHAR, _NUMBERISH)
+@given(_AROUND, _ODD_CHAR, _AROUND)
 def test_number_parser_refuses_odd_digits(before, odd, after):
     """Any text with an underscore or a non-ASCII digit is refused, as an int and as a float."""
     text = before + odd + after
