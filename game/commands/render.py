@@ -57,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
     config = scene_config(args)
     if args.time_of_day is not None:
         config["time_of_day"] = args.time_of_day
-    if args.view:
+    if args.view is not None:  # checked against the graph once the app is built
         config["buffer_view"] = [n.strip() for n in args.view.split(",") if n.strip()]
     overlays = {"menu.enabled": "true"} if args.menu else {}
     if args.hud:
@@ -66,9 +66,9 @@ def run(args: argparse.Namespace) -> int:
     if overlays:
         given = config.get("settings")
         config["settings"] = {**(given if isinstance(given, dict) else {}), **overlays}
-    if args.camera:
+    if args.camera is not None:  # '' too: an unknown name, not "no camera"
         config["camera"] = args.camera
-    script = args.script or ("idle" if args.camera else "flyover")
+    script = args.script or ("idle" if args.camera is not None else "flyover")
     return render_headless(args, config, args.ticks_per_frame, script, args.debug)
 
 

@@ -50,14 +50,15 @@ def register(sub: Any) -> None:
         "--preview",
         metavar="relief.png",
         default=None,
-        help="write a shaded relief picture coloured by material",
+        help="write a shaded relief picture coloured by material (in-memory worlds only, "
+             "not with --out)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object with timings and stats")
     p.add_argument(
         "--dump-recipe",
         metavar="world.toml",
         default=None,
-        help="write the recipe used (TOML) to this file",
+        help="write the recipe used (TOML) to this file (with --out too, before generating)",
     )
     p.add_argument("--workers", type=int_in(1, 256), default=None,
                    help="threads (default: up to 2)")
@@ -79,6 +80,9 @@ def build_recipe(args: argparse.Namespace) -> Any:
 
         input_file(args.config, "--config")
         recipe = WorldRecipe.from_toml(args.config)
+        if recipe.size > MAX_STORE_SIZE:  # the cap --size has
+            raise TerraError(f"{args.config}: key 'size': {recipe.size} is above the largest "
+                             f"world, {MAX_STORE_SIZE} vertices per side")
         if args.size is not None and args.size != recipe.size:
             raise TerraError(
                 f"{args.config}: --size {args.size} differs from the config's size "
@@ -144,13 +148,9 @@ def report(
         save_relief(world, args.preview)
         timings["preview"] = time.perf_counter() - t
     if args.dump_recipe:
-        from engine.atomic import atomic_write_bytes
-        from engine.errors import TerraError
+        from ._worldgen_store import write_recipe
 
-        try:
-            atomic_write_bytes(args.dump_recipe, recipe.to_toml().encode())
-        except OSError as exc:
-            raise TerraError(f"{args.dump_recipe}: cannot write recipe: {exc.strerror}") from None
+        write_recipe(recipe, args.dump_recipe)
     t = time.perf_counter()
     stats = terrain_stats(world)
     timings["stats"] = time.perf_counter() - t
@@ -173,8 +173,16 @@ def report(
 
 def check_outputs(recipe: Any, args: argparse.Namespace) -> None:
     """Check output paths and, for an in-memory world, the memory it needs, before any work."""
+    from engine.errors import TerraError
+
     from ._checks import output_file, require_memory
 
+    if args.out and args.preview:
+        # the store is written tile by tile so that the whole world is never in memory;
+        # a relief picture needs exactly that
+        raise TerraError(f"--preview draws a world generated in memory; --out {args.out} "
+                         "writes it tile by tile (drop --out for a preview, or view the store "
+                         "with `terra render --world`)")
     if args.preview:
         output_file(args.preview, "--preview", (".png",))
     if args.dump_recipe:
