@@ -26,9 +26,10 @@ from engine.terrain.biomes import Lake
 from engine.terrain.clipmap import ClipmapConfig, ViewHeightSource
 from engine.terrain.plan import make_plan
 from engine.terrain.water import still_water as still_water_levels
-from engine.world.block import CorruptBlockError
+from engine.world.block import CorruptBlockError, block_nbytes
 from engine.world.store import WorldStore
 from game.cameras import CameraTour, NamedCameras, named_cameras
+from game.commands._checks import require_memory
 from game.input_scripts import get_script
 from game.river_water import RiverCourse, add_river_water, focus_of
 from game.vegetation import vegetation
@@ -106,6 +107,8 @@ def world_scene(app: App) -> None:
     # off the world the view serves a dummy block well under the sea.
     reach = clip_cfg.n * (1 << (clip_cfg.levels - 1)) / 2
     k = cfg.integer("ring", 0) or 2 * (math.ceil(reach / block) + 1) + 1
+    require_memory(k * k * block_nbytes(block), f"{path}: header field 'block_size' ({block}):"
+                                                f" the streamed ring of {k}x{k} blocks")
     streaming = app.add_system(StreamingSystem.over_store(
         str(path), sync=cfg.flag("stream_sync"), k=k, dummy_height=sea_level - 50.0))
     view = streaming.view
@@ -129,8 +132,10 @@ def store_water_and_cameras(store: Any) -> tuple[StillWater | None, NamedCameras
     header = store.header
     if not header.recipe or not (header.recipe.get("lakes") or header.recipe.get("rivers")):
         return None, None, None
-    recipe = WorldRecipe.from_dict(dict(header.recipe))
     n, bs = header.size, header.block_size
+    require_memory(n * n * 5, f"{store.path}: header field 'size' ({n}): the {n}x{n} height "
+                              "and material map of the lakes and river")
+    recipe = WorldRecipe.from_dict(dict(header.recipe), str(store.path))
     material = np.zeros((n, n), np.uint8)
     height = np.zeros((n, n), np.float32)
 

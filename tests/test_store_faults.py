@@ -245,7 +245,14 @@ def test_header_claiming_a_huge_world_is_refused_or_bounded(reference, tmp_path)
     with pytest.raises(StoreFormatError, match="world size"):
         WorldStore.open(path, readonly=True)
     _edit_meta(path, size=(1 << 24) + 1)  # the largest valid world: 2^38 blocks of 32
+    with pytest.raises(StoreFormatError, match="header does not match its checksum"):
+        WorldStore.open(path, readonly=True)
+    con = sqlite3.connect(path)  # a store from before header checksums
+    con.execute("DELETE FROM meta WHERE key = 'header_crc'")
+    con.commit()
+    con.close()
     with WorldStore.open(path, readonly=True) as s:
+        assert s.header_state == "unchecked"
         bad = s.verify()
     assert len(bad) <= 49 + 1001  # the stored rows, 1000 missing ones named, one count
     assert sum(why.endswith("more blocks missing") for _, why in bad) == 1

@@ -26,7 +26,17 @@ __all__ = [
     "StoreWriteError",
     "filled_block",
     "block_nbytes",
+    "value_problem",
+    "MAX_ABS_HEIGHT",
+    "MATERIAL_COUNT",
 ]
+
+#: Heights beyond +-100 km are no terrain (Earth's relief spans 20 km): such a block is damage.
+MAX_ABS_HEIGHT = 1.0e5
+#: Material ids are indices into `engine.terrain.materials.Material` (kept in step by a test).
+MATERIAL_COUNT = 9
+#: How far a stored normal's length may be from 1 (octahedral decoding gives ~1e-6).
+NORMAL_TOLERANCE = 1e-3
 
 #: Vertex attributes and their per-vertex shape/dtype (height, unit normal with y up, material).
 ATTRIBUTES: dict[str, tuple[tuple[int, ...], type]] = {
@@ -124,3 +134,28 @@ def filled_block(
         np.full((n, n), material, np.uint8),
         dummy,
     )
+
+
+def value_problem(block: BlockData, normals: bool = True) -> str | None:
+    """What is absurd about a block's values (None if nothing): heights not finite or beyond
+    `MAX_ABS_HEIGHT`, material ids outside the material table, normals (if `normals`) not unit
+    length. The encoder checks all but normals, which its encoding makes unit."""
+    h = block.height
+    finite = np.isfinite(h)
+    if not finite.all():
+        return f"{int(h.size - np.count_nonzero(finite))} heights are not finite"
+    hmax = float(np.abs(h).max()) if h.size else 0.0
+    if hmax > MAX_ABS_HEIGHT:
+        return f"height {hmax:.3g} m is beyond the +-{MAX_ABS_HEIGHT:g} m a terrain can have"
+    mmax = int(block.material.max()) if block.material.size else 0
+    if mmax >= MATERIAL_COUNT:
+        return f"material id {mmax} is not in the material table (0..{MATERIAL_COUNT - 1})"
+    if not normals:
+        return None
+    n = block.normal
+    length2 = np.einsum("...i,...i->...", n, n)
+    off = np.abs(length2 - 1.0)
+    if not (off <= 2 * NORMAL_TOLERANCE).all():  # |len^2 - 1| ~ 2 |len - 1|
+        i = int(np.argmax(np.where(np.isfinite(off), off, np.inf)))
+        return f"normal {i} has length {float(np.sqrt(length2.flat[i])):.3g}, not 1"
+    return None

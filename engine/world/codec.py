@@ -21,7 +21,7 @@ import zlib
 
 import numpy as np
 
-from .block import BlockData
+from .block import BlockData, value_problem
 
 __all__ = [
     "CODECS",
@@ -119,8 +119,9 @@ def encode_block(block: BlockData, codec: str = DEFAULT_CODEC, level: int = _ZLI
     """Encode one block into a self-describing compressed blob."""
     n = block.size
     h = block.height
-    if not np.isfinite(h).all():
-        raise BlobError(f"block {block.id}: heights are not finite; refusing to store them")
+    why = value_problem(block, normals=False)
+    if why is not None:
+        raise BlobError(f"block {block.id}: {why}; refusing to store it")
     if codec == "q16":
         hmin = float(h.min())
         span = float(h.max()) - hmin

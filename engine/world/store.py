@@ -4,7 +4,10 @@ Layout (SQLite, WAL journal):
 
 * ``meta(key TEXT PRIMARY KEY, value TEXT)`` -- the header: ``format_version``, ``size``
   (vertices per side), ``block_size``, ``seed``, ``codec``, ``base_height``, ``recipe`` (JSON),
-  and free keys (``worldgen_complete``, ...).
+  ``header_crc`` (crc32 of those seven values, see `header_checksum`), and free keys
+  (``worldgen_complete``, ...). A store written before ``header_crc`` existed opens with
+  `WorldStore.header_state` "unchecked"; one whose header no longer matches its checksum is
+  refused (`verify` opens it anyway, to report it).
 * ``blocks(id INTEGER PRIMARY KEY, bx, bz, crc, data BLOB)`` with ``id = bz * nb + bx``.
 
 Every write is one SQLite transaction (a batch of blocks commits together or not at all), so
@@ -13,30 +16,60 @@ inside the blob; a failing block raises `CorruptBlockError` naming the block and
 returned as data. A block that was never written reads as `None` (the `Terrain` API fills it
 with the flat base height) -- unless the store is marked complete (``worldgen_complete``):
 then a missing block is damage and raises `CorruptBlockError` too. SQLite errors while
-reading a block (a truncated or overwritten file) are reported the same way. Connections are
-per thread: readers in other threads (the `TerrainView` loader) read while one writer writes.
+reading a block (a truncated or overwritten file) are reported the same way, and so is a
+block whose values are absurd (`block.value_problem`: heights beyond 100 km, material ids
+outside the material table, normals not unit length).
+
+Opening never trusts the header: a file is identified through a read-only connection (a
+foreign SQLite file is refused before anything is written to it), and the header is checked
+against what the file holds (block ids inside the world, the block size inside the blobs, the
+recipe's size). Read-only connections use ``immutable=1`` where the folder is not writable
+(WAL needs a ``-shm`` file beside the store otherwise). Connections are per thread: readers in
+other threads (the `TerrainView` loader) read while one writer writes.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
 import sqlite3
 import threading
+import zlib
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .block import BlockData, CorruptBlockError, StoreFormatError, StoreWriteError
-from .codec import CODECS, DEFAULT_CODEC, BlobError, checksum, decode_block, encode_block
+from .block import BlockData, CorruptBlockError, StoreFormatError, StoreWriteError, value_problem
+from .codec import _HEAD, _MAGIC, CODECS, DEFAULT_CODEC, BlobError, checksum, decode_block, \
+    encode_block
 
-__all__ = ["FORMAT_VERSION", "StoreHeader", "WorldStore"]
+__all__ = ["FORMAT_VERSION", "StoreHeader", "WorldStore", "header_checksum", "readonly_uri"]
 
 FORMAT_VERSION = 1
 _PAGE_SIZE = 32768
 MAX_WORLD_SIZE = (1 << 24) + 1  # vertices per side
 MAX_REPORTED_MISSING = 1000  # `verify` names this many missing blocks, then counts the rest
+HEADER_KEYS = ("format_version", "size", "block_size", "seed", "codec", "base_height", "recipe")
+
+
+def header_checksum(meta: dict[str, str]) -> int:
+    """crc32 of the header values as stored (text), in `HEADER_KEYS` order."""
+    text = "\n".join(f"{k}={meta.get(k, '')}" for k in HEADER_KEYS)
+    return zlib.crc32(text.encode("utf-8", "surrogatepass"))
+
+
+def readonly_uri(path: Path) -> str:
+    """A SQLite URI opening `path` read-only; ``immutable=1`` where its folder is not writable.
+
+    A WAL store needs its ``-shm`` file, which a reader cannot create in a read-only folder;
+    immutable skips it (and a ``-wal`` left there, which only a crashed writer leaves).
+    """
+    uri = path.absolute().as_uri() + "?mode=ro"
+    if not os.access(path.parent if str(path.parent) else Path("."), os.W_OK):
+        uri += "&immutable=1"
+    return uri
 
 
 @dataclass(slots=True, frozen=True)
@@ -82,6 +115,7 @@ class WorldStore:
         self._conns: list[sqlite3.Connection] = []
         self._closed = False
         self._complete: bool | None = None
+        self.header_state = "ok"  # "unchecked": no header checksum; "mismatch": see `open`
 
     # -- opening -------------------------------------------------------------------------
     @classmethod
@@ -106,7 +140,17 @@ class WorldStore:
             for suffix in ("", "-wal", "-shm"):
                 Path(str(path) + suffix).unlink(missing_ok=True)
         store = cls(path, header)
-        con = store._conn()
+        try:
+            store._create_tables(header)
+        except sqlite3.Error as exc:
+            store.close()
+            for suffix in ("", "-wal", "-shm"):
+                Path(str(path) + suffix).unlink(missing_ok=True)
+            raise StoreWriteError(f"{path}: cannot create the store: {exc}") from exc
+        return store
+
+    def _create_tables(self, header: StoreHeader) -> None:
+        con = self._conn()
         with con:
             con.execute("CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL)")
             con.execute(
@@ -115,25 +159,30 @@ class WorldStore:
             )
             rows = {
                 "format_version": str(FORMAT_VERSION),
-                "size": str(size),
-                "block_size": str(block_size),
-                "seed": str(seed),
-                "codec": codec,
-                "base_height": repr(float(base_height)),
+                "size": str(header.size),
+                "block_size": str(header.block_size),
+                "seed": str(header.seed),
+                "codec": header.codec,
+                "base_height": repr(float(header.base_height)),
                 "recipe": json.dumps(header.recipe, sort_keys=True),
             }
+            rows["header_crc"] = str(header_checksum(rows))
             con.executemany("INSERT INTO meta VALUES (?, ?)", rows.items())
-        return store
 
     @classmethod
-    def open(cls, path: str | Path, readonly: bool = False) -> WorldStore:
-        """Open an existing store; `StoreFormatError` if it is missing or not a world store."""
+    def open(cls, path: str | Path, readonly: bool = False,
+             check_header: bool = True) -> WorldStore:
+        """Open an existing store; `StoreFormatError` if it is missing or not a world store.
+
+        The header is checked against the file before anything is trusted (see the module
+        docstring); a header that fails its checksum is refused unless `check_header` is False
+        (then `header_state` says "mismatch", for `verify` to report).
+        """
         path = Path(path)
         if not path.is_file():
             raise StoreFormatError(f"{path}: no such world store")
-        store = cls(path, StoreHeader(size=1), readonly)
+        meta, facts = _identify(path)
         try:
-            meta = dict(store._conn().execute("SELECT key, value FROM meta"))
             header = StoreHeader(
                 size=int(meta["size"]),
                 block_size=int(meta["block_size"]),
@@ -143,20 +192,28 @@ class WorldStore:
                 recipe=json.loads(meta["recipe"]),
                 format_version=int(meta["format_version"]),
             )
-        except (sqlite3.DatabaseError, KeyError, ValueError, TypeError, RecursionError) as exc:
-            store.close()
-            raise StoreFormatError(f"{path}: not a terra world store ({exc})") from exc
+        except (KeyError, ValueError, TypeError, RecursionError) as exc:
+            raise StoreFormatError(f"{path}: not a terra world store ({exc!r})") from exc
         if not isinstance(header.recipe, dict) or not math.isfinite(header.base_height):
-            store.close()
             raise StoreFormatError(f"{path}: not a terra world store (bad recipe or base height)")
         if header.format_version > FORMAT_VERSION:
-            store.close()
             raise StoreFormatError(
                 f"{path}: format version {header.format_version} is newer than this"
                 f" program's {FORMAT_VERSION}"
             )
-        header.validate()
-        store.header = header
+        try:
+            header.validate()
+        except StoreFormatError as exc:
+            raise StoreFormatError(f"{path}: {exc}") from None
+        _check_against_file(path, header, facts)
+        state = "unchecked"
+        if "header_crc" in meta:
+            state = "ok" if meta["header_crc"] == str(header_checksum(meta)) else "mismatch"
+        if state == "mismatch" and check_header:
+            raise StoreFormatError(f"{path}: header does not match its checksum (edited after "
+                                   "it was written); `terra verify` reports it")
+        store = cls(path, header, readonly)
+        store.header_state = state
         return store
 
     def _conn(self) -> sqlite3.Connection:
@@ -167,9 +224,8 @@ class WorldStore:
         if self._closed:
             raise StoreFormatError(f"{self.path}: store is closed")
         if self.readonly:
-            con = sqlite3.connect(
-                f"file:{self.path}?mode=ro", uri=True, timeout=30, check_same_thread=False
-            )
+            con = sqlite3.connect(readonly_uri(self.path), uri=True, timeout=30,
+                                  check_same_thread=False)
         else:
             con = sqlite3.connect(self.path, timeout=30, check_same_thread=False)
             con.execute(f"PRAGMA page_size={_PAGE_SIZE}")
@@ -239,9 +295,13 @@ class WorldStore:
         if blob is None:
             return None
         try:
-            return decode_block(blob, expect=(bx, bz), expect_size=self.header.block_size)
+            block = decode_block(blob, expect=(bx, bz), expect_size=self.header.block_size)
         except BlobError as exc:
             raise CorruptBlockError(str(self.path), (bx, bz), str(exc)) from exc
+        why = value_problem(block)
+        if why is not None:
+            raise CorruptBlockError(str(self.path), (bx, bz), why)
+        return block
 
     def encode(self, block: BlockData) -> bytes:
         """Encode a block with this store's codec (usable from worker processes too)."""
@@ -297,6 +357,21 @@ class WorldStore:
     def block_ids(self) -> set[tuple[int, int]]:
         """Ids of every written block."""
         return {(bx, bz) for bx, bz in self._conn().execute("SELECT bx, bz FROM blocks")}
+
+    def intact_block_ids(self) -> tuple[set[tuple[int, int]], set[tuple[int, int]]]:
+        """(ids of blocks whose blob matches its checksum, ids of those that do not)."""
+        good: set[tuple[int, int]] = set()
+        bad: set[tuple[int, int]] = set()
+        nb = self.header.blocks_per_side
+        try:
+            for bid, bx, bz, crc, blob in self._conn().execute(
+                    "SELECT id, bx, bz, crc, data FROM blocks"):
+                ok = (isinstance(blob, bytes) and isinstance(crc, int) and bid == bz * nb + bx
+                      and checksum(blob) == crc)
+                (good if ok else bad).add((bx, bz))
+        except sqlite3.DatabaseError as exc:
+            raise StoreFormatError(f"{self.path}: cannot read blocks ({exc})") from exc
+        return good, bad
 
     def verify(self) -> list[tuple[tuple[int, int], str]]:
         """Check every block; return `[(block id, why)]` for the damaged ones.
@@ -381,3 +456,51 @@ class WorldStore:
         """Block indices covering vertex range [lo, hi) along one axis."""
         bs = self.header.block_size
         return range(lo // bs, math.ceil(hi / bs))
+
+
+def _identify(path: Path) -> tuple[dict[str, str], tuple[int, ...]]:
+    """Read the header and the block table's extent through a read-only connection.
+
+    Returns (meta, (rows, min bx, max bx, min bz, max bz, block size of the first blob or -1)).
+    Nothing is written: a foreign SQLite file stays exactly as it was.
+    """
+    try:
+        con = sqlite3.connect(readonly_uri(path), uri=True, timeout=30)
+    except sqlite3.Error as exc:
+        raise StoreFormatError(f"{path}: not a terra world store ({exc})") from exc
+    try:
+        meta = {str(k): str(v) for k, v in con.execute("SELECT key, value FROM meta")}
+        rows, lo_x, hi_x, lo_z, hi_z = con.execute(
+            "SELECT COUNT(*), MIN(bx), MAX(bx), MIN(bz), MAX(bz) FROM blocks").fetchone()
+        head = con.execute("SELECT substr(data, 1, ?) FROM blocks LIMIT 1",
+                           (_HEAD.size,)).fetchone()
+    except sqlite3.DatabaseError as exc:
+        raise StoreFormatError(f"{path}: not a terra world store ({exc})") from exc
+    finally:
+        con.close()
+    n = -1
+    if head is not None and isinstance(head[0], bytes) and len(head[0]) == _HEAD.size:
+        magic, _cid, _level, n_blob, *_ = _HEAD.unpack(head[0])
+        n = n_blob if magic == _MAGIC else -1
+    ext = [v if isinstance(v, int) else 0 for v in (lo_x, hi_x, lo_z, hi_z)]
+    return meta, (int(rows), *ext, n)
+
+
+def _check_against_file(path: Path, header: StoreHeader, facts: tuple[int, ...]) -> None:
+    """Refuse a header that disagrees with the blocks the file holds, naming the field."""
+    rows, lo_x, hi_x, lo_z, hi_z, n_blob = facts
+    nb = header.blocks_per_side
+    if rows > nb * nb or min(lo_x, lo_z) < 0 or max(hi_x, hi_z) >= nb:
+        raise StoreFormatError(
+            f"{path}: header field 'size' ({header.size}) with block size {header.block_size} "
+            f"makes {nb}x{nb} blocks, but the file holds {rows} blocks up to "
+            f"({hi_x}, {hi_z})")
+    if n_blob not in (-1, header.block_size):
+        raise StoreFormatError(
+            f"{path}: header field 'block_size' ({header.block_size}) disagrees with the "
+            f"stored blocks, which are {n_blob}x{n_blob} vertices")
+    recipe_size = header.recipe.get("size")
+    if isinstance(recipe_size, int) and recipe_size != header.size:
+        raise StoreFormatError(
+            f"{path}: header field 'size' ({header.size}) disagrees with the recipe's size "
+            f"({recipe_size})")
