@@ -115,10 +115,14 @@ class SphSolver:
         self.domain = domain
         self.origin = np.asarray(domain.lo, np.float64)
         self.cell = np.array([params.h] * 3)  # cell edges x, y, z [m]
-        self.dims = np.maximum(1, np.ceil(domain.size() / self.cell - 1e-9)).astype(np.int64)
-        self.ncells = padded_cells(self.dims)
         if not (domain.size() > 0).all():
             raise TerraError(f"SPH domain must have a positive size, got lo={domain.lo} hi={domain.hi}")
+        cells = np.maximum(1.0, np.ceil(domain.size() / self.cell - 1e-9))
+        if not (np.isfinite(cells).all() and float(np.prod(cells)) <= 1 << 28):  # before int64
+            raise TerraError(f"SPH domain lo={domain.lo} hi={domain.hi} makes a grid of more "
+                             f"than {1 << 28} cells; shrink the domain or raise dx")
+        self.dims = cells.astype(np.int64)
+        self.ncells = padded_cells(self.dims)
         if self.ncells * (1 if self.sorted else cap) > 1 << 28 or cap < 1:
             raise TerraError(
                 f"SPH grid of {self.dims.tolist()} cells (cap {cap}) is too large or the cap is "

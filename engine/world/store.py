@@ -490,15 +490,15 @@ def _check_against_file(path: Path, header: StoreHeader, facts: tuple[int, ...])
     """Refuse a header that disagrees with the blocks the file holds, naming the field."""
     rows, lo_x, hi_x, lo_z, hi_z, n_blob = facts
     nb = header.blocks_per_side
+    if n_blob not in (-1, header.block_size):
+        raise StoreFormatError(
+            f"{path}: header field 'block_size' ({header.block_size}) disagrees with the "
+            f"stored blocks, which are {n_blob}x{n_blob} vertices")
     if rows > nb * nb or min(lo_x, lo_z) < 0 or max(hi_x, hi_z) >= nb:
         raise StoreFormatError(
             f"{path}: header field 'size' ({header.size}) with block size {header.block_size} "
             f"makes {nb}x{nb} blocks, but the file holds {rows} blocks up to "
             f"({hi_x}, {hi_z})")
-    if n_blob not in (-1, header.block_size):
-        raise StoreFormatError(
-            f"{path}: header field 'block_size' ({header.block_size}) disagrees with the "
-            f"stored blocks, which are {n_blob}x{n_blob} vertices")
     recipe_size = header.recipe.get("size")
     if isinstance(recipe_size, int) and recipe_size != header.size:
         raise StoreFormatError(

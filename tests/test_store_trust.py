@@ -1,0 +1,236 @@
+"""World stores are checked before they are trusted: a header against the file and its
+checksum, decoded blocks against physical bounds, overwrite and resume against damage, and
+read-only opening that writes nothing."""
+
+from __future__ import annotations
+
+import shutil
+import sqlite3
+import zlib
+
+import numpy as np
+import pytest
+
+from engine.terrain.materials import Material
+from engine.terrain.placement import default_recipe
+from engine.world import CorruptBlockError, StoreFormatError, WorldStore
+from engine.world import codec as codec_mod
+from engine.world.block import MATERIAL_COUNT, BlockData, filled_block, value_problem
+from engine.world.codec import _HEAD, _MAGIC, CODECS, BlobError, checksum, encode_block
+from engine.world.tiled_gen import generate_into_store
+from game.cli import main
+
+SIZE, BS = 65, 16  # 5 x 5 blocks of a real recipe with lakes and a river
+
+
+@pytest.fixture(scope="module")
+def world(tmp_path_factory):
+    """A small generated world whose recipe has lakes and a river (so cameras read it all)."""
+    recipe = default_recipe(SIZE, 1)
+    path = tmp_path_factory.mktemp("trust") / "w.terra"
+    generate_into_store(path, SIZE, recipe=recipe, seed=1, block_size=BS, tile_blocks=2,
+                        workers=1, progress=False)
+    return path
+
+
+@pytest.fixture
+def copy(world, tmp_path):
+    path = tmp_path / "w.terra"
+    shutil.copy(world, path)
+    return path
+
+
+def _edit_meta(path, drop_crc: bool = False, **values) -> None:
+    con = sqlite3.connect(path)
+    con.executemany("UPDATE meta SET value = ? WHERE key = ?",
+                    [(str(v), k) for k, v in values.items()])
+    if drop_crc:  # what a store from before header checksums looks like
+        con.execute("DELETE FROM meta WHERE key = 'header_crc'")
+    con.commit()
+    con.close()
+
+
+def _put_blob(path, bx: int, bz: int, blob: bytes, nb: int = 5) -> None:
+    """Store `blob` as block (bx, bz) with a valid checksum (content damage, not bit rot)."""
+    con = sqlite3.connect(path)
+    con.execute("UPDATE blocks SET data = ?, crc = ? WHERE id = ?",
+                (blob, checksum(blob), bz * nb + bx))
+    con.commit()
+    con.close()
+
+
+def _absurd_blob(block: BlockData, codec: str, monkeypatch) -> bytes:
+    """Encode a block the encoder would refuse (its value checks switched off)."""
+    with monkeypatch.context() as m:
+        m.setattr(codec_mod, "value_problem", lambda *a, **k: None)
+        return encode_block(block, codec)
+
+
+def _one_error_line(capsys, command: str) -> str:
+    err = capsys.readouterr().err
+    assert err.startswith(f"terra {command}: error:") and err.count("\n") == 1, err
+    return err
+
+
+# -- 1. the header against the file and memory ---------------------------------------------
+def test_huge_world_header_is_refused_before_allocating(tmp_path, capsys):
+    """A valid header claiming 2^24+1 vertices: the lakes' dense map would be 256 TiB."""
+    n = (1 << 24) + 1
+    recipe = default_recipe(SIZE, 1).to_dict() | {"size": n}
+    path = tmp_path / "huge.terra"
+    WorldStore.create(path, size=n, block_size=256, seed=1, recipe=recipe).close()
+    assert main(["cameras", "--world", str(path)]) == 2
+    err = _one_error_line(capsys, "cameras")
+    assert str(path) in err and "header field 'size' (16777217)" in err and "GiB" in err
+
+
+def test_old_store_with_an_edited_size_is_refused_naming_the_field(copy, capsys):
+    _edit_meta(copy, drop_crc=True, size=(1 << 24) + 1)
+    with pytest.raises(StoreFormatError, match=r"header field 'size' \(16777217\) disagrees "
+                                               r"with the recipe's size \(65\)"):
+        WorldStore.open(copy, readonly=True)
+    assert main(["cameras", "--world", str(copy)]) == 2
+    assert "header field 'size'" in _one_error_line(capsys, "cameras")
+
+
+def test_size_smaller_than_the_stored_blocks_is_refused(copy):
+    con = sqlite3.connect(copy)  # an old store with no recipe size to compare with
+    con.execute("UPDATE meta SET value = '{}' WHERE key = 'recipe'")
+    con.commit()
+    con.close()
+    _edit_meta(copy, drop_crc=True, size=33)  # 3 x 3 blocks, the file holds 5 x 5
+    with pytest.raises(StoreFormatError, match=r"header field 'size' \(33\).*makes 3x3 blocks, "
+                                               r"but the file holds 25 blocks up to \(4, 4\)"):
+        WorldStore.open(copy, readonly=True)
+
+
+def test_block_size_disagreeing_with_the_blobs_is_refused(copy):
+    _edit_meta(copy, drop_crc=True, block_size=32)
+    with pytest.raises(StoreFormatError, match=r"header field 'block_size' \(32\) disagrees "
+                                               r"with the stored blocks, which are 16x16"):
+        WorldStore.open(copy, readonly=True)
+
+
+def test_ring_of_huge_blocks_is_refused_before_allocating(tmp_path, monkeypatch):
+    import game.scene
+
+    monkeypatch.setattr(game.scene, "require_memory", _refuse_over(64 << 20))
+    path = tmp_path / "big-blocks.terra"
+    WorldStore.create(path, size=16385, block_size=8192).close()
+    from engine.errors import TerraError
+
+    with pytest.raises(TerraError, match=r"header field 'block_size' \(8192\): the streamed "
+                                         "ring"):
+        game.scene.build_app(0, {"world": str(path)}, gl=None, script=None,
+                             use_entry_points=False)
+
+
+def _refuse_over(limit: int):
+    from engine.errors import TerraError
+
+    def check(nbytes: float, what: str) -> None:
+        if nbytes > limit:
+            raise TerraError(f"{what} needs about {nbytes / 2**30:.1f} GiB of memory")
+    return check
+
+
+# -- header checksum ------------------------------------------------------------------------
+def test_new_stores_have_a_checked_header(copy):
+    with WorldStore.open(copy, readonly=True) as s:
+        assert s.header_state == "ok"
+
+
+def test_tampered_header_is_refused_and_verify_reports_it(copy, capsys):
+    _edit_meta(copy, seed=2)
+    with pytest.raises(StoreFormatError, match="header does not match its checksum"):
+        WorldStore.open(copy, readonly=True)
+    assert main(["cameras", "--world", str(copy)]) == 2
+    assert "header does not match its checksum" in _one_error_line(capsys, "cameras")
+    assert main(["verify", str(copy)]) == 1
+    out = capsys.readouterr()
+    assert "damaged: header: seed, size or another header value was changed" in out.out
+    assert "header tampered" in out.err
+
+
+def test_store_without_header_checksum_is_reported_unchecked(copy, capsys):
+    _edit_meta(copy, drop_crc=True)
+    assert main(["verify", str(copy)]) == 0
+    assert "header unchecked" in capsys.readouterr().out
+
+
+# -- 2. decoded blocks within bounds --------------------------------------------------------
+def _huge_height_blob(bx: int, bz: int, n: int = BS) -> bytes:
+    """A q16 block whose heights are all 3e38 (finite float32; hstep 0)."""
+    payload = zlib.compress(bytes(n * n * 5))
+    return _HEAD.pack(_MAGIC, CODECS["q16"], 4, n, bx, bz, 3e38, 0.0) + payload
+
+
+def test_huge_heights_are_damage_naming_the_block(copy, capsys):
+    _put_blob(copy, 2, 1, _huge_height_blob(2, 1))
+    with WorldStore.open(copy, readonly=True) as s:
+        with pytest.raises(CorruptBlockError, match=r"block \(2, 1\): height 3e\+38 m is beyond"):
+            s.read_block(2, 1)
+    assert main(["cameras", "--world", str(copy)]) == 2
+    err = _one_error_line(capsys, "cameras")
+    assert "damaged world store" in err and "block (2, 1)" in err
+
+
+@pytest.mark.parametrize("codec", ["q16", "f32"])
+def test_material_outside_the_table_is_damage(copy, codec, monkeypatch, capsys):
+    if codec == "f32":
+        _edit_meta(copy, drop_crc=True, codec="f32")
+    block = filled_block(3, 0, BS, 5.0, material=255)
+    _put_blob(copy, 3, 0, _absurd_blob(block, codec, monkeypatch))
+    with WorldStore.open(copy, readonly=True) as s:
+        with pytest.raises(CorruptBlockError, match=r"block \(3, 0\): material id 255"):
+            s.read_block(3, 0)
+    assert main(["verify", str(copy)]) == 1
+    out = capsys.readouterr()
+    assert "damaged: " in out.out and "block (3, 0): material id 255" in out.out
+
+
+def test_verify_lists_each_absurd_block(copy, monkeypatch, capsys):
+    _put_blob(copy, 0, 0, _huge_height_blob(0, 0))
+    _put_blob(copy, 4, 4, _absurd_blob(filled_block(4, 4, BS, 1e30), "f32", monkeypatch))
+    _put_blob(copy, 1, 0, _absurd_blob(filled_block(1, 0, BS, material=200), "q16", monkeypatch))
+    assert main(["verify", str(copy)]) == 1
+    out = capsys.readouterr()
+    assert out.out.count("damaged: ") == 3
+    for bid in ("(0, 0)", "(4, 4)", "(1, 0)"):
+        assert f"block {bid}" in out.out
+    assert "3 of 25 blocks damaged" in out.err
+
+
+def test_value_problem_names_each_kind():
+    ok = filled_block(0, 0, 8, 10.0, material=int(max(Material)))
+    assert value_problem(ok) is None
+    assert MATERIAL_COUNT == len(Material)
+    zero = filled_block(0, 0, 8)
+    zero.normal[2, 3] = 0.0
+    assert "normal 19 has length 0" in value_problem(zero)
+    nan = filled_block(0, 0, 8)
+    nan.normal[0, 0] = np.nan
+    assert "normal 0" in value_problem(nan)
+    assert "beyond" in value_problem(filled_block(0, 0, 8, -2e5))
+    inf = filled_block(0, 0, 8)
+    inf.height[1, 1] = np.inf
+    assert "1 heights are not finite" in value_problem(inf)
+
+
+def test_encoder_refuses_absurd_values():
+    with pytest.raises(BlobError, match=r"block \(0, 0\): material id 9"):
+        encode_block(filled_block(0, 0, 8, material=9))
+    with pytest.raises(BlobError, match="beyond"):
+        encode_block(filled_block(0, 0, 8, 3e38))
+
+
+def test_sph_grid_of_a_huge_domain_is_a_clean_error(cl_device):
+    """Heights of +-3e38 made the SPH grid's cell count overflow int64 (an OverflowError)."""
+    from engine.errors import TerraError
+    from engine.sph.params import SphParams
+    from engine.sph.setup import Box
+    from engine.sph.solver import SphSolver
+
+    box = Box((0.0, -3e38, 0.0), (10.0, 3e38, 10.0))
+    with pytest.raises(TerraError, match="shrink the domain"):
+        SphSolver(cl_device, SphParams(), np.array([[5.0, 0.0, 5.0]]), box)
