@@ -42,8 +42,16 @@ from pathlib import Path
 from typing import Any
 
 from .block import BlockData, CorruptBlockError, StoreFormatError, StoreWriteError, value_problem
-from .codec import _HEAD, _MAGIC, CODECS, DEFAULT_CODEC, BlobError, checksum, decode_block, \
-    encode_block
+from .codec import (
+    _HEAD,
+    _MAGIC,
+    CODECS,
+    DEFAULT_CODEC,
+    BlobError,
+    checksum,
+    decode_block,
+    encode_block,
+)
 
 __all__ = ["FORMAT_VERSION", "StoreHeader", "WorldStore", "header_checksum", "readonly_uri"]
 
