@@ -234,3 +234,110 @@ def test_sph_grid_of_a_huge_domain_is_a_clean_error(cl_device):
     box = Box((0.0, -3e38, 0.0), (10.0, 3e38, 10.0))
     with pytest.raises(TerraError, match="shrink the domain"):
         SphSolver(cl_device, SphParams(), np.array([[5.0, 0.0, 5.0]]), box)
+
+
+# -- 5. --overwrite replaces only a world store, and only once the new one is complete ------
+def _fake_gen(path, **kw):
+    from tests.world_fakes import fake_tile
+
+    kw = {"recipe": {"seed": 3}, "seed": 3, "block_size": 32, "tile_blocks": 1, "workers": 1,
+          "tile_fn": fake_tile, "progress": False} | kw
+    return generate_into_store(path, 100, **kw)
+
+
+def _listing(folder) -> list[str]:
+    """Files in `folder`, but SQLite's -wal/-shm beside a store (a reader may leave them)."""
+    return sorted(p.name for p in folder.iterdir() if not p.name.endswith(("-wal", "-shm")))
+
+
+@pytest.mark.parametrize("content", [b"# notes\nkeep me\n", b"SQLite format 3\x00" + bytes(80)])
+def test_overwrite_refuses_a_file_that_is_no_world_store(tmp_path, capsys, content):
+    victim = tmp_path / "victim.md"
+    victim.write_bytes(content)
+    rc = main(["worldgen", "--size", "65", "--out", str(victim), "--overwrite", "--workers", "1",
+               "--block-size", "32", "--no-progress"])
+    err = _one_error_line(capsys, "worldgen")
+    assert rc == 2 and "victim.md: exists and is not a terra world store" in err
+    assert victim.read_bytes() == content
+    assert _listing(tmp_path) == ["victim.md"]
+
+
+def test_overwrite_refuses_a_foreign_sqlite_database(tmp_path):
+    db = tmp_path / "app.db"
+    con = sqlite3.connect(db)
+    con.execute("CREATE TABLE users(name TEXT)")
+    con.commit()
+    con.close()
+    before = db.read_bytes()
+    with pytest.raises(StoreFormatError, match="no such table: meta"):
+        _fake_gen(db, overwrite=True)
+    assert db.read_bytes() == before
+
+
+def test_overwrite_of_an_empty_file_makes_a_store(tmp_path):
+    path = tmp_path / "w.terra"
+    path.touch()
+    _fake_gen(path, overwrite=True)
+    with WorldStore.open(path, readonly=True) as s:
+        assert s.complete and s.verify() == []
+
+
+def test_failed_overwrite_keeps_the_old_store(tmp_path, monkeypatch):
+    """The new world is built beside the old one; an error mid-generation leaves it as it was."""
+    from engine.world.block import StoreWriteError
+    from tests.world_fakes import fake_tile
+
+    path = tmp_path / "w.terra"
+    _fake_gen(path)
+    before = path.read_bytes()
+    calls = [0]
+    original = WorldStore.write_blobs
+
+    def full_after_two(self, blobs, meta=None):
+        calls[0] += 1
+        if calls[0] > 2:
+            raise StoreWriteError(f"{self.path}: cannot write: database or disk is full")
+        return original(self, blobs, meta)
+
+    monkeypatch.setattr(WorldStore, "write_blobs", full_after_two)
+    with pytest.raises(StoreWriteError, match="disk is full"):
+        _fake_gen(path, overwrite=True, seed=4, recipe={"seed": 4})
+    assert path.read_bytes() == before and _listing(tmp_path) == ["w.terra", "w.terra.lock"]
+    monkeypatch.setattr(WorldStore, "write_blobs", original)
+
+    def boom(recipe, x0, z0, w, h):
+        if x0 > 0:
+            raise RuntimeError("generator failed")
+        return fake_tile(recipe, x0, z0, w, h)
+
+    with pytest.raises(RuntimeError, match="generator failed"):
+        _fake_gen(path, overwrite=True, seed=4, recipe={"seed": 4}, tile_fn=boom)
+    assert path.read_bytes() == before and _listing(tmp_path) == ["w.terra", "w.terra.lock"]
+    _fake_gen(path, overwrite=True, seed=4, recipe={"seed": 4})
+    with WorldStore.open(path, readonly=True) as s:
+        assert s.header.seed == 4 and s.complete and s.verify() == []
+
+
+# -- 4. resume checks each stored block's checksum before skipping its tile -----------------
+def test_resume_regenerates_a_block_that_fails_its_checksum(tmp_path, capsys):
+    path = tmp_path / "w.terra"
+    args = ["worldgen", "--size", "65", "--out", str(path), "--workers", "1", "--block-size",
+            "32", "--tile-blocks", "2", "--no-progress"]
+    assert main(args) == 0
+    capsys.readouterr()
+    with WorldStore.open(path, readonly=True) as s:
+        good = s.read_blob(2, 1)
+    con = sqlite3.connect(path)  # flip one byte of block (2, 1): its checksum fails
+    blob = bytearray(good)
+    blob[60] ^= 0xFF
+    con.execute("UPDATE blocks SET data = ? WHERE id = ?", (bytes(blob), 1 * 3 + 2))
+    con.commit()
+    con.close()
+    assert main(["verify", str(path)]) == 1
+    capsys.readouterr()
+    assert main(args) == 0
+    out = capsys.readouterr()
+    assert "1 damaged block(s) fail their checksum and are regenerated: (2, 1)" in out.err
+    assert "1 tiles generated (3 already done, 1 damaged blocks regenerated)" in out.out
+    with WorldStore.open(path, readonly=True) as s:
+        assert s.verify() == [] and s.read_blob(2, 1) == good

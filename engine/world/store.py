@@ -53,7 +53,8 @@ from .codec import (
     encode_block,
 )
 
-__all__ = ["FORMAT_VERSION", "StoreHeader", "WorldStore", "header_checksum", "readonly_uri"]
+__all__ = ["FORMAT_VERSION", "StoreHeader", "WorldStore", "header_checksum", "identify_problem",
+           "readonly_uri"]
 
 FORMAT_VERSION = 1
 _PAGE_SIZE = 32768
@@ -464,6 +465,16 @@ class WorldStore:
         """Block indices covering vertex range [lo, hi) along one axis."""
         bs = self.header.block_size
         return range(lo // bs, math.ceil(hi / bs))
+
+
+def identify_problem(path: Path) -> str | None:
+    """Why `path` is not a terra world store (None if it is one), read without writing."""
+    try:
+        meta, _ = _identify(path)
+    except StoreFormatError as exc:
+        return str(exc).removeprefix(f"{path}: not a terra world store ").strip("()")
+    missing = [k for k in HEADER_KEYS if k not in meta]
+    return f"its header lacks {', '.join(missing)}" if missing else None
 
 
 def _identify(path: Path) -> tuple[dict[str, str], tuple[int, ...]]:

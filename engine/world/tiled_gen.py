@@ -20,6 +20,7 @@ import multiprocessing as mp
 import os
 import signal
 import sys
+import tempfile
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -36,7 +37,7 @@ from .block import BlockData, StoreFormatError
 from .codec import encode_block
 from .lock import WriterLock
 from .progress import ProgressBar
-from .store import WorldStore
+from .store import WorldStore, identify_problem
 
 __all__ = ["GenResult", "generate_into_store", "tile_task", "recipe_dict"]
 
@@ -48,13 +49,15 @@ DIST_EXTRA = "pip install 'terra[dist]' (or make bench)"
 
 @dataclass(slots=True)
 class GenResult:
-    """What a worldgen run did: tiles generated now, tiles found done, seconds, file size."""
+    """What a worldgen run did: tiles generated now, tiles found done, seconds, file size,
+    and how many stored blocks failed their checksum and were regenerated."""
 
     tiles_total: int
     tiles_done_before: int
     tiles_generated: int
     seconds: float
     file_bytes: int
+    blocks_repaired: int = 0
 
 
 def recipe_dict(recipe: Any) -> dict[str, Any]:
@@ -155,6 +158,7 @@ def generate_into_store(
     scheduler: str | None = None,
     tile_fn: TileFn | None = None,
     overwrite: bool = False,
+    staging: str | Path | None = None,
     progress: bool = True,
     on_tile: Callable[[int, int], None] | None = None,
     connect_timeout: float = 30.0,
@@ -163,9 +167,16 @@ def generate_into_store(
 
     `workers` = local processes (default: CPU count; 1 runs in this process); `scheduler` = a
     Dask address instead. `on_tile(done, total)` is called after each stored tile.
+    `overwrite` replaces an existing world store (or empty file) -- anything else is refused
+    -- by building the new one beside it and renaming it over when complete, so a failure
+    keeps the old one. With `staging`, the world is built (and resumed) in that file and
+    renamed onto `out` when complete. A stored block whose checksum fails is regenerated.
     """
     t0 = time.monotonic()
     out = Path(out)
+    replace = overwrite and out.exists()
+    if replace:
+        _check_replaceable(out)
     rdict = recipe_dict(recipe)
     client = _dask_client(scheduler, connect_timeout) if scheduler else None
     try:
@@ -174,51 +185,107 @@ def generate_into_store(
         if client is not None:
             client.close()
         raise
+    fresh = staging is None and replace
+    target = _fresh_name(out) if fresh else Path(staging) if staging is not None else out
     try:
-        store = _open_or_create(out, size, block_size, seed, rdict, codec, overwrite)
+        store = _open_or_create(target, size, block_size, seed, rdict, codec,
+                                overwrite or fresh)
     except BaseException:
+        if fresh:
+            _remove_store(target)
         lock.release()
         if client is not None:
             client.close()
         raise
     try:
-        have = store.block_ids()
-        tiles = _tiles(size, block_size, tile_blocks)
-        todo = [t for t in tiles if not all(b in have for b in
-                                            _tile_blocks(t, size, block_size, tile_blocks))]
-        done_before = len(tiles) - len(todo)
-        if done_before and todo:
-            print(f"resuming: {done_before} of {len(tiles)} tiles done", file=sys.stderr)
-        bar = ProgressBar(len(tiles), "tiles", enabled=progress, start=done_before)
-        args = (tile_fn, recipe, codec, size, block_size, tile_blocks)
-        count = [done_before]
-
-        def store_tile(blobs: Blobs) -> None:
-            store.write_blobs(blobs)
-            count[0] += 1
-            bar.advance()
-            if on_tile is not None:
-                on_tile(count[0], len(tiles))
-
-        try:
-            if client is not None:
-                _run_dask(client, args, todo, store_tile)
-            elif (workers or os.cpu_count() or 1) <= 1:
-                for tx, tz in todo:
-                    store_tile(tile_task(*args, tx, tz))
-            else:
-                _run_pool(workers or os.cpu_count() or 1, args, todo, store_tile)
-        finally:
-            bar.close()
-        store.set_meta("worldgen_complete", 1)
-        store.checkpoint()
-        return GenResult(len(tiles), done_before, len(todo), time.monotonic() - t0,
-                         store.file_bytes())
+        result = _generate(store, t0, size, recipe, block_size, tile_blocks, codec, workers,
+                           client, tile_fn, progress, on_tile)
+        store.close()
+        if target != out:
+            for suffix in ("-wal", "-shm"):  # the old store's; never paired with the new file
+                Path(str(out) + suffix).unlink(missing_ok=True)
+            os.replace(target, out)
+        return result
+    except BaseException:
+        store.close()
+        if fresh:
+            _remove_store(target)
+        raise
     finally:
         store.close()
         lock.release()
         if client is not None:
             client.close()
+
+
+def _generate(store: WorldStore, t0: float, size: int, recipe: Any, block_size: int,
+              tile_blocks: int, codec: str, workers: int | None, client: Any,
+              tile_fn: TileFn | None, progress: bool,
+              on_tile: Callable[[int, int], None] | None) -> GenResult:
+    """Generate every tile not stored intact yet, then mark the store complete."""
+    have, damaged = store.intact_block_ids()
+    tiles = _tiles(size, block_size, tile_blocks)
+    todo = [t for t in tiles if not all(b in have for b in
+                                        _tile_blocks(t, size, block_size, tile_blocks))]
+    done_before = len(tiles) - len(todo)
+    if damaged:
+        names = ", ".join(str(b) for b in sorted(damaged, key=lambda b: (b[1], b[0]))[:10])
+        more = f" and {len(damaged) - 10} more" if len(damaged) > 10 else ""
+        print(f"{store.path}: {len(damaged)} damaged block(s) fail their checksum and are "
+              f"regenerated: {names}{more}", file=sys.stderr)
+    if done_before and todo:
+        print(f"resuming: {done_before} of {len(tiles)} tiles done", file=sys.stderr)
+    bar = ProgressBar(len(tiles), "tiles", enabled=progress, start=done_before)
+    args = (tile_fn, recipe, codec, size, block_size, tile_blocks)
+    count = [done_before]
+
+    def store_tile(blobs: Blobs) -> None:
+        store.write_blobs(blobs)
+        count[0] += 1
+        bar.advance()
+        if on_tile is not None:
+            on_tile(count[0], len(tiles))
+
+    try:
+        if client is not None:
+            _run_dask(client, args, todo, store_tile)
+        elif (workers or os.cpu_count() or 1) <= 1:
+            for tx, tz in todo:
+                store_tile(tile_task(*args, tx, tz))
+        else:
+            _run_pool(workers or os.cpu_count() or 1, args, todo, store_tile)
+    finally:
+        bar.close()
+    store.set_meta("worldgen_complete", 1)
+    store.checkpoint()
+    return GenResult(len(tiles), done_before, len(todo), time.monotonic() - t0,
+                     store.file_bytes(), len(damaged))
+
+
+def _check_replaceable(out: Path) -> None:
+    """Refuse to overwrite anything but a world store or an empty file (it is left as it is)."""
+    if not out.is_file():
+        raise StoreFormatError(f"{out}: exists and is not a regular file; --overwrite replaces "
+                               "only a world store")
+    if out.stat().st_size == 0:
+        return
+    why = identify_problem(out)
+    if why is not None:
+        raise StoreFormatError(f"{out}: exists and is not a terra world store ({why}); "
+                               "--overwrite replaces only a world store or an empty file, so "
+                               "it is left untouched")
+
+
+def _fresh_name(out: Path) -> Path:
+    """A new, unused file name beside `out` to build a replacement in."""
+    fd, name = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}-", suffix=".partial")
+    os.close(fd)
+    return Path(name)
+
+
+def _remove_store(path: Path) -> None:
+    for suffix in ("", "-wal", "-shm"):
+        Path(str(path) + suffix).unlink(missing_ok=True)
 
 
 def _run_pool(workers: int, args: tuple, todo: list, store_tile: Callable[[Blobs], None]) -> None:

@@ -29,7 +29,9 @@ def add_store_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--codec", choices=("q16", "f32"), default="q16",
                    help="q16: heights quantized per block (default); f32: exact heights")
     g.add_argument("--overwrite", action="store_true",
-                   help="replace an existing store instead of resuming it")
+                   help="replace an existing store (or empty file; anything else is refused) "
+                        "instead of resuming it; the old store is kept until the new one is "
+                        "complete")
 
 
 def run_to_store(recipe: Any, args: argparse.Namespace) -> int:
@@ -54,15 +56,19 @@ def run_to_store(recipe: Any, args: argparse.Namespace) -> int:
     out = {
         "out": str(args.out), "size": recipe.size, "seed": recipe.seed,
         "tiles": r.tiles_total, "tiles_resumed": r.tiles_done_before,
-        "tiles_generated": r.tiles_generated, "total_s": round(r.seconds, 3),
+        "tiles_generated": r.tiles_generated, "blocks_repaired": r.blocks_repaired,
+        "total_s": round(r.seconds, 3),
         "file_bytes": r.file_bytes, "bytes_per_vertex": round(r.file_bytes / verts, 4),
         "peak_rss_mb_one_process": round(peak, 1),
     }
     if args.json:
         print(json.dumps(out))
     else:
+        repaired = (f", {r.blocks_repaired} damaged blocks regenerated" if r.blocks_repaired
+                    else "")
         print(f"world {recipe.size}x{recipe.size} seed {recipe.seed} -> {args.out}:"
-              f" {r.tiles_generated} tiles generated ({r.tiles_done_before} already done) in"
+              f" {r.tiles_generated} tiles generated ({r.tiles_done_before} already done"
+              f"{repaired}) in"
               f" {r.seconds:.1f} s, {r.file_bytes / 1e6:.1f} MB"
               f" ({out['bytes_per_vertex']} bytes/vertex)")
     return 0
