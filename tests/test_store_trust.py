@@ -4,6 +4,7 @@ read-only opening that writes nothing."""
 
 from __future__ import annotations
 
+import os
 import shutil
 import sqlite3
 import zlib
@@ -341,3 +342,51 @@ def test_resume_regenerates_a_block_that_fails_its_checksum(tmp_path, capsys):
     assert "1 tiles generated (3 already done, 1 damaged blocks regenerated)" in out.out
     with WorldStore.open(path, readonly=True) as s:
         assert s.verify() == [] and s.read_blob(2, 1) == good
+
+
+# -- 6. identifying and reading a store writes nothing --------------------------------------
+def test_foreign_sqlite_file_is_refused_without_a_write(tmp_path, capsys):
+    db = tmp_path / "app.db"
+    con = sqlite3.connect(db)
+    con.execute("CREATE TABLE users(name TEXT)")
+    con.execute("INSERT INTO users VALUES ('ada')")
+    con.commit()
+    con.close()
+    before = db.read_bytes()
+    rc = main(["worldgen", "--size", "65", "--out", str(db), "--workers", "1", "--no-progress"])
+    assert rc == 2 and "not a terra world store" in _one_error_line(capsys, "worldgen")
+    assert main(["verify", str(db)]) == 2
+    assert "not a terra world store" in _one_error_line(capsys, "verify")
+    assert db.read_bytes() == before  # still in rollback-journal mode, not switched to WAL
+    assert not (tmp_path / "app.db-wal").exists()
+
+
+def test_reader_in_an_unwritable_folder_opens_immutable(copy, monkeypatch, capsys):
+    """Where no -shm can be made beside the store, read-only opening uses immutable=1."""
+    import engine.world.store as store_mod
+
+    real = store_mod.os.access
+    monkeypatch.setattr(store_mod.os, "access",
+                        lambda p, mode: False if mode == store_mod.os.W_OK else real(p, mode))
+    assert "immutable=1" in store_mod.readonly_uri(copy)
+    assert main(["verify", str(copy)]) == 0
+    assert "25 blocks ok, store complete, header ok" in capsys.readouterr().out
+    assert main(["cameras", "--world", str(copy)]) == 0
+    assert not (copy.parent / "w.terra-shm").exists()
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="chmod does not bind root (the test above "
+                    "simulates an unwritable folder)")
+def test_verify_and_cameras_in_a_read_only_folder(world, tmp_path, capsys):
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    shutil.copy(world, folder / "w.terra")
+    (folder / "w.terra").chmod(0o444)
+    folder.chmod(0o555)
+    try:
+        assert main(["verify", str(folder / "w.terra")]) == 0
+        assert "25 blocks ok, store complete, header ok" in capsys.readouterr().out
+        assert main(["cameras", "--world", str(folder / "w.terra")]) == 0
+        assert sorted(p.name for p in folder.iterdir()) == ["w.terra"]
+    finally:
+        folder.chmod(0o755)
