@@ -390,3 +390,109 @@ def test_verify_and_cameras_in_a_read_only_folder(world, tmp_path, capsys):
         assert sorted(p.name for p in folder.iterdir()) == ["w.terra"]
     finally:
         folder.chmod(0o755)
+
+
+# -- 7. the demo world's cache ---------------------------------------------------------------
+def _demo(cache, seed: int = 1):
+    from game.world import demo_world_path
+
+    return demo_world_path(SIZE, seed, 2.0, cache)
+
+
+def _cap_pages(monkeypatch, pages: int) -> None:
+    """SQLite's own page limit: a real SQLITE_FULL ("database or disk is full") for writers."""
+    original = WorldStore._conn
+
+    def capped(self):
+        con = original(self)
+        if not self.readonly and not getattr(self, "_capped", False):
+            self._capped = True
+            con.execute(f"PRAGMA max_page_count = {pages}")
+        return con
+
+    monkeypatch.setattr(WorldStore, "_conn", capped)
+
+
+def _check_demo(path, seed: int = 1) -> None:
+    with WorldStore.open(path, readonly=True) as s:
+        assert s.header.seed == seed and s.complete and s.verify() == []
+        assert s.header_state == "ok"
+
+
+def test_full_disk_while_the_cache_is_created_is_one_line(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("TERRA_CACHE_DIR", str(tmp_path))
+    _cap_pages(monkeypatch, 1)  # not even the tables fit
+    assert main(["cameras"]) == 2
+    err = capsys.readouterr().err
+    line = err.strip().splitlines()[-1]
+    assert line.startswith("terra cameras: error:") and "disk is full" in line
+    assert "Traceback" not in err
+    assert [p for p in (tmp_path / "worlds").iterdir() if p.suffix != ".lock"] == []
+
+
+def test_cache_interrupted_by_a_full_disk_resumes(tmp_path, monkeypatch):
+    from engine.world.block import StoreWriteError
+
+    def full(self, blobs, meta=None):
+        raise StoreWriteError(f"{self.path}: cannot write: database or disk is full")
+
+    monkeypatch.setattr(WorldStore, "write_blobs", full)  # the tables fit, the blocks do not
+    with pytest.raises(StoreWriteError, match="disk is full"):
+        _demo(tmp_path)
+    assert [p.name for p in tmp_path.glob("*.terra")] == []  # only the .partial file
+    assert len(list(tmp_path.glob("*.terra.partial"))) == 1
+    monkeypatch.undo()
+    path = _demo(tmp_path)
+    _check_demo(path)
+    assert not list(tmp_path.glob("*.partial"))
+
+
+@pytest.mark.parametrize("broken", ["no-tables", "garbage", "empty"])
+def test_half_made_cache_is_rebuilt(tmp_path, capsys, broken):
+    from engine.terrain import GENERATOR_REVISION
+
+    path = tmp_path / f"demo-{SIZE}-1-2-r{GENERATOR_REVISION}.terra"
+    if broken == "no-tables":
+        sqlite3.connect(path).close()
+        con = sqlite3.connect(path)
+        con.execute("PRAGMA journal_mode=WAL")
+        con.close()
+    elif broken == "garbage":
+        path.write_bytes(b"\x00garbage" * 100)
+    else:
+        path.touch()
+    assert _demo(tmp_path) == path
+    assert "unusable" in capsys.readouterr().err
+    _check_demo(path)
+
+
+def test_half_made_partial_file_is_started_again(tmp_path, capsys):
+    from engine.terrain import GENERATOR_REVISION
+
+    partial = tmp_path / f"demo-{SIZE}-1-2-r{GENERATOR_REVISION}.terra.partial"
+    con = sqlite3.connect(partial)
+    con.execute("CREATE TABLE blocks(id INTEGER)")  # the tables half made, no meta
+    con.commit()
+    con.close()
+    _check_demo(_demo(tmp_path))
+    assert "starting it again" in capsys.readouterr().err
+
+
+def test_swapped_in_cache_of_another_world_is_rebuilt(tmp_path, capsys):
+    other = _demo(tmp_path / "other", seed=2)
+    path = tmp_path / other.name.replace(f"-{SIZE}-2-", f"-{SIZE}-1-")
+    shutil.copy(other, path)
+    assert _demo(tmp_path) == path
+    assert "its header says seed 2, the demo's is 1" in capsys.readouterr().err
+    _check_demo(path)
+
+
+def test_cache_from_another_generator_revision_is_rebuilt(tmp_path, capsys):
+    path = _demo(tmp_path)
+    con = sqlite3.connect(path)
+    con.execute("UPDATE meta SET value = '0' WHERE key = 'generator_revision'")
+    con.commit()
+    con.close()
+    assert _demo(tmp_path) == path
+    assert "made by generator revision 0" in capsys.readouterr().err
+    _check_demo(path)

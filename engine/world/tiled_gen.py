@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from engine.errors import TerraError
-from engine.terrain import generate_tile
+from engine.terrain import GENERATOR_REVISION, generate_tile
 
 from .block import BlockData, StoreFormatError
 from .codec import encode_block
@@ -256,7 +256,10 @@ def _generate(store: WorldStore, t0: float, size: int, recipe: Any, block_size: 
             _run_pool(workers or os.cpu_count() or 1, args, todo, store_tile)
     finally:
         bar.close()
-    store.set_meta("worldgen_complete", 1)
+    done: dict[str, object] = {"worldgen_complete": 1}
+    if tile_fn is None:  # which generator made it (a cache made by another is not reused)
+        done["generator_revision"] = GENERATOR_REVISION
+    store.write_blobs([], meta=done)
     store.checkpoint()
     return GenResult(len(tiles), done_before, len(todo), time.monotonic() - t0,
                      store.file_bytes(), len(damaged))
