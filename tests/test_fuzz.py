@@ -280,3 +280,65 @@ def test_store_with_damaged_header(store_template, meta, deleted):
                 s.read_block(0, 0)
         except TerraError:
             pass
+
+
+# -- world store metadata: bounded allocation ------------------------------------------------
+_HEADER_VALUES = st.one_of(
+    _META_VALUES,
+    st.integers(-2, 2**70).map(str),
+    st.sampled_from(["16777217", "16777216", "1048577", "4097", "65", "33", "8192", "4096",
+                     "256", "16", "8", "7", "0"]),
+)
+
+
+@pytest.fixture(scope="module")
+def lake_store_template(tmp_path_factory):
+    """A small generated world whose recipe has lakes and a river (dense maps are made)."""
+    from engine.terrain.placement import default_recipe
+    from engine.world.tiled_gen import generate_into_store
+
+    path = tmp_path_factory.mktemp("lakes") / "t.terra"
+    generate_into_store(path, 65, recipe=default_recipe(65, 1), seed=1, block_size=16,
+                        tile_blocks=2, workers=1, progress=False)
+    return path.read_bytes()
+
+
+@FUZZ
+@given(st.dictionaries(st.sampled_from(["size", "block_size", "seed", "codec", "base_height",
+                                        "recipe", "format_version", "worldgen_complete",
+                                        "header_crc"]),
+                       _HEADER_VALUES, max_size=4),
+       st.booleans())
+def test_world_header_never_allocates_past_a_bound(lake_store_template, meta, drop_crc):
+    """Random header values: a clean refusal or a valid open, never a traceback or an
+    allocation past what memory allows (here: 256 MiB)."""
+    import sqlite3
+    import tracemalloc
+    from unittest import mock
+
+    from engine.world.store import WorldStore
+    from game.scene import store_water_and_cameras
+
+    bound = 256 << 20
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "t.terra"
+        path.write_bytes(lake_store_template)
+        con = sqlite3.connect(path)
+        con.executemany("INSERT OR REPLACE INTO meta VALUES (?, ?)",
+                        [(k, v) for k, v in meta.items()])
+        if drop_crc:
+            con.execute("DELETE FROM meta WHERE key = 'header_crc'")
+        con.commit()
+        con.close()
+        tracemalloc.start()
+        try:
+            with mock.patch("game.commands._checks.available_memory", return_value=bound), \
+                    WorldStore.open(path, readonly=True) as s:
+                s.verify()
+                store_water_and_cameras(s)
+        except TerraError:
+            pass
+        finally:
+            peak = tracemalloc.get_traced_memory()[1]
+            tracemalloc.stop()
+        assert peak < 2 * bound
