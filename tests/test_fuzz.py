@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from engine.assets.obj import parse_obj
@@ -291,6 +291,17 @@ _HEADER_VALUES = st.one_of(
 )
 
 
+def _huge_recipe() -> str:
+    import json
+
+    from engine.terrain.placement import default_recipe
+
+    return json.dumps(default_recipe(65, 1).to_dict() | {"size": (1 << 24) + 1}, sort_keys=True)
+
+
+_HUGE_RECIPE = _huge_recipe()
+
+
 @pytest.fixture(scope="module")
 def lake_store_template(tmp_path_factory):
     """A small generated world whose recipe has lakes and a river (dense maps are made)."""
@@ -309,6 +320,9 @@ def lake_store_template(tmp_path_factory):
                                         "header_crc"]),
                        _HEADER_VALUES, max_size=4),
        st.booleans())
+@example({"size": "16777217"}, True)  # a 256 TiB height map, from a store with no checksum
+@example({"size": "16777217", "recipe": _HUGE_RECIPE}, True)  # recipe and header agree
+@example({"block_size": "8192"}, True)
 def test_world_header_never_allocates_past_a_bound(lake_store_template, meta, drop_crc):
     """Random header values: a clean refusal or a valid open, never a traceback or an
     allocation past what memory allows (here: 256 MiB)."""
