@@ -176,6 +176,17 @@ def test_huge_heights_are_damage_naming_the_block(copy, capsys):
     assert "damaged world store" in err and "block (2, 1)" in err
 
 
+@pytest.mark.gl
+def test_render_of_huge_heights_is_one_error_line(copy, tmp_path, capsys):
+    """Heights of 3e38 used to reach the SPH grid set-up and end in an OverflowError."""
+    _put_blob(copy, 1, 1, _huge_height_blob(1, 1))
+    out = tmp_path / "r.png"
+    assert main(["render", "--world", str(copy), "--size", "64x36", "--out", str(out)]) == 2
+    err = _one_error_line(capsys, "render")
+    assert "damaged world store" in err and "block (1, 1): height 3e+38 m" in err
+    assert not out.exists()
+
+
 @pytest.mark.parametrize("codec", ["q16", "f32"])
 def test_material_outside_the_table_is_damage(copy, codec, monkeypatch, capsys):
     if codec == "f32":
