@@ -101,7 +101,7 @@ def test_size_smaller_than_the_stored_blocks_is_refused(copy):
     con.close()
     _edit_meta(copy, drop_crc=True, size=33)  # 3 x 3 blocks, the file holds 5 x 5
     with pytest.raises(StoreFormatError, match=r"header field 'size' \(33\).*makes 3x3 blocks, "
-                                               r"but the file holds 25 blocks up to \(4, 4\)"):
+                                               r"but the file holds block id 24"):
         WorldStore.open(copy, readonly=True)
 
 

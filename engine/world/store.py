@@ -480,7 +480,7 @@ def identify_problem(path: Path) -> str | None:
 def _identify(path: Path) -> tuple[dict[str, str], tuple[int, ...]]:
     """Read the header and the block table's extent through a read-only connection.
 
-    Returns (meta, (rows, min bx, max bx, min bz, max bz, block size of the first blob or -1)).
+    Returns (meta, (lowest block id, highest block id, block size of the first blob or -1)).
     Nothing is written: a foreign SQLite file stays exactly as it was.
     """
     try:
@@ -489,8 +489,8 @@ def _identify(path: Path) -> tuple[dict[str, str], tuple[int, ...]]:
         raise StoreFormatError(f"{path}: not a terra world store ({exc})") from exc
     try:
         meta = {str(k): str(v) for k, v in con.execute("SELECT key, value FROM meta")}
-        rows, lo_x, hi_x, lo_z, hi_z = con.execute(
-            "SELECT COUNT(*), MIN(bx), MAX(bx), MIN(bz), MAX(bz) FROM blocks").fetchone()
+        # the id is the rowid: its extremes come from the b-tree's edges, not a scan
+        lo_id, hi_id = con.execute("SELECT MIN(id), MAX(id) FROM blocks").fetchone()
         head = con.execute("SELECT substr(data, 1, ?) FROM blocks LIMIT 1",
                            (_HEAD.size,)).fetchone()
     except sqlite3.DatabaseError as exc:
@@ -501,23 +501,23 @@ def _identify(path: Path) -> tuple[dict[str, str], tuple[int, ...]]:
     if head is not None and isinstance(head[0], bytes) and len(head[0]) == _HEAD.size:
         magic, _cid, _level, n_blob, *_ = _HEAD.unpack(head[0])
         n = n_blob if magic == _MAGIC else -1
-    ext = [v if isinstance(v, int) else 0 for v in (lo_x, hi_x, lo_z, hi_z)]
-    return meta, (int(rows), *ext, n)
+    ext = [v if isinstance(v, int) else 0 for v in (lo_id, hi_id)]
+    return meta, (*ext, n)
 
 
 def _check_against_file(path: Path, header: StoreHeader, facts: tuple[int, ...]) -> None:
     """Refuse a header that disagrees with the blocks the file holds, naming the field."""
-    rows, lo_x, hi_x, lo_z, hi_z, n_blob = facts
+    lo_id, hi_id, n_blob = facts
     nb = header.blocks_per_side
     if n_blob not in (-1, header.block_size):
         raise StoreFormatError(
             f"{path}: header field 'block_size' ({header.block_size}) disagrees with the "
             f"stored blocks, which are {n_blob}x{n_blob} vertices")
-    if rows > nb * nb or min(lo_x, lo_z) < 0 or max(hi_x, hi_z) >= nb:
+    if lo_id < 0 or hi_id >= nb * nb:  # ids are bz * nb + bx, so all lie in [0, nb^2)
         raise StoreFormatError(
             f"{path}: header field 'size' ({header.size}) with block size {header.block_size} "
-            f"makes {nb}x{nb} blocks, but the file holds {rows} blocks up to "
-            f"({hi_x}, {hi_z})")
+            f"makes {nb}x{nb} blocks, but the file holds block id {hi_id if lo_id >= 0 else lo_id}"
+            f" (of a larger world)")
     recipe_size = header.recipe.get("size")
     if isinstance(recipe_size, int) and recipe_size != header.size:
         raise StoreFormatError(
