@@ -112,6 +112,20 @@ def test_block_size_disagreeing_with_the_blobs_is_refused(copy):
         WorldStore.open(copy, readonly=True)
 
 
+@pytest.mark.parametrize(("field", "value", "why"), [
+    ("seed", "abc", r"header field 'seed' \('abc'\) is not readable"),
+    ("block_size", "7", r"header field 'block_size': block size 7 is not a power of two"),
+    ("base_height", "inf", r"header field 'base_height' is not finite"),
+    ("recipe", "[]", r"header field 'recipe' is not a JSON object"),
+])
+def test_unreadable_header_field_is_named(copy, capsys, field, value, why):
+    _edit_meta(copy, drop_crc=True, **{field: value})
+    with pytest.raises(StoreFormatError, match=why):
+        WorldStore.open(copy, readonly=True)
+    assert main(["verify", str(copy)]) == 2
+    assert f"'{field}'" in _one_error_line(capsys, "verify")
+
+
 def test_ring_of_huge_blocks_is_refused_before_allocating(tmp_path, monkeypatch):
     import game.scene
 

@@ -63,6 +63,12 @@ MAX_REPORTED_MISSING = 1000  # `verify` names this many missing blocks, then cou
 HEADER_KEYS = ("format_version", "size", "block_size", "seed", "codec", "base_height", "recipe")
 
 
+_HEADER_PARSERS: dict[str, Any] = {
+    "size": int, "block_size": int, "seed": int, "codec": str, "base_height": float,
+    "recipe": json.loads, "format_version": int,
+}
+
+
 def header_checksum(meta: dict[str, str]) -> int:
     """crc32 of the header values as stored (text), in `HEADER_KEYS` order."""
     text = "\n".join(f"{k}={meta.get(k, '')}" for k in HEADER_KEYS)
@@ -102,11 +108,14 @@ class StoreHeader:
         """Raise `StoreFormatError` for a size, block size or codec that cannot work."""
         bs = self.block_size
         if bs < 8 or bs > 8192 or bs & (bs - 1):
-            raise StoreFormatError(f"block size {bs} is not a power of two in [8, 8192]")
+            raise StoreFormatError(f"header field 'block_size': block size {bs} is not a power "
+                                   "of two in [8, 8192]")
         if not 1 <= self.size <= MAX_WORLD_SIZE:
-            raise StoreFormatError(f"world size {self.size} must be 1..{MAX_WORLD_SIZE}")
+            raise StoreFormatError(f"header field 'size': world size {self.size} must be "
+                                   f"1..{MAX_WORLD_SIZE}")
         if self.codec not in CODECS:
-            raise StoreFormatError(f"unknown codec {self.codec!r}; known: {sorted(CODECS)}")
+            raise StoreFormatError(f"header field 'codec': unknown codec {self.codec!r}; "
+                                   f"known: {sorted(CODECS)}")
 
 
 class WorldStore:
@@ -191,20 +200,22 @@ class WorldStore:
         if not path.is_file():
             raise StoreFormatError(f"{path}: no such world store")
         meta, facts = _identify(path)
-        try:
-            header = StoreHeader(
-                size=int(meta["size"]),
-                block_size=int(meta["block_size"]),
-                seed=int(meta["seed"]),
-                codec=meta["codec"],
-                base_height=float(meta["base_height"]),
-                recipe=json.loads(meta["recipe"]),
-                format_version=int(meta["format_version"]),
-            )
-        except (KeyError, ValueError, TypeError, RecursionError) as exc:
-            raise StoreFormatError(f"{path}: not a terra world store ({exc!r})") from exc
-        if not isinstance(header.recipe, dict) or not math.isfinite(header.base_height):
-            raise StoreFormatError(f"{path}: not a terra world store (bad recipe or base height)")
+        missing = [k for k in HEADER_KEYS if k not in meta]
+        if missing:
+            raise StoreFormatError(f"{path}: not a terra world store (its header lacks "
+                                   f"{', '.join(missing)})")
+        values: dict[str, Any] = {}
+        for key, parse in _HEADER_PARSERS.items():
+            try:
+                values[key] = parse(meta[key])
+            except (ValueError, TypeError, RecursionError):
+                raise StoreFormatError(f"{path}: header field {key!r} ({meta[key][:40]!r}) is "
+                                       "not readable") from None
+        if not isinstance(values["recipe"], dict):
+            raise StoreFormatError(f"{path}: header field 'recipe' is not a JSON object")
+        if not math.isfinite(values["base_height"]):
+            raise StoreFormatError(f"{path}: header field 'base_height' is not finite")
+        header = StoreHeader(**values)
         if header.format_version > FORMAT_VERSION:
             raise StoreFormatError(
                 f"{path}: format version {header.format_version} is newer than this"
