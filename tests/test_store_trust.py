@@ -521,3 +521,10 @@ def test_cache_from_another_generator_revision_is_rebuilt(tmp_path, capsys):
     assert _demo(tmp_path) == path
     assert "made by generator revision 0" in capsys.readouterr().err
     _check_demo(path)
+
+
+def test_store_with_uri_characters_in_its_name_opens(world, tmp_path, capsys):
+    path = tmp_path / "a?mode=rwc#b%20.terra"
+    shutil.copy(world, path)
+    assert main(["verify", str(path)]) == 0
+    assert "25 blocks ok" in capsys.readouterr().out

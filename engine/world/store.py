@@ -61,8 +61,6 @@ _PAGE_SIZE = 32768
 MAX_WORLD_SIZE = (1 << 24) + 1  # vertices per side
 MAX_REPORTED_MISSING = 1000  # `verify` names this many missing blocks, then counts the rest
 HEADER_KEYS = ("format_version", "size", "block_size", "seed", "codec", "base_height", "recipe")
-
-
 _HEADER_PARSERS: dict[str, Any] = {
     "size": int, "block_size": int, "seed": int, "codec": str, "base_height": float,
     "recipe": json.loads, "format_version": int,
@@ -79,10 +77,12 @@ def readonly_uri(path: Path) -> str:
     """A SQLite URI opening `path` read-only; ``immutable=1`` where its folder is not writable.
 
     A WAL store needs its ``-shm`` file, which a reader cannot create in a read-only folder;
-    immutable skips it (and a ``-wal`` left there, which only a crashed writer leaves).
+    immutable skips it, and ignores a ``-wal`` there (which only a writer that crashed leaves
+    with content; the block checksums still hold). The path is percent-encoded, so names with
+    ``?`` or ``#`` open the right file.
     """
     uri = path.absolute().as_uri() + "?mode=ro"
-    if not os.access(path.parent if str(path.parent) else Path("."), os.W_OK):
+    if not os.access(path.absolute().parent, os.W_OK):
         uri += "&immutable=1"
     return uri
 
