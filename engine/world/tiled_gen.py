@@ -186,12 +186,13 @@ def generate_into_store(
             client.close()
         raise
     fresh = staging is None and replace
-    target = _fresh_name(out) if fresh else Path(staging) if staging is not None else out
+    target: Path | None = None
     try:
+        target = _fresh_name(out) if fresh else Path(staging) if staging is not None else out
         store = _open_or_create(target, size, block_size, seed, rdict, codec,
                                 overwrite or fresh)
     except BaseException:
-        if fresh:
+        if fresh and target is not None:
             _remove_store(target)
         lock.release()
         if client is not None:
