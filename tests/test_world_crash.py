@@ -17,8 +17,9 @@ from engine.world import WorldStore, filled_block
 
 N, NB = 128, 4
 
-# Rewrites every block forever: generation g fills heights with g + block id, material g % 251.
+# Rewrites every block forever: generation g fills heights with g + block id, material g % 9.
 # Blocks are written in batches of 1..3 (one transaction each), so a batch is all-or-nothing.
+# (9 materials: a store refuses ids outside the material table.)
 WRITER = f"""
 import sys
 from engine.world import WorldStore, filled_block
@@ -30,7 +31,7 @@ while True:
     i = 0
     while i < len(ids):
         k = 1 + (g + i) % 3
-        s.write_blocks([filled_block(bx, bz, {N}, g + bz * {NB} + bx, g % 251)
+        s.write_blocks([filled_block(bx, bz, {N}, g + bz * {NB} + bx, g % 9)
                         for bx, bz in ids[i:i + k]])
         i += k
     g += 1
@@ -42,7 +43,7 @@ def _generation(block) -> int:
     bid = block.bz * NB + block.bx
     g = block.height - bid
     assert np.all(g == g[0, 0]), f"block {block.id} mixes generations"
-    assert np.all(block.material == int(g[0, 0]) % 251), f"block {block.id} material torn"
+    assert np.all(block.material == int(g[0, 0]) % 9), f"block {block.id} material torn"
     np.testing.assert_allclose(block.normal[..., 1], 1.0)
     return int(g[0, 0])
 
