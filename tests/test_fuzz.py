@@ -258,9 +258,10 @@ def store_template(tmp_path_factory):
 @given(st.dictionaries(st.sampled_from(["size", "block_size", "seed", "codec", "base_height",
                                         "recipe", "format_version", "worldgen_complete"]),
                        _META_VALUES, max_size=4),
-       st.lists(st.integers(0, 5), max_size=3))
-def test_store_with_damaged_header(store_template, meta, deleted):
-    """A store whose header or rows were edited opens and verifies, or raises a TerraError."""
+       st.lists(st.integers(0, 5), max_size=3), st.booleans())
+def test_store_with_damaged_header(store_template, meta, deleted, drop_crc):
+    """A store whose header or rows were edited opens and verifies, or raises a TerraError
+    (`drop_crc`: a store from before header checksums, so the edit is not caught by it)."""
     import sqlite3
 
     from engine.world.store import WorldStore
@@ -271,6 +272,8 @@ def test_store_with_damaged_header(store_template, meta, deleted):
         con = sqlite3.connect(path)
         con.executemany("UPDATE meta SET value = ? WHERE key = ?", [(v, k) for k, v in meta.items()])
         con.executemany("DELETE FROM blocks WHERE id = ?", [(i,) for i in deleted])
+        if drop_crc:
+            con.execute("DELETE FROM meta WHERE key = 'header_crc'")
         con.commit()
         con.close()
         try:
