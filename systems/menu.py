@@ -36,7 +36,7 @@ from engine.settings import SettingsError, SettingsGroup, setting
 from systems.ui import BufferView, show_buffers, view_tiles, viewable
 
 __all__ = ["MenuSettings", "HudSettings", "MenuModel", "Widget", "SceneControls", "MenuSystem",
-           "FrameStats", "UiInput", "menu", "reload_errors", "submitted_lines"]
+           "FrameStats", "UiInput", "menu", "reload_errors", "submitted_lines", "rate_line"]
 
 
 @dataclass(slots=True)
@@ -356,6 +356,14 @@ def _widget(model: MenuModel, imgui: Any, w: Widget) -> None:
         model.try_set(w.key, value)
 
 
+def rate_line(stats: FrameStats) -> str:
+    """The HUD's first line: fps and frame time, or dashes until a frame time was measured
+    (a one-frame render has none; 0.0 fps would be wrong)."""
+    if not stats.times:
+        return "     - fps        - ms"
+    return f"{stats.fps:6.1f} fps  {stats.frame_ms:7.2f} ms"
+
+
 def submitted_lines(counts: DrawCounts | None) -> list[str]:
     """The HUD's lines on what a frame submitted (none before a frame was counted)."""
     if counts is None:
@@ -373,7 +381,7 @@ def _build_hud(app: App, stats: FrameStats, imgui: Any, size: tuple[int, int]) -
     flags = (imgui.WindowFlags_.no_decoration | imgui.WindowFlags_.always_auto_resize
              | imgui.WindowFlags_.no_inputs)
     imgui.begin("hud", None, flags)
-    imgui.text(f"{stats.fps:6.1f} fps  {stats.frame_ms:7.2f} ms")
+    imgui.text(rate_line(stats))
     _error_lines(app, imgui)
     passes = app.profiler.last_frame("gpu") or app.profiler.last_frame("pass")
     if not app.profiler.enabled:

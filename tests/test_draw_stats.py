@@ -117,3 +117,13 @@ def test_the_hud_shows_the_last_frames_draws(gl_ctx):
         assert hud and hud[0].draws > 0  # the HUD itself is drawn, and counted
     finally:
         app.close()
+
+
+def test_the_hud_shows_dashes_until_a_frame_time_was_measured():
+    from systems.menu import FrameStats, rate_line
+
+    stats = FrameStats()
+    stats.tick(10.0)  # the first frame ends: no frame time yet
+    assert rate_line(stats).split() == ["-", "fps", "-", "ms"]
+    stats.tick(10.25)
+    assert rate_line(stats).split() == ["4.0", "fps", "250.00", "ms"]

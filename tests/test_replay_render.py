@@ -82,3 +82,23 @@ def test_a_named_camera_changes_the_view_not_the_simulation(tmp_path, capsys, mo
     a, b = _frames(own), _frames(named)
     assert len(a) == len(b) == 2
     assert np.abs(a[1].astype(int) - b[1].astype(int)).mean() > 5
+
+
+@pytest.mark.gl
+def test_a_rendered_video_plays_at_the_simulations_speed(tmp_path, capsys):
+    pytest.importorskip("imageio_ffmpeg")
+    import imageio.v2 as imageio
+
+    video = tmp_path / "r.mp4"
+    assert main(["render", "--scene", "mesh", "--frames", "3", "--ticks-per-frame", "20",
+                 "--size", "64x36", "--out", str(video), "--no-entry-point-mods"]) == 0
+    with imageio.get_reader(video) as reader:  # 60 ticks a second, 20 ticks a frame
+        assert reader.get_meta_data()["fps"] == 3
+        assert sum(1 for _ in reader) == 3
+
+
+def test_frames_of_one_instant_play_at_30_frames_a_second():
+    from game.commands.render import video_rate
+
+    assert video_rate(60.0, 10) == 6.0 and video_rate(60.0, 1) == 60.0
+    assert video_rate(60.0, 0) == 30.0

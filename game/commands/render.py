@@ -30,7 +30,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--frames", type=int_in(1, 100_000), default=1,
                    help="number of frames (default 1)")
     p.add_argument("--ticks-per-frame", type=int_in(0, 3600), default=10,
-                   help="simulation ticks between frames, 0..3600 (default 10 = 1/6 s)")
+                   help="simulation ticks between frames, 0..3600 (default 10 = 1/6 s); an "
+                        ".mp4 plays at the simulation's speed (60 ticks a second / N)")
     p.add_argument("--out", type=Path, default=Path("out/render"),
                    help="a directory (PNG per frame), a .png file or an .mp4 file")
     p.add_argument("--script", default=None,
@@ -84,6 +85,12 @@ def check_render_out(out: Path, frames: int, size: tuple[int, int]) -> None:
     require_memory(frames * size[0] * size[1] * 4, f"{frames} frames of {size[0]}x{size[1]}")
 
 
+def video_rate(ticks_per_second: float, ticks_per_frame: int) -> float:
+    """Frames a second at which a video of frames `ticks_per_frame` ticks apart plays at the
+    simulation's speed (30 for frames of one instant, `--ticks-per-frame 0`)."""
+    return ticks_per_second / ticks_per_frame if ticks_per_frame > 0 else 30.0
+
+
 def render_headless(args: argparse.Namespace, config: dict[str, object], ticks_per_frame: int,
                     script: str = "flyover", debug: str | None = None) -> int:
     """Build the demo headless, render `args.frames` frames, write them to `args.out`."""
@@ -110,7 +117,7 @@ def render_headless(args: argparse.Namespace, config: dict[str, object], ticks_p
             images = render_frames(app, args.frames, ticks_per_frame, on_frame=on_frame)
         check_streamed_blocks(app)
         report_mods(app)
-        for path in write_outputs(images, args.out):
+        for path in write_outputs(images, args.out, video_rate(app.clock.rate_hz, ticks_per_frame)):
             print(path)
     finally:
         app.close()
