@@ -29,7 +29,7 @@ from engine.atomic import atomic_path, atomic_write_bytes
 from engine.gpu.draw_stats import COUNTS, DrawCounts
 
 __all__ = ["Span", "Profiler", "read_profile", "FENCE_WAITS", "span_colours", "draw_frame_bars",
-           "draw_legend"]
+           "draw_legend", "group_small", "span_label", "OTHER"]
 
 
 @dataclass(slots=True)
@@ -225,22 +225,79 @@ class Profiler:
             row[key] = row.get(key, 0.0) + ms
         return dict(out)
 
-    def frame_chart(self, path: Path, width: int = 900, height: int = 420) -> None:
-        """Draw a stacked bar per frame: one colour per system/pass (CPU time)."""
-        per_frame = self.frame_breakdown()
-        names = sorted({k for parts in per_frame.values() for k in parts})
-        legend_w = 240
+    def gpu_breakdown(self) -> dict[int, dict[tuple[str, str], float]]:
+        """Milliseconds of GPU time per frame and pass (the `gpu` spans)."""
+        out: dict[int, dict[tuple[str, str], float]] = defaultdict(dict)
+        for s in self.spans:
+            if s.category == "gpu":
+                row = out[s.frame]
+                row[("gpu", s.name)] = row.get(("gpu", s.name), 0.0) + s.duration_ns / 1e6
+        return dict(out)
+
+    def frame_chart(self, path: Path, width: int = 900, height: int = 560) -> None:
+        """Draw two panels of stacked bars, one bar per frame: where the CPU's frame time went
+        (systems' own time, passes, the wait for the GPU), and the GPU time per pass.
+
+        Each panel shows as many of its largest spans as its legend has lines for, and the
+        rest as one grey `other`, so every colour in it has a label.
+        """
+        legend_w = 260
         img = Image.new("RGB", (width + legend_w, height), (255, 255, 255))
         draw = ImageDraw.Draw(img)
-        if not per_frame:
-            img.save(path)
-            return
-        top = max(sum(parts.values()) for parts in per_frame.values()) or 1.0
-        colours = span_colours(names)
-        draw_frame_bars(draw, per_frame, names, colours, top, (0, 0, width, height))
-        draw_legend(draw, [f"{k[0]}:{k[1]}" for k in names], [colours[k] for k in names],
-                    (width, 0), height)
+        gpu = self.gpu_breakdown()
+        timing = {"fenced-cpu": "fenced wall time", "timer-query": "timer queries"}.get(
+            self.gpu_mode, self.gpu_mode)
+        panels = [(self.frame_breakdown(), "CPU: frame time by system and pass")]
+        if gpu:
+            panels.append((gpu, f"GPU time per pass ({timing})"))
+        panel_h = height // len(panels)
+        for i, (per_frame, title) in enumerate(panels):
+            if not per_frame:
+                continue
+            box = (0, i * panel_h, width, (i + 1) * panel_h)
+            grouped, names = group_small(per_frame, max(1, (panel_h - 10) // 14))
+            colours = {**span_colours([k for k in names if k != OTHER]), OTHER: (190, 190, 190)}
+            top = max(sum(parts.values()) for parts in grouped.values()) or 1.0
+            draw_frame_bars(draw, grouped, names, colours, top, box, title)
+            draw_legend(draw, [span_label(k, len(per_frame_keys(per_frame)) - len(names) + 1)
+                               for k in names], [colours[k] for k in names],
+                        (width, i * panel_h), panel_h)
         img.save(path)
+
+
+OTHER = ("", "other")  # the spans a chart groups together
+
+
+def per_frame_keys(per_frame: dict[int, dict[tuple[str, str], float]]) -> set[tuple[str, str]]:
+    """Every (category, name) that occurs in some frame."""
+    return {k for parts in per_frame.values() for k in parts}
+
+
+def group_small(per_frame: dict[int, dict[tuple[str, str], float]], keep: int
+                ) -> tuple[dict[int, dict[tuple[str, str], float]], list[tuple[str, str]]]:
+    """Keep the spans with the most time over all frames, `keep` lines' worth, and add the
+    rest up as `OTHER`; return the frames and the names to draw, largest first."""
+    totals: dict[tuple[str, str], float] = defaultdict(float)
+    for parts in per_frame.values():
+        for k, v in parts.items():
+            totals[k] += v
+    ranked = sorted(totals, key=lambda k: (-totals[k], k))
+    if len(ranked) <= keep:
+        return per_frame, ranked
+    kept = set(ranked[: keep - 1])
+    out = {f: {k: v for k, v in parts.items() if k in kept} for f, parts in per_frame.items()}
+    for f, parts in per_frame.items():
+        out[f][OTHER] = sum(v for k, v in parts.items() if k not in kept)
+    return out, [k for k in ranked if k in kept] + [OTHER]
+
+
+def span_label(key: tuple[str, str], others: int = 0) -> str:
+    """A chart's label for a span: the fence waits say what they are."""
+    if key == OTHER:
+        return f"other ({others} spans)"
+    if key == ("gpu", FENCE_WAITS):
+        return "waiting for the GPU (fences)"
+    return f"{key[0]}:{key[1]}"
 
 
 FENCE_WAITS = "fence waits"  # frame_breakdown's name for fenced GPU time outside the passes

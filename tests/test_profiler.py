@@ -66,3 +66,38 @@ def test_timer_decision_on_recorded_samples():
     assert choose_timer_mode([]) == "fenced-cpu"
     # numbers alone cannot tell a loaded CPU rasterizer from a GPU: hence the renderer name
     assert choose_timer_mode(LOADED_CPU_LOOKS_PLAUSIBLE) == "timer-query"
+
+
+def test_the_chart_labels_every_colour_and_the_wait_for_the_gpu(tmp_path):
+    import numpy as np
+
+    from engine.profiler import FENCE_WAITS, OTHER, Profiler, Span, group_small, span_label
+
+    prof = Profiler(gpu_mode="fenced-cpu")
+    t = 0
+    for f in range(6):  # 40 passes, each with its CPU and GPU span, inside one system
+        start = t
+        for i in range(40):
+            d = (i + 1) * 10_000
+            prof.spans.append(Span(f, "gpu", f"p{i:02d}", t, d + 500_000))
+            prof.spans.append(Span(f, "pass", f"p{i:02d}", t + 1_000, d))
+            t += d + 501_000
+        prof.spans.append(Span(f, "system", "present", start, t - start))
+        prof.spans.append(Span(f, "frame", "frame", start, t - start))
+    grouped, names = group_small(prof.frame_breakdown(), 10)
+    assert len(names) == 10 and names[-1] == OTHER and ("gpu", FENCE_WAITS) in names
+    for f, parts in prof.frame_breakdown().items():  # grouping loses no time
+        assert abs(sum(grouped[f].values()) - sum(parts.values())) < 1e-9
+    assert span_label(("gpu", FENCE_WAITS)) == "waiting for the GPU (fences)"
+    path = tmp_path / "frames.png"
+    prof.frame_chart(path, width=600, height=400)
+    img = np.asarray(Image.open(path).convert("RGB"))
+    bars, legend = img[:, 40:590], img[:, 608:620]  # the plots; the legend's swatches
+    swatches = {tuple(c) for c in legend.reshape(-1, 3)} - {(255, 255, 255)}
+    drawn = {tuple(c) for c in bars.reshape(-1, 3)} - {(255, 255, 255), (0, 0, 0)}
+    unlabelled = {c for c in drawn if c not in swatches}
+    # text is drawn in greys; bars are flat colours (`other` a grey too) that the legend shows
+    big = [c for c in unlabelled if (len(set(c)) > 1 or c == (190, 190, 190))
+           and (bars.reshape(-1, 3) == c).all(axis=1).sum() > 40]
+    assert not big, big
+    assert len(swatches) <= 2 * ((200 - 10) // 14)  # each panel's legend fits its height
