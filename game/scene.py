@@ -31,6 +31,7 @@ from engine.world.store import WorldStore
 from game.cameras import CameraTour, NamedCameras, named_cameras
 from game.commands._checks import require_memory
 from game.input_scripts import get_script
+from game.presets import graphics
 from game.river_water import RiverCourse, add_river_water, focus_of
 from game.vegetation import vegetation
 from game.world import demo_world_path
@@ -221,7 +222,8 @@ def build_app(seed: int = 0, config: Mapping[str, object] | None = None,
     cfg.update(config or {})
     app = App(seed=seed, config=cfg, gl=gl, output_size=size, profile=profile,
               strict_mods=strict_mods)
-    app.settings.override(dict(cfg.get("settings") or {}))  # validated as features register
+    # the preset first, the config's own settings on top; validated as features register
+    graphics(app, dict(cfg.get("settings") or {}))
     if cfg.get("buffer_view"):
         app.resources[BufferView] = BufferView(list(cfg["buffer_view"]))
 

@@ -46,7 +46,13 @@ def test_each_effect_off_removes_exactly_its_passes(capsys):
     for group, names in EFFECTS.items():
         off = graph_passes(capsys, *ALL_ON, "--set", f"{group}.enabled=false")
         assert every - off == names, group
-    assert not any(n in graph_passes(capsys) for ns in EFFECTS.values() for n in ns)
+    # at medium, the engine's defaults, every effect is off; `high` (graph's default) has the
+    # preset's effects on and the rest off
+    assert not any(n in graph_passes(capsys, "--preset", "medium")
+                   for ns in EFFECTS.values() for n in ns)
+    high = graph_passes(capsys)
+    for group, names in EFFECTS.items():
+        assert (names <= high) == (group in ("ssao", "god_rays", "bloom")), group
 
 
 def test_methods_pick_their_passes(capsys):

@@ -115,12 +115,19 @@ def test_play_start_line_and_exit_summary():
     class FakeGl:
         info = {"GL_RENDERER": "llvmpipe (LLVM 19.1.7, 256 bits)"}
 
+    class FakeSettings:
+        def value(self, key):  # type: ignore[no-untyped-def]
+            return {"graphics.preset": "low"}[key]
+
     class FakeApp:
         seed = 3
+        settings = FakeSettings()
 
-    line = start_line(FakeApp(), FakeGl(), (1280, 720), {"scene": "world"})
+    line = start_line(FakeApp(), FakeGl(), (1280, 720), {"scene": "world"},
+                      "llvmpipe is a software renderer")
     assert line.startswith("terra play: 1280x720, GL llvmpipe") and "OpenCL " in line
     assert "generated demo world (seed 3)" in line and "\n" not in line
+    assert line.endswith("preset low (llvmpipe is a software renderer; --preset to choose)")
     summary = exit_summary([0.010] * 98 + [0.020, 0.050])
     assert summary.startswith("terra play: 101 frames, mean 10.50 ms")
     assert "p99 20.30 ms" in summary

@@ -69,7 +69,7 @@ def test_settings_are_recorded_in_replays(tmp_path, capsys):
                  "--set", "shadow.distance=120"]) == 0
     config = next(json.loads(line.split(" ", 1)[1]) for line in out.read_text().splitlines()
                   if line.startswith("config "))
-    assert config["settings"] == {"shadow.distance": "120"}
+    assert config["settings"] == {"graphics.preset": "high", "shadow.distance": "120"}
     from engine.replay import Recording
     from game.commands.replay import _app_factory
 

@@ -22,6 +22,8 @@ def test_play_in_a_window_shows_sky_and_terrain(tmp_path):
          "--snapshot-every", "4", "--no-entry-point-mods"],
         capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
+    assert "preset low (llvmpipe is a software renderer; --preset to choose)" in res.stdout or \
+        "llvmpipe" not in res.stdout, res.stdout  # chosen from the renderer
     ticks = int(re.search(r"recorded (\d+) ticks", res.stdout).group(1))  # type: ignore[union-attr]
     assert ticks >= 8 and f", {ticks // 4} snapshots of " in res.stdout, res.stdout
     res = subprocess.run([sys.executable, "-m", "game.cli", "replay", str(replay), "--verify"],

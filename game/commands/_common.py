@@ -7,6 +7,7 @@ from pathlib import Path
 
 from engine.errors import TerraError
 from engine.numbers import parse_int
+from game.presets import HEADLESS_PRESET, PRESETS
 
 from ._checks import input_file, seed
 
@@ -24,8 +25,10 @@ def parse_size(text: str) -> tuple[int, int]:
     return w, h
 
 
-def add_app_arguments(p: argparse.ArgumentParser, size: str = "640x360") -> None:
-    """Options every engine-running command takes: seed, size, mods."""
+def add_app_arguments(p: argparse.ArgumentParser, size: str = "640x360",
+                      preset: str | None = HEADLESS_PRESET) -> None:
+    """Options every engine-running command takes: seed, size, preset, mods. `preset` None:
+    the command chooses from the renderer (`terra play`)."""
     p.add_argument("--seed", type=seed, default=0, help="world seed, 0..2**32-1 (default 0)")
     p.add_argument("--size", type=parse_size, default=parse_size(size),
                    help=f"output size WxH (default {size})")
@@ -42,6 +45,11 @@ def add_app_arguments(p: argparse.ArgumentParser, size: str = "640x360") -> None
     p.add_argument("--allow-partial", action="store_true",
                    help="stream a --world store that is not completely generated (missing "
                         "blocks read as flat sea)")
+    p.add_argument("--preset", choices=tuple(PRESETS), default=None,
+                   help="quality preset; --set changes apply on top (default "
+                        + (f"{preset}" if preset else "low on a software renderer, else high")
+                        + "; `terra settings --json` lists what each sets)")
+    p.set_defaults(default_preset=preset)
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="settings",
                    help="change a feature setting, e.g. --set shadow.enabled=false; repeatable "
                         "(`terra settings` lists them)")
@@ -65,6 +73,13 @@ def scene_config(args: argparse.Namespace) -> dict[str, object]:
         raise TerraError(f"--world streams a store into the world scene; it does nothing with "
                          f"--scene {args.scene}")
     settings = parse_assignments(getattr(args, "settings", []) or [])
+    preset = getattr(args, "preset", None)
+    if preset is not None and settings.get("graphics.preset", preset) != preset:
+        raise TerraError(f"--preset {preset} and --set graphics.preset="
+                         f"{settings['graphics.preset']}: choose one")
+    preset = preset or getattr(args, "default_preset", None)
+    if preset is not None and "graphics.preset" not in settings:
+        settings = {"graphics.preset": preset, **settings}
     if settings:
         config["settings"] = settings
     if args.world is not None:

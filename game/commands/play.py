@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 from game.commands._checks import int_in, output_file
 from game.commands._common import add_app_arguments, report_mods, report_reloads, scene_config
 from game.commands.replay import add_snapshot_argument, recorded_line
+from game.presets import HEADLESS_PRESET, choose_preset
 
 if TYPE_CHECKING:
     from collections.abc import Mapping
@@ -28,7 +29,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description="Open a window and fly over the terrain: W/S forward/back, "
                                    "A/D strafe, Q/E down/up, Shift faster, mouse to look, Esc "
                                    "to quit.")
-    add_app_arguments(p, size="1280x720")
+    add_app_arguments(p, size="1280x720", preset=None)
     p.add_argument("--frames", type=int_in(0, 10_000_000), default=0,
                    help="quit after N frames (default 0: run until closed)")
     p.add_argument("--record", type=Path, default=None, metavar="FILE",
@@ -43,7 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("demo", help="the demo: a window with a display, else headless frames",
                        description="With a display, same as `terra play`; without one, render "
                                    "frames headless and print their paths.")
-    add_app_arguments(p, size="960x540")
+    add_app_arguments(p, size="960x540", preset=None)
     p.add_argument("--frames", type=int_in(0, 100_000), default=None,
                    help="frames to show: headless default 4; in a window 0 or none runs until "
                         "closed")
@@ -65,6 +66,11 @@ def run_play(args: argparse.Namespace) -> int:
     config = scene_config(args)
     events = QueuedInput()
     window = GlfwWindow(args.size, "terra", events)
+    settings = dict(config.get("settings") or {})  # type: ignore[call-overload]
+    why = None
+    if "graphics.preset" not in settings:  # chosen from the renderer: speed matters here
+        preset, why = choose_preset(window.gl.info["GL_RENDERER"])
+        config["settings"] = {"graphics.preset": preset, **settings}
     if args.record:  # replays need the streamed blocks to arrive at the same ticks
         from engine.replay_checks import describe_mods
 
@@ -84,7 +90,7 @@ def run_play(args: argparse.Namespace) -> int:
     try:
         app.start()
         report_mods(app)
-        print(start_line(app, window.gl, window.size, config), flush=True)
+        print(start_line(app, window.gl, window.size, config, why), flush=True)
         if app.hot_reload is not None:
             print("terra play: reloading shaders and --mod files when they change "
                   "(--no-watch: off)", flush=True)
@@ -144,8 +150,9 @@ def _frame_loop(app: App, window: GlfwWindow, frames: int, frame_times: list[flo
 
 
 def start_line(app: App, gl: moderngl.Context, size: tuple[int, int],
-               config: Mapping[str, object]) -> str:
-    """One line: window size, GL renderer, OpenCL device, world."""
+               config: Mapping[str, object], why: str | None = None) -> str:
+    """One line: window size, GL renderer, OpenCL device, world, the preset (and `why` it
+    was chosen, when the renderer chose it)."""
     try:
         from engine.gpu.cl import create_cl_context
 
@@ -154,8 +161,9 @@ def start_line(app: App, gl: moderngl.Context, size: tuple[int, int],
         cl = f"none ({type(exc).__name__})"
     world = config.get("world") or f"generated demo world (seed {app.seed})" \
         if config.get("scene", "world") == "world" else f"{config.get('scene')} scene"
+    preset = app.settings.value("graphics.preset")
     return (f"terra play: {size[0]}x{size[1]}, GL {gl.info['GL_RENDERER']}, OpenCL {cl}, "
-            f"world {world}")
+            f"world {world}, preset {preset}" + (f" ({why}; --preset to choose)" if why else ""))
 
 
 def exit_summary(frame_times: list[float]) -> str:
@@ -208,6 +216,7 @@ def run_demo(args: argparse.Namespace) -> int:
 
     args.frames = args.frames or 4
     check_render_out(args.out, args.frames, args.size)
+    args.default_preset = HEADLESS_PRESET
     config = scene_config(args)
     print("no display found: rendering the demo headless")
     return render_headless(args, config, ticks_per_frame=60)

@@ -6,6 +6,7 @@ import argparse
 import json
 
 from game.commands._common import add_strict_mods
+from game.presets import PRESETS
 
 __all__ = ["register"]
 
@@ -39,12 +40,17 @@ def run(args: argparse.Namespace) -> int:
         infos = app.settings.describe()
     finally:
         app.close()
-    if args.json:
-        print(json.dumps([i.to_dict() for i in infos], indent=2))
+    if args.json:  # the preset setting's entry also says what each preset sets
+        print(json.dumps([{**i.to_dict(), **({"presets": PRESETS} if i.key == "graphics.preset"
+                                             else {})} for i in infos], indent=2))
         return 0
     width = max(len(i.key) for i in infos)
     for i in infos:
         limits = (f"[{i.range[0]:g}, {i.range[1]:g}]" if i.range else
                   "|".join(i.choices) if i.choices else "")
         print(f"{i.key:{width}}  {i.type:5}  default {i.default!s:8} {limits:16} {i.help}")
+    print("\npresets (--preset NAME; --set changes apply on top):")
+    for name, values in PRESETS.items():
+        what = ", ".join(f"{k}={v}" for k, v in values.items()) or "every setting at its default"
+        print(f"  {name:7} {what}")
     return 0

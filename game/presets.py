@@ -1,0 +1,106 @@
+"""Quality presets: named sets of settings, chosen with `--preset` (`graphics.preset`).
+
+- `low`: for software rasterizers and weak GPUs: two smaller shadow cascades that reach less
+  far, plants as impostor cards from 80 m and without shadows beyond 150 m, the fluid
+  buffers at half resolution, no SSAO, bloom or god rays;
+- `medium`: every feature setting at its default (the engine's own defaults);
+- `high`: the better methods switched on: ground-truth AO, the energy-conserving bloom
+  pyramid, god rays, plants as meshes to 400 m and shadowed to 900 m;
+- `report`: every technique of the report with the report's methods: its hemisphere
+  SSAO, its bright pass and 5x5/273 blurs, its 24-neighbour local tone mapping, front-face
+  culling into the shadow maps, and god rays.
+
+A preset is applied first; `--set KEY=VALUE` changes apply on top of it. Changing
+`graphics.preset` while the app runs (the menu) applies the whole new preset: every key
+any preset sets takes the new preset's value, or its default where the preset has none.
+`terra play` chooses `low` on a software rasterizer and `high` on a GPU; the headless
+commands (`render`, `demo`, `profile`, `record`, `replay --out`) use `high`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from engine.settings import SettingsError, SettingsGroup, SettingValue, setting
+
+if TYPE_CHECKING:
+    from engine.app import App
+
+__all__ = ["PRESETS", "GraphicsSettings", "preset_settings", "choose_preset", "graphics",
+           "HEADLESS_PRESET", "SOFTWARE_RENDERERS"]
+
+PRESETS: dict[str, dict[str, SettingValue]] = {
+    "low": {
+        "shadow.cascades": 2, "shadow.resolution": 512, "shadow.distance": 1000.0,
+        "shadow.plant_distance": 150.0, "vegetation.impostor_distance": 80.0,
+        "water.resolution": "half", "ssao.enabled": False, "bloom.enabled": False,
+        "god_rays.enabled": False,
+    },
+    "medium": {},
+    "high": {
+        "ssao.enabled": True, "ssao.method": "gtao", "bloom.enabled": True,
+        "bloom.method": "pyramid", "god_rays.enabled": True,
+        "vegetation.impostor_distance": 400.0, "shadow.plant_distance": 900.0,
+    },
+    "report": {
+        "ssao.enabled": True, "ssao.method": "report", "bloom.enabled": True,
+        "bloom.method": "report", "tonemap.operator": "report", "shadow.cull": "front",
+        "god_rays.enabled": True,
+    },
+}
+HEADLESS_PRESET = "high"  # offline frames: quality matters more than speed
+SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "lavapipe", "swiftshader",
+                      "microsoft basic render")
+
+
+@dataclass
+class GraphicsSettings(SettingsGroup):
+    """The quality preset (see the module docstring)."""
+
+    group = "graphics"
+    preset: str = setting("medium", "quality preset: low (software renderers), medium (the "
+                          "defaults), high (better methods on), report (the report's methods)",
+                          choices=tuple(PRESETS))
+
+
+def preset_settings(name: str) -> dict[str, SettingValue]:
+    """The settings preset `name` sets (a copy); an unknown name names the presets."""
+    if name not in PRESETS:
+        raise SettingsError(f"unknown preset {name!r} (presets: {', '.join(PRESETS)})")
+    return dict(PRESETS[name])
+
+
+def choose_preset(renderer: str) -> tuple[str, str]:
+    """The preset for a window on GL renderer `renderer`, and why: `low` on a software
+    rasterizer, else `high`."""
+    if any(s in renderer.lower() for s in SOFTWARE_RENDERERS):
+        return "low", f"{renderer.split(' (')[0]} is a software renderer"
+    return "high", "a GPU renderer"
+
+
+def graphics(app: App, user: Mapping[str, object]) -> None:
+    """Register `graphics.preset` and apply its preset under the `user` settings; later
+    changes of the preset (the menu) apply the new one whole."""
+    chosen = user.get("graphics.preset", GraphicsSettings.preset)
+    app.settings.add(GraphicsSettings)
+    name = str(chosen).strip()
+    values = preset_settings(name)
+    app.settings.set("graphics.preset", name)
+    app.settings.override({**values, **{k: v for k, v in user.items() if k != "graphics.preset"}})
+
+    def switched(key: str, value: SettingValue) -> None:
+        if key != "graphics.preset":
+            return
+        keys = sorted({k for p in PRESETS.values() for k in p})
+        known = set(app.settings.keys())
+        new = PRESETS[str(value)]
+        app.settings.set_many({k: new.get(k, _default(app, k)) for k in keys if k in known})
+
+    app.settings.listeners.append(switched)
+
+
+def _default(app: App, key: str) -> SettingValue:
+    """The default value of setting `key`."""
+    return next(i.default for i in app.settings.describe() if i.key == key)
