@@ -19,10 +19,12 @@ the programs whose shader files changed and swaps in the mods whose files change
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import zlib
 from collections.abc import Callable, Iterable, Mapping
+from contextlib import nullcontext
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import TYPE_CHECKING, TypeVar
@@ -42,11 +44,11 @@ from engine.gpu.pass_context import PassContext
 from engine.gpu.resources import FrameGraphError
 from engine.gpu.timers import PassTimer
 from engine.hot_reload import HotReload, Reloadable, Signature, collecting, signature
-from engine.mods import LOAD_BUDGET_FACTOR, ModFailure, ModReport, ReloadFailed, mod_budget
+from engine.mods import LOAD_BUDGET_FACTOR, ModFailure, ModReport, ReloadFailed, mod_call
 from engine.profiler import Profiler
 from engine.schedule import Phase, ScheduleError, System, ambiguities, resolve
 from engine.settings import Settings, SettingValue
-from engine.watchdog import TimeBudget, budgeted
+from engine.watchdog import Limits, budgeted
 
 if TYPE_CHECKING:
     from _typeshed import DataclassInstance
@@ -124,6 +126,7 @@ class App:
         self.started = False
         self._graph_dirty = False
         self._ticking = False
+        self._mod_limits: Limits | None = None  # engine.mods.mod_limits, read once
         self.activate()
 
     # --- building ---------------------------------------------------------
@@ -199,7 +202,8 @@ class App:
         for s in self.systems:
             if s.owner == mod and self.started:
                 try:
-                    s.teardown(self)
+                    with mod_call(self, mod, f"teardown of {s.name!r}"):
+                        s.teardown(self)
                 except Exception:  # already failing; nothing more to report
                     pass
         self.systems = [s for s in self.systems if s.owner != mod]
@@ -210,9 +214,24 @@ class App:
         for group in self.mod_settings.get(mod, ()):
             self.settings.remove(group)
             self.graph.disabled_features.discard(group)
-        for s in self.order:
-            s.mod_dropped(self, mod)
         self._graph_dirty = True
+        self._tell_dropped(mod)
+
+    def _tell_dropped(self, mod: str) -> None:
+        """Call every running system's `mod_dropped`; a mod's that raises drops that mod."""
+        failed: list[tuple[str, str, str]] = []
+        for s in list(self.order):
+            if s.owner is None:
+                s.mod_dropped(self, mod)
+                continue
+            try:
+                with mod_call(self, s.owner, f"mod_dropped of {s.name!r}"):
+                    s.mod_dropped(self, mod)
+            except Exception as exc:
+                failed.append((s.owner, f"mod_dropped of {s.name!r}",
+                               f"{type(exc).__name__}: {exc}"))
+        for owner, stage, message in failed:
+            self.drop_mod(owner, stage, message)
 
     def replace_mod(self, mod: str, fn: Plugin) -> None:
         """Swap the running mod `mod` (or the dropped one) for the registration `fn` (its
@@ -250,7 +269,7 @@ class App:
             for system in self.order:
                 if system.owner == mod:
                     with checking(f"system {system.name!r}", system.reads, system.writes), \
-                            TimeBudget(mod_budget(self), f"system {system.name!r}"):
+                            mod_call(self, mod, f"setup of {system.name!r}"):
                         system.setup(self)
                     set_up.append(system)
             if self.gl is not None or self.graph.passes:
@@ -259,7 +278,8 @@ class App:
             self._trial = None
             for system in set_up:
                 try:
-                    system.teardown(self)
+                    with mod_call(self, mod, f"teardown of {system.name!r}"):
+                        system.teardown(self)
                 except Exception:  # already failing; the old version is what matters
                     pass
             self._release_since(saved.closers, saved.reloadables)
@@ -278,7 +298,8 @@ class App:
         for system in old_systems:
             if not saved.dropped:  # a dropped mod's systems were torn down when it was dropped
                 try:
-                    system.teardown(self)
+                    with mod_call(self, mod, f"teardown of {system.name!r}"):
+                        system.teardown(self)
                 except Exception as exc:
                     self.mod_reports.append(ModReport(mod, f"teardown of {system.name!r}",
                                                       f"{type(exc).__name__}: {exc}",
@@ -292,7 +313,7 @@ class App:
         self.registering = self.graph.registering = mod
         before = set(self.settings.groups)
         try:
-            with TimeBudget(mod_budget(self) * LOAD_BUDGET_FACTOR, f"mod {mod!r} registration"):
+            with mod_call(self, mod, f"mod {mod!r} registration", LOAD_BUDGET_FACTOR):
                 fn(self)
         finally:
             self.registering = self.graph.registering = None
@@ -376,19 +397,22 @@ class App:
         for decl in compiled.passes:
             if decl.prepare is None or decl.prepared:
                 continue
-            self._preparing = decl.owner
+            owner = decl.owner
+            self._preparing = owner
+            scope = nullcontext() if owner is None else \
+                mod_call(self, owner, f"building pass {decl.name!r}", LOAD_BUDGET_FACTOR)
             try:
-                with unchecked(), collecting() as built:
+                with unchecked(), collecting() as built, scope:
                     decl.prepare(gl)
                 decl.prepared = True
-                self.reloadables += [(decl.owner, obj) for obj in built]
+                self.reloadables += [(owner, obj) for obj in built]
                 self.read_files.update((f, signature(f)) for obj in built for f in obj.files)
             except Exception as exc:
-                if decl.owner is None:
+                if owner is None:
                     raise
                 if getattr(exc, "paths", None):  # ShaderError: its fix can bring the mod back
-                    self.retry_files[decl.owner] = list(exc.paths)  # type: ignore[attr-defined]
-                self.drop_mod(decl.owner, f"pass {decl.name!r}", f"{type(exc).__name__}: {exc}")
+                    self.retry_files[owner] = list(exc.paths)  # type: ignore[attr-defined]
+                self.drop_mod(owner, f"pass {decl.name!r}", f"{type(exc).__name__}: {exc}")
                 return False
             finally:
                 self._preparing = None
@@ -407,7 +431,8 @@ class App:
         while True:
             for p in self.graph.passes:  # a mod's pass runs under the budget of its systems
                 if p.owner is not None:
-                    p.execute = budgeted(p.execute, mod_budget(self), f"pass {p.name!r}")
+                    p.execute = budgeted(p.execute, functools.partial(
+                        mod_call, self, p.owner, f"pass {p.name!r}"))
             try:
                 compiled = self.graph.compile(self.output_size, max_units)
                 if self.gl is not None:
@@ -485,8 +510,10 @@ class App:
             with scope:
                 fn(*args)
             return
+        method = getattr(fn, "__name__", "run")
+        call = f"system {system.name!r}" if method == "run" else f"{method} of {system.name!r}"
         try:
-            with scope, TimeBudget(mod_budget(self), f"system {system.name!r}"):
+            with scope, mod_call(self, system.owner, call):
                 fn(*args)
         except Exception as exc:  # a broken mod must not take the engine down
             self.drop_mod(system.owner, f"system {system.name!r}", f"{type(exc).__name__}: {exc}")
@@ -509,8 +536,10 @@ class App:
         for system in list(self.order):
             if system.owner in self.dropped:
                 continue
+            scope = nullcontext() if system.owner is None else \
+                mod_call(self, system.owner, f"state hash of {system.name!r}")
             try:
-                with checking(f"system {system.name!r}", system.reads, system.writes):
+                with checking(f"system {system.name!r}", system.reads, system.writes), scope:
                     data = system.state_hash(self)
             except Exception as exc:
                 if system.owner is None:
@@ -535,7 +564,8 @@ class App:
                     system.teardown(self)
                     continue
                 try:
-                    system.teardown(self)
+                    with mod_call(self, system.owner, f"teardown of {system.name!r}"):
+                        system.teardown(self)
                 except Exception as exc:
                     report = ModReport(system.owner, f"teardown of {system.name!r}",
                                        f"{type(exc).__name__}: {exc}", self.clock.tick)
@@ -545,15 +575,26 @@ class App:
                         self.mod_reports.append(report)
         else:  # never set up: release what constructors acquired (e.g. an open world store)
             for system in reversed(self.systems):
+                scope = nullcontext() if system.owner is None else \
+                    mod_call(self, system.owner, f"teardown of {system.name!r}")
                 try:
-                    system.teardown(self)
+                    with scope:
+                        system.teardown(self)
                 except Exception:  # teardown of a system whose setup never ran
                     pass
         if self.runtime is not None:
             self.runtime.release()
             self.runtime = None
-        for _, release in reversed(self.closers):
-            release()
+        for owner, release in reversed(self.closers):
+            if owner is None:
+                release()
+                continue
+            try:
+                with mod_call(self, owner, "releasing what it built"):
+                    release()
+            except Exception as exc:
+                self.mod_reports.append(ModReport(owner, "close", f"{type(exc).__name__}: {exc}",
+                                                  self.clock.tick))
         self.closers.clear()
         if esper.current_world == self.world:
             esper.switch_world("default")

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
 
 from engine.file_signature import Signature, signature
-from engine.mods import load_file
+from engine.mods import LOAD_BUDGET_FACTOR, load_file, mod_call
 
 if TYPE_CHECKING:
     from engine.app import App
@@ -204,7 +204,8 @@ class HotReload:
     def _mod(self, app: App, name: str, path: Path) -> ReloadEvent:
         key = f"mod {name}"
         try:
-            fn = load_file(path)
+            with mod_call(app, name, f"mod {name!r} import", LOAD_BUDGET_FACTOR):
+                fn = load_file(path)
             app.replace_mod(name, fn)
         except Exception as exc:
             self.errors[key] = python_error(exc, path)

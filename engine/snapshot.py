@@ -13,15 +13,18 @@ from __future__ import annotations
 import io
 import json
 import zipfile
+from contextlib import AbstractContextManager, nullcontext
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from engine.access import checking
 from engine.errors import TerraError
+from engine.mods import mod_call
 
 if TYPE_CHECKING:
     from engine.app import App
+    from engine.schedule import System
 
 __all__ = ["SnapshotError", "take_snapshot", "restore_snapshot", "encode", "decode",
            "differences", "text_array", "array_text", "MAX_SNAPSHOT_BYTES"]
@@ -52,6 +55,13 @@ def _no_constant(name: str) -> None:
     raise ValueError(f"{name} is not a valid JSON value")
 
 
+def _scope(app: App, system: System, what: str) -> AbstractContextManager[object]:
+    """A mod's system snapshots and restores under the watchdog (engine.watchdog)."""
+    if system.owner is None:
+        return nullcontext()
+    return mod_call(app, system.owner, f"{what} of {system.name!r}")
+
+
 def take_snapshot(app: App) -> dict[str, np.ndarray]:
     """The app's state now: each running system's arrays, the settings, the RNG states."""
     app.activate()
@@ -59,7 +69,8 @@ def take_snapshot(app: App) -> dict[str, np.ndarray]:
     for system in app.order:
         if system.owner in app.dropped:
             continue
-        with checking(f"system {system.name!r}", system.reads, system.writes):
+        with checking(f"system {system.name!r}", system.reads, system.writes), \
+                _scope(app, system, "snapshot"):
             arrays = system.snapshot(app)
         for key, arr in (arrays or {}).items():
             out[f"{system.name}/{key}"] = np.ascontiguousarray(arr)
@@ -100,7 +111,8 @@ def restore_snapshot(app: App, state: dict[str, np.ndarray], what: str = "snapsh
     for system in app.order:
         if system.name in by_system:
             try:
-                with checking(f"system {system.name!r}", system.reads, system.writes):
+                with checking(f"system {system.name!r}", system.reads, system.writes), \
+                        _scope(app, system, "restore"):
                     system.restore(app, by_system[system.name])
             except (KeyError, ValueError, IndexError) as exc:
                 raise SnapshotError(f"{what}: state of system {system.name!r} does not fit "

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import pkgutil
 import signal
 import sys
@@ -79,7 +80,29 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _terminate(signum: int, frame: object) -> None:
     """SIGTERM/SIGHUP unwind like Ctrl-C: worker pools shut down, recordings are written."""
+    from engine.watchdog import note_interrupt
+
+    note_interrupt()  # the user's, even when it lands inside a mod's code
     raise KeyboardInterrupt
+
+
+MOD_THREADS_WAIT_S = 2.0  # at exit, how long threads a mod started may take to finish
+
+
+def _leave_mod_threads(status: int) -> int:
+    """Wait a little for non-daemon threads that mods started, then end the process without
+    them (they would keep it alive for ever): one line naming each, exit status 3."""
+    from engine.watchdog import HUNG_STATUS, stop_mod_threads
+
+    left = stop_mod_threads(MOD_THREADS_WAIT_S)
+    if not left:
+        return status
+    for thread, mod, what in left:
+        print(f"terra: mod {mod!r} left thread {thread.name!r} running (started in {what}); "
+              "exiting without it", file=sys.stderr)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(HUNG_STATUS)
 
 
 def _describe_os_error(exc: OSError) -> str:
@@ -89,6 +112,13 @@ def _describe_os_error(exc: OSError) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Run `terra` with `argv` (default: the process arguments); return the exit status."""
+    status = _main(argv)
+    if argv is None:  # the real process: threads a mod left running must not keep it alive
+        status = _leave_mod_threads(status)
+    return status
+
+
+def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
