@@ -33,6 +33,7 @@ import esper
 import moderngl
 import numpy as np
 
+from engine import mod_writes
 from engine.access import Resources, checking, unchecked
 from engine.clock import FixedClock
 from engine.config import Config
@@ -512,11 +513,19 @@ class App:
             return
         method = getattr(fn, "__name__", "run")
         call = f"system {system.name!r}" if method == "run" else f"{method} of {system.name!r}"
+        saved = mod_writes.save(self)
+        failure: str | None = None
         try:
             with scope, mod_call(self, system.owner, call):
                 fn(*args)
         except Exception as exc:  # a broken mod must not take the engine down
-            self.drop_mod(system.owner, f"system {system.name!r}", f"{type(exc).__name__}: {exc}")
+            failure = f"{type(exc).__name__}: {exc}"
+        broke = mod_writes.check(self, saved)
+        if broke is not None:  # put the camera, sun, ... back, so the frame still renders
+            mod_writes.restore(self, saved)
+            failure = failure or f"{broke} (put back as it was)"
+        if failure is not None:
+            self.drop_mod(system.owner, f"system {system.name!r}", failure)
 
     def execute_graph(self, frame: FrameData | None = None) -> None:
         """Run the compiled graph's passes; a mod's pass that raises drops its mod."""

@@ -18,6 +18,7 @@ import numpy as np
 from engine.app import App
 from engine.errors import TerraError
 from engine.gpu.cl import ClDevice, create_cl_context
+from engine.mod_writes import guard_component
 from engine.schedule import Phase, System
 from engine.sph.params import SphParams
 from engine.sph.setup import Box, EmitterSpec, HeightField
@@ -41,6 +42,9 @@ class WaterEmitter:
         """The solver's view of this emitter."""
         return EmitterSpec(self.position, self.direction, self.speed, self.rate,
                            self.lifetime, self.side, self.count)
+
+
+guard_component(WaterEmitter)  # a mod's system may remove one, not break its numbers
 
 
 @dataclass(slots=True)

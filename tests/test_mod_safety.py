@@ -188,3 +188,157 @@ def test_a_loop_in_teardown_is_interrupted_and_reported(tmp_path):
     assert res.returncode == 0, res.stderr
     (line,) = _mod_lines(res)
     assert line.startswith("terra: mod 'hostile' failed at teardown of 'hostile': BudgetExceeded")
+
+
+# --- SystemExit, KeyboardInterrupt and friends are the mod's failure ------------------
+
+def _app(*mods: Path, gl=None, **kw):
+    return build_app(gl=gl, script="idle", mods=list(mods), use_entry_points=False,
+                     config={"scene": "mesh"}, **kw)
+
+
+EXITS = [
+    ("raise SystemExit(0)", "ModExit: raised SystemExit(0)"),
+    ("sys.exit(3)", "ModExit: raised SystemExit(3)"),
+    ("raise KeyboardInterrupt", "ModExit: raised KeyboardInterrupt()"),
+    ("raise GeneratorExit('x')", "ModExit: raised GeneratorExit('x')"),
+]
+
+
+@pytest.mark.parametrize("run, cause", EXITS, ids=[e[0] for e in EXITS])
+def test_a_mod_cannot_end_the_run(tmp_path, run, cause):
+    app = _app(_mod(tmp_path, run=run))
+    try:
+        app.run_ticks(3)
+        assert app.clock.tick == 3
+    finally:
+        app.close()
+    (report,) = app.mod_reports
+    assert (report.name, report.stage) == ("hostile", "system 'hostile'")
+    assert report.message.startswith(cause) and "may not use to end the run" in report.message
+
+
+def test_sys_exit_in_setup_under_strict_mods_is_one_error_line(tmp_path, capsys):
+    mod = _mod(tmp_path, setup="sys.exit(0)")
+    status = main(["record", "--ticks", "2", "--scene", "mesh", "--input-script", "idle",
+                   "--no-entry-point-mods", "--mod", str(mod), "--out", str(tmp_path / "r.replay"),
+                   "--strict-mods"])
+    err = capsys.readouterr().err
+    assert status == 2
+    assert err.splitlines() == ["terra record: error: mod 'hostile' failed at system 'hostile': "
+                                "ModExit: raised SystemExit(0), which a mod may not use to end "
+                                "the run"]
+
+
+def test_the_users_ctrl_c_inside_a_mod_still_interrupts(tmp_path):
+    app = _app(_mod(tmp_path, run="os.kill(os.getpid(), signal.SIGINT)\n        time.sleep(5)"))
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            app.run_ticks(3)
+    finally:
+        app.close()
+    assert app.mod_reports == []
+
+
+# --- what a mod writes into the camera, the sun and the clock is checked ---------------
+
+WRITES = [
+    ("for ent, _ in esper.get_component(Camera):\n            esper.delete_entity(ent)",
+     "removed the Camera (entity "),
+    ("for ent, _ in esper.get_component(Camera):\n            esper.delete_entity(ent, True)",
+     "removed the Camera (entity "),
+    ("for ent, _ in esper.get_component(Sun):\n            esper.remove_component(ent, Sun)",
+     "removed the Sun (entity "),
+    ("esper.get_component(Camera)[0][1].position = (math.nan, 1.0, 2.0)",
+     "wrote Camera.position (entity "),
+    ("esper.get_component(Camera)[0][1].fov_deg = 'wide'", "wrote Camera.fov_deg (entity "),
+    ("esper.get_component(Sun)[0][1].time_of_day = math.inf", "wrote Sun.time_of_day (entity "),
+    ("esper.get_component(Sun)[0][1].color = (1.0, 1.0)", "wrote Sun.color (entity "),
+    ("app.clock.dt = math.nan", "wrote app.clock.dt: nan is not finite"),
+]
+
+
+@pytest.mark.parametrize("run, cause", WRITES, ids=[w[1].split(" (")[0] for w in WRITES])
+def test_a_broken_camera_or_sun_drops_the_mod_and_is_put_back(tmp_path, run, cause):
+    app = _app(_mod(tmp_path, run=run, writes="(Camera, Sun)", after="('camera', 'sun')"))
+    try:
+        app.start()
+        cam_before = esper.get_component(Camera)[0][1].position
+        sun_before = esper.get_component(Sun)[0][1].time_of_day
+        app.run_ticks(3)
+        (cam,) = [c for _, c in esper.get_component(Camera)]
+        (sun,) = [s for _, s in esper.get_component(Sun)]
+        assert all(math.isfinite(v) for v in cam.position) and cam.fov_deg == 60.0
+        assert math.isfinite(sun.time_of_day) and len(sun.color) == 3
+        assert app.clock.tick == 3 and app.clock.dt == pytest.approx(1 / 60)
+    finally:
+        app.close()
+    (report,) = app.mod_reports
+    assert (report.name, report.stage) == ("hostile", "system 'hostile'")
+    assert report.message.startswith(cause) and report.message.endswith("(put back as it was)")
+    assert cam_before is not None and sun_before is not None
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("run", [
+    "for ent, _ in esper.get_component(Camera):\n            esper.delete_entity(ent)",
+    "esper.get_component(Camera)[0][1].pitch = math.nan",
+    "esper.get_component(Sun)[0][1].azimuth = math.nan",
+], ids=["camera deleted", "NaN camera", "NaN sun"])
+def test_the_frame_still_renders_after_a_mod_broke_the_view(tmp_path, gl_ctx, run):
+    app = _app(_mod(tmp_path, run=run, writes="(Camera, Sun)", after="('camera', 'sun')"),
+               gl=gl_ctx, size=(64, 36))
+    try:
+        app.start()
+        for _ in range(3):
+            app.frame(1 / 60)
+        pixels = app.runtime.read_output()
+    finally:
+        app.close()
+    assert [r.name for r in app.mod_reports] == ["hostile"]
+    assert pixels[..., :3].max() > 0  # not a black frame
+
+
+# --- a pass's owner is fixed; a failing mod_dropped drops its own mod -----------------
+
+def test_a_mod_cannot_pass_its_pass_off_as_the_engines(tmp_path):
+    mod = _mod(tmp_path, prepare="pass")
+    mod.write_text(mod.read_text().replace(
+        "side_effect=True, prepare=prepare)", "side_effect=True, prepare=prepare).owner = None"))
+    app = _app(mod)
+    try:
+        app.run_ticks(1)
+    finally:
+        app.close()
+    (report,) = app.mod_reports
+    assert report.stage == "registration"
+    assert "pass 'hostile.pass' belongs to mod 'hostile'; its owner cannot change" in report.message
+
+
+BREAKER = """
+from engine.schedule import Phase, System
+
+class Breaker(System):
+    name = "breaker"
+    phase = Phase.SIM
+    def run(self, app, dt):
+        raise ValueError("broken")
+
+def mod(app):
+    app.add_system(Breaker())
+"""
+
+
+def test_a_mod_dropped_hook_that_raises_drops_its_own_mod(tmp_path):
+    listener = _mod(tmp_path, mod_dropped="raise RuntimeError(f'cannot live without {mod}')")
+    breaker = tmp_path / "breaker.py"
+    breaker.write_text(BREAKER)
+    app = _app(listener, breaker)
+    try:
+        app.run_ticks(2)
+        assert app.clock.tick == 2
+    finally:
+        app.close()
+    assert [(r.name, r.stage) for r in app.mod_reports] == [
+        ("breaker", "system 'breaker'"), ("hostile", "mod_dropped of 'hostile'")]
+    assert app.mod_reports[1].message == "RuntimeError: cannot live without breaker"

@@ -58,6 +58,14 @@ class PassDecl:
     slot: int = Slot.DEFAULT  # place in the stage among other features (a per-stage Slot enum)
     priority: int = 0  # offset inside the slot
 
+    def __setattr__(self, name: str, value: object) -> None:
+        """A pass's owner is fixed once set: a mod cannot pass its pass off as the engine's
+        (whose failures are not caught) or as another mod's."""
+        if name == "owner" and getattr(self, "owner", None) not in (None, value):
+            raise AttributeError(f"pass {self.name!r} belongs to mod {self.owner!r}; "
+                                 "its owner cannot change")
+        object.__setattr__(self, name, value)
+
     @property
     def feature(self) -> str | None:
         """The feature the pass belongs to first (its settings group)."""
