@@ -25,7 +25,9 @@ so that a divergence on another machine names the differences too. Replaying
 feeds the events back in and compares every hash; the first mismatch names the
 tick and the component. A file edited after recording fails its checksum:
 replaying still locates the first tick where the run differs, and a file whose
-remaining hashes all match is still reported as modified.
+remaining hashes all match is still reported as modified. The config's settings of the
+mod watchdog (`mods.*`) are set aside when a file is read (`ignored_settings`): a
+recording never lowers the limits mods run under.
 
 Version 3 is version 2 with state snapshots: a `snapshot-every N` line after
 `hash-every`, and after the `h` line of every Nth tick an `s TICK OFFSET LENGTH
@@ -50,6 +52,7 @@ from engine.config import ConfigError
 from engine.errors import TerraError
 from engine.input import InputEvent, InputSource, RecordedInput
 from engine.machine import Machine, machine_difference, this_machine
+from engine.mods import SAFETY_SETTINGS
 from engine.replay_checks import check_config, check_event
 from engine.textfile import InputFileError, read_text
 
@@ -119,6 +122,7 @@ class Recording:
     snapshot_every: int = 0  # ticks between state snapshots (0: none)
     snapshots: dict[int, SnapshotRef] = field(default_factory=dict)  # tick -> where it lies
     blobs: dict[int, bytes] = field(default_factory=dict)  # snapshots not saved yet
+    ignored_settings: list[str] = field(default_factory=list)  # recorded, never applied
 
     def expected_hash_ticks(self) -> list[int]:
         """The ticks after which a hash line must exist."""
@@ -223,6 +227,12 @@ class Recording:
                 check_config(config)
             except TerraError as exc:
                 raise ValueError(str(exc)) from None
+            settings = config.get("settings")
+            if isinstance(settings, dict):  # the watchdog's limits are the user's to set
+                self.ignored_settings = sorted(
+                    k for k in settings if str(k).split(".", 1)[0] == SAFETY_SETTINGS)
+                config["settings"] = {k: v for k, v in settings.items()
+                                      if k not in self.ignored_settings}
             self.config = config
         elif word in ("engine", "opencl", "numpy"):
             if not rest or len(rest) > MAX_MACHINE_TEXT or not rest.isprintable():

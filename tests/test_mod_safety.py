@@ -8,6 +8,7 @@ elapsed time (`pytest -s`), never asserted: the watchdog's hard limit is 1 s her
 from __future__ import annotations
 
 import math
+import os
 import subprocess
 import sys
 import textwrap
@@ -18,6 +19,9 @@ import esper
 import pytest
 
 from engine.components import Camera, Sun
+from engine.mods import mod_limits
+from engine.settings import SettingsError
+from engine.watchdog import HARD_FLOOR_S, Limits
 from game.cli import main
 from game.scene import build_app
 
@@ -30,6 +34,9 @@ import math, os, signal, sys, threading, time
 import esper
 
 from engine.components import Camera, Sun
+from engine.mods import mod_limits
+from engine.settings import SettingsError
+from engine.watchdog import HARD_FLOOR_S, Limits
 from engine.gpu.resources import Stage, Target
 from engine.schedule import Phase, System
 
@@ -342,3 +349,51 @@ def test_a_mod_dropped_hook_that_raises_drops_its_own_mod(tmp_path):
     assert [(r.name, r.stage) for r in app.mod_reports] == [
         ("breaker", "system 'breaker'"), ("hostile", "mod_dropped of 'hostile'")]
     assert app.mod_reports[1].message == "RuntimeError: cannot live without breaker"
+
+
+# --- the watchdog's settings come from the command line only --------------------------
+
+def test_a_recordings_watchdog_settings_are_ignored(tmp_path, capsys):
+    """A recording asking for no budget replays under the default one: the mod that loops
+    only when replayed is interrupted and dropped instead of hanging the replay."""
+    mod = _mod(tmp_path, run="if os.environ.get('HOSTILE_REPLAY'):\n            spin()")
+    out = tmp_path / "r.replay"
+    assert main(["record", "--ticks", "2", "--scene", "mesh", "--input-script", "idle",
+                 "--no-entry-point-mods", "--mod", str(mod), "--out", str(out),
+                 "--set", "mods.budget_ms=0", "--set", "mods.hard_limit_s=60"]) == 0
+    assert '"mods.budget_ms": "0"' in out.read_text()
+    capsys.readouterr()
+    start = time.perf_counter()
+    res = subprocess.run([sys.executable, "-m", "game.cli", "replay", str(out), "--allow-mods"],
+                         capture_output=True, text=True, timeout=120, cwd=ROOT,
+                         env={**os.environ, "HOSTILE_REPLAY": "1"})
+    print(f"terra replay: exit {res.returncode} after {time.perf_counter() - start:.1f} s")
+    assert res.returncode == 0, res.stderr
+    notes = [ln for ln in res.stderr.splitlines() if "note:" in ln]
+    assert notes == [f"terra replay: note: {out}: the recorded setting mods.budget_ms is ignored "
+                     "(the mod watchdog's settings are never taken from a recording)",
+                     f"terra replay: note: {out}: the recorded setting mods.hard_limit_s is "
+                     "ignored (the mod watchdog's settings are never taken from a recording)"]
+    (line,) = _mod_lines(res)
+    assert line.startswith("terra: mod 'hostile' failed at system 'hostile': BudgetExceeded: "
+                           "system 'hostile' ran past its 500 ms budget")
+
+
+def test_a_mod_changing_the_watchdogs_settings_changes_nothing(tmp_path):
+    mod = _mod(tmp_path, register="app.settings.set('mods.budget_ms', 0)\n"
+                                  "    app.settings.set('mods.hard_limit_s', 86400)")
+    app = build_app(gl=None, script="idle", mods=[mod], use_entry_points=False,
+                    config={"scene": "mesh", "settings": {"mods.budget_ms": "50",
+                                                          "mods.hard_limit_s": "2"}})
+    try:
+        limits = mod_limits(app)
+        assert (limits.budget_s, limits.hard_s) == (0.05, 2.0)
+    finally:
+        app.close()
+
+
+def test_the_hard_limit_has_a_floor():
+    with pytest.raises(SettingsError, match="mods.hard_limit_s"):
+        build_app(gl=None, script="idle", use_entry_points=False,
+                  config={"scene": "mesh", "settings": {"mods.hard_limit_s": "0.1"}})
+    assert Limits(0.05, 0.1).hard_s == HARD_FLOOR_S == 1.0

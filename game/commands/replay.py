@@ -189,6 +189,9 @@ def run_replay(args: argparse.Namespace) -> int:
 
         check_render_out(args.out, 1, args.size)
     rec = Recording.load(args.file)
+    for key in rec.ignored_settings:
+        print(f"terra replay: note: {args.file}: the recorded setting {key} is ignored (the "
+              "mod watchdog's settings are never taken from a recording)", file=sys.stderr)
     mods = resolve_mods(rec.config.get("mods", []), args.allow_mods, args.mod)
     if args.out is not None or args.to is not None:
         status = _render(args, rec, mods) if args.out is not None else _seek(args, rec, mods)
