@@ -105,6 +105,10 @@ def test_bad_header_values_are_refused(line):
 
 
 INTERRUPT = """
+import os
+import signal
+import time
+
 from engine.schedule import Phase, System
 
 
@@ -115,7 +119,8 @@ class CtrlC(System):
 
     def run(self, app, dt):
         if app.clock.tick == 50:
-            raise KeyboardInterrupt  # as if the user pressed Ctrl-C half way through a tick
+            os.kill(os.getpid(), signal.SIGINT)  # the user's Ctrl-C half way through a tick
+            time.sleep(5)  # (a mod raising KeyboardInterrupt itself is only dropped)
 
 
 def mod(app):
