@@ -14,10 +14,10 @@ disarmed or ignored; past the hard limit (`Limits.hard_s` more seconds, at least
 `HARD_FLOOR_S`) it writes one line naming the mod, the call and its stack to stderr and
 ends the process with `os._exit(HUNG_STATUS)` -- a mod that swallows `BaseException` in
 a loop cannot outlast that. (C code that never releases the GIL stops the watcher too:
-that is the one hang it cannot end.) A `SystemExit`, a `KeyboardInterrupt` the user did not cause,
-or any other `BaseException` leaving a mod call becomes `ModExit`, an ordinary mod
-failure. Threads a mod starts are remembered, so that the command can stop waiting for
-them at exit (`stop_mod_threads`).
+that is the one hang it cannot end.) A `SystemExit`, a `KeyboardInterrupt` the user did
+not cause, or any other `BaseException` leaving a mod call becomes `ModExit`, an
+ordinary mod failure. Threads a mod starts are remembered, so that the command can stop
+waiting for them at exit (`stop_mod_threads`).
 """
 
 from __future__ import annotations
@@ -161,6 +161,7 @@ class Supervisor:
         self._wake = threading.Event()  # set while calls are watched
         self._calls: list[_Call] = []
         self._thread: threading.Thread | None = None
+        self._sigint = False  # whether the SIGINT handler was looked at
         self.threads: list[tuple[threading.Thread, str, str]] = []  # (thread, mod, call)
         self.interrupts = 0  # signals the user sent (Ctrl-C, SIGTERM), see `note_interrupt`
         self._exit = os._exit  # kept: a mod that replaces os._exit does not change this
@@ -168,7 +169,13 @@ class Supervisor:
     def enter(self, call: _Call) -> None:
         """Start watching `call` (and the watcher, the first time)."""
         if self._thread is None:
-            self._start()
+            self._thread = threading.Thread(target=self._watch, name="terra-mod-watchdog",
+                                            daemon=True)
+            self._thread.start()
+        if not self._sigint and threading.current_thread() is threading.main_thread():
+            self._sigint = True  # count the user's Ctrl-C (a mod's own is its failure)
+            if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+                signal.signal(signal.SIGINT, _on_sigint)
         call.start = time.perf_counter()
         with self._lock:
             self._calls.append(call)
@@ -182,14 +189,6 @@ class Supervisor:
             call.frame = None
             if call.nudged:
                 _set_async_exc(call.thread, None)
-
-    def _start(self) -> None:
-        if threading.current_thread() is threading.main_thread() and \
-                signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-            signal.signal(signal.SIGINT, _on_sigint)
-        self._thread = threading.Thread(target=self._watch, name="terra-mod-watchdog",
-                                        daemon=True)
-        self._thread.start()
 
     def _watch(self) -> None:
         last = time.perf_counter()
@@ -211,19 +210,17 @@ class Supervisor:
     def _check(self, now: float) -> None:
         """Interrupt the calls past their budget, end the process for one past its hard
         limit (the caller holds the lock, and the GIL: the mod's thread stands still)."""
-        innermost: dict[int, _Call] = {}
+        innermost = {c.thread: c for c in self._calls}  # later entries are deeper
         for c in list(self._calls):
-            if c.soft and now < c.start + c.soft:
-                innermost.pop(c.thread, None)
+            over = now - c.start - c.soft  # seconds past the budget
+            if over < 0 or (not c.soft and over < c.hard):
                 continue
             if not self._live(c):  # an interrupt cut its exit short: it ended all the same
                 self._calls.remove(c)
                 continue
-            innermost[c.thread] = c
-            if now > c.start + c.soft + c.hard:
+            if over > c.hard:
                 self._hard_exit(c, now)
-        for c in innermost.values():
-            if c.soft and now - c.nudged > RENUDGE_S:
+            if c.soft and innermost[c.thread] is c and now - c.nudged > RENUDGE_S:
                 _set_async_exc(c.thread, _interrupt(f"{c.what} ran past its "
                                                     f"{c.soft * 1000:.0f} ms budget"))
                 c.nudged = now
