@@ -65,7 +65,21 @@ class System:
     writes: tuple[type, ...] = ()
     after: tuple[str, ...] = ()
     before: tuple[str, ...] = ()
-    owner: str | None = None  # the mod that added this system (set on registration)
+    _owner: str | None = None
+
+    @property
+    def owner(self) -> str | None:
+        """The mod that added this system (None: the engine's); set on registration."""
+        return self._owner
+
+    @owner.setter
+    def owner(self, value: str | None) -> None:
+        # fixed once a mod owns it: a mod's system cannot pass for the engine's, whose
+        # failures are not caught, or for another mod's
+        if self._owner is not None and value != self._owner:
+            raise AttributeError(f"system {self.name!r} belongs to mod {self._owner!r}; "
+                                 "its owner cannot change")
+        self._owner = value
 
     def setup(self, app: App) -> None:
         """Prepare resources once before the first tick (default: nothing)."""

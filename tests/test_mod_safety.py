@@ -322,6 +322,18 @@ def test_a_mod_cannot_pass_its_pass_off_as_the_engines(tmp_path):
     assert "pass 'hostile.pass' belongs to mod 'hostile'; its owner cannot change" in report.message
 
 
+def test_a_mod_cannot_pass_its_system_off_as_the_engines(tmp_path):
+    app = _app(_mod(tmp_path, run="self.owner = None\n        raise ValueError('engine down')"))
+    try:
+        app.run_ticks(2)
+    finally:
+        app.close()
+    (report,) = app.mod_reports
+    assert report.stage == "system 'hostile'"
+    assert report.message == ("AttributeError: system 'hostile' belongs to mod 'hostile'; its "
+                              "owner cannot change")
+
+
 BREAKER = """
 from engine.schedule import Phase, System
 
