@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 from numbers import Real
@@ -38,55 +39,68 @@ def guard_component(cls: type, required: bool = False) -> None:
 
 @dataclass(slots=True)
 class Saved:
-    """Copies of the guarded components (class, entity, copy) and of the clock's numbers."""
+    """The guarded components as they were (class, entity, the object, its field values)
+    and the clock's numbers."""
 
-    components: list[tuple[type, int, Any]]
+    components: list[tuple[type, int, Any, tuple[Any, ...]]]
     clock: Any
     clock_values: tuple[Any, ...]
 
 
+@functools.cache
+def _fields(cls: type) -> tuple[str, ...]:
+    return tuple(f.name for f in dataclasses.fields(cls))
+
+
 def save(app: App) -> Saved:
-    """Copy what `check` compares and `restore` puts back (a few small dataclasses)."""
-    comps: list[tuple[type, int, Any]] = []
+    """Note what `check` compares and `restore` puts back (a few small dataclasses)."""
+    comps: list[tuple[type, int, Any, tuple[Any, ...]]] = []
     for cls in GUARDED:
+        names = _fields(cls)
         found: list[tuple[int, Any]] = esper.get_component(cls)
-        comps += [(cls, ent, copy.copy(c)) for ent, c in found]
-    return Saved(comps, app.clock, tuple(getattr(app.clock, k) for k in _CLOCK))
+        comps += [(cls, ent, c, tuple([getattr(c, n) for n in names])) for ent, c in found]
+    return Saved(comps, app.clock, tuple([getattr(app.clock, k) for k in _CLOCK]))
+
+
+def _number(v: object) -> bool:
+    t = type(v)
+    return t is float or t is int or (isinstance(v, Real) and t is not bool)
 
 
 def _bad_value(saved: object, value: object) -> str | None:
     """Why `value` cannot replace `saved` (a number stays a finite number, a tuple of
     numbers keeps its length), or None."""
-    if isinstance(saved, Real) and not isinstance(saved, bool):
-        if not isinstance(value, Real) or isinstance(value, bool):
+    if value is saved:
+        return None
+    if _number(saved):
+        if not _number(value):
             return f"{value!r} is not a number"
-        return None if math.isfinite(value) else f"{value!r} is not finite"
-    if isinstance(saved, tuple) and saved and all(isinstance(v, Real) for v in saved):
+        return None if math.isfinite(value) else f"{value!r} is not finite"  # type: ignore[arg-type]
+    if isinstance(saved, tuple) and saved and all(_number(v) for v in saved):
         if not isinstance(value, tuple | list) or len(value) != len(saved):
             return f"{value!r} is not {len(saved)} numbers"
-        for v in value:
-            if not isinstance(v, Real) or isinstance(v, bool) or not math.isfinite(v):
-                return f"{tuple(value)!r} is not {len(saved)} finite numbers"
+        if not all(_number(v) and math.isfinite(v) for v in value):
+            return f"{tuple(value)!r} is not {len(saved)} finite numbers"
     return None
 
 
 def check(app: App, saved: Saved) -> str | None:
     """The first guarded component or clock value the call broke, described; or None."""
-    for cls, ent, before in saved.components:
+    for cls, ent, _, before in saved.components:
         name = cls.__name__
         if not esper.entity_exists(ent) or not esper.has_component(ent, cls):
             if GUARDED.get(cls, False):
                 return f"removed the {name} (entity {ent}), which the engine needs"
             continue
         comp: Any = esper.component_for_entity(ent, cls)
-        for f in dataclasses.fields(before):
-            why = _bad_value(getattr(before, f.name), getattr(comp, f.name, None))
+        for field, old in zip(_fields(cls), before, strict=True):
+            why = _bad_value(old, getattr(comp, field, None))
             if why is not None:
-                return f"wrote {name}.{f.name} (entity {ent}): {why}"
+                return f"wrote {name}.{field} (entity {ent}): {why}"
     if app.clock is not saved.clock:
         return "replaced app.clock"
-    for key, before in zip(_CLOCK, saved.clock_values, strict=True):
-        why = _bad_value(before, getattr(app.clock, key, None))
+    for key, old in zip(_CLOCK, saved.clock_values, strict=True):
+        why = _bad_value(old, getattr(app.clock, key, None))
         if why is None and key in ("dt", "rate_hz") and getattr(app.clock, key) <= 0:
             why = f"{getattr(app.clock, key)!r} is not positive"
         if why is not None:
@@ -94,27 +108,31 @@ def check(app: App, saved: Saved) -> str | None:
     return None
 
 
+def _put(comp: Any, cls: type, values: tuple[Any, ...]) -> Any:
+    for field, value in zip(_fields(cls), values, strict=True):
+        setattr(comp, field, value)
+    return comp
+
+
 def restore(app: App, saved: Saved) -> None:
-    """Put the copies back: into the live components, onto entities that lost them, into
+    """Put the values back: into the live components, onto entities that lost them, into
     entities marked for deletion (kept), or onto a new entity where one is gone."""
     dead: set[int] = getattr(esper, "_dead_entities", set())
     reborn: dict[int, int] = {}  # entity deleted for good -> the one holding its copies
-    for cls, ent, before in saved.components:
+    for cls, ent, obj, values in saved.components:
         if GUARDED.get(cls, False):
             dead.discard(ent)  # delete_entity only marked it: it lives on
             if ent in reborn or not esper.entity_exists(ent):
                 if ent not in reborn:
                     reborn[ent] = esper.create_entity()
-                esper.add_component(reborn[ent], copy.copy(before))
+                esper.add_component(reborn[ent], _put(copy.copy(obj), cls, values))
                 continue
         elif not esper.entity_exists(ent):
             continue
         if not esper.has_component(ent, cls):
-            esper.add_component(ent, copy.copy(before))
+            esper.add_component(ent, _put(copy.copy(obj), cls, values))
             continue
-        comp: Any = esper.component_for_entity(ent, cls)
-        for f in dataclasses.fields(before):
-            setattr(comp, f.name, getattr(before, f.name))
+        _put(esper.component_for_entity(ent, cls), cls, values)
     app.clock = saved.clock
     for key, value in zip(_CLOCK, saved.clock_values, strict=True):
         setattr(app.clock, key, value)

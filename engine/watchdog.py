@@ -179,7 +179,8 @@ class Supervisor:
         call.start = time.perf_counter()
         with self._lock:
             self._calls.append(call)
-            self._wake.set()
+            if not self._wake.is_set():
+                self._wake.set()
 
     def leave(self, call: _Call) -> None:
         """Stop watching `call`; an interrupt raised too late for it is withdrawn."""
@@ -248,12 +249,13 @@ class Supervisor:
         os.write(2, (" ".join(line.split()) + "\n").encode(errors="replace"))
         self._exit(HUNG_STATUS)
 
-    def track_threads(self, before: set[int | None], mod: str, what: str) -> None:
-        """Remember threads started since `before` (idents) that still run."""
-        known = {t for t, _, _ in self.threads}
-        for t in threading.enumerate():
-            if t.ident not in before and t not in known and t.is_alive():
-                self.threads.append((t, mod, what))
+    def track_threads(self, before: list[threading.Thread], mod: str, what: str) -> None:
+        """Remember threads started since `before` (`threading.enumerate()`) that still run."""
+        now = threading.enumerate()
+        if now == before:  # the usual case, compared by identity
+            return
+        known = set(before) | {t for t, _, _ in self.threads}
+        self.threads += [(t, mod, what) for t in now if t not in known and t.is_alive()]
 
 
 def _flush_streams() -> None:
@@ -296,11 +298,11 @@ class ModCall:
         self._call = _Call(mod, what, soft, limits.hard_s, threading.get_ident())
         self._budget = TimeBudget(soft, what)
         self._interrupts = 0
-        self._threads: set[int | None] = set()
+        self._threads: list[threading.Thread] = []
 
     def __enter__(self) -> ModCall:
         self._interrupts = SUPERVISOR.interrupts
-        self._threads = {t.ident for t in threading.enumerate()}
+        self._threads = threading.enumerate()
         self._call.frame = sys._getframe(1)
         SUPERVISOR.enter(self._call)
         self._budget.__enter__()
