@@ -16,8 +16,10 @@ ends the process with `os._exit(HUNG_STATUS)` -- a mod that swallows `BaseExcept
 a loop cannot outlast that. (C code that never releases the GIL stops the watcher too:
 that is the one hang it cannot end.) A `SystemExit`, a `KeyboardInterrupt` the user did
 not cause, or any other `BaseException` leaving a mod call becomes `ModExit`, an
-ordinary mod failure. Threads a mod starts are remembered, so that the command can stop
-waiting for them at exit (`stop_mod_threads`).
+ordinary mod failure; so does a call of `os._exit` from mod code (the first call puts a
+guard in front of it; other ways of killing the process are not stopped). Threads a
+mod starts are remembered, so that the command can stop waiting for them at exit
+(`stop_mod_threads`).
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ from collections.abc import Callable
 from contextlib import AbstractContextManager
 from dataclasses import dataclass
 from types import FrameType, TracebackType
-from typing import Any
+from typing import Any, NoReturn
 
 __all__ = ["BudgetExceeded", "ModExit", "TimeBudget", "budgeted", "Limits", "ModCall",
            "SUPERVISOR", "HARD_FLOOR_S", "HUNG_STATUS", "stop_mod_threads", "note_interrupt"]
@@ -135,6 +137,7 @@ class _Call:
     soft: float  # seconds of budget (0: none)
     hard: float  # seconds after that until the process ends
     thread: int
+    pid: int = 0  # a process forked inside the call is not in it
     frame: FrameType | None = None  # the engine's frame that made the call
     start: float = 0.0
     nudged: float = 0.0  # when the watcher last raised in it (0: never)
@@ -176,11 +179,19 @@ class Supervisor:
             self._sigint = True  # count the user's Ctrl-C (a mod's own is its failure)
             if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
                 signal.signal(signal.SIGINT, _on_sigint)
+            if os._exit is self._exit:
+                os._exit = _exit_outside_mods
         call.start = time.perf_counter()
+        call.pid = os.getpid()
         with self._lock:
             self._calls.append(call)
             if not self._wake.is_set():
                 self._wake.set()
+
+    def in_call(self) -> bool:
+        """Whether this thread of this process is running mod code."""
+        me, pid = threading.get_ident(), os.getpid()
+        return any(c.thread == me and c.pid == pid for c in list(self._calls))
 
     def leave(self, call: _Call) -> None:
         """Stop watching `call`; an interrupt raised too late for it is withdrawn."""
@@ -275,6 +286,13 @@ def _flush_streams() -> None:
 def _on_sigint(signum: int, frame: object) -> None:
     note_interrupt()
     raise KeyboardInterrupt
+
+
+def _exit_outside_mods(status: int) -> NoReturn:
+    """`os._exit` while the watchdog runs: inside mod code it raises `ModExit` instead."""
+    if SUPERVISOR.in_call():
+        raise ModExit(f"called os._exit({status!r}), which a mod may not use to end the run")
+    SUPERVISOR._exit(status)
 
 
 def note_interrupt() -> None:

@@ -237,6 +237,15 @@ def test_sys_exit_in_setup_under_strict_mods_is_one_error_line(tmp_path, capsys)
                                 "the run"]
 
 
+def test_os_exit_inside_a_mod_does_not_end_the_render(tmp_path):
+    res, _ = _render(tmp_path, _mod(tmp_path, run="os._exit(0)"))
+    assert res.returncode == 0, res.stderr
+    assert _mod_lines(res) == ["terra: mod 'hostile' failed at system 'hostile': ModExit: called "
+                               "os._exit(0), which a mod may not use to end the run; running "
+                               "without it"]
+    assert len(list((tmp_path / "out").glob("*.png"))) == 2
+
+
 def test_the_users_ctrl_c_inside_a_mod_still_interrupts(tmp_path):
     app = _app(_mod(tmp_path, run="os.kill(os.getpid(), signal.SIGINT)\n        time.sleep(5)"))
     try:
