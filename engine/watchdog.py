@@ -42,6 +42,7 @@ __all__ = ["BudgetExceeded", "ModExit", "TimeBudget", "budgeted", "Limits", "Mod
 
 HARD_FLOOR_S = 1.0  # the least hard limit; neither a mod nor a recording can go below
 HUNG_STATUS = 3  # exit status of a process ended because a mod would not stop
+FIRST_NUDGE_S = 0.1  # past the budget, the alarm's turn first (main thread)
 RENUDGE_S = 0.2  # how often the watcher raises again in a mod that swallowed it
 WATCH_S = 0.02  # how often the watcher looks
 PAUSE_S = 1.0  # a watcher's sleep this much too long: the process was stopped (Ctrl-Z)
@@ -184,6 +185,9 @@ class Supervisor:
         call.start = time.perf_counter()
         call.pid = os.getpid()
         with self._lock:
+            # a frame makes one call at a time: an earlier one from it whose exit an
+            # interrupt cut short is over
+            self._calls = [c for c in self._calls if c.frame is not call.frame]
             self._calls.append(call)
             if not self._wake.is_set():
                 self._wake.set()
@@ -196,8 +200,10 @@ class Supervisor:
     def leave(self, call: _Call) -> None:
         """Stop watching `call`; an interrupt raised too late for it is withdrawn."""
         with self._lock:
-            if call in self._calls:
-                self._calls.remove(call)
+            if call in self._calls:  # and any deeper call of its thread, which must be over
+                at = self._calls.index(call)
+                self._calls = self._calls[:at] + [c for c in self._calls[at + 1:]
+                                                  if c.thread != call.thread]
             call.frame = None
             if call.nudged:
                 _set_async_exc(call.thread, None)
@@ -232,7 +238,8 @@ class Supervisor:
                 continue
             if over > c.hard:
                 self._hard_exit(c, now)
-            if c.soft and innermost[c.thread] is c and now - c.nudged > RENUDGE_S:
+            if c.soft and over > FIRST_NUDGE_S and innermost[c.thread] is c and \
+                    now - c.nudged > RENUDGE_S:
                 _set_async_exc(c.thread, _interrupt(f"{c.what} ran past its "
                                                     f"{c.soft * 1000:.0f} ms budget"))
                 c.nudged = now
