@@ -10,7 +10,10 @@ of it fails: registration, the schedule (a cycle, an ambiguity), the frame graph
 or when a setting recompiles it), a shader, a system or pass at run time. The failure is
 attributed from the error's structured fields (`ScheduleError.systems`,
 `FrameGraphError.passes`), never from its message. With `strict_mods` the first such
-failure raises `ModFailure` instead.
+failure raises `ModFailure` instead. Every call into a mod's code runs under the
+watchdog (`engine.mods.mod_call`: its budget, the watcher thread, the hard limit), and
+after each call of a mod's system the components the engine needs are checked and, if
+the mod broke them, put back (engine.mod_writes).
 
 With `hot_reload` set (engine.hot_reload; `terra play` sets it), each frame first rebuilds
 the programs whose shader files changed and swaps in the mods whose files changed

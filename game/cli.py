@@ -3,7 +3,9 @@
 Every module in `game.commands` adds its subcommands through
 `register(subparsers)`. A user mistake -- a `TerraError` raised by a handler,
 an argument argparse refuses, or a file the system refuses -- becomes one line
-`terra CMD: error: ...` on stderr and exit status 2, never a traceback.
+`terra CMD: error: ...` on stderr and exit status 2, never a traceback. At exit, threads
+a mod left running get `MOD_THREADS_WAIT_S` seconds, then the process ends without them
+(one line each, exit status 3, engine.watchdog).
 """
 
 from __future__ import annotations
