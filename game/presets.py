@@ -5,7 +5,8 @@
   buffers at half resolution, no SSAO, bloom or god rays;
 - `medium`: every feature setting at its default (the engine's own defaults);
 - `high`: the better methods switched on: ground-truth AO, the energy-conserving bloom
-  pyramid, god rays, plants as meshes to 400 m and shadowed to 900 m;
+  pyramid, god rays (plants stay meshes to 220 m: on a CPU rasterizer meshes to 400 m
+  cost as much again as all three effects);
 - `report`: every technique of the report with the report's methods: its hemisphere
   SSAO, its bright pass and 5x5/273 blurs, its 24-neighbour local tone mapping, front-face
   culling into the shadow maps, and god rays.
@@ -42,7 +43,6 @@ PRESETS: dict[str, dict[str, SettingValue]] = {
     "high": {
         "ssao.enabled": True, "ssao.method": "gtao", "bloom.enabled": True,
         "bloom.method": "pyramid", "god_rays.enabled": True,
-        "vegetation.impostor_distance": 400.0, "shadow.plant_distance": 900.0,
     },
     "report": {
         "ssao.enabled": True, "ssao.method": "report", "bloom.enabled": True,
