@@ -11,7 +11,8 @@ from engine.sky_model import atmosphere_defines
 from engine.terrain.materials import Material
 
 __all__ = ["GBUFFER_LAYOUT", "VEGETATION_MATERIAL_ID", "TERRAIN_MATERIALS",
-           "CLIPMAP_MATERIAL_SLOTS", "GBUFFER_SHININESS_SCALE", "GBUFFER_MATERIAL_ID_SCALE",
+           "CLIPMAP_MATERIAL_SLOTS", "CLIPMAP_SPLAT_LAYERS", "CLIPMAP_SPLAT_TAPS",
+           "GBUFFER_SHININESS_SCALE", "GBUFFER_MATERIAL_ID_SCALE",
            "SHADOW_CASCADES_MAX", "SSAO_MAX_SAMPLES", "shader_defines"]
 
 # (name, format, clear): colour attachments in location order, then the depth target
@@ -23,6 +24,8 @@ GBUFFER_LAYOUT: tuple[tuple[str, str], ...] = (
 )
 TERRAIN_MATERIALS = len(Material)  # terrain material ids are 0 .. TERRAIN_MATERIALS - 1
 CLIPMAP_MATERIAL_SLOTS = 8  # material weights the clipmap vertex carries (two vec4)
+CLIPMAP_SPLAT_LAYERS = 6  # splat texture layers (engine.terrain.clipmap.splat.LAYERS)
+CLIPMAP_SPLAT_TAPS = 3  # layers a clipmap pixel samples at most: those of largest weight
 VEGETATION_MATERIAL_ID = 17  # G-buffer material id of plants
 # the material target stores shininess / GBUFFER_SHININESS_SCALE and the material id /
 # GBUFFER_MATERIAL_ID_SCALE (ids 0..255 land on the unorm8 steps exactly)
@@ -37,6 +40,7 @@ def shader_defines() -> dict[str, object]:
     out: dict[str, object] = {f"GBUFFER_{name.upper()}": i
                               for i, (name, fmt) in enumerate(GBUFFER_LAYOUT) if fmt != "depth24"}
     out.update(TERRAIN_MATERIALS=TERRAIN_MATERIALS, CLIPMAP_MATERIAL_SLOTS=CLIPMAP_MATERIAL_SLOTS,
+               CLIPMAP_SPLAT_LAYERS=CLIPMAP_SPLAT_LAYERS, CLIPMAP_SPLAT_TAPS=CLIPMAP_SPLAT_TAPS,
                VEGETATION_MATERIAL_ID=float(VEGETATION_MATERIAL_ID),
                GBUFFER_SHININESS_SCALE=GBUFFER_SHININESS_SCALE,
                GBUFFER_MATERIAL_ID_SCALE=GBUFFER_MATERIAL_ID_SCALE,

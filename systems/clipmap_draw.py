@@ -3,8 +3,9 @@
 Vertex buffers of the seven patch kinds are built once; each draw sets the patch
 corner, level and scale as uniforms. Heights live in an r32f texture array (one
 layer per level), normals with the material id in alpha in an rgba8 array; both
-are imported into the frame graph, as are the splat texture arrays, so the pass
-gets its units from the graph.
+are imported into the frame graph, as is the packed splat texture array (colour
+parameter and normal of each layer in one texel), so the pass gets its units from
+the graph.
 """
 
 from __future__ import annotations
@@ -24,14 +25,14 @@ from engine.gpu.resources import OPAQUE, PassState, Stage
 from engine.schedule import Phase, System
 from engine.terrain.clipmap.culling import boxes_visible, frustum_planes
 from engine.terrain.clipmap.geometry import build_patches, level_draws
-from engine.terrain.clipmap.splat import material_uniforms, splat_textures
+from engine.terrain.clipmap.splat import material_uniforms, splat_packed
 from systems.clipmap_levels import Clipmap, update_clipmap
 from systems.gbuffer import GBUFFER_WRITES
 from systems.shadow import add_caster, each_cascade
 
 __all__ = ["ClipmapDrawSystem", "TEXTURES", "BYTES_PER_TEXEL", "encode_normals"]
 
-TEXTURES = ("clipmap.height", "clipmap.normal", "clipmap.splat_albedo", "clipmap.splat_normal")
+TEXTURES = ("clipmap.height", "clipmap.normal", "clipmap.splat")
 BYTES_PER_TEXEL = 4 + 4  # r32f height + rgba8 normal/material
 SPLAT_SIZE = 128  # texels per side of each splat layer
 
@@ -73,8 +74,7 @@ class ClipmapDrawSystem(System):
     def declare(self, app: App) -> None:
         """Import the level and splat textures into the graph; declare the two passes."""
         size = self.clip.config.texture_size
-        fmt = {"clipmap.height": "r32f", "clipmap.normal": "rgba8",
-               "clipmap.splat_albedo": "rgba8", "clipmap.splat_normal": "rgba8"}
+        fmt = {"clipmap.height": "r32f", "clipmap.normal": "rgba8", "clipmap.splat": "rgba8"}
         for name in TEXTURES:
             side = SPLAT_SIZE if "splat" in name else size
             app.graph.import_texture(name, fmt[name], (side, side),
@@ -96,7 +96,7 @@ class ClipmapDrawSystem(System):
             depth_test=True, wireframe=mode == "wireframe")
 
     def _create_gl(self, gl: moderngl.Context, cfg: Any) -> None:
-        """GL objects: patch VAOs, level texture arrays, splat texture arrays, program."""
+        """GL objects: patch VAOs, level texture arrays, the splat texture array, programs."""
         self.program = load_program(gl, "clipmap/clipmap.vert", "clipmap/clipmap.frag")
         self.depth_program = load_program(gl, "clipmap/clipmap.vert", "common/depth_only.frag")
         constants: dict[str, Any] = {"u_clip_n": cfg.n, "u_tex_mask": cfg.texture_size - 1,
@@ -120,15 +120,12 @@ class ClipmapDrawSystem(System):
         normal = gl.texture_array((size, size, levels), 4, dtype="f1")
         for tex in (height, normal):
             tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
-        albedo, nmap = splat_textures(SPLAT_SIZE, seed=self.seed)
-        shape = (SPLAT_SIZE, SPLAT_SIZE, albedo.shape[0])
-        splat_a = gl.texture_array(shape, 4, albedo.tobytes())
-        splat_n = gl.texture_array(shape, 4, nmap.tobytes())
-        for tex in (splat_a, splat_n):
-            tex.build_mipmaps()
-            tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
-            tex.repeat_x = tex.repeat_y = True
-        self.textures = dict(zip(TEXTURES, (height, normal, splat_a, splat_n), strict=True))
+        packed = splat_packed(SPLAT_SIZE, seed=self.seed)
+        splat = gl.texture_array((SPLAT_SIZE, SPLAT_SIZE, packed.shape[0]), 4, packed.tobytes())
+        splat.build_mipmaps()
+        splat.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+        splat.repeat_x = splat.repeat_y = True
+        self.textures = dict(zip(TEXTURES, (height, normal, splat), strict=True))
 
     def run(self, app: App, dt: float) -> None:
         """Write the planned uploads into the level textures; cull the patches to draw."""

@@ -1,7 +1,12 @@
 // Geometry clipmap fragment shader: texture splatting of the procedural layers by the
 // interpolated material weights, normal mapping in the vertex tangent frame, G-buffer out.
-// The material table (layer, tint, specular per id) comes as uniforms from
-// engine.terrain.clipmap.splat.MATERIAL_LAYERS.
+// The material table (layer, colour, specular per id) comes as uniforms from
+// engine.terrain.clipmap.splat.material_uniforms. Each layer is one packed texel (r mixes
+// the material's dark and light colour, gba is the normal), and only the SPLAT_TAPS layers
+// of largest weight are sampled: a triangle between vertices of one material each has at
+// most three. The software rasteriser runs every tap of a loop whatever the weight, so
+// the number of taps is what costs; indices stay constant or uniform where they can
+// (a per-pixel index into an array is a gather there).
 #include "common/gbuffer.glsl"
 
 in vec3 v_world;
@@ -10,16 +15,20 @@ in vec3 v_tangent;
 in vec3 v_bitangent;
 in vec4 v_mat0;
 in vec4 v_mat1;
+in vec4 v_layer0;  // layer weights 0..3 (the material weights summed per layer)
+in vec2 v_layer1;  // layer weights 4..5
 in float v_alpha;
 
-uniform sampler2DArray t_clipmap_splat_albedo;
-uniform sampler2DArray t_clipmap_splat_normal;
+uniform sampler2DArray t_clipmap_splat;
 uniform int u_debug;      // 0 shaded, 1 colour by level
 uniform int u_level;
 uniform float u_tile_m;   // metres per texture repeat
 const int MATERIAL_COUNT = CLIPMAP_MATERIAL_SLOTS;
+const int LAYER_COUNT = CLIPMAP_SPLAT_LAYERS;
+const int SPLAT_TAPS = CLIPMAP_SPLAT_TAPS;
 uniform int u_material_layer[MATERIAL_COUNT];
-uniform vec3 u_material_tint[MATERIAL_COUNT];
+uniform vec3 u_material_base[MATERIAL_COUNT];   // albedo = base + range * texel.r
+uniform vec3 u_material_range[MATERIAL_COUNT];
 uniform vec2 u_material_spec[MATERIAL_COUNT];
 
 layout(location = GBUFFER_ALBEDO) out vec4 o_albedo;
@@ -34,23 +43,47 @@ void main() {
     for (int i = 0; i < 4; ++i) { w[i] = v_mat0[i]; w[i + 4] = v_mat1[i]; }
     float total = 0.0;
     int dominant = 0;
-    for (int i = 0; i < MATERIAL_COUNT; ++i) {
-        total += w[i];
-        if (w[i] > w[dominant]) dominant = i;
-    }
-    total = max(total, 1e-4);
-    vec2 uv = v_world.xz / u_tile_m;
-    vec3 albedo = vec3(0.0);
-    vec3 tn = vec3(0.0);
+    float top = w[0];
     vec2 spec = vec2(0.0);
     for (int i = 0; i < MATERIAL_COUNT; ++i) {
-        float wi = w[i] / total;
-        if (wi < 0.002) continue;
-        vec3 st = vec3(uv, float(u_material_layer[i]));
-        albedo += wi * u_material_tint[i] * texture(t_clipmap_splat_albedo, st).rgb;
-        tn += wi * (texture(t_clipmap_splat_normal, st).xyz * 2.0 - 1.0);
-        spec += wi * u_material_spec[i];
+        total += w[i];
+        spec += w[i] * u_material_spec[i];
+        if (w[i] > top) { top = w[i]; dominant = i; }
     }
+    float lw[LAYER_COUNT];
+    for (int i = 0; i < 4; ++i) lw[i] = v_layer0[i];
+    for (int i = 4; i < LAYER_COUNT; ++i) lw[i] = v_layer1[i - 4];
+    vec2 uv = v_world.xz / u_tile_m;
+    // red of each layer sampled, -1 for the others
+    float red[LAYER_COUNT];
+    for (int i = 0; i < LAYER_COUNT; ++i) red[i] = -1.0;
+    vec3 tn = vec3(0.0);
+    float taken = 0.0;
+    for (int k = 0; k < SPLAT_TAPS; ++k) {
+        int best = 0;
+        float wk = lw[0];
+        for (int i = 1; i < LAYER_COUNT; ++i) if (lw[i] > wk) { wk = lw[i]; best = i; }
+        wk = max(wk, 0.0);
+        vec4 texel = texture(t_clipmap_splat, vec3(uv, float(best)));
+        for (int i = 0; i < LAYER_COUNT; ++i) {
+            red[i] = i == best ? texel.r : red[i];
+            lw[i] = i == best ? -1.0 : lw[i];
+        }
+        tn += wk * (texel.gba * 2.0 - 1.0);
+        taken += wk;
+    }
+    // the materials on the layers sampled; weight left out (a fourth layer or more, only
+    // in transition bands) is renormalised away
+    vec3 albedo = vec3(0.0);
+    for (int i = 0; i < MATERIAL_COUNT; ++i) {
+        float r = red[0];
+        for (int l = 1; l < LAYER_COUNT; ++l) r = u_material_layer[i] == l ? red[l] : r;
+        albedo += r < 0.0 ? vec3(0.0) : w[i] * (u_material_base[i] + u_material_range[i] * r);
+    }
+    taken = max(taken, 1e-4);
+    albedo /= taken;
+    tn /= taken;
+    spec /= max(total, 1e-4);
     vec3 n = normalize(v_normal);
     vec3 t = normalize(v_tangent - n * dot(n, v_tangent));
     vec3 b = normalize(v_bitangent - n * dot(n, v_bitangent) - t * dot(t, v_bitangent));

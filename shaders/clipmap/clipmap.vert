@@ -4,6 +4,7 @@
 // (the transition alpha of Asirvatham & Hoppe), so borders match and nothing pops.
 // The shape constants are uniforms set from the ClipmapConfig (the one source).
 const int MATERIAL_COUNT = CLIPMAP_MATERIAL_SLOTS;  // material weights travel as two vec4s
+const int LAYER_COUNT = CLIPMAP_SPLAT_LAYERS;       // and summed per splat layer, vec4 + vec2
 in vec2 in_grid;
 
 uniform ivec2 u_patch;        // patch corner in absolute level cells
@@ -20,6 +21,7 @@ uniform float u_blend_w;      // transition band width in level cells
 uniform int u_morph;          // 1: blend towards the coarser level
 uniform sampler2DArray t_clipmap_height;
 uniform sampler2DArray t_clipmap_normal;
+uniform int u_material_layer[MATERIAL_COUNT];
 
 out vec3 v_world;
 out vec3 v_normal;
@@ -27,6 +29,8 @@ out vec3 v_tangent;
 out vec3 v_bitangent;
 out vec4 v_mat0;   // material weights 0..3
 out vec4 v_mat1;   // material weights 4..7
+out vec4 v_layer0; // layer weights 0..3
+out vec2 v_layer1; // layer weights 4..5
 out float v_alpha;
 
 float fetch_height(ivec2 ij, int level) {
@@ -88,6 +92,13 @@ void main() {
     v_normal = n;
     v_mat0 = w0;
     v_mat1 = w1;
+    float lw[LAYER_COUNT];
+    for (int i = 0; i < LAYER_COUNT; ++i) lw[i] = 0.0;
+    for (int i = 0; i < MATERIAL_COUNT; ++i) {
+        lw[clamp(u_material_layer[i], 0, LAYER_COUNT - 1)] += i < 4 ? w0[i] : w1[i - 4];
+    }
+    v_layer0 = vec4(lw[0], lw[1], lw[2], lw[3]);
+    v_layer1 = vec2(lw[4], lw[5]);
     v_alpha = alpha;
     vec2 xz = u_world_origin + vec2(ij) * (u_scale * u_spacing);
     v_world = vec3(xz.x, h, xz.y);

@@ -5,6 +5,11 @@ spectral noise (filtered white noise through the FFT, so every texture tiles
 seamlessly), coloured from a small palette; normal maps come from the same noise
 as a height, with wrap-around differences. `MATERIAL_LAYERS` maps the terrain's
 material ids to a layer, a tint and specular values.
+
+The clipmap shader reads one packed texel per layer (`splat_packed`): the noise value
+in red, from which it mixes the layer's dark and light colour (tinted per material, in
+`material_uniforms`; the mix is linear, so filtering the value filters the colour), and
+the normal in gba.
 """
 
 from __future__ import annotations
@@ -13,7 +18,8 @@ from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["LAYERS", "MATERIAL_LAYERS", "splat_textures", "periodic_noise", "material_uniforms"]
+__all__ = ["LAYERS", "MATERIAL_LAYERS", "splat_textures", "splat_packed", "periodic_noise",
+           "material_uniforms"]
 
 LAYERS = ("grass", "sand", "earth", "rock", "snow", "river_bed")
 
@@ -58,30 +64,59 @@ def periodic_noise(rng: np.random.Generator, size: int, scales: tuple[float, ...
 
 
 @lru_cache(maxsize=4)
-def splat_textures(size: int = 128, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """Albedo and tangent-space normal maps, each (layers, size, size, 4) uint8, tileable."""
+def _layer_fields(size: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per layer the noise value (layers, size, size) in [0, 1] and the normal map as
+    (layers, size, size, 4) uint8 (xyz * 0.5 + 0.5, alpha 255)."""
     rng = np.random.default_rng(seed)
-    albedo = np.zeros((len(LAYERS), size, size, 4), np.uint8)
-    normal = np.zeros_like(albedo)
+    value = np.zeros((len(LAYERS), size, size))
+    normal = np.zeros((len(LAYERS), size, size, 4), np.uint8)
     for i, name in enumerate(LAYERS):
-        dark, light, scales, bump = _STYLE[name]
-        h = periodic_noise(rng, size, scales)
-        t = h[..., None]
-        col = np.array(dark) * (1 - t) + np.array(light) * t
-        albedo[i, ..., :3] = np.clip(col * 255 + 0.5, 0, 255).astype(np.uint8)
-        albedo[i, ..., 3] = 255
+        _, _, scales, bump = _STYLE[name]
+        h = value[i] = periodic_noise(rng, size, scales)
         dx = (np.roll(h, -1, 1) - np.roll(h, 1, 1)) * 0.5 * bump
         dy = (np.roll(h, -1, 0) - np.roll(h, 1, 0)) * 0.5 * bump
         n = np.stack([-dx, -dy, np.ones_like(h)], -1)
         n /= np.linalg.norm(n, axis=-1, keepdims=True)
         normal[i, ..., :3] = np.clip((n * 0.5 + 0.5) * 255 + 0.5, 0, 255).astype(np.uint8)
         normal[i, ..., 3] = 255
-    albedo.flags.writeable = normal.flags.writeable = False  # cached: shared by every caller
+    value.flags.writeable = normal.flags.writeable = False  # cached: shared by every caller
+    return value, normal
+
+
+@lru_cache(maxsize=4)
+def splat_textures(size: int = 128, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Albedo and tangent-space normal maps, each (layers, size, size, 4) uint8, tileable."""
+    value, normal = _layer_fields(size, seed)
+    albedo = np.zeros_like(normal)
+    for i, name in enumerate(LAYERS):
+        dark, light = _STYLE[name][:2]
+        t = value[i][..., None]
+        col = np.array(dark) * (1 - t) + np.array(light) * t
+        albedo[i, ..., :3] = np.clip(col * 255 + 0.5, 0, 255).astype(np.uint8)
+        albedo[i, ..., 3] = 255
+    albedo.flags.writeable = False
     return albedo, normal
 
 
+@lru_cache(maxsize=4)
+def splat_packed(size: int = 128, seed: int = 0) -> np.ndarray:
+    """The layers as one (layers, size, size, 4) uint8 array: r the noise value that mixes
+    the layer's colours (`material_uniforms`), gba the normal map's xyz; tileable."""
+    value, normal = _layer_fields(size, seed)
+    packed = np.empty_like(normal)
+    packed[..., 0] = np.clip(value * 255 + 0.5, 0, 255).astype(np.uint8)
+    packed[..., 1:] = normal[..., :3]
+    packed.flags.writeable = False
+    return packed
+
+
 def material_uniforms() -> dict[str, list]:
-    """The material table as the clipmap shader's uniform arrays (one source for both sides)."""
+    """The material table as the clipmap shader's uniform arrays (one source for both sides):
+    per material its layer, its albedo as base + range * the layer texel's red (the layer's
+    dark colour and light minus dark, tinted) and its specular strength and shininess."""
+    dark = [np.array(_STYLE[LAYERS[m[0]]][0]) * m[1] for m in MATERIAL_LAYERS]
+    light = [np.array(_STYLE[LAYERS[m[0]]][1]) * m[1] for m in MATERIAL_LAYERS]
     return {"u_material_layer": [m[0] for m in MATERIAL_LAYERS],
-            "u_material_tint": [tuple(m[1]) for m in MATERIAL_LAYERS],
+            "u_material_base": [tuple(d.tolist()) for d in dark],
+            "u_material_range": [tuple((li - d).tolist()) for d, li in zip(dark, light, strict=True)],
             "u_material_spec": [(m[2], m[3]) for m in MATERIAL_LAYERS]}
