@@ -25,7 +25,7 @@ from engine.gpu.resources import OPAQUE, PassState, Stage
 from engine.schedule import Phase, System
 from engine.terrain.clipmap.culling import boxes_visible, frustum_planes
 from engine.terrain.clipmap.geometry import build_patches, level_draws
-from engine.terrain.clipmap.splat import material_uniforms, splat_packed
+from engine.terrain.clipmap.splat import material_defines, material_uniforms, splat_packed
 from systems.clipmap_levels import Clipmap, update_clipmap
 from systems.gbuffer import GBUFFER_WRITES
 from systems.shadow import add_caster, each_cascade
@@ -97,8 +97,10 @@ class ClipmapDrawSystem(System):
 
     def _create_gl(self, gl: moderngl.Context, cfg: Any) -> None:
         """GL objects: patch VAOs, level texture arrays, the splat texture array, programs."""
-        self.program = load_program(gl, "clipmap/clipmap.vert", "clipmap/clipmap.frag")
-        self.depth_program = load_program(gl, "clipmap/clipmap.vert", "common/depth_only.frag")
+        defines = material_defines()
+        self.program = load_program(gl, "clipmap/clipmap.vert", "clipmap/clipmap.frag", defines)
+        self.depth_program = load_program(gl, "clipmap/clipmap.vert", "common/depth_only.frag",
+                                          defines)
         constants: dict[str, Any] = {"u_clip_n": cfg.n, "u_tex_mask": cfg.texture_size - 1,
                                      "u_blend_w": float(cfg.blend_width),
                                      "u_tile_m": float(self.clip.tile_m), **material_uniforms()}

@@ -1,7 +1,7 @@
 // Geometry clipmap fragment shader: texture splatting of the procedural layers by the
 // interpolated material weights, normal mapping in the vertex tangent frame, G-buffer out.
-// The material table (layer, colour, specular per id) comes as uniforms from
-// engine.terrain.clipmap.splat.material_uniforms. Each layer is one packed texel (r mixes
+// The material table comes from engine.terrain.clipmap.splat: each id's layer as a
+// constant (material_defines), its colour and specular as uniforms (material_uniforms). Each layer is one packed texel (r mixes
 // the material's dark and light colour, gba is the normal), and only the SPLAT_TAPS layers
 // of largest weight are sampled: a triangle between vertices of one material each has at
 // most three. The software rasteriser runs every tap of a loop whatever the weight, so
@@ -26,7 +26,7 @@ uniform float u_tile_m;   // metres per texture repeat
 const int MATERIAL_COUNT = CLIPMAP_MATERIAL_SLOTS;
 const int LAYER_COUNT = CLIPMAP_SPLAT_LAYERS;
 const int SPLAT_TAPS = CLIPMAP_SPLAT_TAPS;
-uniform int u_material_layer[MATERIAL_COUNT];
+const int MATERIAL_LAYER[MATERIAL_COUNT] = CLIPMAP_MATERIAL_LAYERS;
 uniform vec3 u_material_base[MATERIAL_COUNT];   // albedo = base + range * texel.r
 uniform vec3 u_material_range[MATERIAL_COUNT];
 uniform vec2 u_material_spec[MATERIAL_COUNT];
@@ -76,8 +76,7 @@ void main() {
     // in transition bands) is renormalised away
     vec3 albedo = vec3(0.0);
     for (int i = 0; i < MATERIAL_COUNT; ++i) {
-        float r = red[0];
-        for (int l = 1; l < LAYER_COUNT; ++l) r = u_material_layer[i] == l ? red[l] : r;
+        float r = red[MATERIAL_LAYER[i]];
         albedo += r < 0.0 ? vec3(0.0) : w[i] * (u_material_base[i] + u_material_range[i] * r);
     }
     taken = max(taken, 1e-4);

@@ -21,7 +21,7 @@ uniform float u_blend_w;      // transition band width in level cells
 uniform int u_morph;          // 1: blend towards the coarser level
 uniform sampler2DArray t_clipmap_height;
 uniform sampler2DArray t_clipmap_normal;
-uniform int u_material_layer[MATERIAL_COUNT];
+const int MATERIAL_LAYER[MATERIAL_COUNT] = CLIPMAP_MATERIAL_LAYERS;
 
 out vec3 v_world;
 out vec3 v_normal;
@@ -95,7 +95,7 @@ void main() {
     float lw[LAYER_COUNT];
     for (int i = 0; i < LAYER_COUNT; ++i) lw[i] = 0.0;
     for (int i = 0; i < MATERIAL_COUNT; ++i) {
-        lw[clamp(u_material_layer[i], 0, LAYER_COUNT - 1)] += i < 4 ? w0[i] : w1[i - 4];
+        lw[MATERIAL_LAYER[i]] += i < 4 ? w0[i] : w1[i - 4];
     }
     v_layer0 = vec4(lw[0], lw[1], lw[2], lw[3]);
     v_layer1 = vec2(lw[4], lw[5]);

@@ -19,7 +19,7 @@ from functools import lru_cache
 import numpy as np
 
 __all__ = ["LAYERS", "MATERIAL_LAYERS", "splat_textures", "splat_packed", "periodic_noise",
-           "material_uniforms"]
+           "material_uniforms", "material_defines"]
 
 LAYERS = ("grass", "sand", "earth", "rock", "snow", "river_bed")
 
@@ -112,11 +112,17 @@ def splat_packed(size: int = 128, seed: int = 0) -> np.ndarray:
 
 def material_uniforms() -> dict[str, list]:
     """The material table as the clipmap shader's uniform arrays (one source for both sides):
-    per material its layer, its albedo as base + range * the layer texel's red (the layer's
-    dark colour and light minus dark, tinted) and its specular strength and shininess."""
+    per material its albedo as base + range * the layer texel's red (the layer's dark colour
+    and light minus dark, tinted) and its specular strength and shininess."""
     dark = [np.array(_STYLE[LAYERS[m[0]]][0]) * m[1] for m in MATERIAL_LAYERS]
     light = [np.array(_STYLE[LAYERS[m[0]]][1]) * m[1] for m in MATERIAL_LAYERS]
-    return {"u_material_layer": [m[0] for m in MATERIAL_LAYERS],
-            "u_material_base": [tuple(d.tolist()) for d in dark],
+    return {"u_material_base": [tuple(d.tolist()) for d in dark],
             "u_material_range": [tuple((li - d).tolist()) for d, li in zip(dark, light, strict=True)],
             "u_material_spec": [(m[2], m[3]) for m in MATERIAL_LAYERS]}
+
+
+def material_defines() -> dict[str, object]:
+    """Each material's layer as a GLSL constant array, so the clipmap shaders index their
+    per-layer values with constants (a per-pixel index costs a gather in software)."""
+    layers = ", ".join(str(m[0]) for m in MATERIAL_LAYERS)
+    return {"CLIPMAP_MATERIAL_LAYERS": f"int[{len(MATERIAL_LAYERS)}]({layers})"}
