@@ -21,16 +21,18 @@ uniform float u_blend_w;      // transition band width in level cells
 uniform int u_morph;          // 1: blend towards the coarser level
 uniform sampler2DArray t_clipmap_height;
 uniform sampler2DArray t_clipmap_normal;
+uniform vec3 u_material_base[MATERIAL_COUNT];  // each material's albedo at texel red 0
+uniform vec2 u_material_spec[MATERIAL_COUNT];
 const int MATERIAL_LAYER[MATERIAL_COUNT] = CLIPMAP_MATERIAL_LAYERS;
 
 out vec3 v_world;
 out vec3 v_normal;
-out vec3 v_tangent;
-out vec3 v_bitangent;
 out vec4 v_mat0;   // material weights 0..3
 out vec4 v_mat1;   // material weights 4..7
 out vec4 v_layer0; // layer weights 0..3
 out vec2 v_layer1; // layer weights 4..5
+out vec3 v_base;   // albedo at texel red 0 and specular, weighted (both linear in the weights)
+out vec2 v_spec;
 out float v_alpha;
 
 float fetch_height(ivec2 ij, int level) {
@@ -84,18 +86,18 @@ void main() {
         w0 = mix(w0, c0, alpha);
         w1 = mix(w1, c1, alpha);
     }
-    n = normalize(n);
-    // tangent frame from the height derivatives dh/dx = -n.x / n.y, dh/dz = -n.z / n.y
-    float inv_y = 1.0 / max(n.y, 0.05);
-    v_tangent = normalize(vec3(1.0, -n.x * inv_y, 0.0));
-    v_bitangent = normalize(vec3(0.0, -n.z * inv_y, 1.0));
-    v_normal = n;
+    v_normal = normalize(n);
     v_mat0 = w0;
     v_mat1 = w1;
     float lw[LAYER_COUNT];
     for (int i = 0; i < LAYER_COUNT; ++i) lw[i] = 0.0;
+    v_base = vec3(0.0);
+    v_spec = vec2(0.0);
     for (int i = 0; i < MATERIAL_COUNT; ++i) {
-        lw[MATERIAL_LAYER[i]] += i < 4 ? w0[i] : w1[i - 4];
+        float wi = i < 4 ? w0[i] : w1[i - 4];
+        lw[MATERIAL_LAYER[i]] += wi;
+        v_base += wi * u_material_base[i];
+        v_spec += wi * u_material_spec[i];
     }
     v_layer0 = vec4(lw[0], lw[1], lw[2], lw[3]);
     v_layer1 = vec2(lw[4], lw[5]);
