@@ -4,7 +4,9 @@
 2. frame time of the clipmap vs drawing the full-resolution mesh of the 4,097^2 world
    (a one-level grid of spacing 1 over the whole world, no culling, same shaders);
 3. mean absolute pixel error of the clipmap image against that full-resolution image;
-4. bytes uploaded per frame while flying vs a full re-upload of every level.
+4. bytes uploaded per frame while flying vs a full re-upload of every level;
+5. the terrain pass sampling every splat layer vs the CLIPMAP_SPLAT_TAPS of largest weight
+   (frames alternate, the shader rebuilt between them), and how many pixels differ.
 
 Run: PYTHONPATH=. python bench/bench_clipmap.py [--n 255 --levels 5 --size 320x180] [--smoke]
 """
@@ -19,6 +21,7 @@ import esper
 import numpy as np
 from common import parse_args
 
+import engine.layouts
 from engine.app import App
 from engine.components import Camera, Sun
 from engine.gpu.context import create_headless_context
@@ -60,6 +63,27 @@ def time_pass(app: App) -> list[float]:
 
     decl.execute = timed  # the runtime calls the declaration's callback at run time
     return times
+
+
+def splat_taps(app: App, times: list[float],
+               frames: int) -> dict[int, tuple[list[float], np.ndarray]]:
+    """Per count of splat taps (every layer, the default) the pass times (from `times`, which
+    `time_pass` fills) and the last image; frames alternate, the program rebuilt between."""
+    default = engine.layouts.CLIPMAP_SPLAT_TAPS
+    prog = app.system("clipmap_draw").program  # type: ignore[attr-defined]
+    counts = (engine.layouts.CLIPMAP_SPLAT_LAYERS, default)
+    out: dict[int, tuple[list[float], np.ndarray]] = {}
+    try:
+        for _ in range(frames):
+            for taps in counts:
+                engine.layouts.CLIPMAP_SPLAT_TAPS = taps  # shader_defines reads it at build
+                prog.reload()
+                _, img = frame(app)
+                out[taps] = ([*out.get(taps, ([], img))[0], times[-1]], img)
+    finally:
+        engine.layouts.CLIPMAP_SPLAT_TAPS = default
+        prog.reload()
+    return out
 
 
 def frame(app: App) -> tuple[float, np.ndarray]:
@@ -134,6 +158,8 @@ def main() -> None:
         fly_times.append(dt)
         uploaded.append(clip.stats.bytes_uploaded)
     full_bytes = cfg.levels * cfg.texture_size ** 2 * BYTES_PER_TEXEL
+    cam.position = pos
+    taps = splat_taps(app, clip_pass, args.frames)
     app.close()
 
     ref_cfg = ClipmapConfig(world - 2, 1)
@@ -166,6 +192,12 @@ def main() -> None:
           f"{max(uploaded) / 1024:8.1f} KiB; full re-upload of all levels "
           f"{full_bytes / 1024:8.1f} KiB/frame ({full_bytes / max(statistics.mean(uploaded), 1):.0f}x)")
     print(f"   frame time while flying: median {statistics.median(fly_times) * 1e3:.1f} ms")
+    (every_t, every_img), (top_t, top_img) = (taps[k] for k in sorted(taps, reverse=True))
+    every_ms, top_ms = statistics.median(every_t) * 1e3, statistics.median(top_t) * 1e3
+    off = (np.abs(top_img - every_img).max(-1) > 1).mean()
+    print(f"\n5. terrain pass by splat taps per pixel (median, fenced, {args.frames} frames each)")
+    print(f"   every layer ({max(taps)}): {every_ms:8.1f} ms   the {min(taps)} of largest weight: "
+          f"{top_ms:8.1f} ms   ratio {top_ms / every_ms:.2f}; pixels off by > 1: {off:.2%}")
 
 
 if __name__ == "__main__":

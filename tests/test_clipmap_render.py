@@ -215,3 +215,29 @@ def test_changed_source_regions_are_reuploaded_without_a_full_upload(gl_ctx) -> 
                                                                        "clipmap.normal")]
     fresh.close()
     assert patched[0] == full[0] and patched[1] == full[1]
+
+
+def _albedo(app: App) -> np.ndarray:
+    """This frame's G-buffer albedo as (h, w, 3) floats in 0..255."""
+    tex = app.runtime.texture("albedo")
+    data = np.frombuffer(tex.read(), np.uint8).reshape(tex.height, tex.width, 4)
+    return data[..., :3].astype(np.float64)
+
+
+def test_the_splat_taps_of_largest_weight_match_sampling_every_layer(gl_ctx, monkeypatch) -> None:
+    """Three taps give the picture of a tap for every layer except where a transition band
+    blends more than three layers; a single tap would differ wherever layers blend."""
+    import engine.layouts
+
+    images = {}
+    for taps in (engine.layouts.CLIPMAP_SPLAT_LAYERS, engine.layouts.CLIPMAP_SPLAT_TAPS, 1):
+        monkeypatch.setattr(engine.layouts, "CLIPMAP_SPLAT_TAPS", taps)
+        app, _ = _app(gl_ctx, _detailed(), (10.0, 70.0, 5.0), pitch=-0.6)
+        _render(app)
+        images[taps] = _albedo(app)
+        app.close()
+    every, three, one = images.values()
+    off3 = (np.abs(three - every).max(-1) > 1).mean()
+    off1 = (np.abs(one - every).max(-1) > 1).mean()
+    assert off3 < 0.002
+    assert off1 > off3 + 0.01

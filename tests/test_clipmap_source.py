@@ -12,7 +12,14 @@ from engine.terrain.clipmap import (
     frustum_planes,
     mirror_index,
 )
-from engine.terrain.clipmap.splat import LAYERS, periodic_noise, splat_textures
+from engine.terrain.clipmap.splat import (
+    LAYERS,
+    MATERIAL_LAYERS,
+    material_uniforms,
+    periodic_noise,
+    splat_packed,
+    splat_textures,
+)
 
 
 def _hills(x, z):
@@ -72,6 +79,22 @@ def test_splat_textures_tile_and_are_seeded() -> None:
     assert mean[LAYERS.index("grass")][1] > mean[LAYERS.index("grass")][0]
     assert mean[LAYERS.index("snow")].min() > 200
 
+
+
+def test_packed_splat_texel_gives_each_materials_albedo_and_the_normal() -> None:
+    """base + range * red of the packed texel is the tinted albedo texel (to rounding); gba
+    is the normal map; the layer count is the shaders' constant."""
+    from engine.layouts import CLIPMAP_SPLAT_LAYERS
+
+    albedo, normal = splat_textures(64, seed=5)
+    packed = splat_packed(64, seed=5)
+    assert packed.shape == albedo.shape and len(LAYERS) == CLIPMAP_SPLAT_LAYERS
+    assert np.array_equal(packed[..., 1:], normal[..., :3])
+    table = material_uniforms()
+    red = packed[..., 0:1] / 255.0
+    for m, (layer, tint, *_) in enumerate(MATERIAL_LAYERS):
+        colour = np.array(table["u_material_base"][m]) + np.array(table["u_material_range"][m]) * red[layer]
+        assert np.abs(colour * 255 - albedo[layer, ..., :3] * np.array(tint)).max() < 1.5
 
 def test_frustum_culls_boxes_behind_and_beside_the_camera() -> None:
     view = glm.lookAt(glm.vec3(0, 10, 0), glm.vec3(0, 10, -1), glm.vec3(0, 1, 0))
