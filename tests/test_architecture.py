@@ -133,11 +133,13 @@ def test_kernels_do_not_restate_their_defines():
 def test_gbuffer_writers_use_the_shared_locations(gl_ctx):
     """Every G-buffer fragment shader compiles with the injected defines (no literals left)."""
     from engine.gpu.program import load_program
+    from engine.terrain.clipmap.splat import material_defines
 
-    for vert, frag in (("terrain_mesh/mesh.vert", "terrain_mesh/mesh.frag"),
-                       ("vegetation/gbuffer.vert", "vegetation/gbuffer.frag"),
-                       ("clipmap/clipmap.vert", "clipmap/clipmap.frag")):
-        load_program(gl_ctx, vert, frag).release()
+    for vert, frag, defines in (("terrain_mesh/mesh.vert", "terrain_mesh/mesh.frag", {}),
+                                ("vegetation/gbuffer.vert", "vegetation/gbuffer.frag", {}),
+                                ("clipmap/clipmap.vert", "clipmap/clipmap.frag",
+                                 material_defines())):
+        load_program(gl_ctx, vert, frag, defines).release()
 
 
 def test_resources_are_keyed_by_class():
