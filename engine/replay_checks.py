@@ -86,6 +86,8 @@ def resolve_mods(mods: Any, allow: bool, supplied: Sequence[str | Path] = ()) ->
     return out
 
 
+MAX_COORDINATE = 1e6  # metres, as the CLI's --pos and --look-at
+
 # key -> (type, lo, hi); None bounds mean any value of the type
 _CONFIG_RANGES: dict[str, tuple[type | tuple[type, ...], float | None, float | None]] = {
     "world_size": (int, 3, 8193),
@@ -100,6 +102,7 @@ _CONFIG_RANGES: dict[str, tuple[type | tuple[type, ...], float | None, float | N
     "world": (str, None, None),
     "world_cache": (str, None, None),
     "input_script": (str, None, None),
+    "camera": (str, None, None),
 }
 
 
@@ -114,6 +117,16 @@ def check_config(config: dict[str, Any]) -> None:
         num = float(v) if isinstance(v, int | float) else math.nan
         if lo is not None and hi is not None and (not math.isfinite(num) or not lo <= num <= hi):
             raise TerraError(f"config {key!r}: {v!r} is out of range ({lo}..{hi})")
+    for key in ("camera_pos", "camera_look_at"):
+        v = config.get(key)
+        if v is None or (key == "camera_look_at" and v == "sun"):
+            continue
+        if not (isinstance(v, list) and len(v) == 3 and all(
+                isinstance(c, int | float) and not isinstance(c, bool) and math.isfinite(c)
+                and abs(c) <= MAX_COORDINATE for c in v)):
+            sun = " or 'sun'" if key == "camera_look_at" else ""
+            raise TerraError(f"config {key!r}: expected three finite numbers within "
+                             f"±{MAX_COORDINATE:g} m{sun}, got {str(v)[:60]}")
     bv = config.get("buffer_view")
     if bv is not None and (not isinstance(bv, list) or not all(isinstance(n, str) for n in bv)):
         raise TerraError("config 'buffer_view': expected a list of names")

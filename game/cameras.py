@@ -8,19 +8,20 @@ into) and its heights, so they fit any seed. `terra render --camera NAME` starts
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import esper
 import numpy as np
 
 from engine.app import App
-from engine.components import Camera
+from engine.components import Camera, Sun
 from engine.errors import TerraError
 from engine.schedule import Phase, System
 from systems.camera import GroundClamp
 
 __all__ = ["CameraPose", "NamedCameras", "CAMERA_NAMES", "named_cameras", "look_at", "tour_pose",
+           "place_camera",
            "CameraTour", "TOUR_ORDER"]
 
 CAMERA_NAMES = ("spring", "river", "lake", "overview")
@@ -67,6 +68,28 @@ def look_at(name: str, eye: tuple[float, float, float], target: tuple[float, flo
     yaw = math.atan2(-d[0], -d[2])
     pitch = math.asin(max(-1.0, min(1.0, float(d[1]))))
     return CameraPose(name, tuple(float(v) for v in eye), yaw, pitch, help)  # type: ignore[arg-type]
+
+
+def place_camera(camera: Camera, sun: Sun | None, position: Sequence[float] | None,
+                 target: Sequence[float] | str | None) -> None:
+    """Move `camera` to `position` (if given) and turn it towards `target`: a point, or
+    `"sun"` (the sun's direction now); a target at the camera's own position is an error."""
+    if position is not None:
+        camera.position = tuple(float(v) for v in position)  # type: ignore[assignment]
+    if target is None:
+        return
+    eye = np.asarray(camera.position, float)
+    if isinstance(target, str):
+        if target != "sun" or sun is None:
+            raise TerraError(f"--look-at {target}: expected X,Y,Z or sun (with a sun in the scene)")
+        point = eye + 1000.0 * np.asarray(sun.direction(), float)
+    else:
+        point = np.asarray(target, float)
+    if float(np.linalg.norm(point - eye)) < 1e-3:
+        raise TerraError(f"--look-at {','.join(f'{v:g}' for v in point)}: the camera is there; "
+                         "look at another point")
+    pose = look_at("", tuple(eye), tuple(point), "")
+    camera.yaw, camera.pitch = pose.yaw, pose.pitch
 
 
 def named_cameras(course: np.ndarray, lake: tuple[float, float, float],

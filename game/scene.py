@@ -28,7 +28,7 @@ from engine.terrain.plan import make_plan
 from engine.terrain.water import still_water as still_water_levels
 from engine.world.block import CorruptBlockError, block_nbytes
 from engine.world.store import WorldStore
-from game.cameras import CameraTour, NamedCameras, named_cameras
+from game.cameras import CameraTour, NamedCameras, named_cameras, place_camera
 from game.commands._checks import require_memory
 from game.input_scripts import get_script
 from game.presets import graphics
@@ -239,6 +239,11 @@ def build_app(seed: int = 0, config: Mapping[str, object] | None = None,
         pose = cameras.get(str(cfg["camera"]))
         app.activate()
         pose.apply(esper.get_component(Camera)[0][1])
+    if cfg.get("camera_pos") is not None or cfg.get("camera_look_at") is not None:
+        app.activate()
+        suns = esper.get_component(Sun)
+        place_camera(esper.get_component(Camera)[0][1], suns[0][1] if suns else None,
+                     cfg.get("camera_pos"), cfg.get("camera_look_at"))
     course = app.resources.get(RiverCourse)
     if course is not None and cfg["river_water"] and app.settings.value("sph.enabled"):
         app.activate()

@@ -63,6 +63,22 @@ def float_in(lo: float, hi: float) -> Callable[[str], float]:
 
 
 seed = int_in(0, MAX_SEED)
+MAX_COORDINATE = 1e6  # metres: a world of 1,048,577 vertices at 1 m spacing and then some
+
+
+def point3(text: str) -> tuple[float, float, float]:
+    """An argparse type: `X,Y,Z`, three finite numbers within ±MAX_COORDINATE metres."""
+    parts = text.split(",")
+    if len(parts) != 3:
+        raise argparse.ArgumentTypeError(f"expected X,Y,Z (three numbers), got {text!r}")
+    coordinate = float_in(-MAX_COORDINATE, MAX_COORDINATE)
+    x, y, z = (coordinate(p.strip()) for p in parts)
+    return (x, y, z)
+
+
+def look_target(text: str) -> tuple[float, float, float] | str:
+    """An argparse type: `X,Y,Z` (a point to look at) or `sun`."""
+    return "sun" if text.strip() == "sun" else point3(text)
 
 
 def input_file(path: str | Path, what: str) -> Path:

@@ -9,7 +9,7 @@ from engine.errors import TerraError
 from engine.numbers import parse_int
 from game.presets import HEADLESS_PRESET, PRESETS
 
-from ._checks import input_file, seed
+from ._checks import input_file, look_target, point3, seed
 
 __all__ = ["parse_size", "add_app_arguments", "add_strict_mods"]
 
@@ -55,6 +55,21 @@ def add_app_arguments(p: argparse.ArgumentParser, size: str = "640x360",
                         "(`terra settings` lists them)")
 
 
+def add_view_arguments(p: argparse.ArgumentParser) -> None:
+    """Where the camera starts: `--camera NAME`, `--pos X,Y,Z`, `--look-at X,Y,Z|sun`."""
+    p.add_argument("--camera", default=None, metavar="NAME",
+                   help="start at a named camera (`terra cameras` lists them)")
+    p.add_argument("--pos", type=point3, default=None, metavar="X,Y,Z",
+                   help="put the camera here (metres; after --camera, which it moves)")
+    p.add_argument("--look-at", type=look_target, default=None, metavar="X,Y,Z|sun",
+                   help="turn the camera towards this point, or towards the sun")
+
+
+def placed_camera(args: argparse.Namespace) -> bool:
+    """Whether the command line puts the camera somewhere (then it stands still)."""
+    return any(getattr(args, k, None) is not None for k in ("camera", "pos", "look_at"))
+
+
 def add_strict_mods(p: argparse.ArgumentParser) -> None:
     """The `--strict-mods` switch of every command that loads mods."""
     p.add_argument("--strict-mods", action="store_true",
@@ -82,6 +97,13 @@ def scene_config(args: argparse.Namespace) -> dict[str, object]:
         settings = {"graphics.preset": preset, **settings}
     if settings:
         config["settings"] = settings
+    if getattr(args, "camera", None) is not None:  # '' too: an unknown name, not "no camera"
+        config["camera"] = args.camera
+    if getattr(args, "pos", None) is not None:
+        config["camera_pos"] = list(args.pos)
+    target = getattr(args, "look_at", None)
+    if target is not None:
+        config["camera_look_at"] = target if target == "sun" else list(target)
     if args.world is not None:
         if not args.world.exists():
             raise TerraError(f"--world {args.world}: no such world store "

@@ -12,7 +12,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from game.commands._checks import float_in, int_in, output_dir
-from game.commands._common import add_app_arguments, report_mods, scene_config
+from game.commands._common import (
+    add_app_arguments,
+    add_view_arguments,
+    placed_camera,
+    report_mods,
+    scene_config,
+)
 
 if TYPE_CHECKING:
     from engine.app import App
@@ -30,6 +36,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                                    "every system (CPU) and every pass (CPU and GPU); or, with "
                                    "--compare, compare two profile folders.")
     add_app_arguments(p, size="640x360")
+    add_view_arguments(p)
     p.add_argument("--frames", type=int_in(1, 100_000), default=60,
                    help="frames to profile (default 60)")
     p.add_argument("--out", type=Path, default=None,
@@ -117,6 +124,7 @@ def run(args: argparse.Namespace) -> int:
     config = scene_config(args)
     gl = create_headless_context()
     app = build_app(args.seed, config, gl, args.size, profile=True, mods=args.mod,
+                    script="idle" if placed_camera(args) else "flyover",
                     use_entry_points=not args.no_entry_point_mods, strict_mods=args.strict_mods)
     try:
         paths = profile_app(app, args.frames, args.out)

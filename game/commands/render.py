@@ -10,7 +10,9 @@ from engine.errors import TerraError
 from game.commands._checks import float_in, int_in, output_dir, output_file, require_memory
 from game.commands._common import (
     add_app_arguments,
+    add_view_arguments,
     check_streamed_blocks,
+    placed_camera,
     report_mods,
     scene_config,
 )
@@ -35,9 +37,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, default=Path("out/render"),
                    help="a directory (PNG per frame), a .png file or an .mp4 file")
     p.add_argument("--script", default=None,
-                   help="input script for the camera path (default: flyover; with --camera: idle)")
-    p.add_argument("--camera", default=None, metavar="NAME",
-                   help="start at a named camera (`terra cameras` lists them)")
+                   help="input script for the camera path (default: flyover; with --camera, "
+                        "--pos or --look-at: idle)")
+    add_view_arguments(p)
     p.add_argument("--time-of-day", type=float_in(0.0, 1.0), default=None,
                    help="sun time 0..1 (0.5 noon)")
     p.add_argument("--view", default=None, metavar="NAMES",
@@ -67,9 +69,7 @@ def run(args: argparse.Namespace) -> int:
     if overlays:
         given = config.get("settings")
         config["settings"] = {**(given if isinstance(given, dict) else {}), **overlays}
-    if args.camera is not None:  # '' too: an unknown name, not "no camera"
-        config["camera"] = args.camera
-    script = args.script or ("idle" if args.camera is not None else "flyover")
+    script = args.script or ("idle" if placed_camera(args) else "flyover")
     return render_headless(args, config, args.ticks_per_frame, script, args.debug)
 
 

@@ -12,6 +12,7 @@ from game.commands._checks import input_file, int_in, output_dir, output_file
 from game.commands._common import (
     add_app_arguments,
     add_strict_mods,
+    add_view_arguments,
     parse_size,
     report_mods,
     scene_config,
@@ -40,6 +41,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--input-script", default="flyover", help="input script (flyover, idle)")
     p.add_argument("--out", type=Path, required=True, help="replay file to write")
     add_app_arguments(p)
+    add_view_arguments(p)
     p.add_argument("--hash-every", type=int_in(1, 10_000_000), default=1,
                    help="ticks between state hashes (default 1)")
     add_snapshot_argument(p, "OUT")
