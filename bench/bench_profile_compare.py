@@ -68,7 +68,7 @@ def main() -> int:
     p.add_argument("--size", default="256x144", help="frame size")
     p.add_argument("--resolution", type=int, default=4096,
                    help="shadow.resolution of the second run (the first: 1024)")
-    args = parse_args(p, smoke={"frames": 3, "resolution": 2048})
+    args = parse_args(p, smoke={"frames": 3, "resolution": 2048, "size": "64x36"})
     shadow = {"shadow", "shadow.clipmap", "shadow.terrain", "shadow.vegetation", "lighting"}
     with tempfile.TemporaryDirectory() as tmp:
         if not args.smoke:  # the smoke run takes the code path once, with the second pair

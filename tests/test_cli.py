@@ -48,7 +48,9 @@ def test_unknown_script_and_bad_size():
 
 def test_record_and_replay_verify_via_cli(tmp_path):
     out = tmp_path / "f.replay"
-    assert run("record", "--ticks", "120", "--out", str(out)).returncode == 0
+    # the river's SPH water is not what this tests: its warm-up would triple the time
+    assert run("record", "--ticks", "120", "--out", str(out),
+               "--set", "sph.enabled=false").returncode == 0
     res = run("replay", str(out), "--verify")
     assert res.returncode == 0 and "verified" in res.stdout
     out.write_text(out.read_text().replace("e 60 key E press", "e 60 key S press"))
@@ -67,5 +69,5 @@ def test_graph_prints_units_and_aliasing():
 @pytest.mark.gl
 def test_render_writes_png(tmp_path):
     out = tmp_path / "f.png"
-    res = run("render", "--size", "64x40", "--out", str(out))
+    res = run("render", "--size", "64x40", "--out", str(out), "--set", "sph.enabled=false")
     assert res.returncode == 0 and out.exists() and str(out) in res.stdout

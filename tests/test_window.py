@@ -19,7 +19,7 @@ def test_play_in_a_window_shows_sky_and_terrain(tmp_path):
     res = subprocess.run(
         ["xvfb-run", "-a", "-s", "-screen 0 640x480x24", sys.executable, "-m", "game.cli", "play",
          "--frames", "10", "--size", "160x100", "--screenshot", str(shot), "--record", str(replay),
-         "--snapshot-every", "4", "--no-entry-point-mods"],
+         "--snapshot-every", "4", "--no-entry-point-mods", "--set", "sph.enabled=false"],
         capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
     assert "preset low (llvmpipe is a software renderer; --preset to choose)" in res.stdout or \
