@@ -100,7 +100,7 @@ def parse_obj(data: bytes, label: str, base: Path, root: Path,
         else:
             warnings.add(where, f"unknown statement '{kw}' skipped", kind=kw)
 
-    tri = collect_triangles(ir, label)
+    tri = collect_triangles(ir, label, warnings)
     use_lines, use_names = _events(uses)
     grp_lines, grp_names = _events(groups)
     sm_lines, sm_vals = _events(smooth)

@@ -6,7 +6,8 @@ import numpy as np
 
 from .model import Material, ModelPart, ObjError
 from .obj_ir import ObjIR
-from .triangulate import triangulate
+from .text import Warnings
+from .triangulate import MAX_EAR_CLIP, triangulate_faces
 
 __all__ = ["Triangles", "collect_triangles", "build_parts"]
 
@@ -34,8 +35,12 @@ def _resolve(raw: np.ndarray, before: np.ndarray, total: int, what: str, label: 
     return idx
 
 
-def collect_triangles(ir: ObjIR, label: str) -> Triangles:
-    """Check every index of `ir` and triangulate all faces, in file order."""
+def collect_triangles(ir: ObjIR, label: str, warnings: Warnings | None = None) -> Triangles:
+    """Check every index of `ir` and triangulate all faces, in file order.
+
+    Concave faces kept as a fan (over `MAX_EAR_CLIP` corners, or not simple) are
+    added to `warnings` naming their line.
+    """
     vs, ts, ns, lines = [], [], [], []
     errors: list[tuple[int, ObjError]] = []
     resolved = []
@@ -58,7 +63,9 @@ def collect_triangles(ir: ObjIR, label: str) -> Triangles:
             ts.append(t)
             ns.append(n)
         else:
-            local = triangulate(ir.pos[v])  # [F, k-2, 3]
+            local, fanned = triangulate_faces(ir.pos[v])  # [F, k-2, 3]
+            if warnings is not None:
+                _warn_fanned(warnings, label, b.line[fanned], b.k)
             rows = np.arange(v.shape[0])[:, None, None]
             vs.append(v[rows, local].reshape(-1, 3))
             ts.append(t[rows, local].reshape(-1, 3))
@@ -73,6 +80,16 @@ def collect_triangles(ir: ObjIR, label: str) -> Triangles:
     order = np.argsort(line, kind="stable")
     return Triangles(np.concatenate(vs)[order], np.concatenate(ts)[order],
                      np.concatenate(ns)[order], line[order])
+
+
+def _warn_fanned(warnings: Warnings, label: str, lines: np.ndarray, k: int) -> None:
+    if k > MAX_EAR_CLIP:
+        why, kind = (f"concave face of {k} corners kept as a fan (ear clipping stops at "
+                     f"{MAX_EAR_CLIP} corners); it may overlap itself", "fan-large")
+    else:
+        why, kind = "face is not a simple polygon; kept as a fan", "fan-not-simple"
+    for line in np.sort(lines):
+        warnings.add(f"{label}:{int(line)}", why, kind=kind)
 
 
 def _unit(x: np.ndarray) -> np.ndarray:

@@ -1,17 +1,22 @@
 """Polygon triangulation: a vectorized fan for convex polygons, ear clipping for concave ones.
 
-Ear clipping costs O(k^3) in the corner count k, so concave polygons of more than
-`MAX_EAR_CLIP` corners keep the fan (drawn with some overlap, but in bounded time):
-such faces come from broken exporters, not from modelled geometry.
+Ear clipping runs in lockstep over all concave faces of one corner count: each face's
+ears are found once (O(k^2)), and clipping an ear re-tests only its two neighbours
+against the remaining corners (O(k) each), so a face costs O(k^2) in its corner
+count k, done as numpy work over every face at once. Concave faces of more than
+`MAX_EAR_CLIP` corners keep the fan (drawn with some overlap, but in bounded time)
+and are reported: such faces come from broken exporters, not modelled geometry.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["newell_normals", "triangulate", "ear_clip", "MAX_EAR_CLIP"]
+__all__ = ["newell_normals", "triangulate", "triangulate_faces", "ear_clip", "ear_clip_batch",
+           "MAX_EAR_CLIP"]
 
 MAX_EAR_CLIP = 256
+_CHUNK = 1 << 20  # corner-pair tests per numpy pass (bounds the temporary arrays)
 
 
 def newell_normals(p: np.ndarray) -> np.ndarray:
@@ -20,75 +25,146 @@ def newell_normals(p: np.ndarray) -> np.ndarray:
     return np.cross(p, q).sum(axis=1)
 
 
-def _cross2(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-    return float((a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]))
+def _cross(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """z of (a - o) x (b - o) over the last axis (x, y)."""
+    return ((a[..., 0] - o[..., 0]) * (b[..., 1] - o[..., 1])
+            - (a[..., 1] - o[..., 1]) * (b[..., 0] - o[..., 0]))
+
+
+class _Clipper:
+    """Lockstep ear clipping state of F polygons of k corners each."""
+
+    def __init__(self, pts: np.ndarray) -> None:
+        f, k, _ = pts.shape
+        self.pts = pts
+        self.nxt = np.broadcast_to((np.arange(k) + 1) % k, (f, k)).copy()
+        self.prv = np.broadcast_to((np.arange(k) - 1) % k, (f, k)).copy()
+        self.alive = np.ones((f, k), bool)
+        self.ear = np.zeros((f, k), bool)
+
+    def test(self, rows: np.ndarray, corners: np.ndarray) -> np.ndarray:
+        """Whether each corner (rows[i], corners[i]) is an ear now."""
+        out = np.empty(len(rows), bool)
+        step = max(1, _CHUNK // self.pts.shape[1])
+        for s in range(0, len(rows), step):
+            r, c = rows[s:s + step], corners[s:s + step]
+            ip, inx = self.prv[r, c], self.nxt[r, c]
+            a, b, d = self.pts[r, ip], self.pts[r, c], self.pts[r, inx]
+            convex = _cross(a, b, d) > 0.0
+            p = self.pts[r]  # [m, k, 2]
+            a3, b3, d3 = a[:, None], b[:, None], d[:, None]
+            inside = (_cross(a3, b3, p) >= 0) & (_cross(b3, d3, p) >= 0) & (_cross(d3, a3, p) >= 0)
+            inside &= self.alive[r]
+            m = np.arange(len(r))
+            inside[m, ip] = inside[m, c] = inside[m, inx] = False
+            out[s:s + step] = convex & ~inside.any(axis=1)
+        return out
+
+    def retest_rows(self, rows: np.ndarray) -> None:
+        """Test every live corner of `rows` afresh."""
+        k = self.pts.shape[1]
+        r = np.repeat(rows, k)
+        c = np.tile(np.arange(k), len(rows))
+        self.ear[rows] = self.test(r, c).reshape(len(rows), k) & self.alive[rows]
+
+    def clip(self, rows: np.ndarray, corners: np.ndarray) -> np.ndarray:
+        """Cut corner c off each row; returns the triangles [m, 3] (prev, c, next)."""
+        ip, inx = self.prv[rows, corners], self.nxt[rows, corners]
+        tris = np.stack([ip, corners, inx], axis=1)
+        self.alive[rows, corners] = False
+        self.ear[rows, corners] = False
+        self.nxt[rows, ip] = inx
+        self.prv[rows, inx] = ip
+        r2 = np.concatenate([rows, rows])
+        c2 = np.concatenate([ip, inx])
+        self.ear[r2, c2] = self.test(r2, c2)
+        return tris
+
+
+def ear_clip_batch(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Ear-clip F counter-clockwise simple 2D polygons pts [F, k, 2] in lockstep.
+
+    Returns (triangles int64 [F, k-2, 3], ok bool [F]); a polygon with no ear left
+    (not simple, or numerically degenerate) has ok False and its rows undefined.
+    """
+    f, k, _ = pts.shape
+    tris = np.zeros((f, k - 2, 3), np.int64)
+    ok = np.ones(f, bool)
+    if f == 0:
+        return tris, ok
+    st = _Clipper(np.asarray(pts, np.float64))
+    st.retest_rows(np.arange(f))
+    for step in range(k - 3):
+        rows = np.flatnonzero(ok)
+        if rows.size == 0:
+            break
+        cand = st.ear[rows]
+        stuck = rows[~cand.any(axis=1)]
+        if stuck.size:  # clipping can create ears away from the cut: look again
+            st.retest_rows(stuck)
+            cand = st.ear[rows]
+            still = ~cand.any(axis=1)
+            for i in np.flatnonzero(still):  # only degenerate corners left: cut a collinear one
+                r = rows[i]
+                c = np.flatnonzero(st.alive[r])
+                flat = np.abs(_cross(st.pts[r, st.prv[r, c]], st.pts[r, c],
+                                     st.pts[r, st.nxt[r, c]])) < 1e-12
+                if flat.any():
+                    cand[i, c[np.argmax(flat)]] = True
+                else:
+                    ok[r] = False
+            keep = ok[rows]
+            rows, cand = rows[keep], cand[keep]
+            if rows.size == 0:
+                break
+        tris[rows, step] = st.clip(rows, np.argmax(cand, axis=1))
+    rows = np.flatnonzero(ok)
+    last = np.argmax(st.alive[rows], axis=1)
+    tris[rows, k - 3] = np.stack([st.prv[rows, last], last, st.nxt[rows, last]], axis=1)
+    return tris, ok
 
 
 def ear_clip(pts: np.ndarray) -> list[tuple[int, int, int]] | None:
     """Triangulate one counter-clockwise simple 2D polygon; None when no ear is found."""
-    idx = list(range(len(pts)))
-    tris: list[tuple[int, int, int]] = []
-    guard = 0
-    while len(idx) > 3:
-        n = len(idx)
-        for j in range(n):
-            i0, i1, i2 = idx[j - 1], idx[j], idx[(j + 1) % n]
-            a, b, c = pts[i0], pts[i1], pts[i2]
-            if _cross2(a, b, c) <= 0.0:
-                continue  # reflex or degenerate corner
-            inside = False
-            for other in idx:
-                if other in (i0, i1, i2):
-                    continue
-                p = pts[other]
-                if _cross2(a, b, p) >= 0 and _cross2(b, c, p) >= 0 and _cross2(c, a, p) >= 0:
-                    inside = True
-                    break
-            if not inside:
-                tris.append((i0, i1, i2))
-                del idx[j]
-                break
-        else:
-            guard += 1
-            if guard > 1:
-                return None
-            # only degenerate corners left: drop a collinear one
-            for j in range(len(idx)):
-                if abs(_cross2(pts[idx[j - 1]], pts[idx[j]], pts[idx[(j + 1) % len(idx)]])) < 1e-12:
-                    tris.append((idx[j - 1], idx[j], idx[(j + 1) % len(idx)]))
-                    del idx[j]
-                    guard = 0
-                    break
-            else:
-                return None
-    tris.append((idx[0], idx[1], idx[2]))
-    return tris
+    tris, ok = ear_clip_batch(np.asarray(pts, np.float64)[None])
+    if not ok[0]:
+        return None
+    return [(int(a), int(b), int(c)) for a, b, c in tris[0]]
 
 
 def _project(p: np.ndarray, normal: np.ndarray) -> np.ndarray:
-    """2D coordinates of polygon p [k, 3] in its plane, counter-clockwise about `normal`."""
-    axis = int(np.argmax(np.abs(normal)))
-    u, v = [(1, 2), (2, 0), (0, 1)][axis]
-    pts = p[:, [u, v]]
-    if normal[axis] < 0:
-        pts = pts[:, ::-1]
-    return pts
+    """2D coordinates of polygons p [F, k, 3] in their planes, counter-clockwise about `normal`."""
+    axis = np.argmax(np.abs(normal), axis=1)
+    uv = np.array([(1, 2), (2, 0), (0, 1)])[axis]  # [F, 2]
+    flip = normal[np.arange(len(p)), axis] < 0
+    uv[flip] = uv[flip][:, ::-1]
+    return np.take_along_axis(p, uv[:, None, :], axis=2)
 
 
-def triangulate(p: np.ndarray) -> np.ndarray:
-    """Local corner indices int64 [F, k-2, 3] triangulating each polygon of p [F, k, 3]."""
+def triangulate_faces(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Triangulate polygons p [F, k, 3]: (local corner indices int64 [F, k-2, 3], fanned).
+
+    `fanned` holds the face numbers of concave faces left as a fan: larger than
+    `MAX_EAR_CLIP` corners, or with no ear to clip (not simple).
+    """
     f, k, _ = p.shape
     fan = np.stack([np.zeros(k - 2, np.int64), np.arange(1, k - 1), np.arange(2, k)], axis=1)
     out = np.broadcast_to(fan, (f, k - 2, 3)).copy()
-    if k == 3 or f == 0 or k > MAX_EAR_CLIP:
-        return out
+    none = np.empty(0, np.int64)
+    if k == 3 or f == 0:
+        return out, none
     normal = newell_normals(p)
     edge = np.roll(p, -1, axis=1) - p
     turn = np.einsum("fkc,fc->fk", np.cross(np.roll(edge, 1, axis=1), edge), normal)
     scale = np.einsum("fc,fc->f", normal, normal)[:, None]
     concave = np.flatnonzero((turn < -1e-9 * scale).any(axis=1))
-    for i in concave:
-        tris = ear_clip(_project(p[i], normal[i]))
-        if tris is not None and len(tris) == k - 2:
-            out[i] = np.array(tris, dtype=np.int64)
-    return out
+    if k > MAX_EAR_CLIP or concave.size == 0:
+        return out, concave
+    tris, ok = ear_clip_batch(_project(p[concave], normal[concave]))
+    out[concave[ok]] = tris[ok]
+    return out, concave[~ok]
+
+
+def triangulate(p: np.ndarray) -> np.ndarray:
+    """Local corner indices int64 [F, k-2, 3] triangulating each polygon of p [F, k, 3]."""
+    return triangulate_faces(p)[0]

@@ -1,0 +1,72 @@
+"""Inputs that used to take hours or unbounded memory: each has a stated limit and is
+either refused with one error line or done in bounded work (no timing asserts)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from engine.assets.obj import parse_obj
+from engine.assets.triangulate import MAX_EAR_CLIP, ear_clip_batch
+from game.cli import main
+
+
+def _star(k: int, shift: float = 0.0) -> np.ndarray:
+    """A concave k-corner star (alternate corners pulled in), counter-clockwise."""
+    a = np.arange(k) * 2 * np.pi / k + shift
+    r = np.where(np.arange(k) % 2 == 0, 1.0, 0.45 + 0.1 * np.sin(3 * a))
+    return np.stack([r * np.cos(a), r * np.sin(a)], axis=1)
+
+
+def _area(p: np.ndarray) -> float:
+    x, y = p[:, 0], p[:, 1]
+    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+
+def _tri_area(p: np.ndarray, tris: np.ndarray) -> float:
+    a, b, c = p[tris[:, 0]], p[tris[:, 1]], p[tris[:, 2]]
+    return float(np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1])
+                        - (c[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])).sum() / 2)
+
+
+@pytest.mark.slow
+def test_obj_info_on_1000_concave_256_gons_is_bounded(tmp_path, capsys):
+    """Ear clipping was O(k^3) a face: this 0.9 MB file took 104 s; it is O(k^2) now."""
+    k, faces = MAX_EAR_CLIP, 1000
+    lines = []
+    rng = np.random.default_rng(0)
+    for f in range(faces):
+        p = _star(k, shift=rng.uniform(0, 1)) * rng.uniform(0.5, 2.0)
+        lines += [f"v {x:.5f} {y:.5f} {f}\n" for x, y in p]
+    for f in range(faces):
+        lines.append("f " + " ".join(str(f * k + i + 1) for i in range(k)) + "\n")
+    path = tmp_path / "stars.obj"
+    path.write_text("".join(lines))
+    assert main(["obj", "info", str(path), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert sum(p["triangles"] for p in info["parts"]) == faces * (k - 2)
+    assert info["warnings"] == []
+
+
+@pytest.mark.parametrize("k", [5, 12, 64, MAX_EAR_CLIP])
+def test_ear_clipping_covers_the_polygon_exactly(k):
+    polys = np.stack([_star(k, shift=s) * (1 + s) for s in (0.0, 0.3, 1.1)])
+    tris, ok = ear_clip_batch(polys)
+    assert ok.all()
+    assert tris.shape == (3, k - 2, 3)
+    for p, t in zip(polys, tris, strict=True):
+        assert sorted(set(t.reshape(-1))) == list(range(k))
+        assert _tri_area(p, t) == pytest.approx(_area(p), rel=1e-9)  # overlap would add area
+
+
+def test_concave_face_past_the_limit_is_fanned_with_a_warning(tmp_path):
+    k = MAX_EAR_CLIP + 2
+    p = _star(k)
+    text = "".join(f"v {x:.6f} {y:.6f} 0\n" for x, y in p)
+    text += "f " + " ".join(str(i + 1) for i in range(k)) + "\n"
+    model = parse_obj(text.encode(), "big.obj", tmp_path, tmp_path)
+    assert model.triangle_count == k - 2
+    assert any(w.startswith(f"big.obj:{k + 1}: concave face of {k} corners kept as a fan")
+               for w in model.warnings)
