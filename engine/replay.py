@@ -54,7 +54,7 @@ from engine.input import InputEvent, InputSource, RecordedInput
 from engine.machine import Machine, machine_difference, this_machine
 from engine.mods import SAFETY_SETTINGS
 from engine.numbers import parse_int
-from engine.replay_checks import check_config, check_event
+from engine.replay_checks import check_config, check_event, check_hash_every
 from engine.textfile import InputFileError, read_text
 
 if TYPE_CHECKING:
@@ -127,8 +127,10 @@ class Recording:
 
     def expected_hash_ticks(self) -> list[int]:
         """The ticks after which a hash line must exist."""
-        return [t for t in range(self.ticks)
-                if (t + 1) % self.hash_every == 0 or t == self.ticks - 1]
+        ticks = list(range(self.hash_every - 1, self.ticks, self.hash_every))
+        if self.ticks and (not ticks or ticks[-1] != self.ticks - 1):
+            ticks.append(self.ticks - 1)
+        return ticks
 
     def dumps(self) -> str:
         """The recording as replay-file text."""
@@ -241,8 +243,7 @@ class Recording:
             self.machine = replace(self.machine, **{word: rest})
         elif word == "hash-every":
             self.hash_every = parse_int(rest)
-            if self.hash_every < 1:
-                raise ValueError("hash-every must be at least 1")
+            check_hash_every(self.hash_every)
         elif word == "snapshot-every":
             self.snapshot_every = parse_int(rest)
             if not 1 <= self.snapshot_every <= MAX_TICKS:
@@ -423,7 +424,7 @@ def verify(rec: Recording, make_app: Callable[[Recording], App],
     `at_divergence(app, divergence)` is called with the app at the first diverging tick
     (before it closes), e.g. to dump its state.
     """
-    missing = [t for t in rec.expected_hash_ticks() if t not in rec.hashes]
+    missing = {t for t in rec.expected_hash_ticks() if t not in rec.hashes}
     edits = [(t, name) for t, kind, name in rec.reloads if kind == "mod"]
     if edits:
         t, name = edits[0]

@@ -20,11 +20,17 @@ from engine.errors import TerraError
 from engine.numbers import parse_float
 
 __all__ = ["ReplayModError", "mod_digest", "describe_mods", "resolve_mods", "check_config",
-           "check_event"]
+           "check_event", "check_hash_every", "MAX_HASH_EVERY"]
 
 _HEX64 = re.compile(r"^[0-9a-f]{64}$")
 _KEY_NAME = re.compile(r"^[A-Za-z0-9_]{1,32}$")
 MAX_MOVE = 1e5  # pixels of mouse motion in one event
+MAX_HASH_EVERY = 3600  # ticks between hash lines (a minute at 60 Hz): see check_hash_every
+MAX_CLIPMAP_N = 511  # vertices per clipmap level side (2^k - 1)
+MAX_CLIPMAP_LEVELS = 10
+MAX_CLIPMAP_REACH = 65536  # world cells across the coarsest level: n * 2^(levels - 1)
+MAX_CLIPMAP_BYTES = 256 << 20  # level textures: levels * (n + 1)^2 texels
+_CLIPMAP_TEXEL_BYTES = 16  # height, normal and material per texel, with slack
 
 
 class ReplayModError(TerraError):
@@ -91,8 +97,8 @@ _CONFIG_RANGES: dict[str, tuple[type | tuple[type, ...], float | None, float | N
     "world_size": (int, 3, 8193),
     "mesh_size": (int, 3, 2049),
     "spacing": ((int, float), 0.01, 100.0),
-    "clipmap_n": (int, 7, 1023),
-    "clipmap_levels": (int, 1, 12),
+    "clipmap_n": (int, 15, MAX_CLIPMAP_N),
+    "clipmap_levels": (int, 1, MAX_CLIPMAP_LEVELS),
     "ring": (int, 1, 255),
     "time_of_day": ((int, float), 0.0, 1.0),
     "stream_sync": (bool, None, None),
@@ -114,9 +120,42 @@ def check_config(config: dict[str, Any]) -> None:
         num = float(v) if isinstance(v, int | float) else math.nan
         if lo is not None and hi is not None and (not math.isfinite(num) or not lo <= num <= hi):
             raise TerraError(f"config {key!r}: {v!r} is out of range ({lo}..{hi})")
+    _check_clipmap(config)
     bv = config.get("buffer_view")
     if bv is not None and (not isinstance(bv, list) or not all(isinstance(n, str) for n in bv)):
         raise TerraError("config 'buffer_view': expected a list of names")
+
+
+def _check_clipmap(config: dict[str, Any]) -> None:
+    """The clipmap's size as a whole: each value in range can still multiply into a view
+    of millions of cells and a ring of blocks that grows without end."""
+    n, levels = config.get("clipmap_n"), config.get("clipmap_levels")
+    if n is not None and (n + 1) & n:
+        raise TerraError(f"config 'clipmap_n': {n} must be 2^k - 1 (15, 31, 63, ..., "
+                         f"{MAX_CLIPMAP_N})")
+    if n is None or levels is None:
+        return
+    reach = n * (1 << (levels - 1))
+    if reach > MAX_CLIPMAP_REACH:
+        raise TerraError(f"config 'clipmap_n' x 2^('clipmap_levels' - 1): {n} x "
+                         f"2^{levels - 1} = {reach} cells across the coarsest level is over "
+                         f"the {MAX_CLIPMAP_REACH} limit")
+    nbytes = levels * (n + 1) ** 2 * _CLIPMAP_TEXEL_BYTES
+    if nbytes > MAX_CLIPMAP_BYTES:
+        raise TerraError(f"config 'clipmap_n', 'clipmap_levels': {levels} levels of "
+                         f"{n + 1}^2 texels need about {nbytes >> 20} MiB, over the "
+                         f"{MAX_CLIPMAP_BYTES >> 20} MiB limit")
+
+
+def check_hash_every(n: int) -> None:
+    """Raise ValueError unless 1 <= n <= MAX_HASH_EVERY.
+
+    A replay stops at the first tick whose hash line is missing, so this spacing bounds
+    the ticks a file can make a replay run beyond what its hash lines cover: a header of
+    10 M ticks with one hash at the end is refused instead of running for hours.
+    """
+    if not 1 <= n <= MAX_HASH_EVERY:
+        raise ValueError(f"hash-every must be 1..{MAX_HASH_EVERY}")
 
 
 def check_event(items: Sequence[str]) -> tuple[str, ...]:

@@ -70,3 +70,37 @@ def test_concave_face_past_the_limit_is_fanned_with_a_warning(tmp_path):
     assert model.triangle_count == k - 2
     assert any(w.startswith(f"big.obj:{k + 1}: concave face of {k} corners kept as a fan")
                for w in model.warnings)
+
+
+def _replay_text(config: dict, hash_every: int, ticks: int) -> str:
+    """A replay file whose only hash line is after its last tick."""
+    return (f"terra-replay 2\nseed 1\nconfig {json.dumps(config)}\nhash-every {hash_every}\n"
+            f"ticks {ticks}\nh {ticks - 1} input={'0' * 32}\nend 1 0\n")
+
+
+def _one_error_line(capsys, argv: list[str], command: str) -> str:
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"terra {command}: error: "), err
+    return err[0]
+
+
+def test_replay_of_10m_ticks_with_one_hash_is_refused(tmp_path, capsys):
+    """hash-every 10 M let one hash line at the end justify hours of replay."""
+    path = tmp_path / "long.replay"
+    path.write_text(_replay_text({"scene": "mesh"}, 10_000_000, 10_000_000))
+    line = _one_error_line(capsys, ["replay", str(path), "--verify"], "replay")
+    assert "long.replay:" in line and "hash-every must be 1..3600" in line
+
+
+@pytest.mark.parametrize(("n", "levels", "what"), [
+    (1023, 12, "out of range"),
+    (511, 10, "coarsest level"),
+    (100, 3, "2^k - 1"),
+])
+def test_replay_clipmap_size_is_bounded(tmp_path, capsys, n, levels, what):
+    """clipmap_n=1023, clipmap_levels=12 passed the checks and then grew ~330 MB/s."""
+    path = tmp_path / "clip.replay"
+    path.write_text(_replay_text({"clipmap_n": n, "clipmap_levels": levels}, 1, 1))
+    line = _one_error_line(capsys, ["replay", str(path)], "replay")
+    assert "clip.replay:" in line and "clipmap" in line and what in line

@@ -114,7 +114,7 @@ def test_bad_headers_and_configs_are_clear_errors(tmp_path):
     path = tmp_path / "b.replay"
     for text, pattern in [("terra-replay \n", "not a terra replay"),
                           ("terra-replay 1\nconfig [1, 2]\n", r":2: .*JSON object"),
-                          ("terra-replay 1\nhash-every 0\n", r":2: .*at least 1"),
+                          ("terra-replay 1\nhash-every 0\n", r":2: .*hash-every must be 1..3600"),
                           ("terra-replay 1\nticks 5\ne 2  key W press\n", r":3: .*empty field")]:
         path.write_text(text)
         with pytest.raises(ReplayError, match=pattern):

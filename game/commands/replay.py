@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from engine.errors import TerraError
+from engine.replay_checks import MAX_HASH_EVERY
 from game.commands._checks import input_file, int_in, output_dir, output_file
 from game.commands._common import (
     add_app_arguments,
@@ -40,7 +41,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--input-script", default="flyover", help="input script (flyover, idle)")
     p.add_argument("--out", type=Path, required=True, help="replay file to write")
     add_app_arguments(p)
-    p.add_argument("--hash-every", type=int_in(1, 10_000_000), default=1,
+    p.add_argument("--hash-every", type=int_in(1, MAX_HASH_EVERY), default=1,
                    help="ticks between state hashes (default 1)")
     add_snapshot_argument(p, "OUT")
     p.set_defaults(func=run_record)
