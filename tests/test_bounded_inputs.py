@@ -104,3 +104,49 @@ def test_replay_clipmap_size_is_bounded(tmp_path, capsys, n, levels, what):
     path.write_text(_replay_text({"clipmap_n": n, "clipmap_levels": levels}, 1, 1))
     line = _one_error_line(capsys, ["replay", str(path)], "replay")
     assert "clip.replay:" in line and "clipmap" in line and what in line
+
+
+@pytest.mark.parametrize(("body", "line", "key"), [
+    ("wavelength = 1e-300\n", 3, "wavelength"),  # was an IndexError in the noise
+    ("spacing = 1e-300\n", 3, "spacing"),  # was NaN normals, then OverflowError rendering
+    ("octaves = 32\n", None, "wavelength"),  # the finest octave: 2^31 lattice cells a metre
+    ("ds_roughness = 0.0\n", 3, "ds_roughness"),
+    ("[[lakes]]\nx = 10\nz = 10\nradius = 5\ndepth = 2\nstretch = 0\n", 8, "lakes[0].stretch"),
+    ("[[lakes]]\nx = 10\nz = 10\nradius = 5\ndepth = 2\n[[lakes]]\nx = 10\nz = 10\n"
+     "radius = 5\ndepth = 2\nrotation = 1e5\n", 13, "lakes[1].rotation"),
+    ("[[deserts]]\nx = 1\nz = 1\nrange = 5\ndunes = -1\n", 7, "deserts[0].dunes"),
+])
+def test_recipe_numbers_out_of_range_name_file_line_and_key(tmp_path, capsys, body, line, key):
+    path = tmp_path / "bad.toml"
+    path.write_text("seed = 1\nsize = 65\n" + body)
+    err = _one_error_line(capsys, ["worldgen", "--config", str(path)], "worldgen")
+    where = f"bad.toml:{line}: " if line is not None else "bad.toml"
+    assert where in err and f"key '{key}'" in err, err
+
+
+def _many(group: str, n: int, entry: str) -> str:
+    return "seed = 1\nsize = 1025\n" + f"\n[[{group}]]\n{entry}" * n
+
+
+@pytest.mark.parametrize(("group", "entry"), [
+    ("lakes", "x = 512\nz = 512\nradius = 4000\ndepth = 5\n"),
+    ("mountains", "x = 512\nz = 512\nrange = 4000\nheight = 50\n"),
+    ("rivers", "start = [0, 0]\nend = [1024, 1024]\nwidth = 1024\nwiggle = 2\n"),
+    ("rivers", "start = [0, 0]\nend = [1024, 1024]\nwidth = 0.1\n"),
+])
+def test_recipe_with_1000_full_world_biomes_is_refused(tmp_path, capsys, group, entry):
+    """1,000 full-world lakes, mountains or rivers at size 1025 ran past 90 s."""
+    path = tmp_path / "many.toml"
+    path.write_text(_many(group, 1000, entry))
+    err = _one_error_line(capsys, ["worldgen", "--config", str(path)], "worldgen")
+    assert "many.toml:" in err and f"key '{group}[" in err, err
+
+
+@pytest.mark.parametrize("size", [3, 5, 65, 1025, 4097])
+def test_default_recipes_stay_within_the_limits(size):
+    from engine.terrain import default_recipe
+    from engine.terrain.recipe import WorldRecipe
+
+    r = default_recipe(size, 7)
+    r.validate()
+    assert WorldRecipe.from_text(r.to_toml()) == r

@@ -7,6 +7,7 @@ The same recipe always gives the same world, bit for bit. Positions are in grid 
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from dataclasses import MISSING, dataclass, field, fields
 from pathlib import Path
@@ -26,6 +27,10 @@ __all__ = [
     "LakeSpec",
     "RiverSpec",
     "WorldRecipe",
+    "RecipeKeyError",
+    "RANGES",
+    "MAX_STAMP_COVER",
+    "MAX_RIVER_POINTS",
 ]
 
 METHODS = ("gradient", "noisemap", "diamond-square")
@@ -35,6 +40,79 @@ MAX_SPECS = 1000  # biome entries per group: each is work for every cell it cove
 _MAX_ABS = 1e6
 MACROS = ("noise", "desert", "mountain1", "mountain2", "mountain3")
 MOUNTAIN_KINDS = ("ds", "map1", "map2", "map3")
+
+MAX_STAMP_COVER = 64  # biome boxes may cover the world this many times over, in all
+MAX_RIVER_POINTS = 100_000  # river stamps (about two per width along each river), in all
+_NOISE_LATTICE = 1 << 21  # finest-octave lattice points in one band of rows (see validate)
+_BAND_ROWS, _CHUNK_COLS = 64, 4608  # generate_world's default band and chunk
+
+# Range (inclusive) of every number of a recipe; "group.key" for a biome entry's key.
+# Spacing matches what a replay may ask for; the rest keep heights, factors and the
+# arrays they size finite and well away from float32's range.
+RANGES: dict[str, tuple[float, float]] = {
+    "spacing": (0.01, 100.0),
+    "height_scale": (0.01, 1e5),
+    "sea_level": (-1e5, 1e5),
+    "wavelength": (0.01, 1e6),
+    "octaves": (1, 32),
+    "base": (-100.0, 100.0),
+    "ds_roughness": (0.01, 100.0),
+    "mountains.height": (-1e5, 1e5),
+    "mountains.roughness": (0.0, 10.0),
+    "deserts.dune_height": (-1e4, 1e4),
+    "deserts.dunes": (0.0, 1000.0),
+    "deserts.level": (-1e5, 1e5),
+    "lakes.depth": (-1e5, 1e5),
+    "lakes.rotation": (-3600.0, 3600.0),
+    "lakes.stretch": (0.01, 100.0),
+    "rivers.depth": (-1e5, 1e5),
+    "rivers.wiggle": (0.0, 2.0),
+}
+
+
+class RecipeKeyError(TerraError):
+    """A recipe value is missing, unknown or out of range: names the file, line and key."""
+
+    def __init__(self, where: str, key: str, detail: str, line: int | None = None) -> None:
+        self.where, self.key, self.detail, self.line = where, key, detail, line
+        at = f"{where}:{line}" if line is not None else where
+        super().__init__(f"{at}: key '{key}': {detail}")
+
+
+_KEY_PATH = re.compile(r"^(\w+)(?:\[(\d+)\])?(?:\.(\w+))?")
+_HEADER = re.compile(r"^\s*(\[\[?)\s*([\w\"']+)\s*\]")
+_ASSIGN = re.compile(r"^\s*[\"']?(\w+)[\"']?\s*=")
+
+
+def _line_of(text: str, key: str) -> int | None:
+    """The line of `key` ("size", "lakes[3].stretch", "smoothing.sand") in recipe TOML."""
+    m = _KEY_PATH.match(key)
+    if m is None:
+        return None
+    name, index, sub = m.group(1), m.group(2), m.group(3)
+    table: tuple[str, int] | None = None  # (name, entry number) of the table we are in
+    counts: dict[str, int] = {}
+    top = entry = None
+    for number, line in enumerate(text.splitlines(), start=1):
+        h = _HEADER.match(line)
+        if h:
+            t = h.group(2).strip("\"'")
+            counts[t] = counts.get(t, -1) + 1 if h.group(1) == "[[" else 0
+            table = (t, counts[t])
+            if table == (name, int(index or 0)):
+                entry = number
+                if sub is None:
+                    return number
+            continue
+        a = _ASSIGN.match(line)
+        if a is None:
+            continue
+        if table is None and a.group(1) == name and top is None:
+            top = number
+        elif table == (name, int(index or 0)) and a.group(1) == sub:
+            return number
+    return entry or top
+
 
 # Field kinds for validation: f=float, i=int, b=bool, s=str, p=point (x, z), P=list of points,
 # F=float or absent.
@@ -172,7 +250,7 @@ class WorldRecipe:
         """Raise TerraError naming `where` and the key for any value out of range."""
 
         def bad(key: str, msg: str) -> TerraError:
-            return TerraError(f"{where}: key '{key}': {msg}")
+            return RecipeKeyError(where, key, msg)
 
         if self.size < 3:
             raise bad("size", f"must be >= 3, got {self.size}")
@@ -180,12 +258,7 @@ class WorldRecipe:
             raise bad("method", f"unknown method {self.method!r} (known: {', '.join(METHODS)})")
         if self.macro not in MACROS:
             raise bad("macro", f"unknown macro {self.macro!r} (known: {', '.join(MACROS)})")
-        for key in ("spacing", "height_scale", "wavelength"):
-            v = getattr(self, key)
-            if not (v > 0 and math.isfinite(v)):
-                raise bad(key, f"must be a positive number, got {v}")
-        if not 1 <= self.octaves <= 32:
-            raise bad("octaves", f"must be 1..32, got {self.octaves}")
+        self._check_ranges(bad)
         for name, size in self.smoothing.items():
             if name not in MATERIAL_NAMES.values():
                 raise bad(
@@ -232,6 +305,68 @@ class WorldRecipe:
                 point(f"rivers[{i}].midpoints[{j}]", mid)
             if len(rv.midpoints or ()) > 64:
                 raise bad(f"rivers[{i}].midpoints", "at most 64 points")
+        self._check_cost(bad)
+
+    def _check_ranges(self, bad: Any) -> None:
+        """Every number within RANGES, and a finest noise octave of bounded lattice size."""
+        for key, (lo, hi) in RANGES.items():
+            group, _, name = key.rpartition(".")
+            items = list(enumerate(getattr(self, group))) if group else [(None, self)]
+            for i, spec in items:
+                v = getattr(spec, name)
+                if v is None:
+                    continue
+                if not (math.isfinite(v) and lo <= v <= hi):
+                    raise bad(f"{group}[{i}].{name}" if group else name,
+                              f"must be in {lo:g}..{hi:g}, got {v!r}")
+        if self.method == "gradient":
+            # the finest octave's lattice rows in one band times the columns of one chunk:
+            # a tiny wavelength (or one that many octaves halve) sizes arrays past memory
+            cells = self.spacing * 2.0 ** (self.octaves - 1) / self.wavelength
+            points = (min(_BAND_ROWS, self.size) * cells + 2) * min(_CHUNK_COLS, self.size)
+            if points > _NOISE_LATTICE:
+                raise bad("wavelength", f"{self.wavelength:g} m with {self.octaves} octaves "
+                                        f"at spacing {self.spacing:g} m makes the finest "
+                                        f"octave {cells:.3g} lattice cells a grid step, "
+                                        "too fine to compute: raise wavelength or lower "
+                                        "octaves")
+
+    def _check_cost(self, bad: Any) -> None:
+        """Biome boxes cover the world at most MAX_STAMP_COVER times; rivers are at most
+        MAX_RIVER_POINTS stamps in all (each biome costs work for every cell it covers)."""
+        n = self.size
+
+        def covered(x: float, z: float, half: float) -> float:
+            w = max(0.0, min(x + half, n - 1.0) - max(x - half, 0.0))
+            h = max(0.0, min(z + half, n - 1.0) - max(z - half, 0.0))
+            return w * h
+
+        world = float(n) * n
+        cover = 0.0
+        for group in ("mountains", "deserts", "lakes"):
+            for i, spec in enumerate(getattr(self, group)):
+                half = (spec.radius * math.hypot(1.0, spec.stretch) if group == "lakes"
+                        else spec.range)
+                cover += covered(spec.x, spec.z, half)
+                if cover > MAX_STAMP_COVER * world:
+                    raise bad(f"{group}[{i}]", f"the biomes up to here cover the world more "
+                                               f"than {MAX_STAMP_COVER} times over (the sum of "
+                                               "their boxes): fewer or smaller biomes")
+        points = 0.0
+        for i, rv in enumerate(self.rivers):
+            ctrl = [rv.start, *(rv.midpoints or ()), rv.end]
+            length = sum(math.dist(a, b) for a, b in zip(ctrl, ctrl[1:], strict=False))
+            if rv.midpoints is None:  # random bends, up to `wiggle` x length sideways each
+                length *= 1.0 + 12.0 * rv.wiggle
+            count = length / max(0.5, rv.width * 0.5) + 2
+            points += count
+            cover += count * min(8.0 * rv.width**2, world)
+            if points > MAX_RIVER_POINTS or cover > MAX_STAMP_COVER * world:
+                raise bad(f"rivers[{i}]", f"the rivers up to here need about {points:.0f} "
+                                          f"stamps (at most {MAX_RIVER_POINTS}) and the "
+                                          f"biomes cover the world {cover / world:.1f} times "
+                                          f"(at most {MAX_STAMP_COVER}): fewer, shorter or "
+                                          "narrower rivers")
 
     def to_dict(self) -> dict[str, Any]:
         """Plain dict (lists and tuples as lists, unset optionals left out)."""
@@ -271,7 +406,10 @@ class WorldRecipe:
             raise TerraError(f"{where}: invalid TOML: {exc}") from None
         except RecursionError:
             raise TerraError(f"{where}: invalid TOML: nested too deeply") from None
-        return cls.from_dict(data, where=where)
+        try:
+            return cls.from_dict(data, where=where)
+        except RecipeKeyError as exc:
+            raise RecipeKeyError(where, exc.key, exc.detail, _line_of(text, exc.key)) from None
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], where: str = "recipe") -> WorldRecipe:
@@ -287,14 +425,13 @@ class WorldRecipe:
         for key, value in data.items():
             if key in _SPECS:
                 if not isinstance(value, list):
-                    raise TerraError(f"{where}: key '{key}': expected an array of tables ([[{key}]])")
+                    raise RecipeKeyError(where, key, f"expected an array of tables ([[{key}]])")
                 if len(value) > MAX_SPECS:
-                    raise TerraError(f"{where}: key '{key}': {len(value)} entries, at most "
-                                     f"{MAX_SPECS}")
+                    raise RecipeKeyError(where, key, f"{len(value)} entries, at most {MAX_SPECS}")
                 kw[key] = [_spec_from(_SPECS[key], v, f"{key}[{i}]", where) for i, v in enumerate(value)]
             elif key == "smoothing":
                 if not isinstance(value, dict):
-                    raise TerraError(f"{where}: key 'smoothing': expected a table")
+                    raise RecipeKeyError(where, "smoothing", "expected a table")
                 sm = _default_smoothing()
                 for k, v in value.items():
                     sm[k] = _convert("i", v, f"smoothing.{k}", where)
@@ -322,7 +459,7 @@ def _spec_dict(spec: Any) -> dict[str, Any]:
 
 def _spec_from(cls: type, data: Any, key: str, where: str) -> Any:
     if not isinstance(data, dict):
-        raise TerraError(f"{where}: key '{key}': expected a table")
+        raise RecipeKeyError(where, key, "expected a table")
     names = {f.name for f in fields(cls)}
     required = [f.name for f in fields(cls) if f.default is MISSING and f.default_factory is MISSING]
     kw: dict[str, Any] = {}
@@ -338,7 +475,7 @@ def _spec_from(cls: type, data: Any, key: str, where: str) -> Any:
 
 def _convert(kind: str, v: Any, key: str, where: str) -> Any:
     def bad(expected: str) -> TerraError:
-        return TerraError(f"{where}: key '{key}': expected {expected}, got {v!r}")
+        return RecipeKeyError(where, key, f"expected {expected}, got {v!r}")
 
     if kind in ("f", "F"):
         if isinstance(v, bool) or not isinstance(v, int | float):
