@@ -108,6 +108,7 @@ class App:
         self.dropped: set[str] = set()  # mods dropped after a failure
         self.mod_reports: list[ModReport] = []
         self.mod_settings: dict[str, list[str]] = {}  # settings groups of each mod, load order
+        self.ignored_settings: list[str] = []  # one line per dropped mod whose --set keys went
         self.strict_mods = strict_mods  # a mod's failure raises ModFailure instead of a drop
         self.failure: ModReport | None = None  # the failure raised under strict mods
         self.tick_hooks: list[Callable[[App], None]] = []  # called after every tick
@@ -366,10 +367,30 @@ class App:
         for system in list(self.order):
             if system.owner not in self.dropped:
                 self._guarded(system, system.setup, self)
-        self.settings.check_pending()
+        self.check_settings()
         self.started = True
         if self.gl is not None or self.graph.passes:  # without GL too: a mod that breaks the
             self.compile_graph()  # graph is dropped by every command (record, replay, graph)
+
+    def check_settings(self) -> None:
+        """Raise for a `--set` key that no feature registered, once mods have loaded.
+
+        A key of a dropped mod's settings group -- one it registered, or one named after
+        the mod when it failed before registering any -- is set aside instead, noted once
+        per mod in `ignored_settings`: the mod's failure was reported already.
+        """
+        owners = {g: m for m in sorted(self.dropped) for g in [m, *self.mod_settings.get(m, ())]}
+        keys: dict[str, list[str]] = {}
+        for key in list(self.settings.pending):
+            mod = owners.get(key.split(".", 1)[0])
+            if mod is not None:
+                del self.settings.pending[key]
+                keys.setdefault(mod, []).append(key)
+        for mod, names in keys.items():
+            self.ignored_settings.append(
+                f"setting{'s' if len(names) > 1 else ''} {', '.join(names)} of mod {mod!r} "
+                "ignored: the mod was dropped")
+        self.settings.check_pending()
 
     def _check_ambiguities(self) -> None:
         """Raise ScheduleError for the first pair of systems whose order nobody declared

@@ -150,3 +150,54 @@ def test_default_recipes_stay_within_the_limits(size):
     r = default_recipe(size, 7)
     r.validate()
     assert WorldRecipe.from_text(r.to_toml()) == r
+
+
+READER = '''
+from engine.gpu.resources import HdrSlot, Stage
+
+
+def mod(app):
+    app.graph.add_pass("reader.pass", lambda ctx: None, stage=Stage.HDR_POST,
+                       slot=HdrSlot.LENS, reads=("no_such_texture",), side_effect=True)
+'''
+
+
+def _mod_args(tmp_path, name: str, source: str, command: str, *extra: str) -> list[str]:
+    path = tmp_path / f"{name}.py"
+    path.write_text(source)
+    args = [command, "--scene", "mesh", "--no-entry-point-mods", "--mod", str(path), *extra]
+    if command == "render":
+        args += ["--size", "64x36", "--out", str(tmp_path / "out.png")]
+    return args
+
+
+@pytest.mark.parametrize("command", ["graph", "render"])
+def test_a_mod_reading_a_missing_resource_is_dropped_alike(tmp_path, capsys, command):
+    assert main(_mod_args(tmp_path, "reader", READER, command)) == 0
+    err = [ln for ln in capsys.readouterr().err.splitlines() if "mod 'reader'" in ln]
+    assert len(err) == 1 and err[0].startswith(
+        "terra: mod 'reader' failed at frame graph (pass 'reader.pass'): unknown input")
+    line = _one_error_line(capsys, _mod_args(tmp_path, "reader", READER, command,
+                                             "--strict-mods"), command)
+    assert "mod 'reader' failed at frame graph" in line
+
+
+@pytest.mark.parametrize("command", ["graph", "render"])
+def test_a_setting_of_a_mod_dropped_at_import_is_ignored_once(tmp_path, capsys, command):
+    """--set broken.speed=2 failed the run with 'unknown setting' when broken.py failed."""
+    args = _mod_args(tmp_path, "broken", "def mod(app:\n", command,
+                     "--set", "broken.speed=2", "--set", "broken.size=3")
+    assert main(args) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert [ln for ln in err if "setting" in ln] == [
+        "terra: settings broken.speed, broken.size of mod 'broken' ignored: the mod was dropped"]
+    assert sum("mod 'broken' failed at import" in ln for ln in err) == 1
+    # a key of no mod is still an error (after the warnings), and --strict-mods stops at
+    # the import
+    assert main(args + ["--set", "nosuch.key=1"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    errors = [ln for ln in err if ln.startswith(f"terra {command}: error: ")]
+    assert len(errors) == 1 and "unknown setting 'nosuch.key'" in errors[0]
+    assert "Traceback" not in "\n".join(err)
+    line = _one_error_line(capsys, args + ["--strict-mods"], command)
+    assert "mod 'broken' failed at import" in line

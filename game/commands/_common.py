@@ -104,7 +104,8 @@ def check_store_complete(path: Path, allow_partial: bool) -> None:
 
 
 def report_mods(app: object) -> None:
-    """Print one line per failed mod on stderr (each once, however often this is called)."""
+    """Print one line per failed mod on stderr, and one per dropped mod whose settings were
+    ignored (each once, however often this is called)."""
     import sys
 
     reports = getattr(app, "mod_reports", [])
@@ -112,6 +113,11 @@ def report_mods(app: object) -> None:
     for r in reports[done:]:
         print(f"terra: {r}", file=sys.stderr)
     app._mod_reports_printed = len(reports)  # type: ignore[attr-defined]
+    ignored = getattr(app, "ignored_settings", [])
+    done = getattr(app, "_ignored_settings_printed", 0)
+    for line in ignored[done:]:
+        print(f"terra: {line}", file=sys.stderr)
+    app._ignored_settings_printed = len(ignored)  # type: ignore[attr-defined]
 
 
 def report_reloads(app: object) -> None:

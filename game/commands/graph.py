@@ -36,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         # No app.start(): the graph needs no system set up, and setting up would run the
         # river's SPH warm-up (seconds) for nothing. This compile drops mods that break it.
-        app.settings.check_pending()  # an unknown --set key is an error, as at start
+        app.check_settings()  # an unknown --set key is an error, as at start
         compiled = app.compile_graph(args.size, args.max_units)
         print(compiled.to_json() if args.json else compiled.to_dot() if args.dot
               else compiled.describe())
