@@ -78,9 +78,11 @@ def _replay_text(config: dict, hash_every: int, ticks: int) -> str:
             f"ticks {ticks}\nh {ticks - 1} input={'0' * 32}\nend 1 0\n")
 
 
-def _one_error_line(capsys, argv: list[str], command: str) -> str:
+def _one_error_line(capsys, argv: list[str], command: str, info: str = "") -> str:
+    """Exit 2 with one `terra CMD: error:` line on stderr (besides lines starting `info`)."""
     assert main(argv) == 2
-    err = capsys.readouterr().err.strip().splitlines()
+    err = [ln for ln in capsys.readouterr().err.strip().splitlines()
+           if not (info and ln.startswith(info))]
     assert len(err) == 1 and err[0].startswith(f"terra {command}: error: "), err
     return err[0]
 
@@ -201,3 +203,60 @@ def test_a_setting_of_a_mod_dropped_at_import_is_ignored_once(tmp_path, capsys, 
     assert "Traceback" not in "\n".join(err)
     line = _one_error_line(capsys, args + ["--strict-mods"], command)
     assert "mod 'broken' failed at import" in line
+
+
+@pytest.fixture
+def http_responder():
+    """A local HTTP server on a free port (anything but a Dask scheduler)."""
+    import http.server
+    import threading
+
+    server = http.server.HTTPServer(("127.0.0.1", 0), http.server.BaseHTTPRequestHandler)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    yield f"tcp://127.0.0.1:{server.server_address[1]}"
+    server.shutdown()
+    server.server_close()
+
+
+def test_worldgen_against_an_http_server_is_one_error_line(tmp_path, capsys, monkeypatch,
+                                                           http_responder):
+    """An HTTP responder's reply read as a Dask frame length: ArrayMemoryError (3.07 EiB)."""
+    pytest.importorskip("distributed")
+    import engine.world.tiled_gen as tiled_gen
+
+    monkeypatch.setattr(tiled_gen, "HANDSHAKE_TIMEOUT", 0.5)
+    out = tmp_path / "w.terra"
+    line = _one_error_line(capsys, ["worldgen", "--size", "65", "--no-progress", "--out",
+                                    str(out), "--scheduler", http_responder], "worldgen",
+                           "connecting to Dask scheduler")
+    assert f"{http_responder} is not a Dask scheduler" in line and "handshake" in line
+    assert not out.exists()
+
+
+def test_a_server_greeting_with_a_huge_length_is_refused(tmp_path, capsys):
+    """A banner whose first 8 bytes read as a length of exabytes."""
+    pytest.importorskip("distributed")
+    import socket
+    import threading
+
+    listener = socket.create_server(("127.0.0.1", 0))
+
+    def greet() -> None:
+        try:
+            conn, _ = listener.accept()
+            with conn:
+                conn.sendall(b"SSH-2.0-OpenSSH_9.6\r\n")
+                conn.recv(1)
+        except OSError:  # the client went away: all this server had to say was said
+            pass
+
+    threading.Thread(target=greet, daemon=True).start()
+    address = f"tcp://127.0.0.1:{listener.getsockname()[1]}"
+    try:
+        line = _one_error_line(capsys, ["worldgen", "--size", "65", "--no-progress", "--out",
+                                        str(tmp_path / "w.terra"), "--scheduler", address],
+                               "worldgen", "connecting to Dask scheduler")
+    finally:
+        listener.close()
+    assert "is not a Dask scheduler: its first message claims" in line

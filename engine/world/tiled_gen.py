@@ -342,6 +342,47 @@ def _die_with_parent(parent: int) -> None:
         os._exit(1)
 
 
+HANDSHAKE_TIMEOUT = 5.0  # seconds a tcp:// scheduler has to send its first message
+MAX_HANDSHAKE_BYTES = 1 << 20  # a scheduler's first message is a small dict
+
+
+def _probe_scheduler(address: str, timeout: float) -> None:
+    """Refuse a tcp:// address whose server does not greet like a Dask scheduler.
+
+    A Dask listener writes its handshake (an 8-byte little-endian length, then that many
+    bytes) as soon as it accepts. Anything else -- an HTTP server that waits for a
+    request, a banner read as a length of exabytes -- would make Dask's client allocate
+    what the length claims or wait forever, so it is turned away here.
+    """
+    import socket
+    import struct
+    from urllib.parse import urlsplit
+
+    parts = urlsplit(address)
+    if parts.scheme != "tcp" or not parts.hostname:
+        return  # tls, ucx, ...: Dask's own connect checks those
+    port = parts.port or 8786
+    try:
+        with socket.create_connection((parts.hostname, port), timeout=timeout) as sock:
+            sock.settimeout(min(timeout, HANDSHAKE_TIMEOUT))
+            head = b""
+            while len(head) < 8:
+                chunk = sock.recv(8 - len(head))
+                if not chunk:
+                    raise TerraError(f"{address} is not a Dask scheduler: it closed the "
+                                     "connection without a handshake")
+                head += chunk
+    except TimeoutError:
+        raise TerraError(f"{address} is not a Dask scheduler: it sent no handshake within "
+                         f"{min(timeout, HANDSHAKE_TIMEOUT):g} s of connecting") from None
+    except OSError as exc:
+        raise TerraError(f"cannot reach Dask scheduler {address}: {exc}") from None
+    (length,) = struct.unpack("<Q", head)
+    if not 0 < length <= MAX_HANDSHAKE_BYTES:
+        raise TerraError(f"{address} is not a Dask scheduler: its first message claims "
+                         f"{length} bytes (a handshake is at most {MAX_HANDSHAKE_BYTES})")
+
+
 def _dask_client(address: str, timeout: float) -> Any:
     """Connect to a Dask scheduler before anything is written (a wrong address leaves no store)."""
     try:
@@ -350,10 +391,14 @@ def _dask_client(address: str, timeout: float) -> Any:
         raise TerraError(f"--scheduler needs Dask's distributed scheduler, which is not "
                          f"installed: {DIST_EXTRA}") from exc
     print(f"connecting to Dask scheduler {address} (timeout {timeout:g} s)", file=sys.stderr)
+    _probe_scheduler(address, timeout)
     try:
         return Client(address, timeout=timeout)
     except (OSError, ValueError, TypeError) as exc:
         raise TerraError(f"cannot reach Dask scheduler {address}: {exc}") from exc
+    except MemoryError:  # a length in its messages that no scheduler sends
+        raise TerraError(f"{address} is not a Dask scheduler: a message it sent claims more "
+                         "memory than there is") from None
 
 
 def _run_dask(client: Any, args: tuple, todo: list, store_tile: Callable[[Blobs], None]) -> None:
