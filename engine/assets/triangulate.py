@@ -17,6 +17,9 @@ __all__ = ["newell_normals", "triangulate", "triangulate_faces", "ear_clip", "ea
 
 MAX_EAR_CLIP = 256
 _CHUNK = 1 << 20  # corner-pair tests per numpy pass (bounds the temporary arrays)
+# Full re-tests of a face that has no ear flagged: past these, only degenerate (collinear)
+# corners are cut, so a face that keeps running out of ears stays O(k^2).
+_MAX_RETESTS = 8
 
 
 def newell_normals(p: np.ndarray) -> np.ndarray:
@@ -94,14 +97,17 @@ def ear_clip_batch(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return tris, ok
     st = _Clipper(np.asarray(pts, np.float64))
     st.retest_rows(np.arange(f))
+    retests = np.zeros(f, np.int64)
     for step in range(k - 3):
         rows = np.flatnonzero(ok)
         if rows.size == 0:
             break
         cand = st.ear[rows]
         stuck = rows[~cand.any(axis=1)]
-        if stuck.size:  # clipping can create ears away from the cut: look again
-            st.retest_rows(stuck)
+        if stuck.size:  # clipping can create ears away from the cut: look again, a few
+            again = stuck[retests[stuck] < _MAX_RETESTS]  # times (each costs O(k^2))
+            retests[again] += 1
+            st.retest_rows(again)
             cand = st.ear[rows]
             still = ~cand.any(axis=1)
             for i in np.flatnonzero(still):  # only degenerate corners left: cut a collinear one
