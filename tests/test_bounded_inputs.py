@@ -260,3 +260,18 @@ def test_a_server_greeting_with_a_huge_length_is_refused(tmp_path, capsys):
     finally:
         listener.close()
     assert "is not a Dask scheduler: its first message claims" in line
+
+
+def test_obj_import_reports_progress_by_faces(tmp_path):
+    """obj info's bar counts the faces triangulated, block by block, up to all of them."""
+    from engine.assets.obj import load_obj
+
+    k = 40
+    text = "".join(f"v {x:.5f} {y:.5f} 0\n" for x, y in _star(k))
+    text += ("f " + " ".join(str(i + 1) for i in range(k)) + "\n") * 3
+    text += "f 1 2 3\nf 1 2 3 4\n"
+    (tmp_path / "p.obj").write_text(text)
+    calls: list[tuple[int, int]] = []
+    model = load_obj(tmp_path / "p.obj", progress=lambda done, total: calls.append((done, total)))
+    assert model.triangle_count == 3 * (k - 2) + 1 + 2
+    assert calls and calls[-1] == (5, 5) and [d for d, _ in calls] == sorted(d for d, _ in calls)

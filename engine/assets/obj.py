@@ -8,6 +8,7 @@ does not depend on which one ran.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -51,8 +52,11 @@ def _state(event_lines: np.ndarray, face_lines: np.ndarray) -> np.ndarray:
 
 
 def parse_obj(data: bytes, label: str, base: Path, root: Path,
-              max_texture: int = MAX_TEXTURE_SIZE) -> Model:
-    """Import OBJ `data`; `label` names the file in messages, `base` resolves `mtllib` names."""
+              max_texture: int = MAX_TEXTURE_SIZE,
+              progress: Callable[[int, int], None] | None = None) -> Model:
+    """Import OBJ `data`; `label` names the file in messages, `base` resolves `mtllib` names.
+
+    `progress(faces done, faces in all)` is called as faces are triangulated."""
     check_text(data, label, "OBJ")
     warnings = Warnings()
     ir: ObjIR | None = parse_fast(data)
@@ -100,7 +104,7 @@ def parse_obj(data: bytes, label: str, base: Path, root: Path,
         else:
             warnings.add(where, f"unknown statement '{kw}' skipped", kind=kw)
 
-    tri = collect_triangles(ir, label, warnings)
+    tri = collect_triangles(ir, label, warnings, progress)
     use_lines, use_names = _events(uses)
     grp_lines, grp_names = _events(groups)
     sm_lines, sm_vals = _events(smooth)
@@ -141,7 +145,8 @@ def parse_obj(data: bytes, label: str, base: Path, root: Path,
 
 
 def load_obj(path: str | Path, root: str | Path | None = None,
-             max_texture: int = MAX_TEXTURE_SIZE) -> Model:
+             max_texture: int = MAX_TEXTURE_SIZE,
+             progress: Callable[[int, int], None] | None = None) -> Model:
     """Import the OBJ file `path`; files it names must stay under `root` (default: its folder).
 
     Raises `ObjError` (file:line) for malformed content, `PathRefused` for a
@@ -153,4 +158,4 @@ def load_obj(path: str | Path, root: str | Path | None = None,
         data = read_bytes(path, "OBJ file", MAX_OBJ_BYTES)
     except InputFileError as exc:
         raise ObjError(str(exc)) from None
-    return parse_obj(data, path.name, path.parent, root_path, max_texture)
+    return parse_obj(data, path.name, path.parent, root_path, max_texture, progress)

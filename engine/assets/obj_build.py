@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from .model import Material, ModelPart, ObjError
@@ -35,11 +37,13 @@ def _resolve(raw: np.ndarray, before: np.ndarray, total: int, what: str, label: 
     return idx
 
 
-def collect_triangles(ir: ObjIR, label: str, warnings: Warnings | None = None) -> Triangles:
+def collect_triangles(ir: ObjIR, label: str, warnings: Warnings | None = None,
+                      progress: Callable[[int, int], None] | None = None) -> Triangles:
     """Check every index of `ir` and triangulate all faces, in file order.
 
     Concave faces kept as a fan (over `MAX_EAR_CLIP` corners, or not simple) are
-    added to `warnings` naming their line.
+    added to `warnings` naming their line. `progress(faces done, faces in all)` is
+    called after each block of faces.
     """
     vs, ts, ns, lines = [], [], [], []
     errors: list[tuple[int, ObjError]] = []
@@ -57,13 +61,18 @@ def collect_triangles(ir: ObjIR, label: str, warnings: Warnings | None = None) -
         resolved.append((b, v, t, n))
     if errors:
         raise min(errors, key=lambda e: e[0])[1]
+    total, done = sum(len(b.line) for b, *_ in resolved), 0
     for b, v, t, n in resolved:
         if b.k == 3:
             vs.append(v)
             ts.append(t)
             ns.append(n)
         else:
-            local, fanned = triangulate_faces(ir.pos[v])  # [F, k-2, 3]
+            step = None
+            if progress is not None:
+                def step(frac: float, done: int = done, faces: int = len(b.line)) -> None:
+                    progress(done + int(frac * faces), total)
+            local, fanned = triangulate_faces(ir.pos[v], step)  # [F, k-2, 3]
             if warnings is not None:
                 _warn_fanned(warnings, label, b.line[fanned], b.k)
             rows = np.arange(v.shape[0])[:, None, None]
@@ -71,6 +80,9 @@ def collect_triangles(ir: ObjIR, label: str, warnings: Warnings | None = None) -
             ts.append(t[rows, local].reshape(-1, 3))
             ns.append(n[rows, local].reshape(-1, 3))
         lines.append(np.repeat(b.line, b.k - 2))
+        done += len(b.line)
+        if progress is not None:
+            progress(done, total)
     if not vs:
         e = np.empty((0, 3), np.int64)
         return Triangles(e, e, e, np.empty(0, np.int64))

@@ -10,6 +10,8 @@ and are reported: such faces come from broken exporters, not modelled geometry.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 __all__ = ["newell_normals", "triangulate", "triangulate_faces", "ear_clip", "ear_clip_batch",
@@ -84,11 +86,13 @@ class _Clipper:
         return tris
 
 
-def ear_clip_batch(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def ear_clip_batch(pts: np.ndarray, progress: Callable[[float], None] | None = None,
+                   ) -> tuple[np.ndarray, np.ndarray]:
     """Ear-clip F counter-clockwise simple 2D polygons pts [F, k, 2] in lockstep.
 
     Returns (triangles int64 [F, k-2, 3], ok bool [F]); a polygon with no ear left
     (not simple, or numerically degenerate) has ok False and its rows undefined.
+    `progress(fraction done)` is called every few clipping steps.
     """
     f, k, _ = pts.shape
     tris = np.zeros((f, k - 2, 3), np.int64)
@@ -124,6 +128,8 @@ def ear_clip_batch(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             if rows.size == 0:
                 break
         tris[rows, step] = st.clip(rows, np.argmax(cand, axis=1))
+        if progress is not None and step % 16 == 15:
+            progress((step + 1) / (k - 2))
     rows = np.flatnonzero(ok)
     last = np.argmax(st.alive[rows], axis=1)
     tris[rows, k - 3] = np.stack([st.prv[rows, last], last, st.nxt[rows, last]], axis=1)
@@ -147,11 +153,13 @@ def _project(p: np.ndarray, normal: np.ndarray) -> np.ndarray:
     return np.take_along_axis(p, uv[:, None, :], axis=2)
 
 
-def triangulate_faces(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def triangulate_faces(p: np.ndarray, progress: Callable[[float], None] | None = None,
+                      ) -> tuple[np.ndarray, np.ndarray]:
     """Triangulate polygons p [F, k, 3]: (local corner indices int64 [F, k-2, 3], fanned).
 
     `fanned` holds the face numbers of concave faces left as a fan: larger than
-    `MAX_EAR_CLIP` corners, or with no ear to clip (not simple).
+    `MAX_EAR_CLIP` corners, or with no ear to clip (not simple). `progress` is told
+    the fraction of the ear clipping done, if any is needed.
     """
     f, k, _ = p.shape
     fan = np.stack([np.zeros(k - 2, np.int64), np.arange(1, k - 1), np.arange(2, k)], axis=1)
@@ -166,7 +174,7 @@ def triangulate_faces(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     concave = np.flatnonzero((turn < -1e-9 * scale).any(axis=1))
     if k > MAX_EAR_CLIP or concave.size == 0:
         return out, concave
-    tris, ok = ear_clip_batch(_project(p[concave], normal[concave]))
+    tris, ok = ear_clip_batch(_project(p[concave], normal[concave]), progress)
     out[concave[ok]] = tris[ok]
     return out, concave[~ok]
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -38,8 +39,16 @@ def _missing() -> int:
 
 def _info(args: argparse.Namespace) -> int:
     from engine.assets.obj import load_obj
+    from engine.progress import progress_bar
 
-    models = [load_obj(f, root=args.root) for f in args.file]
+    models = []
+    for f in args.file:  # a bar over the faces triangulated, on a terminal after 2 s
+        with progress_bar(None, f"obj {Path(f).name}", "face") as bar:
+            def show(done: int, total: int, bar: object = bar) -> None:
+                bar.total = total  # type: ignore[attr-defined]
+                bar.update(done - bar.n)  # type: ignore[attr-defined]
+
+            models.append(load_obj(f, root=args.root, progress=show))
     if args.json:
         out = [m.to_json() for m in models]
         print(json.dumps(out[0] if len(out) == 1 else out, indent=2))
