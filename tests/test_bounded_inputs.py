@@ -275,3 +275,14 @@ def test_obj_import_reports_progress_by_faces(tmp_path):
     model = load_obj(tmp_path / "p.obj", progress=lambda done, total: calls.append((done, total)))
     assert model.triangle_count == 3 * (k - 2) + 1 + 2
     assert calls and calls[-1] == (5, 5) and [d for d, _ in calls] == sorted(d for d, _ in calls)
+
+
+@pytest.mark.parametrize(("body", "expected"), [
+    ("colour = 1\n", "bad.toml:3: key 'colour': unknown key"),
+    ("[[lakes]]\nx = 1\nz = 1\nradius = 2\ndepth = 1\nsize = 9\n", "bad.toml:8: key 'lakes[0].size'"),
+    ("[[lakes]]\nx = 1\nz = 1\nradius = 2\n", "bad.toml:3: key 'lakes[0].depth': missing"),
+])
+def test_unknown_and_missing_recipe_keys_name_their_line(tmp_path, capsys, body, expected):
+    path = tmp_path / "bad.toml"
+    path.write_text("seed = 1\nsize = 65\n" + body)
+    assert expected in _one_error_line(capsys, ["worldgen", "--config", str(path)], "worldgen")

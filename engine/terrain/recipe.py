@@ -417,10 +417,10 @@ class WorldRecipe:
         known = {f.name for f in fields(cls)}
         for key in data:
             if key not in known:
-                raise TerraError(f"{where}: unknown key '{key}' (known: {', '.join(sorted(known))})")
+                raise RecipeKeyError(where, key, f"unknown key (known: {', '.join(sorted(known))})")
         for key in ("seed", "size"):
             if key not in data:
-                raise TerraError(f"{where}: missing key '{key}'")
+                raise RecipeKeyError(where, key, "missing")
         kw: dict[str, Any] = {}
         for key, value in data.items():
             if key in _SPECS:
@@ -465,11 +465,12 @@ def _spec_from(cls: type, data: Any, key: str, where: str) -> Any:
     kw: dict[str, Any] = {}
     for k, v in data.items():
         if k not in names:
-            raise TerraError(f"{where}: unknown key '{key}.{k}' (known: {', '.join(sorted(names))})")
+            raise RecipeKeyError(where, f"{key}.{k}",
+                                 f"unknown key (known: {', '.join(sorted(names))})")
         kw[k] = _convert(_KINDS[k], v, f"{key}.{k}", where)
     for r in required:
         if r not in kw:
-            raise TerraError(f"{where}: missing key '{key}.{r}'")
+            raise RecipeKeyError(where, f"{key}.{r}", "missing")
     return cls(**kw)
 
 
