@@ -48,7 +48,6 @@ def test_compile_error_names_included_file_and_line(gl_ctx, tmp_path):
 @pytest.mark.gl
 def test_every_shipped_shader_compiles(gl_ctx):
     from engine.gpu.fullscreen import FullscreenProgram
-
     from engine.terrain.clipmap.splat import material_defines
 
     # the constants features inject themselves (the shared layouts come from the loader)
