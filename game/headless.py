@@ -61,22 +61,19 @@ class FrameWriter:
         self.count = 0
         self._video: Any = None
         self._last: np.ndarray | None = None
+        self._existed = out.exists()
 
     def __enter__(self) -> FrameWriter:
         if self.kind == ".mp4":
-            try:
-                import imageio.v2 as imageio  # optional: only .mp4 output needs it
-            except ImportError:
-                raise TerraError("writing .mp4 needs imageio and imageio-ffmpeg "
-                                 "(pip install imageio imageio-ffmpeg)") from None
+            from engine.video import VideoWriter
+
             self._atomic = atomic_path(self.out)
             tmp = self._atomic.__enter__()
             try:
-                self._video = imageio.get_writer(tmp, fps=self.fps, codec="libx264", quality=7,
-                                                 macro_block_size=1).__enter__()
-            except (OSError, RuntimeError, ValueError) as exc:
+                self._video = VideoWriter(tmp, self.fps)
+            except BaseException as exc:
                 self._atomic.__exit__(type(exc), exc, None)
-                raise self._video_error(exc) from None
+                raise
         elif self.kind == "dir":
             self.out.mkdir(parents=True, exist_ok=True)
         return self
@@ -84,14 +81,22 @@ class FrameWriter:
     def _video_error(self, exc: BaseException) -> TerraError:
         text = str(exc).strip()
         return TerraError(f"--out {self.out}: cannot write the video "
-                          f"({text.splitlines()[-1] if text else repr(exc)})")
+                          f"({text.splitlines()[-1] if text else repr(exc)}); "
+                          f"{'the file there is unchanged' if self._existed else 'no file written'}")
 
     def add(self, img: np.ndarray) -> None:
         """Write (or, for a .png, keep) one RGB frame."""
         if self.kind == ".mp4":
+            from engine.video import even_size
+
+            h, w = img.shape[:2]
+            if self.count == 0 and even_size(w, h) != (w, h):
+                ew, eh = even_size(w, h)
+                print(f"terra: {self.out}: padding the {w}x{h} frames to {ew}x{eh} "
+                      "for the H.264 encoder (it needs even sides)", file=sys.stderr)
             try:
-                self._video.append_data(img)  # a v2 Writer
-            except (OSError, RuntimeError, ValueError) as exc:
+                self._video.append(img)
+            except TerraError as exc:
                 raise self._video_error(exc) from None
         elif self.kind == ".png":
             self._last = img
@@ -106,11 +111,17 @@ class FrameWriter:
                  tb: TracebackType | None) -> None:
         if self.kind == ".mp4":
             try:
-                self._video.__exit__(kind, exc, tb)  # closes it (ffmpeg finishes the file)
-            except (OSError, RuntimeError, ValueError) as err:
                 if exc is None:
-                    self._atomic.__exit__(type(err), err, None)
-                    raise self._video_error(err) from None
+                    self._video.close()  # ffmpeg finished and the file is a whole MP4
+                else:
+                    self._video.abort()
+            except TerraError as err:
+                self._atomic.__exit__(type(err), err, None)
+                raise self._video_error(err) from None
+            except BaseException as err:  # Ctrl-C while ffmpeg finishes
+                self._video.abort()
+                self._atomic.__exit__(type(err), err, None)
+                raise
             self._atomic.__exit__(kind, exc, tb)  # renamed into place only when all went well
             if exc is None:
                 self.paths = [self.out]

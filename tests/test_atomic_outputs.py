@@ -59,21 +59,14 @@ def test_atomic_write_gives_the_usual_file_mode(tmp_path):
 
 def test_video_write_failing_is_an_error_and_leaves_nothing(tmp_path, monkeypatch):
     """A full disk under ffmpeg used to leave a 0-byte .mp4 and exit 0."""
-    import imageio.v2 as imageio
-
+    pytest.importorskip("imageio_ffmpeg")
     from engine.errors import TerraError
+    from engine.video import VideoError, VideoWriter
 
-    class FullWriter:
-        def __enter__(self):
-            return self
+    def full(self, img):
+        raise VideoError("No space left on device")
 
-        def __exit__(self, *exc):
-            return False
-
-        def append_data(self, img):
-            raise OSError(errno.ENOSPC, "No space left on device")
-
-    monkeypatch.setattr(imageio, "get_writer", lambda *a, **k: FullWriter())
+    monkeypatch.setattr(VideoWriter, "append", full)
     with pytest.raises(TerraError, match="cannot write the video.*No space"):
         write_outputs([np.zeros((4, 4, 3), np.uint8)], tmp_path / "v.mp4")
     assert list(tmp_path.iterdir()) == []

@@ -4,12 +4,10 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from collections.abc import Callable
-
-    from engine.sph.setup import Box
     from engine.sph.solver import SphSolver
 
 __all__ = ["register", "MAX_PARTICLES"]
@@ -109,10 +107,13 @@ def run_bench(args: argparse.Namespace) -> int:
 def run_scene_cmd(args: argparse.Namespace) -> int:
     """Run a scene, print its measurements, optionally write a video."""
     from engine.atomic import atomic_path
+    from engine.errors import TerraError
     from engine.gpu.cl import create_cl_context
     from engine.progress import progress_bar
     from engine.sph.runs import dambreak_error, default_ticks, run_scene
     from engine.sph.scenes import make_scene
+    from engine.sph.video import splat_side_view
+    from engine.video import VideoError
 
     from ._checks import output_file
 
@@ -123,18 +124,23 @@ def run_scene_cmd(args: argparse.Namespace) -> int:
         output_file(args.video, "--video", (".mp4",))
     with progress_bar(ticks, f"sph {args.name}", "tick") as bar:
         if args.video:
-            with atomic_path(args.video) as tmp:
-                close_video, video_frame = _video(str(tmp), scene.domain)
+            from engine.video import VideoWriter
 
-                def frame(solver: SphSolver, tick: int) -> None:
-                    video_frame(solver, tick)
-                    bar.update()
+            existed = Path(args.video).exists()
+            try:
+                with atomic_path(args.video) as tmp, VideoWriter(tmp, 60) as video:
 
-                try:
+                    def frame(solver: SphSolver, tick: int) -> None:
+                        pos, vel = solver.read()
+                        video.append(splat_side_view(pos, vel, scene.domain))
+                        bar.update()
+
                     r = run_scene(create_cl_context(), args.name, ticks, args.grid, frame=frame,
                                   solver=args.solver)
-                finally:
-                    close_video()
+            except VideoError as exc:
+                kept = "the file there is unchanged" if existed else "no file written"
+                raise TerraError(f"--video {args.video}: cannot write the video ({exc}); "
+                                 f"{kept}") from None
         else:
             r = run_scene(create_cl_context(), args.name, ticks, args.grid,
                           frame=lambda solver, tick: bar.update(), solver=args.solver)
@@ -159,23 +165,3 @@ def run_scene_cmd(args: argparse.Namespace) -> int:
             print(f"{k:16s} {v}")
     return 0
 
-
-def _video(path: str, box: Box) -> tuple[Callable[[], None], Callable[[SphSolver, int], None]]:
-    """An imageio writer's close and a per-tick callback that adds one frame."""
-    from engine.errors import TerraError
-    from engine.sph.video import splat_side_view
-
-    try:
-        import imageio.v2 as imageio
-    except ImportError as exc:
-        raise TerraError("--video needs imageio and imageio-ffmpeg (pip install terra[video])") from exc
-    try:
-        writer = imageio.get_writer(path, fps=60, codec="libx264", quality=7, macro_block_size=2)
-    except Exception as exc:  # imageio reports a missing ffmpeg or a bad path this way
-        raise TerraError(f"cannot write video {path}: {exc}") from exc
-
-    def frame(solver: SphSolver, tick: int) -> None:
-        pos, vel = solver.read()
-        writer.append_data(splat_side_view(pos, vel, box))
-
-    return writer.close, frame

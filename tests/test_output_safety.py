@@ -1,0 +1,145 @@
+"""Every output is whole or absent: a full disk, an encoder failure or a signal leaves the
+previous file byte-identical and says why in one line."""
+
+from __future__ import annotations
+
+import errno
+import os
+import tempfile
+
+import numpy as np
+import pytest
+
+from game.cli import main
+
+
+@pytest.fixture
+def ffmpeg():
+    return pytest.importorskip("imageio_ffmpeg")
+
+
+def _full(*args, **kwargs):
+    raise OSError(errno.ENOSPC, "No space left on device")
+
+
+def _temporaries_on_a_full_disk(monkeypatch):
+    """Make atomic_path's temporary file a link to /dev/full: the writer (ffmpeg too) gets ENOSPC."""
+    if not os.path.exists("/dev/full"):
+        pytest.skip("no /dev/full")
+    real = tempfile.mkstemp
+
+    def mkstemp(*args, **kwargs):
+        fd, name = real(*args, **kwargs)
+        os.close(fd)
+        os.unlink(name)
+        os.symlink("/dev/full", name)
+        return os.open(os.devnull, os.O_RDONLY), name
+
+    monkeypatch.setattr("engine.atomic.tempfile.mkstemp", mkstemp)
+
+
+def _one_error_line(err: str, cmd: str) -> str:
+    lines = [line for line in err.splitlines() if line.strip()]
+    errors = [line for line in lines if line.startswith(f"terra {cmd}: error:")]
+    assert len(errors) == 1, err
+    assert "Traceback" not in err and "Broken pipe" not in err, err
+    return errors[0]
+
+
+# -- render --out x.mp4 -----------------------------------------------------------------
+
+@pytest.mark.gl
+def test_render_video_on_a_full_disk_is_one_line_and_keeps_the_old_file(tmp_path, monkeypatch,
+                                                                      capsys, ffmpeg):
+    out = tmp_path / "x.mp4"
+    out.write_bytes(b"the previous video")
+    _temporaries_on_a_full_disk(monkeypatch)
+    assert main(["render", "--scene", "mesh", "--size", "32x18", "--frames", "2",
+                 "--out", str(out)]) == 2
+    line = _one_error_line(capsys.readouterr().err, "render")
+    assert "No space left on device" in line and "unchanged" in line
+    assert out.read_bytes() == b"the previous video"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.mp4"]
+
+
+@pytest.mark.gl
+def test_odd_render_size_is_padded_to_a_playable_video(tmp_path, capsys, ffmpeg):
+    import imageio.v3 as iio
+
+    out = tmp_path / "odd.mp4"
+    assert main(["render", "--scene", "mesh", "--size", "33x17", "--frames", "2",
+                 "--out", str(out)]) == 0
+    assert "padding the 33x17 frames to 34x18" in capsys.readouterr().err
+    frames = iio.imread(out)
+    assert frames.shape == (2, 18, 34, 3)
+
+
+def test_a_video_without_its_index_is_not_renamed_into_place(tmp_path, monkeypatch, ffmpeg):
+    """ffmpeg exiting 0 over a cut-short file (its write error swallowed) is still a failure."""
+    from engine.errors import TerraError
+    from engine.video import VideoWriter
+    from game.headless import write_outputs
+
+    real_close = VideoWriter.close
+
+    def close_then_cut(self):
+        real_close(self)
+        data = self.path.read_bytes()
+        moov = data.find(b"moov") - 4
+        self.path.write_bytes(data[:moov] if moov > 0 else data[: len(data) // 2])
+        from engine.video import check_mp4
+
+        check_mp4(self.path)
+
+    monkeypatch.setattr(VideoWriter, "close", close_then_cut)
+    out = tmp_path / "v.mp4"
+    out.write_bytes(b"old")
+    with pytest.raises(TerraError, match="incomplete video"):
+        write_outputs([np.zeros((16, 16, 3), np.uint8)] * 2, out)
+    assert out.read_bytes() == b"old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["v.mp4"]
+
+
+def test_check_mp4_refuses_a_cut_file_and_accepts_a_whole_one(tmp_path, ffmpeg):
+    from engine.errors import TerraError
+    from engine.video import check_mp4
+    from game.headless import write_outputs
+
+    out = tmp_path / "w.mp4"
+    write_outputs([np.full((16, 16, 3), 40 * i, np.uint8) for i in range(3)], out)
+    check_mp4(out)
+    data = out.read_bytes()
+    for cut in (len(data) - 1, len(data) // 2, 7, 0):
+        (tmp_path / "c.mp4").write_bytes(data[:cut])
+        with pytest.raises(TerraError, match="incomplete video"):
+            check_mp4(tmp_path / "c.mp4")
+
+
+def test_ffmpeg_failing_mid_write_names_its_cause_not_the_pipe(tmp_path, monkeypatch, ffmpeg):
+    """A broken pipe to ffmpeg is reported as ffmpeg's own reason."""
+    from engine.errors import TerraError
+    from game.headless import write_outputs
+
+    _temporaries_on_a_full_disk(monkeypatch)
+    frames = [np.random.default_rng(i).integers(0, 255, (64, 64, 3), np.uint8) for i in range(60)]
+    with pytest.raises(TerraError) as info:
+        write_outputs(frames, tmp_path / "v.mp4")
+    text = str(info.value)
+    assert "No space left on device" in text and "\n" not in text and "pipe" not in text.lower()
+    assert list(tmp_path.iterdir()) == []
+
+
+# -- sph --video --------------------------------------------------------------------------
+
+def test_sph_video_on_a_full_disk_is_one_line_naming_enospc(tmp_path, monkeypatch, capfd, ffmpeg):
+    """It used to be 11 lines of ffmpeg output and a broken pipe."""
+    video = tmp_path / "db.mp4"
+    video.write_bytes(b"the previous video")
+    _temporaries_on_a_full_disk(monkeypatch)
+    assert main(["sph", "scene", "dambreak", "--steps", "3", "--video", str(video)]) == 2
+    captured = capfd.readouterr()
+    line = _one_error_line(captured.err, "sph scene")
+    assert "No space left on device" in line and "unchanged" in line
+    assert "ffmpeg" not in captured.err.replace(line, "")  # nothing of ffmpeg's own output
+    assert video.read_bytes() == b"the previous video"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["db.mp4"]
