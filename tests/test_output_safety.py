@@ -143,3 +143,44 @@ def test_sph_video_on_a_full_disk_is_one_line_naming_enospc(tmp_path, monkeypatc
     assert "ffmpeg" not in captured.err.replace(line, "")  # nothing of ffmpeg's own output
     assert video.read_bytes() == b"the previous video"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["db.mp4"]
+
+
+# -- play --screenshot --------------------------------------------------------------------
+
+class _Window:
+    """What _screenshot reads of a window: its size and its framebuffer."""
+
+    size = (8, 4)
+
+    class screen:  # noqa: N801 - the attribute name of a moderngl window
+        @staticmethod
+        def read(viewport, components):
+            return bytes(range(8 * 4 * 3))
+
+
+def test_screenshot_on_a_full_disk_keeps_the_old_png(tmp_path, monkeypatch):
+    from PIL import Image
+
+    from engine.errors import TerraError
+    from game.commands.play import _screenshot
+
+    out = tmp_path / "shot.png"
+    Image.new("RGB", (3, 3), "red").save(out)
+    before = out.read_bytes()
+    real_save = Image.Image.save
+
+    def half_then_full(self, fp, *args, **kwargs):  # writes a little, then the disk is full
+        real_save(self, fp, *args, **kwargs)
+        if hasattr(fp, "truncate"):
+            fp.truncate(10)
+        _full()
+
+    monkeypatch.setattr(Image.Image, "save", half_then_full)
+    with pytest.raises(TerraError) as info:
+        _screenshot(_Window(), out)
+    assert "No space left on device" in str(info.value) and "\n" not in str(info.value)
+    assert out.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["shot.png"]
+    monkeypatch.undo()
+    _screenshot(_Window(), out)  # and a working disk replaces it
+    assert Image.open(out).size == (8, 4)

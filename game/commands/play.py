@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from engine.errors import TerraError
 from game.commands._checks import int_in, output_file
 from game.commands._common import add_app_arguments, report_mods, report_reloads, scene_config
 from game.commands.replay import add_snapshot_argument, recorded_line
@@ -103,12 +105,12 @@ def run_play(args: argparse.Namespace) -> int:
             _frame_loop(app, window, args.frames, frame_times)
         except KeyboardInterrupt:  # Ctrl-C: stop cleanly, keep what was recorded
             interrupted = True
-        if getattr(args, "screenshot", None) and not interrupted:
-            _screenshot(window, args.screenshot)
-        if recorder is not None:
+        if recorder is not None:  # first: a screenshot that cannot be written loses nothing
             rec = recorder.finish(app, interrupted=interrupted)
             rec.save(args.record)
             print(recorded_line(rec, args.record))
+        if getattr(args, "screenshot", None) and not interrupted:
+            _screenshot(window, args.screenshot)
         print(exit_summary(frame_times[1:]), flush=True)  # the first includes the start
         if interrupted:
             raise KeyboardInterrupt
@@ -193,14 +195,24 @@ def _menu_input(app: App, window: GlfwWindow) -> None:
 
 
 def _screenshot(window: GlfwWindow, path: Path) -> None:
-    """Save what the window's framebuffer shows."""
+    """Save what the window's framebuffer shows, atomically: a failed write keeps the old file."""
     import numpy as np
     from PIL import Image
 
+    from engine.atomic import atomic_path
+
     w, h = window.size
     data = np.frombuffer(window.screen.read(viewport=(0, 0, w, h), components=3), np.uint8)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    Image.fromarray(data.reshape(h, w, 3)[::-1]).save(path)
+    existed = path.exists()
+    try:
+        with atomic_path(path) as tmp, open(tmp, "wb") as f:
+            Image.fromarray(data.reshape(h, w, 3)[::-1]).save(f, format="PNG")
+            f.flush()
+            os.fsync(f.fileno())
+    except OSError as exc:
+        kept = "the file there is unchanged" if existed else "no file written"
+        raise TerraError(f"--screenshot {path}: cannot write the PNG "
+                         f"({exc.strerror or exc}); {kept}") from None
     print(path)
 
 
