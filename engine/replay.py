@@ -207,6 +207,10 @@ class Recording:
         if end is None:
             raise ReplayError(f"{path}: truncated: no 'end' line (the recording did not finish)")
         number, line = end
+        for after, extra in enumerate(lines[number:], start=number + 1):
+            if extra.strip():  # outside the checksum: it could be anything
+                raise ReplayError(f"{path}:{after}: text after the 'end' line (line {number}); "
+                                  "a recording ends there")
         parts = line.split()
         body = "\n".join(lines[: number - 1]) + "\n"
         rec.modified = len(parts) != 3 or parts[1] != str(len(rec.hashes)) \

@@ -184,3 +184,31 @@ def test_screenshot_on_a_full_disk_keeps_the_old_png(tmp_path, monkeypatch):
     monkeypatch.undo()
     _screenshot(_Window(), out)  # and a working disk replaces it
     assert Image.open(out).size == (8, 4)
+
+
+# -- a replay's text after `end` ----------------------------------------------------------
+
+@pytest.mark.parametrize("tail", ["h 3 world=0\n", "\n\nanything\n", "end 0 0\n"])
+def test_text_after_a_replays_end_line_is_refused_naming_its_line(tmp_path, tail, capsys):
+    from engine.replay import Recording, ReplayError
+
+    path = tmp_path / "r.replay"
+    Recording(seed=1, config={}, ticks=0).save(path)
+    end_line = path.read_text().splitlines().index(next(
+        line for line in path.read_text().splitlines() if line.startswith("end ")))
+    Recording.load(path)  # whole, it loads
+    path.write_text(path.read_text() + tail)
+    extra = end_line + 2 + next(i for i, line in enumerate(tail.splitlines()) if line.strip())
+    with pytest.raises(ReplayError, match=rf"r.replay:{extra}: text after the 'end' line"):
+        Recording.load(path)
+    assert main(["replay", str(path), "--verify"]) == 2
+    _one_error_line(capsys.readouterr().err, "replay")
+
+
+def test_blank_lines_after_end_are_not_content(tmp_path):
+    from engine.replay import Recording
+
+    path = tmp_path / "r.replay"
+    Recording(seed=1, config={}, ticks=0).save(path)
+    path.write_text(path.read_text() + "\n  \n")
+    assert not Recording.load(path).modified
