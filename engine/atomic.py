@@ -11,8 +11,9 @@ import os
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
+from typing import IO, Any
 
-__all__ = ["atomic_path", "atomic_write_bytes"]
+__all__ = ["atomic_open", "atomic_path", "atomic_write_bytes"]
 
 
 def _umask() -> int:
@@ -43,7 +44,15 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:
     """Write `data` to `path` atomically (flushed to disk before the rename)."""
-    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+    with atomic_open(path, "wb") as f:
         f.write(data)
+
+
+@contextlib.contextmanager
+def atomic_open(path: str | Path, mode: str = "w", **kwargs: Any) -> Iterator[IO[Any]]:
+    """Open a temporary file beside `path` for writing (`open`'s mode and keywords); when the
+    block ends without an error it is flushed to disk and renamed onto `path`."""
+    with atomic_path(path) as tmp, open(tmp, mode, **kwargs) as f:
+        yield f
         f.flush()
         os.fsync(f.fileno())

@@ -6,6 +6,7 @@ from __future__ import annotations
 import errno
 import os
 import tempfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -212,3 +213,79 @@ def test_blank_lines_after_end_are_not_content(tmp_path):
     Recording(seed=1, config={}, ticks=0).save(path)
     path.write_text(path.read_text() + "\n  \n")
     assert not Recording.load(path).modified
+
+
+# -- assets build under SIGTERM -----------------------------------------------------------
+
+_KILLED_BUILD = r"""
+import os, signal, sys
+
+import numpy as np
+from PIL import Image
+
+where = sys.argv.pop(1)
+
+
+def stop():  # SIGTERM to this process in the middle of a file's write
+    os.kill(os.getpid(), signal.SIGTERM)
+
+
+real_savetxt, calls = np.savetxt, []
+
+
+def savetxt(f, *args, **kwargs):
+    real_savetxt(f, *args, **kwargs)
+    calls.append(1)
+    if where == "obj" and len(calls) == 2:  # the fir's OBJ, after its first vertices
+        f.flush()
+        stop()
+
+
+np.savetxt = savetxt
+Image.init()
+real_png = Image.SAVE["PNG"]
+
+
+def save_png(im, fp, filename, *args):
+    if where == "png":  # the first texture, after its PNG signature
+        fp.write(b"\x89PNG\r\n\x1a\n")
+        fp.flush()
+        stop()
+    real_png(im, fp, filename, *args)
+
+
+Image.SAVE["PNG"] = save_png
+from game.cli import main
+
+sys.exit(main())
+"""
+
+
+@pytest.mark.parametrize("where", ["obj", "png"])
+def test_sigterm_during_assets_build_leaves_only_whole_files(tmp_path, where):
+    """A kill mid-write used to leave a truncated OBJ or PNG under the model's name."""
+    import shutil
+    import subprocess
+    import sys
+
+    from engine.paths import ASSETS
+
+    models = ASSETS / "models"
+    out = tmp_path / "models"
+    for name in ("fir", "bush"):  # the previous build, which the interrupted one rewrites
+        shutil.copytree(models / name, out / name)
+    (out / "fir" / "needles.png").unlink()  # one the build writes anew
+    script = tmp_path / "killed_build.py"
+    script.write_text(_KILLED_BUILD)
+    root = str(Path(__file__).resolve().parents[1])
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")])}
+    proc = subprocess.run([sys.executable, str(script), where, "assets", "build", "--out",
+                           str(out), "--only", "fir", "bush"], capture_output=True, text=True,
+                          timeout=120, cwd=root, env=env)
+    assert proc.returncode == 130, proc.stderr
+    assert "Traceback" not in proc.stderr
+    written = sorted(p.relative_to(out) for p in out.rglob("*") if p.is_file())
+    assert all(not p.name.startswith(".") for p in written), written  # no temporaries left
+    for rel in written:  # the same seed: a complete new version is the same bytes
+        assert (out / rel).read_bytes() == (models / rel).read_bytes(), rel
+    assert len(written) >= 7

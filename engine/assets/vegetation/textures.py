@@ -7,6 +7,8 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
+from engine.atomic import atomic_open
+
 __all__ = ["value_noise", "bark", "birch_bark", "leaf_branch", "palm_frond", "needles",
            "cactus_ribs", "petals", "lichen_stone", "mushroom_cap", "stem", "save_png"]
 
@@ -179,5 +181,6 @@ def stem(rng: np.random.Generator, size: int, tint: tuple[float, float, float]) 
 
 
 def save_png(rgba: np.ndarray, path: Path) -> None:
-    """Write an RGBA array as PNG (deterministic bytes for the same pixels)."""
-    Image.fromarray(rgba, "RGBA").save(path, optimize=False, compress_level=9)
+    """Write an RGBA array as PNG (deterministic bytes for the same pixels), atomically."""
+    with atomic_open(path, "wb") as f:
+        Image.fromarray(rgba, "RGBA").save(f, format="PNG", optimize=False, compress_level=9)
