@@ -289,3 +289,46 @@ def test_sigterm_during_assets_build_leaves_only_whole_files(tmp_path, where):
     for rel in written:  # the same seed: a complete new version is the same bytes
         assert (out / rel).read_bytes() == (models / rel).read_bytes(), rel
     assert len(written) >= 7
+
+
+# -- obj info --root: no file contents in warnings, nothing outside the root ---------------
+
+_TRIANGLE = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
+
+
+def test_obj_warnings_never_echo_a_non_obj_files_lines(tmp_path, capsys):
+    """`mtllib` naming a system file under a wide --root printed that file line by line."""
+    secret = tmp_path / "etc" / "passwd"
+    secret.parent.mkdir()
+    secret.write_text("".join(f"user{i}:hunter2:{i}:{i}:Some One:/home/u{i}:/bin/sh\n"
+                              for i in range(30)))
+    model = tmp_path / "m" / "m.obj"
+    model.parent.mkdir()
+    model.write_text("mtllib ../etc/passwd\n" + _TRIANGLE + "token:hunter2:zz\n")
+    assert main(["obj", "info", str(model), "--root", str(tmp_path)]) == 0
+    out = capsys.readouterr()
+    text = out.out + out.err
+    assert "hunter2" not in text and "user1" not in text and "/bin/sh" not in text, text
+    assert "passwd:1: a line that is not MTL syntax skipped" in text
+    assert "m.obj:6: a line that is not OBJ syntax skipped" in text
+    assert len(text.splitlines()) < 15  # the rest counted, not listed
+
+
+def test_a_model_outside_its_root_is_refused(tmp_path, capsys):
+    model = tmp_path / "m.obj"
+    model.write_text(_TRIANGLE)
+    (tmp_path / "root").mkdir()
+    assert main(["obj", "info", str(model), "--root", str(tmp_path / "root")]) == 2
+    line = _one_error_line(capsys.readouterr().err, "obj info")
+    assert "not under its asset root" in line
+
+
+def test_a_link_inside_the_root_cannot_reach_outside_it(tmp_path, capsys):
+    outside = tmp_path / "outside.mtl"
+    outside.write_text("newmtl secret\nKd 1 0 0\n")
+    root = tmp_path / "root"
+    root.mkdir()
+    (root / "lib.mtl").symlink_to(outside)
+    (root / "m.obj").write_text("mtllib lib.mtl\n" + _TRIANGLE)
+    assert main(["obj", "info", str(root / "m.obj"), "--root", str(root)]) == 2
+    assert "leaves the asset root" in _one_error_line(capsys.readouterr().err, "obj info")

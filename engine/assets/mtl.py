@@ -10,7 +10,7 @@ from engine.textfile import InputFileError, read_bytes
 
 from .images import ImageRefused, probe_image, resolve_asset_path
 from .model import Material, ObjError, TextureMap
-from .text import Warnings, check_text, logical_lines
+from .text import Warnings, check_text, excerpt, keyword_of, logical_lines
 
 __all__ = ["read_mtl", "parse_map_args", "MAP_KEYS", "MAX_MTL_BYTES"]
 
@@ -99,8 +99,12 @@ def read_mtl(path: Path, root: Path, warnings: Warnings, max_texture: int) -> di
             current = Material(name=rest.strip(), source=label)
             materials[current.name] = current
             continue
+        shown = keyword_of(keyword)
+        if shown is None:  # not MTL at all: never echo it
+            warnings.add(where, "a line that is not MTL syntax skipped", kind="not MTL syntax")
+            continue
         if current is None:
-            warnings.add(where, f"'{keyword}' before any newmtl; skipped")
+            warnings.add(where, f"{shown} before any newmtl; skipped")
             continue
         if kw in _COLOURS:
             if args and args[0].lower() in ("spectral", "xyz"):
@@ -131,7 +135,7 @@ def read_mtl(path: Path, root: Path, warnings: Warnings, max_texture: int) -> di
             resolved = resolve_asset_path(name, path.parent, root, where)
             found: Path | None = resolved
             if not resolved.is_file():
-                warnings.add(where, f"texture '{name}' not found; map ignored")
+                warnings.add(where, f"texture '{excerpt(name, 60)}' not found; map ignored")
                 found = None
             else:
                 try:
@@ -140,7 +144,7 @@ def read_mtl(path: Path, root: Path, warnings: Warnings, max_texture: int) -> di
                     raise ObjError(f"{where}: {exc}") from None
             current.maps[MAP_KEYS[kw]] = TextureMap(file=name, path=found, options=options)
         elif kw in _IGNORED:
-            warnings.add(where, f"'{keyword}' not supported; skipped", kind=f"mtl {kw}")
+            warnings.add(where, f"{shown} not supported; skipped", kind=f"mtl {kw}")
         else:
-            warnings.add(where, f"unknown statement '{keyword}' skipped", kind=f"mtl {kw}")
+            warnings.add(where, f"unknown statement {shown} skipped", kind=f"mtl {kw}")
     return materials

@@ -14,14 +14,14 @@ import numpy as np
 
 from engine.textfile import InputFileError, read_bytes
 
-from .images import MAX_TEXTURE_SIZE, resolve_asset_path
+from .images import MAX_TEXTURE_SIZE, PathRefused, resolve_asset_path
 from .model import Material, Model, ObjError, default_material
 from .mtl import read_mtl
 from .obj_build import build_parts, collect_triangles
 from .obj_fast import parse_fast
 from .obj_ir import ObjIR
 from .obj_slow import parse_slow
-from .text import Warnings, check_text, split_filenames
+from .text import Warnings, check_text, excerpt, keyword_of, split_filenames
 
 __all__ = ["load_obj", "parse_obj", "ObjError"]
 
@@ -90,15 +90,17 @@ def parse_obj(data: bytes, label: str, base: Path, root: Path,
             for name in split_filenames(rest, exists):
                 path = resolve_asset_path(name, base, root, where)
                 if not path.is_file():
-                    warnings.add(where, f"material library '{name}' not found; default "
-                                        "materials used")
+                    warnings.add(where, f"material library '{excerpt(name, 60)}' not found; "
+                                        "default materials used")
                     continue
                 for mname, mat in read_mtl(path, root, warnings, max_texture).items():
                     materials.setdefault(mname, mat)
         elif kw in _UNSUPPORTED:
             warnings.add(where, f"'{kw}' statement not supported; skipped", kind=kw)
+        elif (shown := keyword_of(kw)) is None:  # not OBJ at all: never echo it
+            warnings.add(where, "a line that is not OBJ syntax skipped", kind="not OBJ syntax")
         else:
-            warnings.add(where, f"unknown statement '{kw}' skipped", kind=kw)
+            warnings.add(where, f"unknown statement {shown} skipped", kind=kw)
 
     tri = collect_triangles(ir, label)
     use_lines, use_names = _events(uses)
@@ -128,7 +130,8 @@ def parse_obj(data: bytes, label: str, base: Path, root: Path,
             if mname != "default" or uses:
                 k = first_named.get(mname)
                 line = int(use_lines[k]) if k is not None else 0
-                warnings.add(f"{label}:{line}", f"material '{mname}' not defined; default used")
+                warnings.add(f"{label}:{line}", f"material '{excerpt(mname)}' not defined; "
+                                                 "default used")
             defined = default_material(mname)
             materials.setdefault(mname, defined)
         part_mats.append(defined)
@@ -149,6 +152,9 @@ def load_obj(path: str | Path, root: str | Path | None = None,
     """
     path = Path(path)
     root_path = Path(root) if root is not None else path.parent
+    if root is not None and root_path.resolve() not in path.resolve().parents:
+        raise PathRefused(f"{path}: the model is not under its asset root {root_path}/; "
+                          "files it names must stay under the root, so it must be inside it")
     try:
         data = read_bytes(path, "OBJ file", MAX_OBJ_BYTES)
     except InputFileError as exc:

@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterator
 
 from .model import ObjError
 
-__all__ = ["check_text", "logical_lines", "split_filenames", "Warnings"]
+__all__ = ["check_text", "excerpt", "keyword_of", "logical_lines", "split_filenames", "Warnings"]
 
 _WHITE = str.maketrans("\t\v\f\r", "    ")  # every other whitespace reads as a space
 MAX_LINE = 16 << 20  # characters in one logical line (a face of a million corners fits)
+_KEYWORD = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,23}")  # what an OBJ or MTL statement starts with
 
 
 def _too_long(start: int, length: int) -> Exception:
@@ -27,6 +29,21 @@ def check_text(data: bytes, label: str, kind: str) -> None:
     except UnicodeDecodeError as exc:
         raise ObjError(f"{label}: unsupported encoding (not UTF-8 text: byte {exc.start} is "
                        f"invalid)") from None
+
+
+def keyword_of(word: str) -> str | None:
+    """`word` quoted if it could be an OBJ or MTL keyword, else None.
+
+    Messages show a line's first word only when it looks like syntax: a file that is not
+    OBJ or MTL at all (a system file named by `mtllib`) must not be echoed line by line.
+    """
+    return f"'{word}'" if _KEYWORD.fullmatch(word) else None
+
+
+def excerpt(text: str, limit: int = 40) -> str:
+    """A short, printable excerpt of a name or value from a file, for messages."""
+    clean = "".join(c if c.isprintable() else "?" for c in text[:limit])
+    return clean + ("..." if len(text) > limit else "")
 
 
 def logical_lines(data: bytes) -> Iterator[tuple[int, str]]:
