@@ -567,7 +567,9 @@ class App:
         """Tear systems down, free GPU resources and delete the world.
 
         A mod's failing teardown is reported like any mod failure (the rest still close);
-        with `strict_mods` the first one raises `ModFailure` once everything is closed.
+        with `strict_mods` the first one raises `ModFailure` once everything is closed. An
+        engine release (GL objects, ImGui) that raises does not stop the others either: the
+        first such error is raised once everything is closed.
         """
         failed: ModReport | None = None
         if self.started:
@@ -594,12 +596,19 @@ class App:
                         system.teardown(self)
                 except Exception:  # teardown of a system whose setup never ran
                     pass
+        broken: Exception | None = None  # an engine release that failed: the rest still run
         if self.runtime is not None:
-            self.runtime.release()
+            try:
+                self.runtime.release()
+            except Exception as exc:
+                broken = exc
             self.runtime = None
         for owner, release in reversed(self.closers):
             if owner is None:
-                release()
+                try:
+                    release()
+                except Exception as exc:
+                    broken = broken or exc
                 continue
             try:
                 with mod_call(self, owner, "releasing what it built"):
@@ -615,6 +624,8 @@ class App:
         if failed is not None and self.failure is None:  # not while another failure unwinds
             self.failure = failed
             raise ModFailure(failed)
+        if broken is not None:
+            raise broken
 
     def __enter__(self) -> App:
         return self

@@ -332,3 +332,125 @@ def test_a_link_inside_the_root_cannot_reach_outside_it(tmp_path, capsys):
     (root / "m.obj").write_text("mtllib lib.mtl\n" + _TRIANGLE)
     assert main(["obj", "info", str(root / "m.obj"), "--root", str(root)]) == 2
     assert "leaves the asset root" in _one_error_line(capsys.readouterr().err, "obj info")
+
+
+# -- two Ctrl-C during record ---------------------------------------------------------------
+
+_TWICE_INTERRUPTED_RECORD = r"""
+import os, signal, sys
+
+import engine.app
+import engine.replay
+import game.scene
+
+second = sys.argv.pop(1)
+
+
+def ctrl_c():
+    os.kill(os.getpid(), signal.SIGINT)
+
+
+real_build = game.scene.build_app
+
+
+def build_app(*args, **kwargs):  # the first Ctrl-C at tick 30
+    app = real_build(*args, **kwargs)
+    app.tick_hooks.append(lambda app: ctrl_c() if app.clock.tick == 30 else None)
+    return app
+
+
+game.scene.build_app = build_app
+# the second lands while the app closes (a Ctrl-C about 20 ms after the first) or while the
+# recording is written (about 150 ms after)
+# recording is written (about 150 ms after); "marker": the test sends both, once a file
+# says the recording runs
+if second == "marker":
+    marker = sys.argv.pop(1)
+
+    def build_app(*args, **kwargs):
+        app = real_build(*args, **kwargs)
+        app.tick_hooks.append(lambda app: open(marker, "a").close() if app.clock.tick == 10
+                              else None)
+        return app
+
+    game.scene.build_app = build_app
+else:
+    where = {"close": (engine.app.App, "close"), "save": (engine.replay.Recording, "save")}
+    real = getattr(*where[second])
+
+    def interrupted_again(*args, **kwargs):
+        ctrl_c()
+        return real(*args, **kwargs)
+
+    setattr(*where[second], interrupted_again)
+from game.cli import main
+
+sys.exit(main())
+"""
+
+
+def _record_interrupted_twice(tmp_path, second: str, gap_s: float = 0.0):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = tmp_path / "twice.py"
+    script.write_text(_TWICE_INTERRUPTED_RECORD)
+    out, marker = tmp_path / "r.replay", tmp_path / "recording"
+    root = str(Path(__file__).resolve().parents[1])
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")])}
+    extra = [str(marker)] if second == "marker" else []
+    proc = subprocess.Popen([sys.executable, str(script), second, *extra, "record", "--ticks",
+                             "100000", "--scene", "mesh", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=root,
+                            env=env)
+    if second == "marker":
+        for _ in range(1200):  # the app is built and ticking
+            if marker.exists() or proc.poll() is not None:
+                break
+            time.sleep(0.1)
+        proc.send_signal(signal.SIGINT)
+        time.sleep(gap_s)
+        proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=300)
+    return proc.returncode, stdout, stderr, out, root, env
+
+
+@pytest.mark.parametrize("second", ["close", "save"])
+def test_a_second_ctrl_c_while_recording_stops_loses_nothing(tmp_path, second):
+    _check_interrupted_record(*_record_interrupted_twice(tmp_path, second))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("gap_s", [0.02, 0.15])
+def test_two_ctrl_c_apart_during_record_keep_a_verifying_recording(tmp_path, gap_s):
+    _check_interrupted_record(*_record_interrupted_twice(tmp_path, "marker", gap_s))
+
+
+def _check_interrupted_record(returncode, stdout, stderr, out, root, env):
+    import subprocess
+    import sys
+
+    proc = subprocess.CompletedProcess([], returncode, stdout, stderr)
+    assert proc.returncode == 130, proc.stderr
+    assert "Traceback" not in proc.stderr and "Abort" not in proc.stderr, proc.stderr
+    assert "before the interruption" in proc.stdout
+    assert out.exists()
+    check = subprocess.run([sys.executable, "-m", "game", "replay", str(out), "--verify"],
+                           capture_output=True, text=True, timeout=300, cwd=root, env=env)
+    assert check.returncode == 0, check.stdout + check.stderr
+
+
+def test_a_failing_release_does_not_stop_the_others(tmp_path):
+    from engine.app import App
+
+    released = []
+    app = App()
+    app.on_close(lambda: released.append("first registered"))
+    app.on_close(lambda: (_ for _ in ()).throw(RuntimeError("GL context lost")))
+    app.on_close(lambda: released.append("last registered"))
+    with pytest.raises(RuntimeError, match="GL context lost"):
+        app.close()
+    assert released == ["last registered", "first registered"]
+    assert not app.closers

@@ -124,6 +124,7 @@ def _app_factory(mods: Sequence[Path], on_tick: Callable[[], object] | None = No
 def run_record(args: argparse.Namespace) -> int:
     """Record and write the file."""
     from engine.input import ScriptedInput
+    from engine.interrupts import first_interrupt_only
     from engine.progress import progress_bar
     from engine.replay import RecordingInterrupted, record
     from engine.replay_checks import describe_mods
@@ -137,17 +138,19 @@ def run_record(args: argparse.Namespace) -> int:
     app = build_app(args.seed, config, gl=None, script=None, mods=args.mod,
                     use_entry_points=False, strict_mods=args.strict_mods)
     interrupted = False
-    try:
-        with progress_bar(args.ticks, "record", "tick") as bar:
-            app.tick_hooks.append(lambda _app: bar.update())
-            rec = record(app, ScriptedInput(script, args.input_script), args.ticks,
-                         args.hash_every, args.snapshot_every)
-    except RecordingInterrupted as exc:  # Ctrl-C: keep what was recorded
-        rec, interrupted = exc.recording, True
-    finally:
-        app.close()
-        report_mods(app)
-    rec.save(args.out)
+    with first_interrupt_only():  # a second Ctrl-C must not stop the saving of the first
+        try:
+            try:
+                with progress_bar(args.ticks, "record", "tick") as bar:
+                    app.tick_hooks.append(lambda _app: bar.update())
+                    rec = record(app, ScriptedInput(script, args.input_script), args.ticks,
+                                 args.hash_every, args.snapshot_every)
+            except RecordingInterrupted as exc:  # Ctrl-C: keep what was recorded
+                rec, interrupted = exc.recording, True
+            rec.save(args.out)  # before closing: nothing a teardown does can lose it
+        finally:
+            app.close()
+            report_mods(app)
     if interrupted:
         print(f"recorded {rec.ticks} ticks before the interruption -> {args.out}")
         raise KeyboardInterrupt
