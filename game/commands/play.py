@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from engine.errors import TerraError
+from engine.interrupts import first_interrupt_only
 from game.commands._checks import int_in, output_file
 from game.commands._common import add_app_arguments, report_mods, report_reloads, scene_config
 from game.commands.replay import add_snapshot_argument, recorded_line
@@ -89,35 +90,36 @@ def run_play(args: argparse.Namespace) -> int:
         app.hot_reload = HotReload()
     frame_times: list[float] = []
     recorder = None
-    try:
-        app.start()
-        report_mods(app)
-        print(start_line(app, window.gl, window.size, config, why), flush=True)
-        if app.hot_reload is not None:
-            print("terra play: reloading shaders and --mod files when they change "
-                  "(--no-watch: off)", flush=True)
-        if args.record:
-            from engine.replay import Recorder
-
-            recorder = Recorder(app, events, snapshot_every=args.snapshot_every)
-        interrupted = False
+    with first_interrupt_only():  # a second Ctrl-C must not stop the saving of the first
         try:
-            _frame_loop(app, window, args.frames, frame_times)
-        except KeyboardInterrupt:  # Ctrl-C: stop cleanly, keep what was recorded
-            interrupted = True
-        if recorder is not None:  # first: a screenshot that cannot be written loses nothing
-            rec = recorder.finish(app, interrupted=interrupted)
-            rec.save(args.record)
-            print(recorded_line(rec, args.record))
-        if getattr(args, "screenshot", None) and not interrupted:
-            _screenshot(window, args.screenshot)
-        print(exit_summary(frame_times[1:]), flush=True)  # the first includes the start
-        if interrupted:
-            raise KeyboardInterrupt
-    finally:
-        app.close()
-        report_mods(app)  # failures in teardown too
-        window.close()
+            app.start()
+            report_mods(app)
+            print(start_line(app, window.gl, window.size, config, why), flush=True)
+            if app.hot_reload is not None:
+                print("terra play: reloading shaders and --mod files when they change "
+                      "(--no-watch: off)", flush=True)
+            if args.record:
+                from engine.replay import Recorder
+
+                recorder = Recorder(app, events, snapshot_every=args.snapshot_every)
+            interrupted = False
+            try:
+                _frame_loop(app, window, args.frames, frame_times)
+            except KeyboardInterrupt:  # Ctrl-C: stop cleanly, keep what was recorded
+                interrupted = True
+            if recorder is not None:  # first: a screenshot that cannot be written loses nothing
+                rec = recorder.finish(app, interrupted=interrupted)
+                rec.save(args.record)
+                print(recorded_line(rec, args.record))
+            if getattr(args, "screenshot", None) and not interrupted:
+                _screenshot(window, args.screenshot)
+            print(exit_summary(frame_times[1:]), flush=True)  # the first includes the start
+            if interrupted:
+                raise KeyboardInterrupt
+        finally:
+            app.close()
+            report_mods(app)  # failures in teardown too
+            window.close()
     return 0
 
 
