@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from engine.errors import TerraError
+from engine.interrupts import first_interrupt_only
 from game.commands._checks import int_in, output_file
 from game.commands._common import add_app_arguments, report_mods, report_reloads, scene_config
 from game.commands.replay import add_snapshot_argument, recorded_line
@@ -87,35 +90,36 @@ def run_play(args: argparse.Namespace) -> int:
         app.hot_reload = HotReload()
     frame_times: list[float] = []
     recorder = None
-    try:
-        app.start()
-        report_mods(app)
-        print(start_line(app, window.gl, window.size, config, why), flush=True)
-        if app.hot_reload is not None:
-            print("terra play: reloading shaders and --mod files when they change "
-                  "(--no-watch: off)", flush=True)
-        if args.record:
-            from engine.replay import Recorder
-
-            recorder = Recorder(app, events, snapshot_every=args.snapshot_every)
-        interrupted = False
+    with first_interrupt_only():  # a second Ctrl-C must not stop the saving of the first
         try:
-            _frame_loop(app, window, args.frames, frame_times)
-        except KeyboardInterrupt:  # Ctrl-C: stop cleanly, keep what was recorded
-            interrupted = True
-        if getattr(args, "screenshot", None) and not interrupted:
-            _screenshot(window, args.screenshot)
-        if recorder is not None:
-            rec = recorder.finish(app, interrupted=interrupted)
-            rec.save(args.record)
-            print(recorded_line(rec, args.record))
-        print(exit_summary(frame_times[1:]), flush=True)  # the first includes the start
-        if interrupted:
-            raise KeyboardInterrupt
-    finally:
-        app.close()
-        report_mods(app)  # failures in teardown too
-        window.close()
+            app.start()
+            report_mods(app)
+            print(start_line(app, window.gl, window.size, config, why), flush=True)
+            if app.hot_reload is not None:
+                print("terra play: reloading shaders and --mod files when they change "
+                      "(--no-watch: off)", flush=True)
+            if args.record:
+                from engine.replay import Recorder
+
+                recorder = Recorder(app, events, snapshot_every=args.snapshot_every)
+            interrupted = False
+            try:
+                _frame_loop(app, window, args.frames, frame_times)
+            except KeyboardInterrupt:  # Ctrl-C: stop cleanly, keep what was recorded
+                interrupted = True
+            if recorder is not None:  # first: a screenshot that cannot be written loses nothing
+                rec = recorder.finish(app, interrupted=interrupted)
+                rec.save(args.record)
+                print(recorded_line(rec, args.record))
+            if getattr(args, "screenshot", None) and not interrupted:
+                _screenshot(window, args.screenshot)
+            print(exit_summary(frame_times[1:]), flush=True)  # the first includes the start
+            if interrupted:
+                raise KeyboardInterrupt
+        finally:
+            app.close()
+            report_mods(app)  # failures in teardown too
+            window.close()
     return 0
 
 
@@ -193,14 +197,24 @@ def _menu_input(app: App, window: GlfwWindow) -> None:
 
 
 def _screenshot(window: GlfwWindow, path: Path) -> None:
-    """Save what the window's framebuffer shows."""
+    """Save what the window's framebuffer shows, atomically: a failed write keeps the old file."""
     import numpy as np
     from PIL import Image
 
+    from engine.atomic import atomic_path
+
     w, h = window.size
     data = np.frombuffer(window.screen.read(viewport=(0, 0, w, h), components=3), np.uint8)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    Image.fromarray(data.reshape(h, w, 3)[::-1]).save(path)
+    existed = path.exists()
+    try:
+        with atomic_path(path) as tmp, open(tmp, "wb") as f:
+            Image.fromarray(data.reshape(h, w, 3)[::-1]).save(f, format="PNG")
+            f.flush()
+            os.fsync(f.fileno())
+    except OSError as exc:
+        kept = "the file there is unchanged" if existed else "no file written"
+        raise TerraError(f"--screenshot {path}: cannot write the PNG "
+                         f"({exc.strerror or exc}); {kept}") from None
     print(path)
 
 
