@@ -155,6 +155,10 @@ def _main(argv: list[str] | None) -> int:
         print(f"{name}: error: {_describe_os_error(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
+        if argv is None:  # what the first signal stopped is saved: later ones cannot cut the
+            for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):  # exit short (-2)
+                signal.signal(sig, signal.SIG_IGN)
+            previous = {}
         print(f"{name}: interrupted", file=sys.stderr)
         return 130
     finally:
