@@ -4,7 +4,9 @@ into `hdr`.
 Inputs: the G-buffer, the sky's LUTs and SH irradiance (`systems.sky`), and the optional
 `shadow_map` (the cascade atlas of the shadow feature) and `ao` (ambient occlusion, r
 channel, at any size; it multiplies only the sky's diffuse light, never the sun or moon).
-Without the optional ones the pass samples 1x1 defaults: fully lit, unoccluded.
+Without the optional ones the pass samples 1x1 defaults: fully lit, unoccluded. The atlas
+is sampled through a comparing sampler (depth tests in the texture unit), nearest or linear
+by `shadow.filter`.
 """
 
 from __future__ import annotations
@@ -46,11 +48,16 @@ def cascade_uniforms(cascades: list[Any]) -> dict[str, Any]:
 def lighting(app: App) -> None:
     """Feature: the `lighting` pass, G-buffer, sky and (optional) shadows in, HDR colour out."""
     shader: list[FullscreenProgram] = []
-    app.settings.add(ShadowSettings)
+    samplers: dict[str, moderngl.Sampler] = {}
+    shadow_settings = app.settings.add(ShadowSettings)
 
     def prepare(gl: moderngl.Context) -> None:
         shader.append(FullscreenProgram(gl, "lighting/deferred.frag"))
         app.on_close(shader[0].release)
+        for name, f in (("report", moderngl.NEAREST), ("bilinear", moderngl.LINEAR)):
+            samplers[name] = gl.sampler(filter=(f, f), compare_func="<=", repeat_x=False,
+                                        repeat_y=False)
+            app.on_close(samplers[name].release)
 
     def draw(ctx: PassContext) -> None:
         frame = ctx.frame
@@ -58,14 +65,19 @@ def lighting(app: App) -> None:
             return
         prog = shader[0].program
         shadowed = ctx.has(SHADOW_MAP) and bool(frame.cascades)
-        uniforms = {"u_shadows": int(shadowed), **lighting_uniforms(frame)}
+        filt = shadow_settings.filter
+        uniforms = {"u_shadows": int(shadowed), "u_shadow_filter": int(filt == "bilinear"),
+                    **lighting_uniforms(frame)}
         if shadowed:
             uniforms.update(cascade_uniforms(frame.cascades))
         raw = {k: v for k, v in uniforms.items() if isinstance(v, bytes)}
         for k, v in raw.items():
             if prog.get(k, None) is not None:
                 prog[k].write(v)
+        unit = ctx.units[SHADOW_MAP]
+        samplers[filt].use(unit)  # a sampler object overrides the texture's own filtering
         shader[0].draw(ctx, **{k: v for k, v in uniforms.items() if k not in raw})
+        samplers[filt].clear(unit)
 
     app.graph.add_pass("lighting", draw, stage=Stage.LIGHTING, prepare=prepare,
                        reads=(*GBUFFER_TARGETS, *SKY_INPUTS,

@@ -14,8 +14,9 @@ change what it casts (new plants streamed in) gives `version`, a callable return
 number that changes with its content; a change redraws the tiles (so does every hot reload,
 engine.hot_reload, for an edited caster's shader).
 
-The lighting pass samples the atlas with the report's 5x5 filter and blends two cascades
-across each split.
+The lighting pass picks one cascade per pixel, samples it with `shadow.filter` (the
+report's 5x5 texel taps, or four bilinear compares) and blends into the next cascade only
+across each split's band.
 """
 
 from __future__ import annotations
@@ -53,6 +54,9 @@ class ShadowSettings(SettingsGroup):
                                   range=(0.0, 30.0))
     plant_distance: float = setting(600.0, "cascades starting beyond this view distance get no "
                                     "plants, metres", range=(0.0, 5000.0))
+    filter: str = setting("bilinear", "the lighting's filter of the cascades (report: the "
+                          "report's 5x5 texel taps; bilinear: 2x2 bilinear compares, a tent "
+                          "over 4x4 texels)", choices=("report", "bilinear"))
     cull: str = setting("none", "faces culled when terrain draws into the cascades (front: the "
                         "report's front-face culling; none: normal-offset bias only)",
                         choices=("none", "front"))

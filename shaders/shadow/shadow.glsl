@@ -1,7 +1,11 @@
 // Cascaded shadows from one depth atlas: cascade i is tile i of SHADOW_CASCADES_MAX side by
-// side; the report's 5x5 filter inside the tile, and a blend of two cascades across a split.
-uniform sampler2D t_shadow_map;
+// side; each pixel picks its cascade once, filters inside the tile (the report's 5x5 texels,
+// or 2x2 bilinear compares), and blends into the next cascade only across a split's band.
+// The atlas is sampled through a comparing sampler (systems/lighting.py): nearest for the
+// report's filter, so each tap is one texel's test, linear for the bilinear one.
+uniform sampler2DShadow t_shadow_map;
 uniform int u_shadows;                       // 0: no shadows this frame
+uniform int u_shadow_filter;                 // 0: the report's 5x5 taps, 1: 2x2 bilinear
 uniform int u_cascade_count;
 uniform mat4 u_cascade_matrix[SHADOW_CASCADES_MAX];
 uniform float u_cascade_far[SHADOW_CASCADES_MAX];   // view distance where cascade i ends
@@ -26,11 +30,22 @@ float cascade_lit(int i, vec3 p, vec3 n, vec3 l) {
     float texel = 1.0 / float(textureSize(t_shadow_map, 0).y);
     vec2 lo = vec2(2.5 * texel), hi = vec2(1.0 - 2.5 * texel);
     vec2 uv = clamp(c.xy, lo, hi);
+    float z = c.z - bias;
     float lit = 0.0;
+    if (u_shadow_filter == 1) {
+        // four bilinear compares a texel either side: a tent over 4x4 texels (the 5x5 box's
+        // reach of 2 texels, which the depth bias above allows for)
+        for (int a = -1; a <= 1; a += 2)
+            for (int b = -1; b <= 1; b += 2) {
+                vec2 q = uv + vec2(a, b) * texel;
+                lit += texture(t_shadow_map, vec3((q.x + float(i)) / tiles, q.y, z));
+            }
+        return lit * 0.25;
+    }
     for (int a = -2; a <= 2; ++a)
         for (int b = -2; b <= 2; ++b) {
             vec2 q = uv + vec2(a, b) * texel;
-            lit += step(c.z - bias, texture(t_shadow_map, vec2((q.x + float(i)) / tiles, q.y)).r);
+            lit += texture(t_shadow_map, vec3((q.x + float(i)) / tiles, q.y, z));
         }
     return lit / 25.0;
 }
@@ -39,16 +54,18 @@ float cascade_lit(int i, vec3 p, vec3 n, vec3 l) {
 float sunlight(vec3 p, vec3 n, vec3 l, float dist) {
     if (u_shadows == 0 || l.y <= 0.0)
         return 1.0;
-    for (int i = 0; i < u_cascade_count; ++i) {
-        float far = u_cascade_far[i];
-        if (dist > far)
-            continue;
-        float lit = cascade_lit(i, p, n, l);
-        float near = i == 0 ? 0.0 : u_cascade_far[i - 1];
-        float band = 0.12 * (far - near);
-        if (i + 1 < u_cascade_count && dist > far - band)
-            lit = mix(lit, cascade_lit(i + 1, p, n, l), (dist - (far - band)) / band);
-        return lit;
-    }
-    return 1.0;
+    // the cascade first, then one filter (two across a band): a loop that filtered inside
+    // would run every cascade's filter wherever neighbouring pixels pick different ones
+    int i = 0;
+    while (i < u_cascade_count && dist > u_cascade_far[i])
+        ++i;
+    if (i >= u_cascade_count)
+        return 1.0;
+    float far = u_cascade_far[i];
+    float near = i == 0 ? 0.0 : u_cascade_far[i - 1];
+    float band = 0.12 * (far - near);
+    float lit = cascade_lit(i, p, n, l);
+    if (i + 1 < u_cascade_count && dist > far - band)
+        lit = mix(lit, cascade_lit(i + 1, p, n, l), (dist - (far - band)) / band);
+    return lit;
 }
