@@ -23,7 +23,7 @@ from engine.gpu.pass_context import PassContext
 from engine.gpu.resources import Read, Stage, Target
 from systems.gbuffer import GBUFFER_TARGETS
 from systems.shadow import MAX_CASCADES, SHADOW_MAP, ShadowSettings
-from systems.sky import SKY_INPUTS, lighting_uniforms
+from systems.sky import SKY_INPUTS, aerial_defines, lighting_uniforms
 
 __all__ = ["lighting", "cascade_uniforms"]
 
@@ -52,7 +52,7 @@ def lighting(app: App) -> None:
     shadow_settings = app.settings.add(ShadowSettings)
 
     def prepare(gl: moderngl.Context) -> None:
-        shader.append(FullscreenProgram(gl, "lighting/deferred.frag"))
+        shader.append(FullscreenProgram(gl, "lighting/deferred.frag", aerial_defines()))
         app.on_close(shader[0].release)
         for name, f in (("report", moderngl.NEAREST), ("bilinear", moderngl.LINEAR)):
             samplers[name] = gl.sampler(filter=(f, f), compare_func="<=", repeat_x=False,

@@ -1,6 +1,6 @@
 """The sky feature: Hillaire 2020 atmosphere LUTs, diffuse sky light, sun, moon and clouds.
 
-`sky(app)` registers `SkySettings` and declares five LIGHT_INPUTS passes into persistent
+`sky(app)` registers `SkySettings` and declares six LIGHT_INPUTS passes into persistent
 targets (the lighting pass samples all but the cube, which the SH integration reads):
 
 | pass | target | size | redrawn when |
@@ -10,6 +10,7 @@ targets (the lighting pass samples all but the cube, which the SH integration re
 | `sky.view` | `sky.view` (radiance by azimuth from the sun, latitude) | 128x64 | see below |
 | `sky.environment` | `sky.environment` (sky and clouds, a cubemap) | 32x32 | see below |
 | `sky.irradiance` | `sky.irradiance` (9 SH coefficients of the sky's light) | 9x1 | with the cube |
+| `sky.aerial` | `sky.aerial`, `sky.aerial_transmittance` (see below) | 1024x64 | as `sky.view` |
 
 `sky.view` is redrawn when the sun turns more than `sky.sun_step_deg`, the camera's height
 changes by 100 m, or the atmosphere changes; the cube with it and every 2 s of game time
@@ -18,8 +19,16 @@ key and its target are unchanged (a reallocated target draws again). The view sy
 computes the frame's light (`sky_light`): the sun's colour is its transmittance through
 the same atmosphere, so a low sun reddens the terrain; at night the moon (its direction
 from the time of day and `sky.moon_phase`) is the light. Clouds, stars, the sun and moon
-discs and aerial perspective are evaluated per pixel in the lighting pass
-(`shaders/sky/`).
+discs are evaluated per pixel in the lighting pass (`shaders/sky/`).
+
+Aerial perspective (`sky.aerial`): `lut` looks it up in the `sky.aerial` LUT, Hillaire's
+camera volume kept in the sky view's directions instead of the view frustum's, so that it
+depends only on the sun, the camera's height and the far plane and is redrawn with the sky
+view rather than every frame the camera turns: AERIAL_SLICES tiles of AERIAL_AZIMUTH x
+AERIAL_LATITUDE side by side, tile k the light scattered in (and, in the second target,
+the transmittance) along AERIAL_STEPS steps to distance `2 far (k / (AERIAL_SLICES - 1))^2`;
+the lighting pass interpolates between two tiles. `march` integrates the same steps per
+pixel (the reference).
 """
 
 from __future__ import annotations
@@ -41,9 +50,17 @@ from engine.gpu.resources import FrameGraphError, Stage, Target
 from engine.settings import SettingsGroup, setting
 from engine.sky_model import EARTH, moon_direction, moon_illumination, transmittance
 
-__all__ = ["sky", "SkySettings", "SkyFrame", "sky_light", "sky_state", "SKY_INPUTS"]
+__all__ = ["sky", "SkySettings", "SkyFrame", "sky_light", "sky_state", "SKY_INPUTS",
+           "aerial_defines"]
 
-SKY_INPUTS = ("sky.transmittance", "sky.multiscatter", "sky.view", "sky.irradiance")
+AERIAL = "sky.aerial"
+AERIAL_TRANSMITTANCE = "sky.aerial_transmittance"
+SKY_INPUTS = ("sky.transmittance", "sky.multiscatter", "sky.view", "sky.irradiance", AERIAL,
+              AERIAL_TRANSMITTANCE)
+AERIAL_AZIMUTH = 32  # texels of a tile from towards the sun (0) to away from it
+AERIAL_LATITUDE = 64  # texels of a tile from the nadir to the zenith
+AERIAL_SLICES = 32  # distances, tiles side by side
+AERIAL_STEPS = 6  # integration steps of each distance (and of the per-pixel march)
 ENVIRONMENT = "sky.environment"
 ENVIRONMENT_SIZE = 32
 SUN_RADIUS = 0.00465  # radians
@@ -76,6 +93,8 @@ class SkySettings(SettingsGroup):
                                 range=(0.0, 1.0))
     sun_step_deg: float = setting(0.1, "degrees the sun turns before the sky-view LUT and "
                                   "the sky light are recomputed", range=(0.0, 10.0))
+    aerial: str = setting("lut", "aerial perspective: lut: looked up in the sky.aerial LUT; "
+                          "march: integrated along each pixel's ray", choices=("lut", "march"))
 
 
 @dataclass(slots=True)
@@ -126,6 +145,17 @@ def _smoothstep(e0: float, e1: float, x: float) -> float:
     return t * t * (3.0 - 2.0 * t)
 
 
+def aerial_defines() -> dict[str, object]:
+    """The aerial-perspective LUT's layout as GLSL #defines (the LUT pass and its readers)."""
+    return {"AERIAL_AZIMUTH": AERIAL_AZIMUTH, "AERIAL_LATITUDE": AERIAL_LATITUDE,
+            "AERIAL_SLICES": AERIAL_SLICES, "AERIAL_STEPS": AERIAL_STEPS}
+
+
+def aerial_distance_km(frame: FrameData) -> float:
+    """How far the aerial LUT's last tile reaches: twice the far plane (past the corners)."""
+    return 2.0 * frame.far * 1e-3
+
+
 def _atmosphere_uniforms(s: SkySettings) -> dict[str, float]:
     return {"u_rayleigh": s.rayleigh, "u_mie": s.mie, "u_ozone": s.ozone}
 
@@ -156,6 +186,8 @@ def lighting_uniforms(frame: FrameData) -> dict[str, Any]:
         "u_cloud_wind": (s.wind_speed * math.cos(wind), s.wind_speed * math.sin(wind)),
         "u_cloud_height": s.cloud_height,
         "u_fov_y": math.radians(frame.fov_deg) * 0.5,
+        "u_aerial": int(s.aerial == "lut"),
+        "u_aerial_distance": aerial_distance_km(frame),
     }
 
 
@@ -166,10 +198,11 @@ def sky(app: App) -> None:
     programs: dict[str, FullscreenProgram] = {}
     drawn: dict[str, tuple[Any, Any]] = {}
 
-    def prepare(name: str, fragment: str) -> Callable[[Any], None]:
+    def prepare(name: str, fragment: str,
+                defines: dict[str, object] | None = None) -> Callable[[Any], None]:
         def make(gl: moderngl.Context) -> None:
             if name not in programs:
-                programs[name] = FullscreenProgram(gl, fragment)
+                programs[name] = FullscreenProgram(gl, fragment, defines)
                 app.on_close(programs[name].release)
         return make
 
@@ -203,6 +236,15 @@ def sky(app: App) -> None:
         st = sky_state(ctx.require_frame())
         return {**_atmosphere_uniforms(settings), "u_sky_sun": tuple(st.sun_dir),
                 "u_sky_radius": st.camera_radius_km}
+
+    def aerial_key(ctx: PassContext, kept: Any) -> Any:
+        if settings.aerial != "lut":  # not sampled: keep what was drawn
+            return kept
+        view = view_key(ctx, kept[0] if kept is not None else None)
+        return (view, aerial_distance_km(ctx.require_frame()))
+
+    def aerial_uniforms(ctx: PassContext) -> dict[str, Any]:
+        return {**sun_uniforms(ctx), "u_aerial_distance": aerial_distance_km(ctx.require_frame())}
 
     def atm_key(ctx: PassContext, kept: Any) -> Any:
         return atmosphere_key()
@@ -269,6 +311,14 @@ def sky(app: App) -> None:
                        prepare=prepare("sky.view", "sky/skyview.frag"),
                        writes=(Target("sky.view", "rgba16f", (128, 64), clear=None,
                                       persistent=True),))
+    app.graph.add_pass(AERIAL, lut_pass(AERIAL, aerial_key, aerial_uniforms),
+                       stage=Stage.LIGHT_INPUTS,
+                       reads=("sky.transmittance", "sky.multiscatter"),
+                       prepare=prepare(AERIAL, "sky/aerial.frag", aerial_defines()),
+                       writes=tuple(Target(name, "rgba16f",
+                                           (AERIAL_AZIMUTH * AERIAL_SLICES, AERIAL_LATITUDE),
+                                           clear=None, persistent=True)
+                                    for name in (AERIAL, AERIAL_TRANSMITTANCE)))
     app.graph.add_pass(ENVIRONMENT, draw_environment, stage=Stage.LIGHT_INPUTS,
                        reads=("sky.view",), prepare=prepare_environment,
                        writes=(Target(ENVIRONMENT, "rgba16f", (ENVIRONMENT_SIZE, ENVIRONMENT_SIZE),

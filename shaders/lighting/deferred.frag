@@ -1,9 +1,11 @@
 // Deferred lighting: the sun (or the moon at night) with cascaded shadows and cloud shadows,
 // diffuse sky light from spherical harmonics (times ambient occlusion), aerial perspective
-// after Hillaire 2020; where nothing was drawn, the sky: LUT, sun disc, moon, stars, clouds.
+// after Hillaire 2020 (from the aerial LUT, or marched per pixel); where nothing was drawn,
+// the sky: LUT, sun disc, moon, stars, clouds.
 #define SAMPLES_TRANSMITTANCE
 #define SAMPLES_MULTISCATTER
 #define SAMPLES_IRRADIANCE
+#define SAMPLES_AERIAL
 #include "sky/atmosphere.glsl"
 #include "sky/sh.glsl"
 #include "sky/clouds.glsl"
@@ -28,6 +30,7 @@ uniform float u_night;          // 0 by day, 1 at night
 uniform vec3 u_night_ambient;   // the report's night ambient level
 uniform float u_sun_size;       // angular radius, radians
 uniform float u_fov_y;
+uniform int u_aerial;           // 1: aerial perspective from the LUT, 0: marched per pixel
 
 out vec4 o_colour;
 
@@ -90,7 +93,9 @@ void main() {
     // aerial perspective: the atmosphere between the camera and p, in km
     float r = camera_radius();
     vec3 trans;
-    vec3 inscatter = integrate(vec3(0.0, r, 0.0), view_dir, dist * 1e-3, u_sun_dir, 6, trans);
+    vec3 inscatter = u_aerial == 1
+        ? aerial_lut(view_dir, dist * 1e-3, u_sun_dir, r, trans)
+        : integrate(vec3(0.0, r, 0.0), view_dir, dist * 1e-3, u_sun_dir, AERIAL_STEPS, trans);
     vec3 night_haze = u_night * vec3(0.0025, 0.0035, 0.008) * (1.0 - trans);
     o_colour = vec4(colour * trans + inscatter * (PI * u_sun_illuminance) + night_haze, 1.0);
 }

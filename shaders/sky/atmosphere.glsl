@@ -109,3 +109,25 @@ vec2 skyview_uv(vec3 dir, vec3 sun, float r) {
     float az = acos(clamp(dot(a, s), -1.0, 1.0));
     return vec2(az / PI, v);
 }
+
+#ifdef SAMPLES_AERIAL
+uniform sampler2D t_sky_aerial;
+uniform sampler2D t_sky_aerial_transmittance;
+uniform float u_aerial_distance;
+// aerial perspective from the LUT (sky/aerial.frag) along unit dir to dist km from radius r:
+// the inscattered light per unit sun illuminance, and the transmittance in `trans`; the
+// same as integrate() with AERIAL_STEPS steps, interpolated between the LUT's distances
+vec3 aerial_lut(vec3 dir, float dist, vec3 sun, float r, out vec3 trans) {
+    vec2 uv = skyview_uv(dir, sun, r);
+    float k = sqrt(clamp(dist / u_aerial_distance, 0.0, 1.0)) * float(AERIAL_SLICES - 1);
+    float k0 = min(floor(k), float(AERIAL_SLICES - 2));
+    // inside the tile, so that the filter never reaches into the next distance's
+    float x = clamp(uv.x, 0.5 / float(AERIAL_AZIMUTH), 1.0 - 0.5 / float(AERIAL_AZIMUTH));
+    vec2 a = vec2((x + k0) / float(AERIAL_SLICES), uv.y);
+    vec2 b = vec2(a.x + 1.0 / float(AERIAL_SLICES), uv.y);
+    float f = k - k0;
+    trans = mix(texture(t_sky_aerial_transmittance, a).rgb,
+                texture(t_sky_aerial_transmittance, b).rgb, f);
+    return mix(texture(t_sky_aerial, a).rgb, texture(t_sky_aerial, b).rgb, f);
+}
+#endif
