@@ -54,9 +54,10 @@ class ShadowSettings(SettingsGroup):
                                   range=(0.0, 30.0))
     plant_distance: float = setting(600.0, "cascades starting beyond this view distance get no "
                                     "plants, metres", range=(0.0, 5000.0))
-    filter: str = setting("bilinear", "the lighting's filter of the cascades (report: the "
+    filter: str = setting("report", "the lighting's filter of the cascades (report: the "
                           "report's 5x5 texel taps; bilinear: 2x2 bilinear compares, a tent "
-                          "over 4x4 texels)", choices=("report", "bilinear"))
+                          "over 4x4 texels, smoother, but slower than the report's on "
+                          "llvmpipe)", choices=("report", "bilinear"))
     cull: str = setting("none", "faces culled when terrain draws into the cascades (front: the "
                         "report's front-face culling; none: normal-offset bias only)",
                         choices=("none", "front"))

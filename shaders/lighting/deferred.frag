@@ -51,14 +51,16 @@ vec3 sky_radiance(vec3 dir, bool discs) {
         return sky;
     vec3 toward = transmittance_to_top(r, dir.y);
     float c = dot(dir, u_sun_dir);
-    float ang = acos(clamp(c, -1.0, 1.0));
-    if (ang < u_sun_size) {  // limb darkening (Neckel and Labs, a 0.6 linear coefficient)
+    if (c > cos(u_sun_size)) {  // limb darkening (Neckel and Labs, a 0.6 linear coefficient)
+        float ang = acos(clamp(c, -1.0, 1.0));
         float mu = sqrt(max(0.0, 1.0 - (ang / u_sun_size) * (ang / u_sun_size)));
         sky += vec3(60.0) * u_sun_illuminance * toward * (1.0 - 0.6 * (1.0 - mu));
     }
     float pixel = 2.0 * u_fov_y / u_resolution.y;
-    sky += (stars(dir, pixel) * 0.12 * u_night + moon(dir, u_sun_dir) * 1.0 * (0.3 + 0.7 * u_night))
-         * toward;
+    vec3 night = moon(dir, u_sun_dir) * (0.3 + 0.7 * u_night);
+    if (u_night > 0.0)  // no stars by day: skip their hashes
+        night += stars(dir, pixel) * 0.12 * u_night;
+    sky += night * toward;
     return sky;
 }
 
@@ -94,7 +96,7 @@ void main() {
     float r = camera_radius();
     vec3 trans;
     vec3 inscatter = u_aerial == 1
-        ? aerial_lut(view_dir, dist * 1e-3, u_sun_dir, r, trans)
+        ? aerial_lut(view_dir, dist * 1e-3, u_sun_dir, trans)
         : integrate(vec3(0.0, r, 0.0), view_dir, dist * 1e-3, u_sun_dir, AERIAL_STEPS, trans);
     vec3 night_haze = u_night * vec3(0.0025, 0.0035, 0.008) * (1.0 - trans);
     o_colour = vec4(colour * trans + inscatter * (PI * u_sun_illuminance) + night_haze, 1.0);

@@ -5,7 +5,7 @@
 // report's filter, so each tap is one texel's test, linear for the bilinear one.
 uniform sampler2DShadow t_shadow_map;
 uniform int u_shadows;                       // 0: no shadows this frame
-uniform int u_shadow_filter;                 // 0: the report's 5x5 taps, 1: 2x2 bilinear
+uniform int u_shadow_filter;                 // 0: the report's 5x5 taps, 1: 2x2 bilinear compares
 uniform int u_cascade_count;
 uniform mat4 u_cascade_matrix[SHADOW_CASCADES_MAX];
 uniform float u_cascade_far[SHADOW_CASCADES_MAX];   // view distance where cascade i ends

@@ -110,15 +110,35 @@ vec2 skyview_uv(vec3 dir, vec3 sun, float r) {
     return vec2(az / PI, v);
 }
 
+#if defined(SAMPLES_AERIAL) || defined(AERIAL_LAYOUT)
+// aerial-perspective LUT's texel for a direction, without trigonometry: x = sin(azimuth from
+// the sun / 2) (even near the sun, where Mie's forward lobe changes fast), y = 1/2 +- the
+// square root of |dir.y| / 2 (dense at the horizon). The atmosphere is symmetric about the
+// sun's vertical plane, and terrain hides the ground, so no horizon offset as in skyview_uv.
+vec2 aerial_uv(vec3 dir, vec3 sun) {
+    vec2 a = normalize(dir.xz + vec2(1e-6, 0.0)), s = normalize(sun.xz + vec2(1e-6, 0.0));
+    return vec2(sqrt(max(0.5 - 0.5 * dot(a, s), 0.0)),
+                0.5 + 0.5 * sign(dir.y) * sqrt(abs(dir.y)));
+}
+// the direction of texel uv (the inverse of aerial_uv)
+vec3 aerial_direction(vec2 uv, vec3 sun) {
+    float ca = 1.0 - 2.0 * uv.x * uv.x, sa = sqrt(max(1.0 - ca * ca, 0.0));
+    vec2 s = normalize(sun.xz + vec2(1e-6, 0.0));
+    float t = 2.0 * uv.y - 1.0, y = sign(t) * t * t;
+    vec2 a = vec2(s.x * ca - s.y * sa, s.x * sa + s.y * ca) * sqrt(max(1.0 - y * y, 0.0));
+    return vec3(a.x, y, a.y);
+}
+#endif
+
 #ifdef SAMPLES_AERIAL
 uniform sampler2D t_sky_aerial;
 uniform sampler2D t_sky_aerial_transmittance;
 uniform float u_aerial_distance;
-// aerial perspective from the LUT (sky/aerial.frag) along unit dir to dist km from radius r:
-// the inscattered light per unit sun illuminance, and the transmittance in `trans`; the
-// same as integrate() with AERIAL_STEPS steps, interpolated between the LUT's distances
-vec3 aerial_lut(vec3 dir, float dist, vec3 sun, float r, out vec3 trans) {
-    vec2 uv = skyview_uv(dir, sun, r);
+// aerial perspective from the LUT (sky/aerial.frag) along unit dir to dist km: the light
+// scattered in per unit sun illuminance, and the transmittance in `trans`; integrate() with
+// AERIAL_STEPS steps, interpolated between the LUT's distances and directions
+vec3 aerial_lut(vec3 dir, float dist, vec3 sun, out vec3 trans) {
+    vec2 uv = aerial_uv(dir, sun);
     float k = sqrt(clamp(dist / u_aerial_distance, 0.0, 1.0)) * float(AERIAL_SLICES - 1);
     float k0 = min(floor(k), float(AERIAL_SLICES - 2));
     // inside the tile, so that the filter never reaches into the next distance's

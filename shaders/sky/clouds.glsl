@@ -24,13 +24,14 @@ float value_noise(vec2 p) {
 }
 float worley(vec2 p) {  // distance to the nearest feature point, about 0..1
     vec2 i = floor(p), f = fract(p);
-    float d = 1.0;
+    float d = 1.0;  // squared: one square root for the nearest instead of one per cell
     for (int y = -1; y <= 1; ++y)
         for (int x = -1; x <= 1; ++x) {
             vec2 o = vec2(x, y);
-            d = min(d, length(o + hash22(i + o) - f));
+            vec2 e = o + hash22(i + o) - f;
+            d = min(d, dot(e, e));
         }
-    return d;
+    return sqrt(d);
 }
 // cloud density 0..1 at a point of the layer (world x, z in metres); `octaves` of detail
 float cloud_density(vec2 xz, int octaves) {

@@ -29,8 +29,7 @@ vec3 stars(vec3 dir, float pixel) {
 // the moon's disc along dir: radiance (0 off the disc), lit by the sun on its near side
 vec3 moon(vec3 dir, vec3 sun) {
     float c = dot(dir, u_moon_dir);
-    float ang = acos(clamp(c, -1.0, 1.0));
-    if (ang > u_moon_size)
+    if (c < cos(u_moon_size))  // off the disc, without an acos per pixel
         return vec3(0.0);
     vec3 right = normalize(cross(u_moon_dir, vec3(0.0, 1.0, 0.0)) + vec3(1e-5, 0.0, 0.0));
     vec3 up = cross(right, u_moon_dir);
