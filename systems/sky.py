@@ -1,7 +1,8 @@
 """The sky feature: Hillaire 2020 atmosphere LUTs, diffuse sky light, sun, moon and clouds.
 
-`sky(app)` registers `SkySettings` and declares six LIGHT_INPUTS passes into persistent
-targets (the lighting pass samples all but the cube, which the SH integration reads):
+`sky(app)` registers `SkySettings` and declares seven LIGHT_INPUTS passes into persistent
+targets (the lighting pass samples all but the cube, which the SH integration reads, and
+the SH, which it reads as their octahedral map):
 
 | pass | target | size | redrawn when |
 | --- | --- | --- | --- |
@@ -10,6 +11,7 @@ targets (the lighting pass samples all but the cube, which the SH integration re
 | `sky.view` | `sky.view` (radiance by azimuth from the sun, latitude) | 128x64 | see below |
 | `sky.environment` | `sky.environment` (sky and clouds, a cubemap) | 32x32 | see below |
 | `sky.irradiance` | `sky.irradiance` (9 SH coefficients of the sky's light) | 9x1 | with the cube |
+| `sky.irradiance_map` | `sky.irradiance_map` (that light by normal, octahedral) | 32x32 | the same |
 | `sky.aerial` | `sky.aerial`, `sky.aerial_transmittance` (see below) | 1024x64 | as `sky.view` |
 
 `sky.view` is redrawn when the sun turns more than `sky.sun_step_deg`, the camera's height
@@ -55,7 +57,9 @@ __all__ = ["sky", "SkySettings", "SkyFrame", "sky_light", "sky_state", "SKY_INPU
 
 AERIAL = "sky.aerial"
 AERIAL_TRANSMITTANCE = "sky.aerial_transmittance"
-SKY_INPUTS = ("sky.transmittance", "sky.multiscatter", "sky.view", "sky.irradiance", AERIAL,
+IRRADIANCE_MAP = "sky.irradiance_map"
+IRRADIANCE_MAP_SIZE = 32
+SKY_INPUTS = ("sky.transmittance", "sky.multiscatter", "sky.view", IRRADIANCE_MAP, AERIAL,
               AERIAL_TRANSMITTANCE)
 AERIAL_AZIMUTH = 32  # texels of a tile from towards the sun (0) to away from it
 AERIAL_LATITUDE = 64  # texels of a tile from the nadir to the zenith
@@ -333,3 +337,15 @@ def sky(app: App) -> None:
                        prepare=prepare("sky.irradiance", "sky/irradiance.frag"),
                        writes=(Target("sky.irradiance", "rgba16f", (9, 1), clear=None,
                                       filter="nearest", persistent=True),))
+
+    def irradiance_map_key(ctx: PassContext, kept: Any) -> Any:
+        return drawn.get("sky.irradiance", (None, None))[0]
+
+    app.graph.add_pass(IRRADIANCE_MAP,
+                       lut_pass(IRRADIANCE_MAP, irradiance_map_key, lambda ctx: {}),
+                       stage=Stage.LIGHT_INPUTS, reads=("sky.irradiance",),
+                       prepare=prepare(IRRADIANCE_MAP, "sky/irradiance_map.frag",
+                                       {"IRRADIANCE_MAP_SIZE": IRRADIANCE_MAP_SIZE}),
+                       writes=(Target(IRRADIANCE_MAP, "rgba16f",
+                                      (IRRADIANCE_MAP_SIZE, IRRADIANCE_MAP_SIZE), clear=None,
+                                      persistent=True),))

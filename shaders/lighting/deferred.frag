@@ -1,10 +1,10 @@
 // Deferred lighting: the sun (or the moon at night) with cascaded shadows and cloud shadows,
-// diffuse sky light from spherical harmonics (times ambient occlusion), aerial perspective
+// diffuse sky light from spherical harmonics (their octahedral map, times ambient occlusion), aerial perspective
 // after Hillaire 2020 (from the aerial LUT, or marched per pixel); where nothing was drawn,
 // the sky: LUT, sun disc, moon, stars, clouds.
 #define SAMPLES_TRANSMITTANCE
 #define SAMPLES_MULTISCATTER
-#define SAMPLES_IRRADIANCE
+#define SAMPLES_IRRADIANCE_MAP
 #define SAMPLES_AERIAL
 #include "sky/atmosphere.glsl"
 #include "sky/sh.glsl"
@@ -89,7 +89,7 @@ void main() {
     float shadow = sunlight(p, n, l, dist) * cloud_shadow(p, l);
     float ndl = max(dot(n, l), 0.0) * shadow;
     float spec = pow(max(dot(n, h), 0.0), mat.g * GBUFFER_SHININESS_SCALE) * mat.r * step(0.0, dot(n, l)) * shadow;
-    vec3 sky_light = sh_irradiance(n) * u_sun_illuminance + u_night_ambient * u_night * (0.6 + 0.4 * n.y);
+    vec3 sky_light = sky_irradiance(n) * u_sun_illuminance + u_night_ambient * u_night * (0.6 + 0.4 * n.y);
     vec3 ambient = albedo * sky_light * texture(t_ao, v_uv).r;
     vec3 colour = ambient + albedo * u_light_color * ndl + u_light_color * spec;
     // aerial perspective: the atmosphere between the camera and p, in km
