@@ -54,8 +54,9 @@ float cascade_lit(int i, vec3 p, vec3 n, vec3 l) {
 float sunlight(vec3 p, vec3 n, vec3 l, float dist) {
     if (u_shadows == 0 || l.y <= 0.0)
         return 1.0;
-    // the cascade first, then one filter (two across a band): a loop that filtered inside
-    // would run every cascade's filter wherever neighbouring pixels pick different ones
+    // the cascade first, then one filter (two across a band). llvmpipe runs both sides of a
+    // branch for a group of pixels, so the filter is one body in a loop whose test comes at
+    // its end: a group runs it a second time only if one of its pixels is in a band
     int i = 0;
     while (i < u_cascade_count && dist > u_cascade_far[i])
         ++i;
@@ -64,8 +65,13 @@ float sunlight(vec3 p, vec3 n, vec3 l, float dist) {
     float far = u_cascade_far[i];
     float near = i == 0 ? 0.0 : u_cascade_far[i - 1];
     float band = 0.12 * (far - near);
-    float lit = cascade_lit(i, p, n, l);
-    if (i + 1 < u_cascade_count && dist > far - band)
-        lit = mix(lit, cascade_lit(i + 1, p, n, l), (dist - (far - band)) / band);
+    float t = i + 1 < u_cascade_count ? clamp((dist - (far - band)) / band, 0.0, 1.0) : 0.0;
+    int last = t > 0.0 ? i + 1 : i;
+    float lit = 0.0;
+    for (int j = i; ; ++j) {
+        lit += (j == i ? 1.0 - t : t) * cascade_lit(j, p, n, l);
+        if (j >= last)
+            break;
+    }
     return lit;
 }
