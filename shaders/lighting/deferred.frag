@@ -70,23 +70,31 @@ void main() {
     vec3 view_dir = normalize(far_point - u_camera_pos);
     vec4 n4 = texture(t_normal, v_uv);
     vec3 l = normalize(u_light_dir);
-    if (depth >= 1.0 || n4.w < 0.5) {
+    bool sky_pixel = depth >= 1.0 || n4.w < 0.5;
+    vec3 p = world_position(v_uv, depth);
+    // one cloud density per pixel, as llvmpipe runs both sides of the branch below for a
+    // group of pixels: where the view ray meets the layer (5 octaves) for the sky, where
+    // the light's ray from p does (3) for a surface
+    float cloud_t;
+    vec2 cloud_xz = sky_pixel ? cloud_hit(u_camera_pos, view_dir, cloud_t) : cloud_hit(p, l, cloud_t);
+    float cloud = cloud_density(cloud_xz, sky_pixel ? 5 : 3);
+    if (sky_pixel) {
         vec3 zenith = texture(t_sky_view, skyview_uv(vec3(0.0, 1.0, 0.0), u_sun_dir,
                                                      camera_radius())).rgb
                     * (PI * u_sun_illuminance) + u_night * vec3(0.004, 0.006, 0.012);
         vec3 sky = sky_radiance(view_dir, true);
-        vec4 cloud = cloud_layer(u_camera_pos, view_dir, l, u_light_color, zenith * 1.5);
-        o_colour = vec4(sky * (1.0 - cloud.a) + cloud.rgb, 1.0);
+        vec4 layer = cloud_layer_of(view_dir, cloud_xz, cloud_t, cloud, l, u_light_color,
+                                    zenith * 1.5);
+        o_colour = vec4(sky * (1.0 - layer.a) + layer.rgb, 1.0);
         return;
     }
-    vec3 p = world_position(v_uv, depth);
     vec3 n = normalize(n4.xyz);
     vec3 albedo = pow(texture(t_albedo, v_uv).rgb, vec3(2.2));  // stored as sRGB
     vec4 mat = texture(t_material, v_uv);
     vec3 v = normalize(u_camera_pos - p);
     vec3 h = normalize(l + v);
     float dist = length(p - u_camera_pos);
-    float shadow = sunlight(p, n, l, dist) * cloud_shadow(p, l);
+    float shadow = sunlight(p, n, l, dist) * cloud_shadow_of(cloud, l);
     float ndl = max(dot(n, l), 0.0) * shadow;
     float spec = pow(max(dot(n, h), 0.0), mat.g * GBUFFER_SHININESS_SCALE) * mat.r * step(0.0, dot(n, l)) * shadow;
     vec3 sky_light = sky_irradiance(n) * u_sun_illuminance + u_night_ambient * u_night * (0.6 + 0.4 * n.y);

@@ -50,21 +50,25 @@ float cloud_density(vec2 xz, int octaves) {
     float c = u_cloud_coverage;
     return smoothstep(1.0 - 0.75 * c, 1.15 - 0.75 * c, d + 0.15 * c);
 }
+// where the ray from p along dir meets the layer (world x, z), and its length in `t`
+vec2 cloud_hit(vec3 p, vec3 dir, out float t) {
+    t = (u_cloud_height - p.y) / (abs(dir.y) < 1e-4 ? 1e-4 : dir.y);
+    return p.xz + dir.xz * t;
+}
+// soft shadow of the layer lit from direction l, where its density on the light's ray is d
+float cloud_shadow_of(float d, vec3 l) {
+    return u_cloud_coverage < 0.0 || l.y <= 0.02 ? 1.0 : 1.0 - 0.8 * d;
+}
 // soft shadow of the layer on a point p lit from direction l: 1 lit, lower under clouds
 float cloud_shadow(vec3 p, vec3 l) {
     if (u_cloud_coverage < 0.0 || l.y <= 0.02)
         return 1.0;
-    float t = (u_cloud_height - p.y) / l.y;
-    return 1.0 - 0.8 * cloud_density(p.xz + l.xz * t, 3);
+    float t;
+    return cloud_shadow_of(cloud_density(cloud_hit(p, l, t), 3), l);
 }
-// the layer seen along dir from the camera: premultiplied colour (rgb) and coverage (a)
-vec4 cloud_layer(vec3 cam, vec3 dir, vec3 l, vec3 light, vec3 ambient) {
-    if (u_cloud_coverage < 0.0 || dir.y <= 0.01)
-        return vec4(0.0);
-    float t = (u_cloud_height - cam.y) / dir.y;
-    vec2 xz = cam.xz + dir.xz * t;
-    float d = cloud_density(xz, 5);
-    if (d <= 0.0)
+// the layer seen along dir, which meets it at xz after t metres with density d (5 octaves)
+vec4 cloud_layer_of(vec3 dir, vec2 xz, float t, float d, vec3 l, vec3 light, vec3 ambient) {
+    if (u_cloud_coverage < 0.0 || dir.y <= 0.01 || d <= 0.0)
         return vec4(0.0);
     // density towards the light: thin edges facing it are bright, thick bases dark
     vec2 toward = normalize(l.xz + vec2(1e-4)) * 350.0;
@@ -77,4 +81,12 @@ vec4 cloud_layer(vec3 cam, vec3 dir, vec3 l, vec3 light, vec3 ambient) {
     float fade = exp(-t / 40000.0);  // far clouds thin into the haze
     float a = d * fade;
     return vec4(colour * a, a);
+}
+// the layer seen along dir from the camera: premultiplied colour (rgb) and coverage (a)
+vec4 cloud_layer(vec3 cam, vec3 dir, vec3 l, vec3 light, vec3 ambient) {
+    if (u_cloud_coverage < 0.0 || dir.y <= 0.01)
+        return vec4(0.0);
+    float t;
+    vec2 xz = cloud_hit(cam, dir, t);
+    return cloud_layer_of(dir, xz, t, cloud_density(xz, 5), l, light, ambient);
 }
