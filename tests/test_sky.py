@@ -194,13 +194,29 @@ def test_a_wall_a_kilometre_away_casts_a_shadow(gl_ctx):
     assert dark[2000.0] > 40 and dark[350.0] == 0
 
 
-def test_no_cascade_seam_on_a_flat_plane(gl_ctx):
+@pytest.mark.parametrize("filt", ["report", "bilinear"])
+def test_no_cascade_seam_on_a_flat_plane(gl_ctx, filt):
     flat = np.zeros((301, 301), np.float32)
     cam = Camera(position=(0.0, 30.0, 0.0), yaw=0.0, pitch=-0.08)
-    ratio, geo = shadow_ratio(gl_ctx, flat, 8.0, cam, tod=0.25 + 40 / 360)
+    ratio, geo = shadow_ratio(gl_ctx, flat, 8.0, cam, tod=0.25 + 40 / 360,
+                              settings={"shadow.filter": filt})
     worst = float(np.abs(ratio[geo] - 1.0).max())
-    print(f"flat plane across the cascades: largest change by shadows {worst:.4f}")
+    print(f"flat plane across the cascades ({filt}): largest change by shadows {worst:.4f}")
     assert worst < 0.02  # no acne, no seam: the open plane is lit everywhere
+
+
+def test_both_shadow_filters_darken_the_same_ground(gl_ctx):
+    heights, spacing = flat_wall(120.0)
+    cam = Camera(position=(0.0, 60.0, 0.0), yaw=0.0, pitch=-0.35)
+    masks = {}
+    for filt in ("report", "bilinear"):
+        ratio, geo = shadow_ratio(gl_ctx, heights, spacing, cam, tod=0.75 - 25 / 360,
+                                  settings={"shadow.filter": filt})
+        masks[filt] = (ratio < 0.6) & geo
+    differ = float((masks["report"] ^ masks["bilinear"]).sum() / masks["report"].sum())
+    print(f"shadowed pixels: report {masks['report'].sum()}, bilinear "
+          f"{masks['bilinear'].sum()}, differing {differ:.3f}")
+    assert masks["report"].sum() > 200 and differ < 0.1  # they differ at the edges only
 
 
 def test_subtexel_camera_moves_keep_shadow_edges(gl_ctx):
@@ -244,6 +260,97 @@ def test_sky_luts_are_redrawn_only_when_the_sun_moves(gl_ctx):
         assert read_texture(app.runtime.texture("sky.transmittance")).max() > 0
     finally:
         app.close()
+
+
+def test_the_aerial_lut_matches_the_per_pixel_march(gl_ctx):
+    # thick haze (sky.mie 20), so that aerial perspective shows on the terrain
+    h, s = hills(size=257, spacing=8.0, amp=30.0)
+    cam = Camera(position=(0.0, 80.0, 900.0), yaw=0.0, pitch=-0.08)
+    hdr = {}
+    for aerial in ("lut", "march"):
+        _, hdr[aerial], geo = render(gl_ctx, scene(h, s, cam, 0.3, azimuth=0.7), (160, 90),
+                                     {"sky.aerial": aerial, "sky.mie": 20.0,
+                                      "sky.clouds": False})
+    plain = render(gl_ctx, scene(h, s, cam, 0.3, azimuth=0.7), (160, 90),
+                   {"sky.aerial": "march", "sky.mie": 0.0, "sky.clouds": False})[1]
+    lut, march = hdr["lut"][geo][:, :3], hdr["march"][geo][:, :3]
+    rel = np.abs(lut - march) / np.maximum(march, 1e-3)
+    haze = float(np.abs(march - plain[geo][:, :3]).mean() / march.mean())
+    print(f"LUT vs march on {geo.sum()} terrain pixels: mean relative difference "
+          f"{rel.mean():.4f}, 99th percentile {np.percentile(rel, 99):.4f}; the haze "
+          f"(against none) changes the terrain by {haze:.2f} of its light")
+    assert geo.sum() > 3000 and haze > 0.02
+    # a tenth of what the haze does, on average; no pixel far off
+    assert rel.mean() < 0.1 * haze and np.percentile(rel, 99) < 0.02
+
+
+def test_the_aerial_lut_is_kept_while_the_camera_turns(gl_ctx):
+    h, s = hills()
+    app = App(gl=gl_ctx, output_size=(64, 36))
+    app.use(core, scene(h, s, horizon_camera(), 0.4))
+    try:
+        app.start()
+        app.frame(1 / 60)
+        lut = app.runtime.texture("sky.aerial")
+        assert read_texture(lut)[..., :3].max() > 0
+        lut.write(np.zeros(lut.width * lut.height * 4, np.float16).tobytes())
+        esper.get_component(Camera)[0][1].yaw = 1.0  # the LUT is by direction, not by view
+        app.frame(1 / 60)
+        assert read_texture(lut).max() == 0
+        esper.get_component(Sun)[0][1].time_of_day = 0.41  # the sun moves: drawn again
+        app.frame(1 / 60)
+        assert read_texture(lut)[..., :3].max() > 0
+        app.settings.set("sky.aerial", "march")  # not sampled: not drawn as the sun moves
+        app.frame(1 / 60)
+        lut = app.runtime.texture("sky.aerial")
+        lut.write(np.zeros(lut.width * lut.height * 4, np.float16).tobytes())
+        esper.get_component(Sun)[0][1].time_of_day = 0.42
+        app.frame(1 / 60)
+        assert read_texture(lut).max() == 0
+    finally:
+        app.close()
+
+
+def octahedral_normal(u, v):
+    """numpy twin of octahedral_normal in shaders/sky/sh.glsl."""
+    px, pz = u * 2 - 1, v * 2 - 1
+    y = 1 - np.abs(px) - np.abs(pz)
+    fx = np.where(y < 0, (1 - np.abs(pz)) * np.where(px >= 0, 1, -1), px)
+    fz = np.where(y < 0, (1 - np.abs(px)) * np.where(pz >= 0, 1, -1), pz)
+    n = np.stack([fx, y, fz], -1)
+    return n / np.linalg.norm(n, axis=-1, keepdims=True)
+
+
+def sh_irradiance(coeffs, n):
+    """numpy twin of sh_irradiance in shaders/sky/sh.glsl: coeffs (9, 3), n (..., 3)."""
+    x, y, z = n[..., 0], n[..., 1], n[..., 2]
+    basis = [0.282095 + 0 * x, 0.488603 * y, 0.488603 * z, 0.488603 * x, 1.092548 * x * y,
+             1.092548 * y * z, 0.315392 * (3 * z * z - 1), 1.092548 * x * z,
+             0.546274 * (x * x - y * y)]
+    a = [math.pi] + [2.094395] * 3 + [0.785398] * 5
+    e = sum(a[k] * basis[k][..., None] * coeffs[k] for k in range(9))
+    return np.maximum(e, 0.0)
+
+
+def test_the_irradiance_map_holds_the_sh_light_by_normal(gl_ctx):
+    h, s = hills()
+    app = App(gl=gl_ctx, output_size=(64, 36))
+    app.use(core, scene(h, s, horizon_camera(), 0.3))
+    try:
+        app.start()
+        app.frame(1 / 60)
+        coeffs = read_texture(app.runtime.texture("sky.irradiance"))[0, :, :3]
+        texels = read_texture(app.runtime.texture("sky.irradiance_map"))[::-1, :, :3]
+    finally:
+        app.close()
+    size = texels.shape[0]
+    v, u = (np.mgrid[0:size, 0:size] + 0.5) / size
+    expected = sh_irradiance(coeffs.astype(np.float64), octahedral_normal(u, v))
+    err = np.abs(texels - expected).max() / expected.max()
+    up = texels[size // 2, size // 2]  # the centre of the map: straight up
+    print(f"irradiance map vs SH on the CPU: largest difference {err:.4f} of the brightest; "
+          f"straight up {up}")
+    assert err < 0.01 and (up > 0).all()
 
 
 @pytest.mark.slow
