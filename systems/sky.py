@@ -152,7 +152,8 @@ def _smoothstep(e0: float, e1: float, x: float) -> float:
 def aerial_defines() -> dict[str, object]:
     """The aerial-perspective LUT's layout as GLSL #defines (the LUT pass and its readers)."""
     return {"AERIAL_AZIMUTH": AERIAL_AZIMUTH, "AERIAL_LATITUDE": AERIAL_LATITUDE,
-            "AERIAL_SLICES": AERIAL_SLICES, "AERIAL_STEPS": AERIAL_STEPS}
+            "AERIAL_SLICES": AERIAL_SLICES, "AERIAL_STEPS": AERIAL_STEPS,
+            **{f"AERIAL_{name}_OUT": i for i, name in enumerate(("INSCATTER", "TRANSMITTANCE"))}}
 
 
 def aerial_distance_km(frame: FrameData) -> float:
@@ -319,6 +320,7 @@ def sky(app: App) -> None:
                        stage=Stage.LIGHT_INPUTS,
                        reads=("sky.transmittance", "sky.multiscatter"),
                        prepare=prepare(AERIAL, "sky/aerial.frag", aerial_defines()),
+                       # in the order of the shader's outputs (aerial_defines)
                        writes=tuple(Target(name, "rgba16f",
                                            (AERIAL_AZIMUTH * AERIAL_SLICES, AERIAL_LATITUDE),
                                            clear=None, persistent=True)

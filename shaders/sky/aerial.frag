@@ -10,8 +10,8 @@
 uniform vec3 u_sky_sun;          // unit vector to the sun
 uniform float u_sky_radius;      // the camera's distance from the planet's centre, km
 uniform float u_aerial_distance; // km the last tile reaches
-layout(location = 0) out vec4 o_inscatter;
-layout(location = 1) out vec4 o_transmittance;
+layout(location = AERIAL_INSCATTER_OUT) out vec4 o_inscatter;
+layout(location = AERIAL_TRANSMITTANCE_OUT) out vec4 o_transmittance;
 void main() {
     float slice = floor(gl_FragCoord.x / float(AERIAL_AZIMUTH));
     float x = (gl_FragCoord.x - slice * float(AERIAL_AZIMUTH)) / float(AERIAL_AZIMUTH);
