@@ -1,7 +1,8 @@
 """The lighting feature: deferred lighting from the sun or moon, the sky and the atmosphere,
 into `hdr`.
 
-Inputs: the G-buffer, the sky's LUTs and SH irradiance (`systems.sky`), and the optional
+Inputs: the G-buffer, the sky's LUTs, its aerial-perspective LUT and irradiance map
+(`systems.sky`; `sky.aerial=march` integrates aerial perspective per pixel), and the optional
 `shadow_map` (the cascade atlas of the shadow feature) and `ao` (ambient occlusion, r
 channel, at any size; it multiplies only the sky's diffuse light, never the sun or moon).
 Without the optional ones the pass samples 1x1 defaults: fully lit, unoccluded. The atlas

@@ -72,9 +72,9 @@ void main() {
     vec3 l = normalize(u_light_dir);
     bool sky_pixel = depth >= 1.0 || n4.w < 0.5;
     vec3 p = world_position(v_uv, depth);
-    // one cloud density per pixel, as llvmpipe runs both sides of the branch below for a
-    // group of pixels: where the view ray meets the layer (5 octaves) for the sky, where
-    // the light's ray from p does (3) for a surface
+    // one cloud density per pixel, as a group of pixels on the sky's edge runs both sides
+    // of the branch below: where the view ray meets the layer (5 octaves) for the sky,
+    // where the light's ray from p does (3) for a surface
     float cloud_t;
     vec2 cloud_xz = sky_pixel ? cloud_hit(u_camera_pos, view_dir, cloud_t) : cloud_hit(p, l, cloud_t);
     float cloud = cloud_density(cloud_xz, sky_pixel ? 5 : 3);
@@ -86,26 +86,29 @@ void main() {
         vec4 layer = cloud_layer_of(view_dir, cloud_xz, cloud_t, cloud, l, u_light_color,
                                     zenith * 1.5);
         o_colour = vec4(sky * (1.0 - layer.a) + layer.rgb, 1.0);
-        return;
+    } else {  // an else, not a return: llvmpipe skips a block that no pixel of a group takes
+        vec3 n = normalize(n4.xyz);
+        vec3 albedo = pow(texture(t_albedo, v_uv).rgb, vec3(2.2));  // stored as sRGB
+        vec4 mat = texture(t_material, v_uv);
+        vec3 v = normalize(u_camera_pos - p);
+        vec3 h = normalize(l + v);
+        float dist = length(p - u_camera_pos);
+        float shadow = sunlight(p, n, l, dist) * cloud_shadow_of(cloud, l);
+        float ndl = max(dot(n, l), 0.0) * shadow;
+        float spec = pow(max(dot(n, h), 0.0), mat.g * GBUFFER_SHININESS_SCALE) * mat.r * step(0.0, dot(n, l)) * shadow;
+        vec3 sky_light = sky_irradiance(n) * u_sun_illuminance + u_night_ambient * u_night * (0.6 + 0.4 * n.y);
+        vec3 ambient = albedo * sky_light * texture(t_ao, v_uv).r;
+        vec3 colour = ambient + albedo * u_light_color * ndl + u_light_color * spec;
+        // aerial perspective: the atmosphere between the camera and p, in km
+        float r = camera_radius();
+        vec3 trans;
+        vec3 inscatter;
+        if (u_aerial == 1)  // a branch, not ?:, which may run both sides
+            inscatter = aerial_lut(view_dir, dist * 1e-3, u_sun_dir, trans);
+        else
+            inscatter = integrate(vec3(0.0, r, 0.0), view_dir, dist * 1e-3, u_sun_dir,
+                                  AERIAL_STEPS, trans);
+        vec3 night_haze = u_night * vec3(0.0025, 0.0035, 0.008) * (1.0 - trans);
+        o_colour = vec4(colour * trans + inscatter * (PI * u_sun_illuminance) + night_haze, 1.0);
     }
-    vec3 n = normalize(n4.xyz);
-    vec3 albedo = pow(texture(t_albedo, v_uv).rgb, vec3(2.2));  // stored as sRGB
-    vec4 mat = texture(t_material, v_uv);
-    vec3 v = normalize(u_camera_pos - p);
-    vec3 h = normalize(l + v);
-    float dist = length(p - u_camera_pos);
-    float shadow = sunlight(p, n, l, dist) * cloud_shadow_of(cloud, l);
-    float ndl = max(dot(n, l), 0.0) * shadow;
-    float spec = pow(max(dot(n, h), 0.0), mat.g * GBUFFER_SHININESS_SCALE) * mat.r * step(0.0, dot(n, l)) * shadow;
-    vec3 sky_light = sky_irradiance(n) * u_sun_illuminance + u_night_ambient * u_night * (0.6 + 0.4 * n.y);
-    vec3 ambient = albedo * sky_light * texture(t_ao, v_uv).r;
-    vec3 colour = ambient + albedo * u_light_color * ndl + u_light_color * spec;
-    // aerial perspective: the atmosphere between the camera and p, in km
-    float r = camera_radius();
-    vec3 trans;
-    vec3 inscatter = u_aerial == 1
-        ? aerial_lut(view_dir, dist * 1e-3, u_sun_dir, trans)
-        : integrate(vec3(0.0, r, 0.0), view_dir, dist * 1e-3, u_sun_dir, AERIAL_STEPS, trans);
-    vec3 night_haze = u_night * vec3(0.0025, 0.0035, 0.008) * (1.0 - trans);
-    o_colour = vec4(colour * trans + inscatter * (PI * u_sun_illuminance) + night_haze, 1.0);
 }
