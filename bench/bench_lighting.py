@@ -2,14 +2,14 @@
 here), on the demo scene at 640x360, and how far each variant's picture is from the
 defaults'.
 
-Variants: the defaults (aerial perspective from the `sky.aerial` LUT, nine shadow taps),
-`sky.aerial=march` (integrated per pixel), `shadow.filter=report` (the report's 5x5 taps)
-and `shadow.filter=bilinear` (four bilinear compares). They alternate (A, B, C, D, A, ...)
-on one standing camera, each run the median of a few fenced frames after a frame that
-applies the setting; the figure is the median over runs. The `sky.aerial` LUT pass is
-timed in the frame that draws it (the first with the camera standing; later frames keep
-it). MAE: the mean absolute difference of the final 8-bit picture from the defaults',
-over the channels, in 1/255.
+Variants: the defaults (aerial perspective from the `sky.aerial` LUT, the report's 5x5
+shadow taps), `sky.aerial=march` (integrated per pixel) and `shadow.filter=bilinear`
+(four bilinear compares). They alternate (A, B, C, A, B, C, ...) on one standing camera,
+each run the median of a few fenced frames after a frame that applies the setting; the
+figure is the median over runs. The `sky.aerial` LUT pass is timed in the frame that
+draws it (the first with the camera standing; later frames keep it). MAE: the mean
+absolute difference of the final 8-bit picture from the defaults', over the channels,
+in 1/255.
 
     python bench/bench_lighting.py [--runs 5] [--frames 3] [--size 640x360] [--smoke]
 
@@ -30,10 +30,9 @@ from engine.gpu.context import create_headless_context
 from engine.gpu.timers import PassTimer
 from game.scene import build_app
 
-DEFAULTS = {"sky.aerial": "lut", "shadow.filter": "sparse"}
-VARIANTS = [("defaults (lut, sparse)", {}),
+DEFAULTS = {"sky.aerial": "lut", "shadow.filter": "report"}
+VARIANTS = [("defaults (lut, report)", {}),
             ("sky.aerial=march", {"sky.aerial": "march"}),
-            ("shadow.filter=report", {"shadow.filter": "report"}),
             ("shadow.filter=bilinear", {"shadow.filter": "bilinear"})]
 
 

@@ -29,7 +29,6 @@ from systems.sky import SKY_INPUTS, aerial_defines, lighting_uniforms
 __all__ = ["lighting", "cascade_uniforms"]
 
 SHADOW_BIAS_TEXELS = 1.5  # normal offset of the shadow lookup, in cascade texels
-SHADOW_FILTERS = ("report", "bilinear", "sparse")  # shadow.filter by u_shadow_filter
 
 
 def cascade_uniforms(cascades: list[Any]) -> dict[str, Any]:
@@ -56,8 +55,7 @@ def lighting(app: App) -> None:
     def prepare(gl: moderngl.Context) -> None:
         shader.append(FullscreenProgram(gl, "lighting/deferred.frag", aerial_defines()))
         app.on_close(shader[0].release)
-        for name, f in (("report", moderngl.NEAREST), ("sparse", moderngl.NEAREST),
-                         ("bilinear", moderngl.LINEAR)):
+        for name, f in (("report", moderngl.NEAREST), ("bilinear", moderngl.LINEAR)):
             samplers[name] = gl.sampler(filter=(f, f), compare_func="<=", repeat_x=False,
                                         repeat_y=False)
             app.on_close(samplers[name].release)
@@ -69,7 +67,7 @@ def lighting(app: App) -> None:
         prog = shader[0].program
         shadowed = ctx.has(SHADOW_MAP) and bool(frame.cascades)
         filt = shadow_settings.filter
-        uniforms = {"u_shadows": int(shadowed), "u_shadow_filter": SHADOW_FILTERS.index(filt),
+        uniforms = {"u_shadows": int(shadowed), "u_shadow_filter": int(filt == "bilinear"),
                     **lighting_uniforms(frame)}
         if shadowed:
             uniforms.update(cascade_uniforms(frame.cascades))

@@ -14,9 +14,9 @@ change what it casts (new plants streamed in) gives `version`, a callable return
 number that changes with its content; a change redraws the tiles (so does every hot reload,
 engine.hot_reload, for an edited caster's shader).
 
-The lighting pass picks one cascade per pixel, samples it with `shadow.filter` (3x3 texel
-tests spread over 5x5, the report's 5x5 tests, or four bilinear compares) and blends into
-the next cascade only across each split's band.
+The lighting pass picks one cascade per pixel, samples it with `shadow.filter` (the
+report's 5x5 texel taps, or four bilinear compares) and blends into the next cascade only
+across each split's band.
 """
 
 from __future__ import annotations
@@ -54,11 +54,10 @@ class ShadowSettings(SettingsGroup):
                                   range=(0.0, 30.0))
     plant_distance: float = setting(600.0, "cascades starting beyond this view distance get no "
                                     "plants, metres", range=(0.0, 5000.0))
-    filter: str = setting("sparse", "the lighting's filter of the cascades (report: the "
-                          "report's 5x5 texel tests; sparse: 3x3 tests 1.6 texels apart, as "
-                          "wide in fewer steps, a third of the cost; bilinear: 2x2 bilinear "
-                          "compares, a tent over 4x4 texels, smoother, but slower than the "
-                          "report's on llvmpipe)", choices=("report", "sparse", "bilinear"))
+    filter: str = setting("report", "the lighting's filter of the cascades (report: the "
+                          "report's 5x5 texel taps; bilinear: 2x2 bilinear compares, a tent "
+                          "over 4x4 texels, smoother, but slower than the report's on "
+                          "llvmpipe)", choices=("report", "bilinear"))
     cull: str = setting("none", "faces culled when terrain draws into the cascades (front: the "
                         "report's front-face culling; none: normal-offset bias only)",
                         choices=("none", "front"))

@@ -194,7 +194,7 @@ def test_a_wall_a_kilometre_away_casts_a_shadow(gl_ctx):
     assert dark[2000.0] > 40 and dark[350.0] == 0
 
 
-@pytest.mark.parametrize("filt", ["report", "sparse", "bilinear"])
+@pytest.mark.parametrize("filt", ["report", "bilinear"])
 def test_no_cascade_seam_on_a_flat_plane(gl_ctx, filt):
     flat = np.zeros((301, 301), np.float32)
     cam = Camera(position=(0.0, 30.0, 0.0), yaw=0.0, pitch=-0.08)
@@ -209,15 +209,14 @@ def test_both_shadow_filters_darken_the_same_ground(gl_ctx):
     heights, spacing = flat_wall(120.0)
     cam = Camera(position=(0.0, 60.0, 0.0), yaw=0.0, pitch=-0.35)
     masks = {}
-    for filt in ("report", "sparse", "bilinear"):
+    for filt in ("report", "bilinear"):
         ratio, geo = shadow_ratio(gl_ctx, heights, spacing, cam, tod=0.75 - 25 / 360,
                                   settings={"shadow.filter": filt})
         masks[filt] = (ratio < 0.6) & geo
-    differ = {f: float((masks["report"] ^ m).sum() / masks["report"].sum())
-              for f, m in masks.items()}
-    print(f"shadowed pixels: {({f: int(m.sum()) for f, m in masks.items()})}, differing "
-          f"from the report's {differ}")
-    assert masks["report"].sum() > 200 and max(differ.values()) < 0.1  # at the edges only
+    differ = float((masks["report"] ^ masks["bilinear"]).sum() / masks["report"].sum())
+    print(f"shadowed pixels: report {masks['report'].sum()}, bilinear "
+          f"{masks['bilinear'].sum()}, differing {differ:.3f}")
+    assert masks["report"].sum() > 200 and differ < 0.1  # they differ at the edges only
 
 
 def test_subtexel_camera_moves_keep_shadow_edges(gl_ctx):

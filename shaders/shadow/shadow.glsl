@@ -1,13 +1,11 @@
 // Cascaded shadows from one depth atlas: cascade i is tile i of SHADOW_CASCADES_MAX side by
 // side; each pixel picks its cascade once, filters inside the tile (the report's 5x5 texels,
-// 2x2 bilinear compares or 3x3 texels 1.6 apart), and blends into the next cascade only
-// across a split's band.
+// or 2x2 bilinear compares), and blends into the next cascade only across a split's band.
 // The atlas is sampled through a comparing sampler (systems/lighting.py): nearest for the
 // report's filter, so each tap is one texel's test, linear for the bilinear one.
 uniform sampler2DShadow t_shadow_map;
 uniform int u_shadows;                       // 0: no shadows this frame
-uniform int u_shadow_filter;                 // 0: the report's 5x5 taps, 1: 2x2 bilinear
-                                             // compares, 2: 3x3 taps 1.6 texels apart
+uniform int u_shadow_filter;                 // 0: the report's 5x5 taps, 1: 2x2 bilinear compares
 uniform int u_cascade_count;
 uniform mat4 u_cascade_matrix[SHADOW_CASCADES_MAX];
 uniform float u_cascade_far[SHADOW_CASCADES_MAX];   // view distance where cascade i ends
@@ -43,16 +41,6 @@ float cascade_lit(int i, vec3 p, vec3 n, vec3 l) {
                 lit += texture(t_shadow_map, vec3((q.x + float(i)) / tiles, q.y, z));
             }
         return lit * 0.25;
-    }
-    if (u_shadow_filter == 2) {
-        // nine texel tests spread over the report's 5x5 (a reach of 1.6 texels, within the
-        // bias's 2): about as soft, in 10 steps instead of 26, for a third of the taps
-        for (int a = -1; a <= 1; ++a)
-            for (int b = -1; b <= 1; ++b) {
-                vec2 q = uv + vec2(a, b) * (1.6 * texel);
-                lit += texture(t_shadow_map, vec3((q.x + float(i)) / tiles, q.y, z));
-            }
-        return lit / 9.0;
     }
     for (int a = -2; a <= 2; ++a)
         for (int b = -2; b <= 2; ++b) {
