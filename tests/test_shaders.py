@@ -49,10 +49,11 @@ def test_compile_error_names_included_file_and_line(gl_ctx, tmp_path):
 def test_every_shipped_shader_compiles(gl_ctx):
     from engine.gpu.fullscreen import FullscreenProgram
     from engine.terrain.clipmap.splat import material_defines
-    from systems.sky import aerial_defines
+    from systems.sky import IRRADIANCE_MAP_SIZE, aerial_defines
 
     # the constants features inject themselves (the shared layouts come from the loader)
-    defines = {"ARRAY": 0, **material_defines(), **aerial_defines()}
+    defines = {"ARRAY": 0, "IRRADIANCE_MAP_SIZE": IRRADIANCE_MAP_SIZE, **material_defines(),
+               **aerial_defines()}
     for frag in sorted(SHADERS.rglob("*.frag")):
         rel = frag.relative_to(SHADERS).as_posix()
         vert = frag.with_suffix(".vert")
