@@ -31,13 +31,19 @@ def test_a_draw_counts_its_instances_triangles_and_a_program_change(gl_ctx):
     buf = gl_ctx.buffer(np.zeros(12, np.float32).tobytes())  # six vertices: two triangles
     a, b = gl_ctx.vertex_array(one, [(buf, "2f", "a")]), gl_ctx.vertex_array(two, [(buf, "2f", "a")])
     before = COUNTER.totals.copy()
-    for vao, instances in ((a, -1), (a, 5), (b, -1), (a, 1)):
-        note_draw(vao, instances=instances)
-    got = COUNTER.totals.minus(before)
-    assert (got.draws, got.instances, got.triangles) == (4, 1 + 5 + 1 + 1, 2 * 8)
-    assert got.program_binds in (3, 4)  # a, b, a (and a again if something drew in between)
-    note_draw(a, moderngl.TRIANGLE_STRIP, vertices=4)
-    assert COUNTER.totals.minus(before).triangles == 16 + 2
+    note_draw(a)  # uncounted: no frame is being profiled
+    assert COUNTER.totals.minus(before).draws == 0
+    COUNTER.enabled = True  # as the graph sets it for a profiled frame
+    try:
+        for vao, instances in ((a, -1), (a, 5), (b, -1), (a, 1)):
+            note_draw(vao, instances=instances)
+        got = COUNTER.totals.minus(before)
+        assert (got.draws, got.instances, got.triangles) == (4, 1 + 5 + 1 + 1, 2 * 8)
+        assert got.program_binds in (3, 4)  # a, b, a (and a again if something drew in between)
+        note_draw(a, moderngl.TRIANGLE_STRIP, vertices=4)
+        assert COUNTER.totals.minus(before).triangles == 16 + 2
+    finally:
+        COUNTER.enabled = False
     for obj in (a, b, buf, one, two):
         obj.release()
 

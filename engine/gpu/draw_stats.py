@@ -11,8 +11,9 @@ The engine reaches the driver through few entry points, and each reports here:
 - the frame graph reports a state change (`note_state`) for each framebuffer bind and each
   pass whose depth, cull, blend or wireframe state differs from the pass before.
 
-The counts only grow (`COUNTER.totals`); the graph takes the difference around each pass for
-the profiler, and a frame's totals are the difference between two frames. A mod that makes
+The counts only grow (`COUNTER.totals`) while `COUNTER.enabled`, which the graph sets for
+the frames it executes with the profiler on: it takes the difference around each pass for
+the profiler. Otherwise nobody reads them, and the entry points return at once. A mod that makes
 its own moderngl vertex arrays (not through `load_program`) draws uncounted.
 """
 
@@ -79,6 +80,7 @@ class DrawCounter:
 
     def __init__(self) -> None:
         self.totals = DrawCounts()
+        self.enabled = False  # count only while someone reads the counts (the profiler)
         self._program: int | None = None
 
     def draw(self, program: int, mode: int, vertices: int, instances: int) -> None:
@@ -99,15 +101,19 @@ COUNTER = DrawCounter()  # one process draws through one context at a time
 def note_draw(vao: moderngl.VertexArray, mode: int | None = None, vertices: int = -1,
               instances: int = -1) -> None:
     """Count a `vao.render(mode, vertices=..., instances=...)` call (before or after making it)."""
+    if not COUNTER.enabled:
+        return
     COUNTER.draw(vao.program.glo, vao.mode if mode is None else mode,
                  vao.vertices if vertices < 0 else vertices, instances)
 
 
 def note_textures(n: int = 1) -> None:
     """Count `n` texture binds."""
-    COUNTER.totals.texture_binds += n
+    if COUNTER.enabled:
+        COUNTER.totals.texture_binds += n
 
 
 def note_state(n: int = 1) -> None:
     """Count `n` changes of pipeline state (a framebuffer bind, a pass's fixed-function state)."""
-    COUNTER.totals.state_changes += n
+    if COUNTER.enabled:
+        COUNTER.totals.state_changes += n

@@ -196,6 +196,15 @@ class GraphRuntime:
         """
         counting = profiler is not None and profiler.enabled
         self._bound = (None, None)  # what the frame before left bound is not known here
+        COUNTER.enabled = counting  # the draw entry points count only for a profiled frame
+        try:
+            self._execute(frame, profiler, timer, on_error, counting)
+        finally:
+            COUNTER.enabled = False
+
+    def _execute(self, frame: FrameData | None, profiler: Profiler | None,
+                 timer: PassTimer | None,
+                 on_error: Callable[[PassDecl, Exception], None] | None, counting: bool) -> None:
         for p in self.compiled.passes:
             if timer:
                 timer.begin(p.name)
