@@ -92,7 +92,7 @@ def resolve_mods(mods: Any, allow: bool, supplied: Sequence[str | Path] = ()) ->
     return out
 
 
-MAX_COORDINATE = 1e6  # metres, as the CLI's --pos and --look-at
+MAX_COORDINATE = 1e6  # metres (--pos, --look-at): a world of 1,048,577 vertices at 1 m and more
 
 # key -> (type, lo, hi); None bounds mean any value of the type
 _CONFIG_RANGES: dict[str, tuple[type | tuple[type, ...], float | None, float | None]] = {

@@ -24,6 +24,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from engine.gpu.context import SOFTWARE_RENDERERS as MESA_SOFTWARE_RENDERERS
 from engine.settings import SettingsError, SettingsGroup, SettingValue, setting
 
 if TYPE_CHECKING:
@@ -50,9 +51,10 @@ PRESETS: dict[str, dict[str, SettingValue]] = {
         "god_rays.enabled": True,
     },
 }
+PRESET_KEYS = sorted({k for p in PRESETS.values() for k in p})  # what a switch resets
 HEADLESS_PRESET = "high"  # offline frames: quality matters more than speed
-SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "lavapipe", "swiftshader",
-                      "microsoft basic render")
+# Mesa's CPU rasterizers, and two that run elsewhere (Chrome's, Windows')
+SOFTWARE_RENDERERS = (*MESA_SOFTWARE_RENDERERS, "swiftshader", "microsoft basic render")
 
 
 @dataclass
@@ -93,14 +95,8 @@ def graphics(app: App, user: Mapping[str, object]) -> None:
     def switched(key: str, value: SettingValue) -> None:
         if key != "graphics.preset":
             return
-        keys = sorted({k for p in PRESETS.values() for k in p})
-        known = set(app.settings.keys())
+        defaults = {i.key: i.default for i in app.settings.describe()}
         new = PRESETS[str(value)]
-        app.settings.set_many({k: new.get(k, _default(app, k)) for k in keys if k in known})
+        app.settings.set_many({k: new.get(k, defaults[k]) for k in PRESET_KEYS if k in defaults})
 
     app.settings.listeners.append(switched)
-
-
-def _default(app: App, key: str) -> SettingValue:
-    """The default value of setting `key`."""
-    return next(i.default for i in app.settings.describe() if i.key == key)

@@ -13,7 +13,10 @@ import moderngl
 
 from engine.errors import DeviceUnavailable
 
-__all__ = ["create_headless_context", "has_display", "GL_REQUIRE"]
+__all__ = ["create_headless_context", "has_display", "GL_REQUIRE", "SOFTWARE_RENDERERS"]
+
+# GL_RENDERER names of Mesa's CPU rasterizers (lower case): no GPU behind the context
+SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "lavapipe")
 
 GL_REQUIRE = 330
 

@@ -13,16 +13,12 @@ from typing import Any
 
 import moderngl
 
+from engine.gpu.context import SOFTWARE_RENDERERS
 from engine.profiler import Profiler
 
 __all__ = ["detect_timer_mode", "choose_timer_mode", "PassTimer", "SOFTWARE_RENDERERS"]
 
 _GARBAGE = {0, 0xFFFFFFFF, 0xFFFFFFFFFFFFFFFF}
-
-
-# CPU rasterizers: their time queries measure nothing useful, and on a loaded machine
-# their answers can look plausible by chance, so they are decided by name.
-SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "lavapipe")
 
 
 def detect_timer_mode(gl: moderngl.Context, repeats: int = 3) -> str:
@@ -32,6 +28,8 @@ def detect_timer_mode(gl: moderngl.Context, repeats: int = 3) -> str:
     are timed both ways and `choose_timer_mode` judges them.
     """
     renderer = str(gl.info.get("GL_RENDERER", "")).lower()
+    # a CPU rasterizer's time queries measure nothing useful, and on a loaded machine its
+    # answers can look plausible by chance: decided by name
     if any(name in renderer for name in SOFTWARE_RENDERERS):
         return "fenced-cpu"
     try:

@@ -20,6 +20,7 @@ from pathlib import Path
 
 from engine.errors import TerraError
 from engine.numbers import parse_float, parse_int
+from engine.replay_checks import MAX_COORDINATE
 
 __all__ = ["int_in", "float_in", "seed", "input_file", "output_file", "output_dir",
            "available_memory", "require_memory", "require_disk", "scheduler_address",
@@ -63,7 +64,6 @@ def float_in(lo: float, hi: float) -> Callable[[str], float]:
 
 
 seed = int_in(0, MAX_SEED)
-MAX_COORDINATE = 1e6  # metres: a world of 1,048,577 vertices at 1 m spacing and then some
 
 
 def point3(text: str) -> tuple[float, float, float]:

@@ -303,6 +303,7 @@ def _render(args: argparse.Namespace, rec: Recording, mods: list[Path]) -> int:
     from engine.progress import progress_bar
     from engine.replay import hash_mismatch
     from game.cameras import NamedCameras
+    from game.commands.render import video_rate
     from game.headless import FrameWriter
     from game.scene import build_app
 
@@ -323,7 +324,7 @@ def _render(args: argparse.Namespace, rec: Recording, mods: list[Path]) -> int:
             pose = cameras.get(args.camera)
         app.resources[InputSource] = RecordedInput(rec.events)
         app.start()
-        fps = app.clock.rate_hz / args.every
+        fps = video_rate(app.clock.rate_hz, args.every)
         frames = (last + 1) // args.every + (1 if (last + 1) % args.every else 0)
         with FrameWriter(args.out, fps) as writer, \
                 progress_bar(frames, "replay", "frame") as bar:
