@@ -259,18 +259,14 @@ class Profiler:
             colours = {**span_colours([k for k in names if k != OTHER]), OTHER: (190, 190, 190)}
             top = max(sum(parts.values()) for parts in grouped.values()) or 1.0
             draw_frame_bars(draw, grouped, names, colours, top, box, title)
-            draw_legend(draw, [span_label(k, len(per_frame_keys(per_frame)) - len(names) + 1)
-                               for k in names], [colours[k] for k in names],
-                        (width, i * panel_h), panel_h)
+            spans = {k for parts in per_frame.values() for k in parts}
+            others = len(spans) - len(names) + 1  # what `other` holds, when it is drawn
+            draw_legend(draw, [span_label(k, others) for k in names],
+                        [colours[k] for k in names], (width, i * panel_h), panel_h)
         img.save(path)
 
 
 OTHER = ("", "other")  # the spans a chart groups together
-
-
-def per_frame_keys(per_frame: dict[int, dict[tuple[str, str], float]]) -> set[tuple[str, str]]:
-    """Every (category, name) that occurs in some frame."""
-    return {k for parts in per_frame.values() for k in parts}
 
 
 def group_small(per_frame: dict[int, dict[tuple[str, str], float]], keep: int
