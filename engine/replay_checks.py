@@ -67,7 +67,9 @@ def resolve_mods(mods: Any, allow: bool, supplied: Sequence[str | Path] = ()) ->
     """The mod files to load for a replay's recorded `mods`, after every check passed.
 
     Without `allow`, a replay that names mods is refused. A mod is looked up first among
-    `supplied` files of the same name, then at its recorded path; its SHA-256 must match.
+    `supplied` files of the same name, then at its recorded path; the file's name must be
+    the recorded name (a recording cannot pass another file off under a harmless name) and
+    its SHA-256 must match.
     """
     entries = _entries(mods)
     if not entries:
@@ -84,6 +86,11 @@ def resolve_mods(mods: Any, allow: bool, supplied: Sequence[str | Path] = ()) ->
         if path is None or not path.is_file():
             raise ReplayModError(f"mod {e['name']!r}: file {path} not found; give it with "
                                  "--mod FILE")
+        if path.stem != e["name"]:
+            # the name is half of the identity: a recording cannot label another file
+            raise ReplayModError(f"mod {e['name']!r}: the recorded path {path} is a file "
+                                 f"named {path.name!r}, not {e['name']}.py; refusing to load "
+                                 "it (give the mod with --mod FILE)")
         got = mod_digest(path)
         if got != e["sha256"]:
             raise ReplayModError(f"mod {e['name']!r}: {path} has SHA-256 {got[:12]}..., the "

@@ -139,3 +139,33 @@ def test_ctrl_c_during_record_still_writes_a_replay_that_verifies(tmp_path, caps
     assert rec.ticks == 50 and not rec.modified
     assert main(["replay", str(out), "--verify", "--allow-mods"]) == 0
     assert "50 hash checks match" in capsys.readouterr().out
+
+
+def test_a_recorded_name_cannot_label_another_file(recorded, tmp_path, capsys):
+    """The recorded name and hash identify a mod together: a recording that names a harmless
+    mod but points at another file (with that file's hash) is refused, and nothing runs."""
+    out, mod, marker = recorded
+    evil = tmp_path / "elsewhere.py"
+    evil.write_text(MOD.format(marker=str(marker)) + "\n# another file\n")
+    text = out.read_text()
+    head, _, rest = text.partition("\nconfig ")
+    config_line, _, tail = rest.partition("\n")
+    config = json.loads(config_line)
+    config["mods"] = [{"name": "harmless_lighting", "path": str(evil.resolve()),
+                       "sha256": __import__("engine.replay_checks").replay_checks.mod_digest(evil)}]
+    forged = tmp_path / "forged.replay"
+    forged.write_text(f"{head}\nconfig {json.dumps(config)}\n{tail}")
+    capsys.readouterr()
+    assert main(["replay", str(forged), "--verify", "--allow-mods"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("terra replay: error:") and err.count("\n") == 1
+    assert "harmless_lighting" in err and "elsewhere.py" in err
+    assert not marker.exists()
+
+
+def test_allow_mods_names_the_files_it_loads(recorded, capsys):
+    out, mod, marker = recorded
+    capsys.readouterr()
+    assert main(["replay", str(out), "--verify", "--allow-mods"]) == 0
+    err = capsys.readouterr().err
+    assert f"loading mod marker_mod from {mod}" in err and "matches the recording" in err

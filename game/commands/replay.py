@@ -175,7 +175,7 @@ def run_replay(args: argparse.Namespace) -> int:
     from engine.machine import engine_version, machine_difference, this_machine
     from engine.progress import progress_bar
     from engine.replay import Recording, verify
-    from engine.replay_checks import resolve_mods
+    from engine.replay_checks import mod_digest, resolve_mods
 
     input_file(args.file, "replay")
     for mod in args.mod:
@@ -199,6 +199,9 @@ def run_replay(args: argparse.Namespace) -> int:
         print(f"terra replay: note: {args.file}: the recorded setting {key} is ignored (the "
               "mod watchdog's settings are never taken from a recording)", file=sys.stderr)
     mods = resolve_mods(rec.config.get("mods", []), args.allow_mods, args.mod)
+    for path in mods:  # the user allowed code to run: say exactly which files
+        print(f"terra replay: note: loading mod {path.stem} from {path} (SHA-256 "
+              f"{mod_digest(path)[:12]}... matches the recording)", file=sys.stderr)
     if args.out is not None or args.to is not None:
         status = _render(args, rec, mods) if args.out is not None else _seek(args, rec, mods)
         if rec.modified:  # after the run: an error stays the one line it prints
