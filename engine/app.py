@@ -46,6 +46,7 @@ from engine.gpu.framegraph import CompiledGraph, FrameGraph, PassDecl
 from engine.gpu.graph_runtime import GraphRuntime
 from engine.gpu.pass_context import PassContext
 from engine.gpu.resources import FrameGraphError
+from engine.gpu.resources import scene_size as scaled_size
 from engine.gpu.timers import PassTimer
 from engine.hot_reload import HotReload, Reloadable, Signature, collecting, signature
 from engine.mods import LOAD_BUDGET_FACTOR, ModFailure, ModReport, ReloadFailed, mod_call
@@ -477,6 +478,11 @@ class App:
             self._graph_dirty = False
             if self.gl is None or not self.started or self._prepare_passes(compiled):
                 return compiled
+
+    @property
+    def scene_size(self) -> tuple[int, int]:
+        """The size the scene draws at: the output's times `graph.render_scale`."""
+        return scaled_size(self.output_size, self.graph.render_scale)
 
     def resize(self, size: tuple[int, int]) -> None:
         """Reallocate the graph's targets for a new output size."""

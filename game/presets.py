@@ -1,8 +1,9 @@
 """Quality presets: named sets of settings, chosen with `--preset` (`graphics.preset`).
 
-- `low`: for software rasterizers and weak GPUs: two smaller shadow cascades that reach less
-  far, plants as impostor cards from 80 m and without shadows beyond 150 m, the fluid
-  buffers at half resolution, no SSAO, bloom or god rays;
+- `low`: for software rasterizers and weak GPUs: the scene drawn at half the output's
+  resolution and scaled up by the tone mapping (the HUD and menu stay sharp), two smaller
+  shadow cascades that reach less far, plants as impostor cards from 80 m and without
+  shadows beyond 150 m, no SSAO, bloom or god rays;
 - `medium`: every feature setting at its default (the engine's own defaults);
 - `high`: the better methods switched on: ground-truth AO, the energy-conserving bloom
   pyramid, god rays (plants stay meshes to 220 m: on a CPU rasterizer meshes to 400 m
@@ -30,14 +31,14 @@ from engine.settings import SettingsError, SettingsGroup, SettingValue, setting
 if TYPE_CHECKING:
     from engine.app import App
 
-__all__ = ["PRESETS", "GraphicsSettings", "preset_settings", "choose_preset", "graphics",
-           "HEADLESS_PRESET", "SOFTWARE_RENDERERS"]
+__all__ = ["PRESETS", "PRESET_SCENE", "GraphicsSettings", "scene_options", "preset_settings",
+           "choose_preset", "graphics", "HEADLESS_PRESET", "SOFTWARE_RENDERERS"]
 
 PRESETS: dict[str, dict[str, SettingValue]] = {
     "low": {
         "shadow.cascades": 2, "shadow.resolution": 512, "shadow.distance": 1000.0,
         "shadow.plant_distance": 150.0, "vegetation.impostor_distance": 80.0,
-        "water.resolution": "half", "ssao.enabled": False, "bloom.enabled": False,
+        "graphics.render_scale": 0.5, "ssao.enabled": False, "bloom.enabled": False,
         "god_rays.enabled": False,
     },
     "medium": {},
@@ -52,6 +53,11 @@ PRESETS: dict[str, dict[str, SettingValue]] = {
     },
 }
 PRESET_KEYS = sorted({k for p in PRESETS.values() for k in p})  # what a switch resets
+# Scene options (game.scene.DEFAULT_CONFIG) a preset chooses when the app is built, under
+# the config's own: `low` draws the terrain with half the clipmap's vertices a side and one
+# level more (the same reach, 0.3x the triangles; on llvmpipe the clipmap pass is bound by
+# its vertices, not its pixels). A switch while the app runs keeps the clipmap it built.
+PRESET_SCENE: dict[str, dict[str, object]] = {"low": {"clipmap_n": 63, "clipmap_levels": 6}}
 HEADLESS_PRESET = "high"  # offline frames: quality matters more than speed
 # Mesa's CPU rasterizers, and two that run elsewhere (Chrome's, Windows')
 SOFTWARE_RENDERERS = (*MESA_SOFTWARE_RENDERERS, "swiftshader", "microsoft basic render")
@@ -65,6 +71,9 @@ class GraphicsSettings(SettingsGroup):
     preset: str = setting("medium", "quality preset: low (software renderers), medium (the "
                           "defaults), high (better methods on), report (the report's methods)",
                           choices=tuple(PRESETS))
+    render_scale: float = setting(1.0, "the scene's resolution over the output's; the tone "
+                                  "mapping scales it up (the HUD and menu stay sharp)",
+                                  range=(0.25, 1.0))
 
 
 def preset_settings(name: str) -> dict[str, SettingValue]:
@@ -72,6 +81,15 @@ def preset_settings(name: str) -> dict[str, SettingValue]:
     if name not in PRESETS:
         raise SettingsError(f"unknown preset {name!r} (presets: {', '.join(PRESETS)})")
     return dict(PRESETS[name])
+
+
+def scene_options(config: Mapping[str, object]) -> dict[str, object]:
+    """The scene options the preset of `config` (its `settings`' graphics.preset) chooses,
+    less those the config sets itself."""
+    settings = config.get("settings")
+    chosen = settings.get("graphics.preset") if isinstance(settings, Mapping) else None
+    name = str(chosen if chosen is not None else GraphicsSettings.preset).strip()
+    return {k: v for k, v in PRESET_SCENE.get(name, {}).items() if k not in config}
 
 
 def choose_preset(renderer: str) -> tuple[str, str]:
@@ -86,13 +104,16 @@ def graphics(app: App, user: Mapping[str, object]) -> None:
     """Register `graphics.preset` and apply its preset under the `user` settings; later
     changes of the preset (the menu) apply the new one whole."""
     chosen = user.get("graphics.preset", GraphicsSettings.preset)
-    app.settings.add(GraphicsSettings)
+    group = app.settings.add(GraphicsSettings)
     name = str(chosen).strip()
     values = preset_settings(name)
     app.settings.set("graphics.preset", name)
     app.settings.override({**values, **{k: v for k, v in user.items() if k != "graphics.preset"}})
+    app.graph.render_scale = group.render_scale
 
     def switched(key: str, value: SettingValue) -> None:
+        if key == "graphics.render_scale":
+            app.graph.render_scale = float(value)  # the change recompiles the graph
         if key != "graphics.preset":
             return
         defaults = {i.key: i.default for i in app.settings.describe()}

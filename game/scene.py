@@ -31,7 +31,7 @@ from engine.world.store import WorldStore
 from game.cameras import CameraTour, NamedCameras, named_cameras, place_camera
 from game.commands._checks import require_memory
 from game.input_scripts import get_script
-from game.presets import graphics
+from game.presets import graphics, scene_options
 from game.river_water import RiverCourse, add_river_water, focus_of
 from game.vegetation import vegetation
 from game.world import demo_world_path
@@ -219,6 +219,7 @@ def build_app(seed: int = 0, config: Mapping[str, object] | None = None,
     """Make the demo App: core, scene, mods; input from `script` (None: no source); with
     `strict_mods` a failing mod raises `ModFailure` instead of being dropped."""
     cfg = dict(DEFAULT_CONFIG)
+    cfg.update(scene_options(config or {}))  # recorded with the rest, so replays match
     cfg.update(config or {})
     app = App(seed=seed, config=cfg, gl=gl, output_size=size, profile=profile,
               strict_mods=strict_mods)

@@ -24,6 +24,7 @@ from engine.gpu.fullscreen import FullscreenProgram
 from engine.gpu.handles import HDR, LDR
 from engine.gpu.pass_context import PassContext
 from engine.gpu.resources import (
+    OUTPUT,
     Handle,
     HdrSlot,
     PassState,
@@ -158,7 +159,8 @@ def tonemap(app: App) -> None:
         return run
 
     exposure_read = Read("exposure", optional=True, default=(0.0, 0.0, 0.0, 0.0))
-    ldr = Target(LDR.name, "rgba8", clear=None)
+    # at the output's size: a scene drawn smaller (graphics.render_scale) is scaled up here
+    ldr = Target(LDR.name, "rgba8", Relative(1.0, of=OUTPUT), clear=None)
     app.graph.add_pass("tonemap", draw("aces"), stage=Stage.TONEMAP, prepare=prepare,
                        reads=(HDR, exposure_read), feature="tonemap:aces",
                        writes=(ldr,))

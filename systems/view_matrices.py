@@ -41,7 +41,7 @@ class ViewSystem(System):
         camera = cams[0][1]
         suns = esper.get_component(Sun)
         sun = suns[0][1] if suns else None
-        frame = frame_data(camera, sun, app.output_size, app.clock.time)
+        frame = frame_data(camera, sun, app.scene_size, app.clock.time)
         sky = app.resources.get(SkySettings)
         if sky is not None:  # without a sun entity: a default one standing still
             frame.light_dir, frame.light_color, frame.sky = sky_light(

@@ -258,10 +258,11 @@ def fluid(app: App) -> None:
 
 
 def _fluid_size(app: App, s: WaterSettings) -> Any:
-    """The fluid buffers' size: hdr's, or half of it (`water.resolution`), read at compile."""
+    """The fluid buffers' size: the scene's, or half of it (`water.resolution`), read at
+    compile."""
 
     def size() -> tuple[int, int]:
-        w, h = app.output_size
+        w, h = app.scene_size
         k = 2 if s.resolution == "half" else 1
         return max(1, w // k), max(1, h // k)
 

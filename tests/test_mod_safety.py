@@ -2,8 +2,10 @@
 calls that had no budget, threads that never end, `SystemExit` and friends, writes that
 break the camera or the sun, and attempts to lower the watchdog's limits.
 
-The cases that used to hang run as subprocesses with a generous timeout; each prints its
-elapsed time (`pytest -s`), never asserted: the watchdog's hard limit is 1 s here."""
+The cases that used to hang run as subprocesses. The watchdog's hard limit is 1 s here
+(`mods.hard_limit_s`, its floor); the mod notes the moment its loop starts (and, where the
+loop is interrupted, ends) in a file, and each case asserts that the loop ended, or the
+process did, at most 2x the hard limit after it began (`pytest -s` prints the figures)."""
 
 from __future__ import annotations
 
@@ -22,11 +24,12 @@ from engine.components import Camera, Sun
 from engine.mods import mod_limits
 from engine.settings import SettingsError
 from engine.watchdog import HARD_FLOOR_S, Limits
-from game.cli import main
+from game.cli import MOD_THREADS_WAIT_S, main
 from game.scene import build_app
 
 ROOT = Path(__file__).resolve().parents[1]
-LIMITS = ("--set", "mods.budget_ms=50", "--set", "mods.hard_limit_s=1")
+HARD_LIMIT_S = 1.0  # the watchdog's hard limit in these runs (its floor)
+LIMITS = ("--set", "mods.budget_ms=50", "--set", f"mods.hard_limit_s={HARD_LIMIT_S:g}")
 
 MOD = """
 import math, os, signal, sys, threading, time
@@ -41,7 +44,13 @@ from engine.gpu.resources import Stage, Target
 from engine.schedule import Phase, System
 
 
+def mark(what):
+    with open(os.environ["TERRA_TEST_MARKS"], "a") as f:
+        f.write("%s %r\\n" % (what, time.time()))
+
+
 def swallow():
+    mark("start")
     while True:
         try:
             while True:
@@ -51,8 +60,12 @@ def swallow():
 
 
 def spin():
-    while True:
-        pass
+    mark("start")
+    try:
+        while True:
+            pass
+    finally:
+        mark("end")
 
 
 class Hostile(System):
@@ -103,25 +116,40 @@ def _mod(tmp_path: Path, name: str = "hostile", **parts: str) -> Path:
     return path
 
 
-def _terra(*args: str, timeout: float = 120) -> tuple[subprocess.CompletedProcess[str], float]:
+MARKS = "marks.txt"  # beside the mod: where it notes when its loop starts and ends
+
+
+def _terra(*args: str, timeout: float = 120, marks: Path | None = None
+           ) -> tuple[subprocess.CompletedProcess[str], float]:
     start = time.perf_counter()
+    env = {**os.environ, "TERRA_TEST_MARKS": str(marks or os.devnull)}
     res = subprocess.run([sys.executable, "-m", "game.cli", *args], capture_output=True,
-                         text=True, timeout=timeout, cwd=ROOT)
+                         text=True, timeout=timeout, cwd=ROOT, env=env)
     elapsed = time.perf_counter() - start
     print(f"terra {args[0]}: exit {res.returncode} after {elapsed:.1f} s")
     return res, elapsed
 
 
+def _loop_seconds(marks: Path, until: float | None = None) -> float:
+    """Seconds from the mod's first loop start to its end mark (or to `until`)."""
+    seen = dict(line.split() for line in marks.read_text().splitlines())
+    end = float(seen["end"]) if until is None else until
+    took = end - float(seen["start"])
+    print(f"the mod's loop ended after {took:.2f} s (hard limit {HARD_LIMIT_S:g} s)")
+    return took
+
+
 def _render(tmp_path: Path, mod: Path, *extra: str) -> tuple[subprocess.CompletedProcess[str], float]:
     return _terra("render", "--scene", "mesh", "--size", "32x18", "--frames", "2",
                   "--ticks-per-frame", "1", "--script", "idle", "--no-entry-point-mods",
-                  "--mod", str(mod), "--out", str(tmp_path / "out"), *LIMITS, *extra)
+                  "--mod", str(mod), "--out", str(tmp_path / "out"), *LIMITS, *extra,
+                  marks=tmp_path / MARKS)
 
 
 def _record(tmp_path: Path, mod: Path, *extra: str) -> tuple[subprocess.CompletedProcess[str], float]:
     return _terra("record", "--ticks", "2", "--scene", "mesh", "--input-script", "idle",
                   "--no-entry-point-mods", "--mod", str(mod), "--out", str(tmp_path / "r.replay"),
-                  *LIMITS, *extra)
+                  *LIMITS, *extra, marks=tmp_path / MARKS)
 
 
 def _mod_lines(res: subprocess.CompletedProcess[str]) -> list[str]:
@@ -144,7 +172,9 @@ HUNG = [
 def test_a_mod_swallowing_every_interrupt_ends_the_process(tmp_path, command, parts, call):
     mod = _mod(tmp_path, **parts)
     res, _ = (_render if command == "render" else _record)(tmp_path, mod)
+    exited = time.time()
     assert res.returncode == 3, res.stderr
+    assert _loop_seconds(tmp_path / MARKS, until=exited) <= 2 * HARD_LIMIT_S
     (line,) = _mod_lines(res)
     assert line.startswith(f"terra: mod 'hostile' did not stop: {call} still running after ")
     assert "hard limit of 1 s" in line and f"{mod}:" in line  # the stack names the mod's file
@@ -153,9 +183,13 @@ def test_a_mod_swallowing_every_interrupt_ends_the_process(tmp_path, command, pa
 
 def test_a_thread_a_mod_leaves_running_does_not_keep_the_process_alive(tmp_path):
     mod = _mod(tmp_path, setup="threading.Thread(target=lambda: time.sleep(3600), "
-                               "name='forever').start()")
+                               "name='forever').start()", teardown="mark('start')")
     res, _ = _render(tmp_path, mod)
+    exited = time.time()
     assert res.returncode == 3, res.stderr
+    # the process waits MOD_THREADS_WAIT_S (2 s: twice the hard limit's floor, under the
+    # default's 5 s) for the thread, then ends without it
+    assert _loop_seconds(tmp_path / MARKS, until=exited) <= MOD_THREADS_WAIT_S + HARD_LIMIT_S
     assert _mod_lines(res) == ["terra: mod 'hostile' left thread 'forever' running (started in "
                                "setup of 'hostile'); exiting without it"]
     assert len(list((tmp_path / "out").glob("*.png"))) == 2  # the render itself finished
@@ -185,6 +219,7 @@ def test_a_loop_that_escapes_the_alarm_is_still_interrupted(tmp_path, command, p
     mod = _mod(tmp_path, **parts)
     res, _ = (_render if command == "render" else _record)(tmp_path, mod)
     assert res.returncode == 0, res.stderr
+    assert _loop_seconds(tmp_path / MARKS) <= 2 * HARD_LIMIT_S
     (line,) = _mod_lines(res)
     assert line.startswith(f"terra: mod 'hostile' failed at {stage}: BudgetExceeded: ")
     assert "ms budget" in line and "Traceback" not in res.stderr
@@ -193,6 +228,7 @@ def test_a_loop_that_escapes_the_alarm_is_still_interrupted(tmp_path, command, p
 def test_a_loop_in_teardown_is_interrupted_and_reported(tmp_path):
     res, _ = _render(tmp_path, _mod(tmp_path, teardown="spin()"))
     assert res.returncode == 0, res.stderr
+    assert _loop_seconds(tmp_path / MARKS) <= 2 * HARD_LIMIT_S
     (line,) = _mod_lines(res)
     assert line.startswith("terra: mod 'hostile' failed at teardown of 'hostile': BudgetExceeded")
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 
+import esper
 import numpy as np
 import pytest
 
@@ -104,3 +105,65 @@ def test_headless_render_uses_high_unless_told(tmp_path, monkeypatch):
         assert main(["render", "--scene", "mesh", "--frames", "1", "--size", "32x18",
                      "--no-entry-point-mods", "--out", str(tmp_path / "f.png"), *extra]) == 0
     assert seen == ["high", "low"]
+
+
+def test_the_scene_follows_the_render_scale_and_the_tone_mapped_image_the_output():
+    app = build_app(size=(640, 360), use_entry_points=False,
+                    config={"settings": {"graphics.render_scale": 0.5}})
+    compiled = app.compile_graph()
+    sizes = {n: r.size for n, r in compiled.resources.items()}
+    assert app.scene_size == (320, 180) and compiled.scene_size == (320, 180)
+    for name in ("albedo", "normal", "depth", "hdr", "fluid_depth"):
+        assert sizes[name] == (320, 180), name
+    assert sizes["ldr"] == (640, 360) and compiled.output_size == (640, 360)
+    assert "the scene at 320x180" in compiled.describe().splitlines()[0]
+    app.settings.set("graphics.render_scale", 1.0)  # the menu, or a preset switch
+    assert app.compile_graph().resources["hdr"].size == (640, 360)
+    app.settings.set("graphics.preset", "low")
+    assert app.compile_graph().resources["hdr"].size == (320, 180)
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("operator", ["aces", "report"])
+def test_a_scene_drawn_at_half_resolution_fills_the_whole_output(gl_ctx, operator):
+    """Scaled up once by the tone mapping: the whole view at the output's size, close to
+    the full-resolution frame (a tone mapping that read its input by window pixel would
+    show the scene's corner, a quarter of the view, blown up)."""
+    frames = {}
+    for scale in (1.0, 0.5):
+        app = build_app(gl=gl_ctx, size=(96, 54), use_entry_points=False, config={"settings": {
+            "graphics.render_scale": scale, "tonemap.operator": operator,
+            "sky.day_length": 0}})
+        try:
+            app.start()
+            app.frame(app.clock.dt)
+            frames[scale] = np.asarray(app.runtime.read_output())[..., :3].astype(float)
+        finally:
+            app.close()
+    full, half = frames[1.0], frames[0.5]
+    assert half.shape == full.shape == (54, 96, 3)
+    mae = np.abs(half - full).mean()
+    corner = np.abs(half - np.kron(full[:27, :48], np.ones((2, 2, 1)))).mean()
+    assert mae < 0.5 * corner, (mae, corner)
+    rows = half.mean(axis=(1, 2))
+    assert rows[:8].mean() > rows[-8:].mean() - 60  # sky on top, over the whole width
+    assert half[:10, :].std(axis=(0, 2)).max() < 60 and half[:10, :, 2].min() > 40
+
+
+def test_low_builds_a_lighter_clipmap_unless_the_config_says_otherwise():
+    from game.presets import PRESET_SCENE
+    from systems.clipmap_levels import Clipmap
+
+    def clipmap_of(config):
+        app = build_app(size=(48, 27), use_entry_points=False, config=config)
+        app.activate()
+        ((_, clip),) = esper.get_component(Clipmap)
+        return clip, app.config
+    low = {"settings": {"graphics.preset": "low"}}
+    clip, cfg = clipmap_of(low)
+    assert (clip.config.n, clip.config.levels) == (63, 6) == tuple(PRESET_SCENE["low"].values())
+    assert cfg["clipmap_n"] == 63  # recorded with the rest of the config: replays match
+    clip, _ = clipmap_of({**low, "clipmap_n": 127, "clipmap_levels": 5})
+    assert (clip.config.n, clip.config.levels) == (127, 5)
+    clip, _ = clipmap_of({"settings": {"graphics.preset": "high"}})
+    assert (clip.config.n, clip.config.levels) == (127, 5)

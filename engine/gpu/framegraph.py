@@ -77,6 +77,8 @@ class FrameGraph:
         # False: every texture version keeps its own allocation, so any of them can be read
         # back after the frame (tests, debugging); True lets disjoint lifetimes share one
         self.aliasing = True
+        # the scene's size over the output's (graphics.render_scale): see Relative
+        self.render_scale = 1.0
 
     def add_pass(
         self,

@@ -10,11 +10,13 @@ from typing import TYPE_CHECKING
 from engine.gpu.graph_types import CompiledGraph, PassDecl, PassIO, Physical, ResourceInfo
 from engine.gpu.resources import (
     FORMATS,
+    OUTPUT,
     Buffer,
     FrameGraphError,
     Read,
     Relative,
     Target,
+    scene_size,
     version_label,
 )
 from engine.toposort import CycleError, Reachability, toposort
@@ -31,7 +33,8 @@ def compile_graph(graph: FrameGraph, output_size: tuple[int, int], max_units: in
     """Compile `graph` for an output of `output_size` pixels and `max_units` texture units."""
     passes = graph.live_passes()
     res, missing = _collect_resources(graph, passes)
-    _resolve_sizes(res, output_size)
+    scene = scene_size(output_size, graph.render_scale)
+    _resolve_sizes(res, output_size, scene)
     _check_pass_sizes(passes, res)
     out = res.get(graph.output)
     if out is None or out.creator is None:
@@ -52,7 +55,7 @@ def compile_graph(graph: FrameGraph, output_size: tuple[int, int], max_units: in
             io[pass_name].write_physical[name] = seg.physical
     units = _assign_units(live, io, res, max_units)
     return CompiledGraph(live, culled, res, physical, units, io, graph.output,
-                         res[graph.output].size, max_units)
+                         res[graph.output].size, max_units, scene)
 
 
 def _users(name: str, passes: list[PassDecl]) -> list[str]:
@@ -130,8 +133,10 @@ def _collect_resources(
     return res, missing
 
 
-def _resolve_sizes(res: dict[str, ResourceInfo], output: tuple[int, int]) -> None:
-    """Turn every target's declared size into pixels (relative sizes follow their base)."""
+def _resolve_sizes(res: dict[str, ResourceInfo], output: tuple[int, int],
+                   scene: tuple[int, int]) -> None:
+    """Turn every target's declared size into pixels (relative sizes follow their base:
+    another target, the scene, or the output)."""
     done: dict[str, tuple[int, int]] = {n: r.size for n, r in res.items()
                                         if not isinstance(r.target, Target)}
 
@@ -147,6 +152,8 @@ def _resolve_sizes(res: dict[str, ResourceInfo], output: tuple[int, int]) -> Non
         size = target.size
         if isinstance(size, Relative):
             if size.of is None:
+                base = scene
+            elif size.of == OUTPUT:
                 base = output
             elif size.of not in res or res[size.of].shape == "buffer":
                 raise FrameGraphError(f"target {name!r}: size relative to {size.of!r}, "

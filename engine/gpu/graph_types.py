@@ -198,6 +198,7 @@ class CompiledGraph:
     output: str
     output_size: tuple[int, int]
     max_units: int
+    scene_size: tuple[int, int] | None = None  # what the scene draws at (None: the output's)
 
     @property
     def bytes_virtual(self) -> int:
@@ -229,6 +230,8 @@ class CompiledGraph:
         """A readable listing: stages with their passes, versions and units; resources."""
         out = [f"frame graph: {len(self.passes)} passes, output {self.output!r} "
                f"at {self.output_size[0]}x{self.output_size[1]}"]
+        if self.scene_size is not None and self.scene_size != self.output_size:
+            out[0] += f", the scene at {self.scene_size[0]}x{self.scene_size[1]}"
         stage = None
         for i, p in enumerate(self.passes):
             if p.stage != stage:

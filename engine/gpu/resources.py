@@ -15,7 +15,8 @@ from dataclasses import dataclass
 from engine.errors import TerraError
 
 __all__ = [
-    "FORMATS", "Format", "Stage", "Relative", "Target", "Buffer", "Read", "Write", "PassState",
+    "FORMATS", "Format", "Stage", "Relative", "OUTPUT", "scene_size", "Target", "Buffer", "Read",
+    "Write", "PassState",
     "FrameGraphError", "Size", "BLENDS", "CULLS", "FULLSCREEN", "OPAQUE", "version_label",
     "TextureHandle", "BufferHandle", "Handle", "resource_name",
     "Slot", "TranslucentSlot", "HdrSlot", "LdrSlot", "UiSlot",
@@ -162,15 +163,27 @@ FORMATS: dict[str, Format] = {
 }
 
 
+OUTPUT = "@output"  # Relative(..., of=OUTPUT): the graph's output itself, not the scene
+
+
 @dataclass(frozen=True, slots=True)
 class Relative:
-    """A size relative to another resource (`of`), or to the graph's output when `of` is None.
+    """A size relative to another resource (`of`), or to the scene when `of` is None.
 
-    `Relative(0.5, of="hdr")` is half of hdr's size, whatever hdr's own size rule is.
+    `Relative(0.5, of="hdr")` is half of hdr's size, whatever hdr's own size rule is. The
+    scene is the graph's output scaled by `FrameGraph.render_scale` (`graphics.render_scale`):
+    what the scene draws into follows it, while the tone-mapped image and what draws on it
+    (the HUD, the menu) take `of=OUTPUT`, the output's own size, so that a scene drawn at
+    a lower resolution is scaled up once, by the tone mapping.
     """
 
     scale: float = 1.0
     of: str | None = None
+
+
+def scene_size(output: tuple[int, int], render_scale: float) -> tuple[int, int]:
+    """The scene's size in pixels for an output of `output` and a render scale."""
+    return (max(1, round(output[0] * render_scale)), max(1, round(output[1] * render_scale)))
 
 
 # absolute (w, h), relative, or a callable returning (w, h) at compile time (a setting)

@@ -37,7 +37,7 @@ void main() {
     float l = max(luminance(c), 1e-6);
 #if OPERATOR == 1
     ivec2 size = textureSize(t_source, 0);
-    ivec2 p = ivec2(gl_FragCoord.xy);
+    ivec2 p = ivec2(v_uv * vec2(size));  // the source's texel: it may be smaller (render scale)
     float sum = 0.0;
     for (int j = -2; j <= 2; ++j)
         for (int i = -2; i <= 2; ++i)
