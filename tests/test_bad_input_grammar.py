@@ -272,6 +272,20 @@ def test_store_larger_than_the_free_disk_is_refused_up_front(tmp_path, capsys, m
     assert not out.exists()
 
 
+def test_the_largest_world_is_refused_for_its_disk_not_its_recipe(tmp_path, capsys,
+                                                                  monkeypatch):
+    """At the CLI's own largest size the default recipe's height scale was out of range,
+    so the disk check was never reached."""
+    import shutil
+
+    monkeypatch.setattr(shutil, "disk_usage", lambda path: _Usage(10**12))
+    out = tmp_path / "w.terra"
+    refused(["worldgen", "--size", "1048577", "--out", str(out), "--no-progress"], capsys,
+            f"--out {out}", "a 1048577x1048577 world", "needs about 2.2 TB of disk",
+            "1.0 TB free")
+    assert not out.exists()
+
+
 def test_disk_check_counts_what_a_resumed_store_holds(tmp_path, monkeypatch):
     import shutil
 

@@ -95,6 +95,20 @@ def test_replay_of_10m_ticks_with_one_hash_is_refused(tmp_path, capsys):
     assert "long.replay:" in line and "hash-every must be 1..3600" in line
 
 
+@pytest.mark.parametrize("hash_every", [1, 3600])
+def test_replay_of_10m_ticks_with_one_hash_stops_at_the_first_missing_one(tmp_path, capsys,
+                                                                          hash_every):
+    """Within the allowed hash-every, 10 M ticks with only the last tick's hash line: the
+    replay ends at the first tick whose line is missing (exit 1, a failed verification),
+    not after hours."""
+    path = tmp_path / "long.replay"
+    path.write_text(_replay_text({"scene": "mesh"}, hash_every, 10_000_000))
+    assert main(["replay", str(path), "--verify"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"terra replay: {path}: replay file lacks the hash line of tick "
+                   f"{hash_every - 1} (edited or truncated)"], err
+
+
 @pytest.mark.parametrize(("n", "levels", "what"), [
     (1023, 12, "out of range"),
     (511, 10, "coarsest level"),
@@ -144,7 +158,7 @@ def test_recipe_with_1000_full_world_biomes_is_refused(tmp_path, capsys, group, 
     assert "many.toml:" in err and f"key '{group}[" in err, err
 
 
-@pytest.mark.parametrize("size", [3, 5, 65, 1025, 4097])
+@pytest.mark.parametrize("size", [3, 5, 65, 1025, 4097, 65537, 1048577])
 def test_default_recipes_stay_within_the_limits(size):
     from engine.terrain import default_recipe
     from engine.terrain.recipe import WorldRecipe

@@ -212,6 +212,34 @@ def test_cli_disk_full_is_one_line(tmp_path, monkeypatch, capsys):
     assert err.count("\n") == 1
 
 
+def test_overwrite_onto_a_full_disk_keeps_the_old_store_and_says_so(tmp_path, monkeypatch,
+                                                                   capsys):
+    """The message said "what was committed before is kept (run the same command again to
+    resume)" about the new world's temporary file, which is removed: nothing to resume."""
+    out = tmp_path / "w.terra"
+    argv = ["worldgen", "--size", "257", "--out", str(out), "--workers", "1", "--block-size",
+            "32", "--tile-blocks", "1", "--no-progress"]
+    assert main([*argv[:2], "65", *argv[3:]]) == 0
+    capsys.readouterr()
+    before = out.read_bytes()
+    original = WorldStore._conn
+
+    def capped(self):
+        con = original(self)
+        if not self.readonly:
+            con.execute("PRAGMA max_page_count = 8")
+        return con
+
+    monkeypatch.setattr(WorldStore, "_conn", capped)
+    assert main([*argv, "--overwrite"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"terra worldgen: error: {out}: cannot write "
+                                               "the new world (database or disk is full"), err
+    assert err[0].endswith("the old store is kept unchanged") and "resume" not in err[0]
+    assert out.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["w.terra", "w.terra.lock"]
+
+
 @pytest.mark.gl
 def test_render_of_a_store_with_a_damaged_block_fails_naming_it(tmp_path, capsys):
     path = tmp_path / "s.terra"

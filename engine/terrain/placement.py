@@ -7,7 +7,12 @@ import numpy as np
 from .plan import base_heights, make_plan
 from .recipe import DesertSpec, LakeSpec, MountainSpec, RiverSpec, WorldRecipe
 
-__all__ = ["default_recipe"]
+__all__ = ["default_recipe", "MAX_RELIEF_M"]
+
+# The demo's relief grows with the world up to about the Earth's (8.8 km from the sea to
+# the highest summit): a 75,000-vertex world reaches it, and the largest store a world
+# command makes (1,048,577) keeps a valid recipe instead of a height scale out of range
+MAX_RELIEF_M = 9000.0
 
 
 def default_recipe(size: int, seed: int) -> WorldRecipe:
@@ -18,7 +23,7 @@ def default_recipe(size: int, seed: int) -> WorldRecipe:
     """
     s = float(size)
     lam = s / 2.5
-    hs = round(lam * 0.3, 3)
+    hs = round(min(lam * 0.3, MAX_RELIEF_M), 3)
     r = WorldRecipe(seed=seed, size=size, wavelength=round(lam, 3), height_scale=hs, base=0.2)
     site = _Sites(r)
     mx, mz = site.pick(0.11, high=True)

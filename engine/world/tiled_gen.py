@@ -33,7 +33,7 @@ import numpy as np
 from engine.errors import TerraError
 from engine.terrain import GENERATOR_REVISION, generate_tile
 
-from .block import BlockData, StoreFormatError
+from .block import BlockData, StoreFormatError, StoreWriteError
 from .codec import encode_block
 from .lock import WriterLock
 from .progress import ProgressBar
@@ -175,6 +175,9 @@ def generate_into_store(
     t0 = time.monotonic()
     out = Path(out)
     replace = overwrite and out.exists()
+    # what identifying the old store adds beside it (SQLite's read-only open of a WAL
+    # database leaves them), to take away again if the replacement fails
+    added = [Path(str(out) + s) for s in ("-wal", "-shm") if not Path(str(out) + s).exists()]
     if replace:
         _check_replaceable(out)
     rdict = recipe_dict(recipe)
@@ -207,10 +210,20 @@ def generate_into_store(
                 Path(str(out) + suffix).unlink(missing_ok=True)
             os.replace(target, out)
         return result
+    except StoreWriteError as exc:
+        store.close()
+        if not fresh:
+            raise
+        _remove_store(target)
+        _remove_empty_sidecars(added)
+        # the new world's temporary file is gone: nothing to resume, the old store stands
+        raise StoreWriteError(f"{out}: cannot write the new world ({exc.__cause__ or exc}); "
+                              "the old store is kept unchanged") from exc
     except BaseException:
         store.close()
         if fresh:
             _remove_store(target)
+            _remove_empty_sidecars(added)
         raise
     finally:
         store.close()
@@ -285,6 +298,14 @@ def _fresh_name(out: Path) -> Path:
     fd, name = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}-", suffix=".partial")
     os.close(fd)
     return Path(name)
+
+
+def _remove_empty_sidecars(paths: list[Path]) -> None:
+    """Remove SQLite's -wal/-shm files in `paths` unless the -wal holds pages."""
+    if any(p.name.endswith("-wal") and p.exists() and p.stat().st_size > 0 for p in paths):
+        return
+    for p in paths:
+        p.unlink(missing_ok=True)
 
 
 def _remove_store(path: Path) -> None:
