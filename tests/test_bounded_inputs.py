@@ -184,10 +184,13 @@ def _mod_args(tmp_path, name: str, source: str, command: str, *extra: str) -> li
     args = [command, "--scene", "mesh", "--no-entry-point-mods", "--mod", str(path), *extra]
     if command == "render":
         args += ["--size", "64x36", "--out", str(tmp_path / "out.png")]
+    if command == "profile":
+        args += ["--size", "64x36", "--frames", "2", "--warmup", "0",
+                 "--out", str(tmp_path / "prof")]
     return args
 
 
-@pytest.mark.parametrize("command", ["graph", "render"])
+@pytest.mark.parametrize("command", ["graph", "render", "profile"])
 def test_a_mod_reading_a_missing_resource_is_dropped_alike(tmp_path, capsys, command):
     assert main(_mod_args(tmp_path, "reader", READER, command)) == 0
     err = [ln for ln in capsys.readouterr().err.splitlines() if "mod 'reader'" in ln]

@@ -427,7 +427,8 @@ def test_a_recordings_watchdog_settings_are_ignored(tmp_path, capsys):
     print(f"terra replay: exit {res.returncode} after {time.perf_counter() - start:.1f} s")
     assert res.returncode == 0, res.stderr
     notes = [ln for ln in res.stderr.splitlines() if "note:" in ln]
-    assert notes == [f"terra replay: note: {out}: the recorded setting mods.budget_ms is ignored "
+    assert notes[0].startswith("terra replay: note: loading mod hostile from ")  # --allow-mods
+    assert notes[1:] == [f"terra replay: note: {out}: the recorded setting mods.budget_ms is ignored "
                      "(the mod watchdog's settings are never taken from a recording)",
                      f"terra replay: note: {out}: the recorded setting mods.hard_limit_s is "
                      "ignored (the mod watchdog's settings are never taken from a recording)"]
@@ -454,3 +455,25 @@ def test_the_hard_limit_has_a_floor():
         build_app(gl=None, script="idle", use_entry_points=False,
                   config={"scene": "mesh", "settings": {"mods.hard_limit_s": "0.1"}})
     assert Limits(0.05, 0.1).hard_s == HARD_FLOOR_S == 1.0
+
+
+def test_a_mod_breaking_a_water_emitter_is_dropped_and_the_emitter_put_back(tmp_path):
+    from systems.sph import WaterEmitter
+
+    mod = _mod(tmp_path, run="esper.get_component(WaterEmitter)[0][1].position = "
+                             "(math.nan, 1.0, 2.0)", writes="(WaterEmitter,)")
+    mod.write_text("from systems.sph import WaterEmitter\n" + mod.read_text())
+    app = _app(mod)
+    try:
+        app.start()
+        app.activate()
+        esper.create_entity(WaterEmitter(position=(3.0, 4.0, 5.0)))
+        app.run_ticks(2)
+        ((_, emitter),) = esper.get_component(WaterEmitter)
+        assert emitter.position == (3.0, 4.0, 5.0)
+        assert app.clock.tick == 2
+    finally:
+        app.close()
+    (report,) = app.mod_reports
+    assert report.name == "hostile" and report.message.startswith("wrote WaterEmitter.position")
+    assert report.message.endswith("(put back as it was)")

@@ -74,15 +74,32 @@ def _one_error_line(capsys, command: str) -> str:
 
 
 # -- 1. the header against the file and memory ---------------------------------------------
-def test_huge_world_header_is_refused_before_allocating(tmp_path, capsys):
-    """A valid header claiming 2^24+1 vertices: the lakes' dense map would be 256 TiB."""
+HUGE_READERS = {
+    "cameras": lambda p, out: ["cameras", "--world", p],
+    "graph": lambda p, out: ["graph", "--world", p, "--allow-partial"],
+    "render": lambda p, out: ["render", "--world", p, "--allow-partial", "--size", "32x18",
+                              "--frames", "1", "--no-entry-point-mods", "--out", out],
+    "replay": lambda p, out: ["replay", out],
+}
+
+
+@pytest.mark.parametrize("command", list(HUGE_READERS))
+def test_huge_world_header_is_refused_before_allocating(tmp_path, capsys, command):
+    """A valid header claiming 2^24+1 vertices: the lakes' dense map would be 256 TiB;
+    every command that reads a store (a replay through its recorded config) refuses it."""
     n = (1 << 24) + 1
     recipe = default_recipe(SIZE, 1).to_dict() | {"size": n}
     path = tmp_path / "huge.terra"
     WorldStore.create(path, size=n, block_size=256, seed=1, recipe=recipe).close()
-    assert main(["cameras", "--world", str(path)]) == 2
-    err = _one_error_line(capsys, "cameras")
+    out = tmp_path / ("r.replay" if command == "replay" else "f.png")
+    if command == "replay":
+        from engine.replay import Recording
+        Recording(seed=1, config={"world": str(path)}, ticks=1,
+                  hashes={0: {"input": "0" * 32}}).save(out)
+    assert main(HUGE_READERS[command](str(path), str(out))) == 2
+    err = _one_error_line(capsys, command)
     assert str(path) in err and "header field 'size' (16777217)" in err and "GiB" in err
+    assert not (tmp_path / "f.png").exists()
 
 
 def test_old_store_with_an_edited_size_is_refused_naming_the_field(copy, capsys):
@@ -449,7 +466,7 @@ def test_full_disk_while_the_cache_is_created_is_one_line(tmp_path, monkeypatch,
     _cap_pages(monkeypatch, 1)  # not even the tables fit
     assert main(["cameras"]) == 2
     err = capsys.readouterr().err
-    line = err.strip().splitlines()[-1]
+    (line,) = [ln for ln in err.strip().splitlines() if not ln.startswith("terra: generating")]
     assert line.startswith("terra cameras: error:") and "disk is full" in line
     assert "Traceback" not in err
     assert [p for p in (tmp_path / "worlds").iterdir() if p.suffix != ".lock"] == []
@@ -528,3 +545,22 @@ def test_store_with_uri_characters_in_its_name_opens(world, tmp_path, capsys):
     shutil.copy(world, path)
     assert main(["verify", str(path)]) == 0
     assert "25 blocks ok" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("codec", sorted(CODECS))
+@pytest.mark.parametrize("bad", [(0.0, 0.0, 0.0), (np.nan, 1.0, 0.0), (np.inf, 0.0, 0.0)],
+                         ids=["zero", "nan", "inf"])
+def test_a_normal_without_a_direction_is_refused_and_stored_normals_are_unit(codec, bad):
+    """The octahedral encoding makes whatever it stores a unit normal, so `verify` has no
+    normal range to check on a stored block; what it cannot store faithfully (a NaN's bits
+    depend on the CPU) the encoder refuses, naming the block and the normal."""
+    block = filled_block(1, 2, 16, 10.0)
+    block.normal[3, 5] = bad
+    with pytest.raises(BlobError, match=r"block \(1, 2\): normal 53 \(.*\) has no direction"):
+        encode_block(block, codec)
+    rng = np.random.default_rng(5)
+    good = filled_block(1, 2, 16, 10.0)
+    good.normal[:] = rng.normal(size=good.normal.shape)  # any direction, any length
+    decoded = codec_mod.decode_block(encode_block(good, codec))
+    length = np.linalg.norm(decoded.normal, axis=-1)
+    assert np.allclose(length, 1.0, atol=1e-5) and value_problem(decoded) is None

@@ -115,11 +115,24 @@ def oct_decode(u: np.ndarray, v: np.ndarray, bits: int) -> np.ndarray:
     return out
 
 
+def _normal_problem(normal: np.ndarray) -> str | None:
+    """What the octahedral encoding cannot store faithfully: a normal that is not finite
+    (its bits would depend on the CPU) or has no direction. Whatever it stores decodes as a
+    unit normal, so a stored block's normals are never out of range."""
+    n = normal.reshape(-1, 3)
+    length = np.sqrt(np.einsum("ij,ij->i", n, n))
+    bad = ~(np.isfinite(n).all(axis=1) & (length > 1e-6))
+    if not bad.any():
+        return None
+    i = int(np.argmax(bad))
+    return f"normal {i} ({', '.join(f'{v:.3g}' for v in n[i])}) has no direction"
+
+
 def encode_block(block: BlockData, codec: str = DEFAULT_CODEC, level: int = _ZLIB_LEVEL) -> bytes:
     """Encode one block into a self-describing compressed blob."""
     n = block.size
     h = block.height
-    why = value_problem(block, normals=False)
+    why = value_problem(block, normals=False) or _normal_problem(block.normal)
     if why is not None:
         raise BlobError(f"block {block.id}: {why}; refusing to store it")
     if codec == "q16":
