@@ -427,8 +427,8 @@ def test_a_recordings_watchdog_settings_are_ignored(tmp_path, capsys):
     print(f"terra replay: exit {res.returncode} after {time.perf_counter() - start:.1f} s")
     assert res.returncode == 0, res.stderr
     notes = [ln for ln in res.stderr.splitlines() if "note:" in ln]
-    assert notes[0].startswith("terra replay: note: loading mod hostile from ")  # --allow-mods
-    assert notes[1:] == [f"terra replay: note: {out}: the recorded setting mods.budget_ms is ignored "
+    assert notes[-1].startswith("terra replay: note: loading mod hostile from ")  # --allow-mods
+    assert notes[:-1] == [f"terra replay: note: {out}: the recorded setting mods.budget_ms is ignored "
                      "(the mod watchdog's settings are never taken from a recording)",
                      f"terra replay: note: {out}: the recorded setting mods.hard_limit_s is "
                      "ignored (the mod watchdog's settings are never taken from a recording)"]
