@@ -45,7 +45,7 @@ from engine.schedule import Phase, System
 
 
 def mark(what):
-    with open(os.environ["TERRA_TEST_MARKS"], "a") as f:
+    with open(os.environ.get("TERRA_TEST_MARKS", os.devnull), "a") as f:
         f.write("%s %r\\n" % (what, time.time()))
 
 
