@@ -50,6 +50,32 @@ def test_obj_info_on_1000_concave_256_gons_is_bounded(tmp_path, capsys):
     assert info["warnings"] == []
 
 
+def test_ear_clipping_work_grows_with_k_squared_not_k_cubed(monkeypatch):
+    """The bound of the 104 s file, counted instead of timed: each corner test looks at
+    the k corners of its face, and a face of k corners gets at most 2 tests a cut plus
+    _MAX_RETESTS full re-tests of k, so O(k^2) work a face (it re-tested every corner at
+    every cut, k^2 tests and O(k^3) work, before)."""
+    from engine.assets import triangulate
+
+    tested = [0]
+    real = triangulate._Clipper.test
+
+    def counting(self, rows, corners):
+        tested[0] += len(rows)
+        return real(self, rows, corners)
+
+    monkeypatch.setattr(triangulate._Clipper, "test", counting)
+    k, faces = MAX_EAR_CLIP, 20
+    rng = np.random.default_rng(0)
+    polys = np.stack([_star(k, shift=rng.uniform(0, 1)) * rng.uniform(0.5, 2.0)
+                      for _ in range(faces)])
+    _, ok = triangulate.ear_clip_batch(polys)
+    assert ok.all()
+    per_face = tested[0] / faces
+    print(f"{per_face:.0f} corner tests a face of {k} corners")
+    assert per_face <= (3 + triangulate._MAX_RETESTS) * k
+
+
 @pytest.mark.parametrize("k", [5, 12, 64, MAX_EAR_CLIP])
 def test_ear_clipping_covers_the_polygon_exactly(k):
     polys = np.stack([_star(k, shift=s) * (1 + s) for s in (0.0, 0.3, 1.1)])

@@ -417,6 +417,25 @@ def test_reader_in_an_unwritable_folder_opens_immutable(copy, monkeypatch, capsy
     assert not (copy.parent / "w.terra-shm").exists()
 
 
+@pytest.mark.gl
+def test_render_from_an_unwritable_folder_streams_the_store_immutable(copy, monkeypatch,
+                                                                     capsys, tmp_path):
+    """Read-only media: the streaming reader opens the store immutable too, so a render
+    works and leaves nothing beside it."""
+    import engine.world.store as store_mod
+
+    real = store_mod.os.access
+    monkeypatch.setattr(store_mod.os, "access",
+                        lambda p, mode: False if mode == store_mod.os.W_OK else real(p, mode))
+    before = sorted(p.name for p in copy.parent.iterdir())
+    (tmp_path / "out").mkdir()
+    out = tmp_path / "out" / "frame.png"
+    assert main(["render", "--world", str(copy), "--size", "32x18", "--frames", "1",
+                 "--no-entry-point-mods", "--preset", "low", "--out", str(out)]) == 0
+    assert out.stat().st_size > 0 and "error" not in capsys.readouterr().err
+    assert sorted(p.name for p in copy.parent.iterdir() if p.name != "out") == before
+
+
 @pytest.mark.skipif(os.geteuid() == 0, reason="chmod does not bind root (the test above "
                     "simulates an unwritable folder)")
 def test_verify_and_cameras_in_a_read_only_folder(world, tmp_path, capsys):
