@@ -3,7 +3,8 @@
 - `low`: for software rasterizers and weak GPUs: the scene drawn at half the output's
   resolution and scaled up by the tone mapping (the HUD and menu stay sharp), two smaller
   shadow cascades that reach less far, plants as impostor cards from 80 m and without
-  shadows beyond 150 m, no SSAO, bloom or god rays;
+  shadows beyond 150 m, the fluid buffers at half the scene's resolution, no SSAO, bloom
+  or god rays;
 - `medium`: every feature setting at its default (the engine's own defaults);
 - `high`: the better methods switched on: ground-truth AO, the energy-conserving bloom
   pyramid, god rays (plants stay meshes to 220 m: on a CPU rasterizer meshes to 400 m
@@ -38,7 +39,8 @@ PRESETS: dict[str, dict[str, SettingValue]] = {
     "low": {
         "shadow.cascades": 2, "shadow.resolution": 512, "shadow.distance": 1000.0,
         "shadow.plant_distance": 150.0, "vegetation.impostor_distance": 80.0,
-        "graphics.render_scale": 0.5, "ssao.enabled": False, "bloom.enabled": False,
+        "graphics.render_scale": 0.5, "water.resolution": "half", "ssao.enabled": False,
+        "bloom.enabled": False,
         "god_rays.enabled": False,
     },
     "medium": {},
