@@ -40,8 +40,7 @@ PRESETS: dict[str, dict[str, SettingValue]] = {
         "shadow.cascades": 2, "shadow.resolution": 512, "shadow.distance": 1000.0,
         "shadow.plant_distance": 150.0, "vegetation.impostor_distance": 80.0,
         "graphics.render_scale": 0.5, "water.resolution": "half", "ssao.enabled": False,
-        "bloom.enabled": False,
-        "god_rays.enabled": False,
+        "bloom.enabled": False, "god_rays.enabled": False, "aa.method": "none",
     },
     "medium": {},
     "high": {
@@ -51,7 +50,7 @@ PRESETS: dict[str, dict[str, SettingValue]] = {
     "report": {
         "ssao.enabled": True, "ssao.method": "report", "bloom.enabled": True,
         "bloom.method": "report", "tonemap.operator": "report", "shadow.cull": "front",
-        "god_rays.enabled": True,
+        "god_rays.enabled": True, "aa.method": "none",
     },
 }
 PRESET_KEYS = sorted({k for p in PRESETS.values() for k in p})  # what a switch resets

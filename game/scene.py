@@ -35,6 +35,7 @@ from game.presets import graphics, scene_options
 from game.river_water import RiverCourse, add_river_water, focus_of
 from game.vegetation import vegetation
 from game.world import demo_world_path
+from systems.antialias import antialias
 from systems.bloom import bloom
 from systems.camera import CameraSystem, GroundClamp
 from systems.clipmap import clipmap
@@ -73,7 +74,7 @@ DEFAULT_CONFIG: dict[str, Any] = {
 # The render features of the demo; each declares its passes into stages, so this list's
 # order does not matter to the frame (a test renders it reversed).
 RENDER_FEATURES = (shadows, sky, gbuffer, sea, still_water, fluid, ssao, lighting, god_rays,
-                   bloom, tonemap, buffer_view, menu, present)
+                   bloom, tonemap, antialias, buffer_view, menu, present)
 
 
 def core(app: App) -> None:

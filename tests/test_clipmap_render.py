@@ -31,6 +31,7 @@ def _detailed(size: int = 513) -> ArrayHeightSource:
 
 def _app(gl, source, position, pitch=-0.9, yaw=0.3, cfg=None, **opts):
     app = App(gl=gl, output_size=SIZE)
+    app.graph.aliasing = False  # the G-buffer's albedo is read back after the frame
     app.use(core)
     clip = clipmap(app, source, cfg or ClipmapConfig(31, 5), **opts)
     esper.create_entity(Camera(position=position, yaw=yaw, pitch=pitch))

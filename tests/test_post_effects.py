@@ -297,6 +297,7 @@ def render_rays(gl_ctx, yaw, enabled):
         core(app)
         app.settings.set("god_rays.enabled", enabled)
         app.settings.set("sky.clouds", False)  # a clear sky: the rays' shape is the ridge's
+        app.settings.set("aa.method", "none")  # only the rays change the picture
 
     app = App(gl=gl_ctx, output_size=(160, 90))
     app.use(plugin, ridge_scene(yaw))
@@ -364,6 +365,7 @@ def test_god_rays_fade_as_the_sun_leaves_the_screen_or_sets():
 def demo_frame(gl_ctx, settings):
     from game.scene import build_app
 
+    settings = {"aa.method": "none", **settings}  # only the effect changes the picture
     app = build_app(0, {"scene": "mesh", "mesh_size": 65, "settings": settings}, gl=gl_ctx,
                     size=(128, 72), script=None, use_entry_points=False)
     try:

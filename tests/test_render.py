@@ -144,7 +144,9 @@ def test_split_screen_buffer_view(gl_ctx):
                     config={"buffer_view": ["ldr", "albedo", "depth", "shadow_map"]})
     try:
         app.start()
-        assert app.compiled.io["ui.buffer_view"].writes["ldr"] == "ldr#2"
+        # the view replaces the picture: it writes the last version of ldr before the HUD
+        ldr = [w["ldr"] for n, io in app.compiled.io.items() if "ldr" in (w := io.writes)]
+        assert app.compiled.io["ui.buffer_view"].writes["ldr"] == ldr[-1] != "ldr"
         app.frame(1 / 60)
         img = app.runtime.read_output()[..., :3].astype(float)
     finally:
