@@ -36,6 +36,7 @@ class CameraPose:
     yaw: float
     pitch: float
     help: str
+    time_of_day: float | None = None  # the time the view is made for (the sunset), if any
 
     def apply(self, camera: Camera) -> None:
         """Put `camera` here."""
@@ -44,7 +45,7 @@ class CameraPose:
     def to_dict(self) -> dict[str, object]:
         """Plain data for JSON."""
         return {"name": self.name, "position": list(self.position), "yaw": self.yaw,
-                "pitch": self.pitch, "help": self.help}
+                "pitch": self.pitch, "help": self.help, "time_of_day": self.time_of_day}
 
 
 @dataclass(slots=True)

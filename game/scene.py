@@ -22,7 +22,7 @@ from engine.input import InputSource, ScriptedInput
 from engine.mods import load_mods
 from engine.sph.demo import DEMO_WATER
 from engine.terrain import WorldRecipe, default_recipe, generate_world
-from engine.terrain.biomes import Lake
+from engine.terrain.biomes import Desert, Lake
 from engine.terrain.clipmap import ClipmapConfig, ViewHeightSource
 from engine.terrain.plan import make_plan
 from engine.terrain.water import still_water as still_water_levels
@@ -33,6 +33,7 @@ from game.commands._checks import require_memory
 from game.input_scripts import get_script
 from game.presets import graphics, scene_options
 from game.river_water import RiverCourse, add_river_water, focus_of
+from game.showcase_cameras import showcase_cameras
 from game.vegetation import vegetation
 from game.world import demo_world_path
 from systems.antialias import antialias
@@ -157,7 +158,8 @@ def store_water_and_cameras(store: Any) -> tuple[StillWater | None, NamedCameras
     level = still_water_levels(plan, np.arange(n), np.arange(n), material)
     water = still_water_mesh(level, float(recipe.spacing))
     course = plan_course(plan, height, float(recipe.spacing))
-    cameras = plan_cameras(plan, height, float(recipe.spacing), float(recipe.sea_level))
+    cameras = plan_cameras(plan, height, float(recipe.spacing), float(recipe.sea_level),
+                           material)
     return water, cameras, course
 
 
@@ -171,8 +173,10 @@ def plan_course(plan: Any, height: Any, spacing: float) -> Any:
     return RiverCourse(cells * spacing, levels, height, spacing)
 
 
-def plan_cameras(plan: Any, height: Any, spacing: float, sea_level: float) -> NamedCameras | None:
-    """Named viewpoints from a plan's first river and the lake nearest its mouth."""
+def plan_cameras(plan: Any, height: Any, spacing: float, sea_level: float,
+                 material: Any = None) -> NamedCameras | None:
+    """Named viewpoints from a plan's first river and the lake nearest its mouth, and (with
+    the material map) the sea, desert, forest and sunset (game.showcase_cameras)."""
     river = [s for s in plan.stamps if isinstance(s, Lake) and s.carve]
     lakes = [s for s in plan.stamps if isinstance(s, Lake) and not s.carve]
     if len(river) < 2 or not lakes:
@@ -187,8 +191,14 @@ def plan_cameras(plan: Any, height: Any, spacing: float, sea_level: float) -> Na
         j = int(np.clip(round(x / spacing), 0, n - 1))
         return float(height[i, j])
 
-    return named_cameras(course, (lake.cx * spacing, lake.cz * spacing, lake.ax * spacing),
-                         height_at, sea_level)
+    cameras = named_cameras(course, (lake.cx * spacing, lake.cz * spacing, lake.ax * spacing),
+                            height_at, sea_level)
+    if material is None:
+        return cameras
+    deserts = [(s.cx * spacing, s.cz * spacing, min(s.rx, s.rz) * spacing) for s in plan.stamps
+               if isinstance(s, Desert)]
+    extra = showcase_cameras(height, material, spacing, sea_level, deserts, Sun().azimuth)
+    return NamedCameras({**cameras.poses, **{p.name: p for p in extra}})
 
 
 def mesh_scene(app: App) -> None:
@@ -241,6 +251,9 @@ def build_app(seed: int = 0, config: Mapping[str, object] | None = None,
         pose = cameras.get(str(cfg["camera"]))
         app.activate()
         pose.apply(esper.get_component(Camera)[0][1])
+        if pose.time_of_day is not None and "time_of_day" not in (config or {}):
+            for _, sun in esper.get_component(Sun):  # the view is made for its hour
+                sun.time_of_day = pose.time_of_day
     if cfg.get("camera_pos") is not None or cfg.get("camera_look_at") is not None:
         app.activate()
         suns = esper.get_component(Sun)

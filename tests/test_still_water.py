@@ -97,7 +97,7 @@ def test_unknown_camera_and_bad_water_settings_are_one_error_line(capsys, tmp_pa
     assert main(["render", "--camera", "nosuch", "--size", "64x48", "--out", str(tmp_path / "x.png")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["terra render: error: unknown camera 'nosuch' (known: spring, river, lake, "
-                   "overview)"]
+                   "overview, sea, desert, forest, sunset)"]
     assert main(["render", "--set", "water.particle_radius=-1", "--scene", "mesh",
                  "--size", "64x48", "--out", str(tmp_path / "x.png")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -108,11 +108,14 @@ def test_unknown_camera_and_bad_water_settings_are_one_error_line(capsys, tmp_pa
     assert len(err) == 1 and "narrow-range" in err[0]
 
 
-def test_cameras_lists_the_four_viewpoints(capsys):
+def test_cameras_lists_every_viewpoint(capsys):
     assert main(["cameras", "--json"]) == 0
     poses = json.loads(capsys.readouterr().out)
-    assert [p["name"] for p in poses] == ["spring", "river", "lake", "overview"]
+    assert [p["name"] for p in poses] == ["spring", "river", "lake", "overview", "sea",
+                                          "desert", "forest", "sunset"]
     assert poses[3]["position"][1] > poses[0]["position"][1] + 100  # overview from high up
+    assert [p["time_of_day"] for p in poses].count(None) == 7  # only the sunset has an hour
+    assert poses[-1]["time_of_day"] == 0.735
 
 
 def test_render_takes_the_tour_script(capsys, tmp_path):
