@@ -165,7 +165,7 @@ class Supervisor:
         self._wake = threading.Event()  # set while calls are watched
         self._calls: list[_Call] = []
         self._thread: threading.Thread | None = None
-        self._sigint = False  # whether the SIGINT handler was looked at
+        self._sigint = False  # whether os._exit was replaced
         self.threads: list[tuple[threading.Thread, str, str]] = []  # (thread, mod, call)
         self.interrupts = 0  # signals the user sent (Ctrl-C, SIGTERM), see `note_interrupt`
         self._exit = os._exit  # kept: a mod that replaces os._exit does not change this
@@ -176,12 +176,15 @@ class Supervisor:
             self._thread = threading.Thread(target=self._watch, name="terra-mod-watchdog",
                                             daemon=True)
             self._thread.start()
-        if not self._sigint and threading.current_thread() is threading.main_thread():
-            self._sigint = True  # count the user's Ctrl-C (a mod's own is its failure)
+        if threading.current_thread() is threading.main_thread():
+            # count the user's Ctrl-C (a mod's own is its failure): looked at on every call,
+            # since the handler that was there at the first one (a command's own) may be gone
             if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
                 signal.signal(signal.SIGINT, _on_sigint)
-            if os._exit is self._exit:
-                os._exit = _exit_outside_mods
+            if not self._sigint:
+                self._sigint = True
+                if os._exit is self._exit:
+                    os._exit = _exit_outside_mods
         call.start = time.perf_counter()
         call.pid = os.getpid()
         with self._lock:

@@ -282,7 +282,25 @@ def test_os_exit_inside_a_mod_does_not_end_the_render(tmp_path):
     assert len(list((tmp_path / "out").glob("*.png"))) == 2
 
 
-def test_the_users_ctrl_c_inside_a_mod_still_interrupts(tmp_path):
+@pytest.mark.parametrize("first_call", ["now", "under another handler"])
+def test_the_users_ctrl_c_inside_a_mod_still_interrupts(tmp_path, monkeypatch, first_call):
+    """The watcher counted the user's Ctrl-C only if the default handler was in place at
+    the process's first mod call; a command's own handler there (an earlier in-process
+    run) left later Ctrl-Cs inside mods taken for the mod's failure."""
+    import signal
+
+    from engine.watchdog import SUPERVISOR
+
+    if first_call != "now":
+        monkeypatch.setattr(SUPERVISOR, "_sigint", True)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        _ctrl_c_in_a_mod(tmp_path)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _ctrl_c_in_a_mod(tmp_path):
     app = _app(_mod(tmp_path, run="os.kill(os.getpid(), signal.SIGINT)\n        time.sleep(5)"))
     try:
         with pytest.raises(KeyboardInterrupt):
