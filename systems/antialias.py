@@ -42,7 +42,7 @@ def antialias(app: App) -> None:
     """Feature: the anti-aliasing settings and the FXAA pass (live when `aa.method=fxaa`)."""
     s = app.settings.add(AntialiasSettings)
     method_features(app, "aa", "aa.method", METHODS)
-    fullscreen_effect(app, "aa.fxaa", "post/fxaa.frag", stage=Stage.LDR_POST,
+    fullscreen_effect(app, "aa.fxaa", "antialias/fxaa.frag", stage=Stage.LDR_POST,
                       slot=LdrSlot.FILTER, source=LDR, feature="aa:fxaa",
                       uniforms=lambda: {"u_edge_threshold": s.edge_threshold,
                                         "u_edge_threshold_min": s.edge_threshold_min,
