@@ -82,6 +82,13 @@ def fullscreen_effect(app: App, name: str, fragment: str, *,
 
 
 OPERATORS = ("aces", "report", "reinhard", "fusion")
+
+
+def _night(ctx: PassContext) -> float:
+    """How far the frame is into the night (the sky's state: 0 by day, 1 at night), for the
+    night vision: an eye adapted to daylight sees dark shadows in colour."""
+    sky = ctx.frame.sky if ctx.frame is not None else None
+    return float(getattr(sky, "night", 0.0))
 LUMINANCE_MIPS = 9
 LUMINANCE = TextureHandle("luminance")  # log2 and linear luminance of hdr, with its mips
 
@@ -101,6 +108,9 @@ class TonemapSettings(SettingsGroup):
                                 "exposure (0: global)", range=(0.0, 1.0))
     key: float = setting(0.18, "the middle grey the average luminance maps to",
                          range=(0.01, 1.0))
+    night_vision: float = setting(1.0, "aces: how far dim light at night turns to the eye's "
+                                  "night vision (a Purkinje shift: colours fade to a "
+                                  "blue-tinted grey, reds first); 0: off", range=(0.0, 1.0))
 
 
 @dataclass(slots=True)
@@ -155,7 +165,8 @@ def tonemap(app: App) -> None:
         def run(ctx: PassContext) -> None:
             programs[op].draw(ctx, aliases={HDR.name: "t_source"}, u_exposure=settings.exposure,
                               u_auto=int(ctx.has("exposure")), u_key=settings.key,
-                              u_local=settings.local, u_levels=LUMINANCE_MIPS)
+                              u_local=settings.local, u_levels=LUMINANCE_MIPS,
+                              u_night_vision=settings.night_vision * _night(ctx))
         return run
 
     exposure_read = Read("exposure", optional=True, default=(0.0, 0.0, 0.0, 0.0))

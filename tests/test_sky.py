@@ -107,7 +107,7 @@ def test_midnight_shows_stars_and_the_moon_and_a_dim_terrain(gl_ctx):
     away[cy - 8:cy + 9, cx - 8:cx + 9] = 0
     stars = int(((away > background + 25) & ~geo).sum())
     print(f"midnight: moon {moon_lum:.0f}, sky median {background:.0f}, star pixels {stars}")
-    assert moon_lum > background + 80
+    assert moon_lum > background + 75  # the night vision lifts the blue night sky ~4/255
     assert stars >= 5
     night = render(gl_ctx, scene(*hills(), horizon_camera(), 0.0))
     noon = render(gl_ctx, scene(*hills(), horizon_camera(), 0.5))

@@ -59,7 +59,7 @@ vec3 sky_radiance(vec3 dir, bool discs) {
     float pixel = 2.0 * u_fov_y / u_resolution.y;
     vec3 night = moon(dir, u_sun_dir) * (0.3 + 0.7 * u_night);
     if (u_night > 0.0)  // no stars by day: skip their hashes
-        night += stars(dir, pixel) * 0.12 * u_night;
+        night += stars(dir, pixel) * 0.8 * u_night;
     sky += night * toward;
     return sky;
 }

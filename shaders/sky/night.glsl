@@ -21,7 +21,7 @@ vec3 stars(vec3 dir, float pixel) {
         return vec3(0.0);
     vec3 centre = cell + 0.25 + 0.5 * hash33(cell + 17.0);
     float dist = length(g - centre) / SCALE;  // radians, roughly
-    float radius = max(0.6 * pixel, 0.0008);
+    float radius = max(1.2 * pixel, 0.0008);  // two pixels across: a star survives FXAA
     float bright = pow(h.y, 6.0) * 2.5 + 0.15;
     vec3 tint = mix(vec3(0.8, 0.85, 1.0), vec3(1.0, 0.85, 0.7), h.z);
     return tint * bright * smoothstep(radius, 0.0, dist);
