@@ -81,6 +81,8 @@ def _show(app: App, view: View) -> np.ndarray:
     try:
         for _ in range(2):
             app.frame(app.clock.dt)
+        if app.runtime is None:
+            raise ValueError("the gallery renders on an app with a GL context")
         return np.ascontiguousarray(app.runtime.read_output()[..., :3])
     finally:
         app.settings.set_many(before)
