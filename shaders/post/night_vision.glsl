@@ -2,8 +2,8 @@
 // colours fade towards one blue-tinted brightness and reds darken first. The exposed HDR
 // colour is blended towards its scotopic brightness (the rods' response, which peaks at
 // 507 nm: almost nothing from red) in a blue tint, fully below NIGHT_VISION_LOW and not at
-// all above NIGHT_VISION_HIGH (exposed luminance, where the ACES curve gives about 1/255
-// and 30/255 of sRGB). u_night_vision: 0 off .. 1 full, times how far the frame is into the
+// all above NIGHT_VISION_HIGH (exposed luminance, where the ACES curve gives about 1 and
+// 30 levels of 8-bit sRGB). u_night_vision: 0 off .. 1 full, times how far the frame is into the
 // night (an eye adapted to daylight sees dark shadows in colour).
 uniform float u_night_vision;
 const float NIGHT_VISION_LOW = 0.004;
