@@ -165,7 +165,7 @@ class Supervisor:
         self._wake = threading.Event()  # set while calls are watched
         self._calls: list[_Call] = []
         self._thread: threading.Thread | None = None
-        self._sigint = False  # whether os._exit was replaced
+        self._exit_replaced = False  # whether os._exit was replaced (once, by the first call)
         self.threads: list[tuple[threading.Thread, str, str]] = []  # (thread, mod, call)
         self.interrupts = 0  # signals the user sent (Ctrl-C, SIGTERM), see `note_interrupt`
         self._exit = os._exit  # kept: a mod that replaces os._exit does not change this
@@ -181,8 +181,8 @@ class Supervisor:
             # since the handler that was there at the first one (a command's own) may be gone
             if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
                 signal.signal(signal.SIGINT, _on_sigint)
-            if not self._sigint:
-                self._sigint = True
+            if not self._exit_replaced:
+                self._exit_replaced = True
                 if os._exit is self._exit:
                     os._exit = _exit_outside_mods
         call.start = time.perf_counter()

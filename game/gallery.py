@@ -12,7 +12,7 @@ keeps the second; the settings it changed go back before the next.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import esper
@@ -106,7 +106,7 @@ def sheet_image(tiles: list[tuple[str, np.ndarray]], per_row: int) -> Image.Imag
 
 
 def render_sheets(app: App, names: list[str] | None = None,
-                  on_view: object = None) -> dict[str, Image.Image]:
+                  on_view: Callable[[], object] | None = None) -> dict[str, Image.Image]:
     """Every sheet of `names` (default all of SHEETS), rendered on the started `app`."""
     out = {}
     for name in names or list(SHEETS):
@@ -114,7 +114,7 @@ def render_sheets(app: App, names: list[str] | None = None,
         tiles = []
         for view in views:
             tiles.append((view.label, _show(app, view)))
-            if callable(on_view):
+            if on_view is not None:
                 on_view()
         out[name] = sheet_image(tiles, per_row)
     return out

@@ -197,7 +197,8 @@ def plan_cameras(plan: Any, height: Any, spacing: float, sea_level: float,
         return cameras
     deserts = [(s.cx * spacing, s.cz * spacing, min(s.rx, s.rz) * spacing) for s in plan.stamps
                if isinstance(s, Desert)]
-    extra = showcase_cameras(height, material, spacing, sea_level, deserts, Sun().azimuth)
+    extra = showcase_cameras(height, material, spacing, sea_level, deserts, Sun().azimuth,
+                             height_at)
     return NamedCameras({**cameras.poses, **{p.name: p for p in extra}})
 
 

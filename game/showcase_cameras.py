@@ -36,19 +36,15 @@ def _box_sum(mask: np.ndarray, r: int) -> np.ndarray:
 
 def showcase_cameras(height: np.ndarray, material: np.ndarray, spacing: float,
                      sea_level: float, deserts: list[tuple[float, float, float]],
-                     sun_azimuth: float) -> list[CameraPose]:
+                     sun_azimuth: float, height_at: Callable[[float, float], float]
+                     ) -> list[CameraPose]:
     """The sea, desert, forest and sunset poses of a world (height and material maps of
-    n x n cells, `spacing` metres apart; deserts as world x, z, radius); a pose is left
-    out where the world has nothing of its kind."""
+    n x n cells, `spacing` metres apart, and `height_at(x, z)` of world metres; deserts as
+    world x, z, radius); a pose is left out where the world has nothing of its kind."""
     n = height.shape[0]
 
-    def ground(x: float, z: float) -> float:
-        i = int(np.clip(round(z / spacing), 0, n - 1))
-        j = int(np.clip(round(x / spacing), 0, n - 1))
-        return max(float(height[i, j]), sea_level)
-
     def at(x: float, z: float, up: float) -> tuple[float, float, float]:
-        return (float(x), ground(x, z) + up, float(z))
+        return (float(x), max(float(height_at(x, z)), sea_level) + up, float(z))
 
     poses = [p for p in (_sea(height, material, spacing, sea_level, at),
                          _desert(deserts, (n - 1) * spacing / 2.0, at),
@@ -82,7 +78,7 @@ def _sea(height: np.ndarray, material: np.ndarray, spacing: float, sea_level: fl
     x, z = j * spacing, i * spacing
     tx, tz = x + dj / norm * 600.0, z + di / norm * 600.0
     return look_at("sea", at(x - dj / norm * 30.0, z - di / norm * 30.0, 25.0),
-                   (tx, 0.0 + at(tx, tz, 0.0)[1], tz), "on the shore, looking out to sea")
+                   at(tx, tz, 0.0), "on the shore, looking out to sea")
 
 
 def _desert(deserts: list[tuple[float, float, float]], middle: float,
@@ -127,24 +123,20 @@ def _sunset(height: np.ndarray, material: np.ndarray, spacing: float, sea_level:
     dx, dz = sun[0] / horiz, sun[2] / horiz
     elevation = math.atan2(sun[1], horiz)
     n = height.shape[0]
-    dist = np.arange(40.0, 1500.0, 2.0 * spacing)
-    best: tuple[float, float, float] | None = None
-    for i in range(STEP, n - STEP, STEP * 2):
-        for j in range(STEP, n - STEP, STEP * 2):
-            h0 = float(height[i, j])
-            if h0 < sea_level + 2.0 or material[i, j] not in BARE:
-                continue
-            x, z = j * spacing, i * spacing
-            jj = np.clip(np.rint((x + dx * dist) / spacing).astype(int), 0, n - 1)
-            ii = np.clip(np.rint((z + dz * dist) / spacing).astype(int), 0, n - 1)
-            ridge = float(np.max(np.arctan2(np.maximum(height[ii, jj], sea_level) - h0 - 4.0,
-                                            dist)))
-            miss = abs(ridge - (elevation - math.radians(0.5)))
-            if best is None or miss < best[0]:
-                best = (miss, x, z)
-    if best is None:
+    grid = np.arange(STEP, n - STEP, STEP * 2)
+    ci, cj = (a.ravel() for a in np.meshgrid(grid, grid, indexing="ij"))  # row by row
+    keep = (height[ci, cj] >= sea_level + 2.0) & np.isin(material[ci, cj], BARE)
+    ci, cj = ci[keep], cj[keep]
+    if ci.size == 0:
         return None
-    _, x, z = best
+    dist = np.arange(40.0, 1500.0, 2.0 * spacing)
+    x, z = cj * spacing, ci * spacing  # every candidate's ray towards the sun at once
+    jj = np.clip(np.rint((x[:, None] + dx * dist) / spacing).astype(int), 0, n - 1)
+    ii = np.clip(np.rint((z[:, None] + dz * dist) / spacing).astype(int), 0, n - 1)
+    rise = np.maximum(height[ii, jj], sea_level) - height[ci, cj][:, None] - 4.0
+    ridge = np.arctan2(rise, dist).max(axis=1)
+    best = int(np.argmin(np.abs(ridge - (elevation - math.radians(0.5)))))  # the first
+    x, z = float(x[best]), float(z[best])
     eye = at(x, z, 4.0)
     target = (eye[0] + dx * 1000.0, eye[1] + math.tan(elevation) * 1000.0, eye[2] + dz * 1000.0)
     pose = look_at("sunset", eye, target, "the sun setting behind a ridge "

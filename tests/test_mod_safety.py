@@ -292,7 +292,7 @@ def test_the_users_ctrl_c_inside_a_mod_still_interrupts(tmp_path, monkeypatch, f
     from engine.watchdog import SUPERVISOR
 
     if first_call != "now":
-        monkeypatch.setattr(SUPERVISOR, "_sigint", True)
+        monkeypatch.setattr(SUPERVISOR, "_exit_replaced", True)  # a first call was made
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         _ctrl_c_in_a_mod(tmp_path)

@@ -195,16 +195,21 @@ def test_disk_full_names_the_cause_and_resumes_to_the_reference(reference, tmp_p
     assert _blobs(path) == _blobs(reference)
 
 
-def test_cli_disk_full_is_one_line(tmp_path, monkeypatch, capsys):
+def _cap_writers(monkeypatch, pages: int) -> None:
+    """Every writing connection of a store capped at `pages` pages: a real SQLITE_FULL."""
     original = WorldStore._conn
 
     def capped(self):
         con = original(self)
         if not self.readonly:
-            con.execute("PRAGMA max_page_count = 4")
+            con.execute(f"PRAGMA max_page_count = {pages}")
         return con
 
     monkeypatch.setattr(WorldStore, "_conn", capped)
+
+
+def test_cli_disk_full_is_one_line(tmp_path, monkeypatch, capsys):
+    _cap_writers(monkeypatch, 4)
     rc = main(["worldgen", "--size", "257", "--out", str(tmp_path / "w.terra"), "--workers", "1",
                "--block-size", "32", "--tile-blocks", "1", "--no-progress"])
     err = capsys.readouterr().err
@@ -222,15 +227,7 @@ def test_overwrite_onto_a_full_disk_keeps_the_old_store_and_says_so(tmp_path, mo
     assert main([*argv[:2], "65", *argv[3:]]) == 0
     capsys.readouterr()
     before = out.read_bytes()
-    original = WorldStore._conn
-
-    def capped(self):
-        con = original(self)
-        if not self.readonly:
-            con.execute("PRAGMA max_page_count = 8")
-        return con
-
-    monkeypatch.setattr(WorldStore, "_conn", capped)
+    _cap_writers(monkeypatch, 8)
     assert main([*argv, "--overwrite"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith(f"terra worldgen: error: {out}: cannot write "
