@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -17,7 +18,8 @@ import numpy as np
 
 from engine.app import App
 from engine.components import Camera, InputState, Sun
-from engine.errors import TerraError
+from engine.errors import DeviceUnavailable, TerraError
+from engine.gpu.cl import ClDevice, create_cl_context
 from engine.input import InputSource, ScriptedInput
 from engine.mods import load_mods
 from engine.sph.demo import DEMO_WATER
@@ -223,6 +225,19 @@ def mesh_scene(app: App) -> None:
                             day_length_s=app.settings.get(SkySettings).day_length))
 
 
+def _has_cl_device(app: App) -> bool:
+    """Whether the river's SPH water can run: an OpenCL device that compiles kernels. Without
+    one the demo goes on with still water on the river and says why, once, on stderr."""
+    if app.resources.get(ClDevice) is not None:
+        return True
+    try:
+        app.resources[ClDevice] = create_cl_context()
+    except DeviceUnavailable as exc:
+        print(f"terra: warning: no SPH water on the river: {exc}", file=sys.stderr)
+        return False
+    return True
+
+
 def build_app(seed: int = 0, config: Mapping[str, object] | None = None,
               gl: moderngl.Context | None = None,
               size: tuple[int, int] = (640, 360), profile: bool = False,
@@ -261,7 +276,8 @@ def build_app(seed: int = 0, config: Mapping[str, object] | None = None,
         place_camera(esper.get_component(Camera)[0][1], suns[0][1] if suns else None,
                      cfg.get("camera_pos"), cfg.get("camera_look_at"))
     course = app.resources.get(RiverCourse)
-    if course is not None and cfg["river_water"] and app.settings.value("sph.enabled"):
+    if course is not None and cfg["river_water"] and app.settings.value("sph.enabled") \
+            and _has_cl_device(app):
         app.activate()
         add_river_water(app, course, focus_of(esper.get_component(Camera)[0][1]),
                         int(app.settings.value("sph.particles")),

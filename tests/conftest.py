@@ -16,6 +16,27 @@ from engine.access import enable_checks
 enable_checks()
 
 
+_no_cl_device: list[str | None] = []  # why no OpenCL device compiles kernels (None: one does)
+
+
+def pytest_runtest_setup(item):
+    """A test marked `opencl` is skipped, with the reason, where no device compiles kernels
+    (engine.gpu.cl.create_cl_context probes each one)."""
+    if item.get_closest_marker("opencl") is None:
+        return
+    if not _no_cl_device:
+        from engine.errors import DeviceUnavailable
+        from engine.gpu.cl import create_cl_context
+
+        try:
+            create_cl_context()
+            _no_cl_device.append(None)
+        except DeviceUnavailable as exc:
+            _no_cl_device.append(str(exc))
+    if _no_cl_device[0] is not None:
+        pytest.skip(f"needs an OpenCL device: {_no_cl_device[0]}")
+
+
 @pytest.fixture(autouse=True, scope="session")
 def _demo_without_river_water():
     """The demo's SPH river costs a warm-up of about 2 s and some ms per tick on a shared CPU;
@@ -29,10 +50,15 @@ def _demo_without_river_water():
 
 @pytest.fixture(scope="session")
 def cl_device():
-    """The session's OpenCL device (GPU if present, else PoCL CPU)."""
+    """The session's OpenCL device (GPU if present, else PoCL CPU); the tests that need one
+    are skipped, with the reason, where no device compiles kernels."""
+    from engine.errors import DeviceUnavailable
     from engine.gpu.cl import create_cl_context
 
-    return create_cl_context()
+    try:
+        return create_cl_context()
+    except DeviceUnavailable as exc:
+        pytest.skip(f"needs an OpenCL device: {exc}")
 
 
 @pytest.fixture(scope="session")

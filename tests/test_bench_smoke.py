@@ -14,6 +14,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 BENCHES = sorted((ROOT / "bench").glob("bench_*.py"))
+NEEDS_OPENCL = {"bench_sph", "bench_sph_scale", "bench_water"}  # the rest never build a kernel
 FIGURE = re.compile(r"\d+\.\d+")  # a measured figure: every bench prints decimals
 
 
@@ -30,8 +31,8 @@ def test_benches_are_found():
 
 @pytest.mark.slow  # about a minute for all of them; `make test` runs it, `make test-fast` not
 @pytest.mark.gl
-@pytest.mark.opencl
-@pytest.mark.parametrize("bench", BENCHES, ids=[b.stem for b in BENCHES])
+@pytest.mark.parametrize("bench", [pytest.param(b, marks=[pytest.mark.opencl] * (b.stem in NEEDS_OPENCL))
+                                   for b in BENCHES], ids=[b.stem for b in BENCHES])
 def test_bench_smoke_runs_and_prints_figures(bench: Path):
     r = _run([str(bench), "--smoke"])
     assert r.returncode == 0, f"{bench.name} --smoke exited {r.returncode}:\n{r.stderr[-3000:]}"

@@ -136,3 +136,58 @@ def test_unsafe_math_options_are_refused_and_build_errors_keep_their_lines(cl_de
         build_program(cl_device, "__kernel void k() {}", options=["-cl-fast-relaxed-math"])
     with pytest.raises(TerraError, match=r"\.cl:3:\d+: "):  # the pragma moves no line
         build_program(cl_device, "__kernel void k() {\n  int a = 0;\n  undefined_call(a);\n}")
+
+
+class _FakeDevice:
+    def __init__(self, name, gpu=False):
+        import pyopencl as cl
+
+        self.name, self.type = name, cl.device_type.GPU if gpu else cl.device_type.CPU
+        self.platform = type("P", (), {"name": f"platform of {name}"})()
+
+
+def _fake_platforms(monkeypatch, devices, broken):
+    """OpenCL with `devices` (fakes), of which those named in `broken` cannot compile."""
+    import pyopencl as cl
+
+    import engine.gpu.cl as terra_cl
+
+    monkeypatch.setattr(cl, "get_platforms",
+                        lambda: [type("P", (), {"get_devices": lambda self: devices})()])
+    monkeypatch.setattr(cl, "Context", lambda devs: ("context", devs[0].name))
+    monkeypatch.setattr(cl, "CommandQueue", lambda ctx: "queue")
+    monkeypatch.setattr(terra_cl, "_probed", {})
+
+    class Program:
+        def __init__(self, ctx, src):
+            self.device = ctx[1]
+
+        def build(self, devices):
+            if self.device in broken:
+                raise cl.RuntimeError("clBuildProgram failed: BUILD_PROGRAM_FAILURE\n\n"
+                                      "error: unknown target CPU 'generic'\n(options: -I x)")
+            return self
+
+    monkeypatch.setattr(cl, "Program", Program)
+
+
+def test_a_device_that_cannot_compile_is_passed_over(monkeypatch):
+    """PoCL 3.0 (pyopencl's wheel, LLVM 14) lists AMD Zen 5 as a device but compiles nothing
+    for it: the engine used to take it and fail at the first kernel."""
+    from engine.gpu.cl import create_cl_context
+
+    devices = [_FakeDevice("pthread-AMD EPYC"), _FakeDevice("pthread-skylake-avx512-AMD EPYC")]
+    _fake_platforms(monkeypatch, devices, broken={"pthread-AMD EPYC"})
+    assert create_cl_context().name == "pthread-skylake-avx512-AMD EPYC"
+
+
+def test_no_device_that_compiles_is_one_sentence_naming_the_compiler_and_the_fix(monkeypatch):
+    from engine.gpu.cl import create_cl_context
+
+    _fake_platforms(monkeypatch, [_FakeDevice("pthread-AMD EPYC")] * 2, broken={"pthread-AMD EPYC"})
+    with pytest.raises(DeviceUnavailable) as info:
+        create_cl_context()
+    msg = str(info.value)
+    assert "pthread-AMD EPYC (error: unknown target CPU 'generic')" in msg
+    assert msg.count("pthread-AMD EPYC") == 1 and "apt-get install pocl-opencl-icd" in msg
+    assert "\n" not in msg

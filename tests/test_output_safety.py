@@ -132,6 +132,7 @@ def test_ffmpeg_failing_mid_write_names_its_cause_not_the_pipe(tmp_path, monkeyp
 
 # -- sph --video --------------------------------------------------------------------------
 
+@pytest.mark.opencl
 def test_sph_video_on_a_full_disk_is_one_line_naming_enospc(tmp_path, monkeypatch, capfd, ffmpeg):
     """It used to be 11 lines of ffmpeg output and a broken pipe."""
     video = tmp_path / "db.mp4"

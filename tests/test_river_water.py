@@ -9,7 +9,7 @@ from game.scene import build_app
 from systems.sph import FluidState, WaterEmitter
 from tests.water_scenes import read_texture
 
-pytestmark = [pytest.mark.gl, pytest.mark.slow]
+pytestmark = [pytest.mark.gl, pytest.mark.slow, pytest.mark.opencl]
 
 
 def river_frame(gl, sph: bool, solver: str = "wcsph"):

@@ -1,8 +1,10 @@
 """OpenCL context: a GPU device when there is one, else PoCL's CPU device.
 
 `create_cl_context()` is the one place the engine picks an OpenCL device. It
-prefers GPUs, then any other device, and raises `DeviceUnavailable` with the
-fix in one sentence when pyopencl or every platform is missing.
+prefers GPUs, then any other device, takes only a device that compiles a probe kernel
+(an OpenCL driver can list a device it cannot build for: PoCL 3.0's LLVM 14 refuses
+CPUs newer than it knows, such as AMD's Zen 5), and raises `DeviceUnavailable` with the
+fix in one sentence when pyopencl, every platform or every working device is missing.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from typing import Any
 
 from engine.errors import DeviceUnavailable, TerraError
 
-__all__ = ["ClDevice", "create_cl_context", "build_program", "set_scalar", "Launcher",
+__all__ = ["ClDevice", "create_cl_context", "build_program", "set_scalar", "Launcher", "probe_build",
            "STRICT_PRAGMA", "UNSAFE_MATH_OPTIONS"]
 
 # Every program is built without contracting a * b + c into one fused operation and without
@@ -25,6 +27,11 @@ UNSAFE_MATH_OPTIONS = ("-cl-fast-relaxed-math", "-cl-unsafe-math-optimizations",
                        "-cl-finite-math-only", "-cl-no-signed-zeros", "-cl-denorms-are-zero")
 
 _FIX = "install pyopencl and pocl-binary-distribution (pip install pyopencl pocl-binary-distribution)"
+# the driver that knows newer CPUs than the PoCL bundled with pyopencl's wheel
+_FIX_BUILD = ("install the system's PoCL, which is built for it (apt-get install "
+              "pocl-opencl-icd), or another OpenCL driver")
+_PROBE = "kernel void probe(global float *a) { a[get_global_id(0)] *= 2.0f; }"
+_probed: dict[tuple[str, str], str | None] = {}  # (platform, device) -> why it cannot build
 
 
 @dataclass(slots=True)
@@ -71,10 +78,32 @@ def create_cl_context(prefer: str = "gpu") -> ClDevice:
         is_gpu = bool(dev.type & cl.device_type.GPU)
         return 0 if is_gpu == (prefer == "gpu") else 1
 
-    device = sorted(devices, key=rank)[0]
-    context = cl.Context([device])
-    queue = cl.CommandQueue(context)
-    return ClDevice(context=context, queue=queue, device=device)
+    refused = []
+    for device in sorted(devices, key=rank):
+        context = cl.Context([device])
+        why = probe_build(context, device)
+        if why is None:
+            return ClDevice(context=context, queue=cl.CommandQueue(context), device=device)
+        refused.append(f"{str(device.name).strip()} ({why})")
+    refused = list(dict.fromkeys(refused))  # an ICD listed twice lists its device twice
+    raise DeviceUnavailable(f"no OpenCL device can compile kernels: {'; '.join(refused)}; "
+                            f"{_FIX_BUILD}.")
+
+
+def probe_build(context: Any, device: Any) -> str | None:
+    """None when `device` compiles a trivial kernel, else the compiler's last words; asked
+    once per device and process (PoCL's kernel cache makes the probe about a millisecond)."""
+    import pyopencl as cl
+
+    key = (str(device.platform.name), str(device.name))
+    if key not in _probed:
+        try:
+            cl.Program(context, _PROBE).build(devices=[device])
+            _probed[key] = None
+        except cl.Error as exc:
+            log = [ln.strip() for ln in str(exc).splitlines() if "error" in ln.lower()]
+            _probed[key] = (log[-1] if log else str(exc).strip().splitlines()[-1])[:200]
+    return _probed[key]
 
 
 _KERNEL = re.compile(r"\b(__)?kernel\s+void\b")
