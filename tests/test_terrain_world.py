@@ -230,7 +230,7 @@ def test_diamond_square_world_uses_the_flatland_map():
 
 
 def test_lake_in_a_world_reaches_its_depth_and_leaves_the_rest_alone():
-    lake = LakeSpec(96, 90, radius=20, depth=5.0, rotation=35.0, stretch=0.6)
+    lake = LakeSpec(96, 90, radius=20, depth=5.0, rotation=35.0, stretch=0.6, warp=0.0)  # the report's
     dry = _land_recipe()
     wet = _land_recipe(lakes=[lake])
     for r in (dry, wet):

@@ -12,7 +12,7 @@ from .smoothing import smooth_by_material
 
 # Bumped whenever the same recipe generates a different world (cached worlds carry it):
 # 2: lakes are basins holding water at their level
-GENERATOR_REVISION = 2
+GENERATOR_REVISION = 3
 
 __all__ = [
     "GENERATOR_REVISION",

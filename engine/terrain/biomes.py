@@ -15,6 +15,7 @@ import numpy as np
 from .interp import bilinear_grid, bilinear_points
 from .maps import MAP_SIZE
 from .materials import Material
+from .noise import Octave, gradient_grid
 
 __all__ = [
     "NO_BIOME",
@@ -35,6 +36,7 @@ __all__ = [
 
 NO_BIOME = 255
 LAKE_BED_W = 0.3  # weight from which a lake (or river lake) is bed
+PIT_NEIGHBOURS = 4  # of the 8 around it, bed vertices a bent lake's bed vertex needs
 SHORE_W = 0.06  # weight from which a lake's rim is shore
 BANK_W = 0.02  # weight from which a river's rim is bank
 
@@ -98,6 +100,37 @@ class Stamp:
         return u, v
 
 
+def outline_warp(rng: np.random.Generator, radius: float, warp: float) -> list[Octave]:
+    """Two octaves of gradient noise per axis that bend a stamp's outline: wavelengths of
+    0.6 and 0.3 of the radius, amplitudes `warp` and half of it in units of the radius (so
+    the outline moves by up to about 1.5 warp radii); [] for `warp` 0 (the report's shapes)."""
+    if warp <= 0.0:
+        return []
+    out = []
+    for _axis in range(2):
+        for wavelength, amp in ((0.6, warp), (0.3, 0.5 * warp)):
+            off = rng.random(2) * 4096.0
+            out.append(Octave(1.0 / (wavelength * radius), amp, float(off[0]), float(off[1]),
+                              int(rng.integers(1, 2**32))))
+    return out
+
+
+def warp_offsets(octaves: list[Octave], zs: np.ndarray, xs: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray] | None:
+    """The outline warp (`outline_warp`) on the grid zs x xs: offsets of the two local
+    coordinates in units of the radius (float32), or None without a warp. Each value depends
+    only on its own world coordinates, so every band of the world gets the same bits."""
+    if not octaves:
+        return None
+    half = len(octaves) // 2
+    du, dv = (sum(gradient_grid(o, zs, xs) for o in part)
+              for part in (octaves[:half], octaves[half:]))
+    return du, dv  # type: ignore[return-value]
+
+
+MAX_WARP = 1.5  # the outline moves by at most this many warp amplitudes (two octaves, +-1 each)
+
+
 class MapMountain(Stamp):
     """`height` times mountain map 1, 2 or 3 spread over [x - range, x + range]."""
 
@@ -145,7 +178,7 @@ class DSMountain(Stamp):
 class Desert(Stamp):
     """Flatten towards `level` with mountain map 3 as weight, add dunes, mark sand."""
 
-    __slots__ = ("level", "dune_height", "dunes", "weight", "dune_map")
+    __slots__ = ("level", "dune_height", "dunes", "weight", "dune_map", "r", "warp")
 
     def __init__(
         self,
@@ -157,14 +190,28 @@ class Desert(Stamp):
         dunes: float,
         weight: np.ndarray,
         dune_map: np.ndarray,
+        warp: list[Octave] | None = None,
     ) -> None:
-        super().__init__(cx, cz, r, r)
+        self.warp = warp or []
+        reach = r * (1.0 + MAX_WARP * max((o.amp for o in self.warp), default=0.0))
+        super().__init__(cx, cz, reach, reach)
+        self.r = float(r)
         self.level, self.dune_height, self.dunes = level, dune_height, dunes
         self.weight, self.dune_map = weight, dune_map
 
     def _apply(self, band: Band, rows: slice, cols: slice) -> None:
-        u, v = self._local(band, rows, cols, MAP_SIZE)
-        w = bilinear_grid(self.weight, u, v, "clamp", 2.5)
+        scale = MAP_SIZE / (2 * self.r)  # map texels per cell
+        u = ((band.zs[rows] - self.cz) * scale + MAP_SIZE / 2)[:, None]
+        v = ((band.xs[cols] - self.cx) * scale + MAP_SIZE / 2)[None, :]
+        offsets = warp_offsets(self.warp, band.zs[rows], band.xs[cols])
+        if offsets is None:
+            w = bilinear_grid(self.weight, u[:, 0], v[0], "clamp", 2.5)
+        else:  # the outline bent: the map read at warped points
+            du, dv = offsets
+            n = MAP_SIZE / 2
+            w = bilinear_points(self.weight, u + du * n, v + dv * n, "clamp").astype(np.float32)
+            w *= np.float32(2.5)
+        u, v = u[:, 0], v[0]
         np.minimum(w, np.float32(1), out=w)
         h = band.h[rows, cols]
         h *= np.float32(1) - w
@@ -183,7 +230,7 @@ class Lake(Stamp):
     banks instead of lake bed and shore.
     """
 
-    __slots__ = ("bottom", "cos", "sin", "ax", "az", "gauss", "shore", "carve", "level")
+    __slots__ = ("bottom", "cos", "sin", "ax", "az", "gauss", "shore", "carve", "level", "warp")
 
     def __init__(
         self,
@@ -197,9 +244,12 @@ class Lake(Stamp):
         shore: bool = True,
         carve: bool = False,
         level: float | None = None,
+        warp: list[Octave] | None = None,
     ) -> None:
         ax, az = float(radius), float(radius) * float(stretch)
-        ext = float(np.hypot(ax, az))
+        self.warp = warp or []
+        bend = 1.0 + MAX_WARP * max((o.amp for o in self.warp), default=0.0)
+        ext = float(np.hypot(ax, az)) * bend
         super().__init__(cx, cz, ext, ext)
         t = np.deg2rad(rotation_deg)
         self.cos, self.sin, self.ax, self.az = float(np.cos(t)), float(np.sin(t)), ax, az
@@ -209,11 +259,37 @@ class Lake(Stamp):
         self.level = None if level is None else float(level)
 
     def weights(self, zs: np.ndarray, xs: np.ndarray) -> np.ndarray:
-        """Lake weight (1 in the centre, 0 at and beyond the rim) on the grid zs x xs, float32."""
+        """Lake weight (1 in the centre, 0 at and beyond the rim) on the grid zs x xs, float32.
+
+        A bent outline (`warp`) can cross the bed's weight in pockets a vertex or two wide:
+        a bed vertex with fewer than PIT_NEIGHBOURS bed vertices around it is moved to the
+        shore (its weight just under LAKE_BED_W), since smoothing the ground would lift it to
+        the rim around it, a dry pit in the lake."""
+        zs, xs = np.asarray(zs, np.float64), np.asarray(xs, np.float64)
+        if not self.warp or len(zs) == 0 or len(xs) == 0:
+            return self._weights(zs, xs)
+        dz = zs[1] - zs[0] if len(zs) > 1 else 1.0
+        dx = xs[1] - xs[0] if len(xs) > 1 else 1.0
+        pz = np.concatenate([[zs[0] - dz], zs, [zs[-1] + dz]])
+        px = np.concatenate([[xs[0] - dx], xs, [xs[-1] + dx]])
+        w = self._weights(pz, px)
+        bed = w >= np.float32(LAKE_BED_W)
+        around = sum(bed[1 + a:bed.shape[0] - 1 + a, 1 + b:bed.shape[1] - 1 + b].astype(np.int8)
+                     for a in (-1, 0, 1) for b in (-1, 0, 1) if a or b)
+        w = w[1:-1, 1:-1]
+        pit = bed[1:-1, 1:-1] & (around < PIT_NEIGHBOURS)
+        w[pit] = np.float32(LAKE_BED_W) - np.float32(1e-3)
+        return w
+
+    def _weights(self, zs: np.ndarray, xs: np.ndarray) -> np.ndarray:
         dx = (np.asarray(xs, np.float64) - self.cx)[None, :]
         dz = (np.asarray(zs, np.float64) - self.cz)[:, None]
         lu = (self.cos * dx + self.sin * dz) / self.ax
         lv = (-self.sin * dx + self.cos * dz) / self.az
+        offsets = warp_offsets(self.warp, zs, xs)
+        if offsets is not None:  # the outline bent by noise (the report's is an ellipse)
+            lu = lu + offsets[0]
+            lv = lv + offsets[1]
         inside = (np.abs(lu) < 1) & (np.abs(lv) < 1)
         n = self.gauss.shape[0] - 1
         w = bilinear_points(self.gauss, (lv + 1) * (n / 2), (lu + 1) * (n / 2), "clamp")

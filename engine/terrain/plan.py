@@ -24,6 +24,7 @@ from .biomes import (
     Stamp,
     apply_stamps,
     bezier_chain,
+    outline_warp,
     river_controls,
 )
 from .diamond_square import diamond_square
@@ -135,7 +136,7 @@ def _add_stamps(plan: Plan) -> None:
         else:
             model = maps["mountain" + m.kind[-1]]
             plan.stamps.append(MapMountain(m.x, m.z, m.range, m.height, model))
-    for d in r.deserts:
+    for i, d in enumerate(r.deserts):
         level = d.level
         if level is None:
             here = float(heights_at(plan, np.array([d.z]), np.array([d.x]))[0])
@@ -150,9 +151,10 @@ def _add_stamps(plan: Plan) -> None:
                 d.dunes,
                 maps["mountain3"],
                 maps[f"desert{d.dune_map}"],
+                warp=outline_warp(_rng(r.seed, 31, i), d.range, d.warp),
             )
         )
-    for lk in r.lakes:
+    for i, lk in enumerate(r.lakes):
         here = float(heights_at(plan, np.array([lk.z]), np.array([lk.x]))[0])
         plan.stamps.append(
             Lake(
@@ -165,6 +167,7 @@ def _add_stamps(plan: Plan) -> None:
                 maps["gauss17"],
                 shore=lk.shore,
                 level=here - (1.0 - LAKE_FILL) * lk.depth,
+                warp=outline_warp(_rng(r.seed, 30, i), max(lk.radius, lk.radius * lk.stretch), lk.warp),
             )
         )
     river_lakes: list[Stamp] = []

@@ -63,6 +63,8 @@ RANGES: dict[str, tuple[float, float]] = {
     "deserts.dunes": (0.0, 1000.0),
     "deserts.level": (-1e5, 1e5),
     "lakes.depth": (-1e5, 1e5),
+    "lakes.warp": (0.0, 1.0),
+    "deserts.warp": (0.0, 1.0),
     "lakes.rotation": (-3600.0, 3600.0),
     "lakes.stretch": (0.01, 100.0),
     "rivers.depth": (-1e5, 1e5),
@@ -132,6 +134,7 @@ _KINDS: dict[str, str] = {
     "rotation": "f",
     "stretch": "f",
     "shore": "b",
+    "warp": "f",
     "start": "p",
     "end": "p",
     "width": "f",
@@ -175,6 +178,7 @@ class DesertSpec:
     dunes: float = 3.0
     dune_map: int = 2
     level: float | None = None
+    warp: float = 0.3  # the outline bent by noise, in radii (0: the report's round desert)
 
 
 @dataclass(slots=True)
@@ -188,6 +192,7 @@ class LakeSpec:
     rotation: float = 0.0
     stretch: float = 1.0
     shore: bool = True
+    warp: float = 0.3  # the outline bent by noise, in radii (0: the report's ellipse)
 
 
 @dataclass(slots=True)
