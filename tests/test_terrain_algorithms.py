@@ -170,17 +170,38 @@ def test_model_maps_are_zero_at_the_rim_and_one_in_the_centre():
 
 
 def test_materials_from_height_and_slope():
-    h = np.array([-5.0, 0.5, 10.0, 45.0, 90.0, 90.0], np.float32)
-    s = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 5.0], np.float32)
+    h = np.array([-5.0, 0.5, 10.0, 45.0, 45.0, 90.0, 90.0], np.float32)
+    s = np.array([0.0, 0.0, 0.0, 0.0, 0.4, 0.0, 5.0], np.float32)
     m = classify(h, s, sea_level=0.0, height_scale=100.0)
     assert list(m) == [
         Material.SEA_BED,
         Material.SAND,
         Material.GRASS,
+        Material.EARTH,  # the rock band's flat ground: scree and soil, not bare rock
         Material.LIGHT_ROCK,
         Material.SNOW,
         Material.DARK_ROCK,
     ]
+    from engine.terrain.materials import MaterialRule
+
+    by_height = classify(h, s, 0.0, 100.0, MaterialRule(slope_rock=0.0))  # height alone
+    assert by_height[3] == Material.LIGHT_ROCK
+
+
+def test_rock_is_where_the_demo_world_is_steep():
+    """Rock on steep slopes, not on flat high ground: over the demo world's land, the share
+    of rock among vertices under 15 degrees and over 40 degrees."""
+    from engine.terrain import default_recipe, generate_world
+
+    r = default_recipe(1025, 0)
+    w = generate_world(r)
+    gz, gx = np.gradient(w.height.astype(np.float64), r.spacing)
+    slope = np.degrees(np.arctan(np.hypot(gx, gz)))
+    rock = np.isin(w.material, [Material.LIGHT_ROCK, Material.DARK_ROCK])
+    land = w.material != Material.SEA_BED
+    flat, steep = land & (slope < 15), land & (slope > 40)
+    print(f"rock on slopes under 15 deg: {rock[flat].mean():.1%}, over 40 deg: {rock[steep].mean():.1%}")
+    assert rock[flat].mean() < 0.05 and rock[steep].mean() > 0.6
 
 
 def test_material_table_matches_the_mask_rule():

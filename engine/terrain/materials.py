@@ -57,7 +57,8 @@ def material_by_name(name: str) -> Material:
 class MaterialRule:
     """Height bands (relative to sea level, in units of the height scale) and slope limits."""
 
-    __slots__ = ("beach", "earth", "rock", "snow", "slope_earth", "slope_light", "slope_dark")
+    __slots__ = ("beach", "earth", "rock", "snow", "slope_rock", "slope_earth", "slope_light",
+                 "slope_dark")
 
     def __init__(
         self,
@@ -65,13 +66,19 @@ class MaterialRule:
         earth: float = 0.32,
         rock: float = 0.42,
         snow: float = 0.58,
+        slope_rock: float = 0.27,
         slope_earth: float = 0.6,
         slope_light: float = 0.9,
         slope_dark: float = 1.3,
     ) -> None:
+        # slope_rock: the rock band's ground is rock only from this slope (15 degrees) up;
+        # gentler ground there is earth (scree, alpine soil), so that high plateaus are not
+        # bare rock. 0 keeps the rule of height alone
         self.beach, self.earth, self.rock, self.snow = beach, earth, rock, snow
+        self.slope_rock = slope_rock
         self.slope_earth, self.slope_light, self.slope_dark = slope_earth, slope_light, slope_dark
-        if not (0 < beach < earth < rock < snow and 0 < slope_earth < slope_light < slope_dark):
+        if not (0 < beach < earth < rock < snow
+                and 0 <= slope_rock < slope_earth < slope_light < slope_dark):
             raise ValueError("material thresholds must increase: beach < earth < rock < snow, slopes too")
 
 
@@ -79,7 +86,7 @@ def _classify_masks(t: np.ndarray, slope: np.ndarray, r: MaterialRule) -> np.nda
     """The rule written out with masks (t = height above sea in units of the height scale)."""
     m = np.full(t.shape, Material.GRASS, np.uint8)
     m[t >= r.earth] = Material.EARTH
-    m[t >= r.rock] = Material.LIGHT_ROCK
+    m[(t >= r.rock) & (slope >= r.slope_rock)] = Material.LIGHT_ROCK
     m[slope >= r.slope_earth] = Material.EARTH
     m[slope >= r.slope_light] = Material.LIGHT_ROCK
     m[(t >= r.snow) & (slope < r.slope_dark)] = Material.SNOW
@@ -92,7 +99,7 @@ def _classify_masks(t: np.ndarray, slope: np.ndarray, r: MaterialRule) -> np.nda
 def _table(r: MaterialRule) -> np.ndarray:
     """Material per (height band, slope band): the mask rule evaluated once per band pair."""
     hs = [-1.0, 0.0, r.beach, r.earth, r.rock, r.snow, r.snow + 1.0]
-    ss = [0.0, r.slope_earth, r.slope_light, r.slope_dark, r.slope_dark + 1.0]
+    ss = [0.0, r.slope_rock, r.slope_earth, r.slope_light, r.slope_dark, r.slope_dark + 1.0]
     t = np.array([(a + b) / 2 for a, b in zip(hs[:-2], hs[1:-1], strict=True)] + [hs[-1]])
     sl = np.array([(a + b) / 2 for a, b in zip(ss[:-2], ss[1:-1], strict=True)] + [ss[-1]])
     tt, ss_ = np.meshgrid(t, sl, indexing="ij")
@@ -109,14 +116,14 @@ def classify(
     """Material from height (metres) and slope (rise over run); elementwise, uint8.
 
     Counts how many height and slope thresholds each vertex passes and looks the pair up in
-    a 6 x 4 table (the same result as the mask rule, several times faster).
+    a 6 x 5 table (the same result as the mask rule, several times faster).
     """
     r = rule or MaterialRule()
     t = (height - np.float32(sea_level)) * np.float32(1.0 / height_scale)
     band = (t >= 0).view(np.uint8).copy()
     for th in (r.beach, r.earth, r.rock, r.snow):
         band += t >= np.float32(th)
-    band *= 4
-    for th in (r.slope_earth, r.slope_light, r.slope_dark):
+    band *= 5
+    for th in (r.slope_rock, r.slope_earth, r.slope_light, r.slope_dark):
         band += slope >= np.float32(th)
     return _table(r)[band]
