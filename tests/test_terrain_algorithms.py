@@ -194,6 +194,7 @@ def test_rock_is_where_the_demo_world_is_steep():
     from engine.terrain import default_recipe, generate_world
 
     r = default_recipe(1025, 0)
+    r.spacing = 2.0  # the demo's (game.scene.DEFAULT_CONFIG)
     w = generate_world(r)
     gz, gx = np.gradient(w.height.astype(np.float64), r.spacing)
     slope = np.degrees(np.arctan(np.hypot(gx, gz)))

@@ -66,14 +66,15 @@ class MaterialRule:
         earth: float = 0.32,
         rock: float = 0.42,
         snow: float = 0.58,
-        slope_rock: float = 0.27,
+        slope_rock: float = 0.36,
         slope_earth: float = 0.6,
-        slope_light: float = 0.9,
+        slope_light: float = 0.7,
         slope_dark: float = 1.3,
     ) -> None:
-        # slope_rock: the rock band's ground is rock only from this slope (15 degrees) up;
+        # slope_rock: the rock band's ground is rock only from this slope (20 degrees) up;
         # gentler ground there is earth (scree, alpine soil), so that high plateaus are not
-        # bare rock. 0 keeps the rule of height alone
+        # bare rock (0 keeps the rule of height alone). Light rock from slope_light (35
+        # degrees), and snow above the snow line only where gentler than that
         self.beach, self.earth, self.rock, self.snow = beach, earth, rock, snow
         self.slope_rock = slope_rock
         self.slope_earth, self.slope_light, self.slope_dark = slope_earth, slope_light, slope_dark
@@ -89,7 +90,7 @@ def _classify_masks(t: np.ndarray, slope: np.ndarray, r: MaterialRule) -> np.nda
     m[(t >= r.rock) & (slope >= r.slope_rock)] = Material.LIGHT_ROCK
     m[slope >= r.slope_earth] = Material.EARTH
     m[slope >= r.slope_light] = Material.LIGHT_ROCK
-    m[(t >= r.snow) & (slope < r.slope_dark)] = Material.SNOW
+    m[(t >= r.snow) & (slope < r.slope_light)] = Material.SNOW
     m[slope >= r.slope_dark] = Material.DARK_ROCK
     m[t < r.beach] = Material.SAND
     m[t < 0] = Material.SEA_BED
