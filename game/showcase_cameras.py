@@ -129,7 +129,7 @@ def _sunset(height: np.ndarray, material: np.ndarray, spacing: float, sea_level:
     ci, cj = ci[keep], cj[keep]
     if ci.size == 0:
         return None
-    dist = np.arange(40.0, 1500.0, 2.0 * spacing)
+    dist = np.arange(2.0 * spacing, 1500.0, 2.0 * spacing)  # from the eye: a near bump hides it too
     x, z = cj * spacing, ci * spacing  # every candidate's ray towards the sun at once
     jj = np.clip(np.rint((x[:, None] + dx * dist) / spacing).astype(int), 0, n - 1)
     ii = np.clip(np.rint((z[:, None] + dz * dist) / spacing).astype(int), 0, n - 1)
