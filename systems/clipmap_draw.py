@@ -10,6 +10,7 @@ the graph.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import esper
@@ -23,6 +24,7 @@ from engine.gpu.pass_context import PassContext
 from engine.gpu.program import load_program
 from engine.gpu.resources import OPAQUE, PassState, Stage
 from engine.schedule import Phase, System
+from engine.settings import SettingsGroup, setting
 from engine.terrain.clipmap.culling import boxes_visible, frustum_planes
 from engine.terrain.clipmap.geometry import build_patches, level_draws
 from engine.terrain.clipmap.splat import material_defines, material_uniforms, splat_packed
@@ -30,7 +32,7 @@ from systems.clipmap_levels import Clipmap, update_clipmap
 from systems.gbuffer import GBUFFER_WRITES
 from systems.shadow import add_caster, each_cascade
 
-__all__ = ["ClipmapDrawSystem", "TEXTURES", "BYTES_PER_TEXEL", "encode_normals"]
+__all__ = ["ClipmapDrawSystem", "TerrainSettings", "TEXTURES", "BYTES_PER_TEXEL", "encode_normals"]
 
 TEXTURES = ("clipmap.height", "clipmap.normal", "clipmap.splat")
 BYTES_PER_TEXEL = 4 + 4  # r32f height + rgba8 normal/material
@@ -52,6 +54,17 @@ def _set(program: Any, name: str, value: Any) -> None:
         uniform.value = value
 
 
+@dataclass(slots=True)
+class TerrainSettings(SettingsGroup):
+    """How the clipmap terrain maps its splat layers."""
+
+    group = "terrain"
+    mapping: str = setting("triplanar", "triplanar: steep ground also sampled in the two "
+                           "vertical planes, so cliffs keep flat ground's texel density; "
+                           "planar: the report's top projection alone (cliffs streak)",
+                           choices=("triplanar", "planar"))
+
+
 class ClipmapDrawSystem(System):
     """Uploads newly exposed texels of each level and picks the patches its passes draw."""
 
@@ -70,9 +83,11 @@ class ClipmapDrawSystem(System):
         self.textures: dict[str, Any] = {}
         self.draws: list[tuple[int, Any, tuple[int, int]]] = []
         self.light_draws: dict[int, list[tuple[int, Any, tuple[int, int]]]] = {}
+        self.settings: TerrainSettings | None = None
 
     def declare(self, app: App) -> None:
         """Import the level and splat textures into the graph; declare the two passes."""
+        self.settings = app.settings.add(TerrainSettings)
         size = self.clip.config.texture_size
         fmt = {"clipmap.height": "r32f", "clipmap.normal": "rgba8", "clipmap.splat": "rgba8"}
         for name in TEXTURES:
@@ -212,7 +227,8 @@ class ClipmapDrawSystem(System):
         _set(prog, "u_spacing", src.spacing)
         _set(prog, "u_viewer", (clip.viewer_used[0], clip.viewer_used[2]))
         _set(prog, "u_coarsest", cfg.levels - 1)
-        _set(prog, "u_debug", 1 if clip.debug == "clipmap-levels" else 0)
+        _set(prog, "u_debug", {"clipmap-levels": 1, "texel-density": 2}.get(clip.debug or "", 0))
+        _set(prog, "u_triplanar", int(self.settings is not None and self.settings.mapping == "triplanar"))
         _set(prog, "u_morph", int(clip.morph))
 
     def _draw_patches(self, prog: Any, vaos: dict[str, Any],

@@ -23,7 +23,7 @@ from engine.terrain.clipmap.toroidal import Upload, plan_update, split_wrap
 __all__ = ["Clipmap", "ClipmapStats", "ClipmapSystem", "DEBUG_VIEWS", "camera_cells",
            "update_clipmap", "mark_changed", "invalidate"]
 
-DEBUG_VIEWS = ("clipmap-levels", "wireframe")
+DEBUG_VIEWS = ("clipmap-levels", "wireframe", "texel-density")
 
 
 @dataclass(slots=True)

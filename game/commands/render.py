@@ -49,8 +49,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="draw the graphics menu over the frames (same as --set menu.enabled=true)")
     p.add_argument("--hud", action="store_true",
                    help="draw the HUD: fps, frame time, per-pass times (profiler on)")
-    p.add_argument("--debug", choices=("clipmap-levels", "wireframe"), default=None,
-                   help="clipmap debug view: colour by level, or wireframe")
+    p.add_argument("--debug", choices=("clipmap-levels", "wireframe", "texel-density"),
+                   default=None, help="clipmap debug view: colour by level, wireframe, or the "
+                   "texel density (red: texels per repeat along the most stretched direction / 4)")
     p.set_defaults(func=run)
 
 

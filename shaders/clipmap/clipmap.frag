@@ -9,6 +9,10 @@
 // between vertices of one material each has at most three. The software rasteriser runs
 // every tap of a loop whatever the weight, so the number of taps is what costs; indices
 // stay constant where they can (a per-pixel index into an array is a gather there).
+// Triplanar mapping (u_triplanar): where the ground is steep the layers are also sampled
+// in the two vertical planes (x and z facing), blended by the normal, so a cliff keeps the
+// texel density of flat ground instead of the top projection's streaks; each projection is
+// skipped where its weight is 0 (a branch that whole groups of flat pixels skip).
 #include "common/gbuffer.glsl"
 
 in vec3 v_world;
@@ -22,9 +26,10 @@ in vec2 v_spec;    // their specular strength and shininess
 in float v_alpha;
 
 uniform sampler2DArray t_clipmap_splat;
-uniform int u_debug;      // 0 shaded, 1 colour by level
+uniform int u_debug;      // 0 shaded, 1 colour by level, 2 texel density
 uniform int u_level;
 uniform float u_tile_m;   // metres per texture repeat
+uniform int u_triplanar;  // 1: steep ground also sampled in the vertical planes
 const int MATERIAL_COUNT = CLIPMAP_MATERIAL_SLOTS;
 const int LAYER_COUNT = CLIPMAP_SPLAT_LAYERS;
 const int SPLAT_TAPS = CLIPMAP_SPLAT_TAPS;
@@ -38,6 +43,28 @@ layout(location = GBUFFER_MATERIAL) out vec4 o_material;
 const vec3 LEVEL_COLOURS[6] = vec3[6](vec3(0.9, 0.2, 0.2), vec3(0.2, 0.8, 0.2),
     vec3(0.2, 0.4, 0.95), vec3(0.95, 0.85, 0.2), vec3(0.8, 0.3, 0.9), vec3(0.2, 0.85, 0.9));
 
+// texels per texture repeat along the most stretched direction of the surface, per
+// u_tile_m metres (1 on flat ground): the smallest singular value of the map from the
+// surface (an orthonormal tangent basis) to the texture coordinates of the projection of
+// largest weight, from the screen-space derivatives (the texel-density debug view)
+float texel_density(vec3 pw, vec3 n) {
+    int axis = pw.x >= pw.y && pw.x >= pw.z ? 0 : (pw.y >= pw.z ? 1 : 2);
+    vec2 uv = axis == 0 ? v_world.zy : axis == 1 ? v_world.xz : v_world.xy;
+    vec3 e1 = normalize(abs(n.y) < 0.9 ? cross(n, vec3(0.0, 1.0, 0.0)) : cross(n, vec3(1.0, 0.0, 0.0)));
+    vec3 e2 = cross(n, e1);
+    vec3 px = dFdx(v_world), py = dFdy(v_world);
+    mat2 surf = mat2(dot(px, e1), dot(px, e2), dot(py, e1), dot(py, e2));  // columns: x, y
+    mat2 tex = mat2(dFdx(uv), dFdy(uv));
+    if (abs(determinant(surf)) < 1e-12)
+        return 0.0;
+    mat2 m = tex * inverse(surf);  // texture metres per surface metre
+    // singular values of a 2x2 matrix: sqrt of the eigenvalues of m^T m
+    mat2 g = transpose(m) * m;
+    float tr = g[0][0] + g[1][1], det = determinant(g);
+    float lo = 0.5 * tr - sqrt(max(0.25 * tr * tr - det, 0.0));
+    return sqrt(max(lo, 0.0));
+}
+
 void main() {
     // the weights sum to 1 at every vertex, so nothing here divides by their total
     float w[MATERIAL_COUNT];
@@ -48,38 +75,73 @@ void main() {
     float lw[LAYER_COUNT];
     for (int i = 0; i < 4; ++i) lw[i] = v_layer0[i];
     for (int i = 4; i < LAYER_COUNT; ++i) lw[i] = v_layer1[i - 4];
-    vec2 uv = v_world.xz / u_tile_m;
+    vec3 n = normalize(v_normal);
+    // the projections' weights: the top one alone up to about 40 degrees of slope, the
+    // vertical planes (by |n.x| and |n.z|) taking over towards 60
+    vec3 pw = vec3(0.0, 1.0, 0.0);
+    if (u_triplanar == 1) {
+        float top = smoothstep(0.45, 0.8, n.y);
+        vec2 side = pow(abs(n.xz) + 1e-4, vec2(4.0));
+        side /= side.x + side.y;
+        pw = vec3(side.x * (1.0 - top), top, side.y * (1.0 - top));
+        pw *= step(0.02, pw);  // a projection of a few per cent is left out (and renormalised)
+        pw /= pw.x + pw.y + pw.z;
+    }
     // red of each layer sampled; a layer left out (a fourth one or more, only in transition
     // bands) keeps the middle of its colour range, and its normal is renormalised away
     float red[LAYER_COUNT];
-    for (int i = 0; i < LAYER_COUNT; ++i) red[i] = 0.5;
-    vec3 tn = vec3(0.0);
-    float taken = 0.0;
-    for (int k = 0; k < SPLAT_TAPS; ++k) {
-        int best = 0;
-        float wk = lw[0];
-        for (int i = 1; i < LAYER_COUNT; ++i) if (lw[i] > wk) { wk = lw[i]; best = i; }
-        wk = max(wk, 0.0);
-        vec4 texel = texture(t_clipmap_splat, vec3(uv, float(best)));
-        for (int i = 0; i < LAYER_COUNT; ++i) {
-            red[i] = i == best ? texel.r : red[i];
-            lw[i] = i == best ? -1.0 : lw[i];
+    for (int i = 0; i < LAYER_COUNT; ++i) red[i] = 0.0;
+    vec3 mapped = vec3(0.0);
+    for (int axis = 0; axis < 3; ++axis) {
+        float pa = pw[axis];
+        if (pa > 0.0) {
+        // x facing: the z-y plane; top: x-z (the report's mapping); z facing: x-y
+        vec2 uv = (axis == 0 ? v_world.zy : axis == 1 ? v_world.xz : v_world.xy) / u_tile_m;
+        float lk[LAYER_COUNT];
+        float rk[LAYER_COUNT];
+        for (int i = 0; i < LAYER_COUNT; ++i) { lk[i] = lw[i]; rk[i] = 0.5; }
+        vec3 tn = vec3(0.0);
+        float taken = 0.0;
+        for (int k = 0; k < SPLAT_TAPS; ++k) {
+            int best = 0;
+            float wk = lk[0];
+            for (int i = 1; i < LAYER_COUNT; ++i) if (lk[i] > wk) { wk = lk[i]; best = i; }
+            wk = max(wk, 0.0);
+            vec4 texel = texture(t_clipmap_splat, vec3(uv, float(best)));
+            for (int i = 0; i < LAYER_COUNT; ++i) {
+                rk[i] = i == best ? texel.r : rk[i];
+                lk[i] = i == best ? -1.0 : lk[i];
+            }
+            tn += wk * (texel.gba * 2.0 - 1.0);
+            taken += wk;
         }
-        tn += wk * (texel.gba * 2.0 - 1.0);
-        taken += wk;
+        for (int i = 0; i < LAYER_COUNT; ++i) red[i] += pa * rk[i];
+        tn /= max(taken, 1e-4);
+        vec3 world_n;
+        if (axis == 1) {
+            // the surface's tangent along x, (1, dh/dx, 0) with dh/dx = -n.x / n.y (scaled
+            // by n.y), orthonormal to the normal; the bitangent (along z) completes the frame
+            vec3 t = vec3(max(n.y, 1e-3), -n.x, 0.0);
+            t = normalize(t - n * dot(n, t));
+            vec3 b = cross(t, n);
+            world_n = t * tn.x + b * tn.y + n * max(tn.z, 0.05);
+        } else if (axis == 0) {  // whiteout blend of the plane's detail onto the normal
+            vec3 d = vec3(tn.xy + n.zy, max(tn.z, 0.05) * abs(n.x));
+            world_n = vec3(d.z * sign(n.x), d.y, d.x);
+        } else {
+            vec3 d = vec3(tn.xy + n.xy, max(tn.z, 0.05) * abs(n.z));
+            world_n = vec3(d.x, d.y, d.z * sign(n.z));
+        }
+        mapped += pa * normalize(world_n);
+        }
     }
+    mapped = normalize(mapped);
     vec3 albedo = v_base;
     for (int i = 0; i < MATERIAL_COUNT; ++i) albedo += (w[i] * red[MATERIAL_LAYER[i]]) * u_material_range[i];
-    tn /= max(taken, 1e-4);
-    // the surface's tangent along x, (1, dh/dx, 0) with dh/dx = -n.x / n.y (scaled by n.y),
-    // orthonormal to the normal; the bitangent (along z) completes the frame
-    vec3 n = normalize(v_normal);
-    vec3 t = vec3(max(n.y, 1e-3), -n.x, 0.0);
-    t = normalize(t - n * dot(n, t));
-    vec3 b = cross(t, n);
-    vec3 mapped = normalize(t * tn.x + b * tn.y + n * max(tn.z, 0.05));
     if (u_debug == 1) {
         albedo = LEVEL_COLOURS[u_level % 6] * mix(1.0, 0.6, v_alpha);
+    } else if (u_debug == 2) {
+        albedo = vec3(texel_density(pw, n) * 0.25, n.y * 0.5 + 0.5, 0.0);
     }
     o_albedo = vec4(albedo, 1.0);
     o_normal = vec4(mapped, 1.0);
