@@ -15,7 +15,9 @@ from engine.shadow_cascades import Cascade
 if TYPE_CHECKING:
     from engine.gpu.program import ReloadableProgram
 
-__all__ = ["FrameData", "frame_data"]
+__all__ = ["FrameData", "frame_data", "jitter_frame", "halton", "JITTER_PHASES"]
+
+JITTER_PHASES = 8  # sub-pixel offsets a jittered projection cycles through (Halton 2, 3)
 
 
 @dataclass(slots=True)
@@ -41,6 +43,8 @@ class FrameData:
     light_color: glm.vec3 | None = None  # its colour and strength at the ground (the sky's
     # transmittance)
     sky: object = None  # the sky's per-frame state (systems.sky.SkyFrame)
+    jitter: tuple[float, float] = (0.0, 0.0)  # sub-pixel offset of the projection, pixels
+    steady_view_proj: glm.mat4 | None = None  # view_proj without the jitter (reprojection)
 
     def apply(self, program: moderngl.Program | ReloadableProgram) -> None:
         """Set the standard `u_*` uniforms that `program` declares."""
@@ -62,6 +66,29 @@ class FrameData:
                 uniform.value = value
             else:
                 uniform.write(value)
+
+
+def jitter_frame(frame: FrameData, offset: tuple[float, float]) -> None:
+    """Shift `frame`'s projection by `offset` pixels (temporal anti-aliasing's sub-pixel
+    jitter): proj, view_proj and inv_view_proj change, steady_view_proj keeps the unshifted."""
+    w, h = frame.size
+    frame.steady_view_proj = frame.view_proj
+    shift = glm.translate(glm.mat4(1.0), glm.vec3(2.0 * offset[0] / max(1, w),
+                                                  2.0 * offset[1] / max(1, h), 0.0))
+    frame.proj = cast(glm.mat4, shift * frame.proj)
+    frame.view_proj = cast(glm.mat4, frame.proj * frame.view)
+    frame.inv_view_proj = cast(glm.mat4, glm.inverse(frame.view_proj))
+    frame.jitter = (float(offset[0]), float(offset[1]))
+
+
+def halton(index: int, base: int) -> float:
+    """The `index`-th element (from 1) of the Halton sequence in `base`, in [0, 1)."""
+    f, r = 1.0, 0.0
+    while index > 0:
+        f /= base
+        r += f * (index % base)
+        index //= base
+    return r
 
 
 def frame_data(camera: Camera, sun: Sun | None, size: tuple[int, int], time: float) -> FrameData:

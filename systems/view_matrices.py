@@ -9,9 +9,10 @@ import esper
 
 from engine.app import App
 from engine.components import Camera, Sun
-from engine.frame_data import FrameData, frame_data
+from engine.frame_data import JITTER_PHASES, FrameData, frame_data, halton, jitter_frame
 from engine.schedule import Phase, System
 from engine.shadow_cascades import CascadeCache
+from systems.antialias import AntialiasSettings
 from systems.shadow import SHADOW_MAP, ShadowCasters, ShadowSettings
 from systems.sky import SkySettings, sky_light
 
@@ -24,7 +25,7 @@ class ViewSystem(System):
 
     name = "view"
     phase = Phase.RENDER
-    reads = (Camera, Sun, ShadowSettings, ShadowCasters, SkySettings)
+    reads = (Camera, Sun, ShadowSettings, ShadowCasters, SkySettings, AntialiasSettings)
     writes = (FrameData,)
     before = ("present",)
 
@@ -32,6 +33,7 @@ class ViewSystem(System):
         self.cascades = CascadeCache()
         self._atlas: Any = None
         self._shadow_key: Any = None
+        self._frames = 0  # frames computed: the jitter's phase
 
     def run(self, app: App, dt: float) -> None:
         """Store this frame's FrameData in app.resources."""
@@ -42,6 +44,11 @@ class ViewSystem(System):
         suns = esper.get_component(Sun)
         sun = suns[0][1] if suns else None
         frame = frame_data(camera, sun, app.scene_size, app.clock.time)
+        self._frames += 1
+        aa = app.resources.get(AntialiasSettings)
+        if aa is not None and aa.method == "taa":  # temporal AA: a sub-pixel offset a frame
+            k = (self._frames - 1) % JITTER_PHASES + 1
+            jitter_frame(frame, (halton(k, 2) - 0.5, halton(k, 3) - 0.5))
         sky = app.resources.get(SkySettings)
         if sky is not None:  # without a sun entity: a default one standing still
             frame.light_dir, frame.light_color, frame.sky = sky_light(
