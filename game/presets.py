@@ -7,8 +7,8 @@
   or god rays;
 - `medium`: every feature setting at its default (the engine's own defaults);
 - `high`: the better methods switched on: ground-truth AO, the energy-conserving bloom
-  pyramid, god rays (plants stay meshes to 220 m: on a CPU rasterizer meshes to 400 m
-  cost as much again as all three effects);
+  pyramid, god rays, triplanar mapping of steep terrain (plants stay meshes to 220 m: on a
+  CPU rasterizer meshes to 400 m cost as much again as all three effects);
 - `report`: every technique of the report with the report's methods: its hemisphere
   SSAO, its bright pass and 5x5/273 blurs, its 24-neighbour local tone mapping, front-face
   culling into the shadow maps, and god rays.
@@ -45,7 +45,7 @@ PRESETS: dict[str, dict[str, SettingValue]] = {
     "medium": {},
     "high": {
         "ssao.enabled": True, "ssao.method": "gtao", "bloom.enabled": True,
-        "bloom.method": "pyramid", "god_rays.enabled": True,
+        "bloom.method": "pyramid", "god_rays.enabled": True, "terrain.mapping": "triplanar",
     },
     "report": {
         "ssao.enabled": True, "ssao.method": "report", "bloom.enabled": True,

@@ -59,10 +59,11 @@ class TerrainSettings(SettingsGroup):
     """How the clipmap terrain maps its splat layers."""
 
     group = "terrain"
-    mapping: str = setting("triplanar", "triplanar: steep ground also sampled in the two "
-                           "vertical planes, so cliffs keep flat ground's texel density; "
-                           "planar: the report's top projection alone (cliffs streak)",
-                           choices=("triplanar", "planar"))
+    mapping: str = setting("planar", "planar: the report's top projection alone (cliffs "
+                           "streak); triplanar (the high preset): steep ground also sampled in "
+                           "the two vertical planes, so cliffs keep flat ground's texel "
+                           "density (1.6x the pass on llvmpipe, which runs the branch's taps "
+                           "everywhere)", choices=("planar", "triplanar"))
 
 
 class ClipmapDrawSystem(System):
@@ -84,6 +85,7 @@ class ClipmapDrawSystem(System):
         self.draws: list[tuple[int, Any, tuple[int, int]]] = []
         self.light_draws: dict[int, list[tuple[int, Any, tuple[int, int]]]] = {}
         self.settings: TerrainSettings | None = None
+        self._mapping = "planar"  # what the G-buffer program was compiled for
 
     def declare(self, app: App) -> None:
         """Import the level and splat textures into the graph; declare the two passes."""
@@ -110,10 +112,16 @@ class ClipmapDrawSystem(System):
         app.graph.get_pass("gbuffer.clipmap").state = PassState(
             depth_test=True, wireframe=mode == "wireframe")
 
+    def _shading_defines(self) -> dict[str, object]:
+        """The G-buffer program's #defines: the material table and the mapping."""
+        self._mapping = self.settings.mapping if self.settings is not None else "planar"
+        return {**material_defines(), "TRIPLANAR": int(self._mapping == "triplanar")}
+
     def _create_gl(self, gl: moderngl.Context, cfg: Any) -> None:
         """GL objects: patch VAOs, level texture arrays, the splat texture array, programs."""
         defines = material_defines()
-        self.program = load_program(gl, "clipmap/clipmap.vert", "clipmap/clipmap.frag", defines)
+        self.program = load_program(gl, "clipmap/clipmap.vert", "clipmap/clipmap.frag",
+                                    self._shading_defines())
         self.depth_program = load_program(gl, "clipmap/clipmap.vert", "common/depth_only.frag",
                                           defines)
         constants: dict[str, Any] = {"u_clip_n": cfg.n, "u_tex_mask": cfg.texture_size - 1,
@@ -228,7 +236,7 @@ class ClipmapDrawSystem(System):
         _set(prog, "u_viewer", (clip.viewer_used[0], clip.viewer_used[2]))
         _set(prog, "u_coarsest", cfg.levels - 1)
         _set(prog, "u_debug", {"clipmap-levels": 1, "texel-density": 2}.get(clip.debug or "", 0))
-        _set(prog, "u_triplanar", int(self.settings is not None and self.settings.mapping == "triplanar"))
+
         _set(prog, "u_morph", int(clip.morph))
 
     def _draw_patches(self, prog: Any, vaos: dict[str, Any],
@@ -250,6 +258,8 @@ class ClipmapDrawSystem(System):
         frame = ctx.frame
         if self.program is None or frame is None or self.clip.placement is None:
             return
+        if self.settings is not None and self.settings.mapping != self._mapping:
+            self.program.rebuild(self._shading_defines())  # the mapping is compiled in
         self._prepare(ctx, self.program, frame)
         self._draw_patches(self.program, self.vaos, self.draws)
 

@@ -30,7 +30,18 @@ def _cliff_view() -> tuple[tuple[float, float, float], tuple[float, float, float
     return eye, (x, float(h[i, j]), z)
 
 
-def _density(gl_ctx, mapping: str) -> tuple[np.ndarray, np.ndarray]:
+def _read(app) -> tuple[np.ndarray, np.ndarray]:
+    """The debug view's density and normal y of the terrain's pixels (plants left out)."""
+    albedo = read_tex(app.runtime.texture("albedo")).astype(np.float64) / 255.0
+    ids = read_tex(app.runtime.texture("material"))[..., 2] / 255.0
+    drawn = read_tex(app.runtime.texture("normal"))[..., 3] > 0.5
+    plants = np.rint(ids * GBUFFER_MATERIAL_ID_SCALE).astype(int) == VEGETATION_MATERIAL_ID
+    terrain = drawn & ~plants
+    return albedo[..., 0][terrain] * 4.0, albedo[..., 1][terrain] * 2.0 - 1.0
+
+
+def _density(gl_ctx, mapping: str, switch_to: str | None = None
+             ) -> tuple[np.ndarray, np.ndarray]:
     eye, target = _cliff_view()
     app = build_app(0, {"camera_pos": eye, "camera_look_at": target,
                         "settings": {"terrain.mapping": mapping}},
@@ -40,14 +51,12 @@ def _density(gl_ctx, mapping: str) -> tuple[np.ndarray, np.ndarray]:
         app.start()
         set_debug_view(app, "texel-density")
         app.frame(app.clock.dt)
-        albedo = read_tex(app.runtime.texture("albedo")).astype(np.float64) / 255.0
-        ids = read_tex(app.runtime.texture("material"))[..., 2] / 255.0
-        drawn = read_tex(app.runtime.texture("normal"))[..., 3] > 0.5
+        if switch_to is not None:  # the mapping is compiled in: the program is rebuilt
+            app.settings.set("terrain.mapping", switch_to)
+            app.frame(app.clock.dt)
+        return _read(app)
     finally:
         app.close()
-    plants = np.rint(ids * GBUFFER_MATERIAL_ID_SCALE).astype(int) == VEGETATION_MATERIAL_ID
-    terrain = drawn & ~plants
-    return albedo[..., 0][terrain] * 4.0, albedo[..., 1][terrain] * 2.0 - 1.0
 
 
 @pytest.mark.gl
@@ -62,3 +71,12 @@ def test_a_steep_slope_keeps_the_texel_density_of_flat_ground(gl_ctx):
     assert n > 100 and 1 / 1.5 <= steep / flat <= 1.5
     p_flat, p_steep, _ = figures["planar"]
     assert p_steep / p_flat < 0.55  # the report's projection: a cliff's texture streaks
+
+
+@pytest.mark.gl
+def test_switching_the_mapping_while_running_rebuilds_the_program(gl_ctx):
+    density, ny = _density(gl_ctx, "planar", switch_to="triplanar")
+    switched = float(np.median(density[ny < 0.5]))
+    density, ny = _density(gl_ctx, "triplanar", switch_to="planar")
+    back = float(np.median(density[ny < 0.5]))
+    assert switched > 0.7 and back < 0.4, (switched, back)

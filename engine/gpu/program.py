@@ -160,6 +160,17 @@ class ReloadableProgram:
         self.program.release()
         self.program, self.files, self._kept = program, files, kept
 
+    def rebuild(self, defines: dict[str, object] | None) -> None:
+        """Compile again with other #defines (a setting that changes the shader's code), the
+        uniforms and vertex arrays kept as by `reload`; on failure nothing changes."""
+        old = self._source
+        self._source = (old[0], old[1], defines, old[3], old[4])
+        try:
+            self.reload()
+        except Exception:
+            self._source = old
+            raise
+
     def release(self) -> None:
         """Free the program and the vertex arrays made through it."""
         for array in self.arrays:

@@ -12,7 +12,9 @@
 // Triplanar mapping (u_triplanar): where the ground is steep the layers are also sampled
 // in the two vertical planes (x and z facing), blended by the normal, so a cliff keeps the
 // texel density of flat ground instead of the top projection's streaks; each projection is
-// skipped where its weight is 0 (a branch that whole groups of flat pixels skip).
+// skipped where its weight is 0. The vertical planes' code is compiled in only with
+// TRIPLANAR 1 (terrain.mapping=triplanar): llvmpipe runs a branch's texture taps whether a
+// pixel takes it or not, so even a branch never taken cost it 1.6x the pass.
 #include "common/gbuffer.glsl"
 
 in vec3 v_world;
@@ -29,7 +31,6 @@ uniform sampler2DArray t_clipmap_splat;
 uniform int u_debug;      // 0 shaded, 1 colour by level, 2 texel density
 uniform int u_level;
 uniform float u_tile_m;   // metres per texture repeat
-uniform int u_triplanar;  // 1: steep ground also sampled in the vertical planes
 const int MATERIAL_COUNT = CLIPMAP_MATERIAL_SLOTS;
 const int LAYER_COUNT = CLIPMAP_SPLAT_LAYERS;
 const int SPLAT_TAPS = CLIPMAP_SPLAT_TAPS;
@@ -65,6 +66,54 @@ float texel_density(vec3 pw, vec3 n) {
     return sqrt(max(lo, 0.0));
 }
 
+#if TRIPLANAR
+// the projections' weights on ground of normal n: the top one alone up to about 40
+// degrees of slope, the vertical planes (by |n.x| and |n.z|) taking over towards 60; a
+// plane of a few per cent is left out (and the rest renormalised)
+vec3 plane_weights(vec3 n) {
+    float top = smoothstep(0.45, 0.8, n.y);
+    vec2 side = pow(abs(n.xz) + 1e-4, vec2(4.0));
+    side /= side.x + side.y;
+    vec3 pw = vec3(side.x * (1.0 - top), top, side.y * (1.0 - top));
+    pw *= step(0.02, pw);
+    return pw / (pw.x + pw.y + pw.z);
+}
+
+// the layers sampled in a vertical plane (axis 0: facing along x, the z-y plane; 2: along
+// z, x-y) at uv: each layer's red added to red_acc times `weight`, and the detail normal
+// blended onto n by the whiteout blend returned (unit)
+vec3 plane_sample(int axis, vec2 uv, vec3 n, inout float red_acc[LAYER_COUNT], float weight) {
+    float lk[LAYER_COUNT];
+    for (int i = 0; i < 4; ++i) lk[i] = v_layer0[i];
+    for (int i = 4; i < LAYER_COUNT; ++i) lk[i] = v_layer1[i - 4];
+    float rk[LAYER_COUNT];
+    for (int i = 0; i < LAYER_COUNT; ++i) rk[i] = 0.5;
+    vec3 tn = vec3(0.0);
+    float taken = 0.0;
+    for (int k = 0; k < SPLAT_TAPS; ++k) {
+        int best = 0;
+        float wk = lk[0];
+        for (int i = 1; i < LAYER_COUNT; ++i) if (lk[i] > wk) { wk = lk[i]; best = i; }
+        wk = max(wk, 0.0);
+        vec4 texel = texture(t_clipmap_splat, vec3(uv, float(best)));
+        for (int i = 0; i < LAYER_COUNT; ++i) {
+            rk[i] = i == best ? texel.r : rk[i];
+            lk[i] = i == best ? -1.0 : lk[i];
+        }
+        tn += wk * (texel.gba * 2.0 - 1.0);
+        taken += wk;
+    }
+    for (int i = 0; i < LAYER_COUNT; ++i) red_acc[i] += weight * rk[i];
+    tn /= max(taken, 1e-4);
+    if (axis == 0) {
+        vec3 d = vec3(tn.xy + n.zy, max(tn.z, 0.05) * abs(n.x));
+        return normalize(vec3(d.z * sign(n.x), d.y, d.x));
+    }
+    vec3 d = vec3(tn.xy + n.xy, max(tn.z, 0.05) * abs(n.z));
+    return normalize(vec3(d.x, d.y, d.z * sign(n.z)));
+}
+#endif
+
 void main() {
     // the weights sum to 1 at every vertex, so nothing here divides by their total
     float w[MATERIAL_COUNT];
@@ -75,69 +124,57 @@ void main() {
     float lw[LAYER_COUNT];
     for (int i = 0; i < 4; ++i) lw[i] = v_layer0[i];
     for (int i = 4; i < LAYER_COUNT; ++i) lw[i] = v_layer1[i - 4];
-    vec3 n = normalize(v_normal);
-    // the projections' weights: the top one alone up to about 40 degrees of slope, the
-    // vertical planes (by |n.x| and |n.z|) taking over towards 60
-    vec3 pw = vec3(0.0, 1.0, 0.0);
-    if (u_triplanar == 1) {
-        float top = smoothstep(0.45, 0.8, n.y);
-        vec2 side = pow(abs(n.xz) + 1e-4, vec2(4.0));
-        side /= side.x + side.y;
-        pw = vec3(side.x * (1.0 - top), top, side.y * (1.0 - top));
-        pw *= step(0.02, pw);  // a projection of a few per cent is left out (and renormalised)
-        pw /= pw.x + pw.y + pw.z;
-    }
+    vec2 uv = v_world.xz / u_tile_m;
     // red of each layer sampled; a layer left out (a fourth one or more, only in transition
     // bands) keeps the middle of its colour range, and its normal is renormalised away
     float red[LAYER_COUNT];
-    for (int i = 0; i < LAYER_COUNT; ++i) red[i] = 0.0;
-    vec3 mapped = vec3(0.0);
-    for (int axis = 0; axis < 3; ++axis) {
-        float pa = pw[axis];
-        if (pa > 0.0) {
-        // x facing: the z-y plane; top: x-z (the report's mapping); z facing: x-y
-        vec2 uv = (axis == 0 ? v_world.zy : axis == 1 ? v_world.xz : v_world.xy) / u_tile_m;
-        float lk[LAYER_COUNT];
-        float rk[LAYER_COUNT];
-        for (int i = 0; i < LAYER_COUNT; ++i) { lk[i] = lw[i]; rk[i] = 0.5; }
-        vec3 tn = vec3(0.0);
-        float taken = 0.0;
-        for (int k = 0; k < SPLAT_TAPS; ++k) {
-            int best = 0;
-            float wk = lk[0];
-            for (int i = 1; i < LAYER_COUNT; ++i) if (lk[i] > wk) { wk = lk[i]; best = i; }
-            wk = max(wk, 0.0);
-            vec4 texel = texture(t_clipmap_splat, vec3(uv, float(best)));
-            for (int i = 0; i < LAYER_COUNT; ++i) {
-                rk[i] = i == best ? texel.r : rk[i];
-                lk[i] = i == best ? -1.0 : lk[i];
-            }
-            tn += wk * (texel.gba * 2.0 - 1.0);
-            taken += wk;
+    for (int i = 0; i < LAYER_COUNT; ++i) red[i] = 0.5;
+    vec3 tn = vec3(0.0);
+    float taken = 0.0;
+    for (int k = 0; k < SPLAT_TAPS; ++k) {
+        int best = 0;
+        float wk = lw[0];
+        for (int i = 1; i < LAYER_COUNT; ++i) if (lw[i] > wk) { wk = lw[i]; best = i; }
+        wk = max(wk, 0.0);
+        vec4 texel = texture(t_clipmap_splat, vec3(uv, float(best)));
+        for (int i = 0; i < LAYER_COUNT; ++i) {
+            red[i] = i == best ? texel.r : red[i];
+            lw[i] = i == best ? -1.0 : lw[i];
         }
-        for (int i = 0; i < LAYER_COUNT; ++i) red[i] += pa * rk[i];
-        tn /= max(taken, 1e-4);
-        vec3 world_n;
-        if (axis == 1) {
-            // the surface's tangent along x, (1, dh/dx, 0) with dh/dx = -n.x / n.y (scaled
-            // by n.y), orthonormal to the normal; the bitangent (along z) completes the frame
-            vec3 t = vec3(max(n.y, 1e-3), -n.x, 0.0);
-            t = normalize(t - n * dot(n, t));
-            vec3 b = cross(t, n);
-            world_n = t * tn.x + b * tn.y + n * max(tn.z, 0.05);
-        } else if (axis == 0) {  // whiteout blend of the plane's detail onto the normal
-            vec3 d = vec3(tn.xy + n.zy, max(tn.z, 0.05) * abs(n.x));
-            world_n = vec3(d.z * sign(n.x), d.y, d.x);
-        } else {
-            vec3 d = vec3(tn.xy + n.xy, max(tn.z, 0.05) * abs(n.z));
-            world_n = vec3(d.x, d.y, d.z * sign(n.z));
-        }
-        mapped += pa * normalize(world_n);
-        }
+        tn += wk * (texel.gba * 2.0 - 1.0);
+        taken += wk;
     }
-    mapped = normalize(mapped);
     vec3 albedo = v_base;
     for (int i = 0; i < MATERIAL_COUNT; ++i) albedo += (w[i] * red[MATERIAL_LAYER[i]]) * u_material_range[i];
+    tn /= max(taken, 1e-4);
+    // the surface's tangent along x, (1, dh/dx, 0) with dh/dx = -n.x / n.y (scaled by n.y),
+    // orthonormal to the normal; the bitangent (along z) completes the frame
+    vec3 n = normalize(v_normal);
+    vec3 t = vec3(max(n.y, 1e-3), -n.x, 0.0);
+    t = normalize(t - n * dot(n, t));
+    vec3 b = cross(t, n);
+    vec3 mapped = normalize(t * tn.x + b * tn.y + n * max(tn.z, 0.05));
+    vec3 pw = vec3(0.0, 1.0, 0.0);
+#if TRIPLANAR
+    if (n.y < 0.8) {  // steep: the vertical planes take over
+        pw = plane_weights(n);
+        if (pw.y < 1.0) {
+            float side_red[LAYER_COUNT];
+            for (int i = 0; i < LAYER_COUNT; ++i) side_red[i] = 0.0;
+            vec3 side_n = vec3(0.0);
+            if (pw.x > 0.0)
+                side_n += pw.x * plane_sample(0, v_world.zy / u_tile_m, n, side_red, pw.x);
+            if (pw.z > 0.0)
+                side_n += pw.z * plane_sample(2, v_world.xy / u_tile_m, n, side_red, pw.z);
+            albedo = v_base;
+            for (int i = 0; i < MATERIAL_COUNT; ++i) {
+                float r = pw.y * red[MATERIAL_LAYER[i]] + side_red[MATERIAL_LAYER[i]];
+                albedo += (w[i] * r) * u_material_range[i];
+            }
+            mapped = normalize(pw.y * mapped + side_n);
+        }
+    }
+#endif
     if (u_debug == 1) {
         albedo = LEVEL_COLOURS[u_level % 6] * mix(1.0, 0.6, v_alpha);
     } else if (u_debug == 2) {
