@@ -104,8 +104,11 @@ def choose_preset(renderer: str) -> tuple[str, str]:
 def graphics(app: App, user: Mapping[str, object]) -> None:
     """Register `graphics.preset` and apply its preset under the `user` settings; later
     changes of the preset (the menu) apply the new one whole."""
+    from systems.clipmap_draw import TerrainSettings
+
     chosen = user.get("graphics.preset", GraphicsSettings.preset)
     group = app.settings.add(GraphicsSettings)
+    app.settings.add(TerrainSettings)  # in every scene, so that a preset can set it
     name = str(chosen).strip()
     values = preset_settings(name)
     app.settings.set("graphics.preset", name)
