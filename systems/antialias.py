@@ -110,7 +110,8 @@ def temporal_antialias(app: App, s: AntialiasSettings) -> None:
                 prog[name].write(matrix)
         prog.draw(ctx, aliases={resource_name(LDR): "t_source"}, u_blend=s.taa_blend,
                   u_history=int(prev is not None))
-        ctx.gl.copy_framebuffer(state["fbo"], ctx.fbo)
+        if ctx.fbo is not None:  # the output is the next frame's history
+            ctx.gl.copy_framebuffer(state["fbo"], ctx.fbo)
         state["prev"] = steady
 
     app.graph.add_pass("aa.taa", draw, stage=Stage.LDR_POST, slot=LdrSlot.FILTER,
