@@ -31,7 +31,7 @@ _FIX = "install pyopencl and pocl-binary-distribution (pip install pyopencl pocl
 _FIX_BUILD = ("install the system's PoCL, which is built for it (apt-get install "
               "pocl-opencl-icd), or another OpenCL driver")
 _PROBE = "kernel void probe(global float *a) { a[get_global_id(0)] *= 2.0f; }"
-_probed: dict[tuple[str, str], str | None] = {}  # (platform, device) -> why it cannot build
+_probed: dict[object, str | None] = {}  # device -> why it cannot compile (None: it can)
 
 
 @dataclass(slots=True)
@@ -95,7 +95,8 @@ def probe_build(context: Any, device: Any) -> str | None:
     once per device and process (PoCL's kernel cache makes the probe about a millisecond)."""
     import pyopencl as cl
 
-    key = (str(device.platform.name), str(device.name))
+    # the driver's handle: two PoCLs can name their platform and device alike
+    key = getattr(device, "int_ptr", None) or (str(device.platform.name), str(device.name))
     if key not in _probed:
         try:
             cl.Program(context, _PROBE).build(devices=[device])
