@@ -56,7 +56,8 @@ class AntialiasSettings(SettingsGroup):
 
 
 def antialias(app: App) -> None:
-    """Feature: the anti-aliasing settings and the FXAA pass (live when `aa.method=fxaa`)."""
+    """Feature: the anti-aliasing settings, the FXAA pass and the TAA pass (each live when
+    `aa.method` names it)."""
     s = app.settings.add(AntialiasSettings)
     app.resources[AntialiasSettings] = s  # the view system jitters the projection for taa
     method_features(app, "aa", "aa.method", METHODS)
@@ -97,6 +98,8 @@ def temporal_antialias(app: App, s: AntialiasSettings) -> None:
         return tex
 
     app.graph.import_texture(HISTORY, "rgba8", (1, 1), lambda: state["history"])
+    # a switch of method: what the history holds is from before it, not the last frame
+    app.settings.listeners.append(lambda k, v: state.update(prev=None) if k == "aa.method" else None)
 
     def draw(ctx: PassContext) -> None:
         frame = ctx.require_frame()
