@@ -9,12 +9,12 @@
 // between vertices of one material each has at most three. The software rasteriser runs
 // every tap of a loop whatever the weight, so the number of taps is what costs; indices
 // stay constant where they can (a per-pixel index into an array is a gather there).
-// Triplanar mapping (u_triplanar): where the ground is steep the layers are also sampled
-// in the two vertical planes (x and z facing), blended by the normal, so a cliff keeps the
-// texel density of flat ground instead of the top projection's streaks; each projection is
-// skipped where its weight is 0. The vertical planes' code is compiled in only with
-// TRIPLANAR 1 (terrain.mapping=triplanar): llvmpipe runs a branch's texture taps whether a
-// pixel takes it or not, so even a branch never taken cost it 1.6x the pass.
+// Triplanar mapping (TRIPLANAR 1, terrain.mapping=triplanar): where the ground is steep
+// the layers are also sampled in the two vertical planes (x and z facing), blended by the
+// normal, so a cliff keeps the texel density of flat ground instead of the top projection's
+// streaks; a plane is skipped where its weight is 0. That code is compiled in only then:
+// llvmpipe runs a branch's texture taps whether a pixel takes it or not, so even a branch
+// never taken cost it 1.6x the pass.
 #include "common/gbuffer.glsl"
 
 in vec3 v_world;
@@ -66,6 +66,33 @@ float texel_density(vec3 pw, vec3 n) {
     return sqrt(max(lo, 0.0));
 }
 
+// the SPLAT_TAPS layers of largest weight sampled at uv: each layer's red in `red` (a layer
+// left out, a fourth one or more, only in transition bands, keeps the middle of its colour
+// range) and their tangent-space detail normal, weighted (a left-out layer's renormalised
+// away)
+vec3 splat_taps(vec2 uv, out float red[LAYER_COUNT]) {
+    float lw[LAYER_COUNT];
+    for (int i = 0; i < 4; ++i) lw[i] = v_layer0[i];
+    for (int i = 4; i < LAYER_COUNT; ++i) lw[i] = v_layer1[i - 4];
+    for (int i = 0; i < LAYER_COUNT; ++i) red[i] = 0.5;
+    vec3 tn = vec3(0.0);
+    float taken = 0.0;
+    for (int k = 0; k < SPLAT_TAPS; ++k) {
+        int best = 0;
+        float wk = lw[0];
+        for (int i = 1; i < LAYER_COUNT; ++i) if (lw[i] > wk) { wk = lw[i]; best = i; }
+        wk = max(wk, 0.0);
+        vec4 texel = texture(t_clipmap_splat, vec3(uv, float(best)));
+        for (int i = 0; i < LAYER_COUNT; ++i) {
+            red[i] = i == best ? texel.r : red[i];
+            lw[i] = i == best ? -1.0 : lw[i];
+        }
+        tn += wk * (texel.gba * 2.0 - 1.0);
+        taken += wk;
+    }
+    return tn / max(taken, 1e-4);
+}
+
 #if TRIPLANAR
 // the projections' weights on ground of normal n: the top one alone up to about 40
 // degrees of slope, the vertical planes (by |n.x| and |n.z|) taking over towards 60; a
@@ -83,28 +110,9 @@ vec3 plane_weights(vec3 n) {
 // z, x-y) at uv: each layer's red added to red_acc times `weight`, and the detail normal
 // blended onto n by the whiteout blend returned (unit)
 vec3 plane_sample(int axis, vec2 uv, vec3 n, inout float red_acc[LAYER_COUNT], float weight) {
-    float lk[LAYER_COUNT];
-    for (int i = 0; i < 4; ++i) lk[i] = v_layer0[i];
-    for (int i = 4; i < LAYER_COUNT; ++i) lk[i] = v_layer1[i - 4];
     float rk[LAYER_COUNT];
-    for (int i = 0; i < LAYER_COUNT; ++i) rk[i] = 0.5;
-    vec3 tn = vec3(0.0);
-    float taken = 0.0;
-    for (int k = 0; k < SPLAT_TAPS; ++k) {
-        int best = 0;
-        float wk = lk[0];
-        for (int i = 1; i < LAYER_COUNT; ++i) if (lk[i] > wk) { wk = lk[i]; best = i; }
-        wk = max(wk, 0.0);
-        vec4 texel = texture(t_clipmap_splat, vec3(uv, float(best)));
-        for (int i = 0; i < LAYER_COUNT; ++i) {
-            rk[i] = i == best ? texel.r : rk[i];
-            lk[i] = i == best ? -1.0 : lk[i];
-        }
-        tn += wk * (texel.gba * 2.0 - 1.0);
-        taken += wk;
-    }
+    vec3 tn = splat_taps(uv, rk);
     for (int i = 0; i < LAYER_COUNT; ++i) red_acc[i] += weight * rk[i];
-    tn /= max(taken, 1e-4);
     if (axis == 0) {
         vec3 d = vec3(tn.xy + n.zy, max(tn.z, 0.05) * abs(n.x));
         return normalize(vec3(d.z * sign(n.x), d.y, d.x));
@@ -121,32 +129,10 @@ void main() {
     int dominant = 0;
     float top = w[0];
     for (int i = 1; i < MATERIAL_COUNT; ++i) if (w[i] > top) { top = w[i]; dominant = i; }
-    float lw[LAYER_COUNT];
-    for (int i = 0; i < 4; ++i) lw[i] = v_layer0[i];
-    for (int i = 4; i < LAYER_COUNT; ++i) lw[i] = v_layer1[i - 4];
-    vec2 uv = v_world.xz / u_tile_m;
-    // red of each layer sampled; a layer left out (a fourth one or more, only in transition
-    // bands) keeps the middle of its colour range, and its normal is renormalised away
     float red[LAYER_COUNT];
-    for (int i = 0; i < LAYER_COUNT; ++i) red[i] = 0.5;
-    vec3 tn = vec3(0.0);
-    float taken = 0.0;
-    for (int k = 0; k < SPLAT_TAPS; ++k) {
-        int best = 0;
-        float wk = lw[0];
-        for (int i = 1; i < LAYER_COUNT; ++i) if (lw[i] > wk) { wk = lw[i]; best = i; }
-        wk = max(wk, 0.0);
-        vec4 texel = texture(t_clipmap_splat, vec3(uv, float(best)));
-        for (int i = 0; i < LAYER_COUNT; ++i) {
-            red[i] = i == best ? texel.r : red[i];
-            lw[i] = i == best ? -1.0 : lw[i];
-        }
-        tn += wk * (texel.gba * 2.0 - 1.0);
-        taken += wk;
-    }
+    vec3 tn = splat_taps(v_world.xz / u_tile_m, red);  // the top projection (the report's)
     vec3 albedo = v_base;
     for (int i = 0; i < MATERIAL_COUNT; ++i) albedo += (w[i] * red[MATERIAL_LAYER[i]]) * u_material_range[i];
-    tn /= max(taken, 1e-4);
     // the surface's tangent along x, (1, dh/dx, 0) with dh/dx = -n.x / n.y (scaled by n.y),
     // orthonormal to the normal; the bitangent (along z) completes the frame
     vec3 n = normalize(v_normal);
