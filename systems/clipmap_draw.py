@@ -112,16 +112,20 @@ class ClipmapDrawSystem(System):
         app.graph.get_pass("gbuffer.clipmap").state = PassState(
             depth_test=True, wireframe=mode == "wireframe")
 
-    def _shading_defines(self) -> dict[str, object]:
+    def _mapping_wanted(self) -> str:
+        return self.settings.mapping if self.settings is not None else "planar"
+
+    @staticmethod
+    def _shading_defines(mapping: str) -> dict[str, object]:
         """The G-buffer program's #defines: the material table and the mapping."""
-        self._mapping = self.settings.mapping if self.settings is not None else "planar"
-        return {**material_defines(), "TRIPLANAR": int(self._mapping == "triplanar")}
+        return {**material_defines(), "TRIPLANAR": int(mapping == "triplanar")}
 
     def _create_gl(self, gl: moderngl.Context, cfg: Any) -> None:
         """GL objects: patch VAOs, level texture arrays, the splat texture array, programs."""
         defines = material_defines()
+        self._mapping = self._mapping_wanted()
         self.program = load_program(gl, "clipmap/clipmap.vert", "clipmap/clipmap.frag",
-                                    self._shading_defines())
+                                    self._shading_defines(self._mapping))
         self.depth_program = load_program(gl, "clipmap/clipmap.vert", "common/depth_only.frag",
                                           defines)
         constants: dict[str, Any] = {"u_clip_n": cfg.n, "u_tex_mask": cfg.texture_size - 1,
@@ -236,7 +240,6 @@ class ClipmapDrawSystem(System):
         _set(prog, "u_viewer", (clip.viewer_used[0], clip.viewer_used[2]))
         _set(prog, "u_coarsest", cfg.levels - 1)
         _set(prog, "u_debug", {"clipmap-levels": 1, "texel-density": 2}.get(clip.debug or "", 0))
-
         _set(prog, "u_morph", int(clip.morph))
 
     def _draw_patches(self, prog: Any, vaos: dict[str, Any],
@@ -258,8 +261,9 @@ class ClipmapDrawSystem(System):
         frame = ctx.frame
         if self.program is None or frame is None or self.clip.placement is None:
             return
-        if self.settings is not None and self.settings.mapping != self._mapping:
-            self.program.rebuild(self._shading_defines())  # the mapping is compiled in
+        if self._mapping_wanted() != self._mapping:  # the mapping is compiled in
+            self.program.rebuild(self._shading_defines(self._mapping_wanted()))
+            self._mapping = self._mapping_wanted()
         self._prepare(ctx, self.program, frame)
         self._draw_patches(self.program, self.vaos, self.draws)
 

@@ -93,10 +93,13 @@ class Stamp:
     def _apply(self, band: Band, rows: slice, cols: slice) -> None:
         raise NotImplementedError
 
-    def _local(self, band: Band, rows: slice, cols: slice, n: int) -> tuple[np.ndarray, np.ndarray]:
-        """Map coordinates (0..n) of the window's rows and columns across the stamp."""
-        u = (band.zs[rows] - (self.cz - self.rz)) * (n / (2 * self.rz))
-        v = (band.xs[cols] - (self.cx - self.rx)) * (n / (2 * self.rx))
+    def _local(self, band: Band, rows: slice, cols: slice, n: int,
+               reach: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Map coordinates (0..n) of the window's rows and columns across the stamp (across
+        `reach` cells either side of its centre, when the box reaches further)."""
+        rz, rx = (self.rz, self.rx) if reach is None else (reach, reach)
+        u = (band.zs[rows] - (self.cz - rz)) * (n / (2 * rz))
+        v = (band.xs[cols] - (self.cx - rx)) * (n / (2 * rx))
         return u, v
 
 
@@ -115,6 +118,13 @@ def outline_warp(rng: np.random.Generator, radius: float, warp: float) -> list[O
     return out
 
 
+def warp_reach(octaves: list[Octave]) -> float:
+    """How far, in radii, the warp can move an outline: the larger axis's sum of amplitudes
+    (gradient noise stays within about +-1); 0 without a warp."""
+    half = len(octaves) // 2
+    return max(sum((o.amp for o in octaves[:half]), 0.0), sum((o.amp for o in octaves[half:]), 0.0))
+
+
 def warp_offsets(octaves: list[Octave], zs: np.ndarray, xs: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray] | None:
     """The outline warp (`outline_warp`) on the grid zs x xs: offsets of the two local
@@ -127,8 +137,6 @@ def warp_offsets(octaves: list[Octave], zs: np.ndarray, xs: np.ndarray
               for part in (octaves[:half], octaves[half:]))
     return du, dv  # type: ignore[return-value]
 
-
-MAX_WARP = 1.5  # the outline moves by at most this many warp amplitudes (two octaves, +-1 each)
 
 
 class MapMountain(Stamp):
@@ -193,25 +201,23 @@ class Desert(Stamp):
         warp: list[Octave] | None = None,
     ) -> None:
         self.warp = warp or []
-        reach = r * (1.0 + MAX_WARP * max((o.amp for o in self.warp), default=0.0))
+        reach = r * (1.0 + warp_reach(self.warp))
         super().__init__(cx, cz, reach, reach)
         self.r = float(r)
         self.level, self.dune_height, self.dunes = level, dune_height, dunes
         self.weight, self.dune_map = weight, dune_map
 
     def _apply(self, band: Band, rows: slice, cols: slice) -> None:
-        scale = MAP_SIZE / (2 * self.r)  # map texels per cell
-        u = ((band.zs[rows] - self.cz) * scale + MAP_SIZE / 2)[:, None]
-        v = ((band.xs[cols] - self.cx) * scale + MAP_SIZE / 2)[None, :]
+        u, v = self._local(band, rows, cols, MAP_SIZE, self.r)  # the map across r, not the box
         offsets = warp_offsets(self.warp, band.zs[rows], band.xs[cols])
         if offsets is None:
-            w = bilinear_grid(self.weight, u[:, 0], v[0], "clamp", 2.5)
-        else:  # the outline bent: the map read at warped points
+            w = bilinear_grid(self.weight, u, v, "clamp", 2.5)
+        else:  # the outline bent: the map read at warped points (a radius: MAP_SIZE / 2)
             du, dv = offsets
             n = MAP_SIZE / 2
-            w = bilinear_points(self.weight, u + du * n, v + dv * n, "clamp").astype(np.float32)
+            w = bilinear_points(self.weight, u[:, None] + du * n, v[None, :] + dv * n,
+                                "clamp").astype(np.float32)
             w *= np.float32(2.5)
-        u, v = u[:, 0], v[0]
         np.minimum(w, np.float32(1), out=w)
         h = band.h[rows, cols]
         h *= np.float32(1) - w
@@ -248,8 +254,7 @@ class Lake(Stamp):
     ) -> None:
         ax, az = float(radius), float(radius) * float(stretch)
         self.warp = warp or []
-        bend = 1.0 + MAX_WARP * max((o.amp for o in self.warp), default=0.0)
-        ext = float(np.hypot(ax, az)) * bend
+        ext = float(np.hypot(ax, az)) * (1.0 + warp_reach(self.warp))
         super().__init__(cx, cz, ext, ext)
         t = np.deg2rad(rotation_deg)
         self.cos, self.sin, self.ax, self.az = float(np.cos(t)), float(np.sin(t)), ax, az
