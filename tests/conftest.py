@@ -16,25 +16,27 @@ from engine.access import enable_checks
 enable_checks()
 
 
-_no_cl_device: list[str | None] = []  # why no OpenCL device compiles kernels (None: one does)
+_cl_device: list[object] = []  # the session's OpenCL device, or why there is none (a str)
 
 
-def pytest_runtest_setup(item):
-    """A test marked `opencl` is skipped, with the reason, where no device compiles kernels
-    (engine.gpu.cl.create_cl_context probes each one)."""
-    if item.get_closest_marker("opencl") is None:
-        return
-    if not _no_cl_device:
+def _session_cl_device() -> object:
+    """The session's device (engine.gpu.cl.create_cl_context probes each one), created once;
+    the reason as a string where no device compiles kernels."""
+    if not _cl_device:
         from engine.errors import DeviceUnavailable
         from engine.gpu.cl import create_cl_context
 
         try:
-            create_cl_context()
-            _no_cl_device.append(None)
+            _cl_device.append(create_cl_context())
         except DeviceUnavailable as exc:
-            _no_cl_device.append(str(exc))
-    if _no_cl_device[0] is not None:
-        pytest.skip(f"needs an OpenCL device: {_no_cl_device[0]}")
+            _cl_device.append(str(exc))
+    return _cl_device[0]
+
+
+def pytest_runtest_setup(item):
+    """A test marked `opencl` is skipped, with the reason, where no device compiles kernels."""
+    if item.get_closest_marker("opencl") is not None and isinstance(_session_cl_device(), str):
+        pytest.skip(f"needs an OpenCL device: {_session_cl_device()}")
 
 
 @pytest.fixture(autouse=True, scope="session")
@@ -52,13 +54,10 @@ def _demo_without_river_water():
 def cl_device():
     """The session's OpenCL device (GPU if present, else PoCL CPU); the tests that need one
     are skipped, with the reason, where no device compiles kernels."""
-    from engine.errors import DeviceUnavailable
-    from engine.gpu.cl import create_cl_context
-
-    try:
-        return create_cl_context()
-    except DeviceUnavailable as exc:
-        pytest.skip(f"needs an OpenCL device: {exc}")
+    device = _session_cl_device()
+    if isinstance(device, str):
+        pytest.skip(f"needs an OpenCL device: {device}")
+    return device
 
 
 @pytest.fixture(scope="session")
